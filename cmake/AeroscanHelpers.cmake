@@ -1,0 +1,38 @@
+# aeroscan_add_module(NAME SOURCES ... [PUBLIC_LIBS ...] [PRIVATE_LIBS ...])
+# Makes the library aeroscan_NAME. Includes are rooted at the source tree
+# ("scenes/mesh.h"), so every module sees the others through one include path;
+# the direction rules of ARCHITECTURE.md are kept by what each module links.
+function(aeroscan_add_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_LIBS;PRIVATE_LIBS" ${ARGN})
+  add_library(aeroscan_${name} STATIC ${ARG_SOURCES})
+  target_include_directories(aeroscan_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(aeroscan_${name} PUBLIC ${ARG_PUBLIC_LIBS} PRIVATE ${ARG_PRIVATE_LIBS})
+  target_compile_options(aeroscan_${name} PRIVATE -Wall -Wextra)
+  set_target_properties(aeroscan_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# aeroscan_add_test(MODULE NAME SOURCES ... [LIBS ...] [LABELS ...])
+# Builds one GoogleTest executable and registers each of its tests with CTest
+# as MODULE/Suite.Test, with AEROSCAN_DATA_DIR pointing at the shared data.
+function(aeroscan_add_test module name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  set(target test_${module}_${name})
+  add_executable(${target} ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set(data_dir "$ENV{AEROSCAN_DATA_DIR}")
+  if(NOT data_dir)
+    get_filename_component(data_dir "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+  endif()
+  gtest_discover_tests(${target}
+    TEST_PREFIX "${module}/"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    PROPERTIES
+      TIMEOUT ${ARG_TIMEOUT}
+      LABELS "${module};${ARG_LABELS}"
+      ENVIRONMENT "AEROSCAN_DATA_DIR=${data_dir};AEROSCAN_BIN=$<TARGET_FILE:aeroscan>"
+    DISCOVERY_TIMEOUT 60)
+endfunction()

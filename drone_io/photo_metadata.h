@@ -1,0 +1,41 @@
+// What a drone writes into each photo: EXIF GPS, camera, and DJI's XMP
+// (drone-dji namespace), read and written with exiv2 as DJI cameras lay
+// them out (compare `exiv2 -pa` on ../shared/data/drone/turin_nadir).
+#pragma once
+
+#include <optional>
+#include <string>
+
+namespace aeroscan::drone_io {
+
+struct PhotoMetadata {
+  std::string make;   // EXIF Make, e.g. "DJI"
+  std::string model;  // EXIF Model, e.g. "FC6360"
+  double focal_length_mm = 0;        // EXIF FocalLength
+  int focal_length_35mm = 0;         // EXIF FocalLengthIn35mmFilm
+  int width = 0, height = 0;         // EXIF PixelX/YDimension
+  std::string datetime;              // "YYYY:MM:DD HH:MM:SS"
+
+  // EXIF GPS. gps_altitude_m is AMSL (GPSAltitudeRef 0) or, when negative,
+  // below sea level (ref 1); reading returns the signed value.
+  std::optional<double> latitude_deg, longitude_deg, gps_altitude_m;
+
+  // DJI XMP. Relative altitude is above the take-off point; absolute is AMSL.
+  std::optional<double> relative_altitude_m, absolute_altitude_m;
+  std::optional<double> gimbal_pitch_deg, gimbal_yaw_deg, gimbal_roll_deg;
+  std::optional<double> flight_yaw_deg, flight_pitch_deg, flight_roll_deg;
+  std::optional<double> calibrated_focal_length_px;
+  std::optional<double> calibrated_optical_center_x_px, calibrated_optical_center_y_px;
+};
+
+// Writes every set field into the existing image file (in place). Throws
+// IoError naming the file on failure.
+void WritePhotoMetadata(const std::string& image_path, const PhotoMetadata& metadata);
+// Reads what is present; absent fields stay empty. Throws BadInputError
+// naming the file when it is not a readable image.
+PhotoMetadata ReadPhotoMetadata(const std::string& image_path);
+
+// DJI writes yaw in (-180, 180]; headings elsewhere are [0, 360).
+double HeadingToDjiYawDeg(double heading_deg);
+
+}  // namespace aeroscan::drone_io

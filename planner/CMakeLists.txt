@@ -1,0 +1,3 @@
+aeroscan_add_module(planner
+  SOURCES flight_patterns.cc
+  PUBLIC_LIBS aeroscan_scenes)

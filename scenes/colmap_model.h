@@ -1,0 +1,41 @@
+// COLMAP text models (cameras.txt, images.txt, points3D.txt) and COLMAP's
+// dense-map layout (ASCII "W&H&C&" header, then float32 planes), so
+// ground truth and our outputs open in COLMAP's tools.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "scenes/camera.h"
+#include "scenes/pose.h"
+
+namespace aeroscan::scenes {
+
+struct ColmapImage {
+  int image_id = 0;
+  int camera_id = 1;
+  std::string name;
+  Pose pose;
+};
+
+// Writes a model with one PINHOLE camera (RADIAL when k1 or k2 is set), the
+// images' poses and an empty points3D.txt, into `folder` (created).
+void WriteColmapTextModel(const std::string& folder, const Camera& camera,
+                          const std::vector<ColmapImage>& images);
+
+// Reads cameras.txt and images.txt of a text model (any COLMAP camera model
+// whose parameters start with f or fx, fy, cx, cy).
+struct ColmapTextModel {
+  std::vector<std::pair<int, Camera>> cameras;  // (camera_id, camera)
+  std::vector<ColmapImage> images;
+};
+ColmapTextModel ReadColmapTextModel(const std::string& folder);
+
+// Dense maps in COLMAP's .bin layout; data is channel-major (all of channel
+// 0, then channel 1, ...), each plane row-major.
+void WriteColmapDenseMap(const std::string& path, int width, int height, int channels,
+                         const std::vector<float>& data);
+std::vector<float> ReadColmapDenseMap(const std::string& path, int* width, int* height,
+                                      int* channels);
+
+}  // namespace aeroscan::scenes

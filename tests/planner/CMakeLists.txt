@@ -1,0 +1,1 @@
+aeroscan_add_test(planner flight_patterns SOURCES test_flight_patterns.cc LIBS aeroscan_planner)
