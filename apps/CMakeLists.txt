@@ -2,5 +2,5 @@ add_executable(aeroscan
   main.cc cli_common.cc scene_commands.cc flight_commands.cc)
 target_include_directories(aeroscan PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(aeroscan PRIVATE aeroscan_scenes aeroscan_drone_io aeroscan_planner
-                      CLI11::CLI11)
+                      CLI11::CLI11 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(aeroscan PRIVATE -Wall -Wextra)

@@ -1,1 +1,81 @@
-// in progress
+#include "apps/cli_common.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "scenes/error.h"
+
+namespace aeroscan::apps {
+
+ProgressCallback ProgressBar() {
+  const bool tty = ::isatty(2);
+  auto last_decile = std::make_shared<long>(-1);
+  return [tty, last_decile](const std::string& stage, long done, long total) {
+    if (total <= 0) return;
+    const double fraction = std::min(1.0, static_cast<double>(done) / total);
+    if (tty) {
+      const int width = 30;
+      const int filled = static_cast<int>(std::lround(fraction * width));
+      std::fprintf(stderr, "\r%-10s [%s%s] %ld/%ld", stage.c_str(), std::string(filled, '#').c_str(),
+                   std::string(width - filled, '.').c_str(), done, total);
+      if (done >= total) std::fprintf(stderr, "\n");
+    } else {
+      const long decile = static_cast<long>(fraction * 10);
+      if (decile != *last_decile) {
+        *last_decile = decile;
+        std::fprintf(stderr, "%s: %ld/%ld\n", stage.c_str(), done, total);
+      }
+    }
+    std::fflush(stderr);
+  };
+}
+
+namespace {
+
+std::vector<double> ParseList(const std::string& text, size_t count, const std::string& option) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw BadInputError(option + " '" + text + "': '" + item + "' is not a number");
+    }
+    if (!std::isfinite(values.back())) throw BadInputError(option + " '" + text + "': not finite");
+  }
+  if (values.size() != count) {
+    throw BadInputError(option + " '" + text + "': expected " + std::to_string(count) +
+                        " comma-separated numbers");
+  }
+  return values;
+}
+
+}  // namespace
+
+Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option) {
+  const auto v = ParseList(text, 2, option);
+  return {v[0], v[1]};
+}
+
+Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option) {
+  const auto v = ParseList(text, 3, option);
+  return {v[0], v[1], v[2]};
+}
+
+scenes::Camera CameraFromOptions(const std::string& preset, int width) {
+  scenes::Camera camera = scenes::CameraPreset(preset);
+  if (width < 0 || (width > 0 && width < 16)) {
+    throw BadInputError("--image-width " + std::to_string(width) +
+                        ": must be at least 16 pixels (or 0 for the camera's full size)");
+  }
+  return width > 0 ? camera.Scaled(width) : camera;
+}
+
+}  // namespace aeroscan::apps

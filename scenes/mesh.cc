@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "scenes/error.h"
 
 namespace aeroscan::scenes {
@@ -18,6 +20,7 @@ const char* MaterialName(Material material) {
     case Material::kConcrete: return "concrete";
     case Material::kRoofTiles: return "roof_tiles";
     case Material::kRoofGravel: return "roof_gravel";
+    case Material::kMarking: return "marking";
     case Material::kCount: break;
   }
   return "unknown";

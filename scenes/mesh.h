@@ -24,6 +24,7 @@ enum class Material : std::uint8_t {
   kConcrete,     // formwork panels with tie holes
   kRoofTiles,
   kRoofGravel,   // flat roof: gravel with stains and equipment marks
+  kMarking,      // road paint (lane dashes, zebra crossings), worn
   kCount
 };
 

@@ -21,7 +21,7 @@ struct SceneOptions {
   std::uint32_t seed = 1;
   // Ground cell size in metres: the ground is a grid so that vertex colours
   // and later meshing have resolution. Range (0.5, 50].
-  double ground_cell_m = 5.0;
+  double ground_cell_m = 2.5;
 
   void Check() const;
 };
