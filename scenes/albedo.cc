@@ -57,6 +57,12 @@ float Fbm(const Vector2f& p, float coarsest, float finest, float footprint, std:
   return std::clamp(0.5f + 1.2f * sum / std::sqrt(norm), 0.0f, 1.0f);
 }
 
+// Multiplicative grain from 2 m down to 5 mm: the small-scale contrast of
+// real surfaces (blades, stones, stains) that matching locks onto.
+inline float Grain(const Vector2f& p, float footprint, std::uint32_t seed, float strength = 0.5f) {
+  return 1.0f + strength * (Fbm(p, 2.0f, 0.005f, footprint, seed) - 0.5f) * 2.0f;
+}
+
 // Anti-aliased indicator of "inside a band of half-width `half` around the
 // lines u = k * period": 1 on the line, 0 away, blurred by the footprint.
 inline float Lines(float u, float period, float half, float footprint) {
@@ -135,7 +141,7 @@ Vector3f Plaster(const Vector2f& uv, float fp, const Vector3f& base) {
   // Rain streaks: noise stretched vertically.
   const float streak = Fbm(Vector2f(uv.x() * 6.0f, uv.y() * 0.3f), 2.0f, 0.05f, fp, 12);
   c *= 0.85f + 0.3f * streak;
-  return c;
+  return c * Grain(uv, fp, 13, 0.3f);
 }
 
 Vector3f Panels(const Vector2f& uv, float fp) {
@@ -186,7 +192,7 @@ Vector3f RoofGravel(const Vector2f& uv, float fp) {
                       std::clamp((0.7f * s - std::abs(lv)) / edge + 0.5f, 0.0f, 1.0f);
     c = Mix(c, Vector3f(0.78f, 0.79f, 0.80f) * (0.8f + 0.3f * Noise2(lu * 4, lv * 4, 54)), box);
   }
-  return c;
+  return c * Grain(uv, fp, 55, 0.4f);
 }
 
 Vector3f Asphalt(const Vector2f& uv, float fp) {
@@ -197,7 +203,7 @@ Vector3f Asphalt(const Vector2f& uv, float fp) {
   // Manhole covers: dark discs in a sparse lattice.
   const float du = uv.x() - 23.0f * std::round(uv.x() / 23.0f), dv = uv.y() - 17.0f * std::round(uv.y() / 17.0f);
   if (du * du + dv * dv < 0.36f) c = Vector3f(0.12f, 0.12f, 0.13f) * (0.8f + 0.4f * Noise2(du * 20, dv * 20, 63));
-  return c;
+  return c * Grain(uv, fp, 64, 0.4f);
 }
 
 Vector3f Paving(const Vector2f& uv, float fp) {
@@ -205,6 +211,7 @@ Vector3f Paving(const Vector2f& uv, float fp) {
   const int cu = static_cast<int>(std::floor(uv.x() / s)), cv = static_cast<int>(std::floor(uv.y() / s));
   Vector3f slab = Vector3f(0.62f, 0.58f, 0.52f) * (0.8f + 0.35f * Hash01(cu, cv, 71));
   slab *= 0.75f + 0.5f * Fbm(uv, 9.0f, 0.01f, fp, 72);
+  slab *= Grain(uv, fp, 73, 0.3f);
   const float joint = std::max(Lines(uv.x(), s, 0.006f, fp), Lines(uv.y(), s, 0.006f, fp));
   return Mix(slab, slab * 0.5f, joint);
 }
@@ -214,7 +221,10 @@ Vector3f Grass(const Vector2f& uv, float fp) {
   Vector3f c = Mix(Vector3f(0.16f, 0.26f, 0.08f), Vector3f(0.36f, 0.42f, 0.16f), n);
   const float soil = Fbm(uv, 10.0f, 0.5f, fp, 82);
   if (soil > 0.7f) c = Mix(c, Vector3f(0.40f, 0.33f, 0.22f), std::min(1.0f, (soil - 0.7f) * 6));
-  return c;
+  // Clumps of darker growth at 0.3-1 m, then grain.
+  const float clump = Fbm(uv, 1.0f, 0.25f, fp, 83);
+  c *= clump > 0.6f ? 0.7f : 1.0f;
+  return c * Grain(uv, fp, 84, 0.6f);
 }
 
 Vector3f Marking(const Vector2f& uv, float fp) {

@@ -18,7 +18,7 @@ struct ColmapImage {
   Pose pose;
 };
 
-// Writes a model with one PINHOLE camera (RADIAL when k1 or k2 is set), the
+// Writes a model with one PINHOLE camera (OPENCV when k1 or k2 is set), the
 // images' poses and an empty points3D.txt, into `folder` (created).
 void WriteColmapTextModel(const std::string& folder, const Camera& camera,
                           const std::vector<ColmapImage>& images);

@@ -449,6 +449,7 @@ Scene MakeBlock(const SceneOptions& options) {
   Cars(b, rng, half);
   Scene scene;
   scene.name = "block";
+  scene.building_count = static_cast<int>(footprints.size());
   scene.mesh = std::move(b.mesh());
   scene.ground_half_extent_m = half;
   scene.max_height_m = max_height;
@@ -494,6 +495,7 @@ Scene MakeTower(const SceneOptions& options) {
   Cars(b, rng, half);
   Scene scene;
   scene.name = "tower";
+  scene.building_count = static_cast<int>(footprints.size());
   scene.mesh = std::move(b.mesh());
   scene.ground_half_extent_m = half;
   scene.max_height_m = total;
@@ -543,6 +545,7 @@ void WriteSceneInfo(const Scene& scene, const std::string& path) {
   j["frame"] = "local ENU metres, origin = take-off point at ground level";
   j["ground_half_extent_m"] = scene.ground_half_extent_m;
   j["max_height_m"] = scene.max_height_m;
+  j["buildings"] = scene.building_count;
   j["vertices"] = scene.mesh.vertices.size();
   j["triangles"] = scene.mesh.triangles.size();
   WriteFileAtomically(path, [&](std::ostream& out) { out << j.dump(2) << "\n"; });

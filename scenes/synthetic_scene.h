@@ -35,6 +35,8 @@ struct Scene {
   double ground_half_extent_m = 0;
   // Tallest point of the structures, metres above ground.
   double max_height_m = 0;
+  // Buildings generated (0 for scenes read from a file).
+  int building_count = 0;
 };
 
 std::vector<std::string> ScenePresetNames();
