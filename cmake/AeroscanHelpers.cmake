@@ -13,13 +13,17 @@ endfunction()
 
 # aeroscan_add_test(MODULE NAME SOURCES ... [LIBS ...] [LABELS ...])
 # Builds one GoogleTest executable and registers each of its tests with CTest
-# as MODULE/Suite.Test, with AEROSCAN_DATA_DIR pointing at the shared data.
+# as MODULE/Suite.Test, with AEROSCAN_DATA_DIR pointing at the shared data
+# (from the environment at configure time, else ../shared/data).
 function(aeroscan_add_test module name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   set(target test_${module}_${name})
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
+  # The binary under test is compiled in (an environment list would be split
+  # by gtest_discover_tests); AEROSCAN_BIN in the environment overrides it.
+  target_compile_definitions(${target} PRIVATE AEROSCAN_BIN_PATH="$<TARGET_FILE:aeroscan>")
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
@@ -33,6 +37,6 @@ function(aeroscan_add_test module name)
     PROPERTIES
       TIMEOUT ${ARG_TIMEOUT}
       LABELS "${module};${ARG_LABELS}"
-      ENVIRONMENT "AEROSCAN_DATA_DIR=${data_dir};AEROSCAN_BIN=$<TARGET_FILE:aeroscan>"
+      ENVIRONMENT "AEROSCAN_DATA_DIR=${data_dir}"
     DISCOVERY_TIMEOUT 60)
 endfunction()

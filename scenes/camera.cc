@@ -112,9 +112,10 @@ std::vector<std::string> CameraPresetNames() { return {"mavic3e", "p4pro", "p4m"
 Camera CameraPreset(const std::string& name) {
   Camera c;
   if (name == "mavic3e") {
-    // Mavic 3 Enterprise wide camera: 4/3" CMOS 17.3 x 13.0 mm, 12.29 mm
-    // lens (24 mm equivalent), 5280 x 3956 stills.
-    c = Camera::FromSensor(5280, 3956, 17.3, 13.0, 12.29);
+    // Mavic 3 Enterprise wide camera: 4/3" CMOS 17.3 mm wide with square
+    // 3.28 um pixels (so 12.96 mm high), 12.29 mm lens (24 mm nominal
+    // equivalent), 5280 x 3956 stills.
+    c = Camera::FromSensor(5280, 3956, 17.3, 17.3 * 3956 / 5280, 12.29);
     c.make = "DJI";
     c.model = "M3E";
   } else if (name == "p4pro") {
@@ -124,8 +125,9 @@ Camera CameraPreset(const std::string& name) {
     c.make = "DJI";
     c.model = "FC6310";
   } else if (name == "p4m") {
-    // P4 Multispectral RGB camera FC6360: 1/2.9" CMOS 4.96 x 3.72 mm at
-    // 1600 x 1300 used, 5.74 mm lens; DJI calibrates f = 1913.33 px.
+    // P4 Multispectral RGB camera FC6360: 1600 x 1300 stills, 5.74 mm lens,
+    // f = 1913.33 px as DJI calibrates it (XMP CalibratedFocalLength), so
+    // the active sensor area is 4.80 x 3.90 mm (40 mm equivalent, as EXIF says).
     c.width = 1600;
     c.height = 1300;
     c.fx = c.fy = 1913.333374;

@@ -1,1 +1,360 @@
-// in progress
+// Tests for scenes/camera.h: validation, projection with radial distortion,
+// field of view, physical focal lengths and the named presets.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "scenes/camera.h"
+#include "scenes/error.h"
+#include "scenes/pose.h"
+
+namespace aeroscan::scenes {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Diagonal of the 36 x 24 mm frame.
+const double kFullFrameDiagonal = std::hypot(36.0, 24.0);
+
+Camera ValidCamera() {
+  Camera c;
+  c.width = 4000;
+  c.height = 3000;
+  c.fx = 3000;
+  c.fy = 3010;
+  c.cx = 2001.5;
+  c.cy = 1498.25;
+  return c;
+}
+
+// Expects Check() to throw BadInputError whose message names `field`.
+void ExpectCheckFails(const Camera& camera, const std::string& field) {
+  try {
+    camera.Check("cam");
+    ADD_FAILURE() << "Check() accepted a camera with a bad " << field;
+  } catch (const BadInputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("cam." + field), std::string::npos) << message;
+  }
+}
+
+TEST(Camera, CheckAcceptsAValidCamera) {
+  EXPECT_NO_THROW(ValidCamera().Check());
+  Camera distorted = ValidCamera();
+  distorted.k1 = -0.1;
+  distorted.k2 = 0.02;
+  EXPECT_NO_THROW(distorted.Check());
+}
+
+TEST(Camera, CheckRejectsZeroNegativeAndNonFiniteFocalLength) {
+  for (double f : {0.0, -1.0, -3000.0, kNaN, kInf, -kInf}) {
+    SCOPED_TRACE(testing::Message() << "f = " << f);
+    Camera cx = ValidCamera();
+    cx.fx = f;
+    EXPECT_THROW(cx.Check(), BadInputError);
+    ExpectCheckFails(cx, "fx");
+    Camera cy = ValidCamera();
+    cy.fy = f;
+    EXPECT_THROW(cy.Check(), BadInputError);
+    ExpectCheckFails(cy, "fy");
+  }
+}
+
+TEST(Camera, CheckRejectsZeroOrNegativeSize) {
+  for (int size : {0, -1}) {
+    Camera w = ValidCamera();
+    w.width = size;
+    EXPECT_THROW(w.Check(), BadInputError);
+    ExpectCheckFails(w, "width");
+    Camera h = ValidCamera();
+    h.height = size;
+    EXPECT_THROW(h.Check(), BadInputError);
+    ExpectCheckFails(h, "height");
+  }
+  EXPECT_THROW(Camera().Check(), BadInputError);  // default: all zero
+}
+
+TEST(Camera, CheckRejectsPrincipalPointOutsideTheImage) {
+  for (double cx : {-1.0, 0.0, 4000.0, 4000.5, 1e6, kNaN}) {
+    SCOPED_TRACE(testing::Message() << "cx = " << cx);
+    Camera c = ValidCamera();
+    c.cx = cx;
+    EXPECT_THROW(c.Check(), BadInputError);
+    ExpectCheckFails(c, "cx");
+  }
+  for (double cy : {-0.5, 0.0, 3000.0, 3001.0, kNaN}) {
+    SCOPED_TRACE(testing::Message() << "cy = " << cy);
+    Camera c = ValidCamera();
+    c.cy = cy;
+    EXPECT_THROW(c.Check(), BadInputError);
+    ExpectCheckFails(c, "cy");
+  }
+  // Just inside the edges is fine.
+  Camera edge = ValidCamera();
+  edge.cx = 0.5;
+  edge.cy = 2999.5;
+  EXPECT_NO_THROW(edge.Check());
+}
+
+TEST(Camera, CheckRejectsNonFiniteOrHugeDistortionAndBadSensor) {
+  Camera k1 = ValidCamera();
+  k1.k1 = kNaN;
+  ExpectCheckFails(k1, "k1");
+  Camera k2 = ValidCamera();
+  k2.k2 = 5;
+  ExpectCheckFails(k2, "k2");
+  Camera sensor = ValidCamera();
+  sensor.sensor_width_mm = -1;
+  ExpectCheckFails(sensor, "sensor_width_mm");
+}
+
+TEST(Camera, CheckMessageNamesTheObjectValueAndRule) {
+  Camera c = ValidCamera();
+  c.fx = -2;
+  try {
+    c.Check("preset p4pro");
+    FAIL() << "no throw";
+  } catch (const BadInputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("preset p4pro.fx"), std::string::npos) << m;
+    EXPECT_NE(m.find("-2"), std::string::npos) << m;
+    EXPECT_NE(m.find("positive"), std::string::npos) << m;
+  }
+}
+
+TEST(Camera, PointOnOpticalAxisProjectsToPrincipalPoint) {
+  Camera c = ValidCamera();
+  c.k1 = -0.1;
+  c.k2 = 0.02;
+  const Eigen::Vector2d px = c.Project({0, 0, 7.5});
+  EXPECT_DOUBLE_EQ(px.x(), c.cx);
+  EXPECT_DOUBLE_EQ(px.y(), c.cy);
+}
+
+TEST(Camera, ProjectWithoutDistortionIsPinhole) {
+  const Camera c = ValidCamera();
+  const Eigen::Vector2d px = c.Project({1, -2, 10});
+  EXPECT_NEAR(px.x(), c.cx + c.fx * 0.1, 1e-12);
+  EXPECT_NEAR(px.y(), c.cy - c.fy * 0.2, 1e-12);
+  // Depth does not matter along a ray.
+  EXPECT_LT((c.Project({3, -6, 30}) - px).norm(), 1e-9);
+}
+
+TEST(Camera, DistortionFollowsTheRadialModel) {
+  Camera c = ValidCamera();
+  c.k1 = -0.1;
+  c.k2 = 0.02;
+  const double x = 0.3, y = -0.2, r2 = x * x + y * y;
+  const double d = 1 - 0.1 * r2 + 0.02 * r2 * r2;
+  const Eigen::Vector2d px = c.Project({x, y, 1});
+  EXPECT_NEAR(px.x(), c.fx * x * d + c.cx, 1e-9);
+  EXPECT_NEAR(px.y(), c.fy * y * d + c.cy, 1e-9);
+  // And it moves the pixel noticeably, so the round trips below test something.
+  EXPECT_GT((px - ValidCamera().Project({x, y, 1})).norm(), 10);
+}
+
+// Unproject then Project over a grid of pixels covering the image, corners
+// included; returns the worst pixel error.
+double WorstPixelRoundTrip(const Camera& c) {
+  double worst = 0;
+  for (int j = 0; j <= 20; ++j) {
+    for (int i = 0; i <= 20; ++i) {
+      const Eigen::Vector2d px(c.width * i / 20.0, c.height * j / 20.0);
+      const Eigen::Vector3d ray = c.Unproject(px);
+      EXPECT_EQ(ray.z(), 1.0);
+      worst = std::max(worst, (c.Project(ray) - px).norm());
+      // Any depth along the ray gives the same pixel.
+      worst = std::max(worst, (c.Project(ray * 37.5) - px).norm());
+    }
+  }
+  return worst;
+}
+
+TEST(Camera, UnprojectInvertsProjectWithoutDistortion) {
+  EXPECT_LT(WorstPixelRoundTrip(ValidCamera()), 1e-9);
+  EXPECT_LT(WorstPixelRoundTrip(CameraPreset("mavic3e")), 1e-9);
+}
+
+TEST(Camera, UnprojectInvertsProjectWithRadialDistortion) {
+  Camera c = ValidCamera();
+  c.k1 = -0.1;
+  c.k2 = 0.02;
+  EXPECT_LT(WorstPixelRoundTrip(c), 1e-9);
+  Camera wide = CameraPreset("mavic3e");  // corners at normalised radius ≈ 0.88
+  wide.k1 = -0.1;
+  wide.k2 = 0.02;
+  EXPECT_LT(WorstPixelRoundTrip(wide), 1e-9);
+}
+
+TEST(Camera, ProjectThenUnprojectRecoversTheRay) {
+  Camera c = ValidCamera();
+  c.k1 = -0.1;
+  c.k2 = 0.02;
+  for (double x = -0.6; x <= 0.6; x += 0.1) {
+    for (double y = -0.45; y <= 0.45; y += 0.15) {
+      const Eigen::Vector3d ray = c.Unproject(c.Project({x, y, 1}));
+      EXPECT_NEAR(ray.x(), x, 1e-12);
+      EXPECT_NEAR(ray.y(), y, 1e-12);
+    }
+  }
+}
+
+TEST(Camera, FromFovGivesTheRequestedHorizontalFov) {
+  for (double deg : {30.0, 60.0, 73.7, 84.0, 90.0, 120.0}) {
+    SCOPED_TRACE(testing::Message() << deg << " deg");
+    const Camera c = Camera::FromFov(1920, 1080, DegToRad(deg));
+    EXPECT_NO_THROW(c.Check());
+    EXPECT_NEAR(c.HorizontalFovRad(), DegToRad(deg), 1e-12);
+    EXPECT_DOUBLE_EQ(c.fx, c.fy);
+    EXPECT_DOUBLE_EQ(c.cx, 960);
+    EXPECT_DOUBLE_EQ(c.cy, 540);
+    // Square pixels: tan(vfov/2) / tan(hfov/2) = height / width.
+    EXPECT_NEAR(std::tan(c.VerticalFovRad() / 2) / std::tan(c.HorizontalFovRad() / 2),
+                1080.0 / 1920.0, 1e-12);
+  }
+  // 90° across 1000 pixels: f = 500.
+  EXPECT_NEAR(Camera::FromFov(1000, 800, DegToRad(90)).fx, 500, 1e-9);
+}
+
+TEST(Camera, FromFovEdgePixelsSeeHalfTheFieldOfView) {
+  const Camera c = Camera::FromFov(1000, 750, DegToRad(70));
+  const Eigen::Vector3d right_edge = c.Unproject({1000, c.cy});
+  EXPECT_NEAR(std::atan(right_edge.x()), DegToRad(35), 1e-12);
+  const Eigen::Vector3d left_edge = c.Unproject({0, c.cy});
+  EXPECT_NEAR(std::atan(left_edge.x()), -DegToRad(35), 1e-12);
+}
+
+TEST(Camera, FromSensorComputesPixelFocalLengths) {
+  const Camera c = Camera::FromSensor(6000, 4000, 24, 16, 12);
+  EXPECT_DOUBLE_EQ(c.fx, 3000);
+  EXPECT_DOUBLE_EQ(c.fy, 3000);
+  EXPECT_DOUBLE_EQ(c.FocalLengthMm(), 12);
+  EXPECT_DOUBLE_EQ(c.cx, 3000);
+  EXPECT_DOUBLE_EQ(c.cy, 2000);
+  // APS-C-sized 24 x 16: crop factor 1.5 by the diagonal.
+  EXPECT_NEAR(c.FocalLength35mmEquivalent(), 18, 1e-9);
+}
+
+TEST(Camera, FocalLengthsAreZeroWithoutSensorSize) {
+  const Camera c = ValidCamera();
+  EXPECT_EQ(c.FocalLengthMm(), 0);
+  EXPECT_EQ(c.FocalLength35mmEquivalent(), 0);
+}
+
+TEST(Camera, PresetNamesAreListedAndAllValid) {
+  const std::vector<std::string> names = CameraPresetNames();
+  for (const char* expected : {"mavic3e", "p4pro", "p4m"}) {
+    EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
+  }
+  for (const auto& name : names) {
+    SCOPED_TRACE(name);
+    const Camera c = CameraPreset(name);
+    EXPECT_NO_THROW(c.Check(name));
+    EXPECT_EQ(c.make, "DJI");
+    EXPECT_FALSE(c.model.empty());
+    EXPECT_GT(c.sensor_width_mm, 0);
+    EXPECT_GT(c.sensor_height_mm, 0);
+    // Drone survey cameras: horizontal FOV between 40° and 90°.
+    EXPECT_GT(c.HorizontalFovRad(), DegToRad(40));
+    EXPECT_LT(c.HorizontalFovRad(), DegToRad(90));
+  }
+}
+
+TEST(Camera, PresetsHaveSquarePixels) {
+  // All three DJI sensors have square photosites (DJI's own calibrations give
+  // fx = fy), so a preset's fy must equal its fx.
+  for (const auto& name : CameraPresetNames()) {
+    const Camera c = CameraPreset(name);
+    EXPECT_NEAR(c.fy / c.fx, 1.0, 1e-6) << name << ": fx = " << c.fx << ", fy = " << c.fy;
+  }
+}
+
+TEST(Camera, PhantomFourProPresetHasItsEightPointEightMillimetreLens) {
+  const Camera c = CameraPreset("p4pro");
+  EXPECT_EQ(c.width, 5472);
+  EXPECT_EQ(c.height, 3648);
+  EXPECT_NEAR(c.FocalLengthMm(), 8.8, 1e-9);
+  EXPECT_NEAR(c.FocalLength35mmEquivalent(), 24, 0.5);
+  EXPECT_EQ(c.model, "FC6310");
+}
+
+TEST(Camera, MavicThreeEnterprisePresetIsAbout24MillimetreEquivalent) {
+  const Camera c = CameraPreset("mavic3e");
+  EXPECT_EQ(c.width, 5280);
+  EXPECT_EQ(c.height, 3956);
+  EXPECT_NEAR(c.FocalLengthMm(), 12.29, 1e-9);
+  // By the diagonal rule, 12.29 mm on the 17.3 mm wide sensor with square
+  // pixels (12.96 mm high) is 24.6 mm; DJI rounds it to the nominal "24 mm".
+  EXPECT_NEAR(c.FocalLength35mmEquivalent(),
+              12.29 * kFullFrameDiagonal / std::hypot(17.3, 17.3 * 3956 / 5280), 1e-9);
+  EXPECT_DOUBLE_EQ(c.fx, c.fy);
+  EXPECT_NEAR(c.FocalLength35mmEquivalent(), 24, 1.0);
+}
+
+TEST(Camera, PhantomFourMultispectralPresetMatchesDjiCalibration) {
+  const Camera c = CameraPreset("p4m");
+  EXPECT_EQ(c.width, 1600);
+  EXPECT_EQ(c.height, 1300);
+  EXPECT_DOUBLE_EQ(c.fx, 1913.333374);
+  EXPECT_DOUBLE_EQ(c.fy, 1913.333374);
+  EXPECT_NEAR(c.FocalLengthMm(), 5.74, 1e-9);
+  // DJI's photos say FocalLengthIn35mmFilm = 40.
+  EXPECT_NEAR(c.FocalLength35mmEquivalent(), 40, 1.5);
+  EXPECT_EQ(c.model, "FC6360");
+}
+
+TEST(Camera, UnknownPresetThrowsListingTheNames) {
+  try {
+    CameraPreset("mavic4");
+    FAIL() << "no throw";
+  } catch (const BadInputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("mavic4"), std::string::npos) << m;
+    for (const auto& name : CameraPresetNames()) {
+      EXPECT_NE(m.find(name), std::string::npos) << name << " missing in: " << m;
+    }
+  }
+  EXPECT_THROW(CameraPreset(""), BadInputError);
+  EXPECT_THROW(CameraPreset("P4PRO"), BadInputError);
+}
+
+TEST(Camera, ScaledKeepsTheFieldOfView) {
+  for (const auto& name : CameraPresetNames()) {
+    const Camera full = CameraPreset(name);
+    for (int w : {full.width / 2, full.width / 4, 1000, 777, 2 * full.width}) {
+      SCOPED_TRACE(testing::Message() << name << " width " << w);
+      const Camera s = full.Scaled(w);
+      EXPECT_NO_THROW(s.Check());
+      EXPECT_EQ(s.width, w);
+      EXPECT_NEAR(s.height, full.height * static_cast<double>(w) / full.width, 0.5);
+      EXPECT_NEAR(s.HorizontalFovRad(), full.HorizontalFovRad(), 1e-12);
+      EXPECT_NEAR(s.VerticalFovRad(), full.VerticalFovRad(), 1e-12);
+      // The sensor is kept, and so is the lens.
+      EXPECT_EQ(s.sensor_width_mm, full.sensor_width_mm);
+      EXPECT_EQ(s.sensor_height_mm, full.sensor_height_mm);
+      EXPECT_NEAR(s.FocalLengthMm(), full.FocalLengthMm(), 1e-9);
+      EXPECT_NEAR(s.FocalLength35mmEquivalent(), full.FocalLength35mmEquivalent(), 1e-9);
+      // The principal point keeps its place relative to the image.
+      EXPECT_NEAR(s.cx / s.width, full.cx / full.width, 1e-12);
+      EXPECT_NEAR(s.cy / s.height, full.cy / full.height, 1e-12);
+      EXPECT_EQ(s.k1, full.k1);
+      EXPECT_EQ(s.k2, full.k2);
+    }
+  }
+}
+
+TEST(Camera, ScaledCameraSeesThePointAtTheScaledPixel) {
+  Camera full = ValidCamera();
+  const Camera half = full.Scaled(2000);
+  ASSERT_EQ(half.height, 1500);
+  const Eigen::Vector3d p(0.7, -0.3, 2.0);
+  EXPECT_LT((half.Project(p) - 0.5 * full.Project(p)).norm(), 1e-9);
+}
+
+}  // namespace
+}  // namespace aeroscan::scenes

@@ -1,16 +1,14 @@
 // Tests for scenes/pose.h: the one mapping between drone attitude (centre,
 // heading clockwise from north, gimbal pitch) and a COLMAP world→camera pose.
-#include "scenes/pose.h"
-
 #include <gtest/gtest.h>
-
-#include <cmath>
-#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
 
 #include "scenes/camera.h"
+#include "scenes/pose.h"
 
 namespace aeroscan::scenes {
 namespace {
@@ -209,7 +207,7 @@ TEST(Pose, AttitudeFromPoseWrapsNegativeHeadingInput) {
   EXPECT_NEAR(out.heading_rad, DegToRad(330), 1e-12);
 }
 
-TEST(WrapTwoPi, LeavesAnglesInRangeUnchanged) {
+TEST(Pose, WrapTwoPiLeavesAnglesInRangeUnchanged) {
   EXPECT_EQ(WrapTwoPi(0.0), 0.0);
   EXPECT_DOUBLE_EQ(WrapTwoPi(1.0), 1.0);
   EXPECT_DOUBLE_EQ(WrapTwoPi(kPi), kPi);
@@ -217,14 +215,14 @@ TEST(WrapTwoPi, LeavesAnglesInRangeUnchanged) {
   EXPECT_EQ(WrapTwoPi(just_below), just_below);
 }
 
-TEST(WrapTwoPi, MapsNegativeAnglesIntoRange) {
+TEST(Pose, WrapTwoPiMapsNegativeAnglesIntoRange) {
   EXPECT_NEAR(WrapTwoPi(-kPi / 2), 1.5 * kPi, 1e-15);
   EXPECT_NEAR(WrapTwoPi(-kPi), kPi, 1e-15);
   EXPECT_NEAR(WrapTwoPi(-5 * kPi / 2), 1.5 * kPi, 1e-14);
   EXPECT_NEAR(WrapTwoPi(-1.0), kTwoPi - 1.0, 1e-15);
 }
 
-TEST(WrapTwoPi, MapsTwoPiAndItsMultiplesToZero) {
+TEST(Pose, WrapTwoPiMapsTwoPiAndItsMultiplesToZero) {
   EXPECT_EQ(WrapTwoPi(kTwoPi), 0.0);
   EXPECT_EQ(WrapTwoPi(2 * kTwoPi), 0.0);
   const double minus = WrapTwoPi(-kTwoPi);
@@ -233,10 +231,10 @@ TEST(WrapTwoPi, MapsTwoPiAndItsMultiplesToZero) {
   EXPECT_NEAR(WrapTwoPi(7 * kPi / 2), 1.5 * kPi, 1e-14);
 }
 
-TEST(WrapTwoPi, TinyNegativeAngleStaysBelowTwoPi) {
+TEST(Pose, WrapTwoPiTinyNegativeAngleStaysBelowTwoPi) {
   // −1e−20 + 2π rounds to 2π in double; the result must still lie in [0, 2π).
-  for (double tiny : {-1e-20, -1e-300, -std::numeric_limits<double>::denorm_min(), -1e-17,
-                      -4e-16, -1e-15}) {
+  for (double tiny :
+       {-1e-20, -1e-300, -std::numeric_limits<double>::denorm_min(), -1e-17, -4e-16, -1e-15}) {
     const double w = WrapTwoPi(tiny);
     EXPECT_GE(w, 0.0) << tiny;
     EXPECT_LT(w, kTwoPi) << tiny;
@@ -244,7 +242,7 @@ TEST(WrapTwoPi, TinyNegativeAngleStaysBelowTwoPi) {
   }
 }
 
-TEST(WrapTwoPi, ResultAlwaysInHalfOpenRange) {
+TEST(Pose, WrapTwoPiResultAlwaysInHalfOpenRange) {
   for (int i = -2000; i <= 2000; ++i) {
     const double a = i * 0.0137 * kPi;
     const double w = WrapTwoPi(a);
