@@ -1,1 +1,9 @@
-# benchmarks: added below
+# Benchmarks (Google Benchmark). Run: build/bench/bench_ray_caster, build/bench/bench_renderer.
+function(aeroscan_add_benchmark name)
+  add_executable(${name} ${name}.cc)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark_main OpenMP::OpenMP_CXX)
+endfunction()
+
+aeroscan_add_benchmark(bench_ray_caster aeroscan_scenes)
+aeroscan_add_benchmark(bench_renderer aeroscan_scenes)

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <exiv2/exiv2.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -97,10 +98,6 @@ void ExpectEqual(const PhotoMetadata& a, const PhotoMetadata& b) {
 class PhotoMetadataTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(DjiPhoto())) {
-      GTEST_SKIP() << "no DJI photo at " << DjiPhoto()
-                   << "; set AEROSCAN_DATA_DIR to the shared data folder";
-    }
     dir_ = fs::temp_directory_path() /
            ("aeroscan_photo_metadata_" + std::to_string(getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -118,19 +115,28 @@ class PhotoMetadataTest : public ::testing::Test {
     return path.string();
   }
 
-  // The same JPEG with no EXIF, XMP or IPTC at all.
+  // A JPEG with no EXIF, XMP or IPTC at all, made here so these tests need
+  // no shared data.
   std::string BareJpeg(const std::string& name) {
-    const std::string path = CopyOfDjiPhoto(name);
-    Exiv2::Image::AutoPtr image = Exiv2::ImageFactory::open(path);
-    image->clearMetadata();
-    image->writeMetadata();
+    const std::string path = (dir_ / name).string();
+    cv::Mat image(48, 64, CV_8UC3);
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) image.at<cv::Vec3b>(y, x) = cv::Vec3b(x * 4, y * 5, (x + y) * 2);
+    }
+    EXPECT_TRUE(cv::imwrite(path, image));
     return path;
   }
 
   fs::path dir_;
 };
 
+#define SKIP_WITHOUT_DJI_PHOTO()                                                       \
+  if (!fs::exists(DjiPhoto()))                                                         \
+  GTEST_SKIP() << "no DJI photo at " << DjiPhoto()                                     \
+               << "; set AEROSCAN_DATA_DIR to the shared data folder"
+
 TEST_F(PhotoMetadataTest, ReadsRealDjiPhoto) {
+  SKIP_WITHOUT_DJI_PHOTO();
   const PhotoMetadata m = ReadPhotoMetadata(DjiPhoto().string());
   EXPECT_EQ(m.make, "DJI");
   EXPECT_EQ(m.model, "FC6360");
@@ -165,7 +171,7 @@ TEST_F(PhotoMetadataTest, BareJpegReadsAsEmpty) {
   EXPECT_TRUE(m.make.empty());
   EXPECT_TRUE(m.datetime.empty());
   EXPECT_EQ(m.focal_length_mm, 0);
-  EXPECT_EQ(m.width, 1600);  // from the JPEG itself when EXIF has no size
+  EXPECT_EQ(m.width, 64);  // from the JPEG itself when EXIF has no size
   EXPECT_FALSE(m.latitude_deg || m.longitude_deg || m.gps_altitude_m);
   EXPECT_FALSE(m.relative_altitude_m || m.absolute_altitude_m);
   EXPECT_FALSE(m.gimbal_pitch_deg || m.gimbal_yaw_deg || m.gimbal_roll_deg);
@@ -216,6 +222,7 @@ TEST_F(PhotoMetadataTest, KeepsSubArcsecondPrecisionAtMinuteBoundaries) {
 }
 
 TEST_F(PhotoMetadataTest, OverwritesExistingDjiFieldsAndKeepsTheRest) {
+  SKIP_WITHOUT_DJI_PHOTO();
   const std::string path = CopyOfDjiPhoto("overwrite.jpg");
   PhotoMetadata m;
   m.latitude_deg = 46.5;
