@@ -363,6 +363,22 @@ bool Place(std::mt19937& rng, double half, double half_w, double half_d, double 
   return false;
 }
 
+// Streets, markings and cars around the buildings, and the scene record.
+Scene FinishScene(const std::string& name, MeshBuilder& b, std::mt19937& rng, double half,
+                  double ground_cell_m, const std::vector<Footprint>& footprints,
+                  double max_height) {
+  Ground(b, half, ground_cell_m, footprints);
+  RoadMarkings(b, half);
+  Cars(b, rng, half);
+  Scene scene;
+  scene.name = name;
+  scene.building_count = static_cast<int>(footprints.size());
+  scene.mesh = std::move(b.mesh());
+  scene.ground_half_extent_m = half;
+  scene.max_height_m = max_height;
+  return scene;
+}
+
 Scene MakeBlock(const SceneOptions& options) {
   std::mt19937 rng(options.seed);
   const double half = 75;
@@ -444,16 +460,7 @@ Scene MakeBlock(const SceneOptions& options) {
     max_height = std::max(max_height, f.height);
     footprints.push_back(f);
   }
-  Ground(b, half, options.ground_cell_m, footprints);
-  RoadMarkings(b, half);
-  Cars(b, rng, half);
-  Scene scene;
-  scene.name = "block";
-  scene.building_count = static_cast<int>(footprints.size());
-  scene.mesh = std::move(b.mesh());
-  scene.ground_half_extent_m = half;
-  scene.max_height_m = max_height;
-  return scene;
+  return FinishScene("block", b, rng, half, options.ground_cell_m, footprints, max_height);
 }
 
 Scene MakeTower(const SceneOptions& options) {
@@ -490,16 +497,7 @@ Scene MakeTower(const SceneOptions& options) {
     }
     footprints.push_back({Rectangle(nc, w, d, 0), h});
   }
-  Ground(b, half, options.ground_cell_m, footprints);
-  RoadMarkings(b, half);
-  Cars(b, rng, half);
-  Scene scene;
-  scene.name = "tower";
-  scene.building_count = static_cast<int>(footprints.size());
-  scene.mesh = std::move(b.mesh());
-  scene.ground_half_extent_m = half;
-  scene.max_height_m = total;
-  return scene;
+  return FinishScene("tower", b, rng, half, options.ground_cell_m, footprints, total);
 }
 
 }  // namespace

@@ -15,16 +15,13 @@
 #include <vector>
 
 #include "scenes/error.h"
+#include "tests/test_support.h"
 
 namespace aeroscan::drone_io {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path DataDir() {
-  const char* env = std::getenv("AEROSCAN_DATA_DIR");
-  return env ? fs::path(env) : fs::path("../shared/data");
-}
+using aeroscan::testing::DataDir;
 
 fs::path DjiPhoto() { return DataDir() / "drone/turin_nadir/DJI_0010.JPG"; }
 

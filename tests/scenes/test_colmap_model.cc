@@ -9,33 +9,14 @@
 
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
+#include "tests/test_support.h"
 
 namespace aeroscan::scenes {
 namespace {
 
 namespace fs = std::filesystem;
-
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("aeroscan_colmap_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-  std::string path() const { return path_.string(); }
-
- private:
-  fs::path path_;
-};
-
-void WriteText(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using aeroscan::testing::TempDir;
+using aeroscan::testing::WriteText;
 
 Camera TestCamera() {
   Camera c;

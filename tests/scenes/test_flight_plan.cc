@@ -8,11 +8,13 @@
 
 #include "scenes/error.h"
 #include "scenes/flight_plan.h"
+#include "tests/test_support.h"
 
 namespace aeroscan::scenes {
 namespace {
 
 namespace fs = std::filesystem;
+using aeroscan::testing::ErrorMessage;
 
 FlightPlan SquarePlan() {
   FlightPlan plan;
@@ -46,16 +48,6 @@ FlightPlan SquarePlan() {
   plan.summary.coverage = 0.8125;
   plan.UpdateSummary();
   return plan;
-}
-
-template <typename F>
-std::string ErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const BadInputError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(FlightPlan, ComputesLengthAndDurationOfSquare) {

@@ -14,34 +14,16 @@
 
 #include "scenes/error.h"
 #include "scenes/mesh_io.h"
+#include "tests/test_support.h"
 
 namespace aeroscan::scenes {
 namespace {
 
 namespace fs = std::filesystem;
-
-// A fresh folder per test, removed afterwards.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("aeroscan_mesh_io_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using aeroscan::testing::DataDir;
+using aeroscan::testing::ErrorMessage;
+using aeroscan::testing::TempDir;
+using aeroscan::testing::WriteText;
 
 // Two triangles forming a quad; every value is exact in float and colours
 // are multiples of 1/255, so a PLY round trip must be bit-exact.
@@ -55,16 +37,6 @@ Mesh QuadMesh() {
                         {255 / 255.0f, 3 / 255.0f, 77 / 255.0f}};
   mesh.face_materials = {Material::kBrick, Material::kRoofTiles};
   return mesh;
-}
-
-template <typename F>
-std::string ErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const BadInputError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(MeshIo, RoundTripsBinaryPlyWithColoursAndMaterialsExactly) {
@@ -199,9 +171,7 @@ TEST(MeshIo, ReadsBigEndianBinaryPly) {
 }
 
 std::string DataFile(const std::string& relative) {
-  const char* dir = std::getenv("AEROSCAN_DATA_DIR");
-  if (dir == nullptr) return "";
-  const fs::path path = fs::path(dir) / relative;
+  const fs::path path = DataDir() / relative;
   return fs::exists(path) ? path.string() : "";
 }
 

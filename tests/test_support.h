@@ -1,0 +1,62 @@
+// Helpers shared by the test suites: a fresh folder per test, the shared
+// data location, and error-message capture.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "scenes/error.h"
+
+namespace aeroscan::testing {
+
+// A fresh folder named after the running test, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            ("aeroscan_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
+             std::to_string(::getpid()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// The shared real data (AEROSCAN_DATA_DIR, set by CTest).
+inline std::filesystem::path DataDir() {
+  const char* env = std::getenv("AEROSCAN_DATA_DIR");
+  return env ? std::filesystem::path(env) : std::filesystem::path("../shared/data");
+}
+
+inline void WriteText(const std::string& path, const std::string& text) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+// The message of the BadInputError that f throws, or "" when it throws none.
+template <typename F>
+std::string ErrorMessage(F&& f) {
+  try {
+    f();
+  } catch (const BadInputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace aeroscan::testing
