@@ -24,7 +24,10 @@ Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option)
 scenes::Camera CameraFromOptions(const std::string& preset, int width);
 
 // Each file registers its commands on the app.
-void AddSceneCommands(CLI::App& app);
-void AddFlightCommands(CLI::App& app);
+void AddSceneCommands(CLI::App& app);      // scene_commands.cc
+void AddFlightCommands(CLI::App& app);     // flight_commands.cc
+void AddPlannerCommands(CLI::App& app);    // planner_commands.cc
+void AddMissionCommands(CLI::App& app);    // mission_commands.cc
+void AddStereoCommands(CLI::App& app);     // stereo_commands.cc
 
 }  // namespace aeroscan::apps

@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "aeroscan 0.1.0");
   aeroscan::apps::AddSceneCommands(app);
   aeroscan::apps::AddFlightCommands(app);
+  aeroscan::apps::AddPlannerCommands(app);
+  aeroscan::apps::AddMissionCommands(app);
+  aeroscan::apps::AddStereoCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,4 +1,5 @@
 add_subdirectory(scenes)
 add_subdirectory(drone_io)
 add_subdirectory(planner)
+add_subdirectory(stereo)
 add_subdirectory(apps)

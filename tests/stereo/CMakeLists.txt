@@ -1,0 +1,1 @@
+# stereo tests (issue: stereo)
