@@ -3,6 +3,7 @@
 // errors become one line on stderr and exit 2 (bad input) or 1 (failure).
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 
 #include <CLI/CLI.hpp>
 
@@ -30,6 +31,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "aeroscan: %s (see --help)\n", e.what());
     return 2;
   } catch (const aeroscan::BadInputError& e) {
+    std::fprintf(stderr, "aeroscan: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    // stereo/ includes nothing of ours, so it reports bad input this way.
     std::fprintf(stderr, "aeroscan: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
