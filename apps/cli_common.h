@@ -29,5 +29,6 @@ void AddFlightCommands(CLI::App& app);     // flight_commands.cc
 void AddPlannerCommands(CLI::App& app);    // planner_commands.cc
 void AddMissionCommands(CLI::App& app);    // mission_commands.cc
 void AddStereoCommands(CLI::App& app);     // stereo_commands.cc
+void AddReconstructionCommands(CLI::App& app);  // reconstruction_commands.cc
 
 }  // namespace aeroscan::apps

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   aeroscan::apps::AddPlannerCommands(app);
   aeroscan::apps::AddMissionCommands(app);
   aeroscan::apps::AddStereoCommands(app);
+  aeroscan::apps::AddReconstructionCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

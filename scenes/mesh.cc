@@ -31,12 +31,18 @@ void Mesh::Append(const Mesh& other) {
   const int offset = static_cast<int>(vertices.size());
   const bool keep_colors = (was_empty || HasColors()) && other.HasColors();
   const bool keep_materials = (was_empty || HasMaterials()) && other.HasMaterials();
+  const bool keep_normals = (was_empty || HasNormals()) && other.HasNormals();
   vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
   for (const auto& tri : other.triangles) triangles.push_back(tri + Eigen::Vector3i::Constant(offset));
   if (keep_colors) {
     vertex_colors.insert(vertex_colors.end(), other.vertex_colors.begin(), other.vertex_colors.end());
   } else {
     vertex_colors.clear();
+  }
+  if (keep_normals) {
+    vertex_normals.insert(vertex_normals.end(), other.vertex_normals.begin(), other.vertex_normals.end());
+  } else {
+    vertex_normals.clear();
   }
   if (keep_materials) {
     face_materials.insert(face_materials.end(), other.face_materials.begin(),
@@ -86,6 +92,10 @@ int ValidateMesh(Mesh& mesh, const std::string& source) {
   if (mesh.HasColors() && mesh.vertex_colors.size() != mesh.vertices.size()) {
     throw BadInputError(source + ": " + std::to_string(mesh.vertex_colors.size()) +
                         " vertex colours for " + std::to_string(mesh.vertices.size()) + " vertices");
+  }
+  if (mesh.HasNormals() && mesh.vertex_normals.size() != mesh.vertices.size()) {
+    throw BadInputError(source + ": " + std::to_string(mesh.vertex_normals.size()) +
+                        " vertex normals for " + std::to_string(mesh.vertices.size()) + " vertices");
   }
   if (mesh.HasMaterials() && mesh.face_materials.size() != mesh.triangles.size()) {
     throw BadInputError(source + ": " + std::to_string(mesh.face_materials.size()) +

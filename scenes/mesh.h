@@ -1,5 +1,6 @@
 // Triangle mesh: the surface every module shares (ground truth, coarse mesh,
-// reconstructed mesh). Coordinates are local ENU metres.
+// reconstructed mesh). Coordinates are local ENU metres. A point cloud is a
+// Mesh without triangles (usually with normals and colours).
 #pragma once
 
 #include <cstdint>
@@ -35,10 +36,13 @@ struct Mesh {
   std::vector<Eigen::Vector3i> triangles;
   // Optional: empty, or one linear-RGB colour in [0, 1] per vertex.
   std::vector<Eigen::Vector3f> vertex_colors;
+  // Optional: empty, or one unit normal per vertex (point clouds carry them).
+  std::vector<Eigen::Vector3f> vertex_normals;
   // Optional: empty, or one procedural material per triangle.
   std::vector<Material> face_materials;
 
   bool HasColors() const { return !vertex_colors.empty(); }
+  bool HasNormals() const { return !vertex_normals.empty(); }
   bool HasMaterials() const { return !face_materials.empty(); }
 
   // Appends another mesh (indices shifted). Optional attributes are kept only

@@ -272,7 +272,8 @@ Mesh ReadPly(const std::string& path) {
     const bool is_vertex = element.name == "vertex";
     const bool is_face = element.name == "face";
     // Which property feeds which field; -1 for none.
-    int xyz[3] = {-1, -1, -1}, rgb[3] = {-1, -1, -1}, indices = -1, material = -1;
+    int xyz[3] = {-1, -1, -1}, rgb[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1};
+    int indices = -1, material = -1;
     for (int p = 0; p < static_cast<int>(element.properties.size()); ++p) {
       const PlyProperty& prop = element.properties[p];
       const std::string& n = prop.name;
@@ -283,6 +284,9 @@ Mesh ReadPly(const std::string& path) {
         if (n == "red" || n == "diffuse_red") rgb[0] = p;
         if (n == "green" || n == "diffuse_green") rgb[1] = p;
         if (n == "blue" || n == "diffuse_blue") rgb[2] = p;
+        if (n == "nx") nxyz[0] = p;
+        if (n == "ny") nxyz[1] = p;
+        if (n == "nz") nxyz[2] = p;
       }
       if (is_face && prop.is_list && (n == "vertex_indices" || n == "vertex_index")) indices = p;
       if (is_face && !prop.is_list && n == "material") material = p;
@@ -296,6 +300,8 @@ Mesh ReadPly(const std::string& path) {
     }
     const bool colored = is_vertex && rgb[0] >= 0 && rgb[1] >= 0 && rgb[2] >= 0;
     if (colored) mesh.vertex_colors.resize(element.count);
+    const bool with_normals = is_vertex && nxyz[0] >= 0 && nxyz[1] >= 0 && nxyz[2] >= 0;
+    if (with_normals) mesh.vertex_normals.resize(element.count);
     std::vector<int> polygon;
     for (long long i = 0; i < element.count; ++i) {
       polygon.clear();
@@ -319,6 +325,7 @@ Mesh ReadPly(const std::string& path) {
           for (int a = 0; a < 3; ++a) {
             if (p == xyz[a]) mesh.vertices[i][a] = v;
             if (colored && p == rgb[a]) mesh.vertex_colors[i][a] = ColorValue(v, prop.type);
+            if (with_normals && p == nxyz[a]) mesh.vertex_normals[i][a] = static_cast<float>(v);
           }
         }
         if (p == material) {
@@ -403,6 +410,7 @@ void WritePly(const Mesh& mesh, std::ostream& out) {
   header << "ply\nformat binary_little_endian 1.0\ncomment aeroscan\n"
          << "element vertex " << mesh.vertices.size() << "\n"
          << "property float x\nproperty float y\nproperty float z\n";
+  if (mesh.HasNormals()) header << "property float nx\nproperty float ny\nproperty float nz\n";
   if (mesh.HasColors()) header << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   header << "element face " << mesh.triangles.size() << "\n"
          << "property list uchar int vertex_indices\n";
@@ -411,11 +419,14 @@ void WritePly(const Mesh& mesh, std::ostream& out) {
   out << header.str();
 
   std::string body;
-  body.reserve(mesh.vertices.size() * 15 + mesh.triangles.size() * 14);
+  body.reserve(mesh.vertices.size() * 27 + mesh.triangles.size() * 14);
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     for (int a = 0; a < 3; ++a) {
       const float v = static_cast<float>(mesh.vertices[i][a]);
       PutLittleEndian(body, &v, 4);
+    }
+    if (mesh.HasNormals()) {
+      for (int a = 0; a < 3; ++a) PutLittleEndian(body, &mesh.vertex_normals[i][a], 4);
     }
     if (mesh.HasColors()) {
       for (int a = 0; a < 3; ++a)
@@ -470,12 +481,35 @@ Mesh ReadMesh(const std::string& path) {
   return mesh;
 }
 
+Mesh ReadPointCloud(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw BadInputError("cannot read point cloud " + path + ": no such file");
+  Mesh cloud = LowerExtension(path) == ".ply" ? ReadPly(path) : ReadWithAssimp(path);
+  if (cloud.vertices.empty()) {
+    throw BadInputError("cannot read point cloud " + path + ": it has no points");
+  }
+  for (size_t i = 0; i < cloud.vertices.size(); ++i) {
+    if (!cloud.vertices[i].allFinite()) {
+      throw BadInputError("cannot read point cloud " + path + ": point " + std::to_string(i) +
+                          " has a NaN or infinite coordinate");
+    }
+  }
+  // Faces, if any, are kept only when they make a valid mesh.
+  if (!cloud.triangles.empty()) ValidateMesh(cloud, path);
+  return cloud;
+}
+
 void WriteMesh(const Mesh& mesh, const std::string& path) {
   const std::string ext = LowerExtension(path);
   // Attribute arrays of the wrong length would be read out of bounds below.
   if (mesh.HasColors() && mesh.vertex_colors.size() != mesh.vertices.size()) {
     throw BadInputError("cannot write mesh " + path + ": " +
                         std::to_string(mesh.vertex_colors.size()) + " vertex colours for " +
+                        std::to_string(mesh.vertices.size()) + " vertices");
+  }
+  if (mesh.HasNormals() && mesh.vertex_normals.size() != mesh.vertices.size()) {
+    throw BadInputError("cannot write mesh " + path + ": " +
+                        std::to_string(mesh.vertex_normals.size()) + " vertex normals for " +
                         std::to_string(mesh.vertices.size()) + " vertices");
   }
   if (mesh.HasMaterials() && mesh.face_materials.size() != mesh.triangles.size()) {

@@ -296,5 +296,23 @@ TEST(MeshIo, WriteLeavesOnlyTheTargetFile) {
   EXPECT_EQ(names, (std::vector<std::string>{"a.ply", "b.obj"}));
 }
 
+TEST(MeshIo, RoundTripsPointCloudWithNormalsAndColours) {
+  TempDir dir;
+  Mesh cloud;
+  cloud.vertices = {{1, 2, 3}, {-4.5, 0.25, 7}};
+  cloud.vertex_normals = {{0, 0, 1}, {0.6f, 0.8f, 0}};
+  cloud.vertex_colors = {{1, 0, 0}, {0, 128 / 255.0f, 1}};
+  WriteMesh(cloud, dir.File("cloud.ply"));
+  const Mesh back = ReadPointCloud(dir.File("cloud.ply"));
+  ASSERT_EQ(back.vertices.size(), 2u);
+  EXPECT_TRUE(back.triangles.empty());
+  EXPECT_EQ(back.vertex_normals, cloud.vertex_normals);
+  EXPECT_EQ(back.vertex_colors, cloud.vertex_colors);
+  EXPECT_EQ(back.vertices[1], cloud.vertices[1]);
+  // A cloud is not a mesh: ReadMesh refuses it by name.
+  EXPECT_NE(ErrorMessage([&] { ReadMesh(dir.File("cloud.ply")); }).find("cloud.ply"), std::string::npos);
+  EXPECT_THROW(ReadPointCloud(dir.File("none.ply")), BadInputError);
+}
+
 }  // namespace
 }  // namespace aeroscan::scenes

@@ -1,0 +1,2 @@
+aeroscan_add_test(reconstruction evaluation SOURCES test_evaluation.cc LIBS aeroscan_reconstruction)
+add_dependencies(test_reconstruction_evaluation aeroscan)
