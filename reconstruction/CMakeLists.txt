@@ -1,7 +1,10 @@
-# Reconstruction (issue: reconstruction). So far: evaluation against ground
-# truth. Links aeroscan_scenes (and aeroscan_stereo once it is used) only.
+# Reconstruction (issue: reconstruction): the COLMAP driver and sparse model
+# reader, evaluation against ground truth. Links aeroscan_scenes (and
+# aeroscan_stereo once the dense stage uses it) only.
 find_package(CGAL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 aeroscan_add_module(reconstruction
-  SOURCES distance_queries.cc evaluation.cc
+  SOURCES colmap_driver.cc distance_queries.cc evaluation.cc sparse_model.cc
   PUBLIC_LIBS aeroscan_scenes
-  PRIVATE_LIBS CGAL::CGAL)
+  PRIVATE_LIBS CGAL::CGAL PkgConfig::SQLITE3)

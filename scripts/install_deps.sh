@@ -12,7 +12,7 @@ packages=(
   libassimp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
-  gdal-bin python3-jsonschema clang libclang-rt-14-dev
+  gdal-bin python3-jsonschema clang libclang-rt-14-dev libsqlite3-dev
 )
 
 missing=()

@@ -1,6 +1,3 @@
 # These run the aeroscan binary (AEROSCAN_BIN) as a user would.
 aeroscan_add_test(apps cli SOURCES test_cli.cc LIBS aeroscan_scenes aeroscan_drone_io)
 add_dependencies(test_apps_cli aeroscan)
-aeroscan_add_test(apps colmap_registration SOURCES test_colmap_registration.cc
-  LIBS aeroscan_scenes TIMEOUT 1500 LABELS integration)
-add_dependencies(test_apps_colmap_registration aeroscan)

@@ -1,2 +1,5 @@
 aeroscan_add_test(reconstruction evaluation SOURCES test_evaluation.cc LIBS aeroscan_reconstruction)
 add_dependencies(test_reconstruction_evaluation aeroscan)
+aeroscan_add_test(reconstruction colmap_driver SOURCES test_colmap_driver.cc
+  LIBS aeroscan_reconstruction TIMEOUT 1500 LABELS integration)
+add_dependencies(test_reconstruction_colmap_driver aeroscan)

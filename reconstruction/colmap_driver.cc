@@ -1,0 +1,289 @@
+#include "reconstruction/colmap_driver.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <algorithm>
+
+#include "reconstruction/sparse_model.h"
+#include "scenes/atomic_file.h"
+#include "scenes/colmap_model.h"
+#include "scenes/error.h"
+
+namespace aeroscan::reconstruction {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Quote(const std::string& s) {
+  if (s.find_first_of(" \t'\"") == std::string::npos) return s;
+  return "'" + s + "'";
+}
+
+std::string LastLines(const std::string& path, int count) {
+  std::ifstream in(path);
+  std::deque<std::string> lines;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    lines.push_back(line);
+    if (static_cast<int>(lines.size()) > count) lines.pop_front();
+  }
+  std::string out;
+  for (const auto& l : lines) out += (out.empty() ? "" : " | ") + l;
+  return out;
+}
+
+// Runs argv with stdout and stderr appended to log_path; kills it after
+// timeout_s. Returns the exit code (124 on timeout, 127 when it cannot start).
+int RunProcess(const std::vector<std::string>& argv, const std::string& log_path, double timeout_s) {
+  const pid_t pid = ::fork();
+  if (pid < 0) throw ExternalToolError("cannot start " + argv[0] + ": fork failed");
+  if (pid == 0) {
+    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      ::close(fd);
+    }
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execvp(args[0], args.data());
+    ::_exit(127);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  while (true) {
+    int status = 0;
+    const pid_t done = ::waitpid(pid, &status, WNOHANG);
+    if (done == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed > timeout_s) {
+      ::kill(pid, SIGTERM);
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      return 124;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+std::string ThreadsArg(int threads) { return std::to_string(threads > 0 ? threads : -1); }
+
+// COLMAP's parameter list for a known camera in the chosen model.
+std::string CameraParams(const scenes::Camera& c, const std::string& model) {
+  std::ostringstream s;
+  s.precision(17);
+  if (model == "SIMPLE_PINHOLE") s << 0.5 * (c.fx + c.fy) << "," << c.cx << "," << c.cy;
+  else if (model == "PINHOLE") s << c.fx << "," << c.fy << "," << c.cx << "," << c.cy;
+  else if (model == "SIMPLE_RADIAL") s << 0.5 * (c.fx + c.fy) << "," << c.cx << "," << c.cy << "," << c.k1;
+  else if (model == "RADIAL") s << 0.5 * (c.fx + c.fy) << "," << c.cx << "," << c.cy << "," << c.k1 << "," << c.k2;
+  else s << c.fx << "," << c.fy << "," << c.cx << "," << c.cy << "," << c.k1 << "," << c.k2 << ",0,0";
+  return s.str();
+}
+
+}  // namespace
+
+const char* MatcherName(MatcherKind kind) {
+  switch (kind) {
+    case MatcherKind::kAuto: return "auto";
+    case MatcherKind::kExhaustive: return "exhaustive";
+    case MatcherKind::kSequential: return "sequential";
+    case MatcherKind::kSpatial: return "spatial";
+  }
+  return "?";
+}
+
+void ColmapOptions::Check() const {
+  auto fail = [](const std::string& field, const std::string& value, const std::string& rule) {
+    throw BadInputError("ColmapOptions::" + field + " = " + value + ": " + rule);
+  };
+  if (executable.empty()) fail("executable", "''", "name the colmap binary");
+  if (!(timeout_s > 0)) fail("timeout_s", std::to_string(timeout_s), "must be > 0 seconds");
+  const std::vector<std::string> models = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV"};
+  if (std::find(models.begin(), models.end(), camera_model) == models.end())
+    fail("camera_model", camera_model, "use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL or OPENCV");
+  if (max_image_size < 100) fail("max_image_size", std::to_string(max_image_size), "must be >= 100 pixels");
+  if (max_num_features < 100) fail("max_num_features", std::to_string(max_num_features), "must be >= 100");
+  if (exhaustive_max_images < 2) fail("exhaustive_max_images", std::to_string(exhaustive_max_images), "must be >= 2");
+  if (sequential_overlap < 1) fail("sequential_overlap", std::to_string(sequential_overlap), "must be >= 1");
+  if (!(spatial_max_distance_m > 0)) fail("spatial_max_distance_m", std::to_string(spatial_max_distance_m), "must be > 0");
+  if (spatial_max_neighbors < 1) fail("spatial_max_neighbors", std::to_string(spatial_max_neighbors), "must be >= 1");
+  if (known_camera) known_camera->Check("ColmapOptions::known_camera");
+}
+
+ColmapDriver::ColmapDriver(const ColmapOptions& options, const std::string& workspace)
+    : options_(options), workspace_(workspace) {
+  options_.Check();
+  MakeDirectories((fs::path(workspace) / "logs").string());
+}
+
+void ColmapDriver::Run(const std::string& stage, const std::vector<std::string>& args) {
+  ColmapCall call;
+  call.stage = stage;
+  call.log_path = (fs::path(workspace_) / "logs" / (stage + ".log")).string();
+  std::vector<std::string> argv = {options_.executable, stage};
+  argv.insert(argv.end(), args.begin(), args.end());
+  for (const auto& a : argv) call.command += (call.command.empty() ? "" : " ") + Quote(a);
+  { std::ofstream(call.log_path, std::ios::app) << "$ " << call.command << "\n"; }
+  const auto start = std::chrono::steady_clock::now();
+  call.exit_code = RunProcess(argv, call.log_path, options_.timeout_s);
+  call.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  calls_.push_back(call);
+  if (call.exit_code == 127) {
+    throw ExternalToolError("COLMAP " + stage + ": cannot run '" + options_.executable +
+                            "'; install COLMAP (scripts/install_deps.sh). Log: " + call.log_path);
+  }
+  if (call.exit_code == 124) {
+    throw ExternalToolError("COLMAP " + stage + " ran past its " + std::to_string(options_.timeout_s) +
+                            " s timeout. Log: " + call.log_path);
+  }
+  if (call.exit_code != 0) {
+    throw ExternalToolError("COLMAP " + stage + " failed with exit code " + std::to_string(call.exit_code) +
+                            ": " + LastLines(call.log_path, 3) + " (log: " + call.log_path + ")");
+  }
+}
+
+void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::string& database) {
+  std::vector<std::string> args = {"--database_path", database, "--image_path", image_dir,
+                                   "--ImageReader.single_camera", "1",
+                                   "--ImageReader.camera_model", options_.camera_model,
+                                   "--SiftExtraction.use_gpu", "0",
+                                   "--SiftExtraction.num_threads", ThreadsArg(options_.threads),
+                                   "--SiftExtraction.max_image_size", std::to_string(options_.max_image_size),
+                                   "--SiftExtraction.max_num_features", std::to_string(options_.max_num_features)};
+  if (options_.known_camera) {
+    args.insert(args.end(), {"--ImageReader.camera_params", CameraParams(*options_.known_camera, options_.camera_model)});
+  }
+  Run("feature_extractor", args);
+}
+
+MatcherKind ColmapDriver::Match(const std::string& database, int image_count, bool have_gps) {
+  MatcherKind kind = options_.matcher;
+  if (kind == MatcherKind::kAuto) {
+    kind = image_count <= options_.exhaustive_max_images ? MatcherKind::kExhaustive
+           : have_gps                                     ? MatcherKind::kSpatial
+                                                          : MatcherKind::kSequential;
+  }
+  std::vector<std::string> args = {"--database_path", database, "--SiftMatching.use_gpu", "0",
+                                   "--SiftMatching.num_threads", ThreadsArg(options_.threads)};
+  switch (kind) {
+    case MatcherKind::kExhaustive:
+      Run("exhaustive_matcher", args);
+      break;
+    case MatcherKind::kSequential:
+      // No vocabulary tree ships with Debian's COLMAP, so no loop detection.
+      args.insert(args.end(), {"--SequentialMatching.overlap", std::to_string(options_.sequential_overlap),
+                               "--SequentialMatching.loop_detection", "0"});
+      Run("sequential_matcher", args);
+      break;
+    case MatcherKind::kSpatial:
+    case MatcherKind::kAuto:
+      args.insert(args.end(), {"--SpatialMatching.is_gps", "1", "--SpatialMatching.ignore_z", "0",
+                               "--SpatialMatching.max_distance", std::to_string(options_.spatial_max_distance_m),
+                               "--SpatialMatching.max_num_neighbors", std::to_string(options_.spatial_max_neighbors)});
+      Run("spatial_matcher", args);
+      kind = MatcherKind::kSpatial;
+      break;
+  }
+  return kind;
+}
+
+std::string ColmapDriver::Map(const std::string& database, const std::string& image_dir,
+                              const std::string& output_dir) {
+  MakeDirectories(output_dir);
+  const std::string refine = options_.refine_intrinsics ? "1" : "0";
+  Run("mapper", {"--database_path", database, "--image_path", image_dir, "--output_path", output_dir,
+                 "--Mapper.num_threads", ThreadsArg(options_.threads),
+                 "--Mapper.ba_refine_focal_length", refine,
+                 "--Mapper.ba_refine_principal_point", "0",
+                 "--Mapper.ba_refine_extra_params", refine});
+  std::string best;
+  size_t most = 0;
+  for (const auto& entry : fs::directory_iterator(output_dir)) {
+    if (!entry.is_directory()) continue;
+    const size_t registered = ReadSparseModel(entry.path().string()).images.size();
+    if (registered > most) {
+      most = registered;
+      best = entry.path().string();
+    }
+  }
+  if (best.empty()) {
+    throw ExternalToolError("COLMAP mapper registered no images (too little overlap or texture?); log: " +
+                            calls_.back().log_path);
+  }
+  return best;
+}
+
+void ColmapDriver::AlignToReference(const std::string& model_dir, const std::string& reference_path,
+                                    const std::string& output_dir, double max_error_m) {
+  MakeDirectories(output_dir);
+  Run("model_aligner", {"--input_path", model_dir, "--output_path", output_dir,
+                        "--ref_images_path", reference_path, "--ref_is_gps", "0",
+                        "--alignment_type", "custom", "--robust_alignment", "1",
+                        "--robust_alignment_max_error", std::to_string(max_error_m)});
+}
+
+void ColmapDriver::TriangulateKnownPoses(const std::string& database, const std::string& image_dir,
+                                         const std::string& known_model_dir,
+                                         const std::string& output_dir) {
+  const SparseModel known = ReadSparseModel(known_model_dir);
+  const std::map<std::string, int> ids = ReadDatabaseImageIds(database);
+  if (known.cameras.size() != 1) {
+    throw BadInputError(known_model_dir + ": triangulation with known poses expects one camera; found " +
+                        std::to_string(known.cameras.size()));
+  }
+  // The feature extractor ran with single_camera, so the database has camera 1.
+  std::vector<scenes::ColmapImage> images;
+  for (const auto& [id, image] : known.images) {
+    const auto it = ids.find(image.name);
+    if (it == ids.end()) continue;  // a pose without a photo
+    images.push_back({it->second, 1, image.name, image.pose});
+  }
+  if (images.size() < 2) {
+    throw BadInputError(known_model_dir + ": fewer than two of its images are in " + database);
+  }
+  const std::string input = (fs::path(workspace_) / "known_poses").string();
+  scenes::WriteColmapTextModel(input, known.cameras.begin()->second, images);
+  MakeDirectories(output_dir);
+  Run("point_triangulator", {"--database_path", database, "--image_path", image_dir,
+                             "--input_path", input, "--output_path", output_dir,
+                             "--Mapper.ba_refine_focal_length", "0",
+                             "--Mapper.ba_refine_principal_point", "0",
+                             "--Mapper.ba_refine_extra_params", "0"});
+}
+
+std::map<std::string, int> ReadDatabaseImageIds(const std::string& database) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(database.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    const std::string message = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw BadInputError("cannot open COLMAP database " + database + ": " + message);
+  }
+  std::map<std::string, int> ids;
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db, "SELECT image_id, name FROM images", -1, &statement, nullptr) != SQLITE_OK) {
+    const std::string message = sqlite3_errmsg(db);
+    sqlite3_close(db);
+    throw BadInputError(database + " is not a COLMAP database: " + message);
+  }
+  while (sqlite3_step(statement) == SQLITE_ROW) {
+    ids[reinterpret_cast<const char*>(sqlite3_column_text(statement, 1))] = sqlite3_column_int(statement, 0);
+  }
+  sqlite3_finalize(statement);
+  sqlite3_close(db);
+  return ids;
+}
+
+}  // namespace aeroscan::reconstruction

@@ -1,0 +1,98 @@
+// Runs COLMAP's command line (never linked) for the sparse stages: feature
+// extraction, matching, mapping, georegistration and triangulation with
+// known poses. Every call has a timeout, its exit code checked and its log
+// kept in the workspace; a failure throws ExternalToolError with the stage,
+// the log path and the log's last lines.
+//
+// Headless CPU use needs --SiftExtraction.use_gpu 0 and
+// --SiftMatching.use_gpu 0 (without them COLMAP looks for a display and
+// aborts); the driver always passes them.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scenes/camera.h"
+
+namespace aeroscan::reconstruction {
+
+enum class MatcherKind { kAuto, kExhaustive, kSequential, kSpatial };
+
+struct ColmapOptions {
+  std::string executable = "colmap";
+  int threads = 0;              // <= 0: all cores
+  double timeout_s = 3600;      // per COLMAP call, > 0
+  // Camera model COLMAP estimates (SIMPLE_RADIAL, RADIAL, PINHOLE, OPENCV).
+  std::string camera_model = "PINHOLE";
+  // Known intrinsics at the photos' resolution (from photo import or a
+  // simulated flight): passed as ImageReader.camera_params; else COLMAP
+  // guesses from EXIF.
+  std::optional<scenes::Camera> known_camera;
+  int max_image_size = 3200;    // SiftExtraction.max_image_size, pixels, >= 100
+  int max_num_features = 8192;  // SiftExtraction.max_num_features, >= 100
+  // kAuto: exhaustive up to exhaustive_max_images photos, else spatial when
+  // the photos carry GPS, else sequential (flight order).
+  MatcherKind matcher = MatcherKind::kAuto;
+  int exhaustive_max_images = 60;
+  int sequential_overlap = 10;        // photos each one is matched with, >= 1
+  double spatial_max_distance_m = 150;  // SpatialMatching.max_distance
+  int spatial_max_neighbors = 30;
+  // The mapper refines focal length and principal point only when asked;
+  // with known intrinsics they stay fixed.
+  bool refine_intrinsics = false;
+
+  void Check() const;
+};
+
+struct ColmapCall {
+  std::string stage;     // "feature_extractor", ...
+  std::string command;   // as run
+  int exit_code = 0;
+  double seconds = 0;
+  std::string log_path;
+};
+
+class ColmapDriver {
+ public:
+  // Creates `workspace` and its logs/ folder. Throws BadInputError for bad
+  // options, ExternalToolError when the executable cannot run.
+  ColmapDriver(const ColmapOptions& options, const std::string& workspace);
+
+  // database.db from the photos in image_dir (every file there is read, so
+  // the folder must hold only photos).
+  void ExtractFeatures(const std::string& image_dir, const std::string& database);
+  // Matching chosen by set size and GPS (see MatcherKind); returns the kind used.
+  MatcherKind Match(const std::string& database, int image_count, bool have_gps);
+  // Incremental mapping into output_dir/0, 1, ...; returns the folder of the
+  // model with the most registered images.
+  std::string Map(const std::string& database, const std::string& image_dir,
+                  const std::string& output_dir);
+  // Similarity transform of a model onto reference camera centres
+  // ("NAME X Y Z" per line, local ENU metres) with COLMAP's model_aligner.
+  void AlignToReference(const std::string& model_dir, const std::string& reference_path,
+                        const std::string& output_dir, double max_error_m);
+  // Triangulates matched features with poses held fixed: writes a text model
+  // of the known cameras under the database's image and camera ids, then
+  // runs point_triangulator into output_dir.
+  void TriangulateKnownPoses(const std::string& database, const std::string& image_dir,
+                             const std::string& known_model_dir, const std::string& output_dir);
+
+  const std::vector<ColmapCall>& calls() const { return calls_; }
+  const std::string& workspace() const { return workspace_; }
+
+ private:
+  void Run(const std::string& stage, const std::vector<std::string>& args);
+
+  ColmapOptions options_;
+  std::string workspace_;
+  std::vector<ColmapCall> calls_;
+};
+
+// image name → image_id as COLMAP stored them in a database.
+std::map<std::string, int> ReadDatabaseImageIds(const std::string& database);
+
+const char* MatcherName(MatcherKind kind);
+
+}  // namespace aeroscan::reconstruction

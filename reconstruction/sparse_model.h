@@ -1,0 +1,49 @@
+// A COLMAP sparse model in aeroscan's types: cameras, registered images with
+// their poses and 2D observations, and the triangulated 3D points with
+// their tracks. Read from COLMAP's binary (cameras.bin, images.bin,
+// points3D.bin) or text layout, whichever the folder holds.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scenes/camera.h"
+#include "scenes/pose.h"
+
+namespace aeroscan::reconstruction {
+
+struct SparseImage {
+  int image_id = 0;
+  int camera_id = 0;
+  std::string name;
+  scenes::Pose pose;
+  std::vector<Eigen::Vector2d> points2d;   // COLMAP pixel convention
+  std::vector<std::int64_t> point3d_ids;   // -1 = not triangulated
+};
+
+struct SparsePoint {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  Eigen::Vector3f color = Eigen::Vector3f::Zero();  // [0, 1]
+  double error_px = 0;
+  std::vector<std::pair<int, int>> track;  // (image_id, point2D index)
+};
+
+struct SparseModel {
+  std::map<int, scenes::Camera> cameras;
+  std::map<int, SparseImage> images;
+  std::map<std::int64_t, SparsePoint> points;
+
+  const SparseImage* FindImage(const std::string& name) const;
+};
+
+// Reads a model folder (binary preferred when both layouts are present).
+// Camera models whose parameters start with f or fx fy cx cy and whose
+// distortion is at most k1, k2 are supported; others are refused. Throws
+// BadInputError naming the file and what is wrong.
+SparseModel ReadSparseModel(const std::string& folder);
+
+}  // namespace aeroscan::reconstruction
