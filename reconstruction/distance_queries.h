@@ -37,6 +37,8 @@ class PointSetDistance {
   PointSetDistance& operator=(const PointSetDistance&) = delete;
 
   std::vector<double> Distances(const std::vector<Eigen::Vector3d>& queries, int threads = 0) const;
+  // Index (into the constructor's points) of each query's nearest point.
+  std::vector<int> NearestIndices(const std::vector<Eigen::Vector3d>& queries, int threads = 0) const;
 
  private:
   struct Impl;
