@@ -27,6 +27,7 @@ const char* MaterialName(Material material) {
 }
 
 void Mesh::Append(const Mesh& other) {
+  if (other.vertices.empty()) return;  // nothing to add, attributes stay as they are
   const bool was_empty = vertices.empty();
   const int offset = static_cast<int>(vertices.size());
   const bool keep_colors = (was_empty || HasColors()) && other.HasColors();

@@ -5,3 +5,4 @@ aeroscan_add_test(reconstruction colmap_driver SOURCES test_colmap_driver.cc
 add_dependencies(test_reconstruction_colmap_driver aeroscan)
 aeroscan_add_test(reconstruction view_selection SOURCES test_view_selection.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction meshing SOURCES test_meshing.cc LIBS aeroscan_reconstruction)
+aeroscan_add_test(reconstruction fusion SOURCES test_fusion.cc LIBS aeroscan_reconstruction)
