@@ -5,6 +5,7 @@
 #include <CGAL/poisson_surface_reconstruction.h>
 
 #include <map>
+#include <string>
 #include <utility>
 
 #include "reconstruction/meshing.h"
@@ -29,11 +30,29 @@ scenes::Mesh PoissonSurface(const std::vector<Eigen::Vector3d>& points,
     input.emplace_back(Point(points[i].x(), points[i].y(), points[i].z()),
                        Vector(normals[i].x(), normals[i].y(), normals[i].z()));
   }
+  // Eigen's conjugate gradient sums in thread order, and CGAL's surface
+  // mesher can then trip over a point it already inserted on some runs; one
+  // thread makes the result repeatable. The mesher's approximation distance
+  // is nudged once or twice if it still trips.
+  const int eigen_threads = Eigen::nbThreads();
+  Eigen::setNbThreads(1);
   Polyhedron output;
-  const bool ok = CGAL::poisson_surface_reconstruction_delaunay(
-      input.begin(), input.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),
-      CGAL::Second_of_pair_property_map<PointWithNormal>(), output, spacing);
-  if (!ok) throw Error("Poisson reconstruction failed (CGAL found no implicit surface); check the normals");
+  std::string failure;
+  bool ok = false;
+  for (double sm_distance : {0.375, 0.33, 0.42}) {
+    output.clear();
+    try {
+      ok = CGAL::poisson_surface_reconstruction_delaunay(
+          input.begin(), input.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),
+          CGAL::Second_of_pair_property_map<PointWithNormal>(), output, spacing, 20.0, 30.0, sm_distance);
+      if (ok) break;
+      failure = "CGAL found no implicit surface; check the normals";
+    } catch (const CGAL::Failure_exception& e) {
+      failure = e.what();
+    }
+  }
+  Eigen::setNbThreads(eigen_threads);
+  if (!ok) throw Error("Poisson reconstruction failed: " + failure);
   scenes::Mesh mesh;
   std::map<Polyhedron::Vertex_const_handle, int> index;
   for (auto v = output.vertices_begin(); v != output.vertices_end(); ++v) {
