@@ -1,4 +1,5 @@
-// aeroscan evaluate: a reconstruction against the ground-truth surface.
+// aeroscan fuse | mesh | evaluate: dense maps to a point cloud, a cloud to a
+// mesh, and either against the ground-truth surface.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -7,7 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_common.h"
+#include "reconstruction/dense_maps.h"
 #include "reconstruction/evaluation.h"
+#include "reconstruction/fusion.h"
+#include "reconstruction/meshing.h"
+#include "reconstruction/sparse_model.h"
 #include "scenes/atomic_file.h"
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
@@ -99,9 +104,83 @@ void RunEvaluate(const EvaluateArgs& args) {
               result.accuracy_median_m, result.completeness_median_m, args.output.c_str());
 }
 
+struct FuseArgs {
+  std::string sparse;
+  reconstruction::DenseMapPaths paths;
+  reconstruction::FusionOptions options;
+  std::string output;
+};
+
+void RunFuse(const FuseArgs& args) {
+  args.options.Check();
+  const reconstruction::SparseModel model = reconstruction::ReadSparseModel(args.sparse);
+  std::vector<std::string> missing;
+  const auto views = reconstruction::LoadDepthViews(model, args.paths, nullptr, &missing);
+  if (views.empty()) {
+    throw BadInputError("no depth maps for the images of " + args.sparse + " in " + args.paths.depth_dir +
+                        " (looked for NAME" + args.paths.depth_suffix + ")");
+  }
+  reconstruction::FusionSummary summary;
+  const scenes::Mesh cloud = reconstruction::FuseDepthMaps(views, {}, args.options, &summary);
+  scenes::WriteMesh(cloud, args.output);
+  std::printf("fused %zu depth maps (%zu images without one): %ld of %ld pixels became points in %.1f s\n  %s\n",
+              views.size(), missing.size(), summary.points, summary.candidate_pixels, summary.seconds,
+              args.output.c_str());
+}
+
+struct MeshArgs {
+  std::string cloud;
+  std::string method = "advancing-front";
+  reconstruction::MeshingOptions options;
+  std::string output;
+};
+
+void RunMesh(MeshArgs args) {
+  if (args.method == "advancing-front") {
+    args.options.method = reconstruction::MeshingMethod::kAdvancingFront;
+  } else if (args.method == "poisson") {
+    args.options.method = reconstruction::MeshingMethod::kPoisson;
+  } else {
+    throw BadInputError("--method " + args.method + ": use advancing-front or poisson");
+  }
+  const scenes::Mesh cloud = scenes::ReadPointCloud(args.cloud);
+  reconstruction::MeshingSummary summary;
+  const scenes::Mesh mesh = reconstruction::MeshPointCloud(cloud, args.options, &summary);
+  scenes::WriteMesh(mesh, args.output);
+  std::printf("meshed %ld of %ld points (spacing %.3f m): %ld faces (%ld removed) in %.1f s\n  %s\n",
+              summary.meshed_points, summary.input_points, summary.average_spacing_m, summary.faces,
+              summary.removed_faces, summary.seconds, args.output.c_str());
+}
+
 }  // namespace
 
 void AddReconstructionCommands(CLI::App& app) {
+  auto fuse = std::make_shared<FuseArgs>();
+  CLI::App* fuse_cmd = app.add_subcommand("fuse", "Fuse depth maps (COLMAP dense layout) into a point cloud");
+  fuse_cmd->add_option("--sparse", fuse->sparse, "COLMAP model folder with the photos' poses")->required();
+  fuse_cmd->add_option("--depth-dir", fuse->paths.depth_dir, "folder of depth maps NAME<suffix>")->required();
+  fuse_cmd->add_option("--depth-suffix", fuse->paths.depth_suffix, "depth map file suffix")->capture_default_str();
+  fuse_cmd->add_option("--normal-dir", fuse->paths.normal_dir, "folder of normal maps (optional)");
+  fuse_cmd->add_option("--images", fuse->paths.image_dir, "photos, for point colours (optional)");
+  fuse_cmd->add_option("--min-views", fuse->options.min_views, "views that must agree, reference included")->capture_default_str();
+  fuse_cmd->add_option("--max-depth-error", fuse->options.max_relative_depth_error, "relative depth tolerance")->capture_default_str();
+  fuse_cmd->add_option("--max-reprojection-error", fuse->options.max_reprojection_error_px, "pixels")->capture_default_str();
+  fuse_cmd->add_option("--max-normal-error", fuse->options.max_normal_error_deg, "degrees")->capture_default_str();
+  fuse_cmd->add_option("--step", fuse->options.pixel_step, "use every n-th pixel")->capture_default_str();
+  fuse_cmd->add_option("-o,--output", fuse->output, "fused.ply to write")->required();
+  fuse_cmd->callback([fuse] { RunFuse(*fuse); });
+
+  auto mesh = std::make_shared<MeshArgs>();
+  CLI::App* mesh_cmd = app.add_subcommand("mesh", "Mesh a point cloud (advancing front or trimmed Poisson)");
+  mesh_cmd->add_option("--cloud", mesh->cloud, "point cloud PLY (normals needed for Poisson)")->required();
+  mesh_cmd->add_option("--method", mesh->method, "advancing-front or poisson")->capture_default_str();
+  mesh_cmd->add_option("--max-points", mesh->options.max_points, "thin the cloud to at most this many points (0 = all)")->capture_default_str();
+  mesh_cmd->add_option("--max-edge", mesh->options.max_edge_spacings, "advancing front: drop edges longer than this many point spacings")->capture_default_str();
+  mesh_cmd->add_option("--trim", mesh->options.poisson_trim_spacings, "Poisson: drop faces farther than this many spacings from the points")->capture_default_str();
+  mesh_cmd->add_option("--target-faces", mesh->options.target_faces, "simplify to at most this many faces (0 = no)")->capture_default_str();
+  mesh_cmd->add_option("-o,--output", mesh->output, "mesh file to write (.ply or .obj)")->required();
+  mesh_cmd->callback([mesh] { RunMesh(*mesh); });
+
   auto args = std::make_shared<EvaluateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "evaluate", "Precision, recall and F-score of a point cloud or mesh against the true surface");
