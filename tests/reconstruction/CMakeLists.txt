@@ -8,3 +8,4 @@ aeroscan_add_test(reconstruction meshing SOURCES test_meshing.cc LIBS aeroscan_r
 aeroscan_add_test(reconstruction fusion SOURCES test_fusion.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction dense_pipeline_cli SOURCES test_dense_pipeline_cli.cc LIBS aeroscan_scenes nlohmann_json::nlohmann_json)
 add_dependencies(test_reconstruction_dense_pipeline_cli aeroscan)
+aeroscan_add_test(reconstruction rectification SOURCES test_rectification.cc LIBS aeroscan_reconstruction)

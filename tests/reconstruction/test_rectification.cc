@@ -1,0 +1,108 @@
+#include "reconstruction/rectification.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scenes/error.h"
+#include "scenes/renderer.h"
+#include "scenes/synthetic_scene.h"
+
+namespace aeroscan::reconstruction {
+namespace {
+
+class RectificationOnBlock : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scenes::SceneOptions options;
+    scene_ = new scenes::Scene(scenes::GenerateScene(options));
+    renderer_ = new scenes::Renderer(scene_->mesh);
+  }
+  static void TearDownTestSuite() {
+    delete renderer_;
+    delete scene_;
+  }
+  static inline scenes::Scene* scene_ = nullptr;
+  static inline scenes::Renderer* renderer_ = nullptr;
+};
+
+// Two photos of an orbit 15 degrees apart: different orientations, a
+// baseline mostly sideways and a little down.
+struct Views {
+  scenes::Camera camera = scenes::Camera::FromFov(200, 150, scenes::DegToRad(70));
+  scenes::Pose left = scenes::PoseFromAttitude({{0, -85, 60}, 0, scenes::DegToRad(-33)});
+  scenes::Pose right = scenes::PoseFromAttitude(
+      {{85 * std::sin(scenes::DegToRad(15)), -85 * std::cos(scenes::DegToRad(15)), 58},
+       scenes::DegToRad(-15), scenes::DegToRad(-32)});
+};
+
+TEST_F(RectificationOnBlock, PutsEveryPointOnOneRowWithDisparityFBOverZ) {
+  const Views v;
+  const RectifiedPair pair = RectifyPair(v.camera, v.left, v.camera, v.right);
+  EXPECT_NEAR(pair.baseline_m, (v.right.Center() - v.left.Center()).norm(), 1e-9);
+  const scenes::RenderedImage image = renderer_->Render(v.camera, v.left, scenes::RenderOptions{});
+  int checked = 0;
+  for (int y = 0; y < v.camera.height; y += 5) {
+    for (int x = 0; x < v.camera.width; x += 5) {
+      const float z = image.depth[static_cast<size_t>(y) * v.camera.width + x];
+      if (!std::isfinite(z)) continue;
+      const Eigen::Vector3d p = v.left.ToWorld(z * v.camera.Unproject({x + 0.5, y + 0.5}));
+      const Eigen::Vector3d l = pair.left_pose.ToCamera(p), r = pair.right_pose.ToCamera(p);
+      const Eigen::Vector2d pl = pair.camera.Project(l), pr = pair.camera.Project(r);
+      EXPECT_NEAR(pl.y(), pr.y(), 1e-6);
+      EXPECT_NEAR(pl.x() - pr.x(), pair.camera.fx * pair.baseline_m / l.z(), 1e-6);
+      EXPECT_GT(pl.x() - pr.x(), 0);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 500);
+}
+
+TEST_F(RectificationOnBlock, RemappedPhotoMatchesARenderOfTheRectifiedCamera) {
+  const Views v;
+  const RectifiedPair pair = RectifyPair(v.camera, v.left, v.camera, v.right);
+  scenes::RenderOptions options;
+  options.noise_sigma = 0;
+  const scenes::RenderedImage original = renderer_->Render(v.camera, v.left, options);
+  const scenes::RenderedImage direct = renderer_->Render(pair.camera, pair.left_pose, options);
+  const std::vector<std::uint8_t> remapped =
+      RemapImage(original.rgb, v.camera.width, v.camera.height, 3, pair.left_map_x, pair.left_map_y,
+                 pair.camera.width, pair.camera.height);
+  double diff = 0;
+  long n = 0;
+  for (size_t i = 0; i < pair.left_map_x.size(); ++i) {
+    if (!std::isfinite(pair.left_map_x[i])) continue;
+    for (int c = 0; c < 3; ++c) diff += std::abs(remapped[3 * i + c] - direct.rgb[3 * i + c]);
+    n += 3;
+  }
+  ASSERT_GT(n, 30000);
+  EXPECT_LT(diff / n, 12.0) << "mean absolute difference, 8-bit levels";
+}
+
+TEST_F(RectificationOnBlock, TrueDisparityMapsBackToTheTrueDepth) {
+  const Views v;
+  const RectifiedPair pair = RectifyPair(v.camera, v.left, v.camera, v.right);
+  const scenes::RenderedImage rect = renderer_->Render(pair.camera, pair.left_pose, scenes::RenderOptions{});
+  std::vector<float> disparity(rect.depth.size());
+  for (size_t i = 0; i < disparity.size(); ++i) {
+    disparity[i] = std::isfinite(rect.depth[i]) ? static_cast<float>(pair.camera.fx * pair.baseline_m / rect.depth[i])
+                                                : std::numeric_limits<float>::quiet_NaN();
+  }
+  const std::vector<float> depth = DisparityToOriginalDepth(pair, disparity, v.camera, v.left);
+  const scenes::RenderedImage truth = renderer_->Render(v.camera, v.left, scenes::RenderOptions{});
+  long good = 0, known = 0;
+  for (size_t i = 0; i < depth.size(); ++i) {
+    if (!std::isfinite(truth.depth[i])) continue;
+    ++known;
+    if (std::isfinite(depth[i]) && std::abs(depth[i] - truth.depth[i]) < 0.005 * truth.depth[i]) ++good;
+  }
+  EXPECT_GT(static_cast<double>(good) / known, 0.95);
+}
+
+TEST(Rectification, RefusesCoincidentCentres) {
+  const scenes::Camera camera = scenes::Camera::FromFov(64, 48, 1.0);
+  EXPECT_THROW(RectifyPair(camera, scenes::Pose{}, camera, scenes::Pose{}), BadInputError);
+}
+
+}  // namespace
+}  // namespace aeroscan::reconstruction
