@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 
@@ -281,6 +282,11 @@ PhotoMetadata ReadPhotoMetadata(const std::string& image_path) {
   } catch (const Exiv2::AnyError& e) {
     throw BadInputError("ReadPhotoMetadata: '" + image_path + "' is not a readable image (" +
                         e.what() + "); pass a JPEG with EXIF/XMP metadata.");
+  } catch (const std::exception& e) {
+    // exiv2 0.27 throws std::out_of_range from toLong(0)/toRational(0) on a
+    // tag with no values (found by bench/fuzz/run_fuzzers.sh).
+    throw BadInputError("ReadPhotoMetadata: '" + image_path + "' has corrupt metadata (" +
+                        e.what() + "); pass a JPEG with valid EXIF/XMP metadata.");
   }
   return m;
 }

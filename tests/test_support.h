@@ -14,14 +14,18 @@
 
 namespace aeroscan::testing {
 
-// A fresh folder named after the running test, removed afterwards.
+// A fresh folder named after the running test (or suite, when made in
+// SetUpTestSuite), removed afterwards.
 class TempDir {
  public:
   TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const auto* unit = ::testing::UnitTest::GetInstance();
+    const auto* info = unit->current_test_info();
+    const auto* suite = unit->current_test_suite();
+    const std::string name = info ? std::string(info->test_suite_name()) + "_" + info->name()
+                                  : suite ? std::string(suite->name()) : std::string("suite");
     path_ = std::filesystem::temp_directory_path() /
-            ("aeroscan_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(::getpid()));
+            ("aeroscan_" + name + "_" + std::to_string(::getpid()));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }

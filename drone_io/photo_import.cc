@@ -1,0 +1,386 @@
+#include "drone_io/photo_import.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "drone_io/geoid.h"
+#include "scenes/atomic_file.h"
+#include "scenes/error.h"
+
+namespace aeroscan::drone_io {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool IsImageExtension(const std::string& ext_in) {
+  std::string ext = ext_in;
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" || ext == ".png" ||
+         ext == ".dng";
+}
+
+std::string Num(double v, int decimals) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", decimals, v);
+  std::string s = b;
+  // No "-0.0000" for a value that rounds to zero.
+  if (s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+double Wrap360(double deg) {
+  double d = std::fmod(deg, 360.0);
+  if (d < 0) d += 360.0;
+  return d >= 360.0 ? 0.0 : d;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Pinhole guess from one photo's metadata; returns the source, "" if none.
+std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
+  if (m.width <= 0 || m.height <= 0) return "";
+  camera = scenes::Camera();
+  camera.width = m.width;
+  camera.height = m.height;
+  camera.make = m.make;
+  camera.model = m.model;
+  std::string source;
+  double f = 0;
+  if (m.calibrated_focal_length_px && *m.calibrated_focal_length_px > 0) {
+    f = *m.calibrated_focal_length_px;
+    source = "DJI XMP CalibratedFocalLength";
+  } else if (m.focal_length_35mm > 0) {
+    // The 35 mm equivalent is defined on the diagonal (43.27 mm).
+    f = m.focal_length_35mm * std::hypot(m.width, m.height) / std::hypot(36.0, 24.0);
+    source = "EXIF FocalLengthIn35mmFilm";
+  } else {
+    f = 1.2 * std::max(m.width, m.height);  // COLMAP's own default guess
+    source = "no focal length in EXIF: 1.2 x the larger image side (COLMAP's default)";
+  }
+  camera.fx = camera.fy = f;
+  const bool has_centre =
+      m.calibrated_optical_center_x_px && m.calibrated_optical_center_y_px &&
+      *m.calibrated_optical_center_x_px > 0 &&
+      *m.calibrated_optical_center_x_px<m.width&& * m.calibrated_optical_center_y_px> 0 &&
+      *m.calibrated_optical_center_y_px < m.height;
+  camera.cx = has_centre ? *m.calibrated_optical_center_x_px : 0.5 * m.width;
+  camera.cy = has_centre ? *m.calibrated_optical_center_y_px : 0.5 * m.height;
+  if (has_centre) source += " and CalibratedOpticalCenterX/Y";
+  if (m.focal_length_mm > 0 && f > 0) {
+    camera.sensor_width_mm = m.focal_length_mm * m.width / f;
+    camera.sensor_height_mm = m.focal_length_mm * m.height / f;
+  }
+  return source;
+}
+
+}  // namespace
+
+void PhotoImportOptions::Check() const {
+  if (!(min_altitude_amsl_m < max_altitude_amsl_m)) {
+    throw BadInputError(
+        "PhotoImportOptions: min_altitude_amsl_m must be below max_altitude_amsl_m");
+  }
+  if (!(min_relative_altitude_m < max_relative_altitude_m)) {
+    throw BadInputError(
+        "PhotoImportOptions: min_relative_altitude_m must be below max_relative_altitude_m");
+  }
+  if (!(max_takeoff_disagreement_m > 0) || !(max_altitude_source_disagreement_m > 0)) {
+    throw BadInputError("PhotoImportOptions: disagreement thresholds must be positive metres");
+  }
+}
+
+int PhotoSet::UsableCount() const {
+  int n = 0;
+  for (const ImportedPhoto& p : photos) n += p.usable ? 1 : 0;
+  return n;
+}
+
+PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& options) {
+  options.Check();
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    throw BadInputError("cannot import photos from " + folder + ": not a folder");
+  }
+  PhotoSet set;
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) files.push_back(entry.path());
+  if (ec) throw IoError("cannot list " + folder + ": " + ec.message());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) {
+    const std::string name = file.filename().string();
+    if (!fs::is_regular_file(file, ec)) continue;  // sub-folders
+    if (!IsImageExtension(file.extension().string())) {
+      set.skipped.push_back({name, "not an image (extension '" + file.extension().string() + "')"});
+      continue;
+    }
+    ImportedPhoto photo;
+    photo.name = name;
+    photo.path = file.string();
+    try {
+      photo.metadata = ReadPhotoMetadata(photo.path);
+    } catch (const BadInputError& e) {
+      // The message names the file already.
+      throw BadInputError(std::string(e.what()) + " Or remove it from the photo folder.");
+    }
+    set.photos.push_back(std::move(photo));
+  }
+  if (set.photos.empty()) {
+    throw BadInputError(folder + ": no photos (JPEG, TIFF, PNG or DNG) in the folder");
+  }
+
+  // Pass 1: positions in AMSL, plausibility of each photo alone.
+  std::vector<double> takeoff_amsl;
+  for (ImportedPhoto& p : set.photos) {
+    const PhotoMetadata& m = p.metadata;
+    auto flag = [&](const std::string& why) {
+      p.usable = false;
+      p.reason = why;
+    };
+    p.usable = true;
+    if (m.gimbal_pitch_deg) {
+      p.has_attitude = true;
+      p.pitch_deg = *m.gimbal_pitch_deg;
+      const std::optional<double>& yaw = m.gimbal_yaw_deg ? m.gimbal_yaw_deg : m.flight_yaw_deg;
+      if (yaw) {
+        p.heading_deg = Wrap360(*yaw);
+      } else {
+        p.has_attitude = false;
+        p.warnings.push_back("no GimbalYawDegree or FlightYawDegree: no attitude prior");
+      }
+      if (p.pitch_deg < -90.5 || p.pitch_deg > 30.5) {
+        p.warnings.push_back("gimbal pitch " + Num(p.pitch_deg, 1) +
+                             " is outside [-90, 30]: no attitude prior");
+        p.has_attitude = false;
+      }
+    } else {
+      p.warnings.push_back("no DJI GimbalPitchDegree: no attitude prior");
+    }
+    if (!m.latitude_deg || !m.longitude_deg) {
+      flag("no GPS position (EXIF GPSLatitude/GPSLongitude absent)");
+      continue;
+    }
+    if (std::abs(*m.latitude_deg) > 90 || std::abs(*m.longitude_deg) > 180) {
+      flag("GPS position " + Num(*m.latitude_deg, 6) + ", " + Num(*m.longitude_deg, 6) +
+           " is not a WGS84 position");
+      continue;
+    }
+    if (*m.latitude_deg == 0 && *m.longitude_deg == 0) {
+      flag("GPS position 0, 0 (the receiver had no fix)");
+      continue;
+    }
+    if (m.gps_altitude_m) {
+      p.altitude_amsl_m = *m.gps_altitude_m;  // signed: GPSAltitudeRef 1 is below sea level
+      p.altitude_source = "EXIF GPSAltitude (AMSL)";
+      if (m.absolute_altitude_m && std::abs(*m.absolute_altitude_m - *m.gps_altitude_m) >
+                                       options.max_altitude_source_disagreement_m) {
+        p.warnings.push_back("EXIF GPSAltitude " + Num(*m.gps_altitude_m, 2) +
+                             " m and XMP AbsoluteAltitude " + Num(*m.absolute_altitude_m, 2) +
+                             " m disagree; GPSAltitude used");
+      }
+    } else if (m.absolute_altitude_m) {
+      p.altitude_amsl_m = *m.absolute_altitude_m;
+      p.altitude_source = "DJI XMP AbsoluteAltitude (AMSL)";
+    } else if (m.relative_altitude_m && options.georeference) {
+      const scenes::GeodeticPoint& o = options.georeference->origin();
+      p.altitude_amsl_m =
+          EllipsoidalToAmsl(o.latitude_deg, o.longitude_deg, o.ellipsoidal_height_m) +
+          *m.relative_altitude_m;
+      p.altitude_source = "DJI XMP RelativeAltitude above the georeference origin";
+    } else {
+      flag("no altitude (neither EXIF GPSAltitude nor DJI AbsoluteAltitude)");
+      continue;
+    }
+    if (p.altitude_amsl_m < options.min_altitude_amsl_m ||
+        p.altitude_amsl_m > options.max_altitude_amsl_m) {
+      flag("implausible altitude " + Num(p.altitude_amsl_m, 1) + " m AMSL (outside " +
+           Num(options.min_altitude_amsl_m, 0) + " to " + Num(options.max_altitude_amsl_m, 0) +
+           " m)");
+      continue;
+    }
+    if (m.relative_altitude_m) {
+      if (*m.relative_altitude_m < options.min_relative_altitude_m ||
+          *m.relative_altitude_m > options.max_relative_altitude_m) {
+        flag("implausible RelativeAltitude " + Num(*m.relative_altitude_m, 1) +
+             " m above take-off");
+        continue;
+      }
+      takeoff_amsl.push_back(p.altitude_amsl_m - *m.relative_altitude_m);
+    }
+    p.geodetic = {*m.latitude_deg, *m.longitude_deg,
+                  AmslToEllipsoidal(*m.latitude_deg, *m.longitude_deg, p.altitude_amsl_m)};
+  }
+
+  // Pass 2: the flight's take-off height; photos that disagree are flagged.
+  std::optional<double> takeoff;
+  if (!takeoff_amsl.empty()) takeoff = Median(takeoff_amsl);
+  for (ImportedPhoto& p : set.photos) {
+    if (!p.usable || !takeoff || !p.metadata.relative_altitude_m) continue;
+    const double own = p.altitude_amsl_m - *p.metadata.relative_altitude_m;
+    if (std::abs(own - *takeoff) > options.max_takeoff_disagreement_m) {
+      p.usable = false;
+      p.reason = "altitude inconsistent with the flight: AMSL " + Num(p.altitude_amsl_m, 2) +
+                 " m − RelativeAltitude " + Num(*p.metadata.relative_altitude_m, 2) +
+                 " m puts take-off at " + Num(own, 2) + " m, the flight's median is " +
+                 Num(*takeoff, 2) + " m";
+    }
+  }
+
+  const ImportedPhoto* first = nullptr;
+  for (const ImportedPhoto& p : set.photos) {
+    if (p.usable) {
+      first = &p;
+      break;
+    }
+  }
+  if (options.georeference) {
+    set.georeference = *options.georeference;
+    set.origin_source = "given georeference";
+  } else if (first) {
+    scenes::GeodeticPoint origin = first->geodetic;
+    if (takeoff) {
+      origin.ellipsoidal_height_m =
+          AmslToEllipsoidal(origin.latitude_deg, origin.longitude_deg, *takeoff);
+      set.origin_source = "under " + first->name + " at the take-off height " + Num(*takeoff, 2) +
+                          " m AMSL (median of AbsoluteAltitude − RelativeAltitude)";
+    } else {
+      for (const ImportedPhoto& p : set.photos) {
+        if (p.usable)
+          origin.ellipsoidal_height_m =
+              std::min(origin.ellipsoidal_height_m, p.geodetic.ellipsoidal_height_m);
+      }
+      set.origin_source =
+          "under " + first->name + " at the lowest photo's height (no RelativeAltitude)";
+    }
+    set.georeference = scenes::Georeference(origin);
+  } else {
+    set.origin_source = "no usable photo: default origin";
+  }
+  for (ImportedPhoto& p : set.photos) {
+    if (p.usable) p.position = set.georeference.ToEnu(p.geodetic);
+  }
+
+  // Intrinsics: the most common (make, model, size) among the photos.
+  std::map<std::string, int> votes;
+  std::map<std::string, const ImportedPhoto*> example;
+  for (const ImportedPhoto& p : set.photos) {
+    const std::string key = p.metadata.make + "|" + p.metadata.model + "|" +
+                            std::to_string(p.metadata.width) + "x" +
+                            std::to_string(p.metadata.height);
+    ++votes[key];
+    example.emplace(key, &p);
+  }
+  std::string best;
+  for (const auto& [key, n] : votes) {
+    if (best.empty() || n > votes[best]) best = key;
+  }
+  set.camera_source = GuessCamera(example[best]->metadata, set.camera);
+  if (set.camera_source.empty()) {
+    set.camera_source = "no EXIF image size: no intrinsics guess";
+  } else if (votes.size() > 1) {
+    set.camera_source +=
+        " (" + std::to_string(votes.size()) + " cameras in the folder; the most common one)";
+  }
+  return set;
+}
+
+std::string PhotoSetToJson(const PhotoSet& set) {
+  using Json = nlohmann::ordered_json;
+  Json root;
+  root["schema"] = "aeroscan.photos";
+  root["version"] = 1;
+  const scenes::GeodeticPoint& o = set.georeference.origin();
+  root["georeference"] = {{"latitude_deg", o.latitude_deg},
+                          {"longitude_deg", o.longitude_deg},
+                          {"ellipsoidal_height_m", o.ellipsoidal_height_m}};
+  root["origin_source"] = set.origin_source;
+  const scenes::Camera& c = set.camera;
+  root["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx},     {"fy", c.fy},
+                    {"cx", c.cx},       {"cy", c.cy},         {"make", c.make}, {"model", c.model}};
+  root["camera_source"] = set.camera_source;
+  root["photo_count"] = set.photos.size();
+  root["usable_count"] = set.UsableCount();
+  Json photos = Json::array();
+  for (const ImportedPhoto& p : set.photos) {
+    const PhotoMetadata& m = p.metadata;
+    Json j;
+    j["name"] = p.name;
+    j["usable"] = p.usable;
+    if (!p.usable) j["reason"] = p.reason;
+    if (!p.warnings.empty()) j["warnings"] = p.warnings;
+    if (p.usable) {
+      j["latitude_deg"] = p.geodetic.latitude_deg;
+      j["longitude_deg"] = p.geodetic.longitude_deg;
+      j["ellipsoidal_height_m"] = p.geodetic.ellipsoidal_height_m;
+      j["altitude_amsl_m"] = p.altitude_amsl_m;
+      j["altitude_source"] = p.altitude_source;
+      j["east_m"] = p.position.x();
+      j["north_m"] = p.position.y();
+      j["up_m"] = p.position.z();
+    }
+    if (m.relative_altitude_m) j["relative_altitude_m"] = *m.relative_altitude_m;
+    if (p.has_attitude) {
+      j["heading_deg"] = p.heading_deg;
+      j["gimbal_pitch_deg"] = p.pitch_deg;
+    }
+    j["make"] = m.make;
+    j["model"] = m.model;
+    j["focal_length_mm"] = m.focal_length_mm;
+    j["focal_length_35mm"] = m.focal_length_35mm;
+    j["width"] = m.width;
+    j["height"] = m.height;
+    if (!m.datetime.empty()) j["datetime"] = m.datetime;
+    photos.push_back(std::move(j));
+  }
+  root["photos"] = std::move(photos);
+  Json skipped = Json::array();
+  for (const SkippedFile& s : set.skipped)
+    skipped.push_back({{"name", s.name}, {"reason", s.reason}});
+  root["skipped"] = std::move(skipped);
+  return root.dump(2) + "\n";
+}
+
+void WritePhotoSet(const PhotoSet& set, const std::string& path) {
+  const std::string text = PhotoSetToJson(set);
+  WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
+}
+
+void WriteColmapReferencePositions(const PhotoSet& set, const std::string& path) {
+  WriteFileAtomically(path, [&](std::ostream& out) {
+    for (const ImportedPhoto& p : set.photos) {
+      if (!p.usable) continue;
+      out << p.name << ' ' << Num(p.position.x(), 4) << ' ' << Num(p.position.y(), 4) << ' '
+          << Num(p.position.z(), 4) << '\n';
+    }
+  });
+}
+
+void WriteColmapCamera(const PhotoSet& set, const std::string& path) {
+  const scenes::Camera& c = set.camera;
+  WriteFileAtomically(path, [&](std::ostream& out) {
+    out << "# Camera list with one line of data per camera:\n"
+           "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+           "# aeroscan intrinsics guess: "
+        << set.camera_source
+        << "\n"
+           "1 PINHOLE "
+        << c.width << ' ' << c.height << ' ' << Num(c.fx, 6) << ' ' << Num(c.fy, 6) << ' '
+        << Num(c.cx, 6) << ' ' << Num(c.cy, 6) << '\n';
+  });
+}
+
+std::string FeatureExtractorArguments(const PhotoSet& set) {
+  const scenes::Camera& c = set.camera;
+  return "--ImageReader.camera_model PINHOLE\n--ImageReader.single_camera 1\n"
+         "--ImageReader.camera_params " +
+         Num(c.fx, 6) + "," + Num(c.fy, 6) + "," + Num(c.cx, 6) + "," + Num(c.cy, 6) + "\n";
+}
+
+}  // namespace aeroscan::drone_io

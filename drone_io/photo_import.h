@@ -1,0 +1,98 @@
+// A folder of drone photos -> pose priors and an intrinsics guess.
+//
+// Per photo: EXIF GPS (latitude, longitude, GPSAltitude with GPSAltitudeRef:
+// above or below sea level), DJI XMP (RelativeAltitude above take-off,
+// AbsoluteAltitude AMSL, gimbal and flight yaw/pitch, calibrated focal
+// length and optical centre), make/model, focal length and its 35 mm
+// equivalent. AMSL becomes ellipsoidal through EGM96 (drone_io/geoid.h),
+// then local ENU through the georeference.
+//
+// Nothing is dropped or trusted silently: a photo without GPS, with an
+// altitude outside the plausible range, or whose AMSL and relative altitudes
+// disagree with the rest of the flight is kept in the list, marked unusable,
+// with the reason. Other files in the folder are listed as skipped.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drone_io/photo_metadata.h"
+#include "scenes/camera.h"
+#include "scenes/georeference.h"
+
+namespace aeroscan::drone_io {
+
+struct PhotoImportOptions {
+  // The frame to express positions in (e.g. the scene's or the plan's).
+  // Without it the origin is the take-off point: under the first usable
+  // photo, at the flight's take-off height (AbsoluteAltitude −
+  // RelativeAltitude, median over the photos), else at the lowest photo.
+  std::optional<scenes::Georeference> georeference;
+  // Plausible AMSL altitudes of a photo, metres (Dead Sea shore to 9 km).
+  double min_altitude_amsl_m = -450;
+  double max_altitude_amsl_m = 9000;
+  // Plausible height above take-off (DJI RelativeAltitude), metres.
+  double min_relative_altitude_m = -200;
+  double max_relative_altitude_m = 1500;
+  // A photo whose take-off height (AMSL − relative) differs from the
+  // flight's median by more than this is flagged, metres.
+  double max_takeoff_disagreement_m = 20;
+  // EXIF GPSAltitude and XMP AbsoluteAltitude further apart than this give
+  // a warning (GPSAltitude is used), metres.
+  double max_altitude_source_disagreement_m = 5;
+
+  void Check() const;
+};
+
+struct ImportedPhoto {
+  std::string name;  // file name inside the folder
+  std::string path;
+  bool usable = false;
+  std::string reason;                 // why not usable; empty when usable
+  std::vector<std::string> warnings;  // usable, but worth reading
+  PhotoMetadata metadata;
+  scenes::GeodeticPoint geodetic;  // ellipsoidal height; valid when usable
+  double altitude_amsl_m = 0;
+  std::string altitude_source;                         // "EXIF GPSAltitude (AMSL)", ...
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // ENU, metres
+  bool has_attitude = false;
+  double heading_deg = 0;  // [0, 360) clockwise from north (gimbal yaw)
+  double pitch_deg = 0;    // gimbal pitch, 0 horizontal, -90 down
+};
+
+struct SkippedFile {
+  std::string name;
+  std::string reason;
+};
+
+struct PhotoSet {
+  scenes::Georeference georeference;
+  std::string origin_source;          // how the origin was chosen
+  std::vector<ImportedPhoto> photos;  // sorted by name
+  std::vector<SkippedFile> skipped;
+  // Intrinsics guess (pinhole) of the most common camera, and its source.
+  scenes::Camera camera;
+  std::string camera_source;
+  int UsableCount() const;
+};
+
+// Reads every JPEG/TIFF/PNG/DNG in `folder` (not recursive). Throws
+// BadInputError naming the folder when it holds no image, and naming the
+// file when a file with an image extension is not a readable image.
+PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& options = {});
+
+// photos.json: georeference, camera guess, and every photo with its
+// position, attitude, altitude source and, when unusable, the reason.
+std::string PhotoSetToJson(const PhotoSet& set);
+void WritePhotoSet(const PhotoSet& set, const std::string& path);
+// COLMAP model_aligner --ref_images_path: "NAME X Y Z" (ENU metres), usable
+// photos only (use --ref_is_gps 0 --alignment_type custom).
+void WriteColmapReferencePositions(const PhotoSet& set, const std::string& path);
+// COLMAP cameras.txt with the guess as one PINHOLE camera.
+void WriteColmapCamera(const PhotoSet& set, const std::string& path);
+// The feature_extractor options that impose the guess, one per line.
+std::string FeatureExtractorArguments(const PhotoSet& set);
+
+}  // namespace aeroscan::drone_io

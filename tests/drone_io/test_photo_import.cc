@@ -1,0 +1,218 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <exiv2/exiv2.hpp>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "drone_io/geoid.h"
+#include "drone_io/photo_import.h"
+#include "drone_io/simulator.h"
+#include "scenes/error.h"
+#include "tests/test_support.h"
+
+namespace aeroscan::drone_io {
+namespace {
+
+namespace fs = std::filesystem;
+using aeroscan::testing::DataDir;
+using aeroscan::testing::ErrorMessage;
+using aeroscan::testing::TempDir;
+using aeroscan::testing::WriteText;
+
+double AngleDiff(double a, double b) {
+  const double d = std::fmod(std::abs(a - b), 360.0);
+  return std::min(d, 360.0 - d);
+}
+
+TEST(PhotoImport, SimulatedPhotosImportToTheirTruePoses) {
+  TempDir dir;
+  scenes::SceneOptions scene_options;
+  const scenes::Scene scene = scenes::GenerateScene(scene_options);
+  scenes::FlightPlan plan;
+  plan.camera = scenes::CameraPreset("p4pro");
+  plan.georeference = scene.georeference;
+  const double headings[] = {0, 359.9, 90.25, 181, 270, 12.34, 200};
+  for (int i = 0; i < 7; ++i) {
+    scenes::Waypoint w;
+    const double a = scenes::DegToRad(51.0 * i);
+    w.position = {120 * std::sin(a), 90 * std::cos(a), 35.0 + 7 * i};
+    w.heading_rad = scenes::DegToRad(headings[i]);
+    w.gimbal_pitch_rad = scenes::DegToRad(-90 + 12.5 * i);
+    w.capture = true;
+    plan.waypoints.push_back(w);
+  }
+  plan.UpdateSummary();
+  SimulatorOptions sim;
+  sim.image_width = 48;
+  sim.write_depth = false;
+  SimulateFlight(scene, plan, sim, dir.path().string());
+
+  PhotoImportOptions options;
+  options.georeference = plan.georeference;
+  const PhotoSet set = ImportPhotos(dir.File("images"), options);
+  ASSERT_EQ(set.photos.size(), 7u);
+  EXPECT_EQ(set.UsableCount(), 7);
+  double worst_m = 0, worst_deg = 0;
+  for (size_t i = 0; i < set.photos.size(); ++i) {
+    const ImportedPhoto& p = set.photos[i];
+    const scenes::Waypoint& w = plan.waypoints[i];
+    EXPECT_TRUE(p.usable) << p.reason;
+    EXPECT_TRUE(p.has_attitude);
+    worst_m = std::max(worst_m, (p.position - w.position).norm());
+    worst_deg = std::max({worst_deg, AngleDiff(p.heading_deg, scenes::RadToDeg(w.heading_rad)),
+                          std::abs(p.pitch_deg - scenes::RadToDeg(w.gimbal_pitch_rad))});
+  }
+  EXPECT_LT(worst_m, 0.01);
+  EXPECT_LT(worst_deg, 0.1);
+  std::printf("[ photo import ] simulator: worst position error %.4f m, angle %.4f deg\n", worst_m,
+              worst_deg);
+  // The intrinsics guess is the simulator's camera, from DJI's calibrated XMP.
+  const scenes::Camera truth = plan.camera.Scaled(48);
+  EXPECT_NEAR(set.camera.fx, truth.fx, 1e-3);
+  EXPECT_NEAR(set.camera.cx, truth.cx, 1e-3);
+  EXPECT_EQ(set.camera.width, truth.width);
+
+  // Without a georeference: origin at the take-off point found from the
+  // photos (AMSL − relative altitude), so heights are above take-off.
+  const PhotoSet own = ImportPhotos(dir.File("images"));
+  for (size_t i = 0; i < own.photos.size(); ++i) {
+    EXPECT_NEAR(own.photos[i].position.z() - own.photos[0].position.z(),
+                plan.waypoints[i].position.z() - plan.waypoints[0].position.z(), 0.05);
+  }
+  EXPECT_NEAR(own.photos[0].position.z(), plan.waypoints[0].position.z(), 0.05);
+
+  // COLMAP inputs.
+  WriteColmapReferencePositions(set, dir.File("refs.txt"));
+  std::ifstream refs(dir.File("refs.txt"));
+  std::string name;
+  double x, y, z;
+  refs >> name >> x >> y >> z;
+  EXPECT_EQ(name, "IMG_0001.JPG");
+  EXPECT_NEAR(x, plan.waypoints[0].position.x(), 0.01);
+  EXPECT_NEAR(z, plan.waypoints[0].position.z(), 0.01);
+  EXPECT_NE(FeatureExtractorArguments(set).find("--ImageReader.camera_params "), std::string::npos);
+}
+
+TEST(PhotoImport, FlagsPhotosWithoutGpsOrWithImplausibleAltitudeAndListsOtherFiles) {
+  TempDir dir;
+  const cv::Mat image(16, 16, CV_8UC3, cv::Scalar(90, 120, 150));
+  auto photo = [&](const std::string& name, const PhotoMetadata& m) {
+    const std::string path = dir.File(name);
+    cv::imwrite(path, image);
+    WritePhotoMetadata(path, m);
+  };
+  PhotoMetadata good;
+  good.make = "DJI";
+  good.model = "FC6360";
+  good.width = 16;
+  good.height = 16;
+  good.focal_length_35mm = 40;
+  good.latitude_deg = 45.03;
+  good.longitude_deg = 7.62;
+  good.gps_altitude_m = 349.5;
+  good.relative_altitude_m = 44.5;
+  good.gimbal_pitch_deg = -90;
+  good.gimbal_yaw_deg = -73.2;
+  photo("A.JPG", good);
+  photo("B.JPG", good);
+  PhotoMetadata no_gps = good;
+  no_gps.latitude_deg.reset();
+  no_gps.longitude_deg.reset();
+  photo("C.JPG", no_gps);
+  PhotoMetadata high = good;
+  high.gps_altitude_m = 12000;
+  photo("D.JPG", high);
+  PhotoMetadata inconsistent = good;
+  inconsistent.gps_altitude_m = 449.5;  // 100 m above, but the same relative altitude
+  photo("E.JPG", inconsistent);
+  PhotoMetadata below = good;
+  below.gps_altitude_m = -20;  // GPSAltitudeRef 1: below sea level, and relative says 44.5
+  photo("F.JPG", below);
+  WriteText(dir.File("FLIGHT.MRK"), "not a photo");
+
+  const PhotoSet set = ImportPhotos(dir.path().string());
+  ASSERT_EQ(set.photos.size(), 6u);
+  EXPECT_EQ(set.UsableCount(), 2);
+  EXPECT_NEAR(set.photos[0].heading_deg, 360 - 73.2, 1e-6);
+  EXPECT_EQ(set.photos[2].reason, "no GPS position (EXIF GPSLatitude/GPSLongitude absent)");
+  EXPECT_NE(set.photos[3].reason.find("implausible altitude 12000.0 m AMSL"), std::string::npos);
+  EXPECT_NE(set.photos[4].reason.find("altitude inconsistent with the flight"), std::string::npos);
+  EXPECT_NE(set.photos[5].reason.find("altitude inconsistent"), std::string::npos)
+      << set.photos[5].reason;
+  EXPECT_NEAR(set.photos[5].altitude_amsl_m, -20, 1e-6);  // the sign of GPSAltitudeRef kept
+  ASSERT_EQ(set.skipped.size(), 1u);
+  EXPECT_EQ(set.skipped[0].name, "FLIGHT.MRK");
+  const std::string json = PhotoSetToJson(set);
+  EXPECT_NE(json.find("\"reason\": \"no GPS position"), std::string::npos);
+  // A camera guess from the 35 mm equivalent: 40 mm on the 43.27 mm diagonal.
+  EXPECT_NEAR(set.camera.fx, 40 * std::hypot(16, 16) / std::hypot(36, 24), 1e-6);
+}
+
+TEST(PhotoImport, RefusesAFakeImageNamingIt) {
+  TempDir dir;
+  WriteText(dir.File("DJI_0001.JPG"), "this is text, not a JPEG");
+  EXPECT_NE(ErrorMessage([&] {
+              ImportPhotos(dir.path().string());
+            }).find("DJI_0001.JPG' is not a readable image"),
+            std::string::npos);
+  TempDir empty;
+  WriteText(empty.File("notes.txt"), "x");
+  EXPECT_NE(ErrorMessage([&] { ImportPhotos(empty.path().string()); }).find("no photos"),
+            std::string::npos);
+}
+
+// Found by the photo fuzzer: exiv2 throws std::out_of_range on a tag with no
+// values; that must be bad input naming the file, not a crash.
+TEST(PhotoImport, EmptyExifTagIsBadInputNotACrash) {
+  TempDir dir;
+  const std::string path = dir.File("X.JPG");
+  cv::imwrite(path, cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3)));
+  {
+    auto image = Exiv2::ImageFactory::open(path);
+    image->readMetadata();
+    Exiv2::UShortValue empty;
+    image->exifData().add(Exiv2::ExifKey("Exif.Photo.FocalLengthIn35mmFilm"), &empty);
+    image->writeMetadata();
+  }
+  const std::string message = ErrorMessage([&] { ImportPhotos(dir.path().string()); });
+  EXPECT_NE(message.find("X.JPG' has corrupt metadata"), std::string::npos) << message;
+  std::printf("[ photo import ] empty tag: %s\n", message.c_str());
+}
+
+TEST(PhotoImport, RealDjiFlightTurinNadir) {
+  const fs::path folder = DataDir() / "drone/turin_nadir";
+  if (!fs::exists(folder)) GTEST_SKIP() << "no shared data at " << folder;
+  const PhotoSet set = ImportPhotos(folder.string());
+  ASSERT_EQ(set.photos.size(), 33u);
+  EXPECT_EQ(set.UsableCount(), 33);
+  for (const ImportedPhoto& p : set.photos) {
+    EXPECT_TRUE(p.usable) << p.name << ": " << p.reason;
+    EXPECT_TRUE(p.has_attitude) << p.name;
+    EXPECT_NEAR(p.pitch_deg, -90, 0.15) << p.name;
+    // About 44 m above take-off (RelativeAltitude 44.44..44.50).
+    EXPECT_NEAR(p.position.z(), 44.47, 0.1) << p.name;
+    // Two strips flown at about 107 and 287 degrees.
+    EXPECT_TRUE(AngleDiff(p.heading_deg, 107) < 2 || AngleDiff(p.heading_deg, 287.3) < 2)
+        << p.heading_deg;
+  }
+  // A photo about every 3 m along a strip.
+  const double step = (set.photos[1].position - set.photos[0].position).head<2>().norm();
+  EXPECT_GT(step, 1.5);
+  EXPECT_LT(step, 6);
+  EXPECT_EQ(set.camera.model, "FC6360");
+  EXPECT_NEAR(set.camera.fx, 1913.333374, 1e-3);
+  EXPECT_NEAR(set.camera.cx, 800, 1e-6);
+  EXPECT_NEAR(set.camera.cy, 650, 1e-6);
+  std::printf(
+      "[ photo import ] turin_nadir: %zu photos, %d usable, origin %.7f %.7f %.2f m (%s), step "
+      "%.2f m\n",
+      set.photos.size(), set.UsableCount(), set.georeference.origin().latitude_deg,
+      set.georeference.origin().longitude_deg, set.georeference.origin().ellipsoidal_height_m,
+      set.origin_source.c_str(), step);
+}
+
+}  // namespace
+}  // namespace aeroscan::drone_io
