@@ -1,8 +1,223 @@
-// aeroscan commands of planner: plan, verify, coverage.
+// aeroscan plan | verify | coverage: the coverage planner (Roberts et al.,
+// ICCV 2017) and its baselines, the plan verifier, and the coverage of any plan.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
 #include "apps/cli_common.h"
+#include "planner/mesh_distance.h"
+#include "planner/plan_verifier.h"
+#include "planner/planner.h"
+#include "planner/planner_options.h"
+#include "planner/report.h"
+#include "scenes/atomic_file.h"
+#include "scenes/error.h"
+#include "scenes/flight_plan.h"
+#include "scenes/synthetic_scene.h"
 
 namespace aeroscan::apps {
+namespace {
 
-void AddPlannerCommands(CLI::App& app) { (void)app; }
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw BadInputError(path + ": cannot open the file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Options shared by the three commands; a flag given on the command line
+// overrides --config, which overrides the defaults.
+struct CommonArgs {
+  std::string mesh;
+  unsigned seed = 1;
+  std::string config;
+  double margin_m = 5, alt_min_m = 10, alt_max_m = 120;
+  int threads = 0;
+  bool allow_units = false;
+  CLI::Option* margin_opt = nullptr;
+  CLI::Option* alt_min_opt = nullptr;
+  CLI::Option* alt_max_opt = nullptr;
+  CLI::Option* threads_opt = nullptr;
+};
+
+void AddCommon(CLI::App* cmd, CommonArgs& a) {
+  cmd->add_option("--mesh", a.mesh, "mesh file, or a scene preset (block, tower)")->required();
+  cmd->add_option("--seed", a.seed, "seed of a preset scene")->capture_default_str();
+  cmd->add_option("--config", a.config, "planner.json: PlannerOptions fields by name");
+  a.margin_opt = cmd->add_option("--margin", a.margin_m, "safety margin from the mesh, metres")
+                     ->capture_default_str();
+  a.alt_min_opt =
+      cmd->add_option("--alt-min", a.alt_min_m, "lowest altitude above take-off, metres")
+          ->capture_default_str();
+  a.alt_max_opt =
+      cmd->add_option("--alt-max", a.alt_max_m, "highest altitude above take-off, metres")
+          ->capture_default_str();
+  a.threads_opt =
+      cmd->add_option("--threads", a.threads, "threads (0 = all cores)")->capture_default_str();
+  cmd->add_flag("--allow-units", a.allow_units, "plan on a mesh whose size suggests km or mm");
+}
+
+planner::PlannerOptions OptionsFrom(const CommonArgs& a) {
+  planner::PlannerOptions o;
+  if (!a.config.empty()) o = planner::PlannerOptionsFromJson(ReadText(a.config), a.config);
+  if (a.margin_opt->count()) o.margin_m = a.margin_m;
+  if (a.alt_min_opt->count()) o.alt_min_m = a.alt_min_m;
+  if (a.alt_max_opt->count()) o.alt_max_m = a.alt_max_m;
+  if (a.threads_opt->count()) o.threads = a.threads;
+  if (a.allow_units) o.allow_units = true;
+  return o;
+}
+
+struct PlanArgs {
+  CommonArgs common;
+  std::string strategy = "optimized";
+  double budget_s = 600, budget_m = 0, speed = 5, hover = 2;
+  std::string home, camera = "p4pro";
+  int samples = 0, candidates = 0;
+  double ilp_time = 0;
+  std::string output, report;
+  CLI::Option *budget_opt = nullptr, *budget_m_opt = nullptr, *speed_opt = nullptr,
+              *hover_opt = nullptr, *camera_opt = nullptr;
+};
+
+void RunPlan(const PlanArgs& a) {
+  planner::PlannerOptions o = OptionsFrom(a.common);
+  if (a.budget_opt->count() || a.common.config.empty()) o.budget_s = a.budget_s;
+  if (a.budget_m_opt->count()) o.budget_m = a.budget_m;
+  if (a.speed_opt->count()) o.cruise_speed_mps = a.speed;
+  if (a.hover_opt->count()) o.hover_time_s = a.hover;
+  if (a.camera_opt->count()) o.camera_preset = a.camera;
+  if (!a.home.empty()) o.home = ParseVector3(a.home, "--home");
+  if (a.samples > 0) o.sample_count = a.samples;
+  if (a.candidates > 0) o.candidate_count = a.candidates;
+  if (a.ilp_time > 0) o.ilp_time_limit_s = a.ilp_time;
+  o.Check();
+  const scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
+  const std::string units = planner::CheckMeshUnits(scene.mesh, o.allow_units);
+  if (!units.empty()) std::fprintf(stderr, "aeroscan: warning: %s\n", units.c_str());
+  planner::Planner p(scene.mesh, o, ProgressBar());
+  planner::PlannerSummary summary;
+  scenes::FlightPlan plan = p.Plan(a.strategy, &summary);
+  plan.georeference = scene.georeference;
+  std::printf("%s", summary.BriefReport().c_str());
+  if (!summary.verify.safe()) {
+    throw Error("the " + a.strategy + " plan failed verification; not written");
+  }
+  scenes::WriteFlightPlan(plan, a.output);
+  if (!a.report.empty()) planner::WritePlanReport(p, plan, summary, a.report);
+  std::printf("wrote %s%s%s\n", a.output.c_str(), a.report.empty() ? "" : ", report in ",
+              a.report.c_str());
+}
+
+struct VerifyArgs {
+  CommonArgs common;
+  std::string plan;
+};
+
+void RunVerify(const VerifyArgs& a) {
+  const planner::PlannerOptions o = OptionsFrom(a.common);
+  const scenes::FlightPlan plan = scenes::ReadFlightPlan(a.plan);
+  scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
+  scenes::ValidateMesh(scene.mesh, a.common.mesh);
+  planner::CheckMeshUnits(scene.mesh, o.allow_units);
+  const planner::MeshDistance distance(scene.mesh);
+  planner::VerifierOptions v;
+  v.margin_m = o.margin_m;
+  v.alt_min_m = o.alt_min_m;
+  v.alt_max_m = o.alt_max_m;
+  v.geofence = o.geofence;
+  const planner::VerifyReport report = planner::VerifyPlan(plan, distance, v);
+  std::printf("%s: %s", a.plan.c_str(), report.BriefReport().c_str());
+  std::fflush(stdout);
+  if (!report.safe()) std::exit(3);
+}
+
+struct CoverageArgs {
+  CommonArgs common;
+  std::string plan, json;
+};
+
+void RunCoverage(const CoverageArgs& a) {
+  planner::PlannerOptions o = OptionsFrom(a.common);
+  const scenes::FlightPlan plan = scenes::ReadFlightPlan(a.plan);
+  const scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
+  o.home = plan.home;
+  if (plan.camera.width > 0) o.camera = plan.camera;
+  o.budget_s = 36000;  // the budget plays no part in the coverage
+  o.budget_m = 0;
+  planner::Planner p(scene.mesh, o, ProgressBar());
+  const double f = p.Coverage(plan);
+  const double reachable = p.ReachableMaximum();
+  const double share = reachable > 0 ? f / reachable : 0;
+  std::printf(
+      "%s: coverage %.2f m2, %.1f %% of the reachable maximum %.2f m2 (%d photos, %d samples, %d "
+      "candidates)\n",
+      a.plan.c_str(), f, 100 * share, reachable, plan.CaptureCount(), p.model().sample_count(),
+      static_cast<int>(p.Candidates().size()));
+  if (!a.json.empty()) {
+    nlohmann::json j;
+    j["coverage"] = f;
+    j["reachable_max"] = reachable;
+    j["share_of_reachable"] = share;
+    j["photo_count"] = plan.CaptureCount();
+    j["sample_count"] = p.model().sample_count();
+    j["unit"] = "m2";
+    WriteFileAtomically(a.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+  }
+}
+
+}  // namespace
+
+void AddPlannerCommands(CLI::App& app) {
+  auto plan = std::make_shared<PlanArgs>();
+  CLI::App* plan_cmd = app.add_subcommand(
+      "plan", "Plan a scanning flight over a mesh: optimized (coverage + ILP), orbit or grid");
+  AddCommon(plan_cmd, plan->common);
+  plan_cmd->add_option("--strategy", plan->strategy, "optimized, orbit or grid")
+      ->check(CLI::IsMember({"optimized", "orbit", "grid"}))
+      ->capture_default_str();
+  plan->budget_opt =
+      plan_cmd->add_option("--budget-s", plan->budget_s, "flight time budget, seconds")
+          ->capture_default_str();
+  plan->budget_m_opt =
+      plan_cmd->add_option("--budget-m", plan->budget_m, "path length budget, metres (0 = none; with --budget-s 0 the only budget)");
+  plan->speed_opt =
+      plan_cmd->add_option("--speed", plan->speed, "cruise speed, m/s")->capture_default_str();
+  plan->hover_opt = plan_cmd->add_option("--hover", plan->hover, "hover time per photo, s")
+                        ->capture_default_str();
+  plan_cmd->add_option("--home", plan->home,
+                       "take-off point X,Y,Z in ENU metres (default: a clear mesh corner)");
+  plan->camera_opt =
+      plan_cmd->add_option("--camera", plan->camera, "camera preset: mavic3e, p4pro, p4m")
+          ->capture_default_str();
+  plan_cmd->add_option("--samples", plan->samples, "surface samples (default 20000)");
+  plan_cmd->add_option("--candidates", plan->candidates, "candidate positions (default 2000)");
+  plan_cmd->add_option("--ilp-time", plan->ilp_time, "ILP time limit, seconds (default 15)");
+  plan_cmd->add_option("-o,--output", plan->output, "plan.json to write")->required();
+  plan_cmd->add_option("--report", plan->report,
+                       "folder for coverage.ply, top.png, oblique.png, summary.json");
+  plan_cmd->callback([plan] { RunPlan(*plan); });
+
+  auto verify = std::make_shared<VerifyArgs>();
+  CLI::App* verify_cmd = app.add_subcommand(
+      "verify",
+      "Check a plan against a mesh: margin, altitude, geofence, budget (exit 0 safe, 3 unsafe)");
+  AddCommon(verify_cmd, verify->common);
+  verify_cmd->add_option("--plan", verify->plan, "plan.json to check")->required();
+  verify_cmd->callback([verify] { RunVerify(*verify); });
+
+  auto coverage = std::make_shared<CoverageArgs>();
+  CLI::App* coverage_cmd = app.add_subcommand(
+      "coverage", "Coverage f of any plan over a mesh, and its share of the reachable maximum");
+  AddCommon(coverage_cmd, coverage->common);
+  coverage_cmd->add_option("--plan", coverage->plan, "plan.json")->required();
+  coverage_cmd->add_option("--json", coverage->json,
+                           "write the figures as JSON (top-level numeric 'coverage')");
+  coverage_cmd->callback([coverage] { RunCoverage(*coverage); });
+}
 
 }  // namespace aeroscan::apps

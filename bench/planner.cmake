@@ -1,0 +1,7 @@
+# End-to-end planner benchmark (not Google Benchmark: one table per run).
+# Run: build/bench/bench_planner [--quick] [--no-sweep] [--sweep-only]
+add_executable(bench_planner bench_planner.cc)
+target_include_directories(bench_planner PRIVATE ${PROJECT_SOURCE_DIR})
+get_filename_component(aeroscan_bench_data_dir "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+target_compile_definitions(bench_planner PRIVATE AEROSCAN_DEFAULT_DATA_DIR="${aeroscan_bench_data_dir}")
+target_link_libraries(bench_planner PRIVATE aeroscan_planner aeroscan_scenes OpenMP::OpenMP_CXX)

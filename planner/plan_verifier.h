@@ -1,0 +1,58 @@
+// Safety check of a flight plan against a mesh: every leg keeps the margin
+// from every triangle, every waypoint lies within the altitude limits and the
+// geofence, and the tour fits the budget. The planner runs it on every plan
+// it writes; `aeroscan verify` runs it on any plan.json.
+//
+// Take-off and landing: the drone starts on the ground, so the vertical column
+// above home (within 0.5 m horizontally) is exempt from the margin up to
+// 1.5 margins above home and from alt_min; it must still be unobstructed.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "planner/mesh_distance.h"
+#include "scenes/flight_plan.h"
+
+namespace aeroscan::planner {
+
+struct VerifierOptions {
+  double margin_m = 5;                    // clearance from the mesh, metres, > 0
+  double alt_min_m = 10;                  // above home z, metres
+  double alt_max_m = 120;                 // above home z, metres, > alt_min_m
+  std::vector<Eigen::Vector2d> geofence;  // empty = none
+  // Segment sampling step, metres; 0 = margin / 8.
+  double step_m = 0;
+  // Budget tolerance, seconds or metres (float round-off of summed legs).
+  double budget_tolerance = 1e-6;
+
+  void Check() const;
+};
+
+struct Violation {
+  enum class Kind { kClearance, kAltitude, kGeofence, kBudgetTime, kBudgetLength, kTakeOff };
+  Kind kind = Kind::kClearance;
+  // The waypoint concerned; for a leg, the waypoint it arrives at
+  // (waypoints.size() = the leg back home); -1 for the whole plan.
+  int waypoint = -1;
+  double value = 0;  // distance to the mesh, altitude, seconds, metres
+  double limit = 0;  // the limit it broke
+  Eigen::Vector3d where = Eigen::Vector3d::Zero();
+  std::string message;
+};
+
+struct VerifyReport {
+  std::vector<Violation> violations;
+  double min_clearance_m = 0;  // smallest distance found (capped at the margin)
+  int legs_checked = 0;
+  bool safe() const { return violations.empty(); }
+  std::string BriefReport() const;
+};
+
+VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& distance,
+                        const VerifierOptions& options);
+
+const char* ViolationKindName(Violation::Kind kind);
+
+}  // namespace aeroscan::planner

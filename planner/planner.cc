@@ -1,0 +1,1051 @@
+#include "planner/planner.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <queue>
+#include <random>
+#include <sstream>
+#include <tuple>
+#include <unordered_map>
+
+#include "planner/flight_patterns.h"
+#include "scenes/error.h"
+#include "scenes/pose.h"
+
+namespace aeroscan::planner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string Fmt(const char* format, double a, double b = 0, double c = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), format, a, b, c);
+  return buf;
+}
+
+// Roadmap edges and candidate clearance are checked with samples every
+// margin / 2, each keeping margin + step / 2: continuous clearance >= margin.
+constexpr double kEdgeStepFraction = 0.5;
+
+struct Graph {
+  std::vector<std::vector<std::pair<int, double>>> adj;
+  int edges = 0;
+};
+
+void Dijkstra(const Graph& g, int source, std::vector<double>* dist, std::vector<int>* pred) {
+  const int n = static_cast<int>(g.adj.size());
+  dist->assign(n, std::numeric_limits<double>::infinity());
+  pred->assign(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  (*dist)[source] = 0;
+  queue.push({0, source});
+  while (!queue.empty()) {
+    const auto [d, u] = queue.top();
+    queue.pop();
+    if (d > (*dist)[u]) continue;
+    for (const auto& [v, w] : g.adj[u]) {
+      if (d + w < (*dist)[v]) {
+        (*dist)[v] = d + w;
+        (*pred)[v] = u;
+        queue.push({d + w, v});
+      }
+    }
+  }
+}
+
+// Coordinate ascent on the orientations of a fixed set of views: switch a
+// position to another orientation whenever that raises f (exact, with cover
+// counts per sample and bin). Returns the gain in bits.
+long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vector<int>& positions,
+                     int samples, int bins, std::vector<int>* orientation) {
+  std::vector<std::uint16_t> count(static_cast<size_t>(samples) * bins, 0);
+  auto visit = [&](const CandidatePosition& c, int o, auto&& f) {
+    const auto& bits = c.in_frustum[o];
+    for (size_t w = 0; w < bits.size(); ++w) {
+      std::uint64_t word = bits[w];
+      while (word) {
+        const int e = static_cast<int>(w * 64 + __builtin_ctzll(word));
+        word &= word - 1;
+        f(c.seen_samples[e], c.seen_bins[e]);
+      }
+    }
+  };
+  auto add = [&](int p, int o, int delta) {
+    visit(cands[p], o, [&](int s, BinMask m) {
+      while (m) {
+        const int b = __builtin_ctzll(m);
+        m &= m - 1;
+        count[static_cast<size_t>(s) * bins + b] += delta;
+      }
+    });
+  };
+  for (int p : positions)
+    if ((*orientation)[p] >= 0) add(p, (*orientation)[p], 1);
+  long total_gain = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    bool changed = false;
+    for (int p : positions) {
+      const int current = (*orientation)[p];
+      if (current < 0) continue;
+      add(p, current, -1);  // the others' coverage alone
+      long best = -1;
+      int best_o = current;
+      for (int o = 0; o < static_cast<int>(cands[p].orientations.size()); ++o) {
+        long gain = 0;
+        visit(cands[p], o, [&](int s, BinMask m) {
+          while (m) {
+            const int b = __builtin_ctzll(m);
+            m &= m - 1;
+            gain += count[static_cast<size_t>(s) * bins + b] == 0;
+          }
+        });
+        if (gain > best || (gain == best && o == current)) {
+          if (gain > best) best_o = o;
+          best = gain;
+        }
+      }
+      long current_gain = 0;
+      visit(cands[p], current, [&](int s, BinMask m) {
+        while (m) {
+          const int b = __builtin_ctzll(m);
+          m &= m - 1;
+          current_gain += count[static_cast<size_t>(s) * bins + b] == 0;
+        }
+      });
+      if (best > current_gain) {
+        (*orientation)[p] = best_o;
+        total_gain += best - current_gain;
+        changed = true;
+      }
+      add(p, (*orientation)[p], 1);
+    }
+    if (!changed) break;
+  }
+  return total_gain;
+}
+
+// Local search on the ILP's tour with exact gains (the ILP optimised the
+// additive approximation): insert the node with the best exact marginal gain
+// per added second while the budget allows; then try removing the node that
+// contributes least per second it costs and refilling, kept only when f grows.
+// `orientation[i]` is the view of ILP node i (-1 = none).
+void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<int>& ilp_node,
+                        const std::vector<CandidatePosition>& cands, int samples,
+                        std::vector<int>* tour, std::vector<int>* orientation) {
+  const int n = problem.size();
+  auto cover = [&](const std::vector<int>& t, int skip) {
+    std::vector<BinMask> covered(samples, 0);
+    long bits = 0;
+    for (size_t i = 1; i + 1 < t.size(); ++i) {
+      if (static_cast<int>(i) == skip || (*orientation)[t[i]] < 0) continue;
+      bits += ApplyView(cands[ilp_node[t[i]]], (*orientation)[t[i]], &covered);
+    }
+    return std::make_pair(bits, covered);
+  };
+  // Cached gains are upper bounds (coverage only grows within one fill), so
+  // a node is re-evaluated only when its bound could beat the best so far.
+  auto fill = [&](std::vector<int>* t, std::vector<BinMask>* covered, long* bits, int excluded) {
+    std::vector<char> in(n, 0);
+    for (int v : *t) in[v] = 1;
+    if (excluded >= 0) in[excluded] = 1;
+    std::vector<long> bound(n, std::numeric_limits<long>::max());
+    double cost = TourCostOf(problem, *t);
+    while (true) {
+      std::vector<std::tuple<double, int, int, double>>
+          order;  // (bound score, node, position, delta)
+      for (int v = 1; v < n; ++v) {
+        if (in[v] || bound[v] <= 0 || cands[ilp_node[v]].orientations.empty()) continue;
+        double d = std::numeric_limits<double>::infinity();
+        int pos = -1;
+        for (size_t j = 0; j + 1 < t->size(); ++j) {
+          const double dj = problem.Cost((*t)[j], v) + problem.Cost(v, (*t)[j + 1]) -
+                            problem.Cost((*t)[j], (*t)[j + 1]);
+          if (dj < d) {
+            d = dj;
+            pos = static_cast<int>(j);
+          }
+        }
+        d += problem.node_cost[v];
+        if (!std::isfinite(d) || cost + d > problem.budget) continue;
+        order.emplace_back(double(bound[v]) / std::max(d, 1e-6), v, pos, d);
+      }
+      std::sort(order.begin(), order.end(), [](const auto& x, const auto& y) {
+        return std::get<0>(x) > std::get<0>(y) ||
+               (std::get<0>(x) == std::get<0>(y) && std::get<1>(x) < std::get<1>(y));
+      });
+      double best_score = 0;
+      int best_v = -1, best_o = -1, best_pos = -1;
+      long best_gain = 0;
+      for (const auto& [ub, v, pos, d] : order) {
+        if (ub <= best_score) break;
+        const CandidatePosition& c = cands[ilp_node[v]];
+        long g = 0;
+        int go = -1;
+        for (int o = 0; o < static_cast<int>(c.orientations.size()); ++o) {
+          const long gain = ViewGain(c, o, *covered);
+          if (gain > g) {
+            g = gain;
+            go = o;
+          }
+        }
+        bound[v] = g;
+        const double score = g / std::max(d, 1e-6);
+        if (go >= 0 && score > best_score) {
+          best_score = score;
+          best_v = v;
+          best_o = go;
+          best_pos = pos;
+          best_gain = g;
+        }
+      }
+      if (best_v < 0) break;
+      t->insert(t->begin() + best_pos + 1, best_v);
+      in[best_v] = 1;
+      (*orientation)[best_v] = best_o;
+      *bits += best_gain;
+      ApplyView(cands[ilp_node[best_v]], best_o, covered);
+      TwoOptTour(problem, t);
+      cost = TourCostOf(problem, *t);
+    }
+  };
+  auto [bits, covered] = cover(*tour, -1);
+  fill(tour, &covered, &bits, -1);
+  for (int round = 0, failures = 0; round < 60 && failures < 4 && tour->size() > 2; ++round) {
+    // Least contribution per second saved; after a failed try, the next least.
+    std::vector<std::pair<double, int>> ranked;
+    const double cost = TourCostOf(problem, *tour);
+    for (size_t i = 1; i + 1 < tour->size(); ++i) {
+      const long loss = bits - cover(*tour, static_cast<int>(i)).first;
+      std::vector<int> without = *tour;
+      without.erase(without.begin() + i);
+      const double saved = cost - TourCostOf(problem, without);
+      ranked.push_back({loss / std::max(saved, 1e-6), static_cast<int>(i)});
+    }
+    std::sort(ranked.begin(), ranked.end());
+    if (failures >= static_cast<int>(ranked.size())) break;
+    const int worst_i = ranked[failures].second;
+    std::vector<int> trial = *tour;
+    std::vector<int> trial_orientation = *orientation;
+    const int removed = trial[worst_i];
+    trial.erase(trial.begin() + worst_i);
+    auto [trial_bits, trial_covered] = cover(trial, -1);
+    // The removed node may not come straight back.
+    const auto saved_orientation = trial_orientation[removed];
+    std::swap(*orientation, trial_orientation);
+    (*orientation)[removed] = -1;
+    std::vector<int> filled = trial;
+    std::vector<BinMask> filled_covered = trial_covered;
+    long filled_bits = trial_bits;
+    fill(&filled, &filled_covered, &filled_bits, removed);
+    if (filled_bits > bits) {
+      *tour = filled;
+      TwoOptTour(problem, tour);
+      bits = filled_bits;
+      covered = filled_covered;
+      failures = 0;
+    } else {
+      std::swap(*orientation, trial_orientation);
+      (*orientation)[removed] = saved_orientation;
+      ++failures;
+    }
+  }
+}
+
+}  // namespace
+
+std::string CheckMeshUnits(const scenes::Mesh& mesh, bool allow) {
+  const Eigen::Vector3d e = mesh.BoundsMax() - mesh.BoundsMin();
+  const double largest = e.maxCoeff();
+  const std::string size = Fmt("%.4g x %.4g x ", e.x(), e.y()) + Fmt("%.4g m", e.z());
+  std::string problem;
+  if (largest > 5000) problem = "larger than 5 km: is it in millimetres or centimetres?";
+  if (largest < 1) problem = "smaller than 1 m: is it in kilometres?";
+  if (problem.empty()) return "";
+  const std::string message = "the mesh measures " + size + ", " + problem +
+                              " The planner expects metres (rescale the mesh)";
+  if (!allow) throw BadInputError(message + ", or pass --allow-units to plan anyway");
+  return message;
+}
+
+Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, ProgressCallback progress)
+    : mesh_(mesh), options_(options), progress_(std::move(progress)) {
+  options_.Check();
+  const auto t0 = Clock::now();
+  scenes::ValidateMesh(mesh_, "planner mesh");
+  CheckMeshUnits(mesh_, options_.allow_units);
+  camera_ = options_.ResolvedCamera();
+  caster_ = std::make_unique<scenes::RayCaster>(mesh_);
+  distance_ = std::make_unique<MeshDistance>(mesh_);
+  const Eigen::Vector3d lo = mesh_.BoundsMin(), hi = mesh_.BoundsMax();
+  ground_z_ = std::isfinite(options_.ground_z_m) ? options_.ground_z_m : lo.z();
+  auto ground_below = [&](const Eigen::Vector2d& xy) {
+    scenes::Ray ray;
+    ray.origin = Eigen::Vector3f(xy.x(), xy.y(), hi.z() + 10);
+    ray.direction = -Eigen::Vector3f::UnitZ();
+    const scenes::Hit hit = caster_->Intersect(ray);
+    return hit.hit() ? hi.z() + 10 - hit.t : ground_z_;
+  };
+  auto column_clear = [&](const Eigen::Vector3d& h) {
+    scenes::Ray ray;
+    ray.origin = (h + Eigen::Vector3d(0, 0, 0.05)).cast<float>();
+    ray.direction = Eigen::Vector3f::UnitZ();
+    ray.t_far = static_cast<float>(options_.alt_max_m);
+    return !caster_->Occluded(ray);
+  };
+  if (options_.home.allFinite()) {
+    home_ = options_.home;
+    if (!column_clear(home_)) {
+      throw BadInputError(Fmt("home (%.1f, %.1f, ", home_.x(), home_.y()) +
+                          Fmt("%.1f) is inside or under a structure: ", home_.z()) +
+                          "the column above it is blocked; choose a take-off point in the open");
+    }
+  } else {
+    // Ground at the corners of the bounds (inset), else outside them: never
+    // a roof, and never under or beside a structure.
+    const double inset = 2 * options_.margin_m;
+    bool found = false;
+    for (int pass = 0; pass < 2 && !found; ++pass) {
+      const double d = pass == 0 ? inset : -inset;
+      for (int corner = 0; corner < 4 && !found; ++corner) {
+        const Eigen::Vector2d xy((corner & 1) ? hi.x() - d : lo.x() + d,
+                                 (corner & 2) ? hi.y() - d : lo.y() + d);
+        home_ = Eigen::Vector3d(xy.x(), xy.y(), ground_below(xy));
+        if (pass == 0 && home_.z() > ground_z_ + 1) continue;  // a roof, not the ground
+        const Eigen::Vector3d top =
+            home_ + Eigen::Vector3d(0, 0, std::max(options_.alt_min_m, 1.5 * options_.margin_m));
+        found = column_clear(home_) && InsideGeofence(options_.geofence, xy) &&
+                distance_->SegmentClear(home_ + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top,
+                                        options_.margin_m, 0.5 * options_.margin_m) &&
+                distance_->Clear(top, 1.25 * options_.margin_m);
+      }
+    }
+    if (!found)
+      throw BadInputError("no clear take-off point at the corners of the mesh: pass --home X,Y,Z");
+  }
+  if (!InsideGeofence(options_.geofence, home_.head<2>())) {
+    throw BadInputError("home lies outside the geofence");
+  }
+  climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
+  if (climb_m_ > options_.alt_max_m) {
+    throw BadInputError("alt_max_m is below 1.5 margins: no room to fly above the take-off point");
+  }
+  const Eigen::Vector3d first = home_ + Eigen::Vector3d(0, 0, climb_m_);
+  // The verifier exempts the column only up to 1.5 margins: above that the
+  // climb must keep the margin like any leg.
+  const Eigen::Vector3d exempt_top = home_ + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m);
+  if (!distance_->SegmentClear(exempt_top, first, options_.margin_m, 0.5 * options_.margin_m)) {
+    throw BadInputError(
+        Fmt("home (%.1f, %.1f) is closer than the margin %.1f m to a structure beside ", home_.x(),
+            home_.y(), options_.margin_m) +
+        "its take-off column: move it into the open");
+  }
+  if (!distance_->Clear(first, options_.margin_m * 1.25)) {
+    throw BadInputError(
+        Fmt("home (%.1f, %.1f) is within the margin of a structure at the take-off height %.1f m: "
+            "move it into the open",
+            home_.x(), home_.y(), climb_m_));
+  }
+  // Budget sanity: one photo at the nearest reachable altitude and back.
+  const double min_time = 2 * climb_m_ / options_.cruise_speed_mps + options_.hover_time_s;
+  if (options_.budget_s > 0 && options_.budget_s < min_time) {
+    throw BadInputError(
+        Fmt("budget %.1f s is too small to take one photo and return (needs at least %.1f s: climb "
+            "%.0f m, hover, descend)",
+            options_.budget_s, min_time, climb_m_));
+  }
+  if (options_.budget_m > 0 && options_.budget_m < 2 * climb_m_) {
+    throw BadInputError(
+        Fmt("budget %.1f m is too short to climb %.1f m and return", options_.budget_m, climb_m_));
+  }
+  setup_seconds_["mesh"] = Since(t0);
+  const auto t1 = Clock::now();
+  if (progress_) progress_("samples", 0, 1);
+  double area = 0;
+  std::vector<SurfaceSample> samples = SampleSurface(
+      mesh_, *caster_, options_.sample_count, ground_z_, options_.seed, options_.threads, &area);
+  model_ = std::make_unique<CoverageModel>(std::move(samples), area, options_, camera_, *caster_);
+  setup_seconds_["samples"] = Since(t1);
+}
+
+Planner::~Planner() = default;
+
+scenes::FlightPlan Planner::BasePlan(const std::string& strategy) const {
+  scenes::FlightPlan plan;
+  plan.camera = camera_;
+  plan.home = home_;
+  plan.budget.max_time_s = options_.budget_s;
+  plan.budget.max_length_m = options_.budget_m;
+  plan.budget.cruise_speed_mps = options_.cruise_speed_mps;
+  plan.budget.hover_time_s = options_.hover_time_s;
+  plan.summary.strategy = strategy;
+  return plan;
+}
+
+VerifyReport Planner::Verify(const scenes::FlightPlan& plan) const {
+  VerifierOptions v;
+  v.margin_m = options_.margin_m;
+  v.alt_min_m = options_.alt_min_m;
+  v.alt_max_m = options_.alt_max_m;
+  v.geofence = options_.geofence;
+  return VerifyPlan(plan, *distance_, v);
+}
+
+std::vector<BinMask> Planner::CoverPlan(const scenes::FlightPlan& plan) const {
+  std::vector<scenes::Pose> poses;
+  for (const auto& w : plan.waypoints)
+    if (w.capture) poses.push_back(w.CameraPose());
+  if (plan.camera.width > 0 &&
+      (plan.camera.width != camera_.width || plan.camera.fx != camera_.fx)) {
+    PlannerOptions o = options_;
+    o.camera = plan.camera;
+    CoverageModel other(model_->samples(),
+                        model_->bit_weight() * model_->sample_count() * model_->bin_count(), o,
+                        plan.camera, *caster_);
+    return other.Cover(poses);
+  }
+  return model_->Cover(poses);
+}
+
+double Planner::Coverage(const scenes::FlightPlan& plan) const {
+  return model_->Value(CoverPlan(plan));
+}
+
+const std::vector<CandidatePosition>& Planner::Candidates() {
+  if (!candidates_built_) BuildCandidates();
+  return candidates_;
+}
+
+double Planner::ReachableMaximum() {
+  if (reachable_max_ >= 0) return reachable_max_;
+  const auto& cands = Candidates();
+  std::vector<BinMask> all(model_->sample_count(), 0);
+  for (const auto& c : cands) {
+    for (size_t o = 0; o < c.orientations.size(); ++o) {
+      for (size_t e = 0; e < c.seen_samples.size(); ++e) {
+        if (c.in_frustum[o][e / 64] >> (e % 64) & 1) all[c.seen_samples[e]] |= c.seen_bins[e];
+      }
+    }
+  }
+  reachable_max_ = model_->Value(all);
+  return reachable_max_;
+}
+
+void Planner::BuildCandidates() {
+  const auto t0 = Clock::now();
+  if (progress_) progress_("candidates", 0, 1);
+  const auto& samples = model_->samples();
+  const double d_max = options_.ResolvedMaxDistance();
+  const double m = options_.margin_m;
+  const double need = m * (1 + kEdgeStepFraction / 2) + 0.05;
+  const double z_lo = home_.z() + options_.alt_min_m, z_hi = home_.z() + options_.alt_max_m;
+  // Offsets: shells along the normal and layers straight above, as fractions
+  // of the capture range (closer gives detail, further gives context).
+  const std::vector<double> shells = {std::max(1.6 * m, 0.15 * d_max), 0.3 * d_max, 0.5 * d_max,
+                                      0.7 * d_max};
+  const std::vector<double> layers = {0.3 * d_max, 0.6 * d_max, 0.85 * d_max};
+  const int target = options_.candidate_count;
+  double spacing = std::max(0.5 * m, 0.7 * std::sqrt(model_->bit_weight() * model_->bin_count() *
+                                                     model_->sample_count() / target));
+  std::mt19937_64 rng(options_.seed * 7919ull + 17);
+  std::uniform_int_distribution<int> pick(0, model_->sample_count() - 1);
+  std::uniform_int_distribution<int> mode(0, int(shells.size() + layers.size()) - 1);
+  std::vector<Eigen::Vector3d> positions;
+  std::unordered_map<long long, std::vector<int>> grid;
+  auto key = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
+    const long long x = static_cast<long long>(std::floor(p.x() / spacing)) + dx;
+    const long long y = static_cast<long long>(std::floor(p.y() / spacing)) + dy;
+    const long long z = static_cast<long long>(std::floor(p.z() / spacing)) + dz;
+    return (x * 73856093LL) ^ (y * 19349663LL) ^ (z * 83492791LL);
+  };
+  const int batch = 4096;
+  for (int round = 0; round < 60 && static_cast<int>(positions.size()) < target; ++round) {
+    if (round > 0 && round % 15 == 0) {  // relax the spacing when the space fills up
+      spacing *= 0.7;
+      grid.clear();
+      for (int i = 0; i < static_cast<int>(positions.size()); ++i)
+        grid[key(positions[i], 0, 0, 0)].push_back(i);
+    }
+    std::vector<Eigen::Vector3d> proposals(batch);
+    std::vector<int> origin(batch);
+    for (int i = 0; i < batch; ++i) {
+      const int s = pick(rng);
+      const int k = mode(rng);
+      origin[i] = s;
+      const Eigen::Vector3d offset = k < static_cast<int>(shells.size())
+                                         ? Eigen::Vector3d(shells[k] * samples[s].normal)
+                                         : Eigen::Vector3d(0, 0, layers[k - shells.size()]);
+      Eigen::Vector3d p = samples[s].position + offset;
+      p.z() = std::clamp(p.z(), z_lo, z_hi);
+      proposals[i] = p;
+    }
+    std::vector<char> ok(batch, 0);
+#pragma omp parallel for schedule(dynamic, 64) \
+    num_threads(options_.threads > 0 ? options_.threads : omp_get_max_threads())
+    for (int i = 0; i < batch; ++i) {
+      const Eigen::Vector3d& p = proposals[i];
+      if (!InsideGeofence(options_.geofence, p.head<2>())) continue;
+      if (!distance_->Clear(p, need)) continue;
+      const SurfaceSample& s = samples[origin[i]];
+      // Reached from the visible side without crossing the mesh: outside.
+      if (caster_->Occluded(s.position + 0.05 * s.normal, p, 1e-3)) continue;
+      ok[i] = 1;
+    }
+    for (int i = 0; i < batch && static_cast<int>(positions.size()) < target; ++i) {
+      if (!ok[i]) continue;
+      const Eigen::Vector3d& p = proposals[i];
+      bool close = false;
+      for (int dx = -1; dx <= 1 && !close; ++dx)
+        for (int dy = -1; dy <= 1 && !close; ++dy)
+          for (int dz = -1; dz <= 1 && !close; ++dz) {
+            auto it = grid.find(key(p, dx, dy, dz));
+            if (it == grid.end()) continue;
+            for (int j : it->second)
+              if ((positions[j] - p).norm() < spacing) {
+                close = true;
+                break;
+              }
+          }
+      if (close) continue;
+      grid[key(p, 0, 0, 0)].push_back(static_cast<int>(positions.size()));
+      positions.push_back(p);
+    }
+  }
+  setup_seconds_["candidate_positions"] = Since(t0);
+  const auto t1 = Clock::now();
+  if (progress_) progress_("visibility", 0, 1);
+  candidates_ = BuildCandidateViews(positions, *model_, options_);
+  setup_seconds_["visibility"] = Since(t1);
+  candidates_built_ = true;
+}
+
+std::vector<scenes::Waypoint> Planner::SafeConnect(const Eigen::Vector3d& a,
+                                                   const Eigen::Vector3d& b, bool* ok) const {
+  const double m = options_.margin_m;
+  const double step = m * kEdgeStepFraction;
+  std::vector<scenes::Waypoint> out;
+  auto point = [](const Eigen::Vector3d& p) {
+    scenes::Waypoint w;
+    w.position = p;
+    return w;
+  };
+  if (distance_->SegmentClear(a, b, m, step)) {
+    *ok = true;
+    return out;
+  }
+  const double top = home_.z() + options_.alt_max_m;
+  const double z = std::min(top, std::max({a.z(), b.z(), mesh_.BoundsMax().z() + 1.5 * m}));
+  const Eigen::Vector3d a_up(a.x(), a.y(), z), b_up(b.x(), b.y(), z);
+  *ok = distance_->SegmentClear(a, a_up, m, step) && distance_->SegmentClear(a_up, b_up, m, step) &&
+        distance_->SegmentClear(b_up, b, m, step);
+  if ((a_up - a).norm() > 1e-6) out.push_back(point(a_up));
+  if ((b_up - b).norm() > 1e-6) out.push_back(point(b_up));
+  return out;
+}
+
+scenes::FlightPlan Planner::WithTransit(const scenes::FlightPlan& pattern, bool* ok) const {
+  scenes::FlightPlan plan = pattern;
+  plan.home = home_;
+  plan.waypoints.clear();
+  *ok = true;
+  if (pattern.waypoints.empty()) return plan;
+  scenes::Waypoint column;
+  column.position = home_ + Eigen::Vector3d(0, 0, climb_m_);
+  plan.waypoints.push_back(column);
+  Eigen::Vector3d at = column.position;
+  for (const auto& w : pattern.waypoints) {
+    bool leg_ok = true;
+    for (auto& t : SafeConnect(at, w.position, &leg_ok)) plan.waypoints.push_back(t);
+    *ok = *ok && leg_ok;
+    plan.waypoints.push_back(w);
+    at = w.position;
+  }
+  bool leg_ok = true;
+  for (auto& t : SafeConnect(at, column.position, &leg_ok)) plan.waypoints.push_back(t);
+  *ok = *ok && leg_ok;
+  plan.waypoints.push_back(column);
+  for (auto& w : plan.waypoints) {
+    if (w.speed_mps == 0) w.speed_mps = 0;  // cruise
+  }
+  plan.UpdateSummary();
+  return plan;
+}
+
+namespace {
+bool WithinBudget(const scenes::FlightPlan& plan) {
+  if (plan.budget.max_time_s > 0 && plan.Duration() > plan.budget.max_time_s) return false;
+  if (plan.budget.max_length_m > 0 && plan.PathLength() > plan.budget.max_length_m) return false;
+  return true;
+}
+}  // namespace
+
+void Planner::FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* s) {
+  const auto t0 = Clock::now();
+  s->coverage_m2 = Coverage(plan);
+  s->seconds["coverage"] += Since(t0);
+  s->reachable_max_m2 = ReachableMaximum();
+  s->coverage_share = s->reachable_max_m2 > 0 ? s->coverage_m2 / s->reachable_max_m2 : 0;
+  s->length_m = plan.PathLength();
+  s->duration_s = plan.Duration();
+  s->photo_count = plan.CaptureCount();
+  s->sample_count = model_->sample_count();
+  s->candidate_count = static_cast<int>(candidates_.size());
+  const auto t1 = Clock::now();
+  s->verify = Verify(plan);
+  s->seconds["verify"] = Since(t1);
+  for (const auto& [k, v] : setup_seconds_) s->seconds[k] = v;
+}
+
+scenes::FlightPlan Planner::Plan(const std::string& strategy, PlannerSummary* summary) {
+  if (strategy == "optimized") return PlanOptimized(summary);
+  if (strategy == "orbit") return PlanOrbit(summary);
+  if (strategy == "grid") return PlanGrid(summary);
+  throw BadInputError("strategy '" + strategy + "': expected optimized, orbit or grid");
+}
+
+scenes::FlightPlan Planner::PlanOrbit(PlannerSummary* summary) {
+  PlannerSummary local;
+  PlannerSummary& s = summary ? *summary : local;
+  s = PlannerSummary();
+  s.strategy = "orbit";
+  const auto t0 = Clock::now();
+  const Eigen::Vector3d lo = mesh_.BoundsMin(), hi = mesh_.BoundsMax();
+  // The orbit targets the structures (samples 2 m above ground), as an
+  // operator would: their area-weighted centre, and a radius holding 90 % of
+  // them; the whole mesh when nothing stands above ground.
+  std::vector<Eigen::Vector3d> raised;
+  for (const auto& sample : model_->samples()) {
+    if (sample.position.z() > ground_z_ + 2) raised.push_back(sample.position);
+  }
+  if (raised.empty())
+    for (const auto& sample : model_->samples()) raised.push_back(sample.position);
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  for (const auto& q : raised) center += q.head<2>();
+  center /= double(raised.size());
+  std::vector<double> radial;
+  for (const auto& q : raised) radial.push_back((q.head<2>() - center).norm());
+  std::nth_element(radial.begin(), radial.begin() + radial.size() * 9 / 10, radial.end());
+  const double structure_radius = std::max(2.0, radial[radial.size() * 9 / 10]);
+  const double height = std::max(1.0, hi.z() - ground_z_);
+  const double target_z = ground_z_ + height / 3;
+  (void)lo;
+  scenes::FlightPlan best;
+  double best_f = -1;
+  const scenes::FlightPlan base = BasePlan("orbit");
+  for (double frac : {0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0}) {
+    for (int rings = 1; rings <= 3; ++rings) {
+      OrbitOptions o;
+      o.center = center;
+      o.speed_mps = 0;
+      o.speed_mps = options_.cruise_speed_mps;
+      o.rings.clear();
+      double alt = target_z + frac * structure_radius +
+                   options_.margin_m;  // pitch -45 toward the target axis
+      bool valid = true;
+      for (int r = 0; r < rings; ++r) {
+        const double radius = alt - target_z;
+        if (alt - home_.z() < options_.alt_min_m || alt - home_.z() > options_.alt_max_m ||
+            radius <= 1)
+          valid = false;
+        o.rings.push_back(OrbitRing{radius, alt, -45});
+        // Pix4D: step the next ring up, at most doubling the height above ground.
+        alt = ground_z_ + 1.5 * (alt - ground_z_);
+      }
+      if (!valid) continue;
+      // Largest photo count per ring (5 to 10 degrees when the budget allows) that fits.
+      auto build = [&](int count, bool* ok) {
+        o.photo_every_deg = 360.0 / count;
+        return WithTransit(MakeOrbitPlan(o, base), ok);
+      };
+      int lo_c = 4, hi_c = 72, fit = -1;
+      while (lo_c <= hi_c) {
+        const int mid = (lo_c + hi_c) / 2;
+        bool ok = true;
+        const scenes::FlightPlan p = build(mid, &ok);
+        if (ok && WithinBudget(p)) {
+          fit = mid;
+          lo_c = mid + 1;
+        } else {
+          hi_c = mid - 1;
+        }
+      }
+      if (fit < 0) continue;
+      bool ok = true;
+      scenes::FlightPlan p = build(fit, &ok);
+      if (!ok || !Verify(p).safe()) continue;
+      const double f = Coverage(p);
+      if (f > best_f) {
+        best_f = f;
+        best = p;
+        s.fit =
+            std::to_string(rings) + " ring(s), first at " +
+            Fmt("%.1f m altitude, radius %.1f m, ", o.rings[0].altitude_m, o.rings[0].radius_m) +
+            Fmt("photo every %.1f deg, pitch -45", 360.0 / fit);
+      }
+    }
+  }
+  s.seconds["fit"] = Since(t0);
+  if (best_f < 0)
+    throw BadInputError("no orbit fits the budget and the limits: raise the budget or alt_max_m");
+  best.summary.strategy = "orbit";
+  best.UpdateSummary();
+  FinishSummary(best, &s);
+  best.summary.coverage = s.coverage_m2;
+  return best;
+}
+
+scenes::FlightPlan Planner::PlanGrid(PlannerSummary* summary) {
+  PlannerSummary local;
+  PlannerSummary& s = summary ? *summary : local;
+  s = PlannerSummary();
+  s.strategy = "grid";
+  const auto t0 = Clock::now();
+  const Eigen::Vector3d lo = mesh_.BoundsMin(), hi = mesh_.BoundsMax();
+  const Eigen::Vector2d center = 0.5 * (lo + hi).head<2>();
+  const Eigen::Vector2d half = 0.5 * (hi - lo).head<2>();
+  const double z_low = std::max(home_.z() + options_.alt_min_m, hi.z() + 1.5 * options_.margin_m);
+  const double z_high = home_.z() + options_.alt_max_m;
+  scenes::FlightPlan best;
+  double best_f = -1;
+  const scenes::FlightPlan base = BasePlan("grid");
+  for (double scale : {1.0, 0.8, 0.6, 0.4}) {
+    GridOptions g;
+    g.min_corner = center - scale * half;
+    g.max_corner = center + scale * half;
+    g.ground_height_m = ground_z_;
+    g.front_overlap = 0.75;
+    g.side_overlap = 0.60;
+    g.gimbal_pitch_deg = std::clamp(-60.0, options_.gimbal_pitch_min_deg,
+                                    std::min(-1.0, options_.gimbal_pitch_max_deg));
+    g.crosshatch = true;
+    g.speed_mps = options_.cruise_speed_mps;
+    auto build = [&](double z, bool* ok) {
+      g.altitude_m = z;
+      return WithTransit(MakeGridPlan(g, base), ok);
+    };
+    if (z_low >= z_high) break;
+    bool ok = true;
+    if (!WithinBudget(build(z_high, &ok)) || !ok) continue;
+    double a = z_low, b = z_high;  // lowest altitude that fits: most photos
+    {
+      bool ok_low = true;
+      if (WithinBudget(build(z_low, &ok_low)) && ok_low) b = z_low;
+    }
+    for (int it = 0; it < 24 && b - a > 0.25; ++it) {
+      const double mid = 0.5 * (a + b);
+      bool ok_mid = true;
+      if (WithinBudget(build(mid, &ok_mid)) && ok_mid)
+        b = mid;
+      else
+        a = mid;
+    }
+    scenes::FlightPlan p = build(b, &ok);
+    if (!ok || !WithinBudget(p) || !Verify(p).safe()) continue;
+    const double f = Coverage(p);
+    if (f > best_f) {
+      best_f = f;
+      best = p;
+      s.fit = Fmt(
+          "double grid over %.0f %% of the extent at %.1f m altitude, pitch %.0f, 75/60 overlap",
+          100 * scale, b, g.gimbal_pitch_deg);
+    }
+  }
+  s.seconds["fit"] = Since(t0);
+  if (best_f < 0)
+    throw BadInputError("no grid fits the budget and the limits: raise the budget or alt_max_m");
+  best.summary.strategy = "grid";
+  best.UpdateSummary();
+  FinishSummary(best, &s);
+  best.summary.coverage = s.coverage_m2;
+  return best;
+}
+
+scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
+  PlannerSummary local;
+  PlannerSummary& s = summary ? *summary : local;
+  s = PlannerSummary();
+  s.strategy = "optimized";
+  const auto& cands = Candidates();
+  const int nc = static_cast<int>(cands.size());
+  if (nc == 0)
+    throw BadInputError(
+        "no candidate position keeps the margin within the altitude limits and geofence");
+  const double m = options_.margin_m;
+  const double step = m * kEdgeStepFraction;
+  const double speed = options_.cruise_speed_mps;
+
+  // Greedy over every position: rewards.
+  auto t = Clock::now();
+  if (progress_) progress_("greedy", 0, 1);
+  const GreedyResult all = LazyGreedy(cands, *model_);
+  s.greedy_bound_m2 = all.total_bits * model_->bit_weight();
+  std::vector<double> reward(nc, 0);
+  for (size_t i = 0; i < all.chosen.size(); ++i)
+    reward[all.chosen[i].position] = all.gains_bits[i] * model_->bit_weight();
+  s.seconds["greedy"] = Since(t);
+
+  // Roadmap: candidates + take-off column nodes.
+  t = Clock::now();
+  if (progress_) progress_("roadmap", 0, 1);
+  std::vector<Eigen::Vector3d> nodes;
+  for (const auto& c : cands) nodes.push_back(c.position);
+  const int column0 = nc;
+  for (double h = climb_m_; h <= options_.alt_max_m + 1e-9; h += 10)
+    nodes.push_back(home_ + Eigen::Vector3d(0, 0, h));
+  const int nn = static_cast<int>(nodes.size());
+  const int k = options_.roadmap_neighbors;
+  std::vector<std::vector<std::pair<int, double>>> proposals(nn);
+  const int threads = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
+  for (int i = 0; i < nn; ++i) {
+    std::vector<std::pair<double, int>> near;
+    near.reserve(nn);
+    for (int j = 0; j < nn; ++j)
+      if (j != i) near.push_back({(nodes[i] - nodes[j]).squaredNorm(), j});
+    const int kk = std::min<int>(i >= column0 ? 3 * k : k, near.size());
+    std::partial_sort(near.begin(), near.begin() + kk, near.end());
+    for (int q = 0; q < kk; ++q) {
+      const int j = near[q].second;
+      if (distance_->SegmentClear(nodes[i], nodes[j], m, step))
+        proposals[i].push_back({j, std::sqrt(near[q].first)});
+    }
+  }
+  Graph g;
+  g.adj.resize(nn);
+  {
+    std::map<std::pair<int, int>, double> edges;
+    for (int i = 0; i < nn; ++i)
+      for (const auto& [j, d] : proposals[i]) edges[{std::min(i, j), std::max(i, j)}] = d;
+    for (const auto& [ij, d] : edges) {
+      g.adj[ij.first].push_back({ij.second, d});
+      g.adj[ij.second].push_back({ij.first, d});
+    }
+    g.edges = static_cast<int>(edges.size());
+  }
+  s.roadmap_edges = g.edges;
+  std::vector<double> from_home;
+  std::vector<int> pred_home;
+  Dijkstra(g, column0, &from_home, &pred_home);
+  s.seconds["roadmap"] = Since(t);
+
+  // ILP nodes: the best-rewarded reachable positions.
+  t = Clock::now();
+  std::vector<int> order;
+  for (int i = 0; i < nc; ++i)
+    if (reward[i] > 0 && std::isfinite(from_home[i])) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return reward[a] > reward[b]; });
+  if (static_cast<int>(order.size()) > options_.ilp_max_nodes) order.resize(options_.ilp_max_nodes);
+  std::sort(order.begin(), order.end());
+  std::vector<int> ilp_node = {column0};
+  ilp_node.insert(ilp_node.end(), order.begin(), order.end());
+  const int n = static_cast<int>(ilp_node.size());
+  std::vector<std::vector<double>> dist(n);
+  std::vector<std::vector<int>> pred(n);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int i = 0; i < n; ++i) Dijkstra(g, ilp_node[i], &dist[i], &pred[i]);
+  OrienteeringProblem problem;
+  problem.reward.assign(n, 0);
+  problem.node_cost.assign(n, 0);
+  problem.closure.assign(static_cast<size_t>(n) * n, 0);
+  const bool time_budget = options_.budget_s > 0;
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) {
+      problem.reward[i] = reward[ilp_node[i]];
+      problem.node_cost[i] = time_budget ? options_.hover_time_s : 0;
+    }
+    for (int j = 0; j < n; ++j) {
+      const double d = dist[i][ilp_node[j]];
+      problem.closure[static_cast<size_t>(i) * n + j] = time_budget ? d / speed : d;
+    }
+  }
+  // Climb to and descent from the column node are outside the ILP.
+  if (time_budget) {
+    problem.budget = options_.budget_s - 2 * climb_m_ / speed;
+    if (options_.budget_m > 0)
+      problem.budget = std::min(problem.budget, (options_.budget_m - 2 * climb_m_) / speed);
+  } else {
+    problem.budget = options_.budget_m - 2 * climb_m_;
+  }
+  problem.time_limit_s = options_.ilp_time_limit_s;
+  problem.relative_gap = options_.ilp_relative_gap;
+  problem.edges = SparseEdges(problem, options_.ilp_neighbors);
+  s.seconds["closure"] = Since(t);
+  t = Clock::now();
+  if (progress_) progress_("ilp", 0, 1);
+  const OrienteeringResult tour = SolveOrienteering(problem);
+  s.seconds["ilp"] = Since(t);
+  s.ilp_status = tour.status;
+  s.ilp_gap = tour.gap;
+  s.ilp_bound = tour.bound;
+  s.ilp_reward = tour.reward;
+  s.ilp_nodes = tour.ilp_nodes;
+  s.ilp_edges = tour.ilp_edges;
+  s.ilp_rounds = tour.rounds;
+  s.ilp_cuts = tour.cuts;
+  if (tour.status == "infeasible") s.warnings.push_back("the ILP is infeasible: the plan is empty");
+
+  // Orientations again, greedily over the chosen positions.
+  t = Clock::now();
+  std::vector<int> chosen;
+  for (size_t i = 1; i + 1 < tour.tour.size(); ++i) chosen.push_back(ilp_node[tour.tour[i]]);
+  std::vector<int> orientation(nc, -1);
+  if (!chosen.empty()) {
+    const GreedyResult again = LazyGreedy(cands, *model_, chosen);
+    for (const auto& v : again.chosen) orientation[v.position] = v.orientation;
+  }
+  s.seconds["reselect"] = Since(t);
+  // Exact-gain local search on the tour, kept when it raises f.
+  t = Clock::now();
+  std::vector<int> final_tour = tour.tour;
+  {
+    std::vector<int> node_orientation(n, -1);
+    for (size_t i = 1; i + 1 < final_tour.size(); ++i)
+      node_orientation[final_tour[i]] = orientation[ilp_node[final_tour[i]]];
+    std::vector<int> improved = final_tour;
+    std::vector<int> improved_orientation = node_orientation;
+    if (improved.size() >= 2) {
+      ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), &improved,
+                         &improved_orientation);
+    }
+    auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
+      std::vector<BinMask> covered(model_->sample_count(), 0);
+      long bits = 0;
+      for (size_t i = 1; i + 1 < tr.size(); ++i) {
+        if (ori[tr[i]] >= 0) bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], &covered);
+      }
+      return bits;
+    };
+    const long before = bits_of(final_tour, node_orientation);
+    const long after = bits_of(improved, improved_orientation);
+    if (after > before && TourCostOf(problem, improved) <= problem.budget + 1e-9) {
+      final_tour = improved;
+      std::fill(orientation.begin(), orientation.end(), -1);
+      for (size_t i = 1; i + 1 < final_tour.size(); ++i)
+        orientation[ilp_node[final_tour[i]]] = improved_orientation[final_tour[i]];
+    }
+    s.local_search_gain = (std::max(after, before) - before) * model_->bit_weight();
+  }
+  {
+    std::vector<int> positions;
+    for (size_t i = 1; i + 1 < final_tour.size(); ++i) positions.push_back(ilp_node[final_tour[i]]);
+    s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(),
+                                           model_->bin_count(), &orientation) *
+                           model_->bit_weight();
+  }
+  s.seconds["local_search"] = Since(t);
+  t = Clock::now();
+  // Expand into waypoints along the roadmap.
+  scenes::FlightPlan plan = BasePlan("optimized");
+  auto add_point = [&](int node) {
+    scenes::Waypoint w;
+    w.position = nodes[node];
+    if (!plan.waypoints.empty() && (plan.waypoints.back().position - w.position).norm() < 1e-9)
+      return;
+    plan.waypoints.push_back(w);
+  };
+  add_point(column0);
+  for (size_t i = 0; i + 1 < final_tour.size(); ++i) {
+    const int a = final_tour[i], b = final_tour[i + 1];
+    std::vector<int> path;
+    for (int v = ilp_node[b]; v != ilp_node[a] && v >= 0; v = pred[a][v]) path.push_back(v);
+    std::reverse(path.begin(), path.end());
+    for (int v : path) {
+      add_point(v);
+      if (v == ilp_node[b] && v < nc) {
+        scenes::Waypoint& w = plan.waypoints.back();
+        const int o = orientation[v];
+        if (o >= 0) {
+          w.capture = true;
+          w.heading_rad = cands[v].orientations[o].heading_rad;
+          w.gimbal_pitch_rad = cands[v].orientations[o].pitch_rad;
+        }
+      }
+    }
+  }
+  if (plan.waypoints.size() == 1) plan.waypoints.clear();
+  // Pass-through waypoints look along the flight.
+  for (size_t i = 0; i < plan.waypoints.size(); ++i) {
+    scenes::Waypoint& w = plan.waypoints[i];
+    if (w.capture) continue;
+    if (i + 1 < plan.waypoints.size()) {
+      const Eigen::Vector3d d = plan.waypoints[i + 1].position - w.position;
+      if (d.head<2>().norm() > 1e-6) w.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
+    }
+    w.gimbal_pitch_rad =
+        std::clamp(scenes::DegToRad(-45.0), scenes::DegToRad(options_.gimbal_pitch_min_deg),
+                   scenes::DegToRad(options_.gimbal_pitch_max_deg));
+  }
+  plan.UpdateSummary();
+  s.seconds["tour"] = Since(t);
+  FinishSummary(plan, &s);
+  plan.summary.coverage = s.coverage_m2;
+  if (!s.verify.safe())
+    s.warnings.push_back("the verifier found violations (a planner bug): " +
+                         s.verify.BriefReport());
+  return plan;
+}
+
+std::string PlannerSummary::BriefReport() const {
+  std::ostringstream out;
+  out << strategy << ": coverage " << Fmt("%.1f m2", coverage_m2)
+      << Fmt(" (%.1f %% of the reachable %.1f m2)", 100 * coverage_share, reachable_max_m2) << ", "
+      << photo_count << " photos, " << Fmt("%.0f m, %.0f s", length_m, duration_s) << "\n";
+  if (!ilp_status.empty()) {
+    out << "  ILP: " << ilp_status << Fmt(", gap %.2f %%, reward %.1f", 100 * ilp_gap, ilp_reward)
+        << Fmt(" (bound %.1f), ", ilp_bound) << ilp_nodes << " nodes, " << ilp_edges << " edges, "
+        << ilp_rounds << " rounds, " << ilp_cuts << " cuts; greedy bound without budget "
+        << Fmt("%.1f m2", greedy_bound_m2)
+        << Fmt("; exact local search after the ILP +%.1f m2", local_search_gain) << "\n";
+  }
+  if (!fit.empty()) out << "  fitted: " << fit << "\n";
+  out << "  " << sample_count << " samples, " << candidate_count << " candidates";
+  if (roadmap_edges > 0) out << ", " << roadmap_edges << " roadmap edges";
+  out << "\n  seconds:";
+  for (const auto& [k, v] : seconds) out << " " << k << Fmt(" %.2f", v);
+  out << "\n  verifier: " << verify.BriefReport();
+  for (const auto& w : warnings) out << "  warning: " << w << "\n";
+  return out.str();
+}
+
+std::string PlannerSummary::ToJson() const {
+  nlohmann::json j;
+  j["strategy"] = strategy;
+  j["coverage"] = coverage_m2;
+  j["coverage_unit"] = "m2 (area x covered share of each sample's direction hemisphere)";
+  j["reachable_max"] = reachable_max_m2;
+  j["coverage_share_of_reachable"] = coverage_share;
+  j["greedy_upper_bound"] = greedy_bound_m2;
+  if (greedy_bound_m2 > 0) j["coverage_share_of_greedy_bound"] = coverage_m2 / greedy_bound_m2;
+  j["length_m"] = length_m;
+  j["duration_s"] = duration_s;
+  j["photo_count"] = photo_count;
+  j["sample_count"] = sample_count;
+  j["candidate_count"] = candidate_count;
+  j["roadmap_edges"] = roadmap_edges;
+  j["local_search_gain"] = local_search_gain;
+  if (!ilp_status.empty()) {
+    j["ilp"] = {{"status", ilp_status}, {"gap", ilp_gap},     {"bound", ilp_bound},
+                {"reward", ilp_reward}, {"nodes", ilp_nodes}, {"edges", ilp_edges},
+                {"rounds", ilp_rounds}, {"cuts", ilp_cuts}};
+  }
+  if (!fit.empty()) j["fit"] = fit;
+  j["seconds"] = seconds;
+  j["warnings"] = warnings;
+  j["verify"] = {{"safe", verify.safe()},
+                 {"violations", verify.violations.size()},
+                 {"min_clearance_m", verify.min_clearance_m}};
+  return j.dump(2);
+}
+
+}  // namespace aeroscan::planner

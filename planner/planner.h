@@ -1,0 +1,121 @@
+// The coverage planner end to end, after Roberts et al., "Submodular
+// Trajectory Optimization for Aerial 3D Scanning" (ICCV 2017):
+//   1. surface samples with normals (coverage.h), candidate positions in free
+//      space (offset shells along the normals and layers above, at least the
+//      margin from every triangle, within altitude limits and geofence);
+//   2. per position, the samples it sees (Embree) and a few orientations;
+//   3. lazy greedy over all views, one orientation per position; each
+//      position's reward = its marginal gain in greedy order;
+//   4. a collision-checked roadmap over the positions and the take-off column,
+//      its metric closure (Dijkstra) over the best-rewarded positions, and the
+//      orienteering ILP on CBC (orienteering.h) under the flight budget;
+//   5. greedy orientations again over the chosen positions, a local search
+//      with exact gains (insert by gain per second, drop-and-refill), the tour expanded
+//      into roadmap waypoints, the exact f of the final photos, and the plan
+//      verifier (plan_verifier.h).
+// Baselines at the same budget and camera: orbit rings and an oblique double
+// grid (flight_patterns.h), fitted to the budget, scored with the same f.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "planner/coverage.h"
+#include "planner/mesh_distance.h"
+#include "planner/orienteering.h"
+#include "planner/plan_verifier.h"
+#include "planner/planner_options.h"
+#include "scenes/flight_plan.h"
+#include "scenes/mesh.h"
+#include "scenes/progress.h"
+#include "scenes/ray_caster.h"
+
+namespace aeroscan::planner {
+
+struct PlannerSummary {
+  std::string strategy;         // "optimized", "orbit", "grid", "imported"
+  double coverage_m2 = 0;       // exact f of the plan's photos
+  double reachable_max_m2 = 0;  // f of every candidate view together
+  double greedy_bound_m2 = 0;   // greedy f over all positions, no budget
+  double coverage_share = 0;    // coverage / reachable max
+  double length_m = 0, duration_s = 0;
+  int photo_count = 0;
+  int sample_count = 0, candidate_count = 0, roadmap_edges = 0;
+  // Orienteering (optimized only).
+  std::string ilp_status;  // see OrienteeringResult::status
+  double ilp_gap = 0, ilp_bound = 0, ilp_reward = 0;
+  int ilp_nodes = 0, ilp_edges = 0, ilp_rounds = 0, ilp_cuts = 0;
+  // f gained by the exact-gain local search after the ILP, square metres.
+  double local_search_gain = 0;
+  // What the baselines were fitted to (human-readable).
+  std::string fit;
+  std::map<std::string, double> seconds;  // per stage
+  std::vector<std::string> warnings;
+  VerifyReport verify;
+
+  std::string BriefReport() const;
+  std::string ToJson() const;
+};
+
+class Planner {
+ public:
+  // Validates the mesh (units, home, emptiness) and builds samples, ray
+  // caster and distance grid. Throws BadInputError with a hint.
+  Planner(const scenes::Mesh& mesh, const PlannerOptions& options,
+          ProgressCallback progress = nullptr);
+  ~Planner();
+
+  scenes::FlightPlan PlanOptimized(PlannerSummary* summary);
+  scenes::FlightPlan PlanOrbit(PlannerSummary* summary);
+  scenes::FlightPlan PlanGrid(PlannerSummary* summary);
+  scenes::FlightPlan Plan(const std::string& strategy, PlannerSummary* summary);
+
+  // Exact f of a plan's photos (square metres) and per-sample bins.
+  std::vector<BinMask> CoverPlan(const scenes::FlightPlan& plan) const;
+  double Coverage(const scenes::FlightPlan& plan) const;
+  // f of every candidate view together (builds the candidates once).
+  double ReachableMaximum();
+  // The verifier with this planner's limits; the plan's own budget applies.
+  VerifyReport Verify(const scenes::FlightPlan& plan) const;
+
+  const CoverageModel& model() const { return *model_; }
+  const scenes::Mesh& mesh() const { return mesh_; }
+  const Eigen::Vector3d& home() const { return home_; }
+  const PlannerOptions& options() const { return options_; }
+  const MeshDistance& distance() const { return *distance_; }
+  // Candidate views (built on first use).
+  const std::vector<CandidatePosition>& Candidates();
+  // A plan with this planner's camera, home and budget and no waypoints.
+  scenes::FlightPlan BasePlan(const std::string& strategy) const;
+
+ private:
+  void BuildCandidates();
+  std::vector<scenes::Waypoint> SafeConnect(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                            bool* ok) const;
+  scenes::FlightPlan WithTransit(const scenes::FlightPlan& pattern, bool* ok) const;
+  void FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* summary);
+
+  scenes::Mesh mesh_;
+  PlannerOptions options_;
+  scenes::Camera camera_;
+  ProgressCallback progress_;
+  std::unique_ptr<scenes::RayCaster> caster_;
+  std::unique_ptr<MeshDistance> distance_;
+  std::unique_ptr<CoverageModel> model_;
+  Eigen::Vector3d home_;
+  double ground_z_ = 0;
+  double climb_m_ = 0;  // height of the first take-off column node above home
+  std::vector<CandidatePosition> candidates_;
+  bool candidates_built_ = false;
+  double reachable_max_ = -1;
+  std::map<std::string, double> setup_seconds_;
+};
+
+// "8.1 m x 3.2 m"-style check of a mesh's size: throws BadInputError when the
+// largest extent suggests millimetres (> 5 km) or kilometres (< 1 m), unless
+// `allow`; returns a warning line (or "") otherwise.
+std::string CheckMeshUnits(const scenes::Mesh& mesh, bool allow);
+
+}  // namespace aeroscan::planner

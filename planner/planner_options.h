@@ -1,0 +1,109 @@
+// Options of the coverage planner (Roberts et al., "Submodular Trajectory
+// Optimization for Aerial 3D Scanning", ICCV 2017), one struct for the whole
+// pipeline: surface samples, candidate views, the coverage model, greedy
+// orientation selection, the orienteering ILP and the baselines. The CLI and
+// planner.json map onto these fields one to one (see PlannerOptionsFromJson).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "scenes/camera.h"
+
+namespace aeroscan::planner {
+
+struct PlannerOptions {
+  // --- camera ---------------------------------------------------------------
+  // Preset name (scenes::CameraPreset) used when `camera.width` is 0.
+  std::string camera_preset = "p4pro";
+  // Explicit intrinsics; width 0 = take the preset.
+  scenes::Camera camera;
+
+  // --- budget -----------------------------------------------------------------
+  // Flight time budget, seconds, (0, 36000]; 0 = use budget_m only.
+  double budget_s = 600;
+  // Path length budget, metres, >= 0; 0 = none. At least one budget is set.
+  double budget_m = 0;
+  double cruise_speed_mps = 5;  // (0, 30]
+  double hover_time_s = 2;      // per photo, [0, 60]
+
+  // --- safety and limits ----------------------------------------------------------
+  // Take-off and landing point, ENU metres. NaN = automatic: the ground point
+  // at the south-west corner of the mesh's bounds, inset by 2 margins.
+  Eigen::Vector3d home = Eigen::Vector3d::Constant(NAN);
+  // Minimum distance from any triangle along the whole path, metres, (0, 100].
+  double margin_m = 5;
+  // Flight altitude limits, metres above take-off (home z), alt_min < alt_max.
+  // Only the vertical take-off and landing column is below alt_min.
+  double alt_min_m = 10;
+  double alt_max_m = 120;
+  // Optional geofence: a simple polygon in ENU x,y (>= 3 corners), or empty.
+  std::vector<Eigen::Vector2d> geofence;
+  // Gimbal pitch range, degrees, -90 (down) <= min < max <= 30.
+  double gimbal_pitch_min_deg = -90;
+  double gimbal_pitch_max_deg = 0;
+
+  // --- capture ------------------------------------------------------------------
+  // A view sees a sample between these distances, metres. 0 < min < max.
+  double min_distance_m = 2;
+  double max_distance_m = 100;
+  // Alternative to max_distance_m: target ground sampling distance in metres
+  // per pixel (0 = unused); max distance = gsd * fx.
+  double target_gsd_m = 0;
+  // Largest angle between a sample's normal and the direction to the camera,
+  // degrees, (0, 90). 70: steeper views give little usable texture.
+  double max_incidence_deg = 70;
+
+  // --- coverage model -----------------------------------------------------------
+  int sample_count = 20000;  // surface samples, [100, 500000]
+  // Direction bins per sample hemisphere, [8, 64] (one 64-bit word per sample).
+  int hemisphere_bins = 64;
+  // A view covers the bins within this angle of its direction, degrees,
+  // (0, 90). 25: about 10 of 64 bins, so full credit needs several views
+  // from different sides, as multi-view stereo does.
+  double bin_radius_deg = 25;
+  // Ground level, metres ENU; NaN = the lowest vertex of the mesh. Samples
+  // below ground - 0.5 m are dropped (buried faces).
+  double ground_z_m = NAN;
+
+  // --- candidates -------------------------------------------------------------
+  int candidate_count = 2000;  // positions, [10, 100000]
+  // Orientations per position, [1, 14]: up to 9 aimed at visible samples,
+  // then nadir and four -60 degree obliques when more are allowed.
+  int orientations_per_position = 14;
+
+  // --- orienteering ILP ----------------------------------------------------------
+  double ilp_time_limit_s = 15;    // CBC wall time over all rounds, (0, 3600]
+  double ilp_relative_gap = 0.05;  // stop when (bound - best) / bound below, [0, 1)
+  // Positions with the highest rewards in the ILP (and the local search), [1, 5000].
+  int ilp_max_nodes = 800;
+  int ilp_neighbors = 10;      // k of the sparse k-NN graph in the metric closure, [2, 200]
+  int roadmap_neighbors = 12;  // k of the collision-checked roadmap, [4, 100]
+
+  // --- misc -----------------------------------------------------------------------
+  int threads = 0;  // <= 0: all cores
+  std::uint32_t seed = 1;
+  // Accept a mesh whose size suggests kilometres or millimetres.
+  bool allow_units = false;
+
+  // Throws BadInputError: "Invalid configuration. PlannerOptions::x = v.
+  // Violated constraint: ...".
+  void Check() const;
+  // The camera in use (preset or explicit).
+  scenes::Camera ResolvedCamera() const;
+  // max_distance_m, or target_gsd_m * fx when set.
+  double ResolvedMaxDistance() const;
+};
+
+// planner.json: the same field names as the struct; unknown keys are refused.
+PlannerOptions PlannerOptionsFromJson(const std::string& json_text, const std::string& source,
+                                      const PlannerOptions& defaults = PlannerOptions());
+std::string PlannerOptionsToJson(const PlannerOptions& options);
+
+// True when (x, y) lies inside the polygon (even-odd rule); an empty polygon
+// contains everything.
+bool InsideGeofence(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p);
+
+}  // namespace aeroscan::planner

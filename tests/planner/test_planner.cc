@@ -1,0 +1,145 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "planner/planner.h"
+#include "planner/report.h"
+#include "planner_test_meshes.h"
+#include "scenes/error.h"
+#include "scenes/synthetic_scene.h"
+#include "tests/test_support.h"
+
+namespace aeroscan::planner {
+namespace {
+
+using aeroscan::testing::ErrorMessage;
+
+PlannerOptions SmallOptions() {
+  PlannerOptions o;
+  o.sample_count = 3000;
+  o.candidate_count = 250;
+  o.budget_s = 240;
+  o.ilp_time_limit_s = 5;
+  o.ilp_max_nodes = 60;
+  o.threads = 2;
+  return o;
+}
+
+TEST(Planner, SameSeedGivesSamePlan) {
+  const scenes::Mesh mesh = testing::GroundWithBox();
+  PlannerSummary s1, s2;
+  Planner p1(mesh, SmallOptions()), p2(mesh, SmallOptions());
+  const scenes::FlightPlan a = p1.PlanOptimized(&s1);
+  const scenes::FlightPlan b = p2.PlanOptimized(&s2);
+  EXPECT_EQ(scenes::FlightPlanToJson(a), scenes::FlightPlanToJson(b));
+  EXPECT_EQ(s1.coverage_m2, s2.coverage_m2);
+  EXPECT_GT(a.CaptureCount(), 0);
+}
+
+TEST(Planner, OptimizedBeatsBaselinesAtTheSameBudgetAndIsSafe) {
+  scenes::SceneOptions so;
+  so.preset = "block";
+  const scenes::Scene scene = scenes::GenerateScene(so);
+  Planner planner(scene.mesh, SmallOptions());
+  PlannerSummary opt, orbit, grid;
+  const scenes::FlightPlan po = planner.PlanOptimized(&opt);
+  const scenes::FlightPlan pr = planner.PlanOrbit(&orbit);
+  const scenes::FlightPlan pg = planner.PlanGrid(&grid);
+  for (const auto* s : {&opt, &orbit, &grid}) {
+    EXPECT_TRUE(s->verify.safe()) << s->BriefReport();
+    EXPECT_LE(s->duration_s, 240 + 1e-6) << s->strategy;
+    EXPECT_GT(s->coverage_m2, 0) << s->strategy;
+    EXPECT_LE(s->coverage_m2, s->reachable_max_m2 + 1e-6);
+  }
+  EXPECT_GT(opt.coverage_m2, 1.3 * std::max(orbit.coverage_m2, grid.coverage_m2))
+      << opt.BriefReport() << orbit.BriefReport() << grid.BriefReport();
+  EXPECT_NEAR(planner.Coverage(po), opt.coverage_m2, 1e-9);
+  EXPECT_FALSE(opt.ilp_status.empty());
+  EXPECT_GE(opt.ilp_bound + 1e-9, opt.ilp_reward);
+  // Orbit baselines use the budget: within 25 % of it.
+  EXPECT_GT(orbit.duration_s, 0.75 * 240);
+}
+
+TEST(Planner, WritesReport) {
+  aeroscan::testing::TempDir dir;
+  PlannerOptions o = SmallOptions();
+  o.sample_count = 1000;
+  o.candidate_count = 100;
+  Planner planner(testing::GroundWithBox(), o);
+  PlannerSummary s;
+  const scenes::FlightPlan plan = planner.PlanOptimized(&s);
+  WritePlanReport(planner, plan, s, dir.File("report"));
+  for (const char* f : {"coverage.ply", "top.png", "oblique.png", "summary.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / "report" / f)) << f;
+  }
+}
+
+TEST(Planner, RefusesBadInputWithAHint) {
+  const scenes::Mesh mesh = testing::GroundWithBox();
+  PlannerOptions o = SmallOptions();
+  // Wrong units: the same scene in kilometres and in millimetres.
+  scenes::Mesh km = mesh, mm = mesh;
+  for (auto& v : km.vertices) v /= 1000;
+  for (auto& v : mm.vertices) v *= 1000;
+  EXPECT_NE(ErrorMessage([&] { Planner p(km, o); }).find("kilometres"), std::string::npos);
+  EXPECT_NE(ErrorMessage([&] { Planner p(mm, o); }).find("--allow-units"), std::string::npos);
+  // Empty and NaN meshes.
+  EXPECT_FALSE(ErrorMessage([&] { Planner p(scenes::Mesh(), o); }).empty());
+  scenes::Mesh nan_mesh = mesh;
+  nan_mesh.vertices[3].x() = NAN;
+  EXPECT_FALSE(ErrorMessage([&] { Planner p(nan_mesh, o); }).empty());
+  // Home inside the building.
+  PlannerOptions inside = o;
+  inside.home = Eigen::Vector3d(0, 0, 1);
+  EXPECT_NE(ErrorMessage([&] { Planner p(mesh, inside); }).find("inside or under"),
+            std::string::npos);
+  // Home 3 m beside a 15 m wall: the climb cannot keep the 5 m margin.
+  PlannerOptions beside = o;
+  beside.home = Eigen::Vector3d(11, 0, 0);
+  EXPECT_NE(ErrorMessage([&] { Planner p(mesh, beside); }).find("closer than the margin"),
+            std::string::npos);
+  // A budget too small for one photo and back.
+  PlannerOptions tiny = o;
+  tiny.budget_s = 3;
+  EXPECT_NE(ErrorMessage([&] { Planner p(mesh, tiny); }).find("too small"), std::string::npos);
+}
+
+TEST(PlannerOptions, CheckNamesTheField) {
+  PlannerOptions o;
+  o.margin_m = -1;
+  EXPECT_NE(
+      ErrorMessage([&] { o.Check(); }).find("PlannerOptions::margin_m = -1. Violated constraint"),
+      std::string::npos);
+  o = PlannerOptions();
+  o.alt_max_m = 5;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("alt_max_m"), std::string::npos);
+  o = PlannerOptions();
+  o.hemisphere_bins = 65;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("hemisphere_bins"), std::string::npos);
+  EXPECT_NO_THROW(PlannerOptions().Check());
+}
+
+TEST(PlannerOptions, JsonRoundTripAndUnknownKeys) {
+  PlannerOptions o;
+  o.margin_m = 7;
+  o.geofence = {{0, 0}, {10, 0}, {10, 10}};
+  o.home = Eigen::Vector3d(1, 2, 3);
+  const PlannerOptions back = PlannerOptionsFromJson(PlannerOptionsToJson(o), "test");
+  EXPECT_EQ(back.margin_m, 7);
+  EXPECT_EQ(back.geofence.size(), 3u);
+  EXPECT_EQ(back.home, o.home);
+  EXPECT_NE(ErrorMessage([] {
+              PlannerOptionsFromJson("{\"margni_m\": 3}", "cfg.json");
+            }).find("margni_m"),
+            std::string::npos);
+}
+
+TEST(Geofence, EvenOddInside) {
+  const std::vector<Eigen::Vector2d> square = {{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  EXPECT_TRUE(InsideGeofence(square, {5, 5}));
+  EXPECT_FALSE(InsideGeofence(square, {15, 5}));
+  EXPECT_TRUE(InsideGeofence({}, {1e6, 1e6}));
+}
+
+}  // namespace
+}  // namespace aeroscan::planner

@@ -1,0 +1,53 @@
+// The plan / verify / coverage commands as a user runs them.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "scenes/flight_plan.h"
+#include "tests/apps/cli_runner.h"
+#include "tests/test_support.h"
+
+namespace aeroscan::planner {
+namespace {
+
+using aeroscan::testing::RunAeroscan;
+
+const char* kSmall = "--samples 1500 --candidates 120 --ilp-time 3 --threads 2";
+
+TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
+  aeroscan::testing::TempDir dir;
+  const auto plan = RunAeroscan(
+      std::string("plan --mesh block --budget-s 200 -o opt.json ") + kSmall, dir.path());
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  EXPECT_NE(plan.out.find("SAFE"), std::string::npos);
+  const auto verify = RunAeroscan("verify --mesh block --plan opt.json", dir.path());
+  EXPECT_EQ(verify.exit_code, 0) << verify.out << verify.err;
+  // `coverage` takes its sample counts from a config.
+  aeroscan::testing::WriteText(dir.File("small.json"),
+                               "{\"sample_count\": 1500, \"candidate_count\": 120}");
+  const auto cov = RunAeroscan(
+      "coverage --mesh block --plan opt.json --json c.json --config small.json", dir.path());
+  ASSERT_EQ(cov.exit_code, 0) << cov.err;
+  const auto j = nlohmann::json::parse(aeroscan::testing::ReadAll(dir.path() / "c.json"));
+  EXPECT_TRUE(j.at("coverage").is_number());
+  EXPECT_GT(j.at("coverage").get<double>(), 0);
+}
+
+TEST(PlannerCli, VerifyExitsThreeOnUnsafePlanAndTwoOnBadInput) {
+  aeroscan::testing::TempDir dir;
+  scenes::FlightPlan plan;
+  plan.camera = scenes::CameraPreset("p4pro");
+  plan.home = Eigen::Vector3d(-60, -60, 0);
+  scenes::Waypoint w;
+  w.position = Eigen::Vector3d(-60, -60, 500);  // far above the ceiling
+  plan.waypoints = {w};
+  scenes::WriteFlightPlan(plan, dir.File("high.json"));
+  const auto r = RunAeroscan("verify --mesh block --plan high.json --alt-max 120", dir.path());
+  EXPECT_EQ(r.exit_code, 3) << r.out << r.err;
+  EXPECT_NE(r.out.find("waypoint 0"), std::string::npos) << r.out;
+  EXPECT_EQ(RunAeroscan("verify --mesh block --plan missing.json", dir.path()).exit_code, 2);
+  EXPECT_EQ(RunAeroscan("plan --mesh block --budget-s 2 -o x.json", dir.path()).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace aeroscan::planner
