@@ -1,0 +1,399 @@
+// Our SGM against OpenCV's StereoSGBM (MODE_HH: 8 paths; MODE_SGBM_3WAY) on
+// every pair of the shared stereo data and on a rendered 1280x720 pair with
+// 128 disparities: bad-1, bad-2 (dense, non-occluded), avgerr, density,
+// MDE/s (W·H·D per second) and peak memory, each configuration in its own
+// child process (peak = the child's ru_maxrss; "base" is a child that only
+// holds the inputs). Same disparity range and thread count for all.
+//
+//   bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b] [--big]
+//                [--p1 N --p2 N --alpha X --paths N --census 5x5|7x7|9x7
+//                 --pixel none|ad|bt --pixel-weight X --isa auto|scalar|avx2|avx512]
+// --big adds a synthetic 4000x3000 pair with 256 disparities (ours only) to
+// measure peak memory at that size.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "scenes/camera.h"
+#include "scenes/pose.h"
+#include "scenes/renderer.h"
+#include "scenes/synthetic_scene.h"
+#include "stereo/metrics.h"
+#include "stereo/pfm.h"
+#include "stereo/sgm.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using aeroscan::stereo::FloatImage;
+using aeroscan::stereo::Image;
+
+struct Pair {
+  std::string name;
+  cv::Mat left, right;  // 8-bit BGR
+  FloatImage gt;
+  std::vector<std::uint8_t> mask;
+  int ndisp = 0;  // multiple of 16, same for every method
+};
+
+struct Outcome {
+  double bad1 = NAN, bad2 = NAN, avgerr = NAN, density = NAN, mdes = NAN, seconds = NAN;
+  long peak_kb = 0;
+};
+
+Image FromMat(const cv::Mat& bgr) {
+  Image im;
+  im.width = bgr.cols;
+  im.height = bgr.rows;
+  im.channels = bgr.channels();
+  im.data8.assign(bgr.data, bgr.data + bgr.total() * bgr.elemSize());
+  if (!bgr.isContinuous()) throw std::runtime_error("non-continuous image");
+  return im;
+}
+
+Pair LoadPair(const fs::path& dir) {
+  Pair p;
+  p.name = dir.filename().string();
+  p.left = cv::imread((dir / "im0.png").string(), cv::IMREAD_COLOR);
+  p.right = cv::imread((dir / "im1.png").string(), cv::IMREAD_COLOR);
+  const cv::Mat gt = cv::imread((dir / "disp0GT.png").string(), cv::IMREAD_UNCHANGED);
+  std::ifstream in(dir / "meta.json");
+  const nlohmann::json meta = nlohmann::json::parse(in);
+  const double scale = meta.at("disp_scale").get<double>();
+  p.ndisp = (meta.at("ndisp").get<int>() + 15) / 16 * 16;
+  p.gt = FloatImage(gt.cols, gt.rows, NAN);
+  for (int y = 0; y < gt.rows; ++y) {
+    for (int x = 0; x < gt.cols; ++x) {
+      const double v =
+          gt.depth() == CV_16U ? gt.at<std::uint16_t>(y, x) : gt.at<std::uint8_t>(y, x);
+      if (v > 0) p.gt.at(x, y) = static_cast<float>(v / scale);
+    }
+  }
+  const fs::path mask = dir / "mask0nocc.png";
+  if (fs::exists(mask)) {
+    const cv::Mat m = cv::imread(mask.string(), cv::IMREAD_GRAYSCALE);
+    p.mask.assign(m.data, m.data + m.total());
+    for (auto& v : p.mask) v = v == 255 ? 1 : 0;
+  }
+  return p;
+}
+
+// Renders in a child process and hands the pair over as files: the renderer
+// starts OpenMP threads, and a process that forks after that must not use
+// OpenMP in the child (libgomp would hang).
+Pair RenderPairUnsafe();
+Pair RenderPair() {
+  const fs::path dir = fs::temp_directory_path() / ("bench_stereo_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    try {
+      const Pair p = RenderPairUnsafe();
+      cv::imwrite((dir / "im0.png").string(), p.left);
+      cv::imwrite((dir / "im1.png").string(), p.right);
+      aeroscan::stereo::WritePfm((dir / "gt.pfm").string(), p.gt);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "render: %s\n", e.what());
+      _exit(1);
+    }
+    _exit(0);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("rendering the pair failed");
+  Pair p;
+  p.name = "rendered1280";
+  p.left = cv::imread((dir / "im0.png").string(), cv::IMREAD_COLOR);
+  p.right = cv::imread((dir / "im1.png").string(), cv::IMREAD_COLOR);
+  p.gt = aeroscan::stereo::ReadPfm((dir / "gt.pfm").string());
+  p.ndisp = 128;
+  fs::remove_all(dir);
+  return p;
+}
+
+Pair RenderPairUnsafe() {
+  namespace sc = aeroscan::scenes;
+  sc::SceneOptions so;
+  so.preset = "block";
+  so.seed = 1;
+  const sc::Scene scene = sc::GenerateScene(so);
+  const sc::Camera camera = sc::Camera::FromFov(1280, 720, 60.0 * sc::kPi / 180.0);
+  sc::DroneAttitude att;
+  att.center = Eigen::Vector3d(-60, -60, 50);
+  att.heading_rad = sc::DegToRad(45);
+  att.pitch_rad = sc::DegToRad(-35);
+  const sc::Pose pose = sc::PoseFromAttitude(att);
+  const sc::Renderer renderer(scene.mesh);
+  sc::RenderOptions ro;
+  ro.samples_per_pixel = 4;
+  // Baseline so that the nearest surface has about 120 px of disparity.
+  const sc::RenderedImage probe = renderer.Render(camera, pose, [] {
+    sc::RenderOptions r;
+    r.samples_per_pixel = 1;
+    return r;
+  }());
+  float zmin = INFINITY;
+  for (float z : probe.depth) zmin = std::min(zmin, z);
+  const double baseline = 120.0 * zmin / camera.fx;
+  const sc::StereoPair sp = sc::RenderStereoPair(renderer, camera, pose, baseline, ro);
+  Pair p;
+  p.name = "rendered1280";
+  cv::Mat rgb(720, 1280, CV_8UC3, const_cast<std::uint8_t*>(sp.left.rgb.data()));
+  cv::cvtColor(rgb, p.left, cv::COLOR_RGB2BGR);
+  cv::Mat rgb2(720, 1280, CV_8UC3, const_cast<std::uint8_t*>(sp.right.rgb.data()));
+  cv::cvtColor(rgb2, p.right, cv::COLOR_RGB2BGR);
+  p.gt = FloatImage(1280, 720, NAN);
+  for (std::size_t i = 0; i < sp.disparity.size(); ++i) p.gt.data[i] = sp.disparity[i];
+  p.ndisp = 128;
+  return p;
+}
+
+// Runs f in a child process; its Outcome comes back through a pipe and its
+// peak resident memory from wait4.
+Outcome InChild(const std::function<Outcome()>& f) {
+  int fd[2];
+  if (pipe(fd) != 0) throw std::runtime_error("pipe");
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fd[0]);
+    Outcome o;
+    try {
+      o = f();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "child: %s\n", e.what());
+    }
+    if (write(fd[1], &o, sizeof o) != sizeof o) _exit(1);
+    _exit(0);
+  }
+  close(fd[1]);
+  Outcome o;
+  if (read(fd[0], &o, sizeof o) != sizeof o) o = Outcome();
+  close(fd[0]);
+  int status = 0;
+  rusage ru{};
+  wait4(pid, &status, 0, &ru);
+  o.peak_kb = ru.ru_maxrss;
+  return o;
+}
+
+void Score(const Pair& p, const FloatImage& d, Outcome* o) {
+  const auto ev = aeroscan::stereo::EvaluateDisparity(d, p.gt, p.mask);
+  o->bad1 = ev.nonocc.bad_1;
+  o->bad2 = ev.nonocc.bad_2;
+  o->avgerr = ev.nonocc.avgerr;
+  o->density = ev.nonocc.density;
+}
+
+Outcome RunOpenCv(const Pair& p, int mode, int threads, int reps) {
+  return InChild([&] {
+    cv::setNumThreads(threads);
+    auto sgbm = cv::StereoSGBM::create(0, p.ndisp, 5, 200, 800, 1, 0, 10, 100, 2, mode);
+    cv::Mat disp16;
+    double best = INFINITY;
+    for (int r = 0; r < reps; ++r) {
+      const double t0 = static_cast<double>(cv::getTickCount());
+      sgbm->compute(p.left, p.right, disp16);
+      best = std::min(best, (cv::getTickCount() - t0) / cv::getTickFrequency());
+    }
+    FloatImage d(disp16.cols, disp16.rows, NAN);
+    for (int y = 0; y < disp16.rows; ++y) {
+      for (int x = 0; x < disp16.cols; ++x) {
+        const short v = disp16.at<short>(y, x);
+        if (v >= 0) d.at(x, y) = v / 16.0f;
+      }
+    }
+    Outcome o;
+    Score(p, d, &o);
+    o.seconds = best;
+    o.mdes = static_cast<double>(p.left.cols) * p.left.rows * p.ndisp / best / 1e6;
+    return o;
+  });
+}
+
+Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int reps) {
+  return InChild([&] {
+    aeroscan::stereo::SgmOptions o = base;
+    o.num_disparities = p.ndisp;
+    const Image l = FromMat(p.left), r = FromMat(p.right);
+    double best = INFINITY;
+    aeroscan::stereo::SgmResult res;
+    aeroscan::stereo::SgmMatcher matcher(o);  // keeps its volume across runs, as StereoSGBM does
+    for (int k = 0; k < reps; ++k) {
+      res = matcher.Compute(l, r);
+      best = std::min(best, res.stats.seconds);
+    }
+    Outcome out;
+    Score(p, res.disparity, &out);
+    out.seconds = best;
+    out.mdes = static_cast<double>(p.left.cols) * p.left.rows * p.ndisp / best / 1e6;
+    return out;
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using aeroscan::stereo::SgmOptions;
+  const char* env = std::getenv("AEROSCAN_DATA_DIR");
+  std::string data = env ? env : "../shared/data";
+  int threads = 2, reps = 3;
+  bool big = false;
+  std::string only;
+  SgmOptions ours;
+  ours.fill_holes = true;  // dense output, scored dense
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--data")
+      data = next();
+    else if (a == "--threads")
+      threads = std::stoi(next());
+    else if (a == "--reps")
+      reps = std::stoi(next());
+    else if (a == "--pairs")
+      only = "," + next() + ",";
+    else if (a == "--big")
+      big = true;
+    else if (a == "--p1")
+      ours.p1 = std::stoi(next());
+    else if (a == "--p2")
+      ours.p2 = std::stoi(next());
+    else if (a == "--alpha")
+      ours.p2_alpha = std::stod(next());
+    else if (a == "--paths")
+      ours.num_paths = std::stoi(next());
+    else if (a == "--uniqueness")
+      ours.uniqueness_ratio = std::stoi(next());
+    else if (a == "--pixel-weight")
+      ours.pixel_cost_weight = std::stod(next());
+    else if (a == "--no-fill")
+      ours.fill_holes = false;
+    else if (a == "--census") {
+      const std::string c = next();
+      ours.census_window = c == "5x5"   ? aeroscan::stereo::CensusWindow::k5x5
+                           : c == "7x7" ? aeroscan::stereo::CensusWindow::k7x7
+                                        : aeroscan::stereo::CensusWindow::k9x7;
+    } else if (a == "--pixel") {
+      const std::string c = next();
+      ours.pixel_cost = c == "ad"   ? aeroscan::stereo::PixelCost::kAbsoluteDifference
+                        : c == "bt" ? aeroscan::stereo::PixelCost::kBirchfieldTomasi
+                                    : aeroscan::stereo::PixelCost::kNone;
+    } else if (a == "--isa") {
+      const std::string c = next();
+      ours.isa = c == "scalar"   ? aeroscan::stereo::KernelIsa::kScalar
+                 : c == "avx2"   ? aeroscan::stereo::KernelIsa::kAvx2
+                 : c == "avx512" ? aeroscan::stereo::KernelIsa::kAvx512
+                                 : aeroscan::stereo::KernelIsa::kAuto;
+    } else {
+      std::fprintf(stderr, "unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+  ours.threads = threads;
+  std::vector<Pair> pairs;
+  const fs::path stereo_dir = fs::path(data) / "stereo";
+  const char* names[] = {"tsukuba", "venus", "teddy", "cones", "cloth3"};
+  for (const char* n : names) {
+    if (!only.empty() && only.find("," + std::string(n) + ",") == std::string::npos) continue;
+    if (fs::exists(stereo_dir / n / "im0.png")) pairs.push_back(LoadPair(stereo_dir / n));
+  }
+  if (only.empty() || only.find(",rendered1280,") != std::string::npos)
+    pairs.push_back(RenderPair());
+
+  std::printf(
+      "bench_stereo: threads %d, best of %d runs, our kernels %s, %d paths, census %s, P1 %d P2 %d "
+      "alpha %.2f\n",
+      threads, reps, aeroscan::stereo::BestKernelIsa().c_str(), ours.num_paths,
+      ours.census_window == aeroscan::stereo::CensusWindow::k9x7 ? "9x7" : "other", ours.p1,
+      ours.p2, ours.p2_alpha);
+  std::printf(
+      "OpenCV %s StereoSGBM: block 5, P1 200, P2 800, uniqueness 10, speckle 100/2, disp12MaxDiff "
+      "1\n",
+      CV_VERSION);
+  std::printf(
+      "bad-1/bad-2: %% of non-occluded pixels, invalid = bad (dense); avgerr px over valid; "
+      "density %%\n\n");
+  std::printf("%-13s %-10s %7s %7s %7s %7s %9s %8s %8s\n", "pair", "method", "bad-1", "bad-2",
+              "avgerr", "density", "MDE/s", "ms", "peak MB");
+  double sum_ours = 0, sum_hh = 0;
+  int n_mid = 0;
+  for (const Pair& p : pairs) {
+    const Outcome base = InChild([] { return Outcome(); });
+    const Outcome hh = RunOpenCv(p, cv::StereoSGBM::MODE_HH, threads, reps);
+    const Outcome w3 = RunOpenCv(p, cv::StereoSGBM::MODE_SGBM_3WAY, threads, reps);
+    const Outcome us = RunOurs(p, ours, reps);
+    const char* label = "ours";
+    auto row = [&](const char* method, const Outcome& o) {
+      std::printf("%-13s %-10s %7.2f %7.2f %7.3f %7.1f %9.1f %8.1f %8.1f\n", p.name.c_str(), method,
+                  o.bad1, o.bad2, o.avgerr, o.density, o.mdes, o.seconds * 1e3, o.peak_kb / 1024.0);
+    };
+    row("OpenCV-HH", hh);
+    row("OpenCV-3W", w3);
+    row(label, us);
+    std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f   (peak base %.1f MB)\n", p.name.c_str(),
+                "ours/HH", us.bad1 / hh.bad1, us.bad2 / hh.bad2, "", "", us.mdes / hh.mdes,
+                base.peak_kb / 1024.0);
+    std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "ours/3W",
+                us.bad1 / w3.bad1, us.bad2 / w3.bad2, "", "", us.mdes / w3.mdes);
+    if (p.name != "rendered1280") {
+      sum_ours += us.bad2;
+      sum_hh += hh.bad2;
+      ++n_mid;
+    }
+  }
+  if (n_mid > 0) {
+    std::printf(
+        "\nmean bad-2 over %d shared pairs: ours %.2f %%, OpenCV-HH %.2f %% (ours %.0f %% lower)\n",
+        n_mid, sum_ours / n_mid, sum_hh / n_mid, 100.0 * (1.0 - sum_ours / sum_hh));
+  }
+  if (big) {
+    const int w = 4000, h = 3000, nd = 256;
+    const Outcome base = InChild([] { return Outcome(); });
+    const Outcome o = InChild([&] {
+      Image l = Image::Grey8(w, h), r = Image::Grey8(w, h);
+      std::mt19937 rng(7);
+      for (auto& v : l.data8) v = static_cast<std::uint8_t>(rng());
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) r.data8[y * w + x] = l.data8[y * w + std::min(w - 1, x + 40)];
+      }
+      SgmOptions opt = ours;
+      opt.num_disparities = nd;
+      const auto res = aeroscan::stereo::ComputeDisparity(l, r, opt);
+      Outcome out;
+      out.seconds = res.stats.seconds;
+      out.mdes = res.stats.mde_per_second;
+      out.density = 100 * res.stats.valid_fraction;
+      return out;
+    });
+    std::printf(
+        "\n4000x3000, 256 disparities (random texture, ours): %.2f s, %.1f MDE/s, peak %.0f MB "
+        "(child baseline %.0f MB; S volume %.0f MB)\n",
+        o.seconds, o.mdes, o.peak_kb / 1024.0, base.peak_kb / 1024.0,
+        4000.0 * 3000 * 256 * 2 / 1048576);
+  }
+  return 0;
+}

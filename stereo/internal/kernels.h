@@ -1,0 +1,123 @@
+// Stages of the SGM core, each with a plain scalar reference and, where it
+// pays, AVX2 / AVX-512 versions that must give bit-identical results
+// (tests/stereo/test_kernels.cc). Internal to stereo/.
+#pragma once
+
+#include <cstdint>
+
+namespace aeroscan::stereo::internal {
+
+constexpr std::uint16_t kInf = 0xFFFF;
+// Path buffers hold, per pixel, kPathPad INF lanes, `stride` values and
+// kPathPad INF lanes again, so that shifted loads (d±1, SGM-P shifts of up to
+// kMaxPriorShift) never leave the pixel's block.
+constexpr int kPathPad = 8;
+constexpr int kMaxPriorShift = 6;
+constexpr int kLanes = 32;  // per-pixel stride of every row and of S is a multiple
+
+inline int RoundUpLanes(int d) { return (d + kLanes - 1) / kLanes * kLanes; }
+
+// Census codes of a grey image; bit k is set when the k-th window neighbour
+// (raster order, centre skipped) is darker than the centre. Borders replicate.
+struct CensusArgs {
+  const std::uint16_t* grey = nullptr;
+  int width = 0, height = 0;
+  int window_width = 9, window_height = 7;
+  int row_begin = 0, row_end = 0;  // rows to compute
+  std::uint64_t* codes = nullptr;  // width * height
+};
+
+// One row of matching cost, `stride` lanes per pixel:
+// lane j < num_disparities: popcount(census_l[x] ^ census_r[x - d]) + pixel
+// term, d = min_disparity + j; border_cost where x - d is outside the image;
+// lanes j >= num_disparities: pad_cost.
+struct CostRowArgs {
+  const std::uint64_t* census_left = nullptr;
+  const std::uint64_t* census_right = nullptr;
+  // Pixel term: nullptr for none. Else term(x, d) = pixel_lut[dissimilarity]
+  // where the dissimilarity is |l[x] - r[x-d]| (AD) or Birchfield-Tomasi's
+  // from the per-pixel min / max of the half-sample interpolants.
+  const std::uint16_t* pixel_lut = nullptr;  // 256 entries
+  bool birchfield_tomasi = false;
+  const std::uint8_t* grey_left = nullptr;
+  const std::uint8_t* grey_right = nullptr;
+  const std::uint8_t *left_min = nullptr, *left_max = nullptr;    // BT only
+  const std::uint8_t *right_min = nullptr, *right_max = nullptr;  // BT only
+  int width = 0;
+  int x_begin = 0, x_end = 0;
+  int min_disparity = 0;
+  int num_disparities = 0;
+  int stride = 0;
+  std::uint16_t border_cost = 0;
+  std::uint16_t pad_cost = 0;
+  std::uint16_t* out = nullptr;  // width * stride
+};
+
+// One path direction over one row.
+struct PathRowArgs {
+  int width = 0;
+  int stride = 0;                           // values per pixel
+  int block = 0;                            // stride + 2 * kPathPad
+  int rx = 0;                               // x step of the direction; predecessor is x - rx
+  bool horizontal = false;                  // predecessor in this row (ry == 0)
+  const std::uint16_t* cost = nullptr;      // width * stride
+  const std::uint16_t* prev = nullptr;      // width * block; nullptr: first row of the pass
+  const std::uint16_t* prev_min = nullptr;  // width
+  std::uint16_t* out = nullptr;             // width * block (pads already INF)
+  std::uint16_t* out_min = nullptr;         // width
+  std::uint16_t p1 = 0, p2 = 0;
+  // Adaptive P2: p2(x) = p2_lut[|grey[x] - grey_prev[x - rx]|] where grey_prev
+  // is this row (horizontal) or the predecessor row. nullptr: constant p2.
+  const std::uint16_t* p2_lut = nullptr;
+  const std::uint8_t* grey = nullptr;
+  const std::uint8_t* grey_prev = nullptr;
+  // SGM-P: expected disparity step along this direction at each pixel
+  // (already dx*rx + dy*ry); nullptr: no prior.
+  const float* prior_step = nullptr;
+};
+
+// S[x * stride + j] (=, or += when !first) Σ_k L_k[x * block + kPathPad + j],
+// saturating, for x in [x_begin, x_end).
+struct AccumulateArgs {
+  std::uint16_t* sum = nullptr;
+  const std::uint16_t* paths[8] = {};
+  int num_paths = 0;
+  bool first = true;
+  int stride = 0, block = 0;
+  int x_begin = 0, x_end = 0;
+};
+
+// Winner takes all on one row of S.
+struct WtaRowArgs {
+  const std::uint16_t* sum = nullptr;  // width * stride
+  int width = 0, stride = 0, num_disparities = 0;
+  int x_begin = 0, x_end = 0;
+  // Outputs per pixel: best lane, best sum, smallest sum outside best±1
+  // (kInf when there is none).
+  std::int16_t* best = nullptr;
+  std::uint16_t* best_sum = nullptr;
+  std::uint16_t* second_sum = nullptr;
+};
+
+struct KernelTable {
+  const char* name;
+  void (*census)(const CensusArgs&);
+  void (*cost_row)(const CostRowArgs&);
+  void (*path_row)(const PathRowArgs&);
+  void (*accumulate)(const AccumulateArgs&);
+  void (*wta_row)(const WtaRowArgs&);
+  // Right-view winner on one row of S: best_right[xr] = argmin_j
+  // S(xr + min + j, j) over the lanes that stay in the image (first on ties;
+  // -1 where there is none).
+  void (*right_wta_row)(const std::uint16_t* sum, int width, int stride, int num_disparities,
+                        int min_disparity, std::int16_t* best_right);
+};
+
+const KernelTable& ScalarKernels();
+// nullptr when this build has no such kernels.
+const KernelTable* Avx2Kernels();
+const KernelTable* Avx512Kernels();
+bool CpuHasAvx2();
+bool CpuHasAvx512();
+
+}  // namespace aeroscan::stereo::internal

@@ -1,0 +1,17 @@
+// Post-processing of a disparity map (NaN = invalid). Internal to stereo/.
+#pragma once
+
+#include "stereo/image.h"
+
+namespace aeroscan::stereo::internal {
+
+// 3x3 median over the valid pixels of the neighbourhood, at valid pixels.
+void MedianFilter3x3(FloatImage& disparity);
+// Invalidates 4-connected regions (neighbours within max_diff) smaller than
+// max_size pixels, as OpenCV's filterSpeckles.
+void FilterSpeckles(FloatImage& disparity, int max_size, double max_diff);
+// Fills invalid runs along each row with the smaller (background) of the
+// valid values at the two ends; a run touching the border takes its one end.
+void FillHolesScanline(FloatImage& disparity);
+
+}  // namespace aeroscan::stereo::internal

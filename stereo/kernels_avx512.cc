@@ -1,0 +1,230 @@
+// AVX-512 kernels (32 lanes of 16 bits; AVX512BW, and VPOPCNTDQ for the
+// census cost where the CPU has it); compiled with AVX-512 flags and only
+// called when the CPU reports them. No std:: templates here (see
+// kernels_common.h).
+#include <immintrin.h>
+
+#include "stereo/internal/kernels.h"
+#include "stereo/internal/kernels_common.h"
+
+namespace aeroscan::stereo::internal {
+namespace {
+
+inline std::uint16_t HorizontalMin(__m512i v) {
+  const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(v), _mm512_extracti64x4_epi64(v, 1));
+  const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1));
+  return static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(m)));
+}
+
+inline __m512i Load(const std::uint16_t* p) { return _mm512_loadu_si512(p); }
+
+struct Avx512Step {
+  static std::uint16_t Standard(const std::uint16_t* c, const std::uint16_t* pv, std::uint16_t pmin,
+                                std::uint16_t p1, std::uint16_t p2, std::uint16_t* o, int stride) {
+    const __m512i vp1 = _mm512_set1_epi16(static_cast<short>(p1));
+    const __m512i vmp2 = _mm512_set1_epi16(static_cast<short>(SatAdd(pmin, p2)));
+    const __m512i vpmin = _mm512_set1_epi16(static_cast<short>(pmin));
+    __m512i vmin = _mm512_set1_epi16(-1);
+    for (int j = 0; j < stride; j += 32) {
+      __m512i t = _mm512_min_epu16(
+          Load(pv + j),
+          _mm512_adds_epu16(_mm512_min_epu16(Load(pv + j - 1), Load(pv + j + 1)), vp1));
+      t = _mm512_min_epu16(t, vmp2);
+      const __m512i v = _mm512_adds_epu16(Load(c + j), _mm512_subs_epu16(t, vpmin));
+      _mm512_storeu_si512(o + j, v);
+      vmin = _mm512_min_epu16(vmin, v);
+    }
+    return HorizontalMin(vmin);
+  }
+  static std::uint16_t Prior(const std::uint16_t* c, const std::uint16_t* pv, std::uint16_t pmin,
+                             const PriorShift& s, std::uint16_t /*p1*/, std::uint16_t p2,
+                             std::uint16_t* o, int stride) {
+    const __m512i vpa = _mm512_set1_epi16(static_cast<short>(s.pa));
+    const __m512i vpb = _mm512_set1_epi16(static_cast<short>(s.pb));
+    const __m512i vpc = _mm512_set1_epi16(static_cast<short>(s.pc));
+    const __m512i vmp2 = _mm512_set1_epi16(static_cast<short>(SatAdd(pmin, p2)));
+    const __m512i vpmin = _mm512_set1_epi16(static_cast<short>(pmin));
+    __m512i vmin = _mm512_set1_epi16(-1);
+    const std::uint16_t* q = pv - s.f;
+    for (int j = 0; j < stride; j += 32) {
+      __m512i t = _mm512_min_epu16(_mm512_adds_epu16(Load(q + j), vpa),
+                                   _mm512_adds_epu16(Load(q + j - 1), vpb));
+      t = _mm512_min_epu16(t, _mm512_adds_epu16(Load(q + j + 1), vpc));
+      t = _mm512_min_epu16(t, vmp2);
+      const __m512i v = _mm512_adds_epu16(Load(c + j), _mm512_subs_epu16(t, vpmin));
+      _mm512_storeu_si512(o + j, v);
+      vmin = _mm512_min_epu16(vmin, v);
+    }
+    return HorizontalMin(vmin);
+  }
+};
+
+void CensusAvx512(const CensusArgs& a) { CensusPadded(a); }
+
+bool HasVpopcnt() {
+  static const bool has = __builtin_cpu_supports("avx512vpopcntdq");
+  return has;
+}
+
+// Census cost with VPOPCNTQ: eight disparities per instruction; the right
+// codes x-d, x-d-1, ... are loaded as one vector and reversed.
+__attribute__((target("avx512vpopcntdq"))) void CostRowVpopcnt(const CostRowArgs& a) {
+  const __m512i reverse = _mm512_setr_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    std::uint16_t* o = a.out + static_cast<std::size_t>(x) * a.stride;
+    const int j_lo = Max(0, x - a.min_disparity - a.width + 1);
+    const int j_hi = Min(a.num_disparities - 1, x - a.min_disparity);
+    const std::uint64_t cl = a.census_left[x];
+    const __m512i vcl = _mm512_set1_epi64(static_cast<long long>(cl));
+    int j = 0;
+    for (; j < Min(j_lo, a.num_disparities); ++j) o[j] = a.border_cost;
+    const std::uint64_t* cr = a.census_right + (x - a.min_disparity);
+    for (; j + 7 <= j_hi; j += 8) {
+      const __m512i r = _mm512_permutexvar_epi64(reverse, _mm512_loadu_si512(cr - j - 7));
+      const __m128i v = _mm512_cvtepi64_epi16(_mm512_popcnt_epi64(_mm512_xor_si512(vcl, r)));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(o + j), v);
+    }
+    for (; j <= j_hi; ++j) o[j] = static_cast<std::uint16_t>(__builtin_popcountll(cl ^ cr[-j]));
+    for (; j < a.num_disparities; ++j) o[j] = a.border_cost;
+    for (; j < a.stride; ++j) o[j] = a.pad_cost;
+  }
+}
+
+// The pixel term 32 disparities at a time: right samples are loaded as one
+// vector, widened and reversed; the table lookup is a permute over the
+// table's first 32 entries, exact when the table is constant beyond them
+// (truncation <= 31), else the scalar loop runs.
+void AddPixelTermAvx512(const CostRowArgs& a) {
+  if (a.pixel_lut == nullptr) return;
+  for (int i = 32; i < 256; ++i) {
+    if (a.pixel_lut[i] != a.pixel_lut[31]) {
+      AddPixelTerm(a);
+      return;
+    }
+  }
+  const __m512i lut = _mm512_loadu_si512(a.pixel_lut);
+  const __m512i rev = _mm512_set_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17,
+                                       18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
+  const __m512i cap = _mm512_set1_epi16(31);
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    std::uint16_t* o = a.out + static_cast<std::size_t>(x) * a.stride;
+    const int j_lo = Max(0, x - a.min_disparity - a.width + 1);
+    const int j_hi = Min(a.num_disparities - 1, x - a.min_disparity);
+    const int base = x - a.min_disparity;
+    const __m512i il = _mm512_set1_epi16(a.grey_left[x]);
+    __m512i lmin = il, lmax = il;
+    if (a.birchfield_tomasi) {
+      lmin = _mm512_set1_epi16(a.left_min[x]);
+      lmax = _mm512_set1_epi16(a.left_max[x]);
+    }
+    auto reversed = [&](const std::uint8_t* p, int j) {
+      const __m256i bytes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + base - j - 31));
+      return _mm512_permutexvar_epi16(rev, _mm512_cvtepu8_epi16(bytes));
+    };
+    int j = j_lo;
+    for (; j + 31 <= j_hi; j += 32) {
+      const __m512i ir = reversed(a.grey_right, j);
+      __m512i diss;
+      if (a.birchfield_tomasi) {
+        const __m512i d1 = _mm512_max_epu16(_mm512_subs_epu16(il, reversed(a.right_max, j)),
+                                            _mm512_subs_epu16(reversed(a.right_min, j), il));
+        const __m512i d2 =
+            _mm512_max_epu16(_mm512_subs_epu16(ir, lmax), _mm512_subs_epu16(lmin, ir));
+        diss = _mm512_min_epu16(d1, d2);
+      } else {
+        diss = _mm512_max_epu16(_mm512_subs_epu16(il, ir), _mm512_subs_epu16(ir, il));
+      }
+      const __m512i term = _mm512_permutexvar_epi16(_mm512_min_epu16(diss, cap), lut);
+      _mm512_storeu_si512(o + j, _mm512_add_epi16(_mm512_loadu_si512(o + j), term));
+    }
+    const int il_s = a.grey_left[x];
+    for (; j <= j_hi; ++j) {
+      const int xr = base - j;
+      const int ir = a.grey_right[xr];
+      int diss = ir > il_s ? ir - il_s : il_s - ir;
+      if (a.birchfield_tomasi) {
+        const int d1 = Max(0, Max(il_s - a.right_max[xr], a.right_min[xr] - il_s));
+        const int d2 = Max(0, Max(ir - a.left_max[x], a.left_min[x] - ir));
+        diss = Min(d1, d2);
+      }
+      o[j] = static_cast<std::uint16_t>(o[j] + a.pixel_lut[diss]);
+    }
+  }
+}
+
+void CostRowAvx512(const CostRowArgs& a) {
+  if (HasVpopcnt()) {
+    CostRowVpopcnt(a);
+  } else {
+    CostRowPopcount(a);
+  }
+  AddPixelTermAvx512(a);
+}
+
+void PathRowAvx512(const PathRowArgs& a) { PathRowLoop<Avx512Step>(a); }
+
+void AccumulateAvx512(const AccumulateArgs& a) {
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    std::uint16_t* s = a.sum + static_cast<std::size_t>(x) * a.stride;
+    const std::size_t off = static_cast<std::size_t>(x) * a.block + kPathPad;
+    for (int j = 0; j < a.stride; j += 32) {
+      __m512i v = a.first ? _mm512_setzero_si512() : Load(s + j);
+      for (int k = 0; k < a.num_paths; ++k) v = _mm512_adds_epu16(v, Load(a.paths[k] + off + j));
+      _mm512_storeu_si512(s + j, v);
+    }
+  }
+}
+
+// As the AVX2 version, with mask registers.
+void WtaRowAvx512(const WtaRowArgs& a) {
+  if (a.num_disparities < 4) {
+    ScalarKernels().wta_row(a);
+    return;
+  }
+  const __m512i lane = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17,
+                                        16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i inf = _mm512_set1_epi16(-1);
+  const int nd = a.num_disparities;
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    const std::uint16_t* s = a.sum + static_cast<std::size_t>(x) * a.stride;
+    __m512i vmin = inf;
+    for (int k = 0; k < nd; k += 32) {
+      const int left = nd - k;
+      const __mmask32 valid = left >= 32 ? 0xFFFFFFFFu : ((1u << left) - 1u);
+      vmin = _mm512_mask_min_epu16(vmin, valid, vmin, Load(s + k));
+    }
+    const std::uint16_t m = HorizontalMin(vmin);
+    const __m512i vm = _mm512_set1_epi16(static_cast<short>(m));
+    int best = 0;
+    for (int k = 0; k < nd; k += 32) {
+      const __mmask32 eq = _mm512_cmpeq_epu16_mask(Load(s + k), vm);
+      if (eq != 0) {
+        best = k + __builtin_ctz(eq);
+        break;
+      }
+    }
+    __m512i vsec = inf;
+    for (int k = 0; k < nd; k += 32) {
+      const int left = nd - k;
+      __mmask32 keep = left >= 32 ? 0xFFFFFFFFu : ((1u << left) - 1u);
+      const __m512i idx = _mm512_add_epi16(lane, _mm512_set1_epi16(static_cast<short>(k)));
+      const __m512i diff =
+          _mm512_abs_epi16(_mm512_sub_epi16(idx, _mm512_set1_epi16(static_cast<short>(best))));
+      keep &= _mm512_cmpgt_epi16_mask(diff, _mm512_set1_epi16(1));
+      vsec = _mm512_mask_min_epu16(vsec, keep, vsec, Load(s + k));
+    }
+    a.best[x] = static_cast<std::int16_t>(best);
+    a.best_sum[x] = m;
+    a.second_sum[x] = HorizontalMin(vsec);
+  }
+}
+
+}  // namespace
+
+const KernelTable* Avx512Kernels() {
+  static const KernelTable table{"avx512",         CensusAvx512, CostRowAvx512, PathRowAvx512,
+                                 AccumulateAvx512, WtaRowAvx512, RightWtaSweep};
+  return &table;
+}
+
+}  // namespace aeroscan::stereo::internal

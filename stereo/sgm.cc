@@ -1,0 +1,552 @@
+#include "stereo/sgm.h"
+
+#include <omp.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "stereo/internal/kernels.h"
+#include "stereo/internal/postprocess.h"
+
+namespace aeroscan::stereo {
+namespace {
+
+using internal::kInf;
+using internal::kPathPad;
+
+void Fail(const std::string& field, const std::string& value, const std::string& rule) {
+  throw std::invalid_argument("Invalid configuration. SgmOptions::" + field + " = " + value +
+                              ". Violated constraint: " + rule);
+}
+
+int CensusBits(CensusWindow w) {
+  switch (w) {
+    case CensusWindow::k5x5:
+      return 24;
+    case CensusWindow::k7x7:
+      return 48;
+    case CensusWindow::k9x7:
+      return 62;
+  }
+  return 62;
+}
+
+void WindowSize(CensusWindow w, int* ww, int* wh) {
+  switch (w) {
+    case CensusWindow::k5x5:
+      *ww = 5;
+      *wh = 5;
+      return;
+    case CensusWindow::k7x7:
+      *ww = 7;
+      *wh = 7;
+      return;
+    case CensusWindow::k9x7:
+      *ww = 9;
+      *wh = 7;
+      return;
+  }
+}
+
+int PixelTermMax(const SgmOptions& o) {
+  if (o.pixel_cost == PixelCost::kNone) return 0;
+  return static_cast<int>(std::lround(o.pixel_cost_weight * o.pixel_cost_truncation));
+}
+
+int CostMax(const SgmOptions& o) { return CensusBits(o.census_window) + PixelTermMax(o); }
+
+struct Direction {
+  int rx, ry;
+};
+
+// Directions of the forward pass (predecessor p - r lies above or to the
+// left); the backward pass takes their negatives.
+std::vector<Direction> ForwardDirections(int num_paths) {
+  if (num_paths == 4) return {{1, 0}, {0, 1}};
+  std::vector<Direction> dirs = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}};
+  if (num_paths == 16) {
+    dirs.push_back({2, 1});
+    dirs.push_back({-2, 1});
+    dirs.push_back({1, 2});
+    dirs.push_back({-1, 2});
+  }
+  return dirs;
+}
+
+const internal::KernelTable& ChooseKernels(KernelIsa isa) {
+  switch (isa) {
+    case KernelIsa::kScalar:
+      return internal::ScalarKernels();
+    case KernelIsa::kAvx2:
+      if (!internal::CpuHasAvx2() || internal::Avx2Kernels() == nullptr) {
+        throw std::runtime_error("SgmOptions::isa = avx2 but this CPU or build has no AVX2");
+      }
+      return *internal::Avx2Kernels();
+    case KernelIsa::kAvx512:
+      if (!internal::CpuHasAvx512() || internal::Avx512Kernels() == nullptr) {
+        throw std::runtime_error("SgmOptions::isa = avx512 but this CPU or build has no AVX-512BW");
+      }
+      return *internal::Avx512Kernels();
+    case KernelIsa::kAuto:
+      break;
+  }
+  if (internal::CpuHasAvx512() && internal::Avx512Kernels() != nullptr)
+    return *internal::Avx512Kernels();
+  if (internal::CpuHasAvx2() && internal::Avx2Kernels() != nullptr) return *internal::Avx2Kernels();
+  return internal::ScalarKernels();
+}
+
+// Grey versions of an input: at its own depth for the census, and 8-bit for
+// the pixel term and adaptive P2.
+void ToGrey(const Image& im, std::vector<std::uint16_t>* grey, std::vector<std::uint8_t>* grey8) {
+  const std::size_t n = static_cast<std::size_t>(im.width) * im.height;
+  grey->resize(n);
+  grey8->resize(n);
+  const int c = im.channels;
+  const int nc = c == 1 ? 1 : 3;
+  for (std::size_t i = 0; i < n; ++i) {
+    int sum = 0;
+    for (int k = 0; k < nc; ++k)
+      sum += im.bit_depth == 8 ? im.data8[i * c + k] : im.data16[i * c + k];
+    const int v = (sum + nc / 2) / nc;
+    (*grey)[i] = static_cast<std::uint16_t>(v);
+    (*grey8)[i] = static_cast<std::uint8_t>(im.bit_depth == 8 ? v : v >> 8);
+  }
+}
+
+// Min / max of the half-sample linear interpolants around each pixel
+// (Birchfield & Tomasi 1998).
+void HalfSampleRange(const std::vector<std::uint8_t>& g, int w, int h,
+                     std::vector<std::uint8_t>* lo, std::vector<std::uint8_t>* hi) {
+  lo->resize(g.size());
+  hi->resize(g.size());
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* r = g.data() + static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const int c = r[x];
+      const int a = (c + r[std::max(0, x - 1)] + 1) / 2;
+      const int b = (c + r[std::min(w - 1, x + 1)] + 1) / 2;
+      (*lo)[static_cast<std::size_t>(y) * w + x] = static_cast<std::uint8_t>(std::min({a, b, c}));
+      (*hi)[static_cast<std::size_t>(y) * w + x] = static_cast<std::uint8_t>(std::max({a, b, c}));
+    }
+  }
+}
+
+template <typename T>
+struct AlignedBuffer {
+  explicit AlignedBuffer(std::size_t n) : size(n) {
+    // Large buffers on 2 MB pages where the kernel allows: first-touch page
+    // faults on 4 kB pages cost as much as the aggregation itself.
+    const std::size_t kHuge = std::size_t{2} << 20;
+    const std::size_t align = n * sizeof(T) >= 2 * kHuge ? kHuge : 64;
+    const std::size_t bytes = (n * sizeof(T) + align - 1) / align * align;
+    ptr = static_cast<T*>(std::aligned_alloc(align, bytes == 0 ? align : bytes));
+    if (ptr == nullptr)
+      throw std::runtime_error("SGM: out of memory allocating " + std::to_string(bytes) + " bytes");
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (align == kHuge) madvise(ptr, bytes, MADV_HUGEPAGE);
+#endif
+  }
+  ~AlignedBuffer() { std::free(ptr); }
+  AlignedBuffer(const AlignedBuffer&) = delete;
+  AlignedBuffer& operator=(const AlignedBuffer&) = delete;
+  T* get() const { return ptr; }
+  T* ptr = nullptr;
+  std::size_t size = 0;
+};
+
+void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
+  left.Check("left image");
+  right.Check("right image");
+  if (left.width != right.width || left.height != right.height) {
+    throw std::invalid_argument("image sizes differ: left " + std::to_string(left.width) + "x" +
+                                std::to_string(left.height) + ", right " +
+                                std::to_string(right.width) + "x" + std::to_string(right.height));
+  }
+  if (left.channels != right.channels || left.bit_depth != right.bit_depth) {
+    throw std::invalid_argument("left and right images differ in channels or bit depth");
+  }
+  if (o.num_disparities > left.width) {
+    throw std::invalid_argument("disparity range (" + std::to_string(o.num_disparities) +
+                                " disparities) is wider than the image (" +
+                                std::to_string(left.width) + " px)");
+  }
+  if (std::abs(o.min_disparity) >= left.width) {
+    throw std::invalid_argument("min_disparity " + std::to_string(o.min_disparity) +
+                                " is outside the image width " + std::to_string(left.width));
+  }
+}
+
+}  // namespace
+
+namespace internal {
+// Buffers kept between calls of one SgmMatcher: fresh pages cost a kernel
+// page clear each, which at these sizes is a fifth of the run time.
+struct SgmWorkspace {
+  std::unique_ptr<AlignedBuffer<std::uint16_t>> sum;
+  std::vector<std::uint64_t> census_l, census_r;
+  std::vector<std::uint16_t> grey_l, grey_r;
+  std::vector<std::uint8_t> g8_l, g8_r;
+};
+}  // namespace internal
+
+namespace {
+
+SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
+              const DisparityGradientPrior* prior, internal::SgmWorkspace* ws) {
+  const auto t0 = std::chrono::steady_clock::now();
+  o.Check();
+  CheckInputs(left, right, o);
+  if (prior != nullptr) {
+    if (prior->width != left.width || prior->height != left.height ||
+        prior->dx.size() != static_cast<std::size_t>(left.width) * left.height ||
+        prior->dy.size() != prior->dx.size()) {
+      throw std::invalid_argument("disparity gradient prior must be " + std::to_string(left.width) +
+                                  "x" + std::to_string(left.height) + " with dx and dy per pixel");
+    }
+    for (std::size_t i = 0; i < prior->dx.size(); ++i) {
+      if (!std::isfinite(prior->dx[i]) || !std::isfinite(prior->dy[i])) {
+        throw std::invalid_argument("disparity gradient prior is not finite at pixel (" +
+                                    std::to_string(i % left.width) + ", " +
+                                    std::to_string(i / left.width) + ")");
+      }
+    }
+  }
+  const internal::KernelTable& k = ChooseKernels(o.isa);
+  const int w = left.width, h = left.height, nd = o.num_disparities;
+  const int stride = internal::RoundUpLanes(nd);
+  const int block = stride + 2 * kPathPad;
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+
+  std::vector<std::uint16_t>& grey_l = ws->grey_l;
+  std::vector<std::uint16_t>& grey_r = ws->grey_r;
+  std::vector<std::uint8_t>& g8_l = ws->g8_l;
+  std::vector<std::uint8_t>& g8_r = ws->g8_r;
+  std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
+  ToGrey(left, &grey_l, &g8_l);
+  ToGrey(right, &grey_r, &g8_r);
+  const bool bt = o.pixel_cost == PixelCost::kBirchfieldTomasi;
+  if (bt) {
+    HalfSampleRange(g8_l, w, h, &lmin, &lmax);
+    HalfSampleRange(g8_r, w, h, &rmin, &rmax);
+  }
+
+  // Census codes of both views.
+  int ww = 9, wh = 7;
+  WindowSize(o.census_window, &ww, &wh);
+  std::vector<std::uint64_t>& census_l = ws->census_l;
+  std::vector<std::uint64_t>& census_r = ws->census_r;
+  census_l.resize(static_cast<std::size_t>(w) * h);
+  census_r.resize(census_l.size());
+  {
+    const int chunk = 16;
+#pragma omp parallel for num_threads(threads) schedule(dynamic)
+    for (int c = 0; c < 2 * ((h + chunk - 1) / chunk); ++c) {
+      const int view = c % 2, y0 = (c / 2) * chunk;
+      internal::CensusArgs a;
+      a.grey = view == 0 ? grey_l.data() : grey_r.data();
+      a.width = w;
+      a.height = h;
+      a.window_width = ww;
+      a.window_height = wh;
+      a.row_begin = y0;
+      a.row_end = std::min(h, y0 + chunk);
+      a.codes = view == 0 ? census_l.data() : census_r.data();
+      k.census(a);
+    }
+  }
+
+  std::vector<std::uint16_t> pixel_lut;
+  if (o.pixel_cost != PixelCost::kNone) {
+    pixel_lut.resize(256);
+    for (int i = 0; i < 256; ++i) {
+      pixel_lut[i] = static_cast<std::uint16_t>(
+          std::lround(o.pixel_cost_weight * std::min(i, o.pixel_cost_truncation)));
+    }
+  }
+  std::vector<std::uint16_t> p2_lut;
+  if (o.p2_alpha > 0) {
+    p2_lut.resize(256);
+    for (int i = 0; i < 256; ++i) {
+      p2_lut[i] = static_cast<std::uint16_t>(
+          std::max<double>(o.p1, std::floor(o.p2 / (1.0 + o.p2_alpha * i))));
+    }
+  }
+  const int cost_max = CostMax(o);
+  const std::uint16_t border_cost = static_cast<std::uint16_t>(cost_max / 2);
+  const std::uint16_t pad_cost = static_cast<std::uint16_t>(cost_max + o.p2 + 1);
+
+  // The one W×H×D volume.
+  const std::size_t volume = static_cast<std::size_t>(w) * h * stride;
+  if (!ws->sum || ws->sum->size < volume) {
+    ws->sum.reset();
+    ws->sum = std::make_unique<AlignedBuffer<std::uint16_t>>(volume);
+  }
+  const AlignedBuffer<std::uint16_t>& sum = *ws->sum;
+
+  const std::vector<Direction> fdirs = ForwardDirections(o.num_paths);
+  const int ndirs = static_cast<int>(fdirs.size());
+  struct PathState {
+    std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>> rows, mins;
+    std::vector<float> prior_step;
+  };
+  std::vector<PathState> state(ndirs);
+  for (int d = 0; d < ndirs; ++d) {
+    const int nrows = std::abs(fdirs[d].ry) + 1;
+    for (int r = 0; r < nrows; ++r) {
+      state[d].rows.push_back(
+          std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * block));
+      std::fill(state[d].rows.back()->get(),
+                state[d].rows.back()->get() + static_cast<std::size_t>(w) * block, kInf);
+      state[d].mins.push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
+    }
+    if (prior != nullptr) state[d].prior_step.resize(w);
+  }
+
+  // Each thread owns some path directions for the whole pass and computes
+  // its own cost rows, so no thread waits for another except to add its
+  // paths into a row of S after its predecessor in a chain has added its
+  // own. No barrier per row: on a busy machine a descheduled thread would
+  // stall every barrier.
+  const int pass_threads = std::max(1, std::min(threads, ndirs));
+  std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>> costs;
+  for (int t = 0; t < pass_threads; ++t) {
+    costs.push_back(
+        std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride));
+  }
+  std::unique_ptr<std::atomic<int>[]> done(new std::atomic<int>[pass_threads]);
+  for (int pass = 0; pass < 2; ++pass) {
+    const bool forward = pass == 0;
+    for (int t = 0; t < pass_threads; ++t) done[t].store(-1);
+#pragma omp parallel num_threads(pass_threads)
+    {
+      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+      std::uint16_t* cost = costs[t]->get();
+      for (int i = 0; i < h; ++i) {
+        const int y = forward ? i : h - 1 - i;
+        const std::size_t row = static_cast<std::size_t>(y) * w;
+        internal::CostRowArgs ca;
+        ca.census_left = census_l.data() + row;
+        ca.census_right = census_r.data() + row;
+        if (!pixel_lut.empty()) {
+          ca.pixel_lut = pixel_lut.data();
+          ca.grey_left = g8_l.data() + row;
+          ca.grey_right = g8_r.data() + row;
+          if (bt) {
+            ca.birchfield_tomasi = true;
+            ca.left_min = lmin.data() + row;
+            ca.left_max = lmax.data() + row;
+            ca.right_min = rmin.data() + row;
+            ca.right_max = rmax.data() + row;
+          }
+        }
+        ca.width = w;
+        ca.x_begin = 0;
+        ca.x_end = w;
+        ca.min_disparity = o.min_disparity;
+        ca.num_disparities = nd;
+        ca.stride = stride;
+        ca.border_cost = border_cost;
+        ca.pad_cost = pad_cost;
+        ca.out = cost;
+        k.cost_row(ca);
+        internal::AccumulateArgs aa;
+        for (int d = t; d < ndirs; d += nt) {
+          const Direction r = forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry};
+          const int ring = static_cast<int>(state[d].rows.size());
+          const int ay = std::abs(r.ry);
+          internal::PathRowArgs pa;
+          pa.width = w;
+          pa.stride = stride;
+          pa.block = block;
+          pa.rx = r.rx;
+          pa.horizontal = r.ry == 0;
+          pa.cost = cost;
+          if (ay > 0 && i >= ay) {
+            pa.prev = state[d].rows[(i - ay) % ring]->get();
+            pa.prev_min = state[d].mins[(i - ay) % ring]->get();
+          }
+          pa.out = state[d].rows[i % ring]->get();
+          pa.out_min = state[d].mins[i % ring]->get();
+          pa.p1 = static_cast<std::uint16_t>(o.p1);
+          pa.p2 = static_cast<std::uint16_t>(o.p2);
+          if (!p2_lut.empty()) {
+            pa.p2_lut = p2_lut.data();
+            pa.grey = g8_l.data() + row;
+            const int yp = std::min(h - 1, std::max(0, y - r.ry));
+            pa.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
+          }
+          if (prior != nullptr) {
+            float* step = state[d].prior_step.data();
+            for (int x = 0; x < w; ++x)
+              step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry;
+            pa.prior_step = step;
+          }
+          k.path_row(pa);
+          aa.paths[aa.num_paths++] = pa.out;
+        }
+        if (t > 0) {
+          int spins = 0;
+          while (done[t - 1].load(std::memory_order_acquire) < i) {
+            if (++spins > 64) std::this_thread::yield();
+          }
+        }
+        aa.sum = sum.get() + row * stride;
+        aa.first = forward && t == 0;
+        aa.stride = stride;
+        aa.block = block;
+        aa.x_begin = 0;
+        aa.x_end = w;
+        k.accumulate(aa);
+        done[t].store(i, std::memory_order_release);
+      }
+    }
+  }
+
+  // Winner takes all, uniqueness, subpixel, left-right check.
+  SgmResult result;
+  result.disparity = FloatImage(w, h, NAN);
+  result.confidence = FloatImage(w, h, 0.0f);
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<std::int16_t> best(w), best_right(w);
+    std::vector<std::uint16_t> best_sum(w), second(w);
+#pragma omp for schedule(static)
+    for (int y = 0; y < h; ++y) {
+      const std::uint16_t* s = sum.get() + static_cast<std::size_t>(y) * w * stride;
+      internal::WtaRowArgs wa;
+      wa.sum = s;
+      wa.width = w;
+      wa.stride = stride;
+      wa.num_disparities = nd;
+      wa.x_begin = 0;
+      wa.x_end = w;
+      wa.best = best.data();
+      wa.best_sum = best_sum.data();
+      wa.second_sum = second.data();
+      k.wta_row(wa);
+      if (o.lr_tolerance >= 0)
+        k.right_wta_row(s, w, stride, nd, o.min_disparity, best_right.data());
+      for (int x = 0; x < w; ++x) {
+        const int b = best[x];
+        const std::int64_t bs = best_sum[x], ss = second[x];
+        if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
+        if (o.lr_tolerance >= 0) {
+          const int xr = x - o.min_disparity - b;
+          if (xr < 0 || xr >= w || std::abs(best_right[xr] - b) > o.lr_tolerance) continue;
+        }
+        float d = static_cast<float>(o.min_disparity + b);
+        if (o.subpixel && b > 0 && b < nd - 1) {
+          const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride;
+          const int sm = sp[b - 1], s0 = sp[b], sq = sp[b + 1];
+          const int denom = sm + sq - 2 * s0;
+          if (denom > 0) d += static_cast<float>(sm - sq) / (2.0f * denom);
+        }
+        result.disparity.at(x, y) = d;
+        result.confidence.at(x, y) =
+            ss > 0 && ss < kInf
+                ? std::clamp(1.0f - static_cast<float>(bs) / static_cast<float>(ss), 0.0f, 1.0f)
+                : 1.0f;
+      }
+    }
+  }
+
+  if (o.median_filter) internal::MedianFilter3x3(result.disparity);
+  internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range);
+  for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
+    if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
+  }
+  if (o.fill_holes) internal::FillHolesScanline(result.disparity);
+
+  std::size_t valid = 0;
+  for (float v : result.disparity.data) valid += std::isfinite(v) ? 1 : 0;
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.stats.seconds = seconds;
+  result.stats.mde_per_second = static_cast<double>(w) * h * nd / std::max(seconds, 1e-9) / 1e6;
+  result.stats.valid_fraction = static_cast<double>(valid) / (static_cast<double>(w) * h);
+  result.stats.volume_bytes = static_cast<std::int64_t>(w) * h * stride * 2;
+  result.stats.isa = k.name;
+  result.stats.threads = threads;
+  return result;
+}
+
+}  // namespace
+
+void SgmOptions::Check() const {
+  if (num_disparities < 1 || num_disparities > 512) {
+    Fail("num_disparities", std::to_string(num_disparities), "1 <= num_disparities <= 512");
+  }
+  if (std::abs(min_disparity) > 100000)
+    Fail("min_disparity", std::to_string(min_disparity), "|min_disparity| <= 100000");
+  if (!(pixel_cost_weight >= 0 && pixel_cost_weight <= 8)) {
+    Fail("pixel_cost_weight", std::to_string(pixel_cost_weight), "0 <= pixel_cost_weight <= 8");
+  }
+  if (pixel_cost_truncation < 1 || pixel_cost_truncation > 255) {
+    Fail("pixel_cost_truncation", std::to_string(pixel_cost_truncation),
+         "1 <= pixel_cost_truncation <= 255");
+  }
+  if (p1 < 1) Fail("p1", std::to_string(p1), "p1 >= 1");
+  if (p2 < p1) Fail("p2", std::to_string(p2), "p2 >= p1 (" + std::to_string(p1) + ")");
+  if (!(p2_alpha >= 0 && p2_alpha <= 10))
+    Fail("p2_alpha", std::to_string(p2_alpha), "0 <= p2_alpha <= 10");
+  if (num_paths != 4 && num_paths != 8 && num_paths != 16) {
+    Fail("num_paths", std::to_string(num_paths), "num_paths is 4, 8 or 16");
+  }
+  const long long worst = static_cast<long long>(num_paths) * (CostMax(*this) + p2 + 1);
+  if (worst >= 0xFFFF) {
+    Fail("p2", std::to_string(p2),
+         "num_paths * (max matching cost " + std::to_string(CostMax(*this)) +
+             " + p2 + 1) < 65535 (16-bit sums)");
+  }
+  if (uniqueness_ratio < 0 || uniqueness_ratio >= 100) {
+    Fail("uniqueness_ratio", std::to_string(uniqueness_ratio), "0 <= uniqueness_ratio < 100");
+  }
+  if (lr_tolerance < -1) Fail("lr_tolerance", std::to_string(lr_tolerance), "lr_tolerance >= -1");
+  if (speckle_size < 0) Fail("speckle_size", std::to_string(speckle_size), "speckle_size >= 0");
+  if (!(speckle_range >= 0))
+    Fail("speckle_range", std::to_string(speckle_range), "speckle_range >= 0");
+  if (threads > 1024) Fail("threads", std::to_string(threads), "threads <= 1024");
+}
+
+SgmMatcher::SgmMatcher(const SgmOptions& options)
+    : options_(options), workspace_(std::make_unique<internal::SgmWorkspace>()) {
+  options_.Check();
+}
+
+SgmMatcher::~SgmMatcher() = default;
+
+SgmResult SgmMatcher::Compute(const Image& left, const Image& right) {
+  return Run(left, right, options_, nullptr, workspace_.get());
+}
+
+SgmResult SgmMatcher::Compute(const Image& left, const Image& right,
+                              const DisparityGradientPrior& prior) {
+  return Run(left, right, options_, &prior, workspace_.get());
+}
+
+SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptions& options) {
+  internal::SgmWorkspace ws;
+  return Run(left, right, options, nullptr, &ws);
+}
+
+SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptions& options,
+                           const DisparityGradientPrior& prior) {
+  internal::SgmWorkspace ws;
+  return Run(left, right, options, &prior, &ws);
+}
+
+std::string BestKernelIsa() { return ChooseKernels(KernelIsa::kAuto).name; }
+
+}  // namespace aeroscan::stereo

@@ -1,0 +1,157 @@
+// Semi-Global Matching on a rectified pair.
+//
+// Hirschmüller, "Stereo Processing by Semiglobal Matching and Mutual
+// Information", PAMI 30(2), 2008: a pixelwise matching cost is aggregated
+// along 4, 8 or 16 straight paths with the recurrence
+//   L_r(p, d) = C(p, d) + min(L_r(p-r, d), L_r(p-r, d±1) + P1,
+//                             min_k L_r(p-r, k) + P2) - min_k L_r(p-r, k),
+// the sum S = Σ_r L_r is minimised per pixel (winner takes all), and the
+// result is checked (uniqueness, left-right consistency) and filtered.
+//
+// Matching cost: census transform (Zabih & Woodfill, ECCV 1994) Hamming
+// distance, optionally blended with the absolute intensity difference or the
+// sampling-insensitive dissimilarity of Birchfield & Tomasi (PAMI 20(4),
+// 1998). Intensity-adaptive P2 as in Hirschmüller 2008, Sec. 3.3.
+//
+// Orientation priors (SGM-P): Scharstein, Taniai & Sinha, "Semi-Global Stereo
+// Matching with Surface Orientation Priors", 3DV 2017. A per-pixel expected
+// disparity gradient (dx, dy) moves the zero-penalty transition of path r to
+// Δd = dx·rx + dy·ry, split linearly between floor and ceil for a fractional
+// slope, so that following the prior slope costs nothing.
+//
+// Memory: the only W×H×D array is the 16-bit sum S; the matching cost is
+// recomputed per row from the census codes and the path costs live in O(W·D)
+// row buffers. Paths run in two passes (forward: →, ↘, ↓, ↙ [+ knight moves],
+// backward: the opposite directions), each adding its paths into S, as in
+// libSGM (Fixstars) and the "SGM with one cost volume" notes.
+//
+// All functions throw std::invalid_argument for bad input.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stereo/image.h"
+
+namespace aeroscan::stereo {
+
+enum class CensusWindow { k5x5, k7x7, k9x7 };  // width x height
+
+// Per-pixel term added to the census Hamming distance.
+enum class PixelCost {
+  kNone,                // census only
+  kAbsoluteDifference,  // |I_L(x) - I_R(x - d)| on 8-bit grey
+  kBirchfieldTomasi,    // Birchfield-Tomasi sampling-insensitive dissimilarity
+};
+
+// Which kernels run. kAuto takes the widest the CPU supports (AVX-512BW,
+// AVX2, else portable scalar code); asking for an ISA the CPU lacks throws.
+enum class KernelIsa { kAuto, kScalar, kAvx2, kAvx512 };
+
+struct SgmOptions {
+  // Disparities searched: min_disparity ... min_disparity + num_disparities - 1
+  // (pixels; left x minus right x). num_disparities in [1, 512] and no wider
+  // than the image.
+  int min_disparity = 0;
+  int num_disparities = 64;
+
+  CensusWindow census_window = CensusWindow::k9x7;
+  PixelCost pixel_cost = PixelCost::kBirchfieldTomasi;
+  // Cost units per 8-bit grey level of the pixel term, [0, 8]; the term is
+  // truncated at pixel_cost_truncation grey levels, [1, 255]. The defaults
+  // here and below were chosen on the shared Middlebury pairs (bench_stereo).
+  double pixel_cost_weight = 1.0;
+  int pixel_cost_truncation = 20;
+
+  // Smoothness penalties in cost units (one unit = one census bit):
+  // 1 <= P1 <= P2. Along a path the cost of a disparity change of one is P1,
+  // of more than one P2.
+  int p1 = 8;
+  int p2 = 120;
+  // Intensity-adaptive P2: P2' = max(P1, P2 / (1 + alpha * |ΔI|)) with ΔI the
+  // 8-bit grey difference between a pixel and its predecessor on the path.
+  // 0 keeps P2 constant; range [0, 10].
+  double p2_alpha = 0.1;
+
+  int num_paths = 8;  // 4, 8 or 16
+
+  // Parabola through S(d-1), S(d), S(d+1) for a subpixel disparity.
+  bool subpixel = true;
+  // Uniqueness (percent, [0, 100)): the best sum must beat every sum outside
+  // d±1 by this margin, else the pixel is invalid. 0 disables.
+  int uniqueness_ratio = 5;
+  // Left-right consistency: invalid where the right view's winner differs by
+  // more than this (integer pixels, >= 0). -1 disables.
+  int lr_tolerance = 1;
+  // Speckle filter: 4-connected regions whose disparities differ by at most
+  // speckle_range px between neighbours and that hold fewer than speckle_size
+  // pixels are invalidated. speckle_size 0 disables.
+  int speckle_size = 100;
+  double speckle_range = 2.0;
+  // 3x3 median over the valid neighbours of every valid pixel.
+  bool median_filter = true;
+  // Dense output: fill invalid pixels along the scanline from the lower
+  // (background) of the nearest valid neighbours left and right. Filled
+  // pixels keep confidence 0.
+  bool fill_holes = false;
+
+  int threads = 0;  // <= 0: all cores
+  KernelIsa isa = KernelIsa::kAuto;
+
+  // Throws std::invalid_argument naming the field and the rule it broke.
+  void Check() const;
+};
+
+// SGM-P prior: expected disparity gradient of the left view, pixels of
+// disparity per pixel along x and y. Same size as the left image; finite.
+struct DisparityGradientPrior {
+  int width = 0, height = 0;
+  std::vector<float> dx, dy;
+};
+
+struct SgmStats {
+  double seconds = 0;             // wall time of ComputeDisparity
+  double mde_per_second = 0;      // W·H·D / seconds / 1e6
+  double valid_fraction = 0;      // finite output pixels / all pixels
+  std::int64_t volume_bytes = 0;  // the one W×H×D 16-bit volume
+  std::string isa;                // kernels used: "avx512", "avx2", "scalar"
+  int threads = 1;
+};
+
+struct SgmResult {
+  FloatImage disparity;   // left view, pixels; NaN = invalid
+  FloatImage confidence;  // [0, 1]: 1 - best / second-best sum; 0 where invalid
+  SgmStats stats;
+};
+
+// Left and right must have the same size, channels and bit depth. Colour is
+// matched on luminance; 16-bit census runs on 16-bit grey.
+SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptions& options);
+SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptions& options,
+                           const DisparityGradientPrior& prior);
+
+namespace internal {
+struct SgmWorkspace;
+}
+
+// A matcher that keeps its W×H×D volume between calls of the same or smaller
+// size (as OpenCV's StereoSGBM keeps its buffer), for repeated matching.
+class SgmMatcher {
+ public:
+  explicit SgmMatcher(const SgmOptions& options);  // throws on invalid options
+  ~SgmMatcher();
+  SgmResult Compute(const Image& left, const Image& right);
+  SgmResult Compute(const Image& left, const Image& right, const DisparityGradientPrior& prior);
+  const SgmOptions& options() const { return options_; }
+
+ private:
+  SgmOptions options_;
+  std::unique_ptr<internal::SgmWorkspace> workspace_;
+};
+
+// "avx512", "avx2" or "scalar": what kAuto picks on this CPU.
+std::string BestKernelIsa();
+
+}  // namespace aeroscan::stereo

@@ -1,0 +1,401 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "stereo/metrics.h"
+#include "stereo/sgm.h"
+#include "tests/stereo/synthetic_pairs.h"
+
+namespace aeroscan::stereo {
+namespace {
+
+using testing::PlanePair;
+using testing::SyntheticPair;
+using testing::Texture;
+
+SgmOptions Basic(int nd) {
+  SgmOptions o;
+  o.num_disparities = nd;
+  o.threads = 2;
+  return o;
+}
+
+// Fraction of pixels in [x0, w - margin) x [margin, h - margin) with
+// |d - truth| <= tol.
+double FractionWithin(const FloatImage& d, const FloatImage& truth, double tol, int x0,
+                      int margin) {
+  int good = 0, n = 0;
+  for (int y = margin; y < d.height - margin; ++y) {
+    for (int x = x0; x < d.width - margin; ++x) {
+      ++n;
+      const float v = d.at(x, y);
+      if (std::isfinite(v) && std::abs(v - truth.at(x, y)) <= tol) ++good;
+    }
+  }
+  return static_cast<double>(good) / n;
+}
+
+TEST(Sgm, RecoversConstantDisparityExactly) {
+  const SyntheticPair p = PlanePair(160, 90, 7, 0, 0, Texture(1));
+  SgmOptions o = Basic(32);
+  o.subpixel = false;
+  const SgmResult r = ComputeDisparity(p.left, p.right, o);
+  int exact = 0, n = 0;
+  for (int y = 4; y < 86; ++y) {
+    for (int x = 12; x < 156; ++x) {
+      ++n;
+      exact += r.disparity.at(x, y) == 7.0f ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(exact, n);
+  EXPECT_GT(r.stats.valid_fraction, 0.9);
+  EXPECT_GT(r.stats.mde_per_second, 0);
+}
+
+TEST(Sgm, RecoversSlantedPlaneWithinATenthOfAPixel) {
+  // d = 12 + 0.06 x + 0.03 y: about 12 .. 27 px over the image.
+  const SyntheticPair p = PlanePair(200, 120, 12, 0.06, 0.03, Texture(2));
+  SgmOptions o = Basic(48);
+  o.p1 = 4;  // slanted: many unit steps along every path
+  const SgmResult r = ComputeDisparity(p.left, p.right, o);
+  double sum = 0;
+  int n = 0;
+  for (int y = 5; y < 115; ++y) {
+    for (int x = 40; x < 195; ++x) {
+      const float v = r.disparity.at(x, y);
+      if (!std::isfinite(v)) continue;
+      sum += std::abs(v - p.disparity.at(x, y));
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 0.95 * 110 * 155);
+  EXPECT_LT(sum / n, 0.1) << "mean absolute subpixel error";
+  EXPECT_GT(FractionWithin(r.disparity, p.disparity, 0.5, 40, 5), 0.97);
+}
+
+// Background at disparity 5, a foreground band at 15; left of the band the
+// left view sees background that the band hides in the right view.
+SyntheticPair OcclusionPair(int w, int h, int x0, int x1) {
+  const Texture bg(3), fg(4);
+  SyntheticPair p;
+  p.left = Image::Grey8(w, h);
+  p.right = Image::Grey8(w, h);
+  p.disparity = FloatImage(w, h, 5);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const bool front_l = x >= x0 && x < x1;
+      p.left.data8[y * w + x] = testing::ToByte(front_l ? fg(x - 15, y) : bg(x - 5, y));
+      if (front_l) p.disparity.at(x, y) = 15;
+      const bool front_r = x >= x0 - 15 && x < x1 - 15;
+      p.right.data8[y * w + x] = testing::ToByte(front_r ? fg(x, y) : bg(x, y));
+    }
+  }
+  return p;
+}
+
+TEST(Sgm, LeftRightCheckInvalidatesKnownOcclusion) {
+  const int x0 = 80, x1 = 140;
+  const SyntheticPair p = OcclusionPair(200, 80, x0, x1);
+  SgmOptions o = Basic(32);
+  o.speckle_size = 0;
+  o.median_filter = false;
+  o.uniqueness_ratio = 0;
+  const SgmResult checked = ComputeDisparity(p.left, p.right, o);
+  o.lr_tolerance = -1;
+  const SgmResult unchecked = ComputeDisparity(p.left, p.right, o);
+  // Occluded: left background pixels x in [x0 - 10, x0).
+  int invalid_checked = 0, invalid_unchecked = 0, n = 0;
+  for (int y = 5; y < 75; ++y) {
+    for (int x = x0 - 9; x < x0 - 1; ++x) {
+      ++n;
+      invalid_checked += std::isnan(checked.disparity.at(x, y));
+      invalid_unchecked += std::isnan(unchecked.disparity.at(x, y));
+    }
+  }
+  EXPECT_GT(invalid_checked, 0.8 * n);
+  EXPECT_EQ(invalid_unchecked, 0);
+  // Visible pixels stay valid and right.
+  EXPECT_GT(FractionWithin(checked.disparity, p.disparity, 1.0, 40, 5), 0.85);
+}
+
+TEST(Sgm, EveryPathCountCensusWindowAndPixelCostRecoversAShift) {
+  const SyntheticPair p = PlanePair(120, 60, 9, 0, 0, Texture(5), 1.0);
+  for (int paths : {4, 8, 16}) {
+    for (CensusWindow win : {CensusWindow::k5x5, CensusWindow::k7x7, CensusWindow::k9x7}) {
+      for (PixelCost pc :
+           {PixelCost::kNone, PixelCost::kAbsoluteDifference, PixelCost::kBirchfieldTomasi}) {
+        SgmOptions o = Basic(24);
+        o.num_paths = paths;
+        o.census_window = win;
+        o.pixel_cost = pc;
+        const SgmResult r = ComputeDisparity(p.left, p.right, o);
+        EXPECT_GT(FractionWithin(r.disparity, p.disparity, 0.5, 14, 4), 0.97)
+            << paths << " paths, window " << static_cast<int>(win) << ", pixel cost "
+            << static_cast<int>(pc);
+      }
+    }
+  }
+}
+
+TEST(Sgm, NegativeMinimumDisparityIsSearched) {
+  const SyntheticPair p = PlanePair(120, 60, -3, 0, 0, Texture(6));
+  SgmOptions o = Basic(16);
+  o.min_disparity = -8;
+  const SgmResult r = ComputeDisparity(p.left, p.right, o);
+  EXPECT_GT(FractionWithin(r.disparity, p.disparity, 0.25, 4, 4), 0.97);
+}
+
+TEST(Sgm, ScalarAndSimdKernelsGiveIdenticalMaps) {
+  const SyntheticPair p = PlanePair(150, 70, 10, 0.04, -0.02, Texture(7), 2.0);
+  for (bool prior : {false, true}) {
+    SgmOptions o = Basic(40);
+    o.p2_alpha = 0.5;
+    o.pixel_cost = PixelCost::kBirchfieldTomasi;
+    DisparityGradientPrior g;
+    g.width = 150;
+    g.height = 70;
+    g.dx.assign(150 * 70, 0.04f);
+    g.dy.assign(150 * 70, -0.02f);
+    auto run = [&](KernelIsa isa) {
+      o.isa = isa;
+      return prior ? ComputeDisparity(p.left, p.right, o, g) : ComputeDisparity(p.left, p.right, o);
+    };
+    const SgmResult ref = run(KernelIsa::kScalar);
+    const SgmResult fast = run(KernelIsa::kAuto);
+    ASSERT_EQ(ref.disparity.data.size(), fast.disparity.data.size());
+    for (std::size_t i = 0; i < ref.disparity.data.size(); ++i) {
+      const float a = ref.disparity.data[i], b = fast.disparity.data[i];
+      ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b)
+          << "pixel " << i << " " << fast.stats.isa;
+    }
+  }
+}
+
+TEST(Sgm, ThreadCountDoesNotChangeTheResult) {
+  const SyntheticPair p = PlanePair(130, 64, 6, 0.02, 0, Texture(8), 2.0);
+  SgmOptions o = Basic(32);
+  o.threads = 1;
+  const SgmResult one = ComputeDisparity(p.left, p.right, o);
+  o.threads = 3;
+  const SgmResult three = ComputeDisparity(p.left, p.right, o);
+  for (std::size_t i = 0; i < one.disparity.data.size(); ++i) {
+    const float a = one.disparity.data[i], b = three.disparity.data[i];
+    ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << i;
+  }
+}
+
+TEST(Sgm, SixteenBitAndColourInputsMatchTheirEightBitGrey) {
+  const SyntheticPair p = PlanePair(100, 50, 5, 0, 0, Texture(9), 1.0);
+  SgmOptions o = Basic(16);
+  const SgmResult ref = ComputeDisparity(p.left, p.right, o);
+  Image l16 = Image::Grey16(100, 50), r16 = Image::Grey16(100, 50);
+  Image lc, rc;
+  lc.width = rc.width = 100;
+  lc.height = rc.height = 50;
+  lc.channels = rc.channels = 3;
+  for (int i = 0; i < 100 * 50; ++i) {
+    l16.data16[i] = static_cast<std::uint16_t>(p.left.data8[i] * 256 + 128);
+    r16.data16[i] = static_cast<std::uint16_t>(p.right.data8[i] * 256 + 128);
+    for (int c = 0; c < 3; ++c) {
+      lc.data8.push_back(p.left.data8[i]);
+      rc.data8.push_back(p.right.data8[i]);
+    }
+  }
+  const SgmResult r16r = ComputeDisparity(l16, r16, o);
+  const SgmResult rcr = ComputeDisparity(lc, rc, o);
+  for (int i = 0; i < 100 * 50; ++i) {
+    const float a = ref.disparity.data[i];
+    for (float b : {r16r.disparity.data[i], rcr.disparity.data[i]}) {
+      ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << i;
+    }
+  }
+}
+
+// A noisy weakly textured pair, where the options visibly act.
+SyntheticPair HardPair() { return PlanePair(160, 80, 8, 0.03, 0.01, Texture(10, 2.5, 4), 2.0); }
+
+int CountValid(const FloatImage& d) {
+  int n = 0;
+  for (float v : d.data) n += std::isfinite(v);
+  return n;
+}
+
+TEST(Sgm, StricterUniquenessLeavesFewerValidPixels) {
+  const SyntheticPair p = HardPair();
+  SgmOptions o = Basic(32);
+  o.uniqueness_ratio = 0;
+  const int loose = CountValid(ComputeDisparity(p.left, p.right, o).disparity);
+  o.uniqueness_ratio = 30;
+  const int strict = CountValid(ComputeDisparity(p.left, p.right, o).disparity);
+  EXPECT_LT(strict, loose);
+}
+
+TEST(Sgm, SpeckleFilterRemovesSmallRegionsOnly) {
+  const SyntheticPair p = HardPair();
+  SgmOptions o = Basic(32);
+  o.speckle_size = 0;
+  const SgmResult none = ComputeDisparity(p.left, p.right, o);
+  o.speckle_size = 200;
+  const SgmResult filtered = ComputeDisparity(p.left, p.right, o);
+  EXPECT_LT(CountValid(filtered.disparity), CountValid(none.disparity));
+  for (std::size_t i = 0; i < none.disparity.data.size(); ++i) {
+    const float f = filtered.disparity.data[i];
+    if (std::isfinite(f)) ASSERT_EQ(f, none.disparity.data[i]);  // only removes
+  }
+}
+
+TEST(Sgm, MedianFilterChangesValuesAndFillHolesMakesMapDense) {
+  const SyntheticPair p = HardPair();
+  SgmOptions o = Basic(32);
+  o.median_filter = false;
+  const SgmResult raw = ComputeDisparity(p.left, p.right, o);
+  o.median_filter = true;
+  const SgmResult med = ComputeDisparity(p.left, p.right, o);
+  int changed = 0;
+  for (std::size_t i = 0; i < raw.disparity.data.size(); ++i) {
+    const float a = raw.disparity.data[i], b = med.disparity.data[i];
+    if (std::isfinite(a) && std::isfinite(b) && a != b) ++changed;
+  }
+  EXPECT_GT(changed, 0);
+  ASSERT_LT(CountValid(med.disparity), 160 * 80);
+  o.fill_holes = true;
+  const SgmResult dense = ComputeDisparity(p.left, p.right, o);
+  EXPECT_EQ(CountValid(dense.disparity), 160 * 80);
+  EXPECT_DOUBLE_EQ(dense.stats.valid_fraction, 1.0);
+  for (std::size_t i = 0; i < dense.disparity.data.size(); ++i) {
+    if (std::isnan(med.disparity.data[i])) ASSERT_EQ(dense.confidence.data[i], 0.0f);
+  }
+}
+
+TEST(Sgm, SubpixelOffTurnsOutputIntoIntegers) {
+  const SyntheticPair p = PlanePair(120, 60, 8, 0.05, 0, Texture(11));
+  SgmOptions o = Basic(24);
+  o.subpixel = false;
+  o.median_filter = false;
+  for (float v : ComputeDisparity(p.left, p.right, o).disparity.data) {
+    if (std::isfinite(v)) ASSERT_EQ(v, std::round(v));
+  }
+}
+
+TEST(Sgm, LargerP2SmoothsWeakTexture) {
+  const SyntheticPair p = HardPair();
+  SgmOptions o = Basic(32);
+  o.fill_holes = true;
+  o.p2 = 10;
+  o.p1 = 3;
+  const double weak =
+      FractionWithin(ComputeDisparity(p.left, p.right, o).disparity, p.disparity, 1, 40, 4);
+  o.p2 = 120;
+  o.p1 = 7;
+  const double strong =
+      FractionWithin(ComputeDisparity(p.left, p.right, o).disparity, p.disparity, 1, 40, 4);
+  EXPECT_GT(strong, weak);
+}
+
+TEST(Sgm, AdaptiveP2ChangesTheResult) {
+  const SyntheticPair p = HardPair();
+  SgmOptions o = Basic(32);
+  const SgmResult a = ComputeDisparity(p.left, p.right, o);
+  o.p2_alpha = 2.0;
+  const SgmResult b = ComputeDisparity(p.left, p.right, o);
+  EXPECT_NE(a.disparity.data, b.disparity.data);
+}
+
+// SGM-P: a weakly textured, strongly slanted plane; the true gradient as a
+// prior lowers bad-1.
+TEST(SgmPrior, TruePriorLowersBadOneOnWeakSlantedSurface) {
+  const int w = 220, h = 110;
+  const double b = 0.25, c = 0.15;
+  const SyntheticPair p = PlanePair(w, h, 4, b, c, Texture(12, 2.0, 3), 1.5);
+  SgmOptions o = Basic(96);
+  o.fill_holes = true;
+  const SgmResult plain = ComputeDisparity(p.left, p.right, o);
+  DisparityGradientPrior g;
+  g.width = w;
+  g.height = h;
+  g.dx.assign(w * h, static_cast<float>(b));
+  g.dy.assign(w * h, static_cast<float>(c));
+  const SgmResult with_prior = ComputeDisparity(p.left, p.right, o, g);
+  const auto e0 = EvaluateDisparity(plain.disparity, p.disparity);
+  const auto e1 = EvaluateDisparity(with_prior.disparity, p.disparity);
+  std::printf("bad-1 without prior %.2f %%, with true prior %.2f %%\n", e0.all.bad_1, e1.all.bad_1);
+  EXPECT_LT(e1.all.bad_1, e0.all.bad_1);
+}
+
+TEST(SgmPrior, RejectsNanAndWrongSize) {
+  const SyntheticPair p = PlanePair(64, 32, 4, 0, 0, Texture(13));
+  DisparityGradientPrior g;
+  g.width = 64;
+  g.height = 32;
+  g.dx.assign(64 * 32, 0);
+  g.dy.assign(64 * 32, 0);
+  g.dy[100] = NAN;
+  EXPECT_THROW(ComputeDisparity(p.left, p.right, Basic(16), g), std::invalid_argument);
+  g.dy[100] = 0;
+  g.width = 63;
+  EXPECT_THROW(ComputeDisparity(p.left, p.right, Basic(16), g), std::invalid_argument);
+}
+
+TEST(Sgm, RejectsBadInput) {
+  const Image a = Image::Grey8(64, 32), b = Image::Grey8(63, 32);
+  EXPECT_THROW(ComputeDisparity(a, b, Basic(16)), std::invalid_argument);  // size mismatch
+  EXPECT_THROW(ComputeDisparity(Image(), Image(), Basic(16)), std::invalid_argument);  // empty
+  EXPECT_THROW(ComputeDisparity(a, a, Basic(65)), std::invalid_argument);  // wider than image
+  Image c = Image::Grey16(64, 32);
+  EXPECT_THROW(ComputeDisparity(a, c, Basic(16)), std::invalid_argument);  // depth mismatch
+  Image short_buffer = Image::Grey8(64, 32);
+  short_buffer.data8.pop_back();
+  EXPECT_THROW(ComputeDisparity(short_buffer, a, Basic(16)), std::invalid_argument);
+  try {
+    ComputeDisparity(a, b, Basic(16));
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sizes differ"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SgmOptions, CheckNamesTheBrokenField) {
+  auto message = [](const SgmOptions& o) -> std::string {
+    try {
+      o.Check();
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message(SgmOptions()), "");
+  SgmOptions o;
+  o.num_disparities = 513;
+  EXPECT_NE(message(o).find("num_disparities"), std::string::npos);
+  o = SgmOptions();
+  o.num_paths = 6;
+  EXPECT_NE(message(o).find("num_paths"), std::string::npos);
+  o = SgmOptions();
+  o.p2 = o.p1 - 1;
+  EXPECT_NE(message(o).find("p2"), std::string::npos);
+  o = SgmOptions();
+  o.num_paths = 16;
+  o.p2 = 4050;
+  EXPECT_NE(message(o).find("16-bit"), std::string::npos);
+  o = SgmOptions();
+  o.uniqueness_ratio = 100;
+  EXPECT_NE(message(o).find("uniqueness_ratio"), std::string::npos);
+}
+
+TEST(SgmMatcher, ReusesItsVolumeAndGivesTheSameResult) {
+  const SyntheticPair p = PlanePair(100, 50, 5, 0.02, 0, Texture(14), 1.0);
+  SgmMatcher m(Basic(16));
+  const SgmResult a = m.Compute(p.left, p.right);
+  const SgmResult b = m.Compute(p.left, p.right);
+  const SgmResult c = ComputeDisparity(p.left, p.right, Basic(16));
+  for (std::size_t i = 0; i < a.disparity.data.size(); ++i) {
+    const float x = a.disparity.data[i];
+    for (float y : {b.disparity.data[i], c.disparity.data[i]}) {
+      ASSERT_TRUE((std::isnan(x) && std::isnan(y)) || x == y);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace aeroscan::stereo

@@ -1,0 +1,79 @@
+// aeroscan stereo / stereo-eval as a user runs them.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "stereo/pfm.h"
+#include "tests/apps/cli_runner.h"
+#include "tests/stereo/synthetic_pairs.h"
+#include "tests/test_support.h"
+
+namespace aeroscan::stereo {
+namespace {
+
+using aeroscan::testing::RunAeroscan;
+using aeroscan::testing::TempDir;
+
+void WritePair(const std::filesystem::path& dir, int w, int h, int shift) {
+  const auto p = stereo::testing::PlanePair(w, h, shift, 0, 0, stereo::testing::Texture(21));
+  std::filesystem::create_directories(dir);
+  cv::imwrite((dir / "im0.png").string(),
+              cv::Mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(p.left.data8.data())));
+  cv::imwrite((dir / "im1.png").string(),
+              cv::Mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(p.right.data8.data())));
+  cv::Mat gt(h, w, CV_8UC1, cv::Scalar(shift * 4));
+  cv::imwrite((dir / "disp0GT.png").string(), gt);
+  aeroscan::testing::WriteText(
+      (dir / "meta.json").string(),
+      "{\"name\": \"shift\", \"disp_scale\": 4, \"ndisp\": 16, \"width\": " + std::to_string(w) +
+          ", \"height\": " + std::to_string(h) + "}\n");
+}
+
+TEST(StereoCli, WritesDisparityAndConfidence) {
+  TempDir dir;
+  WritePair(dir.path() / "pair", 96, 48, 6);
+  const auto r = RunAeroscan(
+      "stereo pair/im0.png pair/im1.png --num-disparities 16 -o d.pfm --confidence c.png",
+      dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const FloatImage d = ReadPfm(dir.File("d.pfm"));
+  EXPECT_EQ(d.width, 96);
+  EXPECT_NEAR(d.at(60, 24), 6.0f, 0.25f);
+  EXPECT_TRUE(std::filesystem::exists(dir.File("c.png")));
+}
+
+TEST(StereoCli, BadInputIsOneLineExitTwoAndNoOutput) {
+  TempDir dir;
+  WritePair(dir.path() / "a", 96, 48, 6);
+  WritePair(dir.path() / "b", 80, 48, 6);
+  const char* cases[] = {
+      "stereo a/im0.png b/im1.png --num-disparities 16 -o d.pfm",    // size mismatch
+      "stereo a/im0.png a/im1.png --num-disparities 200 -o d.pfm",   // range wider than the image
+      "stereo a/im0.png missing.png --num-disparities 16 -o d.pfm",  // unreadable
+      "stereo a/im0.png a/meta.json --num-disparities 16 -o d.pfm",  // not an image
+  };
+  for (const char* c : cases) {
+    const auto r = RunAeroscan(c, dir.path());
+    EXPECT_EQ(r.exit_code, 2) << c << "\n" << r.err;
+    EXPECT_EQ(aeroscan::testing::CountLines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.File("d.pfm"))) << c;
+  }
+}
+
+TEST(StereoCli, EvalPrintsFiguresAndWritesJson) {
+  TempDir dir;
+  WritePair(dir.path() / "set" / "one", 96, 48, 6);
+  WritePair(dir.path() / "set" / "two", 96, 48, 9);
+  const auto r = RunAeroscan("stereo-eval set --json out.json", dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("bad2"), std::string::npos);
+  const std::string json = aeroscan::testing::ReadAll(dir.path() / "out.json");
+  EXPECT_NE(json.find("\"bad_2\""), std::string::npos);
+  EXPECT_NE(json.find("\"density\""), std::string::npos);
+  const auto bad = RunAeroscan("stereo-eval nowhere", dir.path());
+  EXPECT_EQ(bad.exit_code, 2);
+}
+
+}  // namespace
+}  // namespace aeroscan::stereo
