@@ -1,5 +1,6 @@
-// aeroscan fuse | mesh | evaluate: dense maps to a point cloud, a cloud to a
-// mesh, and either against the ground-truth surface.
+// aeroscan reconstruct | coarse | fuse | mesh | evaluate: photos to a
+// model, dense maps to a point cloud, a cloud to a mesh, and either against
+// the ground-truth surface.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -12,6 +13,7 @@
 #include "reconstruction/evaluation.h"
 #include "reconstruction/fusion.h"
 #include "reconstruction/meshing.h"
+#include "reconstruction/pipeline.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/atomic_file.h"
 #include "scenes/colmap_model.h"
@@ -152,9 +154,70 @@ void RunMesh(MeshArgs args) {
               summary.removed_faces, summary.seconds, args.output.c_str());
 }
 
+struct ReconstructArgs {
+  std::string photos;
+  std::string output;
+  reconstruction::ReconstructOptions options;
+  std::string mesh_method = "advancing-front";
+  bool coarse = false;
+};
+
+void RunReconstruct(ReconstructArgs args) {
+  if (args.mesh_method == "poisson") {
+    args.options.meshing.method = reconstruction::MeshingMethod::kPoisson;
+  } else if (args.mesh_method != "advancing-front") {
+    throw BadInputError("--mesh-method " + args.mesh_method + ": use advancing-front or poisson");
+  }
+  const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
+  for (const auto& stage : summary.stages) {
+    std::printf("  %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
+  }
+  if (args.coarse) {
+    // The planner's input: the mesh, under the name the loop expects.
+    const std::string coarse = (std::filesystem::path(args.output) / "coarse.ply").string();
+    scenes::WriteMesh(scenes::ReadMesh(summary.mesh_path), coarse);
+    std::printf("coarse mesh (ENU metres): %s\n", coarse.c_str());
+  } else {
+    std::printf("model: %s\n       %s\n", summary.fused_path.c_str(), summary.mesh_path.c_str());
+  }
+}
+
+void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
+  cmd->add_option("--photos", args.photos, "folder of photos")->required();
+  cmd->add_option("-o,--output", args.output, "output folder")->required();
+  cmd->add_option("--known-poses", args.options.known_poses_dir,
+                  "COLMAP model of known poses (a simulated flight's true/sparse, RTK): triangulate with them");
+  cmd->add_option("--reference", args.options.reference_positions,
+                  "camera centres 'NAME E N U' (ENU metres) to georegister the mapper's model to");
+  cmd->add_option("--max-image-size", args.options.max_image_size, "downscale photos to this longer side (0 = full)")
+      ->capture_default_str();
+  cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
+  cmd->add_option("--min-views", args.options.fusion.min_views, "fusion: views that must agree")->capture_default_str();
+  cmd->add_option("--mesh-method", args.mesh_method, "advancing-front or poisson")->capture_default_str();
+  cmd->add_option("--target-faces", args.options.meshing.target_faces, "simplify the mesh to at most this many faces (0 = no)")
+      ->capture_default_str();
+  cmd->add_option("--threads", args.options.colmap.threads, "threads (0 = all cores)")->capture_default_str();
+}
+
 }  // namespace
 
 void AddReconstructionCommands(CLI::App& app) {
+  auto reconstruct = std::make_shared<ReconstructArgs>();
+  CLI::App* reconstruct_cmd = app.add_subcommand(
+      "reconstruct", "Photos to a model: COLMAP poses, SGM multi-view stereo, fusion, mesh (OUT/summary.json)");
+  AddReconstructOptions(reconstruct_cmd, *reconstruct);
+  reconstruct_cmd->callback([reconstruct] { RunReconstruct(*reconstruct); });
+
+  auto coarse = std::make_shared<ReconstructArgs>();
+  coarse->coarse = true;
+  coarse->options.max_image_size = 1000;       // fast: the planner needs shape, not detail
+  coarse->options.fusion.pixel_step = 2;
+  coarse->options.meshing.target_faces = 100000;
+  CLI::App* coarse_cmd = app.add_subcommand(
+      "coarse", "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");
+  AddReconstructOptions(coarse_cmd, *coarse);
+  coarse_cmd->callback([coarse] { RunReconstruct(*coarse); });
+
   auto fuse = std::make_shared<FuseArgs>();
   CLI::App* fuse_cmd = app.add_subcommand("fuse", "Fuse depth maps (COLMAP dense layout) into a point cloud");
   fuse_cmd->add_option("--sparse", fuse->sparse, "COLMAP model folder with the photos' poses")->required();

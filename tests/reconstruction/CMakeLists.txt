@@ -9,3 +9,7 @@ aeroscan_add_test(reconstruction fusion SOURCES test_fusion.cc LIBS aeroscan_rec
 aeroscan_add_test(reconstruction dense_pipeline_cli SOURCES test_dense_pipeline_cli.cc LIBS aeroscan_scenes nlohmann_json::nlohmann_json)
 add_dependencies(test_reconstruction_dense_pipeline_cli aeroscan)
 aeroscan_add_test(reconstruction rectification SOURCES test_rectification.cc LIBS aeroscan_reconstruction)
+aeroscan_add_test(reconstruction mvs SOURCES test_mvs.cc LIBS aeroscan_reconstruction opencv_core opencv_imgproc opencv_imgcodecs)
+aeroscan_add_test(reconstruction reconstruct_cli SOURCES test_reconstruct_cli.cc
+  LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1500 LABELS integration)
+add_dependencies(test_reconstruction_reconstruct_cli aeroscan)

@@ -1,0 +1,212 @@
+#include "reconstruction/mvs.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "reconstruction/rectification.h"
+#include "scenes/atomic_file.h"
+#include "scenes/colmap_model.h"
+#include "scenes/error.h"
+
+namespace aeroscan::reconstruction {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+struct Photo {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+};
+
+Photo ReadPhoto(const fs::path& path, const scenes::Camera& camera) {
+  cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw BadInputError("cannot read photo " + path.string());
+  if (bgr.cols != camera.width || bgr.rows != camera.height) {
+    // COLMAP may have worked on downscaled photos: match the model's size.
+    cv::resize(bgr, bgr, cv::Size(camera.width, camera.height), 0, 0, cv::INTER_AREA);
+  }
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  Photo p;
+  p.width = rgb.cols;
+  p.height = rgb.rows;
+  p.rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
+  return p;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+
+// Normals in the camera frame from depth differences (zero where unknown).
+std::vector<float> NormalsFromDepth(const scenes::Camera& camera, const std::vector<float>& depth) {
+  const int w = camera.width, h = camera.height;
+  const size_t pixels = static_cast<size_t>(w) * h;
+  std::vector<float> normals(3 * pixels, 0.0f);
+  auto point = [&](int x, int y) -> Eigen::Vector3d {
+    return depth[static_cast<size_t>(y) * w + x] * camera.Unproject({x + 0.5, y + 0.5});
+  };
+  for (int y = 1; y + 1 < h; ++y) {
+    for (int x = 1; x + 1 < w; ++x) {
+      const float zl = depth[static_cast<size_t>(y) * w + x - 1], zr = depth[static_cast<size_t>(y) * w + x + 1];
+      const float zu = depth[static_cast<size_t>(y - 1) * w + x], zd = depth[static_cast<size_t>(y + 1) * w + x];
+      if (!std::isfinite(zl) || !std::isfinite(zr) || !std::isfinite(zu) || !std::isfinite(zd)) continue;
+      Eigen::Vector3d n = (point(x, y + 1) - point(x, y - 1)).cross(point(x + 1, y) - point(x - 1, y));
+      if (n.norm() == 0) continue;
+      n.normalize();
+      if (n.z() > 0) n = -n;  // face the camera (which looks along +z)
+      const size_t i = static_cast<size_t>(y) * w + x;
+      normals[i] = static_cast<float>(n.x());
+      normals[pixels + i] = static_cast<float>(n.y());
+      normals[2 * pixels + i] = static_cast<float>(n.z());
+    }
+  }
+  return normals;
+}
+
+stereo::Image ToStereoImage(const std::vector<std::uint8_t>& rgb, int width, int height) {
+  stereo::Image image;
+  image.width = width;
+  image.height = height;
+  image.channels = 3;
+  image.bit_depth = 8;
+  image.data8 = rgb;
+  return image;
+}
+
+}  // namespace
+
+void MvsOptions::Check() const {
+  view_selection.Check();
+  auto fail = [](const std::string& field, double v, const std::string& rule) {
+    throw BadInputError("MvsOptions::" + field + " = " + std::to_string(v) + ": " + rule);
+  };
+  if (!(scale > 0 && scale <= 2)) fail("scale", scale, "must be in (0, 2]");
+  if (max_disparities < 16 || max_disparities > 512) fail("max_disparities", max_disparities, "must be in [16, 512]");
+  if (!(depth_margin >= 0 && depth_margin <= 1)) fail("depth_margin", depth_margin, "must be in [0, 1]");
+  if (!(pair_consistency > 0 && pair_consistency <= 0.2)) fail("pair_consistency", pair_consistency, "must be in (0, 0.2]");
+  if (min_agreeing_pairs < 1) fail("min_agreeing_pairs", min_agreeing_pairs, "must be >= 1");
+}
+
+MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_dir,
+                            const std::string& dense_dir, const MvsOptions& options,
+                            const ProgressCallback& progress) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path depth_dir = fs::path(dense_dir) / "stereo" / "depth_maps";
+  const fs::path normal_dir = fs::path(dense_dir) / "stereo" / "normal_maps";
+  MakeDirectories(depth_dir.string());
+  MakeDirectories(normal_dir.string());
+  const std::vector<ViewSelection> selections = SelectViews(model, options.view_selection);
+  MvsSummary summary;
+  summary.skipped_images = static_cast<int>(model.images.size() - selections.size());
+  double valid_sum = 0;
+  int done = 0;
+  for (const ViewSelection& selection : selections) {
+    const SparseImage& ref = model.images.at(selection.reference_id);
+    const scenes::Camera& ref_camera = model.cameras.at(ref.camera_id);
+    const Photo ref_photo = ReadPhoto(fs::path(image_dir) / ref.name, ref_camera);
+    // The reference image's sparse points fix the depth range.
+    std::vector<Eigen::Vector3d> sparse_points;
+    for (std::int64_t id : ref.point3d_ids) {
+      if (id < 0) continue;
+      const auto it = model.points.find(id);
+      if (it != model.points.end()) sparse_points.push_back(it->second.xyz);
+    }
+    if (sparse_points.size() < 10) {
+      ++summary.skipped_images;
+      continue;
+    }
+    std::vector<std::vector<float>> pair_depths;
+    for (const SourceView& source : selection.sources) {
+      const SparseImage& src = model.images.at(source.image_id);
+      const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
+      const Photo src_photo = ReadPhoto(fs::path(image_dir) / src.name, src_camera);
+      const RectifiedPair pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
+      std::vector<double> disparities;
+      for (const auto& p : sparse_points) {
+        const double z = pair.left_pose.ToCamera(p).z();
+        if (z > 0) disparities.push_back(pair.camera.fx * pair.baseline_m / z);
+      }
+      if (disparities.size() < 10) continue;
+      const double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
+      const double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
+      stereo::SgmOptions sgm = options.sgm;
+      sgm.threads = options.threads;
+      sgm.min_disparity = std::max(0, static_cast<int>(std::floor(d_lo)));
+      sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - sgm.min_disparity + 1, 16,
+                                       std::min(options.max_disparities, pair.camera.width - 1));
+      const int w = pair.camera.width, h = pair.camera.height;
+      const auto left = RemapImage(ref_photo.rgb, ref_photo.width, ref_photo.height, 3, pair.left_map_x,
+                                   pair.left_map_y, w, h);
+      const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3, pair.right_map_x,
+                                    pair.right_map_y, w, h);
+      const stereo::SgmResult result = stereo::ComputeDisparity(ToStereoImage(left, w, h), ToStereoImage(right, w, h), sgm);
+      summary.sgm_seconds += result.stats.seconds;
+      ++summary.pairs;
+      std::vector<float> disparity = result.disparity.data;
+      for (size_t i = 0; i < disparity.size(); ++i) {
+        if (!std::isfinite(pair.left_map_x[i])) disparity[i] = kNaN;  // outside the photo
+      }
+      pair_depths.push_back(DisparityToOriginalDepth(pair, disparity, ref_camera, ref.pose));
+    }
+    if (pair_depths.empty()) {
+      ++summary.skipped_images;
+      continue;
+    }
+    // Consistency across pairs: the median of the pairs' depths, kept where
+    // enough pairs agree with it; the agreeing depths are averaged.
+    const int needed = pair_depths.size() == 1 ? 1 : std::min<int>(options.min_agreeing_pairs, pair_depths.size());
+    const size_t pixels = static_cast<size_t>(ref_camera.width) * ref_camera.height;
+    std::vector<float> depth(pixels, kNaN);
+    long valid = 0;
+    for (size_t i = 0; i < pixels; ++i) {
+      float values[8];
+      int n = 0;
+      for (const auto& d : pair_depths) {
+        if (std::isfinite(d[i]) && n < 8) values[n++] = d[i];
+      }
+      if (n < needed) continue;
+      std::sort(values, values + n);
+      const float median = values[n / 2];
+      float sum = 0;
+      int agree = 0;
+      for (int k = 0; k < n; ++k) {
+        if (std::abs(values[k] - median) <= options.pair_consistency * median) {
+          sum += values[k];
+          ++agree;
+        }
+      }
+      if (agree < needed) continue;
+      depth[i] = sum / agree;
+      ++valid;
+    }
+    const std::vector<float> normals = NormalsFromDepth(ref_camera, depth);
+    for (float& z : depth) {
+      if (!std::isfinite(z)) z = 0;  // COLMAP's mark for "no depth"
+    }
+    scenes::WriteColmapDenseMap((depth_dir / (ref.name + ".geometric.bin")).string(), ref_camera.width,
+                                ref_camera.height, 1, depth);
+    scenes::WriteColmapDenseMap((normal_dir / (ref.name + ".geometric.bin")).string(), ref_camera.width,
+                                ref_camera.height, 3, normals);
+    valid_sum += static_cast<double>(valid) / pixels;
+    ++summary.images;
+    if (progress) progress("stereo", ++done, static_cast<long>(selections.size()));
+  }
+  summary.valid_fraction = summary.images ? valid_sum / summary.images : 0;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace aeroscan::reconstruction

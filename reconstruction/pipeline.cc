@@ -1,0 +1,198 @@
+#include "reconstruction/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "reconstruction/dense_maps.h"
+#include "reconstruction/sparse_model.h"
+#include "scenes/atomic_file.h"
+#include "scenes/error.h"
+#include "scenes/colmap_model.h"
+#include "scenes/mesh_io.h"
+
+namespace aeroscan::reconstruction {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool IsPhoto(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".tif" || ext == ".tiff";
+}
+
+void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std::string& failed_stage,
+                  const std::string& error) {
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& stage : s.stages) {
+    stages.push_back({{"name", stage.name}, {"seconds", stage.seconds}, {"details", stage.details}});
+  }
+  nlohmann::json j = {{"schema", "aeroscan.reconstruction"},
+                      {"version", 1},
+                      {"photos", s.photos},
+                      {"registered", s.registered},
+                      {"sparse_points", s.sparse_points},
+                      {"depth_maps", s.depth_maps},
+                      {"fused_points", s.fused_points},
+                      {"mesh_faces", s.mesh_faces},
+                      {"stages", stages},
+                      {"frame", "local ENU metres"}};
+  if (!failed_stage.empty()) j["failed"] = {{"stage", failed_stage}, {"error", error}};
+  WriteFileAtomically((out / "summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+}
+
+}  // namespace
+
+void ReconstructOptions::Check() const {
+  colmap.Check();
+  mvs.Check();
+  fusion.Check();
+  meshing.Check();
+  if (max_image_size < 0 || (max_image_size > 0 && max_image_size < 100)) {
+    throw BadInputError("ReconstructOptions::max_image_size = " + std::to_string(max_image_size) +
+                        ": must be 0 (full size) or at least 100 pixels");
+  }
+  if (!known_poses_dir.empty() && !reference_positions.empty()) {
+    throw BadInputError("give known poses or reference positions, not both: known poses are already in the scene frame");
+  }
+  if (!(alignment_max_error_m > 0)) throw BadInputError("ReconstructOptions::alignment_max_error_m must be > 0");
+}
+
+ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
+                                  const ReconstructOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  const fs::path out(output_dir);
+  if (!fs::is_directory(photos_dir)) throw BadInputError("photo folder " + photos_dir + " does not exist");
+  std::vector<fs::path> photos;
+  for (const auto& e : fs::directory_iterator(photos_dir)) {
+    if (e.is_regular_file() && IsPhoto(e.path())) photos.push_back(e.path());
+  }
+  std::sort(photos.begin(), photos.end());
+  if (photos.size() < 3) {
+    throw BadInputError(photos_dir + " holds " + std::to_string(photos.size()) +
+                        " photos (JPEG, PNG or TIFF); reconstruction needs at least 3");
+  }
+  ReconstructionSummary summary;
+  summary.photos = static_cast<int>(photos.size());
+  std::string stage = "photos";
+  auto clock = std::chrono::steady_clock::now();
+  auto finish = [&](const std::string& details) {
+    const auto now = std::chrono::steady_clock::now();
+    summary.stages.push_back({stage, std::chrono::duration<double>(now - clock).count(), details});
+    clock = now;
+    WriteSummary(out, summary, "", "");
+  };
+  try {
+    // Photos: links (or downscaled copies) in a folder of their own.
+    MakeDirectories(output_dir);
+    const fs::path images = out / "images";
+    fs::remove_all(images);
+    MakeDirectories(images.string());
+    double downscale = 1.0;
+    for (const fs::path& p : photos) {
+      if (options.max_image_size > 0) {
+        cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
+        if (image.empty()) throw BadInputError("cannot read photo " + p.string());
+        const int longer = std::max(image.cols, image.rows);
+        if (longer > options.max_image_size) {
+          downscale = static_cast<double>(options.max_image_size) / longer;
+          cv::resize(image, image, cv::Size(), downscale, downscale, cv::INTER_AREA);
+        }
+        if (!cv::imwrite((images / p.filename()).string(), image)) throw IoError("cannot write " + (images / p.filename()).string());
+      } else {
+        fs::create_symlink(fs::absolute(p), images / p.filename());
+      }
+    }
+    finish(std::to_string(photos.size()) + " photos" +
+           (downscale < 1 ? ", downscaled by " + std::to_string(downscale) : std::string()));
+
+    // Sparse: COLMAP features and matches, then poses.
+    stage = "sparse";
+    ColmapOptions colmap = options.colmap;
+    if (!options.known_poses_dir.empty()) {
+      const SparseModel known = ReadSparseModel(options.known_poses_dir);
+      if (known.cameras.size() != 1) throw BadInputError(options.known_poses_dir + ": known poses must share one camera");
+      scenes::Camera camera = known.cameras.begin()->second;
+      if (downscale < 1) camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
+      colmap.known_camera = camera;
+    }
+    ColmapDriver driver(colmap, (out / "colmap").string());
+    const std::string database = (out / "colmap" / "database.db").string();
+    fs::remove(database);
+    driver.ExtractFeatures(images.string(), database);
+    const MatcherKind matcher = driver.Match(database, summary.photos, !options.reference_positions.empty());
+    const fs::path sparse = out / "sparse";
+    fs::remove_all(sparse);
+    if (!options.known_poses_dir.empty()) {
+      // Rewrite the known model at the photos' resolution before triangulating.
+      std::string known_dir = options.known_poses_dir;
+      if (downscale < 1) {
+        const SparseModel known = ReadSparseModel(options.known_poses_dir);
+        std::vector<scenes::ColmapImage> list;
+        for (const auto& [id, image] : known.images) list.push_back({id, 1, image.name, image.pose});
+        known_dir = (out / "colmap" / "known_scaled").string();
+        scenes::WriteColmapTextModel(known_dir, *colmap.known_camera, list);
+      }
+      driver.TriangulateKnownPoses(database, images.string(), known_dir, sparse.string());
+    } else {
+      const std::string mapped = driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
+      if (!options.reference_positions.empty()) {
+        driver.AlignToReference(mapped, options.reference_positions, sparse.string(), options.alignment_max_error_m);
+      } else {
+        fs::copy(mapped, sparse, fs::copy_options::recursive);
+      }
+    }
+    const SparseModel model = ReadSparseModel(sparse.string());
+    summary.registered = static_cast<int>(model.images.size());
+    summary.sparse_points = static_cast<long>(model.points.size());
+    summary.sparse_dir = sparse.string();
+    finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) + " registered, " +
+           std::to_string(summary.sparse_points) + " points, " + MatcherName(matcher) + " matching");
+
+    // Dense: SGM depth maps.
+    stage = "stereo";
+    const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(), options.mvs, progress);
+    summary.depth_maps = mvs.images;
+    if (mvs.images == 0) throw Error("no depth map could be computed (too few source views or sparse points)");
+    finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) + " SGM pairs, " +
+           std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid");
+
+    // Fusion.
+    stage = "fusion";
+    DenseMapPaths paths;
+    paths.depth_dir = (out / "dense" / "stereo" / "depth_maps").string();
+    paths.normal_dir = (out / "dense" / "stereo" / "normal_maps").string();
+    paths.image_dir = images.string();
+    FusionSummary fusion;
+    const scenes::Mesh cloud = FuseDepthMaps(LoadDepthViews(model, paths), {}, options.fusion, &fusion);
+    if (cloud.vertices.size() < 3) throw Error("fusion kept " + std::to_string(cloud.vertices.size()) + " points");
+    summary.fused_path = (out / "fused.ply").string();
+    scenes::WriteMesh(cloud, summary.fused_path);
+    summary.fused_points = fusion.points;
+    finish(std::to_string(fusion.points) + " points from " + std::to_string(fusion.candidate_pixels) + " pixels");
+
+    // Meshing.
+    stage = "meshing";
+    MeshingSummary meshing;
+    const scenes::Mesh mesh = MeshPointCloud(cloud, options.meshing, &meshing);
+    summary.mesh_path = (out / "mesh.ply").string();
+    scenes::WriteMesh(mesh, summary.mesh_path);
+    summary.mesh_faces = meshing.faces;
+    finish(std::to_string(meshing.faces) + " faces from " + std::to_string(meshing.meshed_points) + " points");
+  } catch (const std::exception& e) {
+    WriteSummary(out, summary, stage, e.what());
+    const std::string message = "reconstruction stopped at stage '" + stage + "': " + e.what();
+    if (dynamic_cast<const BadInputError*>(&e)) throw BadInputError(message);
+    if (dynamic_cast<const ExternalToolError*>(&e)) throw ExternalToolError(message);
+    throw Error(message);
+  }
+  return summary;
+}
+
+}  // namespace aeroscan::reconstruction

@@ -1,0 +1,66 @@
+// The whole reconstruction from a folder of photos: COLMAP for poses (or
+// triangulation with known poses), SGM multi-view stereo, fusion, meshing.
+// Each stage writes its files into the output folder before the next one
+// starts, so a failure keeps what finished and says which stage stopped:
+//   OUT/images/          links to the photos (COLMAP reads every file there)
+//   OUT/sparse/          COLMAP model in ENU metres (known poses or aligned)
+//   OUT/dense/stereo/{depth_maps,normal_maps}/NAME.geometric.bin
+//   OUT/fused.ply        point cloud with normals and colours
+//   OUT/mesh.ply         surface mesh
+//   OUT/summary.json     per-stage timings and counts
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "reconstruction/colmap_driver.h"
+#include "reconstruction/fusion.h"
+#include "reconstruction/meshing.h"
+#include "reconstruction/mvs.h"
+#include "scenes/progress.h"
+
+namespace aeroscan::reconstruction {
+
+struct ReconstructOptions {
+  ColmapOptions colmap;
+  // COLMAP text or binary model of the true/known poses (simulated flight,
+  // RTK survey): features are triangulated with those poses held fixed.
+  std::string known_poses_dir;
+  // Reference camera centres ("NAME E N U" per line, ENU metres) that a
+  // model from the mapper is aligned to; empty = no georegistration.
+  std::string reference_positions;
+  double alignment_max_error_m = 5.0;
+  // Photos larger than this (longer side, pixels) are downscaled into
+  // OUT/images first; 0 keeps them. The coarse mesh for planning uses this.
+  int max_image_size = 0;
+  MvsOptions mvs;
+  FusionOptions fusion;
+  MeshingOptions meshing;
+
+  void Check() const;
+};
+
+struct StageSummary {
+  std::string name;
+  double seconds = 0;
+  std::string details;  // counts, one line
+};
+
+struct ReconstructionSummary {
+  int photos = 0;
+  int registered = 0;
+  long sparse_points = 0;
+  int depth_maps = 0;
+  long fused_points = 0;
+  long mesh_faces = 0;
+  std::vector<StageSummary> stages;
+  std::string sparse_dir, fused_path, mesh_path;
+};
+
+// Throws BadInputError (fewer than 3 photos, unreadable photos, bad
+// options) or ExternalToolError (COLMAP), naming the stage; the summary of
+// finished stages is in OUT/summary.json either way.
+ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
+                                  const ReconstructOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace aeroscan::reconstruction

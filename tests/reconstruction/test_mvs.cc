@@ -1,0 +1,139 @@
+#include "reconstruction/mvs.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "reconstruction/dense_maps.h"
+#include "reconstruction/evaluation.h"
+#include "reconstruction/fusion.h"
+#include "scenes/colmap_model.h"
+#include "scenes/error.h"
+#include "scenes/renderer.h"
+#include "scenes/synthetic_scene.h"
+#include "tests/test_support.h"
+
+namespace aeroscan::reconstruction {
+namespace {
+
+// Rendered photos of the block from a ring, with a sparse model built from
+// the true geometry (points sampled from the true depth, tracks by
+// visibility), so the test measures the dense stage alone.
+class MvsOnRenderedRing : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    scenes::SceneOptions scene_options;
+    scene_ = new scenes::Scene(scenes::GenerateScene(scene_options));
+    const scenes::Renderer renderer(scene_->mesh);
+    const scenes::Camera camera = scenes::Camera::FromFov(320, 240, scenes::DegToRad(60));
+    model_ = new SparseModel();
+    model_->cameras[1] = camera;
+    std::vector<std::vector<float>> depths;
+    for (int k = 0; k < 8; ++k) {
+      const double bearing = scenes::DegToRad(12.0 * k);
+      const Eigen::Vector3d c(90 * std::sin(bearing), -90 * std::cos(bearing), 55);
+      SparseImage image;
+      image.image_id = k + 1;
+      image.camera_id = 1;
+      image.name = "photo" + std::to_string(k) + ".png";
+      image.pose = scenes::PoseFromAttitude({c, scenes::WrapTwoPi(-bearing), scenes::DegToRad(-30)});
+      const scenes::RenderedImage r = renderer.Render(camera, image.pose, scenes::RenderOptions{});
+      cv::Mat rgb(r.height, r.width, CV_8UC3, const_cast<std::uint8_t*>(r.rgb.data())), bgr;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      cv::imwrite(dir_->File(image.name), bgr);
+      depths.push_back(r.depth);
+      model_->images[image.image_id] = image;
+    }
+    // Sparse points: 300 per image from its true depth, observed by every
+    // image whose own depth agrees.
+    std::mt19937 rng(3);
+    std::int64_t next_id = 0;
+    for (auto& [id, image] : model_->images) {
+      for (int s = 0; s < 300; ++s) {
+        const int x = std::uniform_int_distribution<int>(0, camera.width - 1)(rng);
+        const int y = std::uniform_int_distribution<int>(0, camera.height - 1)(rng);
+        const float z = depths[id - 1][static_cast<size_t>(y) * camera.width + x];
+        if (!std::isfinite(z)) continue;
+        SparsePoint point;
+        point.xyz = image.pose.ToWorld(z * camera.Unproject({x + 0.5, y + 0.5}));
+        for (auto& [other_id, other] : model_->images) {
+          const Eigen::Vector3d c = other.pose.ToCamera(point.xyz);
+          if (c.z() <= 0) continue;
+          const Eigen::Vector2d px = camera.Project(c);
+          if (px.x() < 0 || px.y() < 0 || px.x() >= camera.width || px.y() >= camera.height) continue;
+          const float zo = depths[other_id - 1][static_cast<size_t>(px.y()) * camera.width + static_cast<size_t>(px.x())];
+          if (std::abs(zo - c.z()) > 0.01 * c.z()) continue;
+          point.track.emplace_back(other_id, static_cast<int>(other.points2d.size()));
+          other.points2d.push_back(px);
+          other.point3d_ids.push_back(next_id);
+        }
+        if (point.track.size() >= 2) model_->points[next_id] = point;
+        ++next_id;
+      }
+    }
+    true_depths_ = new std::vector<std::vector<float>>(depths);
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    delete scene_;
+    delete true_depths_;
+    delete dir_;
+  }
+  static inline testing::TempDir* dir_ = nullptr;
+  static inline scenes::Scene* scene_ = nullptr;
+  static inline SparseModel* model_ = nullptr;
+  static inline std::vector<std::vector<float>>* true_depths_ = nullptr;
+};
+
+TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
+  MvsOptions options;
+  const std::string dense = dir_->File("dense");
+  const MvsSummary summary = ComputeDepthMaps(*model_, dir_->path().string(), dense, options);
+  EXPECT_EQ(summary.images, 8);
+  EXPECT_GT(summary.pairs, 8);
+  EXPECT_GT(summary.valid_fraction, 0.4);
+  long good = 0, estimated = 0;
+  for (const auto& [id, image] : model_->images) {
+    int w, h, c;
+    const std::vector<float> depth = scenes::ReadColmapDenseMap(
+        dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+    const std::vector<float>& truth = (*true_depths_)[id - 1];
+    for (size_t i = 0; i < depth.size(); ++i) {
+      if (!(depth[i] > 0) || !std::isfinite(truth[i])) continue;
+      ++estimated;
+      if (std::abs(depth[i] - truth[i]) < 0.01 * truth[i]) ++good;
+    }
+  }
+  const double share = static_cast<double>(good) / estimated;
+  std::printf("MVS: %d maps, %d SGM pairs, %.1f %% of pixels with a depth, %.1f %% of those within 1 %% of the truth\n",
+              summary.images, summary.pairs, 100 * summary.valid_fraction, 100 * share);
+  EXPECT_GT(share, 0.8);
+
+  // Fused, the maps land on the true surface.
+  DenseMapPaths paths;
+  paths.depth_dir = dense + "/stereo/depth_maps";
+  paths.normal_dir = dense + "/stereo/normal_maps";
+  const scenes::Mesh cloud = FuseDepthMaps(LoadDepthViews(*model_, paths), {}, FusionOptions{});
+  EvaluationOptions eval;
+  eval.taus_m = {0.1, 0.3};
+  eval.sample_spacing_m = 0.5;
+  const EvaluationResult r = Evaluate(scene_->mesh, cloud, {}, eval);
+  std::printf("fused %zu points: precision %.3f at 0.1 m, %.3f at 0.3 m\n", cloud.vertices.size(),
+              r.scores[0].precision, r.scores[1].precision);
+  EXPECT_GT(r.scores[1].precision, 0.9);
+}
+
+TEST(Mvs, RefusesBadOptions) {
+  MvsOptions options;
+  options.scale = 0;
+  EXPECT_THROW(options.Check(), BadInputError);
+  options = MvsOptions{};
+  options.max_disparities = 8;
+  EXPECT_THROW(options.Check(), BadInputError);
+}
+
+}  // namespace
+}  // namespace aeroscan::reconstruction

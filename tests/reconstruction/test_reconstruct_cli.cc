@@ -1,0 +1,46 @@
+// aeroscan reconstruct end to end on a simulated flight, from the command
+// line: COLMAP features and triangulation with the true poses, SGM
+// multi-view stereo, fusion, meshing, then evaluate against the true scene.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/apps/cli_runner.h"
+#include "tests/test_support.h"
+
+namespace aeroscan {
+namespace {
+
+TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
+  if (std::system("command -v colmap >/dev/null 2>&1") != 0) GTEST_SKIP() << "colmap is not installed";
+  testing::TempDir dir;
+  auto run = [&](const std::string& args) {
+    const auto r = testing::RunAeroscan(args, dir.path());
+    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
+    return r;
+  };
+  run("scene --preset tower -o tower.ply");
+  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 -o plan.json");
+  run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
+  const auto r = run("reconstruct --photos flight/images --known-poses flight/true/sparse -o rec");
+  std::printf("%s", r.out.c_str());
+  run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o eval.json");
+  const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
+  const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
+  std::printf("mesh vs truth at 0.3 m: precision %.3f recall %.3f F %.3f\n", eval["scores"][1]["precision"].get<double>(),
+              eval["scores"][1]["recall"].get<double>(), eval["scores"][1]["f_score"].get<double>());
+  EXPECT_EQ(summary["registered"].get<int>(), 24);
+  EXPECT_GT(summary["fused_points"].get<long>(), 10000);
+  EXPECT_GT(eval["scores"][1]["f_score"].get<double>(), 0.6);
+}
+
+TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir.path() / "two");
+  const auto r = testing::RunAeroscan("reconstruct --photos two -o rec", dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace aeroscan
