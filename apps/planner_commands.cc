@@ -1,13 +1,16 @@
 // aeroscan plan | verify | coverage: the coverage planner (Roberts et al.,
 // ICCV 2017) and its baselines, the plan verifier, and the coverage of any plan.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "apps/cli_common.h"
+#include "drone_io/mission_format.h"
 #include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
@@ -113,6 +116,19 @@ void RunPlan(const PlanArgs& a) {
               a.report.c_str());
 }
 
+// plan.json, or any mission file drone_io reads (QGroundControl, MAVLink,
+// Litchi, DJI KMZ, KML, GeoJSON), expressed in the scene's ENU frame.
+scenes::FlightPlan ReadAnyPlan(const std::string& path, const scenes::Scene& scene) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  if (ext == ".json") return scenes::ReadFlightPlan(path);
+  drone_io::ImportOptions options;
+  options.georeference = scene.georeference;
+  const drone_io::ImportedMission mission = drone_io::ImportMission(path, options);
+  for (const auto& note : mission.notes) std::fprintf(stderr, "note: %s: %s\n", path.c_str(), note.c_str());
+  return mission.plan;
+}
+
 struct VerifyArgs {
   CommonArgs common;
   std::string plan;
@@ -120,8 +136,8 @@ struct VerifyArgs {
 
 void RunVerify(const VerifyArgs& a) {
   const planner::PlannerOptions o = OptionsFrom(a.common);
-  const scenes::FlightPlan plan = scenes::ReadFlightPlan(a.plan);
   scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
+  const scenes::FlightPlan plan = ReadAnyPlan(a.plan, scene);
   scenes::ValidateMesh(scene.mesh, a.common.mesh);
   planner::CheckMeshUnits(scene.mesh, o.allow_units);
   const planner::MeshDistance distance(scene.mesh);
@@ -143,8 +159,8 @@ struct CoverageArgs {
 
 void RunCoverage(const CoverageArgs& a) {
   planner::PlannerOptions o = OptionsFrom(a.common);
-  const scenes::FlightPlan plan = scenes::ReadFlightPlan(a.plan);
   const scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
+  const scenes::FlightPlan plan = ReadAnyPlan(a.plan, scene);
   o.home = plan.home;
   if (plan.camera.width > 0) o.camera = plan.camera;
   o.budget_s = 36000;  // the budget plays no part in the coverage
@@ -207,7 +223,9 @@ void AddPlannerCommands(CLI::App& app) {
       "verify",
       "Check a plan against a mesh: margin, altitude, geofence, budget (exit 0 safe, 3 unsafe)");
   AddCommon(verify_cmd, verify->common);
-  verify_cmd->add_option("--plan", verify->plan, "plan.json to check")->required();
+  verify_cmd->add_option("--plan", verify->plan,
+                         "plan.json or a mission file (.plan, .waypoints, Litchi .csv, .kmz, .kml, .geojson)")
+      ->required();
   verify_cmd->callback([verify] { RunVerify(*verify); });
 
   auto coverage = std::make_shared<CoverageArgs>();

@@ -37,6 +37,10 @@ const char* ViolationKindName(Violation::Kind kind) {
 }
 
 void VerifierOptions::Check() const {
+  if (!(limit_tolerance_m >= 0 && limit_tolerance_m <= 0.01)) {
+    throw BadInputError("Invalid configuration. VerifierOptions::limit_tolerance_m = " +
+                        std::to_string(limit_tolerance_m) + ". Violated constraint: 0 <= limit_tolerance_m <= 0.01");
+  }
   if (!(margin_m > 0 && margin_m <= 100)) {
     throw BadInputError("Invalid configuration. VerifierOptions::margin_m = " +
                         std::to_string(margin_m) + ". Violated constraint: 0 < margin_m <= 100");
@@ -80,7 +84,7 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
     }
     ++report.legs_checked;
     report.min_clearance_m = std::min(report.min_clearance_m, worst);
-    if (worst < options.margin_m) {
+    if (worst < options.margin_m - options.limit_tolerance_m) {
       Violation v;
       v.kind = Violation::Kind::kClearance;
       v.waypoint = leg;  // the leg arrives at waypoint `leg` (n = home)
@@ -116,7 +120,8 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
     const Eigen::Vector3d& p = plan.waypoints[i].position;
     const double alt = p.z() - home.z();
     if (in_column(p)) continue;
-    if (alt < options.alt_min_m - 1e-9 || alt > options.alt_max_m + 1e-9) {
+    if (alt < options.alt_min_m - options.limit_tolerance_m ||
+        alt > options.alt_max_m + options.limit_tolerance_m) {
       Violation v;
       v.kind = Violation::Kind::kAltitude;
       v.waypoint = i;

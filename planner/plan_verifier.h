@@ -26,6 +26,10 @@ struct VerifierOptions {
   double step_m = 0;
   // Budget tolerance, seconds or metres (float round-off of summed legs).
   double budget_tolerance = 1e-6;
+  // Clearance and altitude tolerance, metres: mission files round positions
+  // to about a millimetre, and a plan that touches a limit exactly must
+  // still pass when read back from one. [0, 0.01].
+  double limit_tolerance_m = 1e-3;
 
   void Check() const;
 };

@@ -171,14 +171,16 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
     const size_t pixels = static_cast<size_t>(ref_camera.width) * ref_camera.height;
     std::vector<float> depth(pixels, kNaN);
     long valid = 0;
+    std::vector<float> values;
+    values.reserve(pair_depths.size());
     for (size_t i = 0; i < pixels; ++i) {
-      float values[8];
-      int n = 0;
+      values.clear();
       for (const auto& d : pair_depths) {
-        if (std::isfinite(d[i]) && n < 8) values[n++] = d[i];
+        if (std::isfinite(d[i])) values.push_back(d[i]);
       }
+      const int n = static_cast<int>(values.size());
       if (n < needed) continue;
-      std::sort(values, values + n);
+      std::sort(values.begin(), values.end());
       const float median = values[n / 2];
       float sum = 0;
       int agree = 0;

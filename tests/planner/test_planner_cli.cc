@@ -22,6 +22,12 @@ TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
   EXPECT_NE(plan.out.find("SAFE"), std::string::npos);
   const auto verify = RunAeroscan("verify --mesh block --plan opt.json", dir.path());
   EXPECT_EQ(verify.exit_code, 0) << verify.out << verify.err;
+  // The exported missions, read back, pass the verifier too.
+  ASSERT_EQ(RunAeroscan("export --plan opt.json --format all -o missions", dir.path()).exit_code, 0);
+  for (const char* file : {"mission.plan", "mission.waypoints", "mission.kmz", "mission.kml"}) {
+    const auto r = RunAeroscan(std::string("verify --mesh block --plan missions/") + file, dir.path());
+    EXPECT_EQ(r.exit_code, 0) << file << "\n" << r.out << r.err;
+  }
   // `coverage` takes its sample counts from a config.
   aeroscan::testing::WriteText(dir.File("small.json"),
                                "{\"sample_count\": 1500, \"candidate_count\": 120}");
