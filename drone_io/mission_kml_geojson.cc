@@ -96,6 +96,21 @@ std::string WriteKml(const GeoMission& m) {
   return out.str();
 }
 
+namespace {
+
+// KML and GeoJSON may lack a take-off point: assume one under the first
+// waypoint, at the lowest waypoint's height, and say so.
+void AssumeHomeUnderFirstWaypoint(GeoMission& m) {
+  m.home = m.waypoints.front().point;
+  double lowest = m.home.ellipsoidal_height_m;
+  for (const GeoWaypoint& w : m.waypoints) lowest = std::min(lowest, w.point.ellipsoidal_height_m);
+  m.home.ellipsoidal_height_m = lowest;
+  m.notes.push_back(
+      "no home point: take-off assumed under the first waypoint at the lowest waypoint's height");
+}
+
+}  // namespace
+
 GeoMission ReadKml(const std::string& text, const std::string& source) {
   const std::unique_ptr<xml::Element> root = xml::Parse(text, source);
   if (root->LocalName() != "kml") {
@@ -212,15 +227,7 @@ GeoMission ReadKml(const std::string& text, const std::string& source) {
   };
   if (have_home) to_ellipsoidal(m.home);
   for (GeoWaypoint& w : m.waypoints) to_ellipsoidal(w.point);
-  if (!have_home) {
-    m.home = m.waypoints.front().point;
-    double lowest = m.home.ellipsoidal_height_m;
-    for (const GeoWaypoint& w : m.waypoints)
-      lowest = std::min(lowest, w.point.ellipsoidal_height_m);
-    m.home.ellipsoidal_height_m = lowest;
-    m.notes.push_back(
-        "no home point: take-off assumed under the first waypoint at the lowest waypoint's height");
-  }
+  if (!have_home) AssumeHomeUnderFirstWaypoint(m);
   return m;
 }
 
@@ -357,15 +364,7 @@ GeoMission ReadGeoJson(const std::string& text, const std::string& source) {
   if (m.waypoints.empty())
     throw BadInputError(source +
                         ": no waypoints (no Point feature with role waypoint, no LineString)");
-  if (!have_home) {
-    m.home = m.waypoints.front().point;
-    double lowest = m.home.ellipsoidal_height_m;
-    for (const GeoWaypoint& w : m.waypoints)
-      lowest = std::min(lowest, w.point.ellipsoidal_height_m);
-    m.home.ellipsoidal_height_m = lowest;
-    m.notes.push_back(
-        "no home point: take-off assumed under the first waypoint at the lowest waypoint's height");
-  }
+  if (!have_home) AssumeHomeUnderFirstWaypoint(m);
   return m;
 }
 
