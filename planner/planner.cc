@@ -696,12 +696,18 @@ scenes::FlightPlan Planner::PlanOrbit(PlannerSummary* summary) {
     }
   }
   s.seconds["fit"] = Since(t0);
-  if (best_f < 0)
-    throw BadInputError("no orbit fits the budget and the limits: raise the budget or alt_max_m");
-  best.summary.strategy = "orbit";
+  return FinishBaseline(std::move(best), best_f >= 0, "orbit", &s);
+}
+
+scenes::FlightPlan Planner::FinishBaseline(scenes::FlightPlan best, bool fitted,
+                                           const std::string& kind, PlannerSummary* s) {
+  if (!fitted) {
+    throw BadInputError("no " + kind + " fits the budget and the limits: raise the budget or alt_max_m");
+  }
+  best.summary.strategy = kind;
   best.UpdateSummary();
-  FinishSummary(best, &s);
-  best.summary.coverage = s.coverage_m2;
+  FinishSummary(best, s);
+  best.summary.coverage = s->coverage_m2;
   return best;
 }
 
@@ -762,13 +768,7 @@ scenes::FlightPlan Planner::PlanGrid(PlannerSummary* summary) {
     }
   }
   s.seconds["fit"] = Since(t0);
-  if (best_f < 0)
-    throw BadInputError("no grid fits the budget and the limits: raise the budget or alt_max_m");
-  best.summary.strategy = "grid";
-  best.UpdateSummary();
-  FinishSummary(best, &s);
-  best.summary.coverage = s.coverage_m2;
-  return best;
+  return FinishBaseline(std::move(best), best_f >= 0, "grid", &s);
 }
 
 scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {

@@ -96,6 +96,10 @@ class Planner {
                                             bool* ok) const;
   scenes::FlightPlan WithTransit(const scenes::FlightPlan& pattern, bool* ok) const;
   void FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* summary);
+  // The common end of a fitted baseline: refuse when nothing fitted, else
+  // summarise and verify it.
+  scenes::FlightPlan FinishBaseline(scenes::FlightPlan best, bool fitted, const std::string& kind,
+                                    PlannerSummary* s);
 
   scenes::Mesh mesh_;
   PlannerOptions options_;
