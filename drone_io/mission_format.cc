@@ -108,7 +108,10 @@ ImportedMission FromGeo(GeoMission m, MissionFormat format, const std::string& s
   out.notes = m.notes;
   if (!m.has_home) {
     // Heights are relative to an unknown take-off point.
-    if (options.georeference) {
+    if (options.georeference && options.takeoff_enu) {
+      m.home = options.georeference->ToGeodetic(*options.takeoff_enu);
+      out.notes.push_back(source + " has no take-off point: the given take-off point was used");
+    } else if (options.georeference) {
       m.home = options.georeference->origin();
       out.notes.push_back(source +
                           " has no take-off point: the georeference origin was taken as take-off");

@@ -73,6 +73,10 @@ struct ImportOptions {
   // Express the plan in this frame (e.g. the scene's). Without it the
   // origin is the file's take-off point (home) at its height.
   std::optional<scenes::Georeference> georeference;
+  // Where the drone takes off, ENU metres in `georeference`, for files that
+  // do not store it (Litchi; KML/GeoJSON without a home); ignored without a
+  // georeference or when the file has its own.
+  std::optional<Eigen::Vector3d> takeoff_enu;
   // The formats carry no intrinsics: the imported plan gets this camera.
   scenes::Camera camera = scenes::CameraPreset("p4pro");
 };

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -38,6 +40,7 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
                       {"photos", s.photos},
                       {"registered", s.registered},
                       {"sparse_points", s.sparse_points},
+                      {"reference_rms_m", s.reference_rms_m},
                       {"depth_maps", s.depth_maps},
                       {"fused_points", s.fused_points},
                       {"mesh_faces", s.mesh_faces},
@@ -45,6 +48,27 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
                       {"frame", "local ENU metres"}};
   if (!failed_stage.empty()) j["failed"] = {{"stage", failed_stage}, {"error", error}};
   WriteFileAtomically((out / "summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+}
+
+// Root mean square distance of the model's camera centres from the
+// reference centres ("NAME E N U" lines) of the photos both name; -1 when
+// none match.
+double ReferenceResidualRms(const SparseModel& model, const std::string& reference_path, int* matched) {
+  std::ifstream in(reference_path);
+  if (!in) throw IoError(reference_path + ": cannot read the reference positions");
+  std::map<std::string, Eigen::Vector3d> reference;
+  std::string name;
+  double e, n, u;
+  while (in >> name >> e >> n >> u) reference[name] = Eigen::Vector3d(e, n, u);
+  double sum = 0;
+  *matched = 0;
+  for (const auto& [id, image] : model.images) {
+    const auto it = reference.find(image.name);
+    if (it == reference.end()) continue;
+    sum += (image.pose.Center() - it->second).squaredNorm();
+    ++*matched;
+  }
+  return *matched ? std::sqrt(sum / *matched) : -1;
 }
 
 }  // namespace
@@ -121,6 +145,10 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       scenes::Camera camera = known.cameras.begin()->second;
       if (downscale < 1) camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
       colmap.known_camera = camera;
+    } else if (colmap.known_camera && downscale < 1) {
+      // Intrinsics given at the photos' size follow them into OUT/images.
+      colmap.known_camera = colmap.known_camera->Scaled(
+          static_cast<int>(std::lround(colmap.known_camera->width * downscale)));
     }
     ColmapDriver driver(colmap, (out / "colmap").string());
     const std::string database = (out / "colmap" / "database.db").string();
@@ -152,8 +180,25 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     summary.registered = static_cast<int>(model.images.size());
     summary.sparse_points = static_cast<long>(model.points.size());
     summary.sparse_dir = sparse.string();
+    std::string aligned;
+    if (options.known_poses_dir.empty() && !options.reference_positions.empty()) {
+      // model_aligner reports success on a model that its references do not
+      // fit (a mapper gone wrong on too little overlap); the residual tells.
+      int matched = 0;
+      summary.reference_rms_m = ReferenceResidualRms(model, options.reference_positions, &matched);
+      char line[160];
+      std::snprintf(line, sizeof line, ", aligned to %d reference positions (RMS %.3f m)", matched,
+                    summary.reference_rms_m);
+      aligned = line;
+      if (summary.reference_rms_m > options.alignment_max_error_m) {
+        throw Error("the model does not fit the photos' reference positions: camera centres " +
+                    std::to_string(summary.reference_rms_m) + " m RMS from them (limit " +
+                    std::to_string(options.alignment_max_error_m) +
+                    " m); fly more photos with more overlap, or check the GPS");
+      }
+    }
     finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) + " registered, " +
-           std::to_string(summary.sparse_points) + " points, " + MatcherName(matcher) + " matching");
+           std::to_string(summary.sparse_points) + " points, " + MatcherName(matcher) + " matching" + aligned);
 
     // Dense: SGM depth maps.
     stage = "stereo";

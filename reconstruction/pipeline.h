@@ -50,6 +50,9 @@ struct ReconstructionSummary {
   int photos = 0;
   int registered = 0;
   long sparse_points = 0;
+  // Camera centres against the reference positions after georegistration,
+  // metres RMS; -1 when there was none.
+  double reference_rms_m = -1;
   int depth_maps = 0;
   long fused_points = 0;
   long mesh_faces = 0;

@@ -139,6 +139,22 @@ TEST(MissionFormat, FormatsWithHomeNeedNoGeoreference) {
   }
 }
 
+TEST(MissionFormat, LitchiTakesTheGivenTakeOffPoint) {
+  // Litchi stores no take-off point: the one the caller names is used, so
+  // the legs from and back to it can be checked.
+  TempDir dir;
+  scenes::FlightPlan plan = TestPlan();
+  plan.home = {40, -25, 0};
+  const auto files = ExportMission(plan, MissionFormat::kLitchi, dir.path().string());
+  ImportOptions options;
+  options.georeference = plan.georeference;
+  EXPECT_NEAR(ImportMission(files[0], options).plan.home.norm(), 0, 1e-6);
+  options.takeoff_enu = plan.home;
+  const ImportedMission back = ImportMission(files[0], options);
+  EXPECT_NEAR((back.plan.home - plan.home).norm(), 0, 1e-3);
+  ExpectSamePlan(plan, back.plan, "litchi-takeoff");
+}
+
 TEST(MissionFormat, LitchiSplitsLongMissionsAtSafePoints) {
   TempDir dir;
   scenes::FlightPlan plan = TestPlan(0);
