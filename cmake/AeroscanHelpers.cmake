@@ -36,7 +36,15 @@ function(aeroscan_add_test module name)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     PROPERTIES
       TIMEOUT ${ARG_TIMEOUT}
-      LABELS "${module};${ARG_LABELS}"
       ENVIRONMENT "AEROSCAN_DATA_DIR=${data_dir}"
     DISCOVERY_TIMEOUT 60)
+  # Labels are set once the tests are discovered: gtest_discover_tests
+  # flattens list-valued PROPERTIES, so LABELS "apps;report" would keep only
+  # "apps" (and take "report" for a property name).
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake)
+  file(WRITE ${labels_file}
+    "if(DEFINED ${target}_TESTS)\n"
+    "  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${module};${ARG_LABELS}\")\n"
+    "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
 endfunction()

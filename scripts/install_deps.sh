@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Installs every Debian package aeroscan builds, tests and runs with.
-# Idempotent: packages already present are skipped, and `apt-get update`
-# runs at most once, only when something is missing.
+# Installs every Debian package aeroscan builds, tests and runs with, then the
+# npm packages of the report viewer (web/, pinned by its package-lock.json).
+# Idempotent: packages already present are skipped, `apt-get update` runs at
+# most once, only when something is missing, and `npm ci` runs only when
+# web/node_modules does not match the lock file.
 set -euo pipefail
+cd "$(dirname "$0")/.."
 
 packages=(
   build-essential cmake ninja-build pkg-config git
@@ -13,7 +16,13 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
   gdal-bin python3-jsonschema clang libclang-rt-14-dev libsqlite3-dev
+  chromium
 )
+# npm (with Debian's nodejs) only where no npm is installed at all: a node
+# from elsewhere is kept as it is.
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -22,16 +31,23 @@ for p in "${packages[@]}"; do
   fi
 done
 
-if [ ${#missing[@]} -eq 0 ]; then
-  exit 0
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "install_deps.sh: missing packages (${missing[*]}); run as root or install them with apt-get" >&2
+    exit 2
+  fi
+  echo "aeroscan: installing ${#missing[@]} Debian packages (this takes a few minutes once)..."
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-if [ "$(id -u)" -ne 0 ]; then
-  echo "install_deps.sh: missing packages (${missing[*]}); run as root or install them with apt-get" >&2
-  exit 2
+# The report viewer's three.js and esbuild; the build bundles them with no
+# network. The stamp records which lock file node_modules was installed from.
+stamp=web/node_modules/.aeroscan-lock.sha256
+lock_sum=$(sha256sum web/package-lock.json | cut -d' ' -f1)
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$lock_sum" ] || [ ! -e web/node_modules/.bin/esbuild ]; then
+  echo "aeroscan: installing the report viewer's npm packages (web/package-lock.json)..."
+  (cd web && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+  echo "$lock_sum" >"$stamp"
 fi
-
-echo "aeroscan: installing ${#missing[@]} Debian packages (this takes a few minutes once)..."
-export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
-apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

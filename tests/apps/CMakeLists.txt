@@ -1,3 +1,13 @@
 # These run the aeroscan binary (AEROSCAN_BIN) as a user would.
 aeroscan_add_test(apps cli SOURCES test_cli.cc LIBS aeroscan_scenes aeroscan_drone_io)
 add_dependencies(test_apps_cli aeroscan)
+
+# The demo report from synthetic results (label: report), and the same report
+# opened in headless Chromium (labels: report, browser; skips without chromium).
+aeroscan_add_test(apps demo_report SOURCES test_demo_report.cc
+                  LIBS aeroscan_demo_report aeroscan_scenes nlohmann_json::nlohmann_json
+                       opencv_core opencv_imgcodecs
+                  LABELS report)
+aeroscan_add_test(apps report_browser SOURCES test_report_browser.cc
+                  LIBS aeroscan_demo_report aeroscan_scenes opencv_core opencv_imgcodecs
+                  LABELS report browser TIMEOUT 400)

@@ -1,0 +1,961 @@
+#include "apps/demo_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <unordered_map>
+
+#include "scenes/atomic_file.h"
+#include "scenes/camera.h"
+#include "scenes/error.h"
+#include "scenes/flight_plan.h"
+#include "scenes/mesh_io.h"
+#include "scenes/pose.h"
+#include "scenes/ray_caster.h"
+#include "scenes/renderer.h"
+
+#ifndef AEROSCAN_VIEWER_BUNDLE
+#define AEROSCAN_VIEWER_BUNDLE ""
+#endif
+
+namespace aeroscan::apps {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+const cv::Scalar kBackgroundBgr(248, 246, 244);  // #f4f6f8, as the viewer's
+
+// ---------------------------------------------------------------- checks --
+
+void CheckInput(const DemoReportInput& input) {
+  auto bad = [](const std::string& what) {
+    throw BadInputError("Invalid demo report input: " + what);
+  };
+  if (input.strategies.empty()) bad("strategies is empty (the report compares at least one)");
+  if (!(input.headline_tau >= 0) || !std::isfinite(input.headline_tau)) {
+    bad("headline_tau = " + std::to_string(input.headline_tau) + ", must be >= 0 metres");
+  }
+  if (input.image_width < 64)
+    bad("image_width = " + std::to_string(input.image_width) + ", must be >= 64");
+  if (input.viewer_max_triangles <= 0) bad("viewer_max_triangles must be > 0");
+  std::set<std::string> names;
+  for (const StrategyResult& s : input.strategies) {
+    if (s.name.empty()) bad("a strategy has no name");
+    if (!names.insert(s.name).second) bad("strategy \"" + s.name + "\" appears twice");
+    const size_t n = s.taus.size();
+    if (s.precision.size() != n || s.recall.size() != n || s.fscore.size() != n) {
+      bad("strategy \"" + s.name +
+          "\": taus, precision, recall and fscore must have one entry per tau (" +
+          std::to_string(n) + " taus)");
+    }
+    for (size_t i = 1; i < n; ++i) {
+      if (!(s.taus[i] > s.taus[i - 1])) bad("strategy \"" + s.name + "\": taus must be ascending");
+    }
+  }
+}
+
+// A name safe in a file name: letters, digits, '-' and '_' kept.
+std::string FileStem(const std::string& name) {
+  std::string out;
+  for (char c : name)
+    out += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ? c : '_';
+  return out;
+}
+
+bool IsFile(const std::string& path) {
+  std::error_code ec;
+  return !path.empty() && fs::is_regular_file(path, ec);
+}
+
+// -------------------------------------------------------------- colours --
+
+std::string StrategyColor(const std::string& name, size_t index) {
+  static const std::map<std::string, std::string> known = {
+      {"optimized", "#e4572e"}, {"orbit", "#1f77b4"}, {"grid", "#2ca02c"}};
+  static const char* const others[] = {"#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"};
+  const auto it = known.find(name);
+  return it != known.end() ? it->second : others[index % 5];
+}
+
+cv::Scalar HexToBgr(const std::string& hex, double scale = 1.0) {
+  const unsigned v = static_cast<unsigned>(std::stoul(hex.substr(1), nullptr, 16));
+  return cv::Scalar(scale * (v & 0xff), scale * ((v >> 8) & 0xff), scale * ((v >> 16) & 0xff));
+}
+
+// ------------------------------------------------------------ formatting --
+
+std::string Fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string Html(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+// Nearest τ of a strategy to `tau`; -1 when it has none.
+int NearestTau(const StrategyResult& s, double tau) {
+  int best = -1;
+  for (size_t i = 0; i < s.taus.size(); ++i) {
+    if (best < 0 || std::abs(s.taus[i] - tau) < std::abs(s.taus[best] - tau)) best = int(i);
+  }
+  return best;
+}
+
+double TotalSeconds(const std::vector<StageTiming>& timings) {
+  double sum = 0;
+  for (const auto& t : timings) sum += t.seconds;
+  return sum;
+}
+
+// --------------------------------------------------------------- views --
+
+// A common viewpoint: the camera and pose every strategy is drawn from.
+struct View {
+  scenes::Camera camera;
+  scenes::Pose pose;
+};
+
+struct Views {
+  View top, oblique;
+};
+
+// Frames the box from straight above and from the south-west at 35° down,
+// as the planner's report does.
+Views FrameViews(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int width) {
+  const int height = width * 3 / 4;
+  Views views;
+  const scenes::Camera camera = scenes::Camera::FromFov(width, height, scenes::DegToRad(60));
+  const Eigen::Vector3d center = 0.5 * (lo + hi), ext = hi - lo;
+  const double t = std::tan(scenes::DegToRad(30));
+  const double lift = 1.1 * std::max({ext.x(), ext.y() * 4.0 / 3.0, 1.0}) / (2 * t);
+  scenes::DroneAttitude top;
+  top.center = Eigen::Vector3d(center.x(), center.y(), hi.z() + lift);
+  top.heading_rad = 0;
+  top.pitch_rad = -scenes::kPi / 2;
+  views.top = {camera, scenes::PoseFromAttitude(top)};
+  scenes::DroneAttitude oblique;
+  const double back = 1.3 * lift, pitch = scenes::DegToRad(-35);
+  oblique.heading_rad = scenes::DegToRad(45);
+  oblique.pitch_rad = pitch;
+  oblique.center =
+      center -
+      back * std::cos(pitch) *
+          Eigen::Vector3d(std::sin(oblique.heading_rad), std::cos(oblique.heading_rad), 0) +
+      Eigen::Vector3d(0, 0, back * std::sin(-pitch));
+  views.oblique = {camera, scenes::PoseFromAttitude(oblique)};
+  return views;
+}
+
+// OpenCV pixel of a world point; false behind (or too near) the camera.
+bool ProjectTo(const View& view, const Eigen::Vector3d& p, cv::Point2f* out) {
+  const Eigen::Vector3d pc = view.pose.ToCamera(p);
+  if (pc.z() <= 0.1) return false;
+  const Eigen::Vector2d px = view.camera.Project(pc);
+  *out = cv::Point2f(float(px.x() - 0.5), float(px.y() - 0.5));  // COLMAP -> OpenCV pixels
+  return true;
+}
+
+void WritePng(const cv::Mat& bgr, const std::string& path) {
+  WriteFileAtomicallyByName(path, [&](const std::string& tmp) {
+    if (!cv::imwrite(tmp, bgr)) throw IoError("cannot write " + path);
+  });
+}
+
+cv::Mat RenderMesh(const scenes::Renderer& renderer, const View& view, int threads) {
+  scenes::RenderOptions ro;
+  ro.samples_per_pixel = 1;
+  ro.noise_sigma = 0;
+  ro.render_depth = false;
+  ro.threads = threads;
+  const scenes::RenderedImage img = renderer.Render(view.camera, view.pose, ro);
+  cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+// The four far corners of a photo's frustum at `depth` metres.
+std::vector<Eigen::Vector3d> FrustumCorners(const scenes::Camera& camera, const scenes::Pose& pose,
+                                            double depth) {
+  std::vector<Eigen::Vector3d> corners;
+  for (const Eigen::Vector2d& px :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(camera.width, 0),
+        Eigen::Vector2d(camera.width, camera.height), Eigen::Vector2d(0, camera.height)}) {
+    corners.push_back(pose.ToWorld(camera.Unproject(px) * depth));
+  }
+  return corners;
+}
+
+std::vector<Eigen::Vector3d> TourPoints(const scenes::FlightPlan& plan) {
+  std::vector<Eigen::Vector3d> points = {plan.home};
+  for (const auto& w : plan.waypoints) points.push_back(w.position);
+  points.push_back(plan.home);
+  return points;
+}
+
+void DrawTour(cv::Mat& bgr, const View& view, const scenes::FlightPlan& plan,
+              const std::string& color, double frustum_depth) {
+  const cv::Scalar line = HexToBgr(color), dark = HexToBgr(color, 0.6);
+  const auto points = TourPoints(plan);
+  for (size_t i = 0; i + 1 < points.size(); ++i) {
+    cv::Point2f a, b;
+    if (ProjectTo(view, points[i], &a) && ProjectTo(view, points[i + 1], &b)) {
+      cv::line(bgr, a, b, line, 2, cv::LINE_AA);
+    }
+  }
+  for (const auto& w : plan.waypoints) {
+    if (!w.capture) continue;
+    cv::Point2f c;
+    if (!ProjectTo(view, w.position, &c)) continue;
+    std::vector<cv::Point2f> q;
+    for (const auto& corner : FrustumCorners(plan.camera, w.CameraPose(), frustum_depth)) {
+      cv::Point2f p;
+      if (ProjectTo(view, corner, &p)) q.push_back(p);
+    }
+    if (q.size() == 4) {
+      for (int k = 0; k < 4; ++k) {
+        cv::line(bgr, c, q[k], dark, 1, cv::LINE_AA);
+        cv::line(bgr, q[k], q[(k + 1) % 4], dark, 1, cv::LINE_AA);
+      }
+    }
+    cv::circle(bgr, c, 2, dark, -1, cv::LINE_AA);
+  }
+  cv::Point2f h;
+  if (ProjectTo(view, plan.home, &h))
+    cv::circle(bgr, h, 6, cv::Scalar(255, 80, 0), -1, cv::LINE_AA);
+}
+
+// A mesh with vertex colours (coverage.ply), ray cast and shaded by a fixed
+// light; the colours themselves carry the meaning, so no texture or noise.
+cv::Mat RenderVertexColors(const scenes::Mesh& mesh, const View& view, int threads) {
+  const scenes::RayCaster caster(mesh);
+  const int w = view.camera.width, h = view.camera.height;
+  std::vector<scenes::Ray> rays(size_t(w) * h);
+  const Eigen::Vector3d origin = view.pose.Center();
+  const Eigen::Matrix3d to_world = view.pose.R.transpose();
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      scenes::Ray& ray = rays[size_t(y) * w + x];
+      ray.origin = origin.cast<float>();
+      ray.direction =
+          (to_world * view.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5))).cast<float>();
+    }
+  }
+  const std::vector<scenes::Hit> hits = caster.Intersect(rays, threads);
+  const Eigen::Vector3d light = Eigen::Vector3d(0.35, -0.45, 0.82).normalized();
+  cv::Mat bgr(h, w, CV_8UC3, kBackgroundBgr);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const scenes::Hit& hit = hits[size_t(y) * w + x];
+      if (!hit.hit()) continue;
+      const Eigen::Vector3i& tri = mesh.triangles[hit.triangle];
+      Eigen::Vector3f c(0.6f, 0.6f, 0.6f);
+      if (mesh.HasColors()) {
+        c = (1 - hit.u - hit.v) * mesh.vertex_colors[tri[0]] + hit.u * mesh.vertex_colors[tri[1]] +
+            hit.v * mesh.vertex_colors[tri[2]];
+      }
+      const float shade =
+          float(0.45 + 0.55 * std::abs(mesh.FaceNormal(hit.triangle).normalized().dot(light)));
+      bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(255 * shade * c.z()),
+                                          cv::saturate_cast<uchar>(255 * shade * c.y()),
+                                          cv::saturate_cast<uchar>(255 * shade * c.x()));
+    }
+  }
+  return bgr;
+}
+
+// Points splatted as small squares with a z-buffer, in their own colours.
+cv::Mat SplatPoints(const scenes::Mesh& cloud, const View& view) {
+  const int w = view.camera.width, h = view.camera.height;
+  cv::Mat bgr(h, w, CV_8UC3, kBackgroundBgr);
+  std::vector<float> zbuf(size_t(w) * h, std::numeric_limits<float>::infinity());
+  const int r = cloud.vertices.size() > 300000 ? 1 : 2;
+  for (size_t i = 0; i < cloud.vertices.size(); ++i) {
+    const Eigen::Vector3d pc = view.pose.ToCamera(cloud.vertices[i]);
+    if (pc.z() <= 0.1) continue;
+    const Eigen::Vector2d px = view.camera.Project(pc);
+    const int cx = int(std::floor(px.x())), cy = int(std::floor(px.y()));
+    const Eigen::Vector3f c =
+        cloud.HasColors() ? cloud.vertex_colors[i] : Eigen::Vector3f(0.35f, 0.4f, 0.5f);
+    const cv::Vec3b color(cv::saturate_cast<uchar>(255 * c.z()),
+                          cv::saturate_cast<uchar>(255 * c.y()),
+                          cv::saturate_cast<uchar>(255 * c.x()));
+    for (int y = std::max(0, cy - r); y <= std::min(h - 1, cy + r); ++y) {
+      for (int x = std::max(0, cx - r); x <= std::min(w - 1, cx + r); ++x) {
+        float& z = zbuf[size_t(y) * w + x];
+        if (pc.z() < z) {
+          z = float(pc.z());
+          bgr.at<cv::Vec3b>(y, x) = color;
+        }
+      }
+    }
+  }
+  return bgr;
+}
+
+// ---------------------------------------------------------- viewer data --
+
+// Vertex clustering on a grid, coarsened until at most `max_triangles`
+// remain: fast, keeps the silhouette, good enough to orient a viewer.
+scenes::Mesh Decimate(const scenes::Mesh& mesh, int max_triangles) {
+  if (int(mesh.triangles.size()) <= max_triangles) return mesh;
+  const Eigen::Vector3d lo = mesh.BoundsMin();
+  double cell = (mesh.BoundsMax() - lo).norm() / 400;
+  for (int round = 0; round < 30; ++round, cell *= 1.3) {
+    std::unordered_map<long long, int> cluster_of_cell;
+    std::vector<int> cluster(mesh.vertices.size());
+    for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+      const Eigen::Vector3d q = (mesh.vertices[v] - lo) / cell;
+      const long long key =
+          (static_cast<long long>(q.x()) * 1000003LL + static_cast<long long>(q.y())) * 1000003LL +
+          static_cast<long long>(q.z());
+      const auto it = cluster_of_cell.emplace(key, int(cluster_of_cell.size())).first;
+      cluster[v] = it->second;
+    }
+    std::vector<Eigen::Vector3i> triangles;
+    for (const auto& t : mesh.triangles) {
+      const Eigen::Vector3i c(cluster[t[0]], cluster[t[1]], cluster[t[2]]);
+      if (c[0] != c[1] && c[1] != c[2] && c[0] != c[2]) triangles.push_back(c);
+    }
+    if (int(triangles.size()) > max_triangles) continue;
+    scenes::Mesh out;
+    const size_t n = cluster_of_cell.size();
+    out.vertices.assign(n, Eigen::Vector3d::Zero());
+    std::vector<int> count(n, 0);
+    if (mesh.HasColors()) out.vertex_colors.assign(n, Eigen::Vector3f::Zero());
+    for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+      out.vertices[cluster[v]] += mesh.vertices[v];
+      if (mesh.HasColors()) out.vertex_colors[cluster[v]] += mesh.vertex_colors[v];
+      ++count[cluster[v]];
+    }
+    for (size_t c = 0; c < n; ++c) {
+      out.vertices[c] /= count[c];
+      if (mesh.HasColors()) out.vertex_colors[c] /= float(count[c]);
+    }
+    out.triangles = std::move(triangles);
+    return out;
+  }
+  throw BadInputError("cannot decimate the scene mesh for the viewer");
+}
+
+void AppendNumbers(std::ostream& out, const std::vector<double>& values, int digits) {
+  out << '[';
+  char buf[48];
+  for (size_t i = 0; i < values.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%.*f", digits, values[i]);
+    if (i) out << ',';
+    out << buf;
+  }
+  out << ']';
+}
+
+struct ViewerTour {
+  std::string name, color;
+  std::vector<double> path, frustums;
+};
+
+void WriteViewerData(const scenes::Mesh& mesh, const std::vector<ViewerTour>& tours,
+                     const std::string& path) {
+  std::vector<double> positions, colors, indices;
+  positions.reserve(mesh.vertices.size() * 3);
+  for (const auto& v : mesh.vertices) positions.insert(positions.end(), {v.x(), v.y(), v.z()});
+  for (const auto& c : mesh.vertex_colors) colors.insert(colors.end(), {c.x(), c.y(), c.z()});
+  for (const auto& t : mesh.triangles)
+    indices.insert(indices.end(), {double(t[0]), double(t[1]), double(t[2])});
+  WriteFileAtomically(path, [&](std::ostream& out) {
+    out << "// Written by aeroscan demo: scene mesh, tours and camera frustums for "
+           "report_viewer.js.\n"
+           "window.AEROSCAN_VIEWER_DATA = {\n\"scene\": {\"positions\": ";
+    AppendNumbers(out, positions, 2);
+    out << ",\n\"indices\": ";
+    AppendNumbers(out, indices, 0);
+    out << ",\n\"colors\": ";
+    if (colors.empty()) {
+      out << "null";
+    } else {
+      AppendNumbers(out, colors, 3);
+    }
+    out << "},\n\"strategies\": [";
+    for (size_t i = 0; i < tours.size(); ++i) {
+      out << (i ? ",\n" : "\n") << "{\"name\": " << Json(tours[i].name).dump()
+          << ", \"color\": " << Json(tours[i].color).dump() << ", \"path\": ";
+      AppendNumbers(out, tours[i].path, 2);
+      out << ", \"frustums\": ";
+      AppendNumbers(out, tours[i].frustums, 2);
+      out << '}';
+    }
+    out << "]\n};\n";
+  });
+}
+
+ViewerTour TourForViewer(const scenes::FlightPlan& plan, const std::string& name,
+                         const std::string& color, double frustum_depth) {
+  ViewerTour tour{name, color, {}, {}};
+  for (const auto& p : TourPoints(plan)) tour.path.insert(tour.path.end(), {p.x(), p.y(), p.z()});
+  for (const auto& w : plan.waypoints) {
+    if (!w.capture) continue;
+    const auto q = FrustumCorners(plan.camera, w.CameraPose(), frustum_depth);
+    auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      tour.frustums.insert(tour.frustums.end(), {a.x(), a.y(), a.z(), b.x(), b.y(), b.z()});
+    };
+    for (int k = 0; k < 4; ++k) {
+      segment(w.position, q[k]);
+      segment(q[k], q[(k + 1) % 4]);
+    }
+  }
+  return tour;
+}
+
+// ------------------------------------------------------------------ html --
+
+struct StrategyPictures {
+  std::string top, oblique, coverage, error;         // file names in the report; "" when absent
+  std::string coverage_note, error_note, plan_note;  // why one is absent
+};
+
+std::string Picture(const std::string& file, const std::string& alt, const std::string& note) {
+  if (file.empty()) return "<div class=\"missing\">" + Html(note) + "</div>";
+  return "<a href=\"" + Html(file) + "\"><img src=\"" + Html(file) + "\" alt=\"" + Html(alt) +
+         "\"></a>";
+}
+
+std::string TimingRows(const std::vector<StageTiming>& timings) {
+  std::string rows;
+  for (const auto& t : timings)
+    rows +=
+        "<tr><td>" + Html(t.name) + "</td><td class=\"num\">" + Fixed(t.seconds, 1) + "</td></tr>";
+  rows += "<tr class=\"total\"><td>total</td><td class=\"num\">" + Fixed(TotalSeconds(timings), 1) +
+          "</td></tr>";
+  return rows;
+}
+
+const char* kStyle = R"(
+body{font:15px/1.45 system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1400px;padding:0 24px 48px;color:#1d2733;background:#fff}
+h1{font-size:26px;margin:24px 0 4px}h2{font-size:20px;margin:32px 0 8px;border-bottom:1px solid #dde2e8;padding-bottom:4px}h3{margin:16px 0 6px;font-size:17px}
+.meta{color:#4d5b6a}.meta code{background:#f1f3f5;padding:1px 4px;border-radius:3px}
+.headline{font-size:17px;background:#eef6ee;border-left:4px solid #2ca02c;padding:8px 12px;margin:12px 0}
+table{border-collapse:collapse;margin:6px 0 12px}th,td{padding:3px 10px;border-bottom:1px solid #e6e9ed;text-align:left}
+td.num,th.num{text-align:right;font-variant-numeric:tabular-nums}tr.total td{font-weight:600}
+td.best{font-weight:700;background:#eef6ee}
+.failed{color:#b3261e;font-weight:600}.missing{display:flex;align-items:center;justify-content:center;min-height:120px;background:#f4f6f8;color:#6b7785;border:1px dashed #c5ccd4;padding:12px;text-align:center}
+.grid{display:grid;gap:12px}.grid img{width:100%;border:1px solid #dde2e8;display:block}
+.grid .label{font-weight:600;margin-bottom:4px}
+.cards{display:grid;gap:16px;grid-template-columns:repeat(auto-fit,minmax(320px,1fr))}
+.card{border:1px solid #dde2e8;border-radius:6px;padding:8px 14px}
+.swatch{display:inline-block;width:12px;height:12px;border-radius:2px;margin:0 2px 0 6px;vertical-align:middle}
+#viewer{width:100%;height:600px;border:1px solid #dde2e8;background:#f4f6f8}
+#viewer-toggles label{margin-right:14px}#viewer-status{color:#4d5b6a;margin:6px 0}
+.legend{display:inline-block;width:240px;height:12px;vertical-align:middle;background:linear-gradient(90deg,#00f,#0ff,#0f0,#ff0,#f00);border:1px solid #aaa}
+#page-errors{color:#b3261e;white-space:pre-wrap}
+)";
+
+// Records every script error, failed resource load and console.error into
+// the page (body[data-errors] and #page-errors), so a headless browser's DOM
+// says whether the page ran cleanly.
+const char* kErrorCapture = R"(<script>
+(function(){
+  var errors=[];
+  function note(text){
+    errors.push(text);
+    document.documentElement.setAttribute('data-errors', String(errors.length));
+    var box=document.getElementById('page-errors');
+    if(box){box.textContent=errors.join('\n');}
+  }
+  window.addEventListener('error',function(e){
+    var t=e.target;
+    if(t&&t!==window&&(t.src||t.href)){note('failed to load '+(t.src||t.href));}
+    else{note('error: '+(e.message||'unknown')+(e.filename?' at '+e.filename+':'+e.lineno:''));}
+  },true);
+  window.addEventListener('unhandledrejection',function(e){note('unhandled rejection: '+e.reason);});
+  var original=console.error;
+  console.error=function(){note('console.error: '+Array.prototype.join.call(arguments,' '));return original.apply(console,arguments);};
+  document.documentElement.setAttribute('data-errors','0');
+  document.addEventListener('DOMContentLoaded',function(){
+    var box=document.getElementById('page-errors');
+    if(box){box.textContent=errors.join('\n');}
+  });
+})();
+</script>)";
+
+std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPictures>& pictures,
+                     const std::string& winner, bool viewer_available,
+                     const std::string& viewer_note, double largest_tau) {
+  const auto& strategies = input.strategies;
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\" data-errors=\"0\">\n<head>\n<meta charset=\"utf-8\">\n"
+    << "<meta name=\"viewport\" content=\"width=device-width,initial-scale=1\">\n"
+    << "<title>aeroscan demo report: " << Html(input.scene_name) << "</title>\n"
+    << kErrorCapture << "\n<style>" << kStyle << "</style>\n</head>\n<body>\n";
+  h << "<h1>aeroscan demo: " << Html(input.scene_name) << "</h1>\n";
+  h << "<p class=\"meta\">Command: <code>" << Html(input.command)
+    << "</code><br>Machine: " << Html(input.machine) << "</p>\n";
+  h << "<p>The planned flight (<b>optimized</b>) against the baselines at the same flight budget: "
+       "each was flown in simulation, reconstructed and evaluated against the true scene.</p>\n";
+
+  // Headline.
+  h << "<div class=\"headline\" id=\"headline\">";
+  if (winner.empty()) {
+    h << "No strategy has a score at τ = " << Fixed(input.headline_tau, 2) << " m.";
+  } else {
+    h << "At τ = " << Fixed(input.headline_tau, 2) << " m, <b>" << Html(winner)
+      << "</b> has the best F-score:";
+    for (const auto& s : strategies) {
+      const int i = NearestTau(s, input.headline_tau);
+      h << " " << Html(s.name) << " ";
+      if (!s.failure.empty() || i < 0) {
+        h << "<span class=\"failed\">failed</span>";
+      } else {
+        h << Fixed(s.fscore[i], 3);
+      }
+      h << (&s == &strategies.back() ? "." : ",");
+    }
+  }
+  h << "</div>\n";
+
+  // Comparison table: a column per strategy.
+  std::set<double> all_taus;
+  for (const auto& s : strategies) all_taus.insert(s.taus.begin(), s.taus.end());
+  h << "<h2>Strategies side by side</h2>\n<table id=\"comparison\">\n<tr><th></th>";
+  for (size_t k = 0; k < strategies.size(); ++k) {
+    h << "<th class=\"num\"><span class=\"swatch\" style=\"background:"
+      << StrategyColor(strategies[k].name, k) << "\"></span>" << Html(strategies[k].name)
+      << "</th>";
+  }
+  h << "</tr>\n";
+  auto row = [&](const std::string& label, auto cell) {
+    h << "<tr><td>" << label << "</td>";
+    for (const auto& s : strategies) h << cell(s);
+    h << "</tr>\n";
+  };
+  auto num = [](const std::string& v) { return "<td class=\"num\">" + v + "</td>"; };
+  row("status", [&](const StrategyResult& s) {
+    return s.failure.empty() ? num("ok") : "<td class=\"num failed\">failed</td>";
+  });
+  row("flight budget (s)", [&](const StrategyResult& s) { return num(Fixed(s.budget_s, 0)); });
+  row("budget used (s)", [&](const StrategyResult& s) {
+    std::string v = Fixed(s.flight_time_s, 0);
+    if (s.budget_s > 0) v += " (" + Fixed(100 * s.flight_time_s / s.budget_s, 0) + " %)";
+    return num(v);
+  });
+  row("path length (m)", [&](const StrategyResult& s) { return num(Fixed(s.path_length_m, 0)); });
+  row("photos", [&](const StrategyResult& s) { return num(std::to_string(s.photos)); });
+  row("coverage f (m²)", [&](const StrategyResult& s) { return num(Fixed(s.coverage_m2, 1)); });
+  row("coverage, share of reachable",
+      [&](const StrategyResult& s) { return num(Fixed(100 * s.coverage_fraction, 1) + " %"); });
+  for (double tau : all_taus) {
+    for (const char* metric : {"precision", "recall", "F-score"}) {
+      // The best of the strategies at this τ is marked for the F-score.
+      double best = -1;
+      for (const auto& s : strategies) {
+        for (size_t i = 0; i < s.taus.size(); ++i) {
+          if (s.failure.empty() && s.taus[i] == tau) best = std::max(best, s.fscore[i]);
+        }
+      }
+      row(std::string(metric) + " @ τ = " + Fixed(tau, 2) + " m", [&](const StrategyResult& s) {
+        for (size_t i = 0; i < s.taus.size(); ++i) {
+          if (s.taus[i] != tau) continue;
+          const double v = metric[0] == 'p'   ? s.precision[i]
+                           : metric[0] == 'r' ? s.recall[i]
+                                              : s.fscore[i];
+          const bool mark = metric[0] == 'F' && s.failure.empty() && v == best;
+          return std::string(mark ? "<td class=\"num best\">" : "<td class=\"num\">") +
+                 Fixed(v, 3) + "</td>";
+        }
+        return num("–");
+      });
+    }
+  }
+  std::vector<std::string> stage_names;
+  for (const auto& s : strategies) {
+    for (const auto& t : s.timings) {
+      if (std::find(stage_names.begin(), stage_names.end(), t.name) == stage_names.end())
+        stage_names.push_back(t.name);
+    }
+  }
+  for (const auto& stage : stage_names) {
+    row(Html(stage) + " (s)", [&](const StrategyResult& s) {
+      for (const auto& t : s.timings) {
+        if (t.name == stage) return num(Fixed(t.seconds, 1));
+      }
+      return num("–");
+    });
+  }
+  row("<b>stages total (s)</b>",
+      [&](const StrategyResult& s) { return num(Fixed(TotalSeconds(s.timings), 1)); });
+  h << "</table>\n";
+
+  if (!input.shared_timings.empty()) {
+    h << "<h3>Shared stages</h3>\n<table id=\"shared-timings\"><tr><th>stage</th><th "
+         "class=\"num\">seconds</th></tr>"
+      << TimingRows(input.shared_timings) << "</table>\n";
+  }
+
+  // Pictures: a row per kind, a column per strategy.
+  const std::string columns =
+      "grid-template-columns:repeat(" + std::to_string(strategies.size()) + ",1fr)";
+  auto picture_row = [&](const std::string& title, const std::string& caption,
+                         std::string StrategyPictures::*file, std::string StrategyPictures::*note,
+                         const std::string& id) {
+    h << "<h3>" << title << "</h3>\n";
+    if (!caption.empty()) h << "<p class=\"meta\">" << caption << "</p>\n";
+    h << "<div class=\"grid\" id=\"" << id << "\" style=\"" << columns << "\">\n";
+    for (size_t k = 0; k < strategies.size(); ++k) {
+      h << "<div><div class=\"label\">" << Html(strategies[k].name) << "</div>"
+        << Picture(pictures[k].*file, strategies[k].name + " " + title, pictures[k].*note)
+        << "</div>\n";
+    }
+    h << "</div>\n";
+  };
+  h << "<h2>Pictures</h2>\n";
+  picture_row("Tour from above",
+              "Path from home (blue dot) and back, with a frustum per photo; the same view for "
+              "every strategy.",
+              &StrategyPictures::top, &StrategyPictures::plan_note, "pictures-top");
+  picture_row("Tour, oblique", "", &StrategyPictures::oblique, &StrategyPictures::plan_note,
+              "pictures-oblique");
+  picture_row("Coverage on the coarse mesh",
+              "The planner's coverage.ply: red where no viewing direction is covered, through "
+              "yellow, to green where half of them or more are.",
+              &StrategyPictures::coverage, &StrategyPictures::coverage_note, "pictures-coverage");
+  picture_row("Reconstruction coloured by error",
+              "Distance of each reconstructed point to the true surface: <span "
+              "class=\"legend\"></span> 0 to " +
+                  Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.",
+              &StrategyPictures::error, &StrategyPictures::error_note, "pictures-error");
+
+  // Per strategy: its own tables.
+  h << "<h2>Per strategy</h2>\n<div class=\"cards\">\n";
+  for (size_t k = 0; k < strategies.size(); ++k) {
+    const StrategyResult& s = strategies[k];
+    h << "<div class=\"card\" id=\"strategy-" << Html(FileStem(s.name))
+      << "\"><h3><span class=\"swatch\" style=\"background:" << StrategyColor(s.name, k)
+      << "\"></span>" << Html(s.name) << "</h3>\n";
+    if (!s.failure.empty()) h << "<p class=\"failed\">Failed: " << Html(s.failure) << "</p>\n";
+    h << "<table><tr><td>budget used</td><td class=\"num\">" << Fixed(s.flight_time_s, 0) << " of "
+      << Fixed(s.budget_s, 0) << " s</td></tr><tr><td>photos</td><td class=\"num\">" << s.photos
+      << "</td></tr><tr><td>path length</td><td class=\"num\">" << Fixed(s.path_length_m, 0)
+      << " m</td></tr><tr><td>coverage f</td><td class=\"num\">" << Fixed(s.coverage_m2, 1)
+      << " m² (" << Fixed(100 * s.coverage_fraction, 1) << " % of reachable)</td></tr></table>\n";
+    if (!s.taus.empty()) {
+      h << "<table><tr><th class=\"num\">τ (m)</th><th class=\"num\">precision</th><th "
+           "class=\"num\">recall</th><th class=\"num\">F-score</th></tr>";
+      for (size_t i = 0; i < s.taus.size(); ++i) {
+        h << "<tr><td class=\"num\">" << Fixed(s.taus[i], 2) << "</td><td class=\"num\">"
+          << Fixed(s.precision[i], 3) << "</td><td class=\"num\">" << Fixed(s.recall[i], 3)
+          << "</td><td class=\"num\">" << Fixed(s.fscore[i], 3) << "</td></tr>";
+      }
+      h << "</table>\n";
+    } else {
+      h << "<p class=\"missing\">No evaluation.</p>\n";
+    }
+    if (!s.timings.empty()) {
+      h << "<table><tr><th>stage</th><th class=\"num\">seconds</th></tr>" << TimingRows(s.timings)
+        << "</table>\n";
+    }
+    h << "</div>\n";
+  }
+  h << "</div>\n";
+
+  // 3D viewer.
+  h << "<h2>3D viewer</h2>\n";
+  if (viewer_available) {
+    h << "<div id=\"viewer-toggles\"></div>\n<div id=\"viewer\"></div>\n"
+      << "<p id=\"viewer-status\" data-state=\"loading\">3D viewer loading…</p>\n";
+  } else {
+    h << "<p id=\"viewer-status\" data-state=\"unavailable\">" << Html(viewer_note) << "</p>\n";
+  }
+  h << "<pre id=\"page-errors\"></pre>\n";
+  h << "<p class=\"meta\">Figures for programs: <a href=\"summary.json\">summary.json</a>.</p>\n";
+  if (viewer_available) {
+    h << "<script src=\"viewer_data.js\"></script>\n<script src=\"report_viewer.js\"></script>\n";
+  }
+  h << "</body>\n</html>\n";
+  return h.str();
+}
+
+}  // namespace
+
+std::string DemoReportInput::DefaultViewerBundlePath() { return AEROSCAN_VIEWER_BUNDLE; }
+
+std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau) {
+  std::string winner;
+  double best = -1;
+  for (const auto& s : strategies) {
+    if (!s.failure.empty()) continue;
+    const int i = NearestTau(s, tau);
+    if (i >= 0 && s.fscore[i] > best) {
+      best = s.fscore[i];
+      winner = s.name;
+    }
+  }
+  return winner;
+}
+
+std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available) {
+  CheckInput(input);
+  auto timings = [](const std::vector<StageTiming>& list) {
+    Json out = Json::array();
+    for (const auto& t : list) out.push_back({{"stage", t.name}, {"seconds", t.seconds}});
+    return out;
+  };
+  auto text_or_null = [](const std::string& s) { return s.empty() ? Json(nullptr) : Json(s); };
+  Json j;
+  j["schema_version"] = 1;
+  j["scene"] = input.scene_name;
+  j["command"] = input.command;
+  j["machine"] = input.machine;
+  j["headline_tau_m"] = input.headline_tau;
+  j["winner_at_headline_tau"] = text_or_null(WinnerAt(input.strategies, input.headline_tau));
+  j["shared_timings"] = timings(input.shared_timings);
+  j["scene_mesh"] = input.scene_mesh_path;
+  j["coarse_mesh"] = input.coarse_mesh_path;
+  Json strategies = Json::array();
+  for (const auto& s : input.strategies) {
+    Json e;
+    e["name"] = s.name;
+    e["status"] = s.failure.empty() ? "ok" : "failed";
+    e["failure"] = text_or_null(s.failure);
+    e["budget_s"] = s.budget_s;
+    e["budget_used_s"] = s.flight_time_s;
+    e["budget_used_fraction"] = s.budget_s > 0 ? Json(s.flight_time_s / s.budget_s) : Json(nullptr);
+    e["path_length_m"] = s.path_length_m;
+    e["photos"] = s.photos;
+    e["coverage_m2"] = s.coverage_m2;
+    e["coverage_fraction"] = s.coverage_fraction;
+    Json metrics = Json::array();
+    for (size_t i = 0; i < s.taus.size(); ++i) {
+      metrics.push_back({{"tau_m", s.taus[i]},
+                         {"precision", s.precision[i]},
+                         {"recall", s.recall[i]},
+                         {"fscore", s.fscore[i]}});
+    }
+    e["metrics"] = metrics;
+    e["timings"] = timings(s.timings);
+    e["total_seconds"] = TotalSeconds(s.timings);
+    e["plan"] = text_or_null(s.plan_path);
+    e["plan_report"] = text_or_null(s.plan_report_dir);
+    e["model"] = text_or_null(s.model_path);
+    e["error_ply"] = text_or_null(s.error_ply);
+    strategies.push_back(e);
+  }
+  j["strategies"] = strategies;
+  j["viewer"] = {{"available", viewer_available}};
+  return j.dump(2);
+}
+
+DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::string& report_dir) {
+  CheckInput(input);
+  MakeDirectories(report_dir);
+  const fs::path dir(report_dir);
+  DemoReportSummary summary;
+  summary.winner = WinnerAt(input.strategies, input.headline_tau);
+  const auto& strategies = input.strategies;
+
+  // The mesh under the tours: the true scene, else the coarse mesh.
+  std::optional<scenes::Mesh> scene;
+  for (const std::string& path : {input.scene_mesh_path, input.coarse_mesh_path}) {
+    if (!IsFile(path)) continue;
+    try {
+      scene = scenes::ReadMesh(path);
+      break;
+    } catch (const BadInputError& e) {
+      summary.notes.push_back(std::string("unreadable mesh: ") + e.what());
+    }
+  }
+  if (!scene)
+    summary.notes.push_back("no scene mesh: tour pictures and the 3D viewer show the tours alone");
+
+  std::vector<std::optional<scenes::FlightPlan>> plans(strategies.size());
+  std::vector<StrategyPictures> pictures(strategies.size());
+  for (size_t k = 0; k < strategies.size(); ++k) {
+    const StrategyResult& s = strategies[k];
+    if (!IsFile(s.plan_path)) {
+      pictures[k].plan_note = "No plan" +
+                              (s.plan_path.empty() ? std::string() : " at " + s.plan_path) +
+                              (s.failure.empty() ? "" : ": " + s.failure);
+      continue;
+    }
+    try {
+      plans[k] = scenes::ReadFlightPlan(s.plan_path);
+    } catch (const Error& e) {
+      pictures[k].plan_note = std::string("Unreadable plan: ") + e.what();
+    }
+  }
+
+  // One frame for every strategy: the scene and every tour.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  if (scene) {
+    lo = scene->BoundsMin();
+    hi = scene->BoundsMax();
+  }
+  for (const auto& plan : plans) {
+    if (!plan) continue;
+    for (const auto& p : TourPoints(*plan)) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  }
+  const bool framed = lo.allFinite() && hi.allFinite();
+  const Views views = framed ? FrameViews(lo, hi, input.image_width) : Views{};
+  const double frustum_depth = framed ? 0.04 * (hi - lo).norm() : 1.0;
+
+  // Tours over the scene.
+  if (framed) {
+    std::unique_ptr<scenes::Renderer> renderer;
+    cv::Mat top, oblique;
+    const int h = input.image_width * 3 / 4;
+    if (scene) {
+      renderer = std::make_unique<scenes::Renderer>(*scene);
+      top = RenderMesh(*renderer, views.top, input.threads);
+      oblique = RenderMesh(*renderer, views.oblique, input.threads);
+    } else {
+      top = cv::Mat(h, input.image_width, CV_8UC3, kBackgroundBgr);
+      oblique = top.clone();
+    }
+    for (size_t k = 0; k < strategies.size(); ++k) {
+      if (!plans[k]) continue;
+      const std::string stem = FileStem(strategies[k].name);
+      const std::string color = StrategyColor(strategies[k].name, k);
+      cv::Mat a = top.clone(), b = oblique.clone();
+      DrawTour(a, views.top, *plans[k], color, frustum_depth);
+      DrawTour(b, views.oblique, *plans[k], color, frustum_depth);
+      pictures[k].top = stem + "_top.png";
+      pictures[k].oblique = stem + "_oblique.png";
+      WritePng(a, (dir / pictures[k].top).string());
+      WritePng(b, (dir / pictures[k].oblique).string());
+    }
+  }
+
+  // Coverage heatmaps and error-coloured reconstructions.
+  double largest_tau = 0;
+  for (const auto& s : strategies) {
+    if (!s.taus.empty()) largest_tau = std::max(largest_tau, s.taus.back());
+  }
+  for (size_t k = 0; k < strategies.size(); ++k) {
+    const StrategyResult& s = strategies[k];
+    const std::string stem = FileStem(s.name);
+    StrategyPictures& pic = pictures[k];
+    const std::string coverage_ply = s.plan_report_dir.empty()
+                                         ? std::string()
+                                         : (fs::path(s.plan_report_dir) / "coverage.ply").string();
+    if (!IsFile(coverage_ply)) {
+      pic.coverage_note =
+          "No coverage map: the planner report" +
+          (s.plan_report_dir.empty() ? std::string(" was not written") : " has no " + coverage_ply);
+    } else if (!framed) {
+      pic.coverage_note = "No coverage map: nothing to frame the view on";
+    } else {
+      try {
+        const scenes::Mesh coverage = scenes::ReadMesh(coverage_ply);
+        pic.coverage = stem + "_coverage.png";
+        WritePng(RenderVertexColors(coverage, views.oblique, input.threads),
+                 (dir / pic.coverage).string());
+      } catch (const BadInputError& e) {
+        pic.coverage_note = std::string("Unreadable coverage map: ") + e.what();
+      }
+    }
+    std::string cloud_path = s.error_ply;
+    if (!IsFile(cloud_path)) cloud_path = IsFile(s.model_path) ? s.model_path : "";
+    if (cloud_path.empty()) {
+      pic.error_note = "No reconstruction" + (s.failure.empty() ? std::string() : ": " + s.failure);
+    } else if (!framed) {
+      pic.error_note = "No picture: nothing to frame the view on";
+    } else {
+      try {
+        scenes::Mesh cloud = scenes::ReadPointCloud(cloud_path);
+        if (cloud_path != s.error_ply) {
+          cloud.vertex_colors.clear();  // the model's own colours would read as errors
+          pic.error_note = "model without error colours";
+        }
+        pic.error = stem + "_error.png";
+        WritePng(SplatPoints(cloud, views.oblique), (dir / pic.error).string());
+      } catch (const BadInputError& e) {
+        pic.error.clear();
+        pic.error_note = std::string("Unreadable reconstruction: ") + e.what();
+      }
+    }
+  }
+
+  // The 3D viewer: data, and the bundle copied from the build.
+  const std::string bundle = input.viewer_bundle_path;
+  std::string viewer_note;
+  if (!IsFile(bundle)) {
+    viewer_note = "3D viewer unavailable: the viewer bundle " +
+                  (bundle.empty() ? std::string("was not built") : "was not found at " + bundle) +
+                  " (run scripts/install_deps.sh, then rebuild aeroscan).";
+    summary.notes.push_back(viewer_note);
+  } else {
+    std::vector<ViewerTour> tours;
+    for (size_t k = 0; k < strategies.size(); ++k) {
+      if (plans[k])
+        tours.push_back(TourForViewer(*plans[k], strategies[k].name,
+                                      StrategyColor(strategies[k].name, k), frustum_depth));
+    }
+    const scenes::Mesh shown =
+        scene ? Decimate(*scene, input.viewer_max_triangles) : scenes::Mesh{};
+    if (scene && shown.triangles.size() < scene->triangles.size()) {
+      summary.notes.push_back("3D viewer: scene decimated from " +
+                              std::to_string(scene->triangles.size()) + " to " +
+                              std::to_string(shown.triangles.size()) + " triangles");
+    }
+    WriteViewerData(shown, tours, (dir / "viewer_data.js").string());
+    std::ifstream in(bundle, std::ios::binary);
+    std::stringstream content;
+    content << in.rdbuf();
+    if (!in) throw IoError("cannot read the viewer bundle " + bundle);
+    const std::string text = content.str();
+    WriteFileAtomically((dir / "report_viewer.js").string(),
+                        [&](std::ostream& out) { out << text; });
+    summary.viewer_available = true;
+  }
+
+  const std::string json = DemoSummaryJson(input, summary.viewer_available);
+  WriteFileAtomically((dir / "summary.json").string(),
+                      [&](std::ostream& out) { out << json << "\n"; });
+  summary.index_html = (dir / "index.html").string();
+  const std::string page =
+      HtmlPage(input, pictures, summary.winner, summary.viewer_available, viewer_note, largest_tau);
+  WriteFileAtomically(summary.index_html, [&](std::ostream& out) { out << page; });
+  for (size_t k = 0; k < strategies.size(); ++k) {
+    if (!strategies[k].failure.empty())
+      summary.notes.push_back(strategies[k].name + " failed: " + strategies[k].failure);
+  }
+  return summary;
+}
+
+}  // namespace aeroscan::apps

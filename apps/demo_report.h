@@ -1,0 +1,92 @@
+// The report of `aeroscan demo`: the planned flight against the orbit and grid
+// baselines at the same flight budget, as a folder a person opens offline.
+//
+// WriteDemoReport turns plain results (figures the demo measured and paths of
+// the files its stages wrote) into REPORT_DIR/
+//   index.html        tables per strategy, pictures side by side, 3D viewer
+//   summary.json      the same figures for programs (schema_version 1)
+//   <strategy>_top.png, <strategy>_oblique.png   the tour over the scene mesh,
+//                     from one common viewpoint for every strategy
+//   <strategy>_coverage.png   the planner's coverage.ply, rendered (when given)
+//   <strategy>_error.png      the reconstruction coloured by error (evaluate's
+//                     error PLY), from one common viewpoint
+//   viewer_data.js    scene mesh (decimated), tours and frustums for the viewer
+//   report_viewer.js  the viewer (three.js bundled into one classic script),
+//                     copied from the build; when it is missing the report is
+//                     still written and says the 3D viewer is unavailable
+// Every file is written atomically. A strategy whose `failure` is set, or
+// whose inputs are missing, is shown with the reason instead of the figures
+// it lacks; it never stops the report.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace aeroscan::apps {
+
+struct StageTiming {
+  std::string name;    // "simulate", "reconstruct", "evaluate", ...
+  double seconds = 0;  // wall-clock seconds
+};
+
+struct StrategyResult {
+  std::string name;          // "optimized", "orbit", "grid"
+  double budget_s = 0;       // the flight-time budget, seconds
+  double flight_time_s = 0;  // time of the flown plan (budget used), seconds
+  double path_length_m = 0;  // home → waypoints → home, metres
+  int photos = 0;
+  double coverage_m2 = 0;        // planner coverage objective f on the coarse mesh, m²
+  double coverage_fraction = 0;  // share of the reachable maximum, 0..1
+  std::vector<double> taus;      // tolerances τ, metres, ascending
+  std::vector<double> precision, recall, fscore;  // one per τ, 0..1
+  std::vector<StageTiming>
+      timings;            // this strategy's stages (simulate, reconstruct, evaluate, ...)
+  std::string plan_path;  // plan.json of the flown plan
+  std::string
+      plan_report_dir;     // planner report folder (coverage.ply, ...); may be empty or missing
+  std::string model_path;  // reconstructed mesh or cloud; empty when reconstruction failed
+  std::string error_ply;   // evaluate's error-coloured points; may be empty
+  std::string failure;     // non-empty: which stage failed and why
+};
+
+struct DemoReportInput {
+  std::string scene_name;                   // "block" / "tower"
+  std::string command;                      // the command line that ran
+  std::string machine;                      // e.g. "2 cores, Debian 12"
+  std::string scene_mesh_path;              // true scene mesh (PLY)
+  std::string coarse_mesh_path;             // coarse mesh (PLY)
+  double headline_tau = 0;                  // the τ the report names its winner at, metres
+  std::vector<StageTiming> shared_timings;  // first flight, coarse, planning, ...
+  std::vector<StrategyResult> strategies;
+  // The built viewer bundle to copy; "" or a missing file: no 3D viewer.
+  std::string viewer_bundle_path = DefaultViewerBundlePath();
+  // Largest scene mesh the viewer gets; bigger ones are decimated (> 0).
+  int viewer_max_triangles = 60000;
+  int image_width = 800;  // width of each picture, pixels (>= 64); 4:3
+  int threads = 0;        // rendering threads, <= 0: all cores
+
+  // The bundle built with this binary (web/ through esbuild, in the build folder).
+  static std::string DefaultViewerBundlePath();
+};
+
+// What was written, for the demo's closing lines.
+struct DemoReportSummary {
+  std::string index_html;          // REPORT_DIR/index.html
+  std::string winner;              // best F-score at the headline τ; "" when none has one
+  bool viewer_available = false;   // the viewer bundle was copied
+  std::vector<std::string> notes;  // one line per thing missing from the report
+};
+
+// Writes the report folder (created). Throws BadInputError for nonsense in
+// `input` (no strategies, metric vectors of different lengths, ...) and
+// IoError when the folder cannot be written.
+DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::string& report_dir);
+
+// The strategy with the best F-score at the τ nearest to `tau` (a failed
+// strategy does not count); "" when none has a score.
+std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau);
+
+// summary.json's text (WriteDemoReport writes it; tests read it directly).
+std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available);
+
+}  // namespace aeroscan::apps

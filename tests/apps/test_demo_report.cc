@@ -1,0 +1,200 @@
+// The demo report from small synthetic results: summary.json's figures, the
+// page's tables and pictures, and how a missing viewer bundle or a failed
+// strategy is shown.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "apps/demo_report.h"
+#include "scenes/error.h"
+#include "tests/apps/cli_runner.h"
+#include "tests/apps/demo_report_inputs.h"
+#include "tests/test_support.h"
+
+namespace aeroscan {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ReadAll;
+using testing::TempDir;
+using testing::TinyReportInput;
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// Standard deviation of the picture's grey levels: 0 for a blank one.
+double Spread(const std::string& png) {
+  const cv::Mat img = cv::imread(png, cv::IMREAD_GRAYSCALE);
+  if (img.empty()) return -1;
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(img, mean, stddev);
+  return stddev[0];
+}
+
+TEST(DemoReport, SummaryJsonNamesEveryFigurePlainly) {
+  TempDir tmp;
+  const apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  const auto j = nlohmann::json::parse(apps::DemoSummaryJson(input, true));
+  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["scene"], "tiny");
+  EXPECT_EQ(j["command"], input.command);
+  EXPECT_EQ(j["machine"], "2 cores, Debian 12");
+  EXPECT_DOUBLE_EQ(j["headline_tau_m"].get<double>(), 0.1);
+  EXPECT_EQ(j["winner_at_headline_tau"], "optimized");
+  ASSERT_EQ(j["shared_timings"].size(), 3u);
+  EXPECT_EQ(j["shared_timings"][1]["stage"], "coarse");
+  EXPECT_DOUBLE_EQ(j["shared_timings"][1]["seconds"].get<double>(), 20.25);
+  ASSERT_EQ(j["strategies"].size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    const auto& s = j["strategies"][k];
+    const auto& in = input.strategies[k];
+    EXPECT_EQ(s["name"], in.name);
+    EXPECT_EQ(s["status"], "ok");
+    EXPECT_TRUE(s["failure"].is_null());
+    EXPECT_DOUBLE_EQ(s["budget_s"].get<double>(), 300);
+    EXPECT_DOUBLE_EQ(s["budget_used_s"].get<double>(), in.flight_time_s);
+    EXPECT_EQ(s["photos"], in.photos);
+    EXPECT_DOUBLE_EQ(s["coverage_m2"].get<double>(), in.coverage_m2);
+    EXPECT_DOUBLE_EQ(s["coverage_fraction"].get<double>(), in.coverage_fraction);
+    ASSERT_EQ(s["metrics"].size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+      EXPECT_DOUBLE_EQ(s["metrics"][i]["tau_m"].get<double>(), in.taus[i]);
+      EXPECT_DOUBLE_EQ(s["metrics"][i]["precision"].get<double>(), in.precision[i]);
+      EXPECT_DOUBLE_EQ(s["metrics"][i]["recall"].get<double>(), in.recall[i]);
+      EXPECT_DOUBLE_EQ(s["metrics"][i]["fscore"].get<double>(), in.fscore[i]);
+    }
+    ASSERT_EQ(s["timings"].size(), 3u);
+    EXPECT_EQ(s["timings"][0]["stage"], "simulate");
+    EXPECT_NEAR(s["total_seconds"].get<double>(), 10.0 + k + 60.5 + 2.25, 1e-9);
+  }
+  EXPECT_TRUE(j["viewer"]["available"].get<bool>());
+}
+
+TEST(DemoReport, WinnerIsTheBestFScoreAtTheNearestTau) {
+  apps::StrategyResult a, b;
+  a.name = "a";
+  a.taus = {0.05, 0.2};
+  a.fscore = {0.9, 0.5};
+  b.name = "b";
+  b.taus = {0.05, 0.2};
+  b.fscore = {0.4, 0.8};
+  EXPECT_EQ(apps::WinnerAt({a, b}, 0.05), "a");
+  EXPECT_EQ(apps::WinnerAt({a, b}, 0.19), "b");
+  a.failure = "simulate: out of disk";
+  EXPECT_EQ(apps::WinnerAt({a, b}, 0.05), "b");
+  b.failure = "reconstruct: no model";
+  EXPECT_EQ(apps::WinnerAt({a, b}, 0.05), "");
+}
+
+TEST(DemoReport, WritesPageTablesPicturesAndViewer) {
+  TempDir tmp;
+  apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  input.viewer_max_triangles = 300;  // forces decimation of the 812-triangle scene
+  const fs::path out = tmp.path() / "report";
+  const apps::DemoReportSummary summary = apps::WriteDemoReport(input, out.string());
+  ASSERT_TRUE(fs::exists(apps::DemoReportInput::DefaultViewerBundlePath()))
+      << "the viewer bundle is part of the build: run scripts/install_deps.sh and rebuild";
+  EXPECT_TRUE(summary.viewer_available);
+  EXPECT_EQ(summary.winner, "optimized");
+  EXPECT_EQ(summary.index_html, (out / "index.html").string());
+  for (const char* name : {"index.html", "summary.json", "viewer_data.js", "report_viewer.js"}) {
+    EXPECT_TRUE(fs::is_regular_file(out / name)) << name;
+  }
+  for (const std::string s : {"optimized", "orbit", "grid"}) {
+    for (const std::string kind : {"_top.png", "_oblique.png", "_error.png"}) {
+      EXPECT_GT(Spread((out / (s + kind)).string()), 5.0) << s + kind;
+    }
+  }
+  EXPECT_GT(Spread((out / "optimized_coverage.png").string()), 5.0);
+  EXPECT_FALSE(fs::exists(out / "orbit_coverage.png"));  // the baseline has no planner report
+  // No temporaries are left behind.
+  for (const auto& e : fs::directory_iterator(out)) {
+    EXPECT_FALSE(Contains(e.path().filename().string(), "tmp")) << e.path();
+  }
+  EXPECT_EQ(ReadAll(out / "report_viewer.js"),
+            ReadAll(apps::DemoReportInput::DefaultViewerBundlePath()));
+  const std::string data = ReadAll(out / "viewer_data.js");
+  EXPECT_TRUE(Contains(data, "window.AEROSCAN_VIEWER_DATA"));
+  bool decimated = false;
+  for (const auto& note : summary.notes) decimated |= Contains(note, "decimated from 812");
+  EXPECT_TRUE(decimated);
+
+  const std::string page = ReadAll(out / "index.html");
+  // Offline and file://-safe: no network, no ES modules.
+  EXPECT_FALSE(Contains(page, "http://"));
+  EXPECT_FALSE(Contains(page, "https://"));
+  EXPECT_FALSE(Contains(page, "type=\"module\""));
+  EXPECT_TRUE(Contains(page, "<script src=\"report_viewer.js\"></script>"));
+  EXPECT_TRUE(Contains(page, "<b>optimized</b> has the best F-score"));
+  for (const char* text : {"budget used (s)", "photos", "coverage f (m²)", "precision @ τ = 0.05 m",
+                           "recall @ τ = 0.10 m", "F-score @ τ = 0.20 m", "reconstruct (s)",
+                           "first flight", "optimized_top.png", "grid_oblique.png",
+                           "optimized_coverage.png", "orbit_error.png", "No coverage map"}) {
+    EXPECT_TRUE(Contains(page, text)) << text;
+  }
+}
+
+TEST(DemoReport, MissingViewerBundleIsOneClearLine) {
+  TempDir tmp;
+  apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  input.viewer_bundle_path = (tmp.path() / "nowhere" / "report_viewer.js").string();
+  const fs::path out = tmp.path() / "report";
+  const apps::DemoReportSummary summary = apps::WriteDemoReport(input, out.string());
+  EXPECT_FALSE(summary.viewer_available);
+  EXPECT_FALSE(fs::exists(out / "report_viewer.js"));
+  const std::string page = ReadAll(out / "index.html");
+  const std::string line =
+      "3D viewer unavailable: the viewer bundle was not found at " + input.viewer_bundle_path;
+  EXPECT_TRUE(Contains(page, line)) << page;
+  EXPECT_FALSE(Contains(page, "<script src=\"report_viewer.js\""));
+  ASSERT_FALSE(summary.notes.empty());
+  EXPECT_TRUE(Contains(summary.notes[0], line));
+  EXPECT_FALSE(
+      nlohmann::json::parse(ReadAll(out / "summary.json"))["viewer"]["available"].get<bool>());
+  // The rest of the report is there all the same.
+  EXPECT_GT(Spread((out / "optimized_top.png").string()), 5.0);
+}
+
+TEST(DemoReport, FailedStrategyIsShownWithItsReason) {
+  TempDir tmp;
+  const apps::DemoReportInput input = TinyReportInput(tmp.path() / "in", /*grid_fails=*/true);
+  const fs::path out = tmp.path() / "report";
+  const apps::DemoReportSummary summary = apps::WriteDemoReport(input, out.string());
+  const std::string reason = "reconstruct: COLMAP registered 2 of 16 photos";
+  const auto j = nlohmann::json::parse(ReadAll(out / "summary.json"));
+  EXPECT_EQ(j["strategies"][2]["status"], "failed");
+  EXPECT_EQ(j["strategies"][2]["failure"], reason);
+  EXPECT_TRUE(j["strategies"][2]["metrics"].empty());
+  EXPECT_TRUE(j["strategies"][2]["model"].is_null());
+  EXPECT_EQ(j["winner_at_headline_tau"], "optimized");
+  const std::string page = ReadAll(out / "index.html");
+  EXPECT_TRUE(Contains(page, "Failed: " + reason)) << page;
+  EXPECT_TRUE(Contains(page, "No reconstruction: " + reason));
+  EXPECT_TRUE(Contains(page, "grid <span class=\"failed\">failed</span>"));
+  EXPECT_FALSE(fs::exists(out / "grid_error.png"));
+  EXPECT_TRUE(fs::exists(out / "grid_top.png"));  // its plan was flown and is still drawn
+  bool noted = false;
+  for (const auto& note : summary.notes) noted |= note == "grid failed: " + reason;
+  EXPECT_TRUE(noted);
+}
+
+TEST(DemoReport, RefusesMetricsThatDoNotLineUp) {
+  TempDir tmp;
+  apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  input.strategies[1].recall.pop_back();
+  const std::string message = testing::ErrorMessage(
+      [&] { apps::WriteDemoReport(input, (tmp.path() / "report").string()); });
+  EXPECT_TRUE(Contains(message, "strategy \"orbit\"")) << message;
+  EXPECT_FALSE(fs::exists(tmp.path() / "report"));
+  input = TinyReportInput(tmp.path() / "in");
+  input.strategies.clear();
+  EXPECT_TRUE(Contains(testing::ErrorMessage([&] { apps::DemoSummaryJson(input, false); }),
+                       "strategies is empty"));
+}
+
+}  // namespace
+}  // namespace aeroscan

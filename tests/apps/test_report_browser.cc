@@ -1,0 +1,157 @@
+// The demo report as a person sees it: opened from file:// in headless
+// Chromium with no network, it runs without errors and its 3D viewer draws.
+// WebGL without a GPU goes through SwiftShader (ANGLE's software Vulkan).
+// Skips only when no Chromium is installed (scripts/install_deps.sh installs it).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "apps/demo_report.h"
+#include "tests/apps/cli_runner.h"
+#include "tests/apps/demo_report_inputs.h"
+#include "tests/test_support.h"
+
+namespace aeroscan {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ReadAll;
+
+// AEROSCAN_CHROMIUM, else the first of the usual names on PATH; "" if none.
+std::string FindChromium() {
+  if (const char* env = std::getenv("AEROSCAN_CHROMIUM")) return env;
+  for (const char* name : {"chromium", "chromium-browser", "google-chrome"}) {
+    const std::string probe = std::string("command -v ") + name + " >/dev/null 2>&1";
+    if (std::system(probe.c_str()) == 0) return name;
+  }
+  return "";
+}
+
+// The flags that give headless Chromium a working WebGL without a GPU, as root,
+// with nothing reaching the network.
+std::string ChromiumCommand(const std::string& chromium, const fs::path& profile) {
+  return "timeout 120 " + chromium +
+         " --headless --no-sandbox --disable-gpu --disable-background-networking"
+         " --use-angle=swiftshader --enable-unsafe-swiftshader"
+         " --no-first-run --no-default-browser-check --disable-extensions --mute-audio"
+         " --user-data-dir='" +
+         profile.string() +
+         "'"
+         " --enable-logging=stderr --v=0 --virtual-time-budget=15000";
+}
+
+// Console lines Chromium logs for the page (script errors, console.*),
+// less the GL driver's performance notes that software rendering makes.
+std::vector<std::string> PageConsoleLines(const std::string& log) {
+  std::vector<std::string> lines;
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(":CONSOLE") == std::string::npos) continue;
+    if (line.find("GL Driver Message") != std::string::npos &&
+        line.find("Performance") != std::string::npos)
+      continue;
+    lines.push_back(line);
+  }
+  return lines;
+}
+
+class ReportBrowser : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    chromium_ = FindChromium();
+    if (chromium_.empty())
+      GTEST_SKIP() << "no chromium on PATH (scripts/install_deps.sh installs Debian's chromium)";
+    ASSERT_TRUE(fs::is_regular_file(apps::DemoReportInput::DefaultViewerBundlePath()))
+        << "viewer bundle missing at " << apps::DemoReportInput::DefaultViewerBundlePath()
+        << ": run scripts/install_deps.sh and rebuild";
+  }
+  std::string chromium_;
+  testing::TempDir tmp_;
+};
+
+TEST_F(ReportBrowser, OpensOfflineWithoutErrorsAndTheViewerDraws) {
+  const apps::DemoReportInput input = testing::TinyReportInput(tmp_.path() / "in");
+  const fs::path report = tmp_.path() / "report";
+  ASSERT_TRUE(apps::WriteDemoReport(input, report.string()).viewer_available);
+  // AEROSCAN_KEEP_REPORT=DIR keeps a copy of the report to look at.
+  if (const char* keep = std::getenv("AEROSCAN_KEEP_REPORT")) {
+    fs::remove_all(keep);
+    fs::copy(report, keep, fs::copy_options::recursive);
+  }
+  const std::string url = "file://" + fs::absolute(report / "index.html").string();
+
+  const fs::path dom = tmp_.path() / "dom.html", log = tmp_.path() / "chromium.log";
+  const std::string dump = ChromiumCommand(chromium_, tmp_.path() / "profile") +
+                           " --window-size=1280,900" + " --dump-dom '" + url + "' >'" +
+                           dom.string() + "' 2>'" + log.string() + "'";
+  ASSERT_EQ(std::system(dump.c_str()), 0) << ReadAll(log);
+  const std::string page = ReadAll(dom);
+  ASSERT_FALSE(page.empty()) << ReadAll(log);
+
+  // The page's own record of script errors and failed loads (see index.html).
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(page, m, std::regex("<html[^>]*data-errors=\"(\\d+)\"")))
+      << page.substr(0, 400);
+  EXPECT_EQ(m[1], "0") << std::regex_replace(
+      page, std::regex("[\\s\\S]*<pre id=\"page-errors\">([^<]*)[\\s\\S]*"), "$1");
+  EXPECT_TRUE(PageConsoleLines(ReadAll(log)).empty()) << PageConsoleLines(ReadAll(log))[0];
+
+  // The viewer read its frame back and counted pixels off the background.
+  ASSERT_TRUE(std::regex_search(page, m, std::regex("<p id=\"viewer-status\"([^>]*)>([^<]*)<")));
+  const std::string attributes = m[1], status = m[2];
+  EXPECT_NE(attributes.find("data-state=\"rendered\""), std::string::npos)
+      << attributes << " " << status;
+  ASSERT_TRUE(std::regex_search(attributes, m, std::regex("data-drawn-pixels=\"(\\d+)\"")))
+      << status;
+  const long drawn = std::stol(m[1]);
+  EXPECT_GT(drawn, 30000) << status;  // of about 1200 × 600; the tiny scene fills about 15 %
+  EXPECT_NE(status.find("3 tours"), std::string::npos) << status;
+
+  // And a screenshot shows it: the canvas's place in the page, as the viewer
+  // reported it, is not blank. The layout does not depend on window height.
+  ASSERT_TRUE(
+      std::regex_search(attributes, m, std::regex("data-rect=\"(\\d+),(\\d+),(\\d+),(\\d+)\"")))
+      << attributes;
+  const cv::Rect canvas(std::stoi(m[1]), std::stoi(m[2]), std::stoi(m[3]), std::stoi(m[4]));
+  ASSERT_GT(canvas.area(), 100000) << attributes;
+  const fs::path shot = tmp_.path() / "shot.png";
+  const std::string screenshot =
+      ChromiumCommand(chromium_, tmp_.path() / "profile") + " --window-size=1280," +
+      std::to_string(canvas.y + canvas.height + 40) + " --hide-scrollbars --screenshot='" +
+      shot.string() + "' '" + url + "' >/dev/null 2>>'" + log.string() + "'";
+  ASSERT_EQ(std::system(screenshot.c_str()), 0) << ReadAll(log);
+  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(img.empty());
+  ASSERT_TRUE((canvas & cv::Rect(0, 0, img.cols, img.rows)) == canvas)
+      << img.size() << " " << canvas;
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(img(canvas), mean, stddev);
+  EXPECT_GT(stddev[0], 8.0) << "the viewer in screenshot " << shot << " looks blank";
+}
+
+TEST_F(ReportBrowser, ReportWithoutBundleSaysSoAndStillRunsCleanly) {
+  apps::DemoReportInput input = testing::TinyReportInput(tmp_.path() / "in", /*grid_fails=*/true);
+  input.viewer_bundle_path.clear();
+  const fs::path report = tmp_.path() / "report";
+  ASSERT_FALSE(apps::WriteDemoReport(input, report.string()).viewer_available);
+  const fs::path dom = tmp_.path() / "dom.html", log = tmp_.path() / "chromium.log";
+  const std::string dump = ChromiumCommand(chromium_, tmp_.path() / "profile") +
+                           " --dump-dom 'file://" + fs::absolute(report / "index.html").string() +
+                           "' >'" + dom.string() + "' 2>'" + log.string() + "'";
+  ASSERT_EQ(std::system(dump.c_str()), 0) << ReadAll(log);
+  const std::string page = ReadAll(dom);
+  EXPECT_NE(page.find("data-errors=\"0\""), std::string::npos);
+  EXPECT_NE(
+      page.find(
+          "data-state=\"unavailable\">3D viewer unavailable: the viewer bundle was not built"),
+      std::string::npos);
+}
+
+}  // namespace
+}  // namespace aeroscan
