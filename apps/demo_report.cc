@@ -512,8 +512,7 @@ const char* kErrorCapture = R"(<script>
 </script>)";
 
 std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPictures>& pictures,
-                     const std::string& winner, bool viewer_available,
-                     const std::string& viewer_note, double largest_tau) {
+                     bool viewer_available, const std::string& viewer_note, double largest_tau) {
   const auto& strategies = input.strategies;
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html lang=\"en\" data-errors=\"0\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -528,16 +527,27 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
 
   // Headline.
   h << "<div class=\"headline\" id=\"headline\">";
-  if (winner.empty()) {
-    h << "No strategy has a score at τ = " << Fixed(input.headline_tau, 2) << " m.";
+  const std::vector<std::string> best = BestAt(strategies, input.headline_tau);
+  const std::string at = "At τ = " + Fixed(input.headline_tau, 2) + " m, ";
+  if (best.empty()) {
+    h << at << "no strategy has a score.";
   } else {
-    h << "At τ = " << Fixed(input.headline_tau, 2) << " m, <b>" << Html(winner)
-      << "</b> has the best F-score:";
+    if (best.size() == 1) {
+      h << at << "<b>" << Html(best[0]) << "</b> has the best F-score:";
+    } else {
+      h << at;
+      for (size_t i = 0; i < best.size(); ++i) {
+        h << (i ? (i + 1 == best.size() ? " and " : ", ") : "") << "<b>" << Html(best[i]) << "</b>";
+      }
+      h << " tie for the best F-score:";
+    }
     for (const auto& s : strategies) {
       const int i = NearestTau(s, input.headline_tau);
       h << " " << Html(s.name) << " ";
-      if (!s.failure.empty() || i < 0) {
+      if (!s.failure.empty()) {
         h << "<span class=\"failed\">failed</span>";
+      } else if (i < 0) {
+        h << "no score";
       } else {
         h << Fixed(s.fscore[i], 3);
       }
@@ -711,18 +721,23 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
 
 std::string DemoReportInput::DefaultViewerBundlePath() { return AEROSCAN_VIEWER_BUNDLE; }
 
-std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau) {
-  std::string winner;
+std::vector<std::string> BestAt(const std::vector<StrategyResult>& strategies, double tau) {
   double best = -1;
   for (const auto& s : strategies) {
-    if (!s.failure.empty()) continue;
     const int i = NearestTau(s, tau);
-    if (i >= 0 && s.fscore[i] > best) {
-      best = s.fscore[i];
-      winner = s.name;
-    }
+    if (s.failure.empty() && i >= 0) best = std::max(best, s.fscore[i]);
   }
-  return winner;
+  std::vector<std::string> names;
+  for (const auto& s : strategies) {
+    const int i = NearestTau(s, tau);
+    if (best >= 0 && s.failure.empty() && i >= 0 && s.fscore[i] == best) names.push_back(s.name);
+  }
+  return names;
+}
+
+std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau) {
+  const std::vector<std::string> best = BestAt(strategies, tau);
+  return best.size() == 1 ? best[0] : "";
 }
 
 std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available) {
@@ -740,6 +755,7 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
   j["machine"] = input.machine;
   j["headline_tau_m"] = input.headline_tau;
   j["winner_at_headline_tau"] = text_or_null(WinnerAt(input.strategies, input.headline_tau));
+  j["best_at_headline_tau"] = BestAt(input.strategies, input.headline_tau);
   j["shared_timings"] = timings(input.shared_timings);
   j["scene_mesh"] = input.scene_mesh_path;
   j["coarse_mesh"] = input.coarse_mesh_path;
@@ -833,6 +849,9 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
   const bool framed = lo.allFinite() && hi.allFinite();
   const Views views = framed ? FrameViews(lo, hi, input.image_width) : Views{};
   const double frustum_depth = framed ? 0.04 * (hi - lo).norm() : 1.0;
+  // Surfaces (coverage, reconstructions) are framed on the scene alone.
+  const Views surface_views =
+      scene ? FrameViews(scene->BoundsMin(), scene->BoundsMax(), input.image_width) : views;
 
   // Tours over the scene.
   if (framed) {
@@ -883,7 +902,7 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
       try {
         const scenes::Mesh coverage = scenes::ReadMesh(coverage_ply);
         pic.coverage = stem + "_coverage.png";
-        WritePng(RenderVertexColors(coverage, views.oblique, input.threads),
+        WritePng(RenderVertexColors(coverage, surface_views.oblique, input.threads),
                  (dir / pic.coverage).string());
       } catch (const BadInputError& e) {
         pic.coverage_note = std::string("Unreadable coverage map: ") + e.what();
@@ -903,7 +922,7 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
           pic.error_note = "model without error colours";
         }
         pic.error = stem + "_error.png";
-        WritePng(SplatPoints(cloud, views.oblique), (dir / pic.error).string());
+        WritePng(SplatPoints(cloud, surface_views.oblique), (dir / pic.error).string());
       } catch (const BadInputError& e) {
         pic.error.clear();
         pic.error_note = std::string("Unreadable reconstruction: ") + e.what();
@@ -949,7 +968,7 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
                       [&](std::ostream& out) { out << json << "\n"; });
   summary.index_html = (dir / "index.html").string();
   const std::string page =
-      HtmlPage(input, pictures, summary.winner, summary.viewer_available, viewer_note, largest_tau);
+      HtmlPage(input, pictures, summary.viewer_available, viewer_note, largest_tau);
   WriteFileAtomically(summary.index_html, [&](std::ostream& out) { out << page; });
   for (size_t k = 0; k < strategies.size(); ++k) {
     if (!strategies[k].failure.empty())

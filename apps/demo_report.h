@@ -82,8 +82,10 @@ struct DemoReportSummary {
 // IoError when the folder cannot be written.
 DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::string& report_dir);
 
-// The strategy with the best F-score at the τ nearest to `tau` (a failed
-// strategy does not count); "" when none has a score.
+// The strategies sharing the best F-score at the τ nearest to `tau` (a
+// failed strategy does not count), in input order; empty when none has one.
+std::vector<std::string> BestAt(const std::vector<StrategyResult>& strategies, double tau);
+// The one strategy with the best F-score there; "" on a tie or when none has one.
 std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau);
 
 // summary.json's text (WriteDemoReport writes it; tests read it directly).

@@ -11,3 +11,4 @@ aeroscan_add_test(apps demo_report SOURCES test_demo_report.cc
 aeroscan_add_test(apps report_browser SOURCES test_report_browser.cc
                   LIBS aeroscan_demo_report aeroscan_scenes opencv_core opencv_imgcodecs
                   LABELS report browser TIMEOUT 400)
+add_dependencies(test_apps_report_browser aeroscan)

@@ -45,6 +45,7 @@ TEST(DemoReport, SummaryJsonNamesEveryFigurePlainly) {
   EXPECT_EQ(j["machine"], "2 cores, Debian 12");
   EXPECT_DOUBLE_EQ(j["headline_tau_m"].get<double>(), 0.1);
   EXPECT_EQ(j["winner_at_headline_tau"], "optimized");
+  EXPECT_EQ(j["best_at_headline_tau"], nlohmann::json::array({"optimized"}));
   ASSERT_EQ(j["shared_timings"].size(), 3u);
   EXPECT_EQ(j["shared_timings"][1]["stage"], "coarse");
   EXPECT_DOUBLE_EQ(j["shared_timings"][1]["seconds"].get<double>(), 20.25);
@@ -88,6 +89,24 @@ TEST(DemoReport, WinnerIsTheBestFScoreAtTheNearestTau) {
   EXPECT_EQ(apps::WinnerAt({a, b}, 0.05), "b");
   b.failure = "reconstruct: no model";
   EXPECT_EQ(apps::WinnerAt({a, b}, 0.05), "");
+  EXPECT_TRUE(apps::BestAt({a, b}, 0.05).empty());
+  a.failure = b.failure = "";
+  b.fscore[0] = 0.9;
+  EXPECT_EQ(apps::WinnerAt({a, b}, 0.05), "");  // a tie names no winner
+  EXPECT_EQ(apps::BestAt({a, b}, 0.05), (std::vector<std::string>{"a", "b"}));
+}
+
+TEST(DemoReport, TieIsSaidAsATie) {
+  TempDir tmp;
+  apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  input.strategies[1].fscore = input.strategies[0].fscore;
+  const auto j = nlohmann::json::parse(apps::DemoSummaryJson(input, false));
+  EXPECT_TRUE(j["winner_at_headline_tau"].is_null());
+  EXPECT_EQ(j["best_at_headline_tau"], nlohmann::json::array({"optimized", "orbit"}));
+  const fs::path out = tmp.path() / "report";
+  EXPECT_EQ(apps::WriteDemoReport(input, out.string()).winner, "");
+  EXPECT_TRUE(Contains(ReadAll(out / "index.html"),
+                       "<b>optimized</b> and <b>orbit</b> tie for the best F-score"));
 }
 
 TEST(DemoReport, WritesPageTablesPicturesAndViewer) {

@@ -13,6 +13,8 @@
 #include <string>
 
 #include "apps/demo_report.h"
+#include "scenes/flight_plan.h"
+#include "scenes/mesh_io.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/apps/demo_report_inputs.h"
 #include "tests/test_support.h"
@@ -151,6 +153,71 @@ TEST_F(ReportBrowser, ReportWithoutBundleSaysSoAndStillRunsCleanly) {
       page.find(
           "data-state=\"unavailable\">3D viewer unavailable: the viewer bundle was not built"),
       std::string::npos);
+}
+
+// The block scene and plans made by the aeroscan command line, each with the
+// planner's report, as the demo makes them.
+TEST_F(ReportBrowser, ReportOfCliPlansOverTheBlockSceneRunsCleanly) {
+  const fs::path in = tmp_.path() / "in";
+  fs::create_directories(in);
+  auto run = [&](const std::string& args) {
+    const testing::CommandResult r = testing::RunAeroscan(args, in);
+    ASSERT_EQ(r.exit_code, 0) << args << ": " << r.err;
+  };
+  run("scene --preset block -o scene.ply");
+  const scenes::Mesh scene = scenes::ReadMesh((in / "scene.ply").string());
+  apps::DemoReportInput input;
+  input.scene_name = "block";
+  input.command = "aeroscan demo --scene block";
+  input.machine = "test";
+  input.scene_mesh_path = (in / "scene.ply").string();
+  input.coarse_mesh_path = input.scene_mesh_path;
+  input.headline_tau = 0.05;
+  input.viewer_max_triangles = 4000;  // the block's 7330 are decimated
+  input.image_width = 480;
+  for (const std::string name : {"optimized", "orbit", "grid"}) {
+    run("plan --mesh scene.ply --strategy " + name +
+        " --budget-s 400 --samples 3000 --candidates 300 --ilp-time 3 -o " + name +
+        ".json --report " + name + "_report");
+    const scenes::FlightPlan plan = scenes::ReadFlightPlan((in / (name + ".json")).string());
+    apps::StrategyResult s;
+    s.name = name;
+    s.budget_s = 400;
+    s.flight_time_s = plan.Duration();
+    s.path_length_m = plan.PathLength();
+    s.photos = plan.CaptureCount();
+    s.taus = {0.05, 0.1};
+    s.precision = {0.5, 0.7};
+    s.recall = {0.4, 0.6};
+    s.fscore = {0.44, 0.65};
+    s.plan_path = (in / (name + ".json")).string();
+    s.plan_report_dir = (in / (name + "_report")).string();
+    s.error_ply = (in / (name + "_errors.ply")).string();
+    scenes::WriteMesh(testing::ErrorPoints(scene, 30000, 0.1, 3), s.error_ply);
+    input.strategies.push_back(s);
+  }
+  const fs::path report = tmp_.path() / "report";
+  const apps::DemoReportSummary summary = apps::WriteDemoReport(input, report.string());
+  ASSERT_TRUE(summary.viewer_available);
+  for (const std::string name : {"optimized", "orbit", "grid"}) {
+    EXPECT_TRUE(fs::exists(report / (name + "_coverage.png"))) << name;
+  }
+  if (const char* keep = std::getenv("AEROSCAN_KEEP_REPORT")) {
+    fs::remove_all(keep);
+    fs::copy(report, keep, fs::copy_options::recursive);
+  }
+  const fs::path dom = tmp_.path() / "dom.html", log = tmp_.path() / "chromium.log";
+  const std::string dump = ChromiumCommand(chromium_, tmp_.path() / "profile") +
+                           " --window-size=1280,900 --dump-dom 'file://" +
+                           fs::absolute(report / "index.html").string() + "' >'" + dom.string() +
+                           "' 2>'" + log.string() + "'";
+  ASSERT_EQ(std::system(dump.c_str()), 0) << ReadAll(log);
+  const std::string page = ReadAll(dom);
+  EXPECT_NE(page.find("data-errors=\"0\""), std::string::npos) << page.substr(0, 400);
+  EXPECT_TRUE(PageConsoleLines(ReadAll(log)).empty()) << PageConsoleLines(ReadAll(log))[0];
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(page, m, std::regex("data-drawn-pixels=\"(\\d+)\"")));
+  EXPECT_GT(std::stol(m[1]), 30000);
 }
 
 }  // namespace
