@@ -153,30 +153,61 @@ struct Views {
   View top, oblique;
 };
 
-// Frames the box from straight above and from the south-west at 35° down,
-// as the planner's report does.
+// Moves the camera (keeping its orientation) until the box's corners fill
+// `fill` of the image and are centred in it: a few steps of re-centring
+// on the projected bounds and stepping along the view axis.
+void FitToBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double fill, View* view) {
+  const scenes::Camera& cam = view->camera;
+  const Eigen::Matrix3d R = view->pose.R;
+  Eigen::Vector3d center = view->pose.Center();
+  for (int step = 0; step < 8; ++step) {
+    const Eigen::Vector3d t = -R * center;
+    double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300, z_sum = 0;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d corner(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(),
+                                   k & 4 ? hi.z() : lo.z());
+      const Eigen::Vector3d pc = R * corner + t;
+      const double z = std::max(pc.z(), 1e-3);
+      u0 = std::min(u0, cam.fx * pc.x() / z), u1 = std::max(u1, cam.fx * pc.x() / z);
+      v0 = std::min(v0, cam.fy * pc.y() / z), v1 = std::max(v1, cam.fy * pc.y() / z);
+      z_sum += z;
+    }
+    const double z = z_sum / 8;
+    // Re-centre: shift sideways by the projected offset at the mean depth.
+    center += R.transpose() *
+              Eigen::Vector3d(0.5 * (u0 + u1) / cam.fx * z, 0.5 * (v0 + v1) / cam.fy * z, 0);
+    // Fit: step along the view axis so the larger extent fills `fill`.
+    const double ratio = std::max((u1 - u0) / (fill * cam.width), (v1 - v0) / (fill * cam.height));
+    center -= R.row(2).transpose() * (z * (ratio - 1));
+  }
+  view->pose.t = -R * center;
+}
+
+// Frames the box from straight above and from the south-west at 35° down
+// (the planner report's directions), each fitted to the box.
 Views FrameViews(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int width) {
   const int height = width * 3 / 4;
   Views views;
   const scenes::Camera camera = scenes::Camera::FromFov(width, height, scenes::DegToRad(60));
-  const Eigen::Vector3d center = 0.5 * (lo + hi), ext = hi - lo;
-  const double t = std::tan(scenes::DegToRad(30));
-  const double lift = 1.1 * std::max({ext.x(), ext.y() * 4.0 / 3.0, 1.0}) / (2 * t);
+  const Eigen::Vector3d center = 0.5 * (lo + hi);
+  const double size = std::max((hi - lo).norm(), 1.0);
   scenes::DroneAttitude top;
-  top.center = Eigen::Vector3d(center.x(), center.y(), hi.z() + lift);
+  top.center = Eigen::Vector3d(center.x(), center.y(), hi.z() + size);
   top.heading_rad = 0;
   top.pitch_rad = -scenes::kPi / 2;
   views.top = {camera, scenes::PoseFromAttitude(top)};
   scenes::DroneAttitude oblique;
-  const double back = 1.3 * lift, pitch = scenes::DegToRad(-35);
+  const double pitch = scenes::DegToRad(-35);
   oblique.heading_rad = scenes::DegToRad(45);
   oblique.pitch_rad = pitch;
   oblique.center =
       center -
-      back * std::cos(pitch) *
+      size * std::cos(pitch) *
           Eigen::Vector3d(std::sin(oblique.heading_rad), std::cos(oblique.heading_rad), 0) +
-      Eigen::Vector3d(0, 0, back * std::sin(-pitch));
+      Eigen::Vector3d(0, 0, size * std::sin(-pitch));
   views.oblique = {camera, scenes::PoseFromAttitude(oblique)};
+  FitToBox(lo, hi, 0.92, &views.top);
+  FitToBox(lo, hi, 0.92, &views.oblique);
   return views;
 }
 
