@@ -14,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <unordered_map>
 
 #include "scenes/atomic_file.h"
@@ -509,7 +510,7 @@ td.best{font-weight:700;background:#eef6ee}
 .card{border:1px solid #dde2e8;border-radius:6px;padding:8px 14px}
 .swatch{display:inline-block;width:12px;height:12px;border-radius:2px;margin:0 2px 0 6px;vertical-align:middle}
 #viewer{width:100%;height:600px;border:1px solid #dde2e8;background:#f4f6f8}
-#viewer-toggles label{margin-right:14px}#viewer-status{color:#4d5b6a;margin:6px 0}
+#viewer-toggles{margin:6px 0}#viewer-toggles label{margin-right:14px}#viewer-toggles button{margin-right:12px}#viewer-status{color:#4d5b6a;margin:6px 0}
 .legend{display:inline-block;width:240px;height:12px;vertical-align:middle;background:linear-gradient(90deg,#00f,#0ff,#0f0,#ff0,#f00);border:1px solid #aaa}
 #page-errors{color:#b3261e;white-space:pre-wrap}
 )";
@@ -734,7 +735,9 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
   // 3D viewer.
   h << "<h2>3D viewer</h2>\n";
   if (viewer_available) {
-    h << "<div id=\"viewer-toggles\"></div>\n<div id=\"viewer\"></div>\n"
+    h << "<div id=\"viewer-toggles\"><button id=\"viewer-reset\" type=\"button\">Reset "
+         "view</button> "
+         "Tours and frustums:</div>\n<div id=\"viewer\"></div>\n"
       << "<p id=\"viewer-status\" data-state=\"loading\">3D viewer loading…</p>\n";
   } else {
     h << "<p id=\"viewer-status\" data-state=\"unavailable\">" << Html(viewer_note) << "</p>\n";
@@ -751,6 +754,19 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
 }  // namespace
 
 std::string DemoReportInput::DefaultViewerBundlePath() { return AEROSCAN_VIEWER_BUNDLE; }
+
+std::string DescribeMachine() {
+  const unsigned cores = std::thread::hardware_concurrency();
+  std::string os = "unknown OS";
+  std::ifstream release("/etc/os-release");
+  for (std::string line; std::getline(release, line);) {
+    if (line.rfind("PRETTY_NAME=", 0) != 0) continue;
+    os = line.substr(12);
+    if (os.size() >= 2 && os.front() == '"' && os.back() == '"') os = os.substr(1, os.size() - 2);
+  }
+  return (cores ? std::to_string(cores) : std::string("?")) +
+         (cores == 1 ? " core, " : " cores, ") + os;
+}
 
 std::vector<std::string> BestAt(const std::vector<StrategyResult>& strategies, double tau) {
   double best = -1;

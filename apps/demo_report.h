@@ -88,6 +88,9 @@ std::vector<std::string> BestAt(const std::vector<StrategyResult>& strategies, d
 // The one strategy with the best F-score there; "" on a tie or when none has one.
 std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau);
 
+// "N cores, <the OS's pretty name>" for DemoReportInput::machine.
+std::string DescribeMachine();
+
 // summary.json's text (WriteDemoReport writes it; tests read it directly).
 std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available);
 

@@ -96,6 +96,12 @@ TEST(DemoReport, WinnerIsTheBestFScoreAtTheNearestTau) {
   EXPECT_EQ(apps::BestAt({a, b}, 0.05), (std::vector<std::string>{"a", "b"}));
 }
 
+TEST(DemoReport, DescribesTheMachineByCoresAndSystem) {
+  const std::string machine = apps::DescribeMachine();
+  EXPECT_TRUE(Contains(machine, " core")) << machine;
+  EXPECT_FALSE(Contains(machine, "\"")) << machine;
+}
+
 TEST(DemoReport, TieIsSaidAsATie) {
   TempDir tmp;
   apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");

@@ -86,7 +86,7 @@ function Start() {
     SetStatus('error', '3D viewer unavailable: this browser gives no WebGL (' + e.message + ')');
     return;
   }
-  renderer.setPixelRatio(1);
+  renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
   renderer.setSize(width, height);
   renderer.setClearColor(kBackground, 1);
   host.appendChild(renderer.domElement);
@@ -136,6 +136,9 @@ function Start() {
   const controls = new OrbitControls(camera, renderer.domElement);
   controls.target.copy(center);
   controls.update();
+  controls.saveState();
+  const reset = document.getElementById('viewer-reset');
+  if (reset) reset.addEventListener('click', () => { controls.reset(); Draw(); });
 
   function Draw() {
     renderer.render(scene, camera);
