@@ -293,7 +293,9 @@ void DrawTour(cv::Mat& bgr, const View& view, const scenes::FlightPlan& plan,
 
 // A mesh with vertex colours (coverage.ply), ray cast and shaded by a fixed
 // light; the colours themselves carry the meaning, so no texture or noise.
-cv::Mat RenderVertexColors(const scenes::Mesh& mesh, const View& view, int threads) {
+// `depth`, when given, gets each pixel's camera z (+inf on a miss).
+cv::Mat RenderVertexColors(const scenes::Mesh& mesh, const View& view, int threads,
+                           std::vector<float>* depth = nullptr) {
   const scenes::RayCaster caster(mesh);
   const int w = view.camera.width, h = view.camera.height;
   std::vector<scenes::Ray> rays(size_t(w) * h);
@@ -310,10 +312,12 @@ cv::Mat RenderVertexColors(const scenes::Mesh& mesh, const View& view, int threa
   const std::vector<scenes::Hit> hits = caster.Intersect(rays, threads);
   const Eigen::Vector3d light = Eigen::Vector3d(0.35, -0.45, 0.82).normalized();
   cv::Mat bgr(h, w, CV_8UC3, kBackgroundBgr);
+  if (depth) depth->assign(size_t(w) * h, std::numeric_limits<float>::infinity());
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const scenes::Hit& hit = hits[size_t(y) * w + x];
       if (!hit.hit()) continue;
+      if (depth) (*depth)[size_t(y) * w + x] = hit.t;  // rays have unit camera z
       const Eigen::Vector3i& tri = mesh.triangles[hit.triangle];
       Eigen::Vector3f c(0.6f, 0.6f, 0.6f);
       if (mesh.HasColors()) {
@@ -330,11 +334,21 @@ cv::Mat RenderVertexColors(const scenes::Mesh& mesh, const View& view, int threa
   return bgr;
 }
 
-// Points splatted as small squares with a z-buffer, in their own colours.
-cv::Mat SplatPoints(const scenes::Mesh& cloud, const View& view) {
+// The true surface in plain grey, over which reconstructed points are drawn:
+// what stays grey is surface the reconstruction missed.
+struct SurfaceBackdrop {
+  cv::Mat bgr;
+  std::vector<float> depth;  // camera z per pixel, +inf where no surface
+};
+
+// Points splatted as small squares with a z-buffer, in their own colours,
+// over the backdrop; a point farther than a small tolerance behind the true
+// surface is hidden by it.
+cv::Mat SplatPoints(const scenes::Mesh& cloud, const View& view, const SurfaceBackdrop& backdrop) {
   const int w = view.camera.width, h = view.camera.height;
-  cv::Mat bgr(h, w, CV_8UC3, kBackgroundBgr);
-  std::vector<float> zbuf(size_t(w) * h, std::numeric_limits<float>::infinity());
+  cv::Mat bgr = backdrop.bgr.clone();
+  std::vector<float> zbuf = backdrop.depth;
+  for (float& z : zbuf) z += std::max(0.3f, 0.01f * z);
   const int r = cloud.vertices.size() > 300000 ? 1 : 2;
   for (size_t i = 0; i < cloud.vertices.size(); ++i) {
     const Eigen::Vector3d pc = view.pose.ToCamera(cloud.vertices[i]);
@@ -693,11 +707,13 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
               "The planner's coverage.ply: red where no viewing direction is covered, through "
               "yellow, to green where half of them or more are.",
               &StrategyPictures::coverage, &StrategyPictures::coverage_note, "pictures-coverage");
-  picture_row("Reconstruction coloured by error",
-              "Distance of each reconstructed point to the true surface: <span "
-              "class=\"legend\"></span> 0 to " +
-                  Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.",
-              &StrategyPictures::error, &StrategyPictures::error_note, "pictures-error");
+  picture_row(
+      "Reconstruction coloured by error",
+      "Distance of each reconstructed point to the true surface (grey: true surface with no "
+      "point on it): <span "
+      "class=\"legend\"></span> 0 to " +
+          Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.",
+      &StrategyPictures::error, &StrategyPictures::error_note, "pictures-error");
 
   // Per strategy: its own tables.
   h << "<h2>Per strategy</h2>\n<div class=\"cards\">\n";
@@ -932,6 +948,19 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
   for (const auto& s : strategies) {
     if (!s.taus.empty()) largest_tau = std::max(largest_tau, s.taus.back());
   }
+  SurfaceBackdrop backdrop;
+  if (framed) {
+    const View& v = surface_views.oblique;
+    if (scene) {
+      scenes::Mesh grey = *scene;
+      grey.vertex_colors.assign(grey.vertices.size(), Eigen::Vector3f(0.82f, 0.82f, 0.82f));
+      backdrop.bgr = RenderVertexColors(grey, v, input.threads, &backdrop.depth);
+    } else {
+      backdrop.bgr = cv::Mat(v.camera.height, v.camera.width, CV_8UC3, kBackgroundBgr);
+      backdrop.depth.assign(size_t(v.camera.width) * v.camera.height,
+                            std::numeric_limits<float>::infinity());
+    }
+  }
   for (size_t k = 0; k < strategies.size(); ++k) {
     const StrategyResult& s = strategies[k];
     const std::string stem = FileStem(s.name);
@@ -969,7 +998,7 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
           pic.error_note = "model without error colours";
         }
         pic.error = stem + "_error.png";
-        WritePng(SplatPoints(cloud, surface_views.oblique), (dir / pic.error).string());
+        WritePng(SplatPoints(cloud, surface_views.oblique, backdrop), (dir / pic.error).string());
       } catch (const BadInputError& e) {
         pic.error.clear();
         pic.error_note = std::string("Unreadable reconstruction: ") + e.what();
