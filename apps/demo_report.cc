@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -769,7 +770,10 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
 
 }  // namespace
 
-std::string DemoReportInput::DefaultViewerBundlePath() { return AEROSCAN_VIEWER_BUNDLE; }
+std::string DemoReportInput::DefaultViewerBundlePath() {
+  const char* env = std::getenv("AEROSCAN_VIEWER_BUNDLE");
+  return env && *env ? env : AEROSCAN_VIEWER_BUNDLE;
+}
 
 std::string DescribeMachine() {
   const unsigned cores = std::thread::hardware_concurrency();

@@ -65,7 +65,8 @@ struct DemoReportInput {
   int image_width = 800;  // width of each picture, pixels (>= 64); 4:3
   int threads = 0;        // rendering threads, <= 0: all cores
 
-  // The bundle built with this binary (web/ through esbuild, in the build folder).
+  // AEROSCAN_VIEWER_BUNDLE from the environment when set, else the bundle
+  // built with this binary (web/ through esbuild, BUILD/web/report_viewer.js).
   static std::string DefaultViewerBundlePath();
 };
 

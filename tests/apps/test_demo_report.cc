@@ -3,6 +3,7 @@
 // strategy is shown.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -182,6 +183,15 @@ TEST(DemoReport, MissingViewerBundleIsOneClearLine) {
       nlohmann::json::parse(ReadAll(out / "summary.json"))["viewer"]["available"].get<bool>());
   // The rest of the report is there all the same.
   EXPECT_GT(Spread((out / "optimized_top.png").string()), 5.0);
+}
+
+TEST(DemoReport, ViewerBundleFromTheEnvironmentWins) {
+  const std::string built = apps::DemoReportInput::DefaultViewerBundlePath();
+  ::setenv("AEROSCAN_VIEWER_BUNDLE", "/elsewhere/report_viewer.js", 1);
+  EXPECT_EQ(apps::DemoReportInput().viewer_bundle_path, "/elsewhere/report_viewer.js");
+  ::unsetenv("AEROSCAN_VIEWER_BUNDLE");
+  EXPECT_EQ(apps::DemoReportInput().viewer_bundle_path, built);
+  EXPECT_TRUE(Contains(built, "web/report_viewer.js")) << built;
 }
 
 TEST(DemoReport, FailedStrategyIsShownWithItsReason) {

@@ -128,7 +128,7 @@ function Start() {
   const radius = Math.max(1, box.getSize(new THREE.Vector3()).length() / 2);
   const camera = new THREE.PerspectiveCamera(45, width / height, radius / 200, radius * 20);
   camera.up.set(0, 0, 1);
-  const distance = radius / Math.sin(THREE.MathUtils.degToRad(45 / 2)) * 0.9;
+  const distance = radius / Math.sin(THREE.MathUtils.degToRad(45 / 2)) * 0.75;
   const dir = new THREE.Vector3(-0.58, -0.58, 0.57).normalize();
   camera.position.copy(center).addScaledVector(dir, distance);
   camera.lookAt(center);
