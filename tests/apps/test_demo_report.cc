@@ -186,12 +186,16 @@ TEST(DemoReport, MissingViewerBundleIsOneClearLine) {
 }
 
 TEST(DemoReport, ViewerBundleFromTheEnvironmentWins) {
+  const char* given = std::getenv("AEROSCAN_VIEWER_BUNDLE");
+  const std::string saved = given ? given : "";
+  ::unsetenv("AEROSCAN_VIEWER_BUNDLE");
   const std::string built = apps::DemoReportInput::DefaultViewerBundlePath();
+  EXPECT_TRUE(Contains(built, "web/report_viewer.js")) << built;
   ::setenv("AEROSCAN_VIEWER_BUNDLE", "/elsewhere/report_viewer.js", 1);
   EXPECT_EQ(apps::DemoReportInput().viewer_bundle_path, "/elsewhere/report_viewer.js");
   ::unsetenv("AEROSCAN_VIEWER_BUNDLE");
   EXPECT_EQ(apps::DemoReportInput().viewer_bundle_path, built);
-  EXPECT_TRUE(Contains(built, "web/report_viewer.js")) << built;
+  if (given) ::setenv("AEROSCAN_VIEWER_BUNDLE", saved.c_str(), 1);
 }
 
 TEST(DemoReport, FailedStrategyIsShownWithItsReason) {
