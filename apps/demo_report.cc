@@ -708,13 +708,12 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
               "The planner's coverage.ply: red where no viewing direction is covered, through "
               "yellow, to green where half of them or more are.",
               &StrategyPictures::coverage, &StrategyPictures::coverage_note, "pictures-coverage");
-  picture_row(
-      "Reconstruction coloured by error",
-      "Distance of each reconstructed point to the true surface (grey: true surface with no "
-      "point on it): <span "
-      "class=\"legend\"></span> 0 to " +
-          Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.",
-      &StrategyPictures::error, &StrategyPictures::error_note, "pictures-error");
+  const std::string error_caption =
+      "Distance of each reconstructed point to the true surface (grey: true surface with no point "
+      "on it): <span class=\"legend\"></span> 0 to " +
+      Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.";
+  picture_row("Reconstruction coloured by error", error_caption, &StrategyPictures::error,
+              &StrategyPictures::error_note, "pictures-error");
 
   // Per strategy: its own tables.
   h << "<h2>Per strategy</h2>\n<div class=\"cards\">\n";

@@ -30,20 +30,20 @@ struct StageTiming {
 };
 
 struct StrategyResult {
-  std::string name;          // "optimized", "orbit", "grid"
-  double budget_s = 0;       // the flight-time budget, seconds
-  double flight_time_s = 0;  // time of the flown plan (budget used), seconds
-  double path_length_m = 0;  // home → waypoints → home, metres
-  int photos = 0;
+  std::string name;              // "optimized", "orbit", "grid"
+  double budget_s = 0;           // the flight-time budget, seconds
+  double flight_time_s = 0;      // time of the flown plan (budget used), seconds
+  double path_length_m = 0;      // home → waypoints → home, metres
+  int photos = 0;                // photos taken
   double coverage_m2 = 0;        // planner coverage objective f on the coarse mesh, m²
   double coverage_fraction = 0;  // share of the reachable maximum, 0..1
   std::vector<double> taus;      // tolerances τ, metres, ascending
   std::vector<double> precision, recall, fscore;  // one per τ, 0..1
-  std::vector<StageTiming>
-      timings;            // this strategy's stages (simulate, reconstruct, evaluate, ...)
+  // This strategy's stages (simulate, reconstruct, evaluate, ...).
+  std::vector<StageTiming> timings;
   std::string plan_path;  // plan.json of the flown plan
-  std::string
-      plan_report_dir;     // planner report folder (coverage.ply, ...); may be empty or missing
+  // Planner report folder (its coverage.ply is rendered); may be empty or missing.
+  std::string plan_report_dir;
   std::string model_path;  // reconstructed mesh or cloud; empty when reconstruction failed
   std::string error_ply;   // evaluate's error-coloured points; may be empty
   std::string failure;     // non-empty: which stage failed and why
@@ -73,7 +73,7 @@ struct DemoReportInput {
 // What was written, for the demo's closing lines.
 struct DemoReportSummary {
   std::string index_html;          // REPORT_DIR/index.html
-  std::string winner;              // best F-score at the headline τ; "" when none has one
+  std::string winner;              // best F-score at the headline τ; "" on a tie or none
   bool viewer_available = false;   // the viewer bundle was copied
   std::vector<std::string> notes;  // one line per thing missing from the report
 };
