@@ -30,7 +30,7 @@ endif()
 target_compile_definitions(aeroscan_demo_report PRIVATE AEROSCAN_VIEWER_BUNDLE="${AEROSCAN_VIEWER_BUNDLE}")
 
 add_executable(aeroscan
-  main.cc cli_common.cc scene_commands.cc flight_commands.cc
+  main.cc cli_common.cc scene_commands.cc flight_commands.cc demo_command.cc
   planner_commands.cc mission_commands.cc stereo_commands.cc reconstruction_commands.cc)
 target_include_directories(aeroscan PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(aeroscan PRIVATE aeroscan_scenes aeroscan_drone_io aeroscan_planner

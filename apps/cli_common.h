@@ -2,13 +2,16 @@
 // parsing helpers and the table of commands.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
+#include "reconstruction/pipeline.h"
 #include "scenes/camera.h"
+#include "scenes/georeference.h"
 #include "scenes/progress.h"
 
 namespace aeroscan::apps {
@@ -23,6 +26,15 @@ Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option)
 // A preset name, optionally rescaled to `width` pixels (0 keeps it).
 scenes::Camera CameraFromOptions(const std::string& preset, int width);
 
+// Photos of a real or simulated flight, before COLMAP: the intrinsics
+// guess from EXIF and, when no reference positions are given, their GPS
+// positions (written to OUTPUT_DIR/reference_positions.txt) for the
+// georegistration, in `frame` or else at the take-off point. Returns what
+// was used, for the user to read. Defined in reconstruction_commands.cc.
+std::string UsePhotoPriors(const std::string& photos_dir, const std::string& output_dir,
+                           const std::optional<scenes::Georeference>& frame,
+                           reconstruction::ReconstructOptions* options);
+
 // Each file registers its commands on the app.
 void AddSceneCommands(CLI::App& app);      // scene_commands.cc
 void AddFlightCommands(CLI::App& app);     // flight_commands.cc
@@ -30,5 +42,7 @@ void AddPlannerCommands(CLI::App& app);    // planner_commands.cc
 void AddMissionCommands(CLI::App& app);    // mission_commands.cc
 void AddStereoCommands(CLI::App& app);     // stereo_commands.cc
 void AddReconstructionCommands(CLI::App& app);  // reconstruction_commands.cc
+// `demo` shows the command line that ran in its report.
+void AddDemoCommand(CLI::App& app, const std::string& command_line);  // demo_command.cc
 
 }  // namespace aeroscan::apps

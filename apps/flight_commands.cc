@@ -1,4 +1,4 @@
-// aeroscan orbit | grid | simulate | demo: first flights and the simulator.
+// aeroscan orbit | grid | simulate: first flights and the simulator.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -184,54 +184,6 @@ void RunSimulate(const SimulateArgs& args) {
               summary.seconds, summary.seconds / std::max(1, summary.photos), summary.images_dir.c_str());
 }
 
-struct DemoArgs {
-  std::string scene = "block";
-  unsigned seed = 1;
-  bool quick = false;
-  std::string output = "aeroscan_demo";
-};
-
-// The main job, as far as the loop is built: the default scene, a first
-// orbit flight over it, and its photos with metadata and ground truth.
-void RunDemo(const DemoArgs& args) {
-  const fs::path dir(args.output);
-  MakeDirectories(dir.string());
-  scenes::SceneOptions scene_options;
-  scene_options.preset = args.scene;
-  scene_options.seed = args.seed;
-  const scenes::Scene scene = scenes::GenerateScene(scene_options);
-  const std::string mesh_path = (dir / "scene.ply").string();
-  scenes::WriteMesh(scene.mesh, mesh_path);
-  scenes::WriteSceneInfo(scene, scenes::SceneInfoPathFor(mesh_path));
-  std::printf("[1/3] scene %s: %zu triangles, tallest %.1f m -> %s\n", scene.name.c_str(),
-              scene.mesh.triangles.size(), scene.max_height_m, mesh_path.c_str());
-
-  OrbitArgs orbit;
-  orbit.base.output = (dir / "orbit.plan.json").string();
-  // Aim at a third of the tallest structure so facades and roofs both show.
-  orbit.target_height_m = scene.max_height_m / 3;
-  const double radius = scene.ground_half_extent_m + 10;
-  const double altitude = std::max(40.0, scene.max_height_m + 25);
-  orbit.rings = {std::to_string(radius) + "," + std::to_string(altitude)};
-  orbit.step_deg = args.quick ? 15 : 10;
-  scenes::FlightPlan base = PlanBase(orbit.base);
-  base.georeference = scene.georeference;
-  const scenes::FlightPlan plan = MakeOrbit(orbit, base);
-  scenes::WriteFlightPlan(plan, orbit.base.output);
-  std::printf("[2/3] ");
-  PrintPlan(plan, orbit.base.output);
-
-  SimulateArgs simulate;
-  simulate.image_width = args.quick ? 800 : 1600;
-  simulate.seed = args.seed;
-  const drone_io::SimulationSummary summary = drone_io::SimulateFlight(
-      scene, plan, SimulatorOptionsFrom(simulate), (dir / "orbit").string(), ProgressBar());
-  std::printf("[3/3] simulated %d photos (%d px wide) in %.1f s -> %s\n", summary.photos,
-              simulate.image_width, summary.seconds, summary.images_dir.c_str());
-  std::printf("true poses: %s, true depth: %s\n", (dir / "orbit" / "true" / "sparse").c_str(),
-              (dir / "orbit" / "true" / "depth").c_str());
-}
-
 }  // namespace
 
 void AddFlightCommands(CLI::App& app) {
@@ -276,14 +228,6 @@ void AddFlightCommands(CLI::App& app) {
   sim_cmd->add_flag("--no-depth", sim->no_depth, "skip the true depth maps");
   sim_cmd->add_option("--threads", sim->threads, "threads (0 = all cores)")->capture_default_str();
   sim_cmd->callback([sim] { RunSimulate(*sim); });
-
-  auto demo = std::make_shared<DemoArgs>();
-  CLI::App* demo_cmd = app.add_subcommand("demo", "The main job on the built-in scene (scene, first orbit flight, photos)");
-  demo_cmd->add_option("--scene", demo->scene, "block or tower")->capture_default_str();
-  demo_cmd->add_option("--seed", demo->seed, "scene seed")->capture_default_str();
-  demo_cmd->add_flag("--quick", demo->quick, "fewer, smaller photos");
-  demo_cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
-  demo_cmd->callback([demo] { RunDemo(*demo); });
 }
 
 }  // namespace aeroscan::apps

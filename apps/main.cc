@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <stdexcept>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -20,6 +21,9 @@ int main(int argc, char** argv) {
   aeroscan::apps::AddMissionCommands(app);
   aeroscan::apps::AddStereoCommands(app);
   aeroscan::apps::AddReconstructionCommands(app);
+  std::string command_line = "aeroscan";
+  for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
+  aeroscan::apps::AddDemoCommand(app, command_line);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -4,11 +4,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_common.h"
+#include "drone_io/photo_import.h"
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/fusion.h"
@@ -18,6 +20,7 @@
 #include "scenes/atomic_file.h"
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
+#include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/synthetic_scene.h"
 
@@ -159,6 +162,7 @@ struct ReconstructArgs {
   std::string output;
   reconstruction::ReconstructOptions options;
   std::string mesh_method = "advancing-front";
+  std::string frame;  // plan.json whose georeference the model is expressed in
   bool coarse = false;
 };
 
@@ -167,6 +171,12 @@ void RunReconstruct(ReconstructArgs args) {
     args.options.meshing.method = reconstruction::MeshingMethod::kPoisson;
   } else if (args.mesh_method != "advancing-front") {
     throw BadInputError("--mesh-method " + args.mesh_method + ": use advancing-front or poisson");
+  }
+  if (args.options.known_poses_dir.empty()) {
+    std::optional<scenes::Georeference> frame;
+    if (!args.frame.empty()) frame = scenes::ReadFlightPlan(args.frame).georeference;
+    const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options);
+    if (!note.empty()) std::printf("%s\n", note.c_str());
   }
   const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
   for (const auto& stage : summary.stages) {
@@ -189,7 +199,11 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "COLMAP model of known poses (a simulated flight's true/sparse, RTK): triangulate with them");
   cmd->add_option("--reference", args.options.reference_positions,
                   "camera centres 'NAME E N U' (ENU metres) to georegister the mapper's model to");
+  cmd->add_option("--frame", args.frame,
+                  "plan.json whose georeference (ENU origin) the model is expressed in; default: the take-off point");
   cmd->add_option("--max-image-size", args.options.max_image_size, "downscale photos to this longer side (0 = full)")
+      ->capture_default_str();
+  cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
       ->capture_default_str();
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
   cmd->add_option("--min-views", args.options.fusion.min_views, "fusion: views that must agree")->capture_default_str();
@@ -200,6 +214,35 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
 }
 
 }  // namespace
+
+std::string UsePhotoPriors(const std::string& photos_dir, const std::string& output_dir,
+                           const std::optional<scenes::Georeference>& frame,
+                           reconstruction::ReconstructOptions* options) {
+  drone_io::PhotoImportOptions import_options;
+  import_options.georeference = frame;
+  const drone_io::PhotoSet set = drone_io::ImportPhotos(photos_dir, import_options);
+  std::string note;
+  if (!options->colmap.known_camera && set.camera.width > 0) {
+    options->colmap.known_camera = set.camera;
+    char line[200];
+    std::snprintf(line, sizeof line, "intrinsics from EXIF: fx %.1f px at %dx%d (%s)", set.camera.fx,
+                  set.camera.width, set.camera.height, set.camera_source.c_str());
+    note = line;
+  }
+  if (options->reference_positions.empty() && set.UsableCount() >= 3) {
+    MakeDirectories(output_dir);
+    const std::string path = (std::filesystem::path(output_dir) / "reference_positions.txt").string();
+    drone_io::WriteColmapReferencePositions(set, path);
+    options->reference_positions = path;
+    const scenes::GeodeticPoint& o = set.georeference.origin();
+    char line[240];
+    std::snprintf(line, sizeof line, "%sgeoregistered to the GPS of %d photos, ENU origin %.7f, %.7f (%s)",
+                  note.empty() ? "" : "\n", set.UsableCount(), o.latitude_deg, o.longitude_deg,
+                  set.origin_source.c_str());
+    note += line;
+  }
+  return note;
+}
 
 void AddReconstructionCommands(CLI::App& app) {
   auto reconstruct = std::make_shared<ReconstructArgs>();

@@ -101,11 +101,16 @@ const char* MatcherName(MatcherKind kind) {
     case MatcherKind::kExhaustive: return "exhaustive";
     case MatcherKind::kSequential: return "sequential";
     case MatcherKind::kSpatial: return "spatial";
+    case MatcherKind::kListedPairs: return "listed-pairs";
   }
   return "?";
 }
 
 void ColmapOptions::Check() const {
+  if (known_pose_neighbors < 1) {
+    throw BadInputError("ColmapOptions::known_pose_neighbors = " + std::to_string(known_pose_neighbors) +
+                        ": must be at least 1");
+  }
   auto fail = [](const std::string& field, const std::string& value, const std::string& rule) {
     throw BadInputError("ColmapOptions::" + field + " = " + value + ": " + rule);
   };
@@ -188,6 +193,8 @@ MatcherKind ColmapDriver::Match(const std::string& database, int image_count, bo
                                "--SequentialMatching.loop_detection", "0"});
       Run("sequential_matcher", args);
       break;
+    case MatcherKind::kListedPairs:
+      throw BadInputError("ColmapOptions::matcher = listed pairs: the pairs come from MatchPairs");
     case MatcherKind::kSpatial:
     case MatcherKind::kAuto:
       args.insert(args.end(), {"--SpatialMatching.is_gps", "1", "--SpatialMatching.ignore_z", "0",
@@ -198,6 +205,17 @@ MatcherKind ColmapDriver::Match(const std::string& database, int image_count, bo
       break;
   }
   return kind;
+}
+
+void ColmapDriver::MatchPairs(const std::string& database,
+                              const std::vector<std::pair<std::string, std::string>>& pairs) {
+  const std::string list = workspace_ + "/match_pairs.txt";
+  WriteFileAtomically(list, [&](std::ostream& out) {
+    for (const auto& [a, b] : pairs) out << a << " " << b << "\n";
+  });
+  Run("matches_importer", {"--database_path", database, "--match_list_path", list, "--match_type", "pairs",
+                           "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads",
+                           ThreadsArg(options_.threads)});
 }
 
 std::string ColmapDriver::Map(const std::string& database, const std::string& image_dir,

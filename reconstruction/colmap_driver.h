@@ -18,7 +18,9 @@
 
 namespace aeroscan::reconstruction {
 
-enum class MatcherKind { kAuto, kExhaustive, kSequential, kSpatial };
+// kListedPairs: image pairs chosen by the caller (from known poses), run
+// through COLMAP's matches_importer.
+enum class MatcherKind { kAuto, kExhaustive, kSequential, kSpatial, kListedPairs };
 
 struct ColmapOptions {
   std::string executable = "colmap";
@@ -39,6 +41,9 @@ struct ColmapOptions {
   int sequential_overlap = 10;        // photos each one is matched with, >= 1
   double spatial_max_distance_m = 150;  // SpatialMatching.max_distance
   int spatial_max_neighbors = 30;
+  // With known poses and kAuto, each photo is matched with this many of the
+  // nearest photos that look the same way (optical axes within 75 degrees).
+  int known_pose_neighbors = 12;
   // The mapper refines focal length and principal point only when asked;
   // with known intrinsics they stay fixed.
   bool refine_intrinsics = false;
@@ -65,6 +70,9 @@ class ColmapDriver {
   void ExtractFeatures(const std::string& image_dir, const std::string& database);
   // Matching chosen by set size and GPS (see MatcherKind); returns the kind used.
   MatcherKind Match(const std::string& database, int image_count, bool have_gps);
+  // Matches only the listed pairs of image names.
+  void MatchPairs(const std::string& database,
+                  const std::vector<std::pair<std::string, std::string>>& pairs);
   // Incremental mapping into output_dir/0, 1, ...; returns the folder of the
   // model with the most registered images.
   std::string Map(const std::string& database, const std::string& image_dir,

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -69,6 +70,37 @@ double ReferenceResidualRms(const SparseModel& model, const std::string& referen
     ++*matched;
   }
   return *matched ? std::sqrt(sum / *matched) : -1;
+}
+
+// Each image with its `neighbors` nearest images whose optical axes lie
+// within 75 degrees of its own; each pair once.
+std::vector<std::pair<std::string, std::string>> PairsFromPoses(const SparseModel& model, int neighbors) {
+  struct View {
+    std::string name;
+    Eigen::Vector3d centre, axis;
+  };
+  std::vector<View> views;
+  for (const auto& [id, image] : model.images) {
+    views.push_back({image.name, image.pose.Center(), image.pose.R.row(2).transpose()});
+  }
+  const double min_cos = std::cos(75.0 * M_PI / 180.0);
+  std::set<std::pair<std::string, std::string>> pairs;
+  for (size_t i = 0; i < views.size(); ++i) {
+    std::vector<std::pair<double, size_t>> near;
+    for (size_t j = 0; j < views.size(); ++j) {
+      if (j != i && views[i].axis.dot(views[j].axis) >= min_cos) {
+        near.push_back({(views[i].centre - views[j].centre).norm(), j});
+      }
+    }
+    const size_t keep = std::min(near.size(), static_cast<size_t>(neighbors));
+    std::partial_sort(near.begin(), near.begin() + keep, near.end());
+    for (size_t k = 0; k < keep; ++k) {
+      const std::string& a = views[i].name;
+      const std::string& b = views[near[k].second].name;
+      pairs.insert(a < b ? std::make_pair(a, b) : std::make_pair(b, a));
+    }
+  }
+  return {pairs.begin(), pairs.end()};
 }
 
 }  // namespace
@@ -154,7 +186,14 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     const std::string database = (out / "colmap" / "database.db").string();
     fs::remove(database);
     driver.ExtractFeatures(images.string(), database);
-    const MatcherKind matcher = driver.Match(database, summary.photos, !options.reference_positions.empty());
+    MatcherKind matcher;
+    if (!options.known_poses_dir.empty() && colmap.matcher == MatcherKind::kAuto) {
+      // Known poses say which photos can overlap: match only those pairs.
+      driver.MatchPairs(database, PairsFromPoses(ReadSparseModel(options.known_poses_dir), colmap.known_pose_neighbors));
+      matcher = MatcherKind::kListedPairs;
+    } else {
+      matcher = driver.Match(database, summary.photos, !options.reference_positions.empty());
+    }
     const fs::path sparse = out / "sparse";
     fs::remove_all(sparse);
     if (!options.known_poses_dir.empty()) {

@@ -1,0 +1,389 @@
+// aeroscan demo: the whole loop on a built-in scene. A first orbit flight
+// gives a coarse mesh; on it the planner plans the optimized flight and the
+// orbit and grid baselines at the same budget; the optimized plan goes out
+// as every mission format and each file read back is verified; the
+// simulator flies all three plans over the true scene, each photo set is
+// reconstructed and measured against the truth, and the report compares them.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <numeric>
+#include <sstream>
+
+#include "apps/cli_common.h"
+#include "apps/demo_report.h"
+#include "drone_io/mission_format.h"
+#include "drone_io/simulator.h"
+#include "planner/flight_patterns.h"
+#include "planner/mesh_distance.h"
+#include "planner/plan_verifier.h"
+#include "planner/planner.h"
+#include "planner/report.h"
+#include "reconstruction/evaluation.h"
+#include "reconstruction/pipeline.h"
+#include "scenes/atomic_file.h"
+#include "scenes/colmap_model.h"
+#include "scenes/error.h"
+#include "scenes/flight_plan.h"
+#include "scenes/mesh_io.h"
+#include "scenes/ray_caster.h"
+#include "scenes/synthetic_scene.h"
+
+namespace aeroscan::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DemoArgs {
+  std::string scene = "block";
+  unsigned seed = 1;
+  bool quick = false;
+  double budget_s = 0;  // 0 = the size's default
+  std::string output = "aeroscan_demo";
+  int threads = 0;
+  std::string command;  // as typed, for the report
+};
+
+// What changes between the default run and --quick: photo counts and sizes,
+// and the planner's sampling. Everything else is the same code path.
+struct DemoSize {
+  double first_orbit_step_deg;
+  int first_photo_width;
+  int coarse_image_size;
+  int photo_width;
+  int max_features;
+  double budget_s;
+  int samples, candidates;
+  double ilp_time_s;
+  int target_faces;
+};
+
+DemoSize SizeFor(const DemoArgs& args) {
+  DemoSize s;
+  if (args.quick) {
+    s = {15, 800, 800, 640, 2048, 240, 6000, 600, 5, 60000};
+  } else {
+    s = {10, 1000, 1000, 1280, 4096, 300, 20000, 2000, 15, 200000};
+  }
+  if (args.budget_s > 0) s.budget_s = args.budget_s;
+  return s;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// Prints "[k/8] what" and times the stage.
+class Stages {
+ public:
+  void Begin(const std::string& title) {
+    std::printf("[%d/8] %s\n", ++index_, title.c_str());
+    std::fflush(stdout);
+  }
+  int index() const { return index_; }
+
+ private:
+  int index_ = 0;
+};
+
+// Mean ground sampling distance of a flight: distance to the surface along
+// each photo's optical axis over its focal length in pixels.
+double MeanGsd(const scenes::FlightPlan& plan, int photo_width, const scenes::RayCaster& caster) {
+  const scenes::Camera camera = plan.camera.Scaled(photo_width);
+  double sum = 0;
+  int n = 0;
+  for (const auto& w : plan.waypoints) {
+    if (!w.capture) continue;
+    const scenes::Pose pose = w.CameraPose();
+    scenes::Ray ray;
+    ray.origin = pose.Center().cast<float>();
+    ray.direction = (pose.R.transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
+    const scenes::Hit hit = caster.Intersect(ray);
+    if (!hit.hit()) continue;
+    sum += hit.t / camera.fx;
+    ++n;
+  }
+  return n ? sum / n : 0;
+}
+
+std::vector<reconstruction::EvaluationView> ViewsOf(const std::string& sparse_dir) {
+  std::vector<reconstruction::EvaluationView> views;
+  const scenes::ColmapTextModel model = scenes::ReadColmapTextModel(sparse_dir);
+  for (const auto& image : model.images) {
+    for (const auto& [id, camera] : model.cameras) {
+      if (id == image.camera_id) views.push_back({camera, image.pose});
+    }
+  }
+  return views;
+}
+
+void RunDemo(const DemoArgs& args) {
+  if (args.scene != "block" && args.scene != "tower") {
+    throw BadInputError("--scene " + args.scene + ": the demo runs on block or tower");
+  }
+  if (args.budget_s < 0) throw BadInputError("--budget-s must be positive (0 = the default)");
+  const auto run_start = std::chrono::steady_clock::now();
+  const DemoSize size = SizeFor(args);
+  const fs::path dir(args.output);
+  MakeDirectories(dir.string());
+  Stages stages;
+  DemoReportInput report;
+  report.scene_name = args.scene;
+  report.command = args.command;
+  report.machine = DescribeMachine();
+  report.threads = args.threads;
+
+  // 1. The scene and the first flight: an orbit that sees facades and roofs.
+  auto t = std::chrono::steady_clock::now();
+  scenes::SceneOptions scene_options;
+  scene_options.preset = args.scene;
+  scene_options.seed = args.seed;
+  const scenes::Scene scene = scenes::GenerateScene(scene_options);
+  const std::string scene_path = (dir / "scene.ply").string();
+  scenes::WriteMesh(scene.mesh, scene_path);
+  scenes::WriteSceneInfo(scene, scenes::SceneInfoPathFor(scene_path));
+  report.scene_mesh_path = scene_path;
+  stages.Begin("first flight: orbit over the " + scene.name + " scene (" +
+               std::to_string(scene.mesh.triangles.size()) + " triangles)");
+  scenes::FlightPlan first_base;
+  first_base.camera = scenes::CameraPreset("p4pro");
+  first_base.georeference = scene.georeference;
+  planner::OrbitOptions orbit;
+  const double radius = scene.ground_half_extent_m + 10;
+  const double altitude = std::max(40.0, scene.max_height_m + 25);
+  orbit.rings = {planner::OrbitRing{radius, altitude,
+                                    -scenes::RadToDeg(std::atan2(altitude - scene.max_height_m / 3, radius))}};
+  orbit.photo_every_deg = size.first_orbit_step_deg;
+  const scenes::FlightPlan first_plan = planner::MakeOrbitPlan(orbit, first_base);
+  const fs::path first_dir = dir / "first_flight";
+  MakeDirectories(first_dir.string());
+  scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
+  drone_io::SimulatorOptions sim;
+  sim.render.threads = args.threads;
+  sim.render.seed = args.seed;
+  sim.image_width = size.first_photo_width;
+  const drone_io::SimulationSummary first =
+      drone_io::SimulateFlight(scene, first_plan, sim, first_dir.string(), ProgressBar());
+  std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim.image_width, first.seconds,
+              first.images_dir.c_str());
+  report.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
+
+  // 2. The coarse mesh: COLMAP poses georegistered to the photos' GPS, as
+  // with a real first flight.
+  stages.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
+  t = std::chrono::steady_clock::now();
+  reconstruction::ReconstructOptions coarse_options;
+  const fs::path coarse_dir = dir / "coarse";
+  std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
+  coarse_options.max_image_size = size.coarse_image_size;
+  coarse_options.colmap.max_num_features = size.max_features;
+  coarse_options.colmap.threads = args.threads;
+  coarse_options.mvs.threads = args.threads;
+  coarse_options.fusion.pixel_step = 2;
+  coarse_options.meshing.target_faces = 100000;
+  const reconstruction::ReconstructionSummary coarse =
+      reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options, ProgressBar());
+  const std::string coarse_path = (coarse_dir / "coarse.ply").string();
+  const scenes::Mesh coarse_mesh = scenes::ReadMesh(coarse.mesh_path);
+  scenes::WriteMesh(coarse_mesh, coarse_path);
+  report.coarse_mesh_path = coarse_path;
+  std::printf("  %d of %d photos registered, %ld faces -> %s\n", coarse.registered, coarse.photos,
+              coarse.mesh_faces, coarse_path.c_str());
+  report.shared_timings.push_back({"coarse mesh", Seconds(t)});
+
+  // 3. Plans on the coarse mesh: optimized, orbit and grid at one budget.
+  stages.Begin("plans on the coarse mesh at a " + std::to_string(static_cast<int>(size.budget_s)) +
+               " s budget: optimized, orbit, grid");
+  t = std::chrono::steady_clock::now();
+  planner::PlannerOptions plan_options;
+  plan_options.budget_s = size.budget_s;
+  plan_options.sample_count = size.samples;
+  plan_options.candidate_count = size.candidates;
+  plan_options.ilp_time_limit_s = size.ilp_time_s;
+  plan_options.threads = args.threads;
+  plan_options.seed = args.seed;
+  plan_options.Check();
+  planner::Planner planner(coarse_mesh, plan_options, ProgressBar());
+  const std::vector<std::string> strategies = {"optimized", "orbit", "grid"};
+  std::vector<scenes::FlightPlan> plans;
+  for (const std::string& strategy : strategies) {
+    const auto plan_start = std::chrono::steady_clock::now();
+    planner::PlannerSummary summary;
+    scenes::FlightPlan plan = planner.Plan(strategy, &summary);
+    plan.georeference = scene.georeference;
+    const fs::path strategy_dir = dir / strategy;
+    MakeDirectories(strategy_dir.string());
+    const std::string plan_path = (strategy_dir / "plan.json").string();
+    if (!summary.verify.safe()) throw Error("the " + strategy + " plan failed verification; not written");
+    scenes::WriteFlightPlan(plan, plan_path);
+    planner::WritePlanReport(planner, plan, summary, (strategy_dir / "plan_report").string());
+    StrategyResult result;
+    result.name = strategy;
+    result.budget_s = size.budget_s;
+    result.flight_time_s = plan.summary.duration_s;
+    result.path_length_m = plan.summary.length_m;
+    result.photos = plan.CaptureCount();
+    result.coverage_m2 = summary.coverage_m2;
+    result.coverage_fraction = summary.coverage_share;
+    result.plan_path = plan_path;
+    result.plan_report_dir = (strategy_dir / "plan_report").string();
+    result.timings.push_back({"plan", Seconds(plan_start)});
+    std::printf("  %-9s %3d photos, %5.0f s of %.0f s, coverage %.0f m2 (%.1f %% of reachable)\n",
+                strategy.c_str(), result.photos, result.flight_time_s, size.budget_s, result.coverage_m2,
+                100 * result.coverage_fraction);
+    report.strategies.push_back(result);
+    plans.push_back(plan);
+  }
+  report.shared_timings.push_back({"planning", Seconds(t)});
+
+  // 4. Mission files of the optimized plan, each read back and verified
+  // against the coarse mesh with the planner's limits.
+  stages.Begin("mission files of the optimized plan, each read back and verified");
+  t = std::chrono::steady_clock::now();
+  const fs::path mission_dir = dir / "optimized" / "missions";
+  for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
+    drone_io::CheckExport(plans[0], format);
+  }
+  drone_io::ImportOptions read_back;
+  read_back.georeference = scene.georeference;
+  read_back.camera = plans[0].camera;
+  read_back.takeoff_enu = plans[0].home;  // for the formats that do not store it (Litchi)
+  planner::VerifierOptions verifier;
+  verifier.margin_m = plan_options.margin_m;
+  verifier.alt_min_m = plan_options.alt_min_m;
+  verifier.alt_max_m = plan_options.alt_max_m;
+  for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
+    for (const std::string& file : drone_io::ExportMission(plans[0], format, mission_dir.string())) {
+      const drone_io::ImportedMission mission = drone_io::ImportMission(file, read_back);
+      const planner::VerifyReport check = planner::VerifyPlan(mission.plan, planner.distance(), verifier);
+      std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), file.c_str(),
+                  check.BriefReport().c_str());
+      if (!check.safe()) throw Error(file + " read back breaks the planner's limits; see above");
+    }
+  }
+  report.shared_timings.push_back({"mission files", Seconds(t)});
+
+  // 5-7. Each plan flown over the true scene, reconstructed with the
+  // simulator's poses (as with RTK) and measured against the truth.
+  const scenes::RayCaster caster(scene.mesh);
+  double gsd_sum = 0;
+  for (const auto& plan : plans) gsd_sum += MeanGsd(plan, size.photo_width, caster);
+  const double gsd = gsd_sum / plans.size();
+  // The headline tolerance is three ground sampling distances, as ETH3D
+  // and Tanks and Temples scale theirs; a finer and two coarser ones beside it.
+  const double headline = std::round(3 * gsd * 100) / 100;
+  report.headline_tau = headline;
+  const std::vector<double> taus = {std::max(0.01, headline / 2), headline, 2 * headline, 4 * headline};
+
+  stages.Begin("the three plans flown over the true scene");
+  const planner::MeshDistance true_distance(scene.mesh);
+  std::vector<std::string> flight_dirs;
+  for (size_t i = 0; i < plans.size(); ++i) {
+    t = std::chrono::steady_clock::now();
+    const fs::path flight_dir = dir / strategies[i] / "flight";
+    sim.image_width = size.photo_width;
+    const drone_io::SimulationSummary flown =
+        drone_io::SimulateFlight(scene, plans[i], sim, flight_dir.string(), ProgressBar());
+    flight_dirs.push_back(flight_dir.string());
+    // The plan was made on the coarse mesh; how close it came to the truth
+    // is what a real flight would have risked.
+    planner::VerifierOptions truth_check = verifier;
+    const planner::VerifyReport clearance = planner::VerifyPlan(plans[i], true_distance, truth_check);
+    std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", strategies[i].c_str(), flown.photos,
+                flown.seconds, clearance.BriefReport().c_str());
+    report.strategies[i].timings.push_back({"simulate", Seconds(t)});
+  }
+
+  stages.Begin("reconstruction of each photo set (COLMAP triangulation with known poses, SGM stereo, fusion, mesh)");
+  std::vector<std::string> models(plans.size());
+  for (size_t i = 0; i < plans.size(); ++i) {
+    StrategyResult& result = report.strategies[i];
+    reconstruction::ReconstructOptions options;
+    options.known_poses_dir = (fs::path(flight_dirs[i]) / "true" / "sparse").string();
+    options.colmap.max_num_features = size.max_features;
+    options.colmap.threads = args.threads;
+    options.mvs.threads = args.threads;
+    options.meshing.target_faces = size.target_faces;
+    const fs::path out = dir / strategies[i] / "reconstruction";
+    std::printf("  %s\n", strategies[i].c_str());
+    try {
+      const reconstruction::ReconstructionSummary rs =
+          reconstruction::Reconstruct((fs::path(flight_dirs[i]) / "images").string(), out.string(), options,
+                                      ProgressBar());
+      for (const auto& stage : rs.stages) {
+        result.timings.push_back({stage.name, stage.seconds});
+        std::printf("    %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
+      }
+      models[i] = rs.mesh_path;
+      result.model_path = rs.mesh_path;
+    } catch (const Error& e) {
+      result.failure = std::string("reconstruction: ") + e.what();
+      std::printf("    failed: %s\n", e.what());
+    }
+  }
+
+  // Recall counts the true surface that some photo of any of the three
+  // flights saw, so the strategies are scored over the same surface.
+  stages.Begin("evaluation against the true scene (tau " + std::to_string(headline) + " m = 3 x GSD)");
+  std::vector<reconstruction::EvaluationView> views;
+  for (const std::string& flight : flight_dirs) {
+    const auto v = ViewsOf((fs::path(flight) / "true" / "sparse").string());
+    views.insert(views.end(), v.begin(), v.end());
+  }
+  reconstruction::EvaluationOptions eval_options;
+  eval_options.taus_m = taus;
+  eval_options.threads = args.threads;
+  for (size_t i = 0; i < plans.size(); ++i) {
+    StrategyResult& result = report.strategies[i];
+    result.taus = taus;
+    if (models[i].empty()) continue;
+    t = std::chrono::steady_clock::now();
+    const scenes::Mesh model = scenes::ReadPointCloud(models[i]);
+    const reconstruction::EvaluationResult eval = reconstruction::Evaluate(scene.mesh, model, views, eval_options);
+    for (const auto& s : eval.scores) {
+      result.precision.push_back(s.precision);
+      result.recall.push_back(s.recall);
+      result.fscore.push_back(s.f_score);
+    }
+    result.error_ply = (dir / strategies[i] / "error.ply").string();
+    scenes::WriteMesh(reconstruction::ErrorColoredPoints(eval, taus.back()), result.error_ply);
+    result.timings.push_back({"evaluate", Seconds(t)});
+    const size_t h = 1;  // the headline tau's index
+    std::printf("  %-9s precision %.3f  recall %.3f  F %.3f at %.2f m\n", strategies[i].c_str(),
+                result.precision[h], result.recall[h], result.fscore[h], taus[h]);
+  }
+
+  stages.Begin("report");
+  report.shared_timings.push_back({"total", Seconds(run_start)});
+  const fs::path report_dir = dir / "report";
+  const DemoReportSummary written = WriteDemoReport(report, report_dir.string());
+  for (const std::string& note : written.notes) std::printf("  note: %s\n", note.c_str());
+  std::printf("  best F-score at %.2f m: %s\n  %s\n  %s\ndone in %.1f min\n", headline,
+              written.winner.empty() ? "a tie or none" : written.winner.c_str(), written.index_html.c_str(),
+              (report_dir / "summary.json").c_str(), Seconds(run_start) / 60);
+  for (const StrategyResult& result : report.strategies) {
+    if (!result.failure.empty()) throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
+  }
+}
+
+}  // namespace
+
+void AddDemoCommand(CLI::App& app, const std::string& command_line) {
+  auto demo = std::make_shared<DemoArgs>();
+  demo->command = command_line;
+  CLI::App* cmd = app.add_subcommand(
+      "demo", "The whole loop on a built-in scene: first flight, coarse mesh, optimized plan against orbit and "
+              "grid at the same budget, simulated flights, reconstructions, evaluation, report");
+  cmd->add_option("--scene", demo->scene, "block or tower")->capture_default_str();
+  cmd->add_option("--seed", demo->seed, "scene, planner and sensor-noise seed")->capture_default_str();
+  cmd->add_option("--budget-s", demo->budget_s, "flight budget of each plan, seconds (default 300, quick 240)");
+  cmd->add_flag("--quick", demo->quick, "fewer, smaller photos: about 5 minutes on 2 cores");
+  cmd->add_option("--threads", demo->threads, "threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
+  cmd->callback([demo] { RunDemo(*demo); });
+}
+
+}  // namespace aeroscan::apps

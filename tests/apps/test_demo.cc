@@ -1,0 +1,64 @@
+// The README's first command at its quick size: the whole loop runs, every
+// stage leaves its files, and the report names the three strategies with
+// their scores. The scores themselves are measured, not asserted: which
+// strategy wins is the demo's finding, not a property of the code.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "tests/apps/cli_runner.h"
+#include "tests/test_support.h"
+
+namespace aeroscan::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One test: ctest runs each test in its own process, and the run is long.
+TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
+  TempDir dir;
+  const CommandResult result = RunAeroscan("demo --quick -o out", dir.path());
+  const fs::path out = dir.path() / "out";
+  ASSERT_EQ(result.exit_code, 0) << result.err.substr(result.err.size() > 3000 ? result.err.size() - 3000 : 0);
+  for (int k = 1; k <= 8; ++k) {
+    EXPECT_NE(result.out.find("[" + std::to_string(k) + "/8]"), std::string::npos) << "stage " << k;
+  }
+  EXPECT_TRUE(fs::exists(out / "coarse" / "coarse.ply"));
+  for (const char* file : {"mission.plan", "mission.waypoints", "mission.csv", "mission.kmz", "mission.kml",
+                           "mission.geojson"}) {
+    EXPECT_TRUE(fs::exists(out / "optimized" / "missions" / file)) << file;
+  }
+  for (const char* strategy : {"optimized", "orbit", "grid"}) {
+    EXPECT_TRUE(fs::exists(out / strategy / "plan.json")) << strategy;
+    EXPECT_TRUE(fs::exists(out / strategy / "reconstruction" / "mesh.ply")) << strategy;
+    EXPECT_TRUE(fs::exists(out / strategy / "error.ply")) << strategy;
+  }
+  EXPECT_TRUE(fs::exists(out / "report" / "index.html"));
+
+  const nlohmann::json summary = nlohmann::json::parse(ReadAll(out / "report" / "summary.json"));
+  ASSERT_TRUE(summary.contains("strategies"));
+  std::set<std::string> names;
+  double budget = -1;
+  for (const auto& s : summary["strategies"]) {
+    names.insert(s["name"].get<std::string>());
+    if (budget < 0) budget = s["budget_s"].get<double>();
+    EXPECT_EQ(s["budget_s"].get<double>(), budget) << "the strategies share one budget";
+    EXPECT_LE(s["budget_used_s"].get<double>(), budget * (1 + 1e-6));
+    EXPECT_GT(s["photos"].get<int>(), 0);
+    EXPECT_GT(s["coverage_m2"].get<double>(), 0);
+    ASSERT_FALSE(s["metrics"].empty());
+    for (const auto& m : s["metrics"]) {
+      for (const char* key : {"tau_m", "precision", "recall", "fscore"}) ASSERT_TRUE(m.contains(key)) << key;
+      EXPECT_GE(m["fscore"].get<double>(), 0);
+      EXPECT_LE(m["fscore"].get<double>(), 1);
+    }
+    // A reconstruction that works at all is mostly right where it has points.
+    EXPECT_GT(s["metrics"].back()["precision"].get<double>(), 0.5) << s["name"];
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"optimized", "orbit", "grid"}));
+}
+
+}  // namespace
+}  // namespace aeroscan::testing
