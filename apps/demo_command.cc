@@ -59,14 +59,17 @@ struct DemoSize {
   int samples, candidates;
   double ilp_time_s;
   int target_faces;
+  int fusion_step;      // fuse every n-th pixel
+  int max_mesh_points;  // the fused cloud is thinned to this before meshing
+  int known_pose_neighbors;
 };
 
 DemoSize SizeFor(const DemoArgs& args) {
   DemoSize s;
   if (args.quick) {
-    s = {15, 800, 800, 640, 2048, 240, 6000, 600, 5, 60000};
+    s = {15, 800, 800, 480, 1024, 240, 6000, 600, 5, 60000, 2, 120000, 8};
   } else {
-    s = {10, 1000, 1000, 1280, 4096, 300, 20000, 2000, 15, 200000};
+    s = {10, 1000, 1000, 1280, 4096, 300, 20000, 2000, 15, 200000, 1, 500000, 12};
   }
   if (args.budget_s > 0) s.budget_s = args.budget_s;
   return s;
@@ -180,6 +183,8 @@ void RunDemo(const DemoArgs& args) {
   std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
   coarse_options.max_image_size = size.coarse_image_size;
   coarse_options.colmap.max_num_features = size.max_features;
+  coarse_options.colmap.exhaustive_max_images = 2;  // match GPS neighbours only: faster, as good on an orbit
+  coarse_options.colmap.spatial_max_neighbors = 10;
   coarse_options.colmap.threads = args.threads;
   coarse_options.mvs.threads = args.threads;
   coarse_options.fusion.pixel_step = 2;
@@ -307,6 +312,9 @@ void RunDemo(const DemoArgs& args) {
     options.colmap.threads = args.threads;
     options.mvs.threads = args.threads;
     options.meshing.target_faces = size.target_faces;
+    options.meshing.max_points = size.max_mesh_points;
+    options.fusion.pixel_step = size.fusion_step;
+    options.colmap.known_pose_neighbors = size.known_pose_neighbors;
     const fs::path out = dir / strategies[i] / "reconstruction";
     std::printf("  %s\n", strategies[i].c_str());
     try {
@@ -338,8 +346,8 @@ void RunDemo(const DemoArgs& args) {
   eval_options.threads = args.threads;
   for (size_t i = 0; i < plans.size(); ++i) {
     StrategyResult& result = report.strategies[i];
-    result.taus = taus;
     if (models[i].empty()) continue;
+    result.taus = taus;
     t = std::chrono::steady_clock::now();
     const scenes::Mesh model = scenes::ReadPointCloud(models[i]);
     const reconstruction::EvaluationResult eval = reconstruction::Evaluate(scene.mesh, model, views, eval_options);

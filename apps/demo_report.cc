@@ -859,6 +859,30 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
   return j.dump(2);
 }
 
+std::string DemoMarkdownTable(const DemoReportInput& input) {
+  std::ostringstream out;
+  out << "| strategy | budget used | photos | coverage f (coarse mesh) | precision | recall | F-score at "
+      << Fixed(input.headline_tau, 2) << " m | total time |\n|---|---|---|---|---|---|---|---|\n";
+  for (const StrategyResult& s : input.strategies) {
+    out << "| " << s.name << " | " << Fixed(s.flight_time_s, 0) << " s of " << Fixed(s.budget_s, 0) << " s | "
+        << s.photos << " | " << Fixed(s.coverage_m2, 0) << " m² (" << Fixed(100 * s.coverage_fraction, 1)
+        << " % of reachable) | ";
+    const int k = NearestTau(s, input.headline_tau);
+    if (!s.failure.empty() || k < 0 || k >= static_cast<int>(s.fscore.size())) {
+      out << "— | — | " << (s.failure.empty() ? "not measured" : "failed: " + s.failure) << " | ";
+    } else {
+      out << Fixed(s.precision[k], 3) << " | " << Fixed(s.recall[k], 3) << " | **" << Fixed(s.fscore[k], 3) << "** | ";
+    }
+    out << Fixed(TotalSeconds(s.timings), 0) << " s |\n";
+  }
+  out << "\n" << input.machine << "; `" << input.command << "`; shared stages: ";
+  for (size_t i = 0; i < input.shared_timings.size(); ++i) {
+    out << (i ? ", " : "") << input.shared_timings[i].name << " " << Fixed(input.shared_timings[i].seconds, 0) << " s";
+  }
+  out << ".\n";
+  return out.str();
+}
+
 DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::string& report_dir) {
   CheckInput(input);
   MakeDirectories(report_dir);
@@ -1045,6 +1069,8 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
   const std::string json = DemoSummaryJson(input, summary.viewer_available);
   WriteFileAtomically((dir / "summary.json").string(),
                       [&](std::ostream& out) { out << json << "\n"; });
+  WriteFileAtomically((dir / "table.md").string(),
+                      [&](std::ostream& out) { out << DemoMarkdownTable(input); });
   summary.index_html = (dir / "index.html").string();
   const std::string page =
       HtmlPage(input, pictures, summary.viewer_available, viewer_note, largest_tau);

@@ -95,4 +95,9 @@ std::string DescribeMachine();
 // summary.json's text (WriteDemoReport writes it; tests read it directly).
 std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available);
 
+// The comparison as a Markdown table (report/table.md), for the README: a
+// row per strategy with budget used, photos, coverage and precision /
+// recall / F-score at the headline tau, then the machine and the command.
+std::string DemoMarkdownTable(const DemoReportInput& input);
+
 }  // namespace aeroscan::apps

@@ -12,6 +12,7 @@
 #include "scenes/error.h"
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines appear as they happen, piped or not
   CLI::App app{"aeroscan: plan, fly (in simulation) and reconstruct aerial 3D scans"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "aeroscan 0.1.0");

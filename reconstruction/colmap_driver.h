@@ -35,7 +35,9 @@ struct ColmapOptions {
   int max_image_size = 3200;    // SiftExtraction.max_image_size, pixels, >= 100
   int max_num_features = 8192;  // SiftExtraction.max_num_features, >= 100
   // kAuto: exhaustive up to exhaustive_max_images photos, else spatial when
-  // the photos carry GPS, else sequential (flight order).
+  // the photos carry GPS, else sequential (flight order). The pipeline
+  // replaces spatial by listed pairs of reference-position neighbours, and
+  // matches listed pairs of overlapping views when poses are known.
   MatcherKind matcher = MatcherKind::kAuto;
   int exhaustive_max_images = 60;
   int sequential_overlap = 10;        // photos each one is matched with, >= 1

@@ -132,6 +132,7 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
     for (const SourceView& source : selection.sources) {
       const SparseImage& src = model.images.at(source.image_id);
       const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
+      if (!CanRectify(ref.pose, src.pose)) continue;
       const Photo src_photo = ReadPhoto(fs::path(image_dir) / src.name, src_camera);
       const RectifiedPair pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
       std::vector<double> disparities;

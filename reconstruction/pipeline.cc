@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -72,35 +73,52 @@ double ReferenceResidualRms(const SparseModel& model, const std::string& referen
   return *matched ? std::sqrt(sum / *matched) : -1;
 }
 
-// Each image with its `neighbors` nearest images whose optical axes lie
-// within 75 degrees of its own; each pair once.
-std::vector<std::pair<std::string, std::string>> PairsFromPoses(const SparseModel& model, int neighbors) {
-  struct View {
-    std::string name;
-    Eigen::Vector3d centre, axis;
-  };
-  std::vector<View> views;
-  for (const auto& [id, image] : model.images) {
-    views.push_back({image.name, image.pose.Center(), image.pose.R.row(2).transpose()});
-  }
+// Pairs of photo names to match: each photo with its `neighbors` nearest
+// photos (camera centres), among those whose optical axes lie within 75
+// degrees of its own when axes are known; each pair once.
+struct PhotoPosition {
+  std::string name;
+  Eigen::Vector3d centre;
+  std::optional<Eigen::Vector3d> axis;
+};
+std::vector<std::pair<std::string, std::string>> NearbyPairs(const std::vector<PhotoPosition>& photos,
+                                                            int neighbors) {
   const double min_cos = std::cos(75.0 * M_PI / 180.0);
   std::set<std::pair<std::string, std::string>> pairs;
-  for (size_t i = 0; i < views.size(); ++i) {
+  for (size_t i = 0; i < photos.size(); ++i) {
     std::vector<std::pair<double, size_t>> near;
-    for (size_t j = 0; j < views.size(); ++j) {
-      if (j != i && views[i].axis.dot(views[j].axis) >= min_cos) {
-        near.push_back({(views[i].centre - views[j].centre).norm(), j});
-      }
+    for (size_t j = 0; j < photos.size(); ++j) {
+      if (j == i) continue;
+      if (photos[i].axis && photos[j].axis && photos[i].axis->dot(*photos[j].axis) < min_cos) continue;
+      near.push_back({(photos[i].centre - photos[j].centre).norm(), j});
     }
     const size_t keep = std::min(near.size(), static_cast<size_t>(neighbors));
     std::partial_sort(near.begin(), near.begin() + keep, near.end());
     for (size_t k = 0; k < keep; ++k) {
-      const std::string& a = views[i].name;
-      const std::string& b = views[near[k].second].name;
+      const std::string& a = photos[i].name;
+      const std::string& b = photos[near[k].second].name;
       pairs.insert(a < b ? std::make_pair(a, b) : std::make_pair(b, a));
     }
   }
   return {pairs.begin(), pairs.end()};
+}
+
+std::vector<PhotoPosition> PositionsFromPoses(const SparseModel& model) {
+  std::vector<PhotoPosition> photos;
+  for (const auto& [id, image] : model.images) {
+    photos.push_back({image.name, image.pose.Center(), Eigen::Vector3d(image.pose.R.row(2).transpose())});
+  }
+  return photos;
+}
+
+std::vector<PhotoPosition> PositionsFromReferences(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot read the reference positions");
+  std::vector<PhotoPosition> photos;
+  std::string name;
+  double e, n, u;
+  while (in >> name >> e >> n >> u) photos.push_back({name, Eigen::Vector3d(e, n, u), std::nullopt});
+  return photos;
 }
 
 }  // namespace
@@ -189,7 +207,15 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     MatcherKind matcher;
     if (!options.known_poses_dir.empty() && colmap.matcher == MatcherKind::kAuto) {
       // Known poses say which photos can overlap: match only those pairs.
-      driver.MatchPairs(database, PairsFromPoses(ReadSparseModel(options.known_poses_dir), colmap.known_pose_neighbors));
+      driver.MatchPairs(database, NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
+                                              colmap.known_pose_neighbors));
+      matcher = MatcherKind::kListedPairs;
+    } else if (!options.reference_positions.empty() && colmap.matcher == MatcherKind::kAuto &&
+               summary.photos > colmap.exhaustive_max_images) {
+      // Spatial matching from the reference positions rather than COLMAP's
+      // spatial_matcher, which needs the EXIF GPS that downscaling drops.
+      driver.MatchPairs(database, NearbyPairs(PositionsFromReferences(options.reference_positions),
+                                              colmap.spatial_max_neighbors));
       matcher = MatcherKind::kListedPairs;
     } else {
       matcher = driver.Match(database, summary.photos, !options.reference_positions.empty());
@@ -244,7 +270,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(), options.mvs, progress);
     summary.depth_maps = mvs.images;
     if (mvs.images == 0) throw Error("no depth map could be computed (too few source views or sparse points)");
-    finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) + " SGM pairs, " +
+    finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) + " SGM pairs (" +
+           std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM), " +
            std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid");
 
     // Fusion.

@@ -10,6 +10,9 @@
 #include "scenes/error.h"
 
 namespace aeroscan::reconstruction {
+
+// Largest rectified image, as a multiple of the (scaled) photo's area.
+constexpr double kMaxAreaRatio = 1.5;
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -37,6 +40,15 @@ void BuildMap(const scenes::Camera& rect, const Eigen::Matrix3d& rect_rotation,
 
 }  // namespace
 
+bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose, double max_axis_angle_deg) {
+  const Eigen::Vector3d baseline = right_pose.Center() - left_pose.Center();
+  if (baseline.norm() < 1e-9) return false;
+  const Eigen::Vector3d a = left_pose.Forward(), b = right_pose.Forward();
+  if (a.dot(b) < std::cos(max_axis_angle_deg * M_PI / 180)) return false;
+  const Eigen::Vector3d mean = (a + b).normalized();
+  return std::abs(mean.dot(baseline.normalized())) < std::cos(15 * M_PI / 180);
+}
+
 RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
                           const scenes::Camera& right_camera, const scenes::Pose& right_pose,
                           double scale, int max_size) {
@@ -61,7 +73,7 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
   rotation.row(1) = y_axis.transpose();
   rotation.row(2) = z_axis.transpose();
   // Shared pinhole; its image covers where the left image lands.
-  const double f = scale * 0.5 * (left_camera.fx + left_camera.fy);
+  double f = scale * 0.5 * (left_camera.fx + left_camera.fy);
   const Eigen::Matrix3d camera_to_rect = rotation * left_pose.R.transpose();
   double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;
   const int steps = 16;
@@ -77,6 +89,19 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
       min_y = std::min(min_y, f * r.y() / r.z());
       max_y = std::max(max_y, f * r.y() / r.z());
     }
+  }
+  // A pair whose rectified view would spread the left image far wider (a
+  // baseline near the viewing direction) gets a shorter focal length, so
+  // the matching cost stays near that of the photo itself.
+  const double photo_area = scale * scale * left_camera.width * static_cast<double>(left_camera.height);
+  const double area = (max_x - min_x) * (max_y - min_y);
+  if (area > kMaxAreaRatio * photo_area) {
+    const double shrink = std::sqrt(kMaxAreaRatio * photo_area / area);
+    f *= shrink;
+    min_x *= shrink;
+    max_x *= shrink;
+    min_y *= shrink;
+    max_y *= shrink;
   }
   scenes::Camera& rect = pair.camera;
   rect.width = std::clamp(static_cast<int>(std::ceil(max_x - min_x)), 16, max_size);

@@ -26,6 +26,12 @@ struct RectifiedPair {
 // `scale` sets the rectified focal length relative to the left camera's
 // (1 keeps it; 0.5 halves the resolution). The rectified image covers the
 // left image's footprint, no larger than max_size pixels per side.
+// Whether two views make a pair worth rectifying: distinct centres, optical
+// axes within `max_axis_angle_deg` of each other, and a baseline at least
+// 15 degrees away from their mean viewing direction (else the rectified
+// images degenerate).
+bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose, double max_axis_angle_deg = 60);
+
 RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
                           const scenes::Camera& right_camera, const scenes::Pose& right_pose,
                           double scale = 1.0, int max_size = 4096);
