@@ -57,6 +57,7 @@ struct Pair {
 struct Outcome {
   double bad1 = NAN, bad2 = NAN, avgerr = NAN, density = NAN, mdes = NAN, seconds = NAN;
   long peak_kb = 0;
+  double prepare = NAN, aggregate = NAN, postprocess = NAN;  // ours: stage seconds of the best run
 };
 
 Image FromMat(const cv::Mat& bgr) {
@@ -239,11 +240,16 @@ Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int rep
     double best = INFINITY;
     aeroscan::stereo::SgmResult res;
     aeroscan::stereo::SgmMatcher matcher(o);  // keeps its volume across runs, as StereoSGBM does
+    Outcome out;
     for (int k = 0; k < reps; ++k) {
       res = matcher.Compute(l, r);
-      best = std::min(best, res.stats.seconds);
+      if (res.stats.seconds < best) {
+        best = res.stats.seconds;
+        out.prepare = res.stats.prepare_seconds;
+        out.aggregate = res.stats.aggregate_seconds;
+        out.postprocess = res.stats.postprocess_seconds;
+      }
     }
-    Outcome out;
     Score(p, res.disparity, &out);
     out.seconds = best;
     out.mdes = static_cast<double>(p.left.cols) * p.left.rows * p.ndisp / best / 1e6;
@@ -359,6 +365,9 @@ int main(int argc, char** argv) {
                 base.peak_kb / 1024.0);
     std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "ours/3W",
                 us.bad1 / w3.bad1, us.bad2 / w3.bad2, "", "", us.mdes / w3.mdes);
+    std::printf("%-13s %-10s prepare %.1f ms, aggregate+WTA %.1f ms, postprocess %.1f ms\n",
+                p.name.c_str(), "ours", us.prepare * 1e3, us.aggregate * 1e3,
+                us.postprocess * 1e3);
     if (p.name != "rendered1280") {
       sum_ours += us.bad2;
       sum_hh += hh.bad2;

@@ -57,6 +57,21 @@ struct Avx2Step {
     }
     return HorizontalMin(vmin);
   }
+  static void Accumulate(const std::uint16_t* in, const std::uint16_t* const* outs, int n,
+                         std::uint16_t* sum_out, int stride, bool stream) {
+    for (int j = 0; j < stride; j += 16) {
+      __m256i v = in != nullptr ? Load(in + j) : _mm256_setzero_si256();
+      for (int k = 0; k < n; ++k) v = _mm256_adds_epu16(v, Load(outs[k] + j));
+      if (stream) {
+        _mm256_stream_si256(reinterpret_cast<__m256i*>(sum_out + j), v);
+      } else {
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(sum_out + j), v);
+      }
+    }
+  }
+  static void Fence(bool stream) {
+    if (stream) _mm_sfence();
+  }
 };
 
 void CensusAvx2(const CensusArgs& a) { CensusPadded(a); }
@@ -134,11 +149,55 @@ void WtaRowAvx2(const WtaRowArgs& a) {
     a.second_sum[x] = HorizontalMin(vsec);
   }
 }
+void AggregateRowAvx2(const AggregateRowArgs& a) { AggregateRowLoop<Avx2Step>(a); }
+
+// Right-view winner as RightWtaSweep, 16 lanes at a time, on reversed
+// best-value and best-lane rows (see the AVX-512 version).
+void RightWtaAvx2(const RightWtaArgs& a) {
+  const int w = a.width, nd = a.num_disparities, min_d = a.min_disparity;
+  std::uint16_t* value = a.scratch;
+  std::int16_t* index = reinterpret_cast<std::int16_t*>(a.scratch + w + 2 * kLanes);
+  for (int i = 0; i < w + 2 * kLanes; ++i) {
+    value[i] = kInf;
+    index[i] = -1;
+  }
+  const __m256i lane = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m256i none = _mm256_set1_epi16(-1);
+  for (int x = 0; x < w; ++x) {
+    const int j_lo = Max(0, x - min_d - w + 1);
+    const int j_hi = Min(nd - 1, x - min_d);
+    if (j_lo > j_hi) continue;
+    const std::uint16_t* s = a.sum + static_cast<std::size_t>(x) * a.stride;
+    const int u0 = kLanes + w - 1 - x + min_d;
+    const __m256i lo = _mm256_set1_epi16(static_cast<short>(j_lo - 1));
+    const __m256i hi = _mm256_set1_epi16(static_cast<short>(j_hi + 1));
+    for (int k = j_lo & ~15; k <= j_hi; k += 16) {
+      const __m256i idx = _mm256_add_epi16(lane, _mm256_set1_epi16(static_cast<short>(k)));
+      const __m256i valid =
+          _mm256_and_si256(_mm256_cmpgt_epi16(idx, lo), _mm256_cmpgt_epi16(hi, idx));
+      const __m256i vs = Load(s + k);
+      std::uint16_t* pv = value + u0 + k;
+      std::int16_t* pb = index + u0 + k;
+      const __m256i vv = Load(pv);
+      const __m256i vb = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pb));
+      const __m256i less = _mm256_andnot_si256(_mm256_cmpeq_epi16(vs, vv),
+                                               _mm256_cmpeq_epi16(_mm256_min_epu16(vs, vv), vs));
+      const __m256i better =
+          _mm256_and_si256(valid, _mm256_or_si256(less, _mm256_cmpeq_epi16(vb, none)));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(pv), _mm256_blendv_epi8(vv, vs, better));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(pb), _mm256_blendv_epi8(vb, idx, better));
+    }
+  }
+  for (int xr = 0; xr < w; ++xr) a.best_right[xr] = index[kLanes + w - 1 - xr];
+}
+
 }  // namespace
 
 const KernelTable* Avx2Kernels() {
-  static const KernelTable table{"avx2",         CensusAvx2, CostRowAvx2,  PathRowAvx2,
-                                 AccumulateAvx2, WtaRowAvx2, RightWtaSweep};
+  static const KernelTable table{"avx2",         CensusAvx2,   CostRowAvx2,
+                                 PathRowAvx2,    AccumulateAvx2,
+                                 WtaRowAvx2,     RightWtaAvx2,
+                                 AggregateRowAvx2};
   return &table;
 }
 

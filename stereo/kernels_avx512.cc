@@ -57,6 +57,21 @@ struct Avx512Step {
     }
     return HorizontalMin(vmin);
   }
+  static void Accumulate(const std::uint16_t* in, const std::uint16_t* const* outs, int n,
+                         std::uint16_t* sum_out, int stride, bool stream) {
+    for (int j = 0; j < stride; j += 32) {
+      __m512i v = in != nullptr ? Load(in + j) : _mm512_setzero_si512();
+      for (int k = 0; k < n; ++k) v = _mm512_adds_epu16(v, Load(outs[k] + j));
+      if (stream) {
+        _mm512_stream_si512(reinterpret_cast<__m512i*>(sum_out + j), v);
+      } else {
+        _mm512_storeu_si512(sum_out + j, v);
+      }
+    }
+  }
+  static void Fence(bool stream) {
+    if (stream) _mm_sfence();
+  }
 };
 
 void CensusAvx512(const CensusArgs& a) { CensusPadded(a); }
@@ -219,11 +234,195 @@ void WtaRowAvx512(const WtaRowArgs& a) {
   }
 }
 
+// The fused row with the pixel's NV vectors held in registers: the
+// horizontal direction's previous L never leaves them (its d±1 neighbours
+// are lane shifts across the vectors), the other directions read their
+// predecessor row, and the sum is accumulated on the way. Without priors.
+template <int NV>
+void AggregateRowFixed(const AggregateRowArgs& a) {
+  constexpr int kS = NV * 32;
+  const int w = a.width;
+  int hd = -1;
+  int other[kMaxGroupDirections];
+  int n_other = 0;
+  for (int k = 0; k < a.num_directions; ++k) {
+    if (a.directions[k].ry == 0) {
+      hd = k;
+    } else {
+      other[n_other++] = k;
+    }
+  }
+  const bool reverse = hd >= 0 && a.directions[hd].rx < 0;
+  const int x_first = reverse ? w - 1 : 0, x_end = reverse ? -1 : w, step = reverse ? -1 : 1;
+  const __m512i inf = _mm512_set1_epi16(-1);
+  const __m512i vp1 = _mm512_set1_epi16(static_cast<short>(a.p1));
+  // lane i of "down" is L(j - 1): a[i - 1], lane 0 from the vector before;
+  // lane i of "up" is L(j + 1): a[i + 1], lane 31 from the vector after.
+  const __m512i idx_down = _mm512_set_epi16(30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17,
+                                            16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0,
+                                            63);
+  const __m512i idx_up = _mm512_set_epi16(32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19,
+                                          18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3,
+                                          2, 1);
+  __m512i hprev[NV];
+  std::uint16_t hmin = 0;
+  for (int x = x_first; x != x_end; x += step) {
+    const std::uint16_t* cp = a.cost + static_cast<std::size_t>(x) * kS;
+    __m512i c[NV], acc[NV];
+    for (int v = 0; v < NV; ++v) c[v] = Load(cp + 32 * v);
+    if (a.sum_in != nullptr) {
+      const std::uint16_t* sp = a.sum_in + static_cast<std::size_t>(x) * kS;
+      for (int v = 0; v < NV; ++v) acc[v] = Load(sp + 32 * v);
+    } else {
+      for (int v = 0; v < NV; ++v) acc[v] = _mm512_setzero_si512();
+    }
+    if (hd >= 0) {
+      __m512i m = inf;
+      if (x == x_first) {
+        for (int v = 0; v < NV; ++v) {
+          hprev[v] = c[v];
+          m = _mm512_min_epu16(m, c[v]);
+        }
+      } else {
+        const PathDirection& d = a.directions[hd];
+        std::uint16_t p2 = a.p2;
+        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
+        const __m512i vmp2 = _mm512_set1_epi16(static_cast<short>(SatAdd(hmin, p2)));
+        const __m512i vpmin = _mm512_set1_epi16(static_cast<short>(hmin));
+        __m512i next[NV];
+        for (int v = 0; v < NV; ++v) {
+          const __m512i down =
+              _mm512_permutex2var_epi16(hprev[v], idx_down, v > 0 ? hprev[v - 1] : inf);
+          const __m512i up =
+              _mm512_permutex2var_epi16(hprev[v], idx_up, v + 1 < NV ? hprev[v + 1] : inf);
+          __m512i t = _mm512_min_epu16(
+              hprev[v], _mm512_adds_epu16(_mm512_min_epu16(down, up), vp1));
+          t = _mm512_min_epu16(t, vmp2);
+          next[v] = _mm512_adds_epu16(c[v], _mm512_subs_epu16(t, vpmin));
+          m = _mm512_min_epu16(m, next[v]);
+        }
+        for (int v = 0; v < NV; ++v) hprev[v] = next[v];
+      }
+      hmin = HorizontalMin(m);
+      for (int v = 0; v < NV; ++v) acc[v] = _mm512_adds_epu16(acc[v], hprev[v]);
+    }
+    for (int q = 0; q < n_other; ++q) {
+      const PathDirection& d = a.directions[other[q]];
+      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * a.block + kPathPad;
+      const int xp = x - d.rx;
+      __m512i m = inf;
+      if (d.prev == nullptr || xp < 0 || xp >= w) {
+        for (int v = 0; v < NV; ++v) {
+          _mm512_storeu_si512(o + 32 * v, c[v]);
+          m = _mm512_min_epu16(m, c[v]);
+          acc[v] = _mm512_adds_epu16(acc[v], c[v]);
+        }
+      } else {
+        const std::uint16_t* pv = d.prev + static_cast<std::size_t>(xp) * a.block + kPathPad;
+        const std::uint16_t pmin = d.prev_min[xp];
+        std::uint16_t p2 = a.p2;
+        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
+        const __m512i vmp2 = _mm512_set1_epi16(static_cast<short>(SatAdd(pmin, p2)));
+        const __m512i vpmin = _mm512_set1_epi16(static_cast<short>(pmin));
+        for (int v = 0; v < NV; ++v) {
+          const std::uint16_t* q0 = pv + 32 * v;
+          __m512i t = _mm512_min_epu16(
+              Load(q0), _mm512_adds_epu16(_mm512_min_epu16(Load(q0 - 1), Load(q0 + 1)), vp1));
+          t = _mm512_min_epu16(t, vmp2);
+          const __m512i l = _mm512_adds_epu16(c[v], _mm512_subs_epu16(t, vpmin));
+          _mm512_storeu_si512(o + 32 * v, l);
+          m = _mm512_min_epu16(m, l);
+          acc[v] = _mm512_adds_epu16(acc[v], l);
+        }
+      }
+      d.out_min[x] = HorizontalMin(m);
+    }
+    std::uint16_t* so = a.sum_out + static_cast<std::size_t>(x) * kS;
+    if (a.stream) {
+      for (int v = 0; v < NV; ++v)
+        _mm512_stream_si512(reinterpret_cast<__m512i*>(so + 32 * v), acc[v]);
+    } else {
+      for (int v = 0; v < NV; ++v) _mm512_storeu_si512(so + 32 * v, acc[v]);
+    }
+  }
+  if (a.stream) _mm_sfence();
+}
+
+void AggregateRowAvx512(const AggregateRowArgs& a) {
+  bool fixed = a.stride <= 16 * 32;
+  int horizontal = 0;
+  for (int k = 0; k < a.num_directions; ++k) {
+    if (a.directions[k].prior_step != nullptr) fixed = false;
+    if (a.directions[k].ry == 0) ++horizontal;
+  }
+  if (!fixed || horizontal > 1) {
+    AggregateRowLoop<Avx512Step>(a);
+    return;
+  }
+  switch (a.stride / 32) {
+    case 1: return AggregateRowFixed<1>(a);
+    case 2: return AggregateRowFixed<2>(a);
+    case 3: return AggregateRowFixed<3>(a);
+    case 4: return AggregateRowFixed<4>(a);
+    case 5: return AggregateRowFixed<5>(a);
+    case 6: return AggregateRowFixed<6>(a);
+    case 7: return AggregateRowFixed<7>(a);
+    case 8: return AggregateRowFixed<8>(a);
+    case 9: return AggregateRowFixed<9>(a);
+    case 10: return AggregateRowFixed<10>(a);
+    case 11: return AggregateRowFixed<11>(a);
+    case 12: return AggregateRowFixed<12>(a);
+    case 13: return AggregateRowFixed<13>(a);
+    case 14: return AggregateRowFixed<14>(a);
+    case 15: return AggregateRowFixed<15>(a);
+    default: return AggregateRowFixed<16>(a);
+  }
+}
+
+// Right-view winner as RightWtaSweep, 32 lanes at a time: the best value and
+// lane per right pixel are kept in reversed order (u = width - 1 - xr), so
+// that the lanes j of left pixel x map onto consecutive entries.
+void RightWtaAvx512(const RightWtaArgs& a) {
+  const int w = a.width, nd = a.num_disparities, min_d = a.min_disparity;
+  std::uint16_t* value = a.scratch;
+  std::int16_t* index = reinterpret_cast<std::int16_t*>(a.scratch + w + 2 * kLanes);
+  for (int i = 0; i < w + 2 * kLanes; ++i) {
+    value[i] = kInf;
+    index[i] = -1;
+  }
+  const __m512i lane = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17,
+                                        16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i none = _mm512_set1_epi16(-1);
+  for (int x = 0; x < w; ++x) {
+    const int j_lo = Max(0, x - min_d - w + 1);
+    const int j_hi = Min(nd - 1, x - min_d);
+    if (j_lo > j_hi) continue;
+    const std::uint16_t* s = a.sum + static_cast<std::size_t>(x) * a.stride;
+    const int u0 = kLanes + w - 1 - x + min_d;  // entry of lane j is u0 + j
+    for (int k = j_lo & ~31; k <= j_hi; k += 32) {
+      const __m512i idx = _mm512_add_epi16(lane, _mm512_set1_epi16(static_cast<short>(k)));
+      const __mmask32 valid =
+          _mm512_cmpge_epi16_mask(idx, _mm512_set1_epi16(static_cast<short>(j_lo))) &
+          _mm512_cmple_epi16_mask(idx, _mm512_set1_epi16(static_cast<short>(j_hi)));
+      const __m512i vs = Load(s + k);
+      const __m512i vv = Load(value + u0 + k);
+      const __m512i vb = _mm512_loadu_si512(index + u0 + k);
+      const __mmask32 better =
+          valid & (_mm512_cmplt_epu16_mask(vs, vv) | _mm512_cmpeq_epi16_mask(vb, none));
+      _mm512_mask_storeu_epi16(value + u0 + k, better, vs);
+      _mm512_mask_storeu_epi16(index + u0 + k, better, idx);
+    }
+  }
+  for (int xr = 0; xr < w; ++xr) a.best_right[xr] = index[kLanes + w - 1 - xr];
+}
+
 }  // namespace
 
 const KernelTable* Avx512Kernels() {
-  static const KernelTable table{"avx512",         CensusAvx512, CostRowAvx512, PathRowAvx512,
-                                 AccumulateAvx512, WtaRowAvx512, RightWtaSweep};
+  static const KernelTable table{"avx512",         CensusAvx512,   CostRowAvx512,
+                                 PathRowAvx512,    AccumulateAvx512,
+                                 WtaRowAvx512,     RightWtaAvx512,
+                                 AggregateRowAvx512};
   return &table;
 }
 

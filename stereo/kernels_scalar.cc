@@ -94,7 +94,18 @@ struct ScalarStep {
     }
     return m;
   }
+  static void Accumulate(const std::uint16_t* in, const std::uint16_t* const* outs, int n,
+                         std::uint16_t* sum_out, int stride, bool /*stream*/) {
+    for (int j = 0; j < stride; ++j) {
+      std::uint16_t v = in != nullptr ? in[j] : 0;
+      for (int k = 0; k < n; ++k) v = SatAdd(v, outs[k][j]);
+      sum_out[j] = v;
+    }
+  }
+  static void Fence(bool /*stream*/) {}
 };
+
+void AggregateRowScalar(const AggregateRowArgs& a) { AggregateRowLoop<ScalarStep>(a); }
 
 void PathRowScalar(const PathRowArgs& a) { PathRowLoop<ScalarStep>(a); }
 
@@ -128,8 +139,11 @@ void WtaRowScalar(const WtaRowArgs& a) {
   }
 }
 
-void RightWtaRowScalar(const std::uint16_t* sum, int width, int stride, int num_disparities,
-                       int min_disparity, std::int16_t* best_right) {
+void RightWtaRowScalar(const RightWtaArgs& a) {
+  const std::uint16_t* sum = a.sum;
+  const int width = a.width, stride = a.stride, num_disparities = a.num_disparities,
+            min_disparity = a.min_disparity;
+  std::int16_t* best_right = a.best_right;
   for (int xr = 0; xr < width; ++xr) {
     int best = -1;
     std::uint16_t best_value = kInf;
@@ -150,8 +164,10 @@ void RightWtaRowScalar(const std::uint16_t* sum, int width, int stride, int num_
 }  // namespace
 
 const KernelTable& ScalarKernels() {
-  static const KernelTable table{"scalar",         CensusScalar, CostRowScalar,    PathRowScalar,
-                                 AccumulateScalar, WtaRowScalar, RightWtaRowScalar};
+  static const KernelTable table{"scalar",         CensusScalar, CostRowScalar,
+                                 PathRowScalar,    AccumulateScalar,
+                                 WtaRowScalar,     RightWtaRowScalar,
+                                 AggregateRowScalar};
   return table;
 }
 

@@ -297,170 +297,207 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
 
   const std::vector<Direction> fdirs = ForwardDirections(o.num_paths);
   const int ndirs = static_cast<int>(fdirs.size());
-  struct PathState {
-    std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>> rows, mins;
-    std::vector<float> prior_step;
-  };
-  std::vector<PathState> state(ndirs);
-  for (int d = 0; d < ndirs; ++d) {
-    const int nrows = std::abs(fdirs[d].ry) + 1;
-    for (int r = 0; r < nrows; ++r) {
-      state[d].rows.push_back(
-          std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * block));
-      std::fill(state[d].rows.back()->get(),
-                state[d].rows.back()->get() + static_cast<std::size_t>(w) * block, kInf);
-      state[d].mins.push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
-    }
-    if (prior != nullptr) state[d].prior_step.resize(w);
-  }
+  const auto t_prepared = std::chrono::steady_clock::now();
 
-  // Each thread owns some path directions for the whole pass and computes
-  // its own cost rows, so no thread waits for another except to add its
-  // paths into a row of S after its predecessor in a chain has added its
-  // own. No barrier per row: on a busy machine a descheduled thread would
-  // stall every barrier.
-  const int pass_threads = std::max(1, std::min(threads, ndirs));
-  std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>> costs;
-  for (int t = 0; t < pass_threads; ++t) {
-    costs.push_back(
-        std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride));
-  }
-  std::unique_ptr<std::atomic<int>[]> done(new std::atomic<int>[pass_threads]);
-  for (int pass = 0; pass < 2; ++pass) {
-    const bool forward = pass == 0;
-    for (int t = 0; t < pass_threads; ++t) done[t].store(-1);
-#pragma omp parallel num_threads(pass_threads)
-    {
-      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-      std::uint16_t* cost = costs[t]->get();
-      for (int i = 0; i < h; ++i) {
-        const int y = forward ? i : h - 1 - i;
-        const std::size_t row = static_cast<std::size_t>(y) * w;
-        internal::CostRowArgs ca;
-        ca.census_left = census_l.data() + row;
-        ca.census_right = census_r.data() + row;
-        if (!pixel_lut.empty()) {
-          ca.pixel_lut = pixel_lut.data();
-          ca.grey_left = g8_l.data() + row;
-          ca.grey_right = g8_r.data() + row;
-          if (bt) {
-            ca.birchfield_tomasi = true;
-            ca.left_min = lmin.data() + row;
-            ca.left_max = lmax.data() + row;
-            ca.right_min = rmin.data() + row;
-            ca.right_max = rmax.data() + row;
-          }
-        }
-        ca.width = w;
-        ca.x_begin = 0;
-        ca.x_end = w;
-        ca.min_disparity = o.min_disparity;
-        ca.num_disparities = nd;
-        ca.stride = stride;
-        ca.border_cost = border_cost;
-        ca.pad_cost = pad_cost;
-        ca.out = cost;
-        k.cost_row(ca);
-        internal::AccumulateArgs aa;
-        for (int d = t; d < ndirs; d += nt) {
-          const Direction r = forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry};
-          const int ring = static_cast<int>(state[d].rows.size());
-          const int ay = std::abs(r.ry);
-          internal::PathRowArgs pa;
-          pa.width = w;
-          pa.stride = stride;
-          pa.block = block;
-          pa.rx = r.rx;
-          pa.horizontal = r.ry == 0;
-          pa.cost = cost;
-          if (ay > 0 && i >= ay) {
-            pa.prev = state[d].rows[(i - ay) % ring]->get();
-            pa.prev_min = state[d].mins[(i - ay) % ring]->get();
-          }
-          pa.out = state[d].rows[i % ring]->get();
-          pa.out_min = state[d].mins[i % ring]->get();
-          pa.p1 = static_cast<std::uint16_t>(o.p1);
-          pa.p2 = static_cast<std::uint16_t>(o.p2);
-          if (!p2_lut.empty()) {
-            pa.p2_lut = p2_lut.data();
-            pa.grey = g8_l.data() + row;
-            const int yp = std::min(h - 1, std::max(0, y - r.ry));
-            pa.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
-          }
-          if (prior != nullptr) {
-            float* step = state[d].prior_step.data();
-            for (int x = 0; x < w; ++x)
-              step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry;
-            pa.prior_step = step;
-          }
-          k.path_row(pa);
-          aa.paths[aa.num_paths++] = pa.out;
-        }
-        if (t > 0) {
-          int spins = 0;
-          while (done[t - 1].load(std::memory_order_acquire) < i) {
-            if (++spins > 64) std::this_thread::yield();
-          }
-        }
-        aa.sum = sum.get() + row * stride;
-        aa.first = forward && t == 0;
-        aa.stride = stride;
-        aa.block = block;
-        aa.x_begin = 0;
-        aa.x_end = w;
-        k.accumulate(aa);
-        done[t].store(i, std::memory_order_release);
+  // The directions are split into groups, each one sweep over the image by
+  // one thread: per_pass groups run top to bottom (forward directions) and as
+  // many bottom to top (their opposites), all at the same time. Each group
+  // computes its own cost rows and adds its paths into the row of S it has
+  // reached under that row's lock: the first to arrive writes the row
+  // (non-temporal), the others add, and the last sums into a row buffer of
+  // its own and finishes the row (winner takes all, checks, subpixel) at
+  // once, so S is written once and read once. No barriers: a descheduled
+  // thread on a busy machine delays only the rows it holds.
+  const int per_pass = std::max(1, std::min(ndirs, threads / 2));
+  const int ngroups = 2 * per_pass;
+  struct Group {
+    bool forward = true;
+    std::vector<Direction> dirs;
+    std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>>> rows, mins;
+    std::vector<std::vector<float>> prior_step;
+    std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
+    std::vector<std::int16_t> best, best_right;
+    std::vector<std::uint16_t> best_sum, second, scratch;
+  };
+  std::vector<Group> groups(ngroups);
+  for (int g = 0; g < ngroups; ++g) {
+    Group& G = groups[g];
+    G.forward = g % 2 == 0;
+    for (int d = g / 2; d < ndirs; d += per_pass) {
+      G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
+    }
+    G.rows.resize(G.dirs.size());
+    G.mins.resize(G.dirs.size());
+    for (std::size_t d = 0; d < G.dirs.size(); ++d) {
+      const int nrows = std::abs(G.dirs[d].ry) + 1;
+      for (int r = 0; r < nrows; ++r) {
+        G.rows[d].push_back(
+            std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * block));
+        std::fill(G.rows[d].back()->get(),
+                  G.rows[d].back()->get() + static_cast<std::size_t>(w) * block, kInf);
+        G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
       }
     }
+    if (prior != nullptr) G.prior_step.assign(G.dirs.size(), std::vector<float>(w));
+    G.cost = std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
+    G.final_sum =
+        std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
+    G.best.resize(w);
+    G.best_right.resize(w);
+    G.best_sum.resize(w);
+    G.second.resize(w);
+    G.scratch.resize(internal::RightWtaScratch(w));
   }
 
-  // Winner takes all, uniqueness, subpixel, left-right check.
   SgmResult result;
   result.disparity = FloatImage(w, h, NAN);
   result.confidence = FloatImage(w, h, 0.0f);
-#pragma omp parallel num_threads(threads)
-  {
-    std::vector<std::int16_t> best(w), best_right(w);
-    std::vector<std::uint16_t> best_sum(w), second(w);
-#pragma omp for schedule(static)
-    for (int y = 0; y < h; ++y) {
-      const std::uint16_t* s = sum.get() + static_cast<std::size_t>(y) * w * stride;
-      internal::WtaRowArgs wa;
-      wa.sum = s;
-      wa.width = w;
-      wa.stride = stride;
-      wa.num_disparities = nd;
-      wa.x_begin = 0;
-      wa.x_end = w;
-      wa.best = best.data();
-      wa.best_sum = best_sum.data();
-      wa.second_sum = second.data();
-      k.wta_row(wa);
-      if (o.lr_tolerance >= 0)
-        k.right_wta_row(s, w, stride, nd, o.min_disparity, best_right.data());
-      for (int x = 0; x < w; ++x) {
-        const int b = best[x];
-        const std::int64_t bs = best_sum[x], ss = second[x];
-        if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
-        if (o.lr_tolerance >= 0) {
-          const int xr = x - o.min_disparity - b;
-          if (xr < 0 || xr >= w || std::abs(best_right[xr] - b) > o.lr_tolerance) continue;
-        }
-        float d = static_cast<float>(o.min_disparity + b);
-        if (o.subpixel && b > 0 && b < nd - 1) {
-          const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride;
-          const int sm = sp[b - 1], s0 = sp[b], sq = sp[b + 1];
-          const int denom = sm + sq - 2 * s0;
-          if (denom > 0) d += static_cast<float>(sm - sq) / (2.0f * denom);
-        }
-        result.disparity.at(x, y) = d;
-        result.confidence.at(x, y) =
-            ss > 0 && ss < kInf
-                ? std::clamp(1.0f - static_cast<float>(bs) / static_cast<float>(ss), 0.0f, 1.0f)
-                : 1.0f;
-      }
+
+  // Winner takes all, uniqueness, subpixel, left-right check on the final
+  // sums s of row y.
+  auto finish_row = [&](Group& G, int y, const std::uint16_t* s) {
+    internal::WtaRowArgs wa;
+    wa.sum = s;
+    wa.width = w;
+    wa.stride = stride;
+    wa.num_disparities = nd;
+    wa.x_begin = 0;
+    wa.x_end = w;
+    wa.best = G.best.data();
+    wa.best_sum = G.best_sum.data();
+    wa.second_sum = G.second.data();
+    k.wta_row(wa);
+    if (o.lr_tolerance >= 0) {
+      internal::RightWtaArgs ra;
+      ra.sum = s;
+      ra.width = w;
+      ra.stride = stride;
+      ra.num_disparities = nd;
+      ra.min_disparity = o.min_disparity;
+      ra.best_right = G.best_right.data();
+      ra.scratch = G.scratch.data();
+      k.right_wta_row(ra);
     }
+    float* disp = &result.disparity.at(0, y);
+    float* conf = &result.confidence.at(0, y);
+    for (int x = 0; x < w; ++x) {
+      const int b = G.best[x];
+      const std::int64_t bs = G.best_sum[x], ss = G.second[x];
+      if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
+      if (o.lr_tolerance >= 0) {
+        const int xr = x - o.min_disparity - b;
+        if (xr < 0 || xr >= w || std::abs(G.best_right[xr] - b) > o.lr_tolerance) continue;
+      }
+      float d = static_cast<float>(o.min_disparity + b);
+      if (o.subpixel && b > 0 && b < nd - 1) {
+        const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride;
+        const int sm = sp[b - 1], s0 = sp[b], sq = sp[b + 1];
+        const int denom = sm + sq - 2 * s0;
+        if (denom > 0) d += static_cast<float>(sm - sq) / (2.0f * denom);
+      }
+      disp[x] = d;
+      conf[x] = ss > 0 && ss < kInf
+                    ? std::clamp(1.0f - static_cast<float>(bs) / static_cast<float>(ss), 0.0f, 1.0f)
+                    : 1.0f;
+    }
+  };
+
+  std::unique_ptr<std::atomic<int>[]> row_lock(new std::atomic<int>[h]);
+  std::vector<int> row_count(h, 0);
+  for (int y = 0; y < h; ++y) row_lock[y].store(0, std::memory_order_relaxed);
+
+  auto sweep = [&](Group& G) {
+    const int ndir = static_cast<int>(G.dirs.size());
+    std::uint16_t* cost = G.cost->get();
+    for (int i = 0; i < h; ++i) {
+      const int y = G.forward ? i : h - 1 - i;
+      const std::size_t row = static_cast<std::size_t>(y) * w;
+      internal::CostRowArgs ca;
+      ca.census_left = census_l.data() + row;
+      ca.census_right = census_r.data() + row;
+      if (!pixel_lut.empty()) {
+        ca.pixel_lut = pixel_lut.data();
+        ca.grey_left = g8_l.data() + row;
+        ca.grey_right = g8_r.data() + row;
+        if (bt) {
+          ca.birchfield_tomasi = true;
+          ca.left_min = lmin.data() + row;
+          ca.left_max = lmax.data() + row;
+          ca.right_min = rmin.data() + row;
+          ca.right_max = rmax.data() + row;
+        }
+      }
+      ca.width = w;
+      ca.x_begin = 0;
+      ca.x_end = w;
+      ca.min_disparity = o.min_disparity;
+      ca.num_disparities = nd;
+      ca.stride = stride;
+      ca.border_cost = border_cost;
+      ca.pad_cost = pad_cost;
+      ca.out = cost;
+      k.cost_row(ca);
+
+      internal::AggregateRowArgs aa;
+      aa.width = w;
+      aa.stride = stride;
+      aa.block = block;
+      aa.cost = cost;
+      aa.num_directions = ndir;
+      aa.p1 = static_cast<std::uint16_t>(o.p1);
+      aa.p2 = static_cast<std::uint16_t>(o.p2);
+      if (!p2_lut.empty()) {
+        aa.p2_lut = p2_lut.data();
+        aa.grey = g8_l.data() + row;
+      }
+      for (int d = 0; d < ndir; ++d) {
+        const Direction r = G.dirs[d];
+        const int ring = static_cast<int>(G.rows[d].size());
+        const int ay = std::abs(r.ry);
+        internal::PathDirection& pd = aa.directions[d];
+        pd.rx = r.rx;
+        pd.ry = r.ry;
+        if (ay > 0 && i >= ay) {
+          pd.prev = G.rows[d][(i - ay) % ring]->get();
+          pd.prev_min = G.mins[d][(i - ay) % ring]->get();
+        }
+        pd.out = G.rows[d][i % ring]->get();
+        pd.out_min = G.mins[d][i % ring]->get();
+        if (!p2_lut.empty()) {
+          const int yp = std::min(h - 1, std::max(0, y - r.ry));
+          pd.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
+        }
+        if (prior != nullptr) {
+          float* step = G.prior_step[d].data();
+          for (int x = 0; x < w; ++x)
+            step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry;
+          pd.prior_step = step;
+        }
+      }
+
+      int spins = 0;
+      while (row_lock[y].exchange(1, std::memory_order_acquire) != 0) {
+        while (row_lock[y].load(std::memory_order_relaxed) != 0) {
+          if (++spins > 64) std::this_thread::yield();
+        }
+      }
+      const int arrived = row_count[y];
+      const bool last = arrived == ngroups - 1;
+      std::uint16_t* s_row = sum.get() + row * stride;
+      aa.sum_in = arrived == 0 ? nullptr : s_row;
+      aa.sum_out = last ? G.final_sum->get() : s_row;
+      aa.stream = arrived == 0;
+      k.aggregate_row(aa);
+      row_count[y] = arrived + 1;
+      row_lock[y].store(0, std::memory_order_release);
+      if (last) finish_row(G, y, G.final_sum->get());
+    }
+  };
+#pragma omp parallel num_threads(std::min(threads, ngroups))
+  {
+    for (int g = omp_get_thread_num(); g < ngroups; g += omp_get_num_threads()) sweep(groups[g]);
   }
+  const auto t_aggregated = std::chrono::steady_clock::now();
 
   if (o.median_filter) internal::MedianFilter3x3(result.disparity);
   internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range);
@@ -478,6 +515,10 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   result.stats.valid_fraction = static_cast<double>(valid) / (static_cast<double>(w) * h);
   result.stats.volume_bytes = static_cast<std::int64_t>(w) * h * stride * 2;
   result.stats.isa = k.name;
+  result.stats.prepare_seconds = std::chrono::duration<double>(t_prepared - t0).count();
+  result.stats.aggregate_seconds = std::chrono::duration<double>(t_aggregated - t_prepared).count();
+  result.stats.postprocess_seconds = seconds - result.stats.prepare_seconds -
+                                     result.stats.aggregate_seconds;
   result.stats.threads = threads;
   return result;
 }

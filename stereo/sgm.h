@@ -118,6 +118,12 @@ struct SgmStats {
   std::int64_t volume_bytes = 0;  // the one W×H×D 16-bit volume
   std::string isa;                // kernels used: "avx512", "avx2", "scalar"
   int threads = 1;
+  // Where the time went: grey, census and the other per-image inputs;
+  // aggregation of all paths with winner takes all and the checks; the
+  // filters (median, speckles, holes) and the rest.
+  double prepare_seconds = 0;
+  double aggregate_seconds = 0;
+  double postprocess_seconds = 0;
 };
 
 struct SgmResult {

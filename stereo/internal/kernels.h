@@ -87,6 +87,51 @@ struct AccumulateArgs {
   int x_begin = 0, x_end = 0;
 };
 
+// One row of a group of path directions fused with their sum: for each
+// pixel x, every direction's L_r(x, ·) is computed from its predecessor (as
+// path_row does), and
+//   sum_out[x * stride + j] = (sum_in ? sum_in[x * stride + j] : 0) + Σ_r L_r(x, j),
+// saturating. Pixels are visited right to left when a direction is the
+// horizontal ← (rx < 0, ry == 0), else left to right; so a group must not hold
+// both horizontal directions. sum_in may equal sum_out. The rows and minima
+// of directions with ry != 0 are outputs for the next row; a horizontal
+// direction's out row is scratch (its contents afterwards are unspecified).
+constexpr int kMaxGroupDirections = 8;
+struct PathDirection {
+  int rx = 0, ry = 0;                       // predecessor is (x - rx, y - ry)
+  const std::uint16_t* prev = nullptr;      // row y - ry, width * block; nullptr: none (ry != 0)
+  const std::uint16_t* prev_min = nullptr;  // width
+  std::uint16_t* out = nullptr;             // this row, width * block (pads already INF)
+  std::uint16_t* out_min = nullptr;         // width
+  const std::uint8_t* grey_prev = nullptr;  // adaptive P2: grey of row y - ry
+  const float* prior_step = nullptr;        // SGM-P step along this direction; nullptr: none
+};
+struct AggregateRowArgs {
+  int width = 0, stride = 0, block = 0;
+  const std::uint16_t* cost = nullptr;  // width * stride
+  int num_directions = 0;
+  PathDirection directions[kMaxGroupDirections];
+  std::uint16_t p1 = 0, p2 = 0;
+  const std::uint16_t* p2_lut = nullptr;  // as PathRowArgs; nullptr: constant p2
+  const std::uint8_t* grey = nullptr;     // this row, with p2_lut
+  const std::uint16_t* sum_in = nullptr;  // nullptr: start from zero
+  std::uint16_t* sum_out = nullptr;       // width * stride
+  // Non-temporal stores to sum_out (64-byte aligned rows), for a row that
+  // is read again only much later.
+  bool stream = false;
+};
+
+// Right-view winner on one row of S: best_right[xr] = argmin_j
+// S(xr + min + j, j) over the lanes that stay in the image (first on ties;
+// -1 where there is none). scratch holds RightWtaScratch(width) values.
+struct RightWtaArgs {
+  const std::uint16_t* sum = nullptr;  // width * stride
+  int width = 0, stride = 0, num_disparities = 0, min_disparity = 0;
+  std::int16_t* best_right = nullptr;  // width
+  std::uint16_t* scratch = nullptr;
+};
+inline int RightWtaScratch(int width) { return 2 * (width + 2 * kLanes); }
+
 // Winner takes all on one row of S.
 struct WtaRowArgs {
   const std::uint16_t* sum = nullptr;  // width * stride
@@ -106,11 +151,8 @@ struct KernelTable {
   void (*path_row)(const PathRowArgs&);
   void (*accumulate)(const AccumulateArgs&);
   void (*wta_row)(const WtaRowArgs&);
-  // Right-view winner on one row of S: best_right[xr] = argmin_j
-  // S(xr + min + j, j) over the lanes that stay in the image (first on ties;
-  // -1 where there is none).
-  void (*right_wta_row)(const std::uint16_t* sum, int width, int stride, int num_disparities,
-                        int min_disparity, std::int16_t* best_right);
+  void (*right_wta_row)(const RightWtaArgs&);
+  void (*aggregate_row)(const AggregateRowArgs&);
 };
 
 const KernelTable& ScalarKernels();

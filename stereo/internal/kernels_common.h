@@ -95,6 +95,62 @@ void PathRowLoop(const PathRowArgs& a) {
   }
 }
 
+// Fused row of a group of directions (AggregateRowArgs). Step provides, in
+// addition to Standard and Prior,
+//   void Accumulate(sum_in, const uint16_t* const* outs, n, sum_out, stride, stream)
+//   void Fence(stream)   (orders non-temporal stores before the caller's release)
+template <typename Step>
+void AggregateRowLoop(const AggregateRowArgs& a) {
+  const int w = a.width, nd = a.num_directions;
+  bool reverse = false;
+  for (int k = 0; k < nd; ++k) {
+    if (a.directions[k].ry == 0 && a.directions[k].rx < 0) reverse = true;
+  }
+  const int x_first = reverse ? w - 1 : 0, x_end = reverse ? -1 : w, step = reverse ? -1 : 1;
+  const std::uint16_t* outs[kMaxGroupDirections];
+  for (int x = x_first; x != x_end; x += step) {
+    const std::uint16_t* c = a.cost + static_cast<std::size_t>(x) * a.stride;
+    for (int k = 0; k < nd; ++k) {
+      const PathDirection& d = a.directions[k];
+      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * a.block + kPathPad;
+      outs[k] = o;
+      const int xp = x - d.rx;
+      const std::uint16_t* pv = nullptr;
+      std::uint16_t pmin = 0;
+      if (xp >= 0 && xp < w) {
+        if (d.ry == 0) {
+          pv = d.out + static_cast<std::size_t>(xp) * a.block + kPathPad;
+          pmin = d.out_min[xp];
+        } else if (d.prev != nullptr) {
+          pv = d.prev + static_cast<std::size_t>(xp) * a.block + kPathPad;
+          pmin = d.prev_min[xp];
+        }
+      }
+      if (pv == nullptr) {  // the path starts here
+        std::uint16_t m = kInf;
+        for (int j = 0; j < a.stride; ++j) {
+          o[j] = c[j];
+          m = MinU(m, c[j]);
+        }
+        d.out_min[x] = m;
+        continue;
+      }
+      std::uint16_t p2 = a.p2;
+      if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
+      if (d.prior_step != nullptr) {
+        const PriorShift s = MakePriorShift(d.prior_step[x], a.p1);
+        d.out_min[x] = Step::Prior(c, pv, pmin, s, a.p1, p2, o, a.stride);
+      } else {
+        d.out_min[x] = Step::Standard(c, pv, pmin, a.p1, p2, o, a.stride);
+      }
+    }
+    const std::size_t off = static_cast<std::size_t>(x) * a.stride;
+    Step::Accumulate(a.sum_in != nullptr ? a.sum_in + off : nullptr, outs, nd, a.sum_out + off,
+                     a.stride, a.stream);
+  }
+  Step::Fence(a.stream);
+}
+
 // Census with replicated borders: the image is copied into a padded buffer
 // so that the inner loop over x has no branches and vectorises.
 inline void CensusPadded(const CensusArgs& a) {
@@ -181,9 +237,11 @@ inline void CostRowPopcount(const CostRowArgs& a) {
 // j votes for right pixel xr = x - min - j. Visiting x in increasing order
 // visits each xr's lanes in increasing j, so a strict < keeps the first
 // minimum, as the reference does.
-inline void RightWtaSweep(const std::uint16_t* sum, int width, int stride, int nd, int min_d,
-                          std::int16_t* best_right) {
-  std::unique_ptr<std::uint16_t[]> value(new std::uint16_t[width]);
+inline void RightWtaSweep(const RightWtaArgs& a) {
+  const std::uint16_t* sum = a.sum;
+  const int width = a.width, stride = a.stride, nd = a.num_disparities, min_d = a.min_disparity;
+  std::int16_t* best_right = a.best_right;
+  std::uint16_t* value = a.scratch;
   for (int xr = 0; xr < width; ++xr) {
     value[xr] = kInf;
     best_right[xr] = -1;
@@ -192,7 +250,7 @@ inline void RightWtaSweep(const std::uint16_t* sum, int width, int stride, int n
     const std::uint16_t* s = sum + static_cast<std::size_t>(x) * stride;
     const int j_lo = Max(0, x - min_d - width + 1);
     const int j_hi = Min(nd - 1, x - min_d);
-    std::uint16_t* v = value.get() + (x - min_d);
+    std::uint16_t* v = value + (x - min_d);
     std::int16_t* b = best_right + (x - min_d);
     for (int j = j_lo; j <= j_hi; ++j) {
       const bool better = s[j] < v[-j] || b[-j] < 0;

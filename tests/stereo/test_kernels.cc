@@ -1,7 +1,9 @@
 // Every SIMD kernel equals its scalar reference on random input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <utility>
 #include <random>
 #include <vector>
 
@@ -234,6 +236,226 @@ TEST(Kernels, WinnerTakesAllEqualsReference) {
       EXPECT_EQ(rb, fb) << t->name << " nd " << nd;
       EXPECT_EQ(rs, fs) << t->name;
       EXPECT_EQ(r2, f2) << t->name;
+    }
+  }
+}
+
+
+// Random sums with many ties; every disparity offset.
+TEST(Kernels, RightWinnerEqualsReference) {
+  SKIP_WITHOUT_SIMD();
+  std::mt19937 rng(6);
+  const int w = 83;
+  for (int nd : {1, 3, 16, 17, 40, 64, 83}) {
+    for (int min_d : {-7, 0, 5}) {
+      const int stride = RoundUpLanes(nd);
+      std::vector<std::uint16_t> sum(w * stride);
+      for (auto& v : sum) v = static_cast<std::uint16_t>(rng() % 6 == 0 ? 0xFFFF : rng() % 20);
+      RightWtaArgs a;
+      a.sum = sum.data();
+      a.width = w;
+      a.stride = stride;
+      a.num_disparities = nd;
+      a.min_disparity = min_d;
+      std::vector<std::uint16_t> scratch(RightWtaScratch(w));
+      a.scratch = scratch.data();
+      std::vector<std::int16_t> ref(w), fast(w);
+      a.best_right = ref.data();
+      ScalarKernels().right_wta_row(a);
+      for (const KernelTable* t : FastTables()) {
+        std::fill(fast.begin(), fast.end(), 99);
+        a.best_right = fast.data();
+        t->right_wta_row(a);
+        EXPECT_EQ(ref, fast) << t->name << " nd " << nd << " min " << min_d;
+      }
+    }
+  }
+}
+
+// Random inputs of one fused aggregation row.
+struct AggregateCase {
+  int w = 0, nd = 0, stride = 0, block = 0;
+  std::vector<std::uint16_t> cost, sum_in;
+  std::vector<std::vector<std::uint16_t>> prev, prev_min;
+  std::vector<std::uint8_t> grey, grey_prev;
+  std::vector<std::uint16_t> lut;
+  std::vector<float> step;
+  AggregateCase(int width, int ndisp, std::mt19937& rng) : w(width), nd(ndisp) {
+    stride = RoundUpLanes(nd);
+    block = stride + 2 * kPathPad;
+    cost.resize(w * stride);
+    sum_in.resize(w * stride);
+    for (int x = 0; x < w; ++x) {
+      for (int j = 0; j < stride; ++j) {
+        cost[x * stride + j] = static_cast<std::uint16_t>(j < nd ? rng() % 83 : 203);
+        sum_in[x * stride + j] = static_cast<std::uint16_t>(rng() % 3000);
+      }
+    }
+    for (int k = 0; k < kMaxGroupDirections; ++k) {
+      prev.emplace_back(w * block, kInf);
+      prev_min.emplace_back(w);
+      for (int x = 0; x < w; ++x) {
+        std::uint16_t m = kInf;
+        for (int j = 0; j < stride; ++j) {
+          const std::uint16_t v = static_cast<std::uint16_t>(j < nd ? 10 + rng() % 190 : 300);
+          prev.back()[x * block + kPathPad + j] = v;
+          m = std::min(m, v);
+        }
+        prev_min.back()[x] = m;
+      }
+    }
+    grey.resize(w);
+    grey_prev.resize(w);
+    for (int x = 0; x < w; ++x) {
+      grey[x] = static_cast<std::uint8_t>(rng());
+      grey_prev[x] = static_cast<std::uint8_t>(rng());
+    }
+    lut.resize(256);
+    for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::max(8, 120 - i));
+    step.resize(w);
+    for (int x = 0; x < w; ++x) step[x] = std::uniform_real_distribution<float>(-3, 3)(rng);
+  }
+};
+
+struct AggregateOutput {
+  std::vector<std::uint16_t> sum;
+  std::vector<std::vector<std::uint16_t>> out, out_min;
+};
+
+AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
+                             const std::vector<std::pair<int, int>>& dirs, bool first_row,
+                             bool with_sum_in, bool adaptive, bool prior, bool stream) {
+  AggregateOutput r;
+  r.sum.assign(c.w * c.stride, 1);
+  r.out.assign(dirs.size(), std::vector<std::uint16_t>(c.w * c.block, kInf));
+  r.out_min.assign(dirs.size(), std::vector<std::uint16_t>(c.w, 0));
+  AggregateRowArgs a;
+  a.width = c.w;
+  a.stride = c.stride;
+  a.block = c.block;
+  a.cost = c.cost.data();
+  a.num_directions = static_cast<int>(dirs.size());
+  a.p1 = 8;
+  a.p2 = 120;
+  if (adaptive) {
+    a.p2_lut = c.lut.data();
+    a.grey = c.grey.data();
+  }
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    PathDirection& d = a.directions[k];
+    d.rx = dirs[k].first;
+    d.ry = dirs[k].second;
+    if (d.ry != 0 && !first_row) {
+      d.prev = c.prev[k].data();
+      d.prev_min = c.prev_min[k].data();
+    }
+    d.out = r.out[k].data();
+    d.out_min = r.out_min[k].data();
+    d.grey_prev = d.ry == 0 ? c.grey.data() : c.grey_prev.data();
+    if (prior) d.prior_step = c.step.data();
+  }
+  a.sum_in = with_sum_in ? c.sum_in.data() : nullptr;
+  // 64-byte aligned output for the non-temporal stores.
+  std::vector<std::uint16_t> aligned(c.w * c.stride + 32);
+  std::uint16_t* out = aligned.data();
+  while (reinterpret_cast<std::uintptr_t>(out) % 64 != 0) ++out;
+  a.sum_out = out;
+  a.stream = stream;
+  t.aggregate_row(a);
+  std::copy(out, out + c.w * c.stride, r.sum.begin());
+  return r;
+}
+
+const std::vector<std::vector<std::pair<int, int>>>& DirectionGroups() {
+  static const std::vector<std::vector<std::pair<int, int>>> groups = {
+      {{1, 0}, {1, 1}, {0, 1}, {-1, 1}},  // forward pass of 8 paths
+      {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}},
+      {{1, 0}, {0, 1}},
+      {{-1, 1}},
+      {{-1, 0}},
+      {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {2, 1}, {-2, 1}, {1, 2}, {-1, 2}},  // 16 paths
+  };
+  return groups;
+}
+
+// The fused row equals path_row per direction plus accumulate (scalar).
+TEST(Kernels, AggregateRowEqualsPathRowsPlusAccumulate) {
+  std::mt19937 rng(7);
+  const AggregateCase c(37, 45, rng);
+  const KernelTable& s = ScalarKernels();
+  for (const auto& dirs : DirectionGroups()) {
+    for (int variant = 0; variant < 8; ++variant) {
+      const bool first_row = variant & 1, adaptive = variant & 2, prior = variant & 4;
+      const AggregateOutput fused = RunAggregate(s, c, dirs, first_row, true, adaptive, prior, false);
+      std::vector<std::vector<std::uint16_t>> outs(dirs.size(),
+                                                   std::vector<std::uint16_t>(c.w * c.block, kInf));
+      AccumulateArgs acc;
+      for (std::size_t k = 0; k < dirs.size(); ++k) {
+        PathRowArgs p;
+        p.width = c.w;
+        p.stride = c.stride;
+        p.block = c.block;
+        p.rx = dirs[k].first;
+        p.horizontal = dirs[k].second == 0;
+        p.cost = c.cost.data();
+        if (!p.horizontal && !first_row) {
+          p.prev = c.prev[k].data();
+          p.prev_min = c.prev_min[k].data();
+        }
+        std::vector<std::uint16_t> mins(c.w);
+        p.out = outs[k].data();
+        p.out_min = mins.data();
+        p.p1 = 8;
+        p.p2 = 120;
+        if (adaptive) {
+          p.p2_lut = c.lut.data();
+          p.grey = c.grey.data();
+          p.grey_prev = p.horizontal ? c.grey.data() : c.grey_prev.data();
+        }
+        if (prior) p.prior_step = c.step.data();
+        s.path_row(p);
+        EXPECT_EQ(outs[k], fused.out[k]) << "direction " << k << " variant " << variant;
+        EXPECT_EQ(mins, fused.out_min[k]) << "direction " << k << " variant " << variant;
+        acc.paths[acc.num_paths++] = outs[k].data();
+      }
+      std::vector<std::uint16_t> sum = c.sum_in;
+      acc.sum = sum.data();
+      acc.first = false;
+      acc.stride = c.stride;
+      acc.block = c.block;
+      acc.x_begin = 0;
+      acc.x_end = c.w;
+      s.accumulate(acc);
+      EXPECT_EQ(sum, fused.sum) << "variant " << variant;
+    }
+  }
+}
+
+// SIMD fused rows equal the scalar one: sums, and the rows and minima of
+// the directions that have a predecessor row (a horizontal direction's row
+// is scratch).
+TEST(Kernels, AggregateRowEqualsReference) {
+  SKIP_WITHOUT_SIMD();
+  std::mt19937 rng(8);
+  for (int nd : {7, 32, 45, 128, 300}) {
+    const AggregateCase c(29, nd, rng);
+    for (const auto& dirs : DirectionGroups()) {
+      for (int variant = 0; variant < 32; ++variant) {
+        const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4,
+                   prior = variant & 8, stream = variant & 16;
+        const AggregateOutput ref = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
+                                                 adaptive, prior, stream);
+        for (const KernelTable* t : FastTables()) {
+          const AggregateOutput fast =
+              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, prior, stream);
+          EXPECT_EQ(ref.sum, fast.sum) << t->name << " nd " << nd << " variant " << variant;
+          for (std::size_t k = 0; k < dirs.size(); ++k) {
+            if (dirs[k].second == 0) continue;
+            EXPECT_EQ(ref.out[k], fast.out[k]) << t->name << " direction " << k;
+            EXPECT_EQ(ref.out_min[k], fast.out_min[k]) << t->name << " direction " << k;
+          }
+        }
+      }
     }
   }
 }
