@@ -81,6 +81,11 @@ bool HasVpopcnt() {
   return has;
 }
 
+bool HasBitalg() {
+  static const bool has = __builtin_cpu_supports("avx512bitalg");
+  return has;
+}
+
 // Census cost with VPOPCNTQ: eight disparities per instruction; the right
 // codes x-d, x-d-1, ... are loaded as one vector and reversed.
 __attribute__((target("avx512vpopcntdq"))) void CostRowVpopcnt(const CostRowArgs& a) {
@@ -167,7 +172,133 @@ void AddPixelTermAvx512(const CostRowArgs& a) {
   }
 }
 
+// Census and pixel term of 32 disparities at a time, on copies of the right
+// row in reversed order (entry kRevPad + w - 1 - xr), so that the samples
+// x - d of consecutive d are consecutive. The copies have kRevPad entries of
+// slack at both ends; lanes outside the image take border_cost, lanes past
+// num_disparities pad_cost, by mask. With BITALG the census codes are split
+// into four 16-bit planes: 32 disparities take four XOR + VPOPCNTW + add.
+constexpr int kRevPad = 32;
+template <bool kPlanes>
+__attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
+    const CostRowArgs& a, std::uint8_t* scratch) {
+  const int w = a.width, pw = w + 2 * kRevPad;
+  std::uint64_t* rcodes = reinterpret_cast<std::uint64_t*>(scratch);  // pw codes, or
+  std::uint16_t* rplanes = reinterpret_cast<std::uint16_t*>(scratch);  // 4 planes of pw
+  std::uint8_t* rgrey = scratch + static_cast<std::size_t>(pw) * sizeof(std::uint64_t);
+  std::uint8_t* rmin = rgrey + pw;
+  std::uint8_t* rmax = rmin + pw;
+  std::memset(scratch, 0, static_cast<std::size_t>(pw) * (sizeof(std::uint64_t) + 3));
+  const bool pixel = a.pixel_lut != nullptr;
+  for (int k = 0; k < w; ++k) {
+    const std::uint64_t code = a.census_right[w - 1 - k];
+    if (kPlanes) {
+      for (int q = 0; q < 4; ++q)
+        rplanes[q * pw + kRevPad + k] = static_cast<std::uint16_t>(code >> (16 * q));
+    } else {
+      rcodes[kRevPad + k] = code;
+    }
+    if (pixel) {
+      rgrey[kRevPad + k] = a.grey_right[w - 1 - k];
+      if (a.birchfield_tomasi) {
+        rmin[kRevPad + k] = a.right_min[w - 1 - k];
+        rmax[kRevPad + k] = a.right_max[w - 1 - k];
+      }
+    }
+  }
+  const __m512i lut = pixel ? _mm512_loadu_si512(a.pixel_lut) : _mm512_setzero_si512();
+  const __m512i cap = _mm512_set1_epi16(31);
+  const __m512i border = _mm512_set1_epi16(static_cast<short>(a.border_cost));
+  const __m512i pad = _mm512_set1_epi16(static_cast<short>(a.pad_cost));
+  const __m512i lane = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17,
+                                        16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  auto widen = [](const std::uint8_t* p) {
+    return _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+  };
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    std::uint16_t* o = a.out + static_cast<std::size_t>(x) * a.stride;
+    const int j_lo = Max(0, x - a.min_disparity - a.width + 1);
+    const int j_hi = Min(a.num_disparities - 1, x - a.min_disparity);
+    const int base = kRevPad + w - 1 - x + a.min_disparity;  // reversed entry of lane 0
+    const std::uint64_t cl = a.census_left[x];
+    const __m512i vcl = _mm512_set1_epi64(static_cast<long long>(cl));
+    __m512i vclq[4];
+    for (int q = 0; q < 4; ++q) vclq[q] = _mm512_set1_epi16(static_cast<short>(cl >> (16 * q)));
+    const __m512i il = _mm512_set1_epi16(pixel ? a.grey_left[x] : 0);
+    const __m512i lmin = _mm512_set1_epi16(a.birchfield_tomasi ? a.left_min[x] : 0);
+    const __m512i lmax = _mm512_set1_epi16(a.birchfield_tomasi ? a.left_max[x] : 0);
+    const __m512i vlo = _mm512_set1_epi16(static_cast<short>(j_lo));
+    const __m512i vhi = _mm512_set1_epi16(static_cast<short>(j_hi));
+    const __m512i vnd = _mm512_set1_epi16(static_cast<short>(a.num_disparities));
+    for (int j = 0; j < a.stride; j += 32) {
+      const __m512i idx = _mm512_add_epi16(lane, _mm512_set1_epi16(static_cast<short>(j)));
+      if (j + 31 < j_lo || j > j_hi) {  // no lane in the image
+        _mm512_storeu_si512(o + j, _mm512_mask_blend_epi16(_mm512_cmplt_epi16_mask(idx, vnd),
+                                                           pad, border));
+        continue;
+      }
+      // Lanes outside [j_lo, j_hi] read slack entries whose results are masked.
+      const int e = base + j;
+      __m512i v;
+      if (kPlanes) {
+        v = _mm512_setzero_si512();
+        for (int q = 0; q < 4; ++q) {
+          const __m512i r = _mm512_loadu_si512(rplanes + q * pw + e);
+          v = _mm512_add_epi16(v, _mm512_popcnt_epi16(_mm512_xor_si512(vclq[q], r)));
+        }
+      } else {
+        __m128i q[4];
+        for (int k = 0; k < 4; ++k) {
+          q[k] = _mm512_cvtepi64_epi16(_mm512_popcnt_epi64(
+              _mm512_xor_si512(vcl, _mm512_loadu_si512(rcodes + e + 8 * k))));
+        }
+        const __m256i lo = _mm256_inserti128_si256(_mm256_castsi128_si256(q[0]), q[1], 1);
+        const __m256i hi = _mm256_inserti128_si256(_mm256_castsi128_si256(q[2]), q[3], 1);
+        v = _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1);
+      }
+      if (pixel) {
+        const __m512i ir = widen(rgrey + e);
+        __m512i diss;
+        if (a.birchfield_tomasi) {
+          const __m512i d1 = _mm512_max_epu16(_mm512_subs_epu16(il, widen(rmax + e)),
+                                              _mm512_subs_epu16(widen(rmin + e), il));
+          const __m512i d2 =
+              _mm512_max_epu16(_mm512_subs_epu16(ir, lmax), _mm512_subs_epu16(lmin, ir));
+          diss = _mm512_min_epu16(d1, d2);
+        } else {
+          diss = _mm512_max_epu16(_mm512_subs_epu16(il, ir), _mm512_subs_epu16(ir, il));
+        }
+        v = _mm512_add_epi16(v, _mm512_permutexvar_epi16(_mm512_min_epu16(diss, cap), lut));
+      }
+      if (j < j_lo || j + 31 > j_hi) {
+        const __mmask32 inside = _mm512_cmpge_epi16_mask(idx, vlo) & _mm512_cmple_epi16_mask(idx, vhi);
+        const __m512i outside = _mm512_mask_blend_epi16(_mm512_cmplt_epi16_mask(idx, vnd), pad, border);
+        v = _mm512_mask_blend_epi16(inside, outside, v);
+      }
+      _mm512_storeu_si512(o + j, v);
+    }
+  }
+}
+
 void CostRowAvx512(const CostRowArgs& a) {
+  bool lut_fits = true;  // the vector lookup covers the table's first 32 entries
+  if (a.pixel_lut != nullptr) {
+    for (int i = 32; i < 256; ++i) lut_fits = lut_fits && a.pixel_lut[i] == a.pixel_lut[31];
+  }
+  if (HasVpopcnt() && lut_fits) {
+    std::unique_ptr<std::uint8_t[]> own;
+    std::uint8_t* scratch = a.scratch;
+    if (scratch == nullptr) {
+      own.reset(new std::uint8_t[CostRowScratch(a.width)]);
+      scratch = own.get();
+    }
+    if (HasBitalg()) {
+      CostRowReversed<true>(a, scratch);
+    } else {
+      CostRowReversed<false>(a, scratch);
+    }
+    return;
+  }
   if (HasVpopcnt()) {
     CostRowVpopcnt(a);
   } else {
@@ -308,29 +439,32 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
     }
     for (int q = 0; q < n_other; ++q) {
       const PathDirection& d = a.directions[other[q]];
-      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * a.block + kPathPad;
+      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * kS;
       const int xp = x - d.rx;
       __m512i m = inf;
       if (d.prev == nullptr || xp < 0 || xp >= w) {
         for (int v = 0; v < NV; ++v) {
-          _mm512_storeu_si512(o + 32 * v, c[v]);
+          _mm512_store_si512(o + 32 * v, c[v]);
           m = _mm512_min_epu16(m, c[v]);
           acc[v] = _mm512_adds_epu16(acc[v], c[v]);
         }
       } else {
-        const std::uint16_t* pv = d.prev + static_cast<std::size_t>(xp) * a.block + kPathPad;
+        const std::uint16_t* pv = d.prev + static_cast<std::size_t>(xp) * kS;
         const std::uint16_t pmin = d.prev_min[xp];
         std::uint16_t p2 = a.p2;
         if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
         const __m512i vmp2 = _mm512_set1_epi16(static_cast<short>(SatAdd(pmin, p2)));
         const __m512i vpmin = _mm512_set1_epi16(static_cast<short>(pmin));
+        __m512i pr[NV];
+        for (int v = 0; v < NV; ++v) pr[v] = _mm512_load_si512(pv + 32 * v);
         for (int v = 0; v < NV; ++v) {
-          const std::uint16_t* q0 = pv + 32 * v;
-          __m512i t = _mm512_min_epu16(
-              Load(q0), _mm512_adds_epu16(_mm512_min_epu16(Load(q0 - 1), Load(q0 + 1)), vp1));
+          const __m512i down = _mm512_permutex2var_epi16(pr[v], idx_down, v > 0 ? pr[v - 1] : inf);
+          const __m512i up =
+              _mm512_permutex2var_epi16(pr[v], idx_up, v + 1 < NV ? pr[v + 1] : inf);
+          __m512i t = _mm512_min_epu16(pr[v], _mm512_adds_epu16(_mm512_min_epu16(down, up), vp1));
           t = _mm512_min_epu16(t, vmp2);
           const __m512i l = _mm512_adds_epu16(c[v], _mm512_subs_epu16(t, vpmin));
-          _mm512_storeu_si512(o + 32 * v, l);
+          _mm512_store_si512(o + 32 * v, l);
           m = _mm512_min_epu16(m, l);
           acc[v] = _mm512_adds_epu16(acc[v], l);
         }

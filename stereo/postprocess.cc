@@ -5,6 +5,10 @@
 #include <cstdint>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace aeroscan::stereo::internal {
 
 namespace {
@@ -53,10 +57,37 @@ float MedianOfValid(const FloatImage& src, int x, int y) {
     }
   }
   if (n == 9) return Median9(v);
-  std::nth_element(v, v + n / 2, v + n);
-  float m = v[n / 2];
-  if (n % 2 == 0) m = 0.5f * (m + *std::max_element(v, v + n / 2));
-  return m;
+  for (int i = 1; i < n; ++i) {  // insertion sort: at most 8 values
+    const float t = v[i];
+    int k = i;
+    for (; k > 0 && v[k - 1] > t; --k) v[k] = v[k - 1];
+    v[k] = t;
+  }
+  return n % 2 == 1 ? v[n / 2] : 0.5f * (v[n / 2] + v[n / 2 - 1]);
+}
+
+// Interior pixel with an invalid neighbour: invalid values become +inf, a
+// 25-exchange sorting network (Floyd; checked on all 0/1 inputs) sorts the
+// nine without branches, and the valid ones are the first n.
+float MedianOfValidInterior(const float* a, const float* b, const float* c, int x) {
+  const float in[9] = {a[x - 1], a[x], a[x + 1], b[x - 1], b[x], b[x + 1], c[x - 1], c[x], c[x + 1]};
+  float v[9];
+  int n = 0;
+  for (int i = 0; i < 9; ++i) {
+    const bool valid = !std::isnan(in[i]);
+    v[i] = valid ? in[i] : INFINITY;
+    n += valid ? 1 : 0;
+  }
+  static constexpr int kNet[25][2] = {{0, 1}, {3, 4}, {6, 7}, {1, 2}, {4, 5}, {7, 8}, {0, 1},
+                                      {3, 4}, {6, 7}, {0, 3}, {3, 6}, {0, 3}, {1, 4}, {4, 7},
+                                      {1, 4}, {2, 5}, {5, 8}, {2, 5}, {1, 3}, {5, 7}, {2, 6},
+                                      {4, 6}, {2, 4}, {2, 3}, {5, 6}};
+  for (const auto& e : kNet) {
+    const float lo = std::min(v[e[0]], v[e[1]]), hi = std::max(v[e[0]], v[e[1]]);
+    v[e[0]] = lo;
+    v[e[1]] = hi;
+  }
+  return n % 2 == 1 ? v[n / 2] : 0.5f * (v[n / 2] + v[n / 2 - 1]);
 }
 
 inline float Med3(float a, float b, float c) {
@@ -75,7 +106,7 @@ void MedianFilter3x3(FloatImage& d) {
 #pragma omp parallel
   {
     std::vector<float> lo(w), mid(w), hi(w);
-    std::vector<std::uint8_t> bad(w);
+    std::vector<std::uint32_t> bad(w);  // all ones where the column holds an invalid pixel
 #pragma omp for schedule(static)
     for (int y = 0; y < h; ++y) {
       float* out = &d.at(0, y);
@@ -86,28 +117,65 @@ void MedianFilter3x3(FloatImage& d) {
         }
         continue;
       }
-      const float* a = src.data.data() + static_cast<std::size_t>(y - 1) * w;
-      const float* c = src.data.data() + static_cast<std::size_t>(y + 1) * w;
-      for (int x = 0; x < w; ++x) {
+      const float* a = b - w;
+      const float* c = b + w;
+      int x = 0;
+#if defined(__SSE2__)
+      for (; x + 4 <= w; x += 4) {
+        const __m128 p = _mm_loadu_ps(a + x), q = _mm_loadu_ps(b + x), r = _mm_loadu_ps(c + x);
+        const __m128 l1 = _mm_min_ps(p, q), h1 = _mm_max_ps(p, q), t = _mm_max_ps(l1, r);
+        _mm_storeu_ps(lo.data() + x, _mm_min_ps(l1, r));
+        _mm_storeu_ps(mid.data() + x, _mm_min_ps(h1, t));
+        _mm_storeu_ps(hi.data() + x, _mm_max_ps(h1, t));
+        const __m128 nan = _mm_or_ps(_mm_or_ps(_mm_cmpunord_ps(p, p), _mm_cmpunord_ps(q, q)),
+                                     _mm_cmpunord_ps(r, r));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(bad.data() + x), _mm_castps_si128(nan));
+      }
+#endif
+      for (; x < w; ++x) {
         const float p = a[x], q = b[x], r = c[x];
         const float l1 = std::min(p, q), h1 = std::max(p, q);
         const float t = std::max(l1, r);
         lo[x] = std::min(l1, r);
         mid[x] = std::min(h1, t);
         hi[x] = std::max(h1, t);
-        bad[x] = static_cast<std::uint8_t>(std::isnan(p) | std::isnan(q) | std::isnan(r));
+        bad[x] = std::isnan(p) || std::isnan(q) || std::isnan(r) ? 0xFFFFFFFFu : 0u;
       }
-      for (int x = 1; x < w - 1; ++x) {
+      x = 1;
+#if defined(__SSE2__)
+      for (; x + 5 <= w; x += 4) {
+        auto med3 = [](__m128 u, __m128 v, __m128 t) {
+          return _mm_max_ps(_mm_min_ps(u, v), _mm_min_ps(_mm_max_ps(u, v), t));
+        };
+        const __m128 mx = _mm_max_ps(_mm_max_ps(_mm_loadu_ps(lo.data() + x - 1),
+                                                _mm_loadu_ps(lo.data() + x)),
+                                     _mm_loadu_ps(lo.data() + x + 1));
+        const __m128 mn = _mm_min_ps(_mm_min_ps(_mm_loadu_ps(hi.data() + x - 1),
+                                                _mm_loadu_ps(hi.data() + x)),
+                                     _mm_loadu_ps(hi.data() + x + 1));
+        const __m128 md = med3(_mm_loadu_ps(mid.data() + x - 1), _mm_loadu_ps(mid.data() + x),
+                               _mm_loadu_ps(mid.data() + x + 1));
+        const __m128 m = med3(mx, md, mn);
+        auto flags = [&](int i) {
+          return _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(bad.data() + i)));
+        };
+        const __m128 any = _mm_or_ps(_mm_or_ps(flags(x - 1), flags(x)), flags(x + 1));
+        const __m128 o = _mm_loadu_ps(out + x);
+        _mm_storeu_ps(out + x, _mm_or_ps(_mm_and_ps(any, o), _mm_andnot_ps(any, m)));
+      }
+#endif
+      for (; x < w - 1; ++x) {
         const float mx = std::max(std::max(lo[x - 1], lo[x]), lo[x + 1]);
         const float mn = std::min(std::min(hi[x - 1], hi[x]), hi[x + 1]);
         const float md = Med3(mid[x - 1], mid[x], mid[x + 1]);
         const float m = Med3(mx, md, mn);
-        out[x] = (bad[x - 1] | bad[x] | bad[x + 1]) ? out[x] : m;
+        out[x] = (bad[x - 1] | bad[x] | bad[x + 1]) != 0 ? out[x] : m;
       }
-      for (int x = 0; x < w; ++x) {
-        const bool edge = x == 0 || x == w - 1;
-        if (!std::isnan(b[x]) && (edge || (bad[x - 1] | bad[x] | bad[x + 1])))
-          out[x] = MedianOfValid(src, x, y);
+      if (!std::isnan(b[0])) out[0] = MedianOfValid(src, 0, y);
+      if (!std::isnan(b[w - 1])) out[w - 1] = MedianOfValid(src, w - 1, y);
+      for (x = 1; x < w - 1; ++x) {
+        if (!std::isnan(b[x]) && (bad[x - 1] | bad[x] | bad[x + 1]) != 0)
+          out[x] = MedianOfValidInterior(a, b, c, x);
       }
     }
   }

@@ -226,7 +226,6 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   const internal::KernelTable& k = ChooseKernels(o.isa);
   const int w = left.width, h = left.height, nd = o.num_disparities;
   const int stride = internal::RoundUpLanes(nd);
-  const int block = stride + 2 * kPathPad;
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
 
   std::vector<std::uint16_t>& grey_l = ws->grey_l;
@@ -303,8 +302,8 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   // one thread: per_pass groups run top to bottom (forward directions) and as
   // many bottom to top (their opposites), all at the same time. Each group
   // computes its own cost rows and adds its paths into the row of S it has
-  // reached under that row's lock: the first to arrive writes the row
-  // (non-temporal), the others add, and the last sums into a row buffer of
+  // reached under that row's lock: the first to arrive writes the row,
+  // the others add, and the last sums into a row buffer of
   // its own and finishes the row (winner takes all, checks, subpixel) at
   // once, so S is written once and read once. No barriers: a descheduled
   // thread on a busy machine delays only the rows it holds.
@@ -318,6 +317,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
     std::vector<std::int16_t> best, best_right;
     std::vector<std::uint16_t> best_sum, second, scratch;
+    std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
   };
   std::vector<Group> groups(ngroups);
   for (int g = 0; g < ngroups; ++g) {
@@ -332,9 +332,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       const int nrows = std::abs(G.dirs[d].ry) + 1;
       for (int r = 0; r < nrows; ++r) {
         G.rows[d].push_back(
-            std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * block));
-        std::fill(G.rows[d].back()->get(),
-                  G.rows[d].back()->get() + static_cast<std::size_t>(w) * block, kInf);
+            std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride));
         G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
       }
     }
@@ -347,6 +345,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     G.best_sum.resize(w);
     G.second.resize(w);
     G.scratch.resize(internal::RightWtaScratch(w));
+    G.cost_scratch = std::make_unique<AlignedBuffer<std::uint8_t>>(internal::CostRowScratch(w));
   }
 
   SgmResult result;
@@ -436,12 +435,12 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       ca.border_cost = border_cost;
       ca.pad_cost = pad_cost;
       ca.out = cost;
+      ca.scratch = G.cost_scratch->get();
       k.cost_row(ca);
 
       internal::AggregateRowArgs aa;
       aa.width = w;
       aa.stride = stride;
-      aa.block = block;
       aa.cost = cost;
       aa.num_directions = ndir;
       aa.p1 = static_cast<std::uint16_t>(o.p1);
@@ -486,7 +485,9 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       std::uint16_t* s_row = sum.get() + row * stride;
       aa.sum_in = arrived == 0 ? nullptr : s_row;
       aa.sum_out = last ? G.final_sum->get() : s_row;
-      aa.stream = arrived == 0;
+      // Plain stores: on the machines measured, non-temporal stores of the
+      // first writer made the sweep slower, not faster.
+      aa.stream = false;
       k.aggregate_row(aa);
       row_count[y] = arrived + 1;
       row_lock[y].store(0, std::memory_order_release);

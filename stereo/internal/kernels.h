@@ -3,6 +3,7 @@
 // (tests/stereo/test_kernels.cc). Internal to stereo/.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace aeroscan::stereo::internal {
@@ -51,7 +52,13 @@ struct CostRowArgs {
   std::uint16_t border_cost = 0;
   std::uint16_t pad_cost = 0;
   std::uint16_t* out = nullptr;  // width * stride
+  // Optional working memory of CostRowScratch(width) bytes, 64-byte aligned;
+  // nullptr: the kernel allocates its own.
+  std::uint8_t* scratch = nullptr;
 };
+inline std::size_t CostRowScratch(int width) {
+  return static_cast<std::size_t>(width + 64) * (sizeof(std::uint64_t) + 3) + 256;
+}
 
 // One path direction over one row.
 struct PathRowArgs {
@@ -99,15 +106,17 @@ struct AccumulateArgs {
 constexpr int kMaxGroupDirections = 8;
 struct PathDirection {
   int rx = 0, ry = 0;                       // predecessor is (x - rx, y - ry)
-  const std::uint16_t* prev = nullptr;      // row y - ry, width * block; nullptr: none (ry != 0)
+  const std::uint16_t* prev = nullptr;      // row y - ry, width * stride; nullptr: none (ry != 0)
   const std::uint16_t* prev_min = nullptr;  // width
-  std::uint16_t* out = nullptr;             // this row, width * block (pads already INF)
+  std::uint16_t* out = nullptr;             // this row, width * stride
   std::uint16_t* out_min = nullptr;         // width
   const std::uint8_t* grey_prev = nullptr;  // adaptive P2: grey of row y - ry
   const float* prior_step = nullptr;        // SGM-P step along this direction; nullptr: none
 };
+// Path rows here have no pads: pixel x's values start at x * stride, and
+// the rows (prev, out) must be 64-byte aligned.
 struct AggregateRowArgs {
-  int width = 0, stride = 0, block = 0;
+  int width = 0, stride = 0;
   const std::uint16_t* cost = nullptr;  // width * stride
   int num_directions = 0;
   PathDirection directions[kMaxGroupDirections];

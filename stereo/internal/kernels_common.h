@@ -108,25 +108,29 @@ void AggregateRowLoop(const AggregateRowArgs& a) {
   }
   const int x_first = reverse ? w - 1 : 0, x_end = reverse ? -1 : w, step = reverse ? -1 : 1;
   const std::uint16_t* outs[kMaxGroupDirections];
+  // The predecessor's values between INF pads, for the shifted reads.
+  std::uint16_t padded[kPathPad + 16 * kLanes + kPathPad];
+  for (std::uint16_t& v : padded) v = kInf;
+  std::uint16_t* pv = padded + kPathPad;
   for (int x = x_first; x != x_end; x += step) {
     const std::uint16_t* c = a.cost + static_cast<std::size_t>(x) * a.stride;
     for (int k = 0; k < nd; ++k) {
       const PathDirection& d = a.directions[k];
-      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * a.block + kPathPad;
+      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * a.stride;
       outs[k] = o;
       const int xp = x - d.rx;
-      const std::uint16_t* pv = nullptr;
+      const std::uint16_t* src = nullptr;
       std::uint16_t pmin = 0;
       if (xp >= 0 && xp < w) {
         if (d.ry == 0) {
-          pv = d.out + static_cast<std::size_t>(xp) * a.block + kPathPad;
+          src = d.out + static_cast<std::size_t>(xp) * a.stride;
           pmin = d.out_min[xp];
         } else if (d.prev != nullptr) {
-          pv = d.prev + static_cast<std::size_t>(xp) * a.block + kPathPad;
+          src = d.prev + static_cast<std::size_t>(xp) * a.stride;
           pmin = d.prev_min[xp];
         }
       }
-      if (pv == nullptr) {  // the path starts here
+      if (src == nullptr) {  // the path starts here
         std::uint16_t m = kInf;
         for (int j = 0; j < a.stride; ++j) {
           o[j] = c[j];
@@ -135,6 +139,7 @@ void AggregateRowLoop(const AggregateRowArgs& a) {
         d.out_min[x] = m;
         continue;
       }
+      std::memcpy(pv, src, sizeof(std::uint16_t) * a.stride);
       std::uint16_t p2 = a.p2;
       if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
       if (d.prior_step != nullptr) {

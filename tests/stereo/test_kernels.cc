@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <utility>
 #include <random>
 #include <vector>
 
 #include "stereo/internal/kernels.h"
+#include "stereo/internal/postprocess.h"
 
 namespace aeroscan::stereo::internal {
 namespace {
@@ -272,11 +274,27 @@ TEST(Kernels, RightWinnerEqualsReference) {
   }
 }
 
+// A 64-byte aligned row of n values (path rows of aggregate_row).
+struct AlignedRow {
+  explicit AlignedRow(std::size_t n, std::uint16_t fill = 0) : data(n + 32, fill), size(n) {
+    ptr = data.data();
+    while (reinterpret_cast<std::uintptr_t>(ptr) % 64 != 0) ++ptr;
+  }
+  AlignedRow(const AlignedRow& o) : AlignedRow(o.size) { std::copy(o.begin(), o.end(), ptr); }
+  std::uint16_t* begin() const { return ptr; }
+  std::uint16_t* end() const { return ptr + size; }
+  std::vector<std::uint16_t> vec() const { return std::vector<std::uint16_t>(begin(), end()); }
+  std::vector<std::uint16_t> data;
+  std::size_t size;
+  std::uint16_t* ptr;
+};
+
 // Random inputs of one fused aggregation row.
 struct AggregateCase {
   int w = 0, nd = 0, stride = 0, block = 0;
   std::vector<std::uint16_t> cost, sum_in;
-  std::vector<std::vector<std::uint16_t>> prev, prev_min;
+  std::vector<AlignedRow> prev;
+  std::vector<std::vector<std::uint16_t>> prev_min;
   std::vector<std::uint8_t> grey, grey_prev;
   std::vector<std::uint16_t> lut;
   std::vector<float> step;
@@ -292,13 +310,13 @@ struct AggregateCase {
       }
     }
     for (int k = 0; k < kMaxGroupDirections; ++k) {
-      prev.emplace_back(w * block, kInf);
+      prev.emplace_back(w * stride);
       prev_min.emplace_back(w);
       for (int x = 0; x < w; ++x) {
         std::uint16_t m = kInf;
         for (int j = 0; j < stride; ++j) {
           const std::uint16_t v = static_cast<std::uint16_t>(j < nd ? 10 + rng() % 190 : 300);
-          prev.back()[x * block + kPathPad + j] = v;
+          prev.back().begin()[x * stride + j] = v;
           m = std::min(m, v);
         }
         prev_min.back()[x] = m;
@@ -319,20 +337,18 @@ struct AggregateCase {
 
 struct AggregateOutput {
   std::vector<std::uint16_t> sum;
-  std::vector<std::vector<std::uint16_t>> out, out_min;
+  std::vector<std::vector<std::uint16_t>> out, out_min;  // out: width * stride
 };
 
 AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
                              const std::vector<std::pair<int, int>>& dirs, bool first_row,
                              bool with_sum_in, bool adaptive, bool prior, bool stream) {
   AggregateOutput r;
-  r.sum.assign(c.w * c.stride, 1);
-  r.out.assign(dirs.size(), std::vector<std::uint16_t>(c.w * c.block, kInf));
+  std::vector<AlignedRow> outs(dirs.size(), AlignedRow(c.w * c.stride, 5));
   r.out_min.assign(dirs.size(), std::vector<std::uint16_t>(c.w, 0));
   AggregateRowArgs a;
   a.width = c.w;
   a.stride = c.stride;
-  a.block = c.block;
   a.cost = c.cost.data();
   a.num_directions = static_cast<int>(dirs.size());
   a.p1 = 8;
@@ -346,23 +362,22 @@ AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
     d.rx = dirs[k].first;
     d.ry = dirs[k].second;
     if (d.ry != 0 && !first_row) {
-      d.prev = c.prev[k].data();
+      d.prev = c.prev[k].begin();
       d.prev_min = c.prev_min[k].data();
     }
-    d.out = r.out[k].data();
+    d.out = outs[k].begin();
     d.out_min = r.out_min[k].data();
     d.grey_prev = d.ry == 0 ? c.grey.data() : c.grey_prev.data();
     if (prior) d.prior_step = c.step.data();
   }
   a.sum_in = with_sum_in ? c.sum_in.data() : nullptr;
   // 64-byte aligned output for the non-temporal stores.
-  std::vector<std::uint16_t> aligned(c.w * c.stride + 32);
-  std::uint16_t* out = aligned.data();
-  while (reinterpret_cast<std::uintptr_t>(out) % 64 != 0) ++out;
-  a.sum_out = out;
+  AlignedRow sum(c.w * c.stride, 1);
+  a.sum_out = sum.begin();
   a.stream = stream;
   t.aggregate_row(a);
-  std::copy(out, out + c.w * c.stride, r.sum.begin());
+  r.sum = sum.vec();
+  for (const AlignedRow& o : outs) r.out.push_back(o.vec());
   return r;
 }
 
@@ -398,8 +413,13 @@ TEST(Kernels, AggregateRowEqualsPathRowsPlusAccumulate) {
         p.rx = dirs[k].first;
         p.horizontal = dirs[k].second == 0;
         p.cost = c.cost.data();
+        std::vector<std::uint16_t> padded_prev(c.w * c.block, kInf);
+        for (int x = 0; x < c.w; ++x) {
+          std::copy(c.prev[k].begin() + x * c.stride, c.prev[k].begin() + (x + 1) * c.stride,
+                    padded_prev.begin() + x * c.block + kPathPad);
+        }
         if (!p.horizontal && !first_row) {
-          p.prev = c.prev[k].data();
+          p.prev = padded_prev.data();
           p.prev_min = c.prev_min[k].data();
         }
         std::vector<std::uint16_t> mins(c.w);
@@ -414,7 +434,13 @@ TEST(Kernels, AggregateRowEqualsPathRowsPlusAccumulate) {
         }
         if (prior) p.prior_step = c.step.data();
         s.path_row(p);
-        EXPECT_EQ(outs[k], fused.out[k]) << "direction " << k << " variant " << variant;
+        std::vector<std::uint16_t> unpadded(c.w * c.stride);
+        for (int x = 0; x < c.w; ++x) {
+          std::copy(outs[k].begin() + x * c.block + kPathPad,
+                    outs[k].begin() + x * c.block + kPathPad + c.stride,
+                    unpadded.begin() + x * c.stride);
+        }
+        EXPECT_EQ(unpadded, fused.out[k]) << "direction " << k << " variant " << variant;
         EXPECT_EQ(mins, fused.out_min[k]) << "direction " << k << " variant " << variant;
         acc.paths[acc.num_paths++] = outs[k].data();
       }
@@ -453,6 +479,46 @@ TEST(Kernels, AggregateRowEqualsReference) {
             if (dirs[k].second == 0) continue;
             EXPECT_EQ(ref.out[k], fast.out[k]) << t->name << " direction " << k;
             EXPECT_EQ(ref.out_min[k], fast.out_min[k]) << t->name << " direction " << k;
+          }
+        }
+      }
+    }
+  }
+}
+
+
+// Median of the valid values of a 3x3 window, plainly: sort, middle or the
+// mean of the two middle values.
+float PlainMedian(const FloatImage& d, int x, int y) {
+  std::vector<float> v;
+  for (int yy = std::max(0, y - 1); yy <= std::min(d.height - 1, y + 1); ++yy) {
+    for (int xx = std::max(0, x - 1); xx <= std::min(d.width - 1, x + 1); ++xx) {
+      if (!std::isnan(d.at(xx, yy))) v.push_back(d.at(xx, yy));
+    }
+  }
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5f * (v[n / 2] + v[n / 2 - 1]);
+}
+
+TEST(Postprocess, MedianEqualsPlainMedianOfValidNeighbours) {
+  std::mt19937 rng(9);
+  for (int size : {1, 2, 3, 7, 40}) {
+    for (double invalid : {0.0, 0.1, 0.5, 0.9}) {
+      FloatImage d(size + 3, size, 0.0f);
+      for (float& v : d.data) {
+        v = std::uniform_real_distribution<double>(0, 1)(rng) < invalid
+                ? NAN
+                : static_cast<float>(rng() % 20) * 0.25f;  // ties
+      }
+      FloatImage out = d;
+      MedianFilter3x3(out);
+      for (int y = 0; y < d.height; ++y) {
+        for (int x = 0; x < d.width; ++x) {
+          if (std::isnan(d.at(x, y))) {
+            EXPECT_TRUE(std::isnan(out.at(x, y)));
+          } else {
+            EXPECT_EQ(out.at(x, y), PlainMedian(d, x, y)) << size << " " << x << "," << y;
           }
         }
       }
