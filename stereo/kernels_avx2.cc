@@ -151,6 +151,8 @@ void WtaRowAvx2(const WtaRowArgs& a) {
 }
 void AggregateRowAvx2(const AggregateRowArgs& a) { AggregateRowLoop<Avx2Step>(a); }
 
+bool NoNarrowFast(int /*stride*/) { return false; }
+
 // Right-view winner as RightWtaSweep, 16 lanes at a time, on reversed
 // best-value and best-lane rows (see the AVX-512 version).
 void RightWtaAvx2(const RightWtaArgs& a) {
@@ -197,7 +199,7 @@ const KernelTable* Avx2Kernels() {
   static const KernelTable table{"avx2",         CensusAvx2,   CostRowAvx2,
                                  PathRowAvx2,    AccumulateAvx2,
                                  WtaRowAvx2,     RightWtaAvx2,
-                                 AggregateRowAvx2};
+                                 AggregateRowAvx2, NoNarrowFast};
   return &table;
 }
 

@@ -482,7 +482,169 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
   if (a.stream) _mm_sfence();
 }
 
+bool HasVbmi() {
+  static const bool has = __builtin_cpu_supports("avx512vbmi");
+  return has;
+}
+
+// min over the 64 bytes of v, as a 16-bit value.
+__attribute__((target("avx512vbmi"))) inline std::uint16_t HorizontalMin8(__m512i v) {
+  const __m256i h = _mm256_min_epu8(_mm512_castsi512_si256(v), _mm512_extracti64x4_epi64(v, 1));
+  const __m128i q = _mm_min_epu8(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1));
+  const __m256i w = _mm256_cvtepu8_epi16(q);
+  const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(w), _mm256_extracti128_si256(w, 1));
+  return static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(m)));
+}
+
+// One 8-bit path step of NB vectors (see AggregateRowNarrow).
+template <int NB>
+__attribute__((target("avx512vbmi"), always_inline)) inline void Step8(
+    const __m512i* pr, const __m512i* c, std::uint16_t pmin, std::uint16_t p2, __m512i vp1,
+    __m512i idx_down, __m512i idx_up, __m512i* out) {
+  const __m512i inf = _mm512_set1_epi8(-1);
+  const __m512i vmp2 = _mm512_set1_epi8(static_cast<char>(SatAdd(pmin, p2)));
+  const __m512i vpmin = _mm512_set1_epi8(static_cast<char>(pmin));
+  for (int v = 0; v < NB; ++v) {
+    const __m512i down = _mm512_permutex2var_epi8(pr[v], idx_down, v > 0 ? pr[v - 1] : inf);
+    const __m512i up = _mm512_permutex2var_epi8(pr[v], idx_up, v + 1 < NB ? pr[v + 1] : inf);
+    __m512i t = _mm512_min_epu8(pr[v], _mm512_adds_epu8(_mm512_min_epu8(down, up), vp1));
+    t = _mm512_min_epu8(t, vmp2);
+    out[v] = _mm512_adds_epu8(c[v], _mm512_subs_epu8(t, vpmin));
+  }
+}
+
+// acc (2 * NB vectors of 16 bits) += the NB byte vectors l, widened.
+template <int NB>
+__attribute__((target("avx512vbmi"), always_inline)) inline void AddWide(__m512i* acc,
+                                                                        const __m512i* l) {
+  for (int v = 0; v < NB; ++v) {
+    acc[2 * v] =
+        _mm512_adds_epu16(acc[2 * v], _mm512_cvtepu8_epi16(_mm512_castsi512_si256(l[v])));
+    acc[2 * v + 1] = _mm512_adds_epu16(acc[2 * v + 1],
+                                       _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(l[v], 1)));
+  }
+}
+
+// The fused row on narrow path rows: as AggregateRowFixed with 64 lanes of
+// 8 bits per vector (saturating arithmetic is exact under the narrow
+// condition, see AggregateRowArgs), widened to 16 bits only for the sum.
+template <int NB>
+__attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRowArgs& a) {
+  constexpr int kS = NB * 64;
+  const int w = a.width;
+  int hd = -1;
+  int other[kMaxGroupDirections];
+  int n_other = 0;
+  for (int k = 0; k < a.num_directions; ++k) {
+    if (a.directions[k].ry == 0) {
+      hd = k;
+    } else {
+      other[n_other++] = k;
+    }
+  }
+  const bool reverse = hd >= 0 && a.directions[hd].rx < 0;
+  const int x_first = reverse ? w - 1 : 0, x_end = reverse ? -1 : w, step = reverse ? -1 : 1;
+  const __m512i vp1 = _mm512_set1_epi8(static_cast<char>(a.p1));
+  alignas(64) std::uint8_t down_idx[64], up_idx[64];
+  for (int i = 0; i < 64; ++i) {
+    down_idx[i] = static_cast<std::uint8_t>(i == 0 ? 127 : i - 1);
+    up_idx[i] = static_cast<std::uint8_t>(i == 63 ? 64 : i + 1);
+  }
+  const __m512i idx_down = _mm512_load_si512(down_idx);
+  const __m512i idx_up = _mm512_load_si512(up_idx);
+  __m512i hprev[NB];
+  std::uint16_t hmin = 0;
+  for (int x = x_first; x != x_end; x += step) {
+    const std::uint16_t* cp = a.cost + static_cast<std::size_t>(x) * kS;
+    __m512i c[NB], acc[2 * NB];
+    for (int v = 0; v < NB; ++v) {
+      const __m256i lo = _mm512_cvtepi16_epi8(Load(cp + 64 * v));
+      const __m256i hi = _mm512_cvtepi16_epi8(Load(cp + 64 * v + 32));
+      c[v] = _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1);
+    }
+    if (a.sum_in != nullptr) {
+      const std::uint16_t* sp = a.sum_in + static_cast<std::size_t>(x) * kS;
+      for (int v = 0; v < 2 * NB; ++v) acc[v] = Load(sp + 32 * v);
+    } else {
+      for (int v = 0; v < 2 * NB; ++v) acc[v] = _mm512_setzero_si512();
+    }
+    if (hd >= 0) {
+      __m512i next[NB];
+      if (x == x_first) {
+        for (int v = 0; v < NB; ++v) next[v] = c[v];
+      } else {
+        const PathDirection& d = a.directions[hd];
+        std::uint16_t p2 = a.p2;
+        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
+        Step8<NB>(hprev, c, hmin, p2, vp1, idx_down, idx_up, next);
+      }
+      __m512i m = next[0];
+      for (int v = 0; v < NB; ++v) {
+        hprev[v] = next[v];
+        m = _mm512_min_epu8(m, next[v]);
+      }
+      hmin = HorizontalMin8(m);
+      AddWide<NB>(acc, hprev);
+    }
+    for (int q = 0; q < n_other; ++q) {
+      const PathDirection& d = a.directions[other[q]];
+      std::uint8_t* o = d.out8 + static_cast<std::size_t>(x) * kS;
+      const int xp = x - d.rx;
+      __m512i l[NB];
+      if (d.prev8 == nullptr || xp < 0 || xp >= w) {
+        for (int v = 0; v < NB; ++v) l[v] = c[v];
+      } else {
+        const std::uint8_t* pv = d.prev8 + static_cast<std::size_t>(xp) * kS;
+        std::uint16_t p2 = a.p2;
+        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
+        __m512i pr[NB];
+        for (int v = 0; v < NB; ++v) pr[v] = _mm512_load_si512(pv + 64 * v);
+        Step8<NB>(pr, c, d.prev_min[xp], p2, vp1, idx_down, idx_up, l);
+      }
+      __m512i m = l[0];
+      for (int v = 0; v < NB; ++v) {
+        _mm512_store_si512(o + 64 * v, l[v]);
+        m = _mm512_min_epu8(m, l[v]);
+      }
+      d.out_min[x] = HorizontalMin8(m);
+      AddWide<NB>(acc, l);
+    }
+    std::uint16_t* so = a.sum_out + static_cast<std::size_t>(x) * kS;
+    if (a.stream) {
+      for (int v = 0; v < 2 * NB; ++v)
+        _mm512_stream_si512(reinterpret_cast<__m512i*>(so + 32 * v), acc[v]);
+    } else {
+      for (int v = 0; v < 2 * NB; ++v) _mm512_storeu_si512(so + 32 * v, acc[v]);
+    }
+  }
+  if (a.stream) _mm_sfence();
+}
+
+bool NarrowFastAvx512(int stride) { return HasVbmi() && stride % 64 == 0 && stride <= 512; }
+
 void AggregateRowAvx512(const AggregateRowArgs& a) {
+  if (a.narrow) {
+    bool prior = false;
+    int horizontal = 0;
+    for (int k = 0; k < a.num_directions; ++k) {
+      prior = prior || a.directions[k].prior_step != nullptr;
+      if (a.directions[k].ry == 0) ++horizontal;
+    }
+    if (prior || horizontal > 1 || !NarrowFastAvx512(a.stride)) {
+      AggregateRowLoop<Avx512Step>(a);
+      return;
+    }
+    switch (a.stride / 64) {
+      case 1: return AggregateRowNarrow<1>(a);
+      case 2: return AggregateRowNarrow<2>(a);
+      case 3: return AggregateRowNarrow<3>(a);
+      case 4: return AggregateRowNarrow<4>(a);
+      case 5: return AggregateRowNarrow<5>(a);
+      case 6: return AggregateRowNarrow<6>(a);
+      case 7: return AggregateRowNarrow<7>(a);
+      default: return AggregateRowNarrow<8>(a);
+    }
+  }
   bool fixed = a.stride <= 16 * 32;
   int horizontal = 0;
   for (int k = 0; k < a.num_directions; ++k) {
@@ -553,10 +715,10 @@ void RightWtaAvx512(const RightWtaArgs& a) {
 }  // namespace
 
 const KernelTable* Avx512Kernels() {
-  static const KernelTable table{"avx512",         CensusAvx512,   CostRowAvx512,
-                                 PathRowAvx512,    AccumulateAvx512,
-                                 WtaRowAvx512,     RightWtaAvx512,
-                                 AggregateRowAvx512};
+  static const KernelTable table{"avx512",           CensusAvx512,   CostRowAvx512,
+                                 PathRowAvx512,      AccumulateAvx512,
+                                 WtaRowAvx512,       RightWtaAvx512,
+                                 AggregateRowAvx512, NarrowFastAvx512};
   return &table;
 }
 

@@ -107,6 +107,8 @@ struct ScalarStep {
 
 void AggregateRowScalar(const AggregateRowArgs& a) { AggregateRowLoop<ScalarStep>(a); }
 
+bool NoNarrowFast(int /*stride*/) { return false; }
+
 void PathRowScalar(const PathRowArgs& a) { PathRowLoop<ScalarStep>(a); }
 
 void AccumulateScalar(const AccumulateArgs& a) {
@@ -167,7 +169,7 @@ const KernelTable& ScalarKernels() {
   static const KernelTable table{"scalar",         CensusScalar, CostRowScalar,
                                  PathRowScalar,    AccumulateScalar,
                                  WtaRowScalar,     RightWtaRowScalar,
-                                 AggregateRowScalar};
+                                 AggregateRowScalar, NoNarrowFast};
   return table;
 }
 

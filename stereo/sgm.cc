@@ -313,12 +313,15 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     bool forward = true;
     std::vector<Direction> dirs;
     std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>>> rows, mins;
+    std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint8_t>>>> rows8;
     std::vector<std::vector<float>> prior_step;
     std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
     std::vector<std::int16_t> best, best_right;
     std::vector<std::uint16_t> best_sum, second, scratch;
     std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
   };
+  // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
+  const bool narrow = prior == nullptr && pad_cost <= 255 && k.narrow_fast(stride);
   std::vector<Group> groups(ngroups);
   for (int g = 0; g < ngroups; ++g) {
     Group& G = groups[g];
@@ -327,12 +330,17 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
     }
     G.rows.resize(G.dirs.size());
+    G.rows8.resize(G.dirs.size());
     G.mins.resize(G.dirs.size());
     for (std::size_t d = 0; d < G.dirs.size(); ++d) {
       const int nrows = std::abs(G.dirs[d].ry) + 1;
       for (int r = 0; r < nrows; ++r) {
-        G.rows[d].push_back(
-            std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride));
+        const std::size_t n = static_cast<std::size_t>(w) * stride;
+        if (narrow) {
+          G.rows8[d].push_back(std::make_unique<AlignedBuffer<std::uint8_t>>(n));
+        } else {
+          G.rows[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(n));
+        }
         G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
       }
     }
@@ -449,18 +457,27 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
         aa.p2_lut = p2_lut.data();
         aa.grey = g8_l.data() + row;
       }
+      aa.narrow = narrow;
       for (int d = 0; d < ndir; ++d) {
         const Direction r = G.dirs[d];
-        const int ring = static_cast<int>(G.rows[d].size());
+        const int ring = static_cast<int>(G.mins[d].size());
         const int ay = std::abs(r.ry);
         internal::PathDirection& pd = aa.directions[d];
         pd.rx = r.rx;
         pd.ry = r.ry;
         if (ay > 0 && i >= ay) {
-          pd.prev = G.rows[d][(i - ay) % ring]->get();
+          if (narrow) {
+            pd.prev8 = G.rows8[d][(i - ay) % ring]->get();
+          } else {
+            pd.prev = G.rows[d][(i - ay) % ring]->get();
+          }
           pd.prev_min = G.mins[d][(i - ay) % ring]->get();
         }
-        pd.out = G.rows[d][i % ring]->get();
+        if (narrow) {
+          pd.out8 = G.rows8[d][i % ring]->get();
+        } else {
+          pd.out = G.rows[d][i % ring]->get();
+        }
         pd.out_min = G.mins[d][i % ring]->get();
         if (!p2_lut.empty()) {
           const int yp = std::min(h - 1, std::max(0, y - r.ry));

@@ -112,6 +112,9 @@ struct PathDirection {
   std::uint16_t* out_min = nullptr;         // width
   const std::uint8_t* grey_prev = nullptr;  // adaptive P2: grey of row y - ry
   const float* prior_step = nullptr;        // SGM-P step along this direction; nullptr: none
+  // Narrow rows (AggregateRowArgs::narrow): used instead of prev / out.
+  const std::uint8_t* prev8 = nullptr;
+  std::uint8_t* out8 = nullptr;
 };
 // Path rows here have no pads: pixel x's values start at x * stride, and
 // the rows (prev, out) must be 64-byte aligned.
@@ -128,6 +131,12 @@ struct AggregateRowArgs {
   // Non-temporal stores to sum_out (64-byte aligned rows), for a row that
   // is read again only much later.
   bool stream = false;
+  // Path rows of 8 bits (prev8 / out8) holding min(L, 255). Exact when
+  // every cost lane (pad_cost included) plus p2 stays below 256: since
+  // min_k L(p, k) <= max cost, L <= cost + p2, so a valid lane never clips
+  // and a clipped pad lane never wins a transition; the sums of the valid
+  // lanes equal the 16-bit ones. Without priors.
+  bool narrow = false;
 };
 
 // Right-view winner on one row of S: best_right[xr] = argmin_j
@@ -162,6 +171,9 @@ struct KernelTable {
   void (*wta_row)(const WtaRowArgs&);
   void (*right_wta_row)(const RightWtaArgs&);
   void (*aggregate_row)(const AggregateRowArgs&);
+  // Whether aggregate_row has a fast narrow path for this stride (the
+  // reference does narrow rows too, slowly).
+  bool (*narrow_fast)(int stride);
 };
 
 const KernelTable& ScalarKernels();

@@ -112,41 +112,64 @@ void AggregateRowLoop(const AggregateRowArgs& a) {
   std::uint16_t padded[kPathPad + 16 * kLanes + kPathPad];
   for (std::uint16_t& v : padded) v = kInf;
   std::uint16_t* pv = padded + kPathPad;
+  // Narrow rows: L in 16 bits here, min(L, 255) to the row and the sum.
+  std::uint16_t wide[kMaxGroupDirections][16 * kLanes];
+  const std::size_t s8 = static_cast<std::size_t>(a.stride);
   for (int x = x_first; x != x_end; x += step) {
     const std::uint16_t* c = a.cost + static_cast<std::size_t>(x) * a.stride;
     for (int k = 0; k < nd; ++k) {
       const PathDirection& d = a.directions[k];
-      std::uint16_t* o = d.out + static_cast<std::size_t>(x) * a.stride;
+      std::uint16_t* o = a.narrow ? wide[k] : d.out + static_cast<std::size_t>(x) * a.stride;
       outs[k] = o;
       const int xp = x - d.rx;
       const std::uint16_t* src = nullptr;
+      const std::uint8_t* src8 = nullptr;
       std::uint16_t pmin = 0;
       if (xp >= 0 && xp < w) {
         if (d.ry == 0) {
-          src = d.out + static_cast<std::size_t>(xp) * a.stride;
+          if (a.narrow) {
+            src8 = d.out8 + xp * s8;
+          } else {
+            src = d.out + static_cast<std::size_t>(xp) * a.stride;
+          }
           pmin = d.out_min[xp];
-        } else if (d.prev != nullptr) {
-          src = d.prev + static_cast<std::size_t>(xp) * a.stride;
+        } else if (a.narrow ? d.prev8 != nullptr : d.prev != nullptr) {
+          if (a.narrow) {
+            src8 = d.prev8 + xp * s8;
+          } else {
+            src = d.prev + static_cast<std::size_t>(xp) * a.stride;
+          }
           pmin = d.prev_min[xp];
         }
       }
-      if (src == nullptr) {  // the path starts here
+      if (src == nullptr && src8 == nullptr) {  // the path starts here
         std::uint16_t m = kInf;
         for (int j = 0; j < a.stride; ++j) {
           o[j] = c[j];
           m = MinU(m, c[j]);
         }
         d.out_min[x] = m;
-        continue;
-      }
-      std::memcpy(pv, src, sizeof(std::uint16_t) * a.stride);
-      std::uint16_t p2 = a.p2;
-      if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
-      if (d.prior_step != nullptr) {
-        const PriorShift s = MakePriorShift(d.prior_step[x], a.p1);
-        d.out_min[x] = Step::Prior(c, pv, pmin, s, a.p1, p2, o, a.stride);
       } else {
-        d.out_min[x] = Step::Standard(c, pv, pmin, a.p1, p2, o, a.stride);
+        if (a.narrow) {
+          for (int j = 0; j < a.stride; ++j) pv[j] = src8[j];
+        } else {
+          std::memcpy(pv, src, sizeof(std::uint16_t) * a.stride);
+        }
+        std::uint16_t p2 = a.p2;
+        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
+        if (d.prior_step != nullptr) {
+          const PriorShift s = MakePriorShift(d.prior_step[x], a.p1);
+          d.out_min[x] = Step::Prior(c, pv, pmin, s, a.p1, p2, o, a.stride);
+        } else {
+          d.out_min[x] = Step::Standard(c, pv, pmin, a.p1, p2, o, a.stride);
+        }
+      }
+      if (a.narrow) {
+        std::uint8_t* o8 = d.out8 + x * s8;
+        for (int j = 0; j < a.stride; ++j) {
+          o[j] = MinU(o[j], 255);
+          o8[j] = static_cast<std::uint8_t>(o[j]);
+        }
       }
     }
     const std::size_t off = static_cast<std::size_t>(x) * a.stride;

@@ -342,9 +342,13 @@ struct AggregateOutput {
 
 AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
                              const std::vector<std::pair<int, int>>& dirs, bool first_row,
-                             bool with_sum_in, bool adaptive, bool prior, bool stream) {
+                             bool with_sum_in, bool adaptive, bool prior, bool stream,
+                             bool narrow = false) {
   AggregateOutput r;
   std::vector<AlignedRow> outs(dirs.size(), AlignedRow(c.w * c.stride, 5));
+  // Narrow rows: bytes in the first half of an aligned row of the same size.
+  std::vector<AlignedRow> prev8(dirs.size(), AlignedRow(c.w * c.stride, 0));
+  auto bytes = [](const AlignedRow& row) { return reinterpret_cast<std::uint8_t*>(row.begin()); };
   r.out_min.assign(dirs.size(), std::vector<std::uint16_t>(c.w, 0));
   AggregateRowArgs a;
   a.width = c.w;
@@ -366,6 +370,14 @@ AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
       d.prev_min = c.prev_min[k].data();
     }
     d.out = outs[k].begin();
+    if (narrow) {
+      for (int i = 0; i < c.w * c.stride; ++i)
+        bytes(prev8[k])[i] = static_cast<std::uint8_t>(std::min<int>(255, c.prev[k].begin()[i]));
+      if (d.prev != nullptr) d.prev8 = bytes(prev8[k]);
+      d.out8 = bytes(outs[k]);
+      d.prev = nullptr;
+      d.out = nullptr;
+    }
     d.out_min = r.out_min[k].data();
     d.grey_prev = d.ry == 0 ? c.grey.data() : c.grey_prev.data();
     if (prior) d.prior_step = c.step.data();
@@ -375,9 +387,16 @@ AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
   AlignedRow sum(c.w * c.stride, 1);
   a.sum_out = sum.begin();
   a.stream = stream;
+  a.narrow = narrow;
   t.aggregate_row(a);
   r.sum = sum.vec();
-  for (const AlignedRow& o : outs) r.out.push_back(o.vec());
+  for (const AlignedRow& o : outs) {
+    if (narrow) {
+      r.out.emplace_back(bytes(o), bytes(o) + c.w * c.stride);
+    } else {
+      r.out.push_back(o.vec());
+    }
+  }
   return r;
 }
 
@@ -486,6 +505,40 @@ TEST(Kernels, AggregateRowEqualsReference) {
   }
 }
 
+
+// Narrow (8-bit) path rows: the SIMD rows equal the reference, and the
+// reference's sums of the valid lanes equal those of 16-bit rows.
+TEST(Kernels, NarrowAggregateRowEqualsReferenceAndWideSums) {
+  std::mt19937 rng(10);
+  for (int nd : {7, 64, 100, 128, 256}) {
+    const AggregateCase c(31, nd, rng);
+    for (const auto& dirs : DirectionGroups()) {
+      for (int variant = 0; variant < 8; ++variant) {
+        const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4;
+        const AggregateOutput wide = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
+                                                  adaptive, false, false, false);
+        const AggregateOutput ref = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
+                                                 adaptive, false, false, true);
+        for (int x = 0; x < c.w; ++x) {
+          for (int j = 0; j < nd; ++j) {
+            ASSERT_EQ(wide.sum[x * c.stride + j], ref.sum[x * c.stride + j])
+                << "nd " << nd << " variant " << variant << " x " << x << " j " << j;
+          }
+        }
+        for (const KernelTable* t : FastTables()) {
+          const AggregateOutput fast =
+              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, false, false, true);
+          EXPECT_EQ(ref.sum, fast.sum) << t->name << " nd " << nd << " variant " << variant;
+          for (std::size_t k = 0; k < dirs.size(); ++k) {
+            if (dirs[k].second == 0) continue;
+            EXPECT_EQ(ref.out[k], fast.out[k]) << t->name << " direction " << k;
+            EXPECT_EQ(ref.out_min[k], fast.out_min[k]) << t->name << " direction " << k;
+          }
+        }
+      }
+    }
+  }
+}
 
 // Median of the valid values of a 3x3 window, plainly: sort, middle or the
 // mean of the two middle values.
