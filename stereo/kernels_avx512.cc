@@ -74,7 +74,55 @@ struct Avx512Step {
   }
 };
 
-void CensusAvx512(const CensusArgs& a) { CensusPadded(a); }
+// Census of 32 pixels at a time: one 16-bit compare per window neighbour
+// gives a 32-bit mask, whose bytes set that neighbour's bit in the four
+// vectors of eight 64-bit codes.
+void CensusAvx512(const CensusArgs& a) {
+  const int rw = a.window_width / 2, rh = a.window_height / 2;
+  const int w = a.width, pw = w + 2 * rw + 32;  // 32 of slack for the last vector
+  std::unique_ptr<std::uint16_t[]> rows(
+      new std::uint16_t[static_cast<std::size_t>(pw) * a.window_height]);
+  for (int y = a.row_begin; y < a.row_end; ++y) {
+    for (int k = 0; k < a.window_height; ++k) {
+      const int sy = Min(a.height - 1, Max(0, y + k - rh));
+      const std::uint16_t* src = a.grey + static_cast<std::size_t>(sy) * w;
+      std::uint16_t* dst = rows.get() + static_cast<std::size_t>(k) * pw;
+      for (int i = 0; i < rw; ++i) {
+        dst[i] = src[0];
+        dst[rw + w + i] = src[w - 1];
+      }
+      std::memcpy(dst + rw, src, sizeof(std::uint16_t) * w);
+      for (int i = rw + w + rw; i < pw; ++i) dst[i] = 0;
+    }
+    const std::uint16_t* centre = rows.get() + static_cast<std::size_t>(rh) * pw + rw;
+    std::uint64_t* codes = a.codes + static_cast<std::size_t>(y) * w;
+    for (int x0 = 0; x0 < w; x0 += 32) {
+      const __m512i c = _mm512_loadu_si512(centre + x0);
+      __m512i acc[4] = {_mm512_setzero_si512(), _mm512_setzero_si512(), _mm512_setzero_si512(),
+                        _mm512_setzero_si512()};
+      int bit = 0;
+      for (int ky = 0; ky < a.window_height; ++ky) {
+        const std::uint16_t* nb_row = rows.get() + static_cast<std::size_t>(ky) * pw + x0;
+        for (int kx = 0; kx < a.window_width; ++kx) {
+          if (ky == rh && kx == rw) continue;
+          const __mmask32 m = _mm512_cmplt_epu16_mask(_mm512_loadu_si512(nb_row + kx), c);
+          const __m512i b = _mm512_set1_epi64(static_cast<long long>(std::uint64_t{1} << bit));
+          for (int q = 0; q < 4; ++q) {
+            acc[q] = _mm512_mask_or_epi64(acc[q], static_cast<__mmask8>(m >> (8 * q)), acc[q], b);
+          }
+          ++bit;
+        }
+      }
+      const int left = w - x0;
+      for (int q = 0; q < 4; ++q) {
+        const int n = Min(8, Max(0, left - 8 * q));
+        if (n == 0) break;
+        _mm512_mask_storeu_epi64(codes + x0 + 8 * q, static_cast<__mmask8>((1u << n) - 1u),
+                                 acc[q]);
+      }
+    }
+  }
+}
 
 bool HasVpopcnt() {
   static const bool has = __builtin_cpu_supports("avx512vpopcntdq");

@@ -108,20 +108,46 @@ const internal::KernelTable& ChooseKernels(KernelIsa isa) {
 }
 
 // Grey versions of an input: at its own depth for the census, and 8-bit for
-// the pixel term and adaptive P2.
-void ToGrey(const Image& im, std::vector<std::uint16_t>* grey, std::vector<std::uint8_t>* grey8) {
+// the pixel term and adaptive P2. Grey is the rounded mean of the first
+// three channels.
+void ToGrey(const Image& im, std::vector<std::uint16_t>* grey,
+            std::vector<std::uint8_t>* grey8) {
   const std::size_t n = static_cast<std::size_t>(im.width) * im.height;
   grey->resize(n);
   grey8->resize(n);
   const int c = im.channels;
   const int nc = c == 1 ? 1 : 3;
-  for (std::size_t i = 0; i < n; ++i) {
-    int sum = 0;
-    for (int k = 0; k < nc; ++k)
-      sum += im.bit_depth == 8 ? im.data8[i * c + k] : im.data16[i * c + k];
-    const int v = (sum + nc / 2) / nc;
-    (*grey)[i] = static_cast<std::uint16_t>(v);
-    (*grey8)[i] = static_cast<std::uint8_t>(im.bit_depth == 8 ? v : v >> 8);
+  std::uint16_t* g = grey->data();
+  std::uint8_t* g8 = grey8->data();
+  const int w = im.width;
+  for (int y = 0; y < im.height; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    if (im.bit_depth == 8) {
+      const std::uint8_t* src = im.data8.data() + row * c;
+      if (nc == 1) {
+        for (int x = 0; x < w; ++x) {
+          g[row + x] = src[x];
+          g8[row + x] = src[x];
+        }
+      } else {
+        for (int x = 0; x < w; ++x) {
+          const std::uint8_t* p = src + static_cast<std::size_t>(x) * c;
+          const int v = (p[0] + p[1] + p[2] + 1) / 3;
+          g[row + x] = static_cast<std::uint16_t>(v);
+          g8[row + x] = static_cast<std::uint8_t>(v);
+        }
+      }
+    } else {
+      const std::uint16_t* src = im.data16.data() + row * c;
+      for (int x = 0; x < w; ++x) {
+        const std::uint16_t* p = src + static_cast<std::size_t>(x) * c;
+        int sum = 0;
+        for (int k = 0; k < nc; ++k) sum += p[k];
+        const int v = (sum + nc / 2) / nc;
+        g[row + x] = static_cast<std::uint16_t>(v);
+        g8[row + x] = static_cast<std::uint8_t>(v >> 8);
+      }
+    }
   }
 }
 
@@ -131,15 +157,21 @@ void HalfSampleRange(const std::vector<std::uint8_t>& g, int w, int h,
                      std::vector<std::uint8_t>* lo, std::vector<std::uint8_t>* hi) {
   lo->resize(g.size());
   hi->resize(g.size());
+  std::uint8_t* lo_p = lo->data();
+  std::uint8_t* hi_p = hi->data();
   for (int y = 0; y < h; ++y) {
-    const std::uint8_t* r = g.data() + static_cast<std::size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    const std::uint8_t* r = g.data() + row;
+    auto one = [&](int x, int left, int right) {
       const int c = r[x];
-      const int a = (c + r[std::max(0, x - 1)] + 1) / 2;
-      const int b = (c + r[std::min(w - 1, x + 1)] + 1) / 2;
-      (*lo)[static_cast<std::size_t>(y) * w + x] = static_cast<std::uint8_t>(std::min({a, b, c}));
-      (*hi)[static_cast<std::size_t>(y) * w + x] = static_cast<std::uint8_t>(std::max({a, b, c}));
-    }
+      const int a = (c + left + 1) / 2;
+      const int b = (c + right + 1) / 2;
+      lo_p[row + x] = static_cast<std::uint8_t>(std::min(std::min(a, b), c));
+      hi_p[row + x] = static_cast<std::uint8_t>(std::max(std::max(a, b), c));
+    };
+    one(0, r[0], r[std::min(w - 1, 1)]);
+    for (int x = 1; x < w - 1; ++x) one(x, r[x - 1], r[x + 1]);
+    if (w > 1) one(w - 1, r[w - 2], r[w - 1]);
   }
 }
 
@@ -198,6 +230,7 @@ struct SgmWorkspace {
   std::vector<std::uint64_t> census_l, census_r;
   std::vector<std::uint16_t> grey_l, grey_r;
   std::vector<std::uint8_t> g8_l, g8_r;
+  std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
 };
 }  // namespace internal
 
@@ -232,38 +265,39 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   std::vector<std::uint16_t>& grey_r = ws->grey_r;
   std::vector<std::uint8_t>& g8_l = ws->g8_l;
   std::vector<std::uint8_t>& g8_r = ws->g8_r;
-  std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
-  ToGrey(left, &grey_l, &g8_l);
-  ToGrey(right, &grey_r, &g8_r);
+  std::vector<std::uint8_t>& lmin = ws->lmin;
+  std::vector<std::uint8_t>& lmax = ws->lmax;
+  std::vector<std::uint8_t>& rmin = ws->rmin;
+  std::vector<std::uint8_t>& rmax = ws->rmax;
+  // Per-view inputs: grey, Birchfield-Tomasi ranges and census codes. The
+  // two views are independent, so each is one thread's task: one parallel
+  // region and one join, which a busy machine delays least.
   const bool bt = o.pixel_cost == PixelCost::kBirchfieldTomasi;
-  if (bt) {
-    HalfSampleRange(g8_l, w, h, &lmin, &lmax);
-    HalfSampleRange(g8_r, w, h, &rmin, &rmax);
-  }
-
-  // Census codes of both views.
   int ww = 9, wh = 7;
   WindowSize(o.census_window, &ww, &wh);
   std::vector<std::uint64_t>& census_l = ws->census_l;
   std::vector<std::uint64_t>& census_r = ws->census_r;
   census_l.resize(static_cast<std::size_t>(w) * h);
   census_r.resize(census_l.size());
-  {
-    const int chunk = 16;
-#pragma omp parallel for num_threads(threads) schedule(dynamic)
-    for (int c = 0; c < 2 * ((h + chunk - 1) / chunk); ++c) {
-      const int view = c % 2, y0 = (c / 2) * chunk;
-      internal::CensusArgs a;
-      a.grey = view == 0 ? grey_l.data() : grey_r.data();
-      a.width = w;
-      a.height = h;
-      a.window_width = ww;
-      a.window_height = wh;
-      a.row_begin = y0;
-      a.row_end = std::min(h, y0 + chunk);
-      a.codes = view == 0 ? census_l.data() : census_r.data();
-      k.census(a);
+#pragma omp parallel for num_threads(std::min(threads, 2)) schedule(static, 1)
+  for (int view = 0; view < 2; ++view) {
+    const Image& im = view == 0 ? left : right;
+    std::vector<std::uint16_t>& grey = view == 0 ? grey_l : grey_r;
+    std::vector<std::uint8_t>& g8 = view == 0 ? g8_l : g8_r;
+    ToGrey(im, &grey, &g8);
+    if (bt) {
+      HalfSampleRange(g8, w, h, view == 0 ? &lmin : &rmin, view == 0 ? &lmax : &rmax);
     }
+    internal::CensusArgs a;
+    a.grey = grey.data();
+    a.width = w;
+    a.height = h;
+    a.window_width = ww;
+    a.window_height = wh;
+    a.row_begin = 0;
+    a.row_end = h;
+    a.codes = view == 0 ? census_l.data() : census_r.data();
+    k.census(a);
   }
 
   std::vector<std::uint16_t> pixel_lut;
