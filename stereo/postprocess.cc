@@ -1,5 +1,7 @@
 #include "stereo/internal/postprocess.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -100,10 +102,11 @@ inline float Med3(float a, float b, float c) {
 // once, and the median of nine is the median of (largest column minimum,
 // median of column medians, smallest column maximum), exact for any nine
 // values. Pixels with an invalid neighbour take the general path.
-void MedianFilter3x3(FloatImage& d) {
+void MedianFilter3x3(FloatImage& d, int threads) {
   const FloatImage src = d;
   const int w = d.width, h = d.height;
-#pragma omp parallel
+  if (threads <= 0) threads = omp_get_max_threads();
+#pragma omp parallel num_threads(threads)
   {
     std::vector<float> lo(w), mid(w), hi(w);
     std::vector<std::uint32_t> bad(w);  // all ones where the column holds an invalid pixel
@@ -182,11 +185,35 @@ void MedianFilter3x3(FloatImage& d) {
 }
 
 // Breadth-first flood fill; the queue of one region is also its pixel list.
+// Which neighbours connect is decided first, in plain loops over rows
+// (bit 0: the right neighbour, bit 1: the one below), so that the fill
+// itself only follows flags.
 void FilterSpeckles(FloatImage& d, int max_size, double max_diff) {
   if (max_size <= 0) return;
   const int w = d.width, h = d.height;
   const std::size_t n = static_cast<std::size_t>(w) * h;
   float* v = d.data.data();
+  std::vector<std::uint8_t> link(n, 0);
+  const float diff = static_cast<float>(max_diff);
+  // |a - b| <= max_diff as the double comparison, for floats a and b: the
+  // float max_diff may round, so the exact test decides near it.
+  auto close = [&](float a, float b) {
+    const float e = std::abs(a - b);
+    return e < diff ? true : (e > diff ? false : static_cast<double>(e) <= max_diff);
+  };
+  for (int y = 0; y < h; ++y) {
+    const float* r = v + static_cast<std::size_t>(y) * w;
+    std::uint8_t* l = link.data() + static_cast<std::size_t>(y) * w;
+    for (int x = 0; x + 1 < w; ++x) {
+      l[x] = (!std::isnan(r[x]) && !std::isnan(r[x + 1]) && close(r[x], r[x + 1])) ? 1 : 0;
+    }
+    if (y + 1 < h) {
+      const float* r2 = r + w;
+      for (int x = 0; x < w; ++x) {
+        if (!std::isnan(r[x]) && !std::isnan(r2[x]) && close(r[x], r2[x])) l[x] |= 2;
+      }
+    }
+  }
   std::vector<std::uint8_t> seen(n, 0);
   std::vector<std::int32_t> queue(n);
   for (std::size_t start = 0; start < n; ++start) {
@@ -196,17 +223,16 @@ void FilterSpeckles(FloatImage& d, int max_size, double max_diff) {
     std::size_t head = 0, tail = 1;
     while (head < tail) {
       const std::int32_t p = queue[head++];
-      const int y = p / w, x = p - y * w;
-      const float vp = v[p];
-      auto visit = [&](std::int32_t q) {
-        if (seen[q] != 0 || std::isnan(v[q]) || std::abs(v[q] - vp) > max_diff) return;
+      const std::uint8_t lp = link[p];
+      auto visit = [&](bool linked, std::int32_t q) {
+        if (!linked || seen[q] != 0) return;
         seen[q] = 1;
         queue[tail++] = q;
       };
-      if (x > 0) visit(p - 1);
-      if (x + 1 < w) visit(p + 1);
-      if (y > 0) visit(p - w);
-      if (y + 1 < h) visit(p + w);
+      visit(lp & 1, p + 1);
+      visit(lp & 2, p + w);
+      if (p >= 1) visit(link[p - 1] & 1, p - 1);
+      if (p >= w) visit(link[p - w] & 2, p - w);
     }
     if (static_cast<int>(tail) < max_size) {
       for (std::size_t i = 0; i < tail; ++i) v[queue[i]] = NAN;

@@ -551,7 +551,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   }
   const auto t_aggregated = std::chrono::steady_clock::now();
 
-  if (o.median_filter) internal::MedianFilter3x3(result.disparity);
+  if (o.median_filter) internal::MedianFilter3x3(result.disparity, threads);
   internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range);
   for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
     if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;

@@ -5,8 +5,10 @@
 
 namespace aeroscan::stereo::internal {
 
-// 3x3 median over the valid pixels of the neighbourhood, at valid pixels.
-void MedianFilter3x3(FloatImage& disparity);
+// 3x3 median over the valid pixels of the neighbourhood, at valid pixels
+// (an even count takes the mean of the two middle values). threads <= 0:
+// OpenMP's default.
+void MedianFilter3x3(FloatImage& disparity, int threads = 0);
 // Invalidates 4-connected regions (neighbours within max_diff) smaller than
 // max_size pixels, as OpenCV's filterSpeckles.
 void FilterSpeckles(FloatImage& disparity, int max_size, double max_diff);

@@ -579,5 +579,51 @@ TEST(Postprocess, MedianEqualsPlainMedianOfValidNeighbours) {
   }
 }
 
+
+// Speckle filter against a plain flood fill of the same rule.
+TEST(Postprocess, SpeckleFilterEqualsPlainFloodFill) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 40), h = 1 + static_cast<int>(rng() % 30);
+    FloatImage d(w, h, 0.0f);
+    for (float& v : d.data) {
+      v = rng() % 7 == 0 ? NAN : static_cast<float>(rng() % 8) * 0.75f;
+    }
+    const int max_size = 1 + static_cast<int>(rng() % 12);
+    const double max_diff = (rng() % 4) * 0.75;
+    FloatImage ref = d;
+    std::vector<int> label(w * h, 0);
+    int next = 0;
+    for (int start = 0; start < w * h; ++start) {
+      if (label[start] != 0 || std::isnan(d.data[start])) continue;
+      std::vector<int> stack = {start}, region;
+      label[start] = ++next;
+      while (!stack.empty()) {
+        const int p = stack.back();
+        stack.pop_back();
+        region.push_back(p);
+        const int x = p % w, y = p / w;
+        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+        for (int k = 0; k < 4; ++k) {
+          if (nx[k] < 0 || nx[k] >= w || ny[k] < 0 || ny[k] >= h) continue;
+          const int q = ny[k] * w + nx[k];
+          if (label[q] != 0 || std::isnan(d.data[q])) continue;
+          if (std::abs(d.data[q] - d.data[p]) > max_diff) continue;
+          label[q] = next;
+          stack.push_back(q);
+        }
+      }
+      if (static_cast<int>(region.size()) < max_size) {
+        for (int p : region) ref.data[p] = NAN;
+      }
+    }
+    FilterSpeckles(d, max_size, max_diff);
+    for (int i = 0; i < w * h; ++i) {
+      ASSERT_TRUE((std::isnan(ref.data[i]) && std::isnan(d.data[i])) || ref.data[i] == d.data[i])
+          << "trial " << trial << " pixel " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace aeroscan::stereo::internal
