@@ -21,9 +21,15 @@
 //
 // Memory: the only W×H×D array is the 16-bit sum S; the matching cost is
 // recomputed per row from the census codes and the path costs live in O(W·D)
-// row buffers. Paths run in two passes (forward: →, ↘, ↓, ↙ [+ knight moves],
-// backward: the opposite directions), each adding its paths into S, as in
-// libSGM (Fixstars) and the "SGM with one cost volume" notes.
+// row buffers (8-bit where every path cost fits, as with the defaults). Paths
+// run in two sweeps (forward: →, ↘, ↓, ↙ [+ knight moves], backward: the
+// opposite directions), as in libSGM (Fixstars) and the "SGM with one cost
+// volume" notes; the two sweeps run at the same time on two threads, each
+// adding its paths into a row of S under that row's lock. The second to reach
+// a row sums into a row buffer and finishes it at once (winner takes all,
+// uniqueness, subpixel, and the left-right check with the right view's
+// winner taken from the same sums), so S is written once and read once.
+// More threads split each sweep's directions into groups.
 //
 // All functions throw std::invalid_argument for bad input.
 #pragma once
