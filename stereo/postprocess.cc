@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #if defined(__SSE2__)
@@ -102,23 +103,23 @@ inline float Med3(float a, float b, float c) {
 // once, and the median of nine is the median of (largest column minimum,
 // median of column medians, smallest column maximum), exact for any nine
 // values. Pixels with an invalid neighbour take the general path.
-void MedianFilter3x3(FloatImage& d, int threads) {
-  const FloatImage src = d;
-  const int w = d.width, h = d.height;
-  if (threads <= 0) threads = omp_get_max_threads();
-#pragma omp parallel num_threads(threads)
+MedianScratch::MedianScratch(int width) : lo(width), mid(width), hi(width), bad(width) {}
+
+void MedianFilterRow(const FloatImage& src, int y, float* out, MedianScratch& scratch) {
+  const int w = src.width, h = src.height;
+  std::vector<float>& lo = scratch.lo;
+  std::vector<float>& mid = scratch.mid;
+  std::vector<float>& hi = scratch.hi;
+  std::vector<std::uint32_t>& bad = scratch.bad;  // all ones where the column holds an invalid pixel
   {
-    std::vector<float> lo(w), mid(w), hi(w);
-    std::vector<std::uint32_t> bad(w);  // all ones where the column holds an invalid pixel
-#pragma omp for schedule(static)
-    for (int y = 0; y < h; ++y) {
-      float* out = &d.at(0, y);
+    {
       const float* b = src.data.data() + static_cast<std::size_t>(y) * w;
+      std::memcpy(out, b, sizeof(float) * w);
       if (y == 0 || y == h - 1 || w < 3) {
         for (int x = 0; x < w; ++x) {
           if (!std::isnan(b[x])) out[x] = MedianOfValid(src, x, y);
         }
-        continue;
+        return;
       }
       const float* a = b - w;
       const float* c = b + w;
@@ -181,6 +182,17 @@ void MedianFilter3x3(FloatImage& d, int threads) {
           out[x] = MedianOfValidInterior(a, b, c, x);
       }
     }
+  }
+}
+
+void MedianFilter3x3(FloatImage& d, int threads) {
+  const FloatImage src = d;
+  if (threads <= 0) threads = omp_get_max_threads();
+#pragma omp parallel num_threads(threads)
+  {
+    MedianScratch scratch(d.width);
+#pragma omp for schedule(static)
+    for (int y = 0; y < d.height; ++y) MedianFilterRow(src, y, &d.at(0, y), scratch);
   }
 }
 

@@ -353,6 +353,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     std::vector<std::int16_t> best, best_right;
     std::vector<std::uint16_t> best_sum, second, scratch;
     std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
+    std::unique_ptr<internal::MedianScratch> median_scratch;
   };
   // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
   const bool narrow = prior == nullptr && pad_cost <= 255 && k.narrow_fast(stride);
@@ -388,11 +389,33 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     G.second.resize(w);
     G.scratch.resize(internal::RightWtaScratch(w));
     G.cost_scratch = std::make_unique<AlignedBuffer<std::uint8_t>>(internal::CostRowScratch(w));
+    if (o.median_filter) G.median_scratch = std::make_unique<internal::MedianScratch>(w);
   }
 
   SgmResult result;
   result.disparity = FloatImage(w, h, NAN);
   result.confidence = FloatImage(w, h, 0.0f);
+  // With the median filter, rows are finished into `raw` and each row's
+  // median is taken by whichever thread finishes the last of its three rows.
+  FloatImage raw;
+  if (o.median_filter) raw = FloatImage(w, h, NAN);
+  FloatImage& finished = o.median_filter ? raw : result.disparity;
+  std::unique_ptr<std::atomic<int>[]> row_final(new std::atomic<int>[h]);
+  std::unique_ptr<std::atomic<int>[]> median_claimed(new std::atomic<int>[h]);
+  for (int y = 0; y < h; ++y) {
+    row_final[y].store(0, std::memory_order_relaxed);
+    median_claimed[y].store(0, std::memory_order_relaxed);
+  }
+  // Sequentially consistent flags: of two threads finishing neighbouring
+  // rows at once, at least one sees both final.
+  auto try_median = [&](Group& G, int r) {
+    if (r < 0 || r >= h) return;
+    for (int q = std::max(0, r - 1); q <= std::min(h - 1, r + 1); ++q) {
+      if (row_final[q].load() == 0) return;
+    }
+    if (median_claimed[r].exchange(1) != 0) return;
+    internal::MedianFilterRow(raw, r, &result.disparity.at(0, r), *G.median_scratch);
+  };
 
   // Winner takes all, uniqueness, subpixel, left-right check on the final
   // sums s of row y.
@@ -419,7 +442,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       ra.scratch = G.scratch.data();
       k.right_wta_row(ra);
     }
-    float* disp = &result.disparity.at(0, y);
+    float* disp = &finished.at(0, y);
     float* conf = &result.confidence.at(0, y);
     for (int x = 0; x < w; ++x) {
       const int b = G.best[x];
@@ -542,7 +565,13 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       k.aggregate_row(aa);
       row_count[y] = arrived + 1;
       row_lock[y].store(0, std::memory_order_release);
-      if (last) finish_row(G, y, G.final_sum->get());
+      if (last) {
+        finish_row(G, y, G.final_sum->get());
+        if (o.median_filter) {
+          row_final[y].store(1);
+          for (int r = y - 1; r <= y + 1; ++r) try_median(G, r);
+        }
+      }
     }
   };
 #pragma omp parallel num_threads(std::min(threads, ngroups))
@@ -551,7 +580,13 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   }
   const auto t_aggregated = std::chrono::steady_clock::now();
 
-  if (o.median_filter) internal::MedianFilter3x3(result.disparity, threads);
+  if (o.median_filter) {
+    for (int y = 0; y < h; ++y) {  // none is left, unless a row never finished
+      if (median_claimed[y].load() == 0) {
+        internal::MedianFilterRow(raw, y, &result.disparity.at(0, y), *groups[0].median_scratch);
+      }
+    }
+  }
   internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range);
   for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
     if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
