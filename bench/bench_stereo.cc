@@ -366,8 +366,7 @@ int main(int argc, char** argv) {
     std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "ours/3W",
                 us.bad1 / w3.bad1, us.bad2 / w3.bad2, "", "", us.mdes / w3.mdes);
     std::printf("%-13s %-10s prepare %.1f ms, aggregate+WTA %.1f ms, postprocess %.1f ms\n",
-                p.name.c_str(), "ours", us.prepare * 1e3, us.aggregate * 1e3,
-                us.postprocess * 1e3);
+                p.name.c_str(), "ours", us.prepare * 1e3, us.aggregate * 1e3, us.postprocess * 1e3);
     if (p.name != "rendered1280") {
       sum_ours += us.bad2;
       sum_hh += hh.bad2;

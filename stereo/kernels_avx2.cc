@@ -196,10 +196,9 @@ void RightWtaAvx2(const RightWtaArgs& a) {
 }  // namespace
 
 const KernelTable* Avx2Kernels() {
-  static const KernelTable table{"avx2",         CensusAvx2,   CostRowAvx2,
-                                 PathRowAvx2,    AccumulateAvx2,
-                                 WtaRowAvx2,     RightWtaAvx2,
-                                 AggregateRowAvx2, NoNarrowFast};
+  static const KernelTable table{"avx2",       CensusAvx2,       CostRowAvx2,
+                                 PathRowAvx2,  AccumulateAvx2,   WtaRowAvx2,
+                                 RightWtaAvx2, AggregateRowAvx2, NoNarrowFast};
   return &table;
 }
 

@@ -117,8 +117,7 @@ void CensusAvx512(const CensusArgs& a) {
       for (int q = 0; q < 4; ++q) {
         const int n = Min(8, Max(0, left - 8 * q));
         if (n == 0) break;
-        _mm512_mask_storeu_epi64(codes + x0 + 8 * q, static_cast<__mmask8>((1u << n) - 1u),
-                                 acc[q]);
+        _mm512_mask_storeu_epi64(codes + x0 + 8 * q, static_cast<__mmask8>((1u << n) - 1u), acc[q]);
       }
     }
   }
@@ -231,7 +230,7 @@ template <bool kPlanes>
 __attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
     const CostRowArgs& a, std::uint8_t* scratch) {
   const int w = a.width, pw = w + 2 * kRevPad;
-  std::uint64_t* rcodes = reinterpret_cast<std::uint64_t*>(scratch);  // pw codes, or
+  std::uint64_t* rcodes = reinterpret_cast<std::uint64_t*>(scratch);   // pw codes, or
   std::uint16_t* rplanes = reinterpret_cast<std::uint16_t*>(scratch);  // 4 planes of pw
   std::uint8_t* rgrey = scratch + static_cast<std::size_t>(pw) * sizeof(std::uint64_t);
   std::uint8_t* rmin = rgrey + pw;
@@ -281,8 +280,8 @@ __attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
     for (int j = 0; j < a.stride; j += 32) {
       const __m512i idx = _mm512_add_epi16(lane, _mm512_set1_epi16(static_cast<short>(j)));
       if (j + 31 < j_lo || j > j_hi) {  // no lane in the image
-        _mm512_storeu_si512(o + j, _mm512_mask_blend_epi16(_mm512_cmplt_epi16_mask(idx, vnd),
-                                                           pad, border));
+        _mm512_storeu_si512(
+            o + j, _mm512_mask_blend_epi16(_mm512_cmplt_epi16_mask(idx, vnd), pad, border));
         continue;
       }
       // Lanes outside [j_lo, j_hi] read slack entries whose results are masked.
@@ -297,8 +296,8 @@ __attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
       } else {
         __m128i q[4];
         for (int k = 0; k < 4; ++k) {
-          q[k] = _mm512_cvtepi64_epi16(_mm512_popcnt_epi64(
-              _mm512_xor_si512(vcl, _mm512_loadu_si512(rcodes + e + 8 * k))));
+          q[k] = _mm512_cvtepi64_epi16(
+              _mm512_popcnt_epi64(_mm512_xor_si512(vcl, _mm512_loadu_si512(rcodes + e + 8 * k))));
         }
         const __m256i lo = _mm256_inserti128_si256(_mm256_castsi128_si256(q[0]), q[1], 1);
         const __m256i hi = _mm256_inserti128_si256(_mm256_castsi128_si256(q[2]), q[3], 1);
@@ -319,8 +318,10 @@ __attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
         v = _mm512_add_epi16(v, _mm512_permutexvar_epi16(_mm512_min_epu16(diss, cap), lut));
       }
       if (j < j_lo || j + 31 > j_hi) {
-        const __mmask32 inside = _mm512_cmpge_epi16_mask(idx, vlo) & _mm512_cmple_epi16_mask(idx, vhi);
-        const __m512i outside = _mm512_mask_blend_epi16(_mm512_cmplt_epi16_mask(idx, vnd), pad, border);
+        const __mmask32 inside =
+            _mm512_cmpge_epi16_mask(idx, vlo) & _mm512_cmple_epi16_mask(idx, vhi);
+        const __m512i outside =
+            _mm512_mask_blend_epi16(_mm512_cmplt_epi16_mask(idx, vnd), pad, border);
         v = _mm512_mask_blend_epi16(inside, outside, v);
       }
       _mm512_storeu_si512(o + j, v);
@@ -437,12 +438,12 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
   const __m512i vp1 = _mm512_set1_epi16(static_cast<short>(a.p1));
   // lane i of "down" is L(j - 1): a[i - 1], lane 0 from the vector before;
   // lane i of "up" is L(j + 1): a[i + 1], lane 31 from the vector after.
-  const __m512i idx_down = _mm512_set_epi16(30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17,
-                                            16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0,
-                                            63);
-  const __m512i idx_up = _mm512_set_epi16(32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19,
-                                          18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3,
-                                          2, 1);
+  const __m512i idx_down =
+      _mm512_set_epi16(30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12,
+                       11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 63);
+  const __m512i idx_up =
+      _mm512_set_epi16(32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14,
+                       13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1);
   __m512i hprev[NV];
   std::uint16_t hmin = 0;
   for (int x = x_first; x != x_end; x += step) {
@@ -465,7 +466,8 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
       } else {
         const PathDirection& d = a.directions[hd];
         std::uint16_t p2 = a.p2;
-        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
+        if (a.p2_lut != nullptr)
+          p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
         const __m512i vmp2 = _mm512_set1_epi16(static_cast<short>(SatAdd(hmin, p2)));
         const __m512i vpmin = _mm512_set1_epi16(static_cast<short>(hmin));
         __m512i next[NV];
@@ -474,8 +476,8 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
               _mm512_permutex2var_epi16(hprev[v], idx_down, v > 0 ? hprev[v - 1] : inf);
           const __m512i up =
               _mm512_permutex2var_epi16(hprev[v], idx_up, v + 1 < NV ? hprev[v + 1] : inf);
-          __m512i t = _mm512_min_epu16(
-              hprev[v], _mm512_adds_epu16(_mm512_min_epu16(down, up), vp1));
+          __m512i t =
+              _mm512_min_epu16(hprev[v], _mm512_adds_epu16(_mm512_min_epu16(down, up), vp1));
           t = _mm512_min_epu16(t, vmp2);
           next[v] = _mm512_adds_epu16(c[v], _mm512_subs_epu16(t, vpmin));
           m = _mm512_min_epu16(m, next[v]);
@@ -507,8 +509,7 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
         for (int v = 0; v < NV; ++v) pr[v] = _mm512_load_si512(pv + 32 * v);
         for (int v = 0; v < NV; ++v) {
           const __m512i down = _mm512_permutex2var_epi16(pr[v], idx_down, v > 0 ? pr[v - 1] : inf);
-          const __m512i up =
-              _mm512_permutex2var_epi16(pr[v], idx_up, v + 1 < NV ? pr[v + 1] : inf);
+          const __m512i up = _mm512_permutex2var_epi16(pr[v], idx_up, v + 1 < NV ? pr[v + 1] : inf);
           __m512i t = _mm512_min_epu16(pr[v], _mm512_adds_epu16(_mm512_min_epu16(down, up), vp1));
           t = _mm512_min_epu16(t, vmp2);
           const __m512i l = _mm512_adds_epu16(c[v], _mm512_subs_epu16(t, vpmin));
@@ -564,12 +565,11 @@ __attribute__((target("avx512vbmi"), always_inline)) inline void Step8(
 // acc (2 * NB vectors of 16 bits) += the NB byte vectors l, widened.
 template <int NB>
 __attribute__((target("avx512vbmi"), always_inline)) inline void AddWide(__m512i* acc,
-                                                                        const __m512i* l) {
+                                                                         const __m512i* l) {
   for (int v = 0; v < NB; ++v) {
-    acc[2 * v] =
-        _mm512_adds_epu16(acc[2 * v], _mm512_cvtepu8_epi16(_mm512_castsi512_si256(l[v])));
-    acc[2 * v + 1] = _mm512_adds_epu16(acc[2 * v + 1],
-                                       _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(l[v], 1)));
+    acc[2 * v] = _mm512_adds_epu16(acc[2 * v], _mm512_cvtepu8_epi16(_mm512_castsi512_si256(l[v])));
+    acc[2 * v + 1] =
+        _mm512_adds_epu16(acc[2 * v + 1], _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(l[v], 1)));
   }
 }
 
@@ -623,7 +623,8 @@ __attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRow
       } else {
         const PathDirection& d = a.directions[hd];
         std::uint16_t p2 = a.p2;
-        if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
+        if (a.p2_lut != nullptr)
+          p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
         Step8<NB>(hprev, c, hmin, p2, vp1, idx_down, idx_up, next);
       }
       __m512i m = next[0];
@@ -683,14 +684,22 @@ void AggregateRowAvx512(const AggregateRowArgs& a) {
       return;
     }
     switch (a.stride / 64) {
-      case 1: return AggregateRowNarrow<1>(a);
-      case 2: return AggregateRowNarrow<2>(a);
-      case 3: return AggregateRowNarrow<3>(a);
-      case 4: return AggregateRowNarrow<4>(a);
-      case 5: return AggregateRowNarrow<5>(a);
-      case 6: return AggregateRowNarrow<6>(a);
-      case 7: return AggregateRowNarrow<7>(a);
-      default: return AggregateRowNarrow<8>(a);
+      case 1:
+        return AggregateRowNarrow<1>(a);
+      case 2:
+        return AggregateRowNarrow<2>(a);
+      case 3:
+        return AggregateRowNarrow<3>(a);
+      case 4:
+        return AggregateRowNarrow<4>(a);
+      case 5:
+        return AggregateRowNarrow<5>(a);
+      case 6:
+        return AggregateRowNarrow<6>(a);
+      case 7:
+        return AggregateRowNarrow<7>(a);
+      default:
+        return AggregateRowNarrow<8>(a);
     }
   }
   bool fixed = a.stride <= 16 * 32;
@@ -704,22 +713,38 @@ void AggregateRowAvx512(const AggregateRowArgs& a) {
     return;
   }
   switch (a.stride / 32) {
-    case 1: return AggregateRowFixed<1>(a);
-    case 2: return AggregateRowFixed<2>(a);
-    case 3: return AggregateRowFixed<3>(a);
-    case 4: return AggregateRowFixed<4>(a);
-    case 5: return AggregateRowFixed<5>(a);
-    case 6: return AggregateRowFixed<6>(a);
-    case 7: return AggregateRowFixed<7>(a);
-    case 8: return AggregateRowFixed<8>(a);
-    case 9: return AggregateRowFixed<9>(a);
-    case 10: return AggregateRowFixed<10>(a);
-    case 11: return AggregateRowFixed<11>(a);
-    case 12: return AggregateRowFixed<12>(a);
-    case 13: return AggregateRowFixed<13>(a);
-    case 14: return AggregateRowFixed<14>(a);
-    case 15: return AggregateRowFixed<15>(a);
-    default: return AggregateRowFixed<16>(a);
+    case 1:
+      return AggregateRowFixed<1>(a);
+    case 2:
+      return AggregateRowFixed<2>(a);
+    case 3:
+      return AggregateRowFixed<3>(a);
+    case 4:
+      return AggregateRowFixed<4>(a);
+    case 5:
+      return AggregateRowFixed<5>(a);
+    case 6:
+      return AggregateRowFixed<6>(a);
+    case 7:
+      return AggregateRowFixed<7>(a);
+    case 8:
+      return AggregateRowFixed<8>(a);
+    case 9:
+      return AggregateRowFixed<9>(a);
+    case 10:
+      return AggregateRowFixed<10>(a);
+    case 11:
+      return AggregateRowFixed<11>(a);
+    case 12:
+      return AggregateRowFixed<12>(a);
+    case 13:
+      return AggregateRowFixed<13>(a);
+    case 14:
+      return AggregateRowFixed<14>(a);
+    case 15:
+      return AggregateRowFixed<15>(a);
+    default:
+      return AggregateRowFixed<16>(a);
   }
 }
 
@@ -763,10 +788,9 @@ void RightWtaAvx512(const RightWtaArgs& a) {
 }  // namespace
 
 const KernelTable* Avx512Kernels() {
-  static const KernelTable table{"avx512",           CensusAvx512,   CostRowAvx512,
-                                 PathRowAvx512,      AccumulateAvx512,
-                                 WtaRowAvx512,       RightWtaAvx512,
-                                 AggregateRowAvx512, NarrowFastAvx512};
+  static const KernelTable table{"avx512",       CensusAvx512,       CostRowAvx512,
+                                 PathRowAvx512,  AccumulateAvx512,   WtaRowAvx512,
+                                 RightWtaAvx512, AggregateRowAvx512, NarrowFastAvx512};
   return &table;
 }
 

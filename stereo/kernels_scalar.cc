@@ -166,10 +166,9 @@ void RightWtaRowScalar(const RightWtaArgs& a) {
 }  // namespace
 
 const KernelTable& ScalarKernels() {
-  static const KernelTable table{"scalar",         CensusScalar, CostRowScalar,
-                                 PathRowScalar,    AccumulateScalar,
-                                 WtaRowScalar,     RightWtaRowScalar,
-                                 AggregateRowScalar, NoNarrowFast};
+  static const KernelTable table{"scalar",          CensusScalar,       CostRowScalar,
+                                 PathRowScalar,     AccumulateScalar,   WtaRowScalar,
+                                 RightWtaRowScalar, AggregateRowScalar, NoNarrowFast};
   return table;
 }
 

@@ -73,7 +73,8 @@ float MedianOfValid(const FloatImage& src, int x, int y) {
 // 25-exchange sorting network (Floyd; checked on all 0/1 inputs) sorts the
 // nine without branches, and the valid ones are the first n.
 float MedianOfValidInterior(const float* a, const float* b, const float* c, int x) {
-  const float in[9] = {a[x - 1], a[x], a[x + 1], b[x - 1], b[x], b[x + 1], c[x - 1], c[x], c[x + 1]};
+  const float in[9] = {a[x - 1], a[x],     a[x + 1], b[x - 1], b[x],
+                       b[x + 1], c[x - 1], c[x],     c[x + 1]};
   float v[9];
   int n = 0;
   for (int i = 0; i < 9; ++i) {
@@ -110,7 +111,8 @@ void MedianFilterRow(const FloatImage& src, int y, float* out, MedianScratch& sc
   std::vector<float>& lo = scratch.lo;
   std::vector<float>& mid = scratch.mid;
   std::vector<float>& hi = scratch.hi;
-  std::vector<std::uint32_t>& bad = scratch.bad;  // all ones where the column holds an invalid pixel
+  std::vector<std::uint32_t>& bad =
+      scratch.bad;  // all ones where the column holds an invalid pixel
   {
     {
       const float* b = src.data.data() + static_cast<std::size_t>(y) * w;
@@ -151,17 +153,18 @@ void MedianFilterRow(const FloatImage& src, int y, float* out, MedianScratch& sc
         auto med3 = [](__m128 u, __m128 v, __m128 t) {
           return _mm_max_ps(_mm_min_ps(u, v), _mm_min_ps(_mm_max_ps(u, v), t));
         };
-        const __m128 mx = _mm_max_ps(_mm_max_ps(_mm_loadu_ps(lo.data() + x - 1),
-                                                _mm_loadu_ps(lo.data() + x)),
-                                     _mm_loadu_ps(lo.data() + x + 1));
-        const __m128 mn = _mm_min_ps(_mm_min_ps(_mm_loadu_ps(hi.data() + x - 1),
-                                                _mm_loadu_ps(hi.data() + x)),
-                                     _mm_loadu_ps(hi.data() + x + 1));
+        const __m128 mx =
+            _mm_max_ps(_mm_max_ps(_mm_loadu_ps(lo.data() + x - 1), _mm_loadu_ps(lo.data() + x)),
+                       _mm_loadu_ps(lo.data() + x + 1));
+        const __m128 mn =
+            _mm_min_ps(_mm_min_ps(_mm_loadu_ps(hi.data() + x - 1), _mm_loadu_ps(hi.data() + x)),
+                       _mm_loadu_ps(hi.data() + x + 1));
         const __m128 md = med3(_mm_loadu_ps(mid.data() + x - 1), _mm_loadu_ps(mid.data() + x),
                                _mm_loadu_ps(mid.data() + x + 1));
         const __m128 m = med3(mx, md, mn);
         auto flags = [&](int i) {
-          return _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(bad.data() + i)));
+          return _mm_castsi128_ps(
+              _mm_loadu_si128(reinterpret_cast<const __m128i*>(bad.data() + i)));
         };
         const __m128 any = _mm_or_ps(_mm_or_ps(flags(x - 1), flags(x)), flags(x + 1));
         const __m128 o = _mm_loadu_ps(out + x);

@@ -110,8 +110,7 @@ const internal::KernelTable& ChooseKernels(KernelIsa isa) {
 // Grey versions of an input: at its own depth for the census, and 8-bit for
 // the pixel term and adaptive P2. Grey is the rounded mean of the first
 // three channels.
-void ToGrey(const Image& im, std::vector<std::uint16_t>* grey,
-            std::vector<std::uint8_t>* grey8) {
+void ToGrey(const Image& im, std::vector<std::uint16_t>* grey, std::vector<std::uint8_t>* grey8) {
   const std::size_t n = static_cast<std::size_t>(im.width) * im.height;
   grey->resize(n);
   grey8->resize(n);
@@ -604,8 +603,8 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   result.stats.isa = k.name;
   result.stats.prepare_seconds = std::chrono::duration<double>(t_prepared - t0).count();
   result.stats.aggregate_seconds = std::chrono::duration<double>(t_aggregated - t_prepared).count();
-  result.stats.postprocess_seconds = seconds - result.stats.prepare_seconds -
-                                     result.stats.aggregate_seconds;
+  result.stats.postprocess_seconds =
+      seconds - result.stats.prepare_seconds - result.stats.aggregate_seconds;
   result.stats.threads = threads;
   return result;
 }

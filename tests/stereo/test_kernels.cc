@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <utility>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "stereo/internal/kernels.h"
@@ -242,7 +242,6 @@ TEST(Kernels, WinnerTakesAllEqualsReference) {
   }
 }
 
-
 // Random sums with many ties; every disparity offset.
 TEST(Kernels, RightWinnerEqualsReference) {
   SKIP_WITHOUT_SIMD();
@@ -420,7 +419,8 @@ TEST(Kernels, AggregateRowEqualsPathRowsPlusAccumulate) {
   for (const auto& dirs : DirectionGroups()) {
     for (int variant = 0; variant < 8; ++variant) {
       const bool first_row = variant & 1, adaptive = variant & 2, prior = variant & 4;
-      const AggregateOutput fused = RunAggregate(s, c, dirs, first_row, true, adaptive, prior, false);
+      const AggregateOutput fused =
+          RunAggregate(s, c, dirs, first_row, true, adaptive, prior, false);
       std::vector<std::vector<std::uint16_t>> outs(dirs.size(),
                                                    std::vector<std::uint16_t>(c.w * c.block, kInf));
       AccumulateArgs acc;
@@ -488,8 +488,8 @@ TEST(Kernels, AggregateRowEqualsReference) {
       for (int variant = 0; variant < 32; ++variant) {
         const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4,
                    prior = variant & 8, stream = variant & 16;
-        const AggregateOutput ref = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
-                                                 adaptive, prior, stream);
+        const AggregateOutput ref =
+            RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum, adaptive, prior, stream);
         for (const KernelTable* t : FastTables()) {
           const AggregateOutput fast =
               RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, prior, stream);
@@ -504,7 +504,6 @@ TEST(Kernels, AggregateRowEqualsReference) {
     }
   }
 }
-
 
 // Narrow (8-bit) path rows: the SIMD rows equal the reference, and the
 // reference's sums of the valid lanes equal those of 16-bit rows.
@@ -578,7 +577,6 @@ TEST(Postprocess, MedianEqualsPlainMedianOfValidNeighbours) {
     }
   }
 }
-
 
 // Speckle filter against a plain flood fill of the same rule.
 TEST(Postprocess, SpeckleFilterEqualsPlainFloodFill) {
