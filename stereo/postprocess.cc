@@ -203,12 +203,17 @@ void MedianFilter3x3(FloatImage& d, int threads) {
 // Which neighbours connect is decided first, in plain loops over rows
 // (bit 0: the right neighbour, bit 1: the one below), so that the fill
 // itself only follows flags.
-void FilterSpeckles(FloatImage& d, int max_size, double max_diff) {
+void FilterSpeckles(FloatImage& d, int max_size, double max_diff, SpeckleScratch* scratch) {
   if (max_size <= 0) return;
   const int w = d.width, h = d.height;
   const std::size_t n = static_cast<std::size_t>(w) * h;
   float* v = d.data.data();
-  std::vector<std::uint8_t> link(n, 0);
+  SpeckleScratch own;
+  SpeckleScratch& s = scratch != nullptr ? *scratch : own;
+  s.link.resize(n);
+  s.seen.assign(n, 0);
+  s.queue.resize(n);
+  std::vector<std::uint8_t>& link = s.link;
   const float diff = static_cast<float>(max_diff);
   // |a - b| <= max_diff as the double comparison, for floats a and b: the
   // float max_diff may round, so the exact test decides near it.
@@ -222,6 +227,7 @@ void FilterSpeckles(FloatImage& d, int max_size, double max_diff) {
     for (int x = 0; x + 1 < w; ++x) {
       l[x] = (!std::isnan(r[x]) && !std::isnan(r[x + 1]) && close(r[x], r[x + 1])) ? 1 : 0;
     }
+    l[w - 1] = 0;
     if (y + 1 < h) {
       const float* r2 = r + w;
       for (int x = 0; x < w; ++x) {
@@ -229,8 +235,8 @@ void FilterSpeckles(FloatImage& d, int max_size, double max_diff) {
       }
     }
   }
-  std::vector<std::uint8_t> seen(n, 0);
-  std::vector<std::int32_t> queue(n);
+  std::vector<std::uint8_t>& seen = s.seen;
+  std::vector<std::int32_t>& queue = s.queue;
   for (std::size_t start = 0; start < n; ++start) {
     if (seen[start] != 0 || std::isnan(v[start])) continue;
     seen[start] = 1;

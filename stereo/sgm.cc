@@ -224,12 +224,30 @@ void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
 namespace internal {
 // Buffers kept between calls of one SgmMatcher: fresh pages cost a kernel
 // page clear each, which at these sizes is a fifth of the run time.
+// One thread's sweep: its directions and their O(W·D) row buffers.
+struct SweepGroup {
+  bool forward = true;
+  std::vector<Direction> dirs;
+  std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>>> rows, mins;
+  std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint8_t>>>> rows8;
+  std::vector<std::vector<float>> prior_step;
+  std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
+  std::vector<std::int16_t> best, best_right;
+  std::vector<std::uint16_t> best_sum, second, scratch;
+  std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
+  std::unique_ptr<MedianScratch> median_scratch;
+};
+
 struct SgmWorkspace {
   std::unique_ptr<AlignedBuffer<std::uint16_t>> sum;
   std::vector<std::uint64_t> census_l, census_r;
   std::vector<std::uint16_t> grey_l, grey_r;
   std::vector<std::uint8_t> g8_l, g8_r;
   std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
+  std::vector<SweepGroup> groups;
+  std::vector<int> groups_key;  // what the groups were made for
+  FloatImage raw;               // finished rows before the median
+  SpeckleScratch speckle;
 };
 }  // namespace internal
 
@@ -342,23 +360,18 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   // thread on a busy machine delays only the rows it holds.
   const int per_pass = std::max(1, std::min(ndirs, threads / 2));
   const int ngroups = 2 * per_pass;
-  struct Group {
-    bool forward = true;
-    std::vector<Direction> dirs;
-    std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>>> rows, mins;
-    std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint8_t>>>> rows8;
-    std::vector<std::vector<float>> prior_step;
-    std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
-    std::vector<std::int16_t> best, best_right;
-    std::vector<std::uint16_t> best_sum, second, scratch;
-    std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
-    std::unique_ptr<internal::MedianScratch> median_scratch;
-  };
   // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
   const bool narrow = prior == nullptr && pad_cost <= 255 && k.narrow_fast(stride);
-  std::vector<Group> groups(ngroups);
-  for (int g = 0; g < ngroups; ++g) {
-    Group& G = groups[g];
+  const std::vector<int> key = {w,           stride,        narrow ? 1 : 0,         ngroups,
+                                o.num_paths, prior ? 1 : 0, o.median_filter ? 1 : 0};
+  std::vector<internal::SweepGroup>& groups = ws->groups;
+  if (ws->groups_key != key) {
+    groups.clear();
+    groups.resize(ngroups);
+    ws->groups_key = key;
+  }
+  for (int g = 0; g < ngroups && groups[g].dirs.empty(); ++g) {
+    internal::SweepGroup& G = groups[g];
     G.forward = g % 2 == 0;
     for (int d = g / 2; d < ndirs; d += per_pass) {
       G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
@@ -396,8 +409,8 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   result.confidence = FloatImage(w, h, 0.0f);
   // With the median filter, rows are finished into `raw` and each row's
   // median is taken by whichever thread finishes the last of its three rows.
-  FloatImage raw;
-  if (o.median_filter) raw = FloatImage(w, h, NAN);
+  FloatImage& raw = ws->raw;
+  if (o.median_filter && (raw.width != w || raw.height != h)) raw = FloatImage(w, h, NAN);
   FloatImage& finished = o.median_filter ? raw : result.disparity;
   std::unique_ptr<std::atomic<int>[]> row_final(new std::atomic<int>[h]);
   std::unique_ptr<std::atomic<int>[]> median_claimed(new std::atomic<int>[h]);
@@ -407,7 +420,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   }
   // Sequentially consistent flags: of two threads finishing neighbouring
   // rows at once, at least one sees both final.
-  auto try_median = [&](Group& G, int r) {
+  auto try_median = [&](internal::SweepGroup& G, int r) {
     if (r < 0 || r >= h) return;
     for (int q = std::max(0, r - 1); q <= std::min(h - 1, r + 1); ++q) {
       if (row_final[q].load() == 0) return;
@@ -418,7 +431,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
 
   // Winner takes all, uniqueness, subpixel, left-right check on the final
   // sums s of row y.
-  auto finish_row = [&](Group& G, int y, const std::uint16_t* s) {
+  auto finish_row = [&](internal::SweepGroup& G, int y, const std::uint16_t* s) {
     internal::WtaRowArgs wa;
     wa.sum = s;
     wa.width = w;
@@ -446,6 +459,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     for (int x = 0; x < w; ++x) {
       const int b = G.best[x];
       const std::int64_t bs = G.best_sum[x], ss = G.second[x];
+      disp[x] = NAN;  // the buffer may hold an earlier image
       if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
       if (o.lr_tolerance >= 0) {
         const int xr = x - o.min_disparity - b;
@@ -469,7 +483,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   std::vector<int> row_count(h, 0);
   for (int y = 0; y < h; ++y) row_lock[y].store(0, std::memory_order_relaxed);
 
-  auto sweep = [&](Group& G) {
+  auto sweep = [&](internal::SweepGroup& G) {
     const int ndir = static_cast<int>(G.dirs.size());
     std::uint16_t* cost = G.cost->get();
     for (int i = 0; i < h; ++i) {
@@ -586,7 +600,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       }
     }
   }
-  internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range);
+  internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range, &ws->speckle);
   for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
     if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
   }

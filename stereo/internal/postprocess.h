@@ -21,8 +21,14 @@ struct MedianScratch {
 };
 void MedianFilterRow(const FloatImage& src, int y, float* out, MedianScratch& scratch);
 // Invalidates 4-connected regions (neighbours within max_diff) smaller than
-// max_size pixels, as OpenCV's filterSpeckles.
-void FilterSpeckles(FloatImage& disparity, int max_size, double max_diff);
+// max_size pixels, as OpenCV's filterSpeckles. scratch: working memory kept
+// between calls (nullptr: its own).
+struct SpeckleScratch {
+  std::vector<std::uint8_t> link, seen;
+  std::vector<std::int32_t> queue;
+};
+void FilterSpeckles(FloatImage& disparity, int max_size, double max_diff,
+                    SpeckleScratch* scratch = nullptr);
 // Fills invalid runs along each row with the smaller (background) of the
 // valid values at the two ends; a run touching the border takes its one end.
 void FillHolesScanline(FloatImage& disparity);

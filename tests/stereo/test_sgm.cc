@@ -397,5 +397,25 @@ TEST(SgmMatcher, ReusesItsVolumeAndGivesTheSameResult) {
   }
 }
 
+// Buffers kept between calls must not leak one image into the next: pairs of
+// other sizes and content, in turn, give what a fresh matcher gives.
+TEST(SgmMatcher, AlternatingPairsGiveFreshResults) {
+  const SyntheticPair p = PlanePair(100, 50, 5, 0.02, 0, Texture(14), 1.0);
+  const SyntheticPair q = PlanePair(90, 60, 8, -0.03, 0.01, Texture(15), 1.0);
+  SgmMatcher m(Basic(16));
+  for (int round = 0; round < 2; ++round) {
+    for (const SyntheticPair* s : {&p, &q}) {
+      const SgmResult a = m.Compute(s->left, s->right);
+      const SgmResult c = ComputeDisparity(s->left, s->right, Basic(16));
+      ASSERT_EQ(a.disparity.data.size(), c.disparity.data.size());
+      for (std::size_t i = 0; i < a.disparity.data.size(); ++i) {
+        const float x = a.disparity.data[i], y = c.disparity.data[i];
+        ASSERT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << "round " << round << " " << i;
+        ASSERT_EQ(a.confidence.data[i], c.confidence.data[i]);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace aeroscan::stereo
