@@ -197,6 +197,23 @@ struct AlignedBuffer {
   std::size_t size = 0;
 };
 
+// Runs task(0) ... task(n - 1) on `threads` threads (this one included),
+// task i on thread i % threads. Plain threads rather than an OpenMP team:
+// they end with their work, where idle OpenMP workers spin, which on a
+// machine whose cores share execution units (or are shared with other jobs)
+// slows the threads still working (measured: 8-13 % of the matching time).
+template <typename Task>
+void RunTasks(int n, int threads, const Task& task) {
+  threads = std::max(1, std::min(threads, n));
+  auto run = [&](int t) {
+    for (int i = t; i < n; i += threads) task(i);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
+  run(0);
+  for (std::thread& th : pool) th.join();
+}
+
 void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
   left.Check("left image");
   right.Check("right image");
@@ -296,8 +313,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   std::vector<std::uint64_t>& census_r = ws->census_r;
   census_l.resize(static_cast<std::size_t>(w) * h);
   census_r.resize(census_l.size());
-#pragma omp parallel for num_threads(std::min(threads, 2)) schedule(static, 1)
-  for (int view = 0; view < 2; ++view) {
+  auto prepare_view = [&](int view) {
     const Image& im = view == 0 ? left : right;
     std::vector<std::uint16_t>& grey = view == 0 ? grey_l : grey_r;
     std::vector<std::uint8_t>& g8 = view == 0 ? g8_l : g8_r;
@@ -315,7 +331,8 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     a.row_end = h;
     a.codes = view == 0 ? census_l.data() : census_r.data();
     k.census(a);
-  }
+  };
+  RunTasks(2, std::min(threads, 2), prepare_view);
 
   std::vector<std::uint16_t> pixel_lut;
   if (o.pixel_cost != PixelCost::kNone) {
@@ -587,10 +604,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       }
     }
   };
-#pragma omp parallel num_threads(std::min(threads, ngroups))
-  {
-    for (int g = omp_get_thread_num(); g < ngroups; g += omp_get_num_threads()) sweep(groups[g]);
-  }
+  RunTasks(ngroups, std::min(threads, ngroups), [&](int g) { sweep(groups[g]); });
   const auto t_aggregated = std::chrono::steady_clock::now();
 
   if (o.median_filter) {
