@@ -76,9 +76,17 @@ struct Avx2Step {
 
 void CensusAvx2(const CensusArgs& a) { CensusPadded(a); }
 
-void CostRowAvx2(const CostRowArgs& a) {
+void CostRowAvx2Wide(const CostRowArgs& a) {
   CostRowPopcount(a);
   AddPixelTerm(a);
+}
+
+void CostRowAvx2(const CostRowArgs& a) {
+  if (a.out8 != nullptr) {
+    CostRowToBytes(a, CostRowAvx2Wide);
+  } else {
+    CostRowAvx2Wide(a);
+  }
 }
 
 void PathRowAvx2(const PathRowArgs& a) { PathRowLoop<Avx2Step>(a); }

@@ -128,6 +128,8 @@ bool HasVpopcnt() {
   return has;
 }
 
+bool HasVbmi();
+
 bool HasBitalg() {
   static const bool has = __builtin_cpu_supports("avx512bitalg");
   return has;
@@ -225,7 +227,7 @@ void AddPixelTermAvx512(const CostRowArgs& a) {
 // slack at both ends; lanes outside the image take border_cost, lanes past
 // num_disparities pad_cost, by mask. With BITALG the census codes are split
 // into four 16-bit planes: 32 disparities take four XOR + VPOPCNTW + add.
-constexpr int kRevPad = 32;
+constexpr int kRevPad = 64;
 template <bool kPlanes>
 __attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
     const CostRowArgs& a, std::uint8_t* scratch) {
@@ -329,7 +331,121 @@ __attribute__((target("avx512vpopcntdq,avx512bitalg"))) void CostRowReversed(
   }
 }
 
+// Byte costs (CostRowArgs::out8) 64 disparities at a time, all in 8-bit
+// lanes: the census codes as eight byte planes (XOR + VPOPCNTB), the pixel
+// term on bytes with a 64-entry table lookup (VPERMB). As CostRowReversed
+// otherwise. Needs a table of bytes, constant beyond entry 63, and a stride
+// that is a multiple of 64.
+__attribute__((target("avx512vbmi,avx512bitalg"))) void CostRowBytes(const CostRowArgs& a,
+                                                                     std::uint8_t* scratch) {
+  const int w = a.width, pw = w + 2 * kRevPad;
+  std::uint8_t* planes = scratch;  // 8 planes of pw bytes, reversed order
+  std::uint8_t* rgrey = scratch + static_cast<std::size_t>(pw) * 8;
+  std::uint8_t* rmin = rgrey + pw;
+  std::uint8_t* rmax = rmin + pw;
+  std::memset(scratch, 0, static_cast<std::size_t>(pw) * 11);
+  const bool pixel = a.pixel_lut != nullptr;
+  for (int k = 0; k < w; ++k) {
+    const std::uint64_t code = a.census_right[w - 1 - k];
+    for (int q = 0; q < 8; ++q)
+      planes[q * pw + kRevPad + k] = static_cast<std::uint8_t>(code >> (8 * q));
+    if (pixel) {
+      rgrey[kRevPad + k] = a.grey_right[w - 1 - k];
+      if (a.birchfield_tomasi) {
+        rmin[kRevPad + k] = a.right_min[w - 1 - k];
+        rmax[kRevPad + k] = a.right_max[w - 1 - k];
+      }
+    }
+  }
+  alignas(64) std::uint8_t table[64] = {};
+  if (pixel) {
+    for (int i = 0; i < 64; ++i) table[i] = static_cast<std::uint8_t>(a.pixel_lut[i]);
+  }
+  const __m512i lut = _mm512_load_si512(table);
+  const __m512i cap = _mm512_set1_epi8(63);
+  const __m512i border = _mm512_set1_epi8(static_cast<char>(a.border_cost));
+  const __m512i pad = _mm512_set1_epi8(static_cast<char>(a.pad_cost));
+  auto lanes = [](int lo, int hi) -> __mmask64 {  // lanes lo .. hi of 0 .. 63
+    lo = Max(lo, 0);
+    hi = Min(hi, 63);
+    if (hi < lo) return 0;
+    const std::uint64_t upto = hi == 63 ? ~std::uint64_t{0} : (std::uint64_t{1} << (hi + 1)) - 1;
+    return upto & ~((std::uint64_t{1} << lo) - 1);
+  };
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    std::uint8_t* o = a.out8 + static_cast<std::size_t>(x) * a.stride;
+    const int j_lo = Max(0, x - a.min_disparity - a.width + 1);
+    const int j_hi = Min(a.num_disparities - 1, x - a.min_disparity);
+    const int base = kRevPad + w - 1 - x + a.min_disparity;
+    const std::uint64_t cl = a.census_left[x];
+    __m512i vcl[8];
+    for (int q = 0; q < 8; ++q) vcl[q] = _mm512_set1_epi8(static_cast<char>(cl >> (8 * q)));
+    const __m512i il = _mm512_set1_epi8(static_cast<char>(pixel ? a.grey_left[x] : 0));
+    const __m512i lmin =
+        _mm512_set1_epi8(static_cast<char>(a.birchfield_tomasi ? a.left_min[x] : 0));
+    const __m512i lmax =
+        _mm512_set1_epi8(static_cast<char>(a.birchfield_tomasi ? a.left_max[x] : 0));
+    for (int j = 0; j < a.stride; j += 64) {
+      const __mmask64 real = lanes(0, a.num_disparities - 1 - j);
+      const __mmask64 inside = lanes(j_lo - j, j_hi - j);
+      const __m512i outside = _mm512_mask_blend_epi8(real, pad, border);
+      if (inside == 0) {
+        _mm512_store_si512(o + j, outside);
+        continue;
+      }
+      const int e = base + j;
+      __m512i v = _mm512_setzero_si512();
+      for (int q = 0; q < 8; ++q) {
+        const __m512i r = _mm512_loadu_si512(planes + q * pw + e);
+        v = _mm512_add_epi8(v, _mm512_popcnt_epi8(_mm512_xor_si512(vcl[q], r)));
+      }
+      if (pixel) {
+        const __m512i ir = _mm512_loadu_si512(rgrey + e);
+        __m512i diss;
+        if (a.birchfield_tomasi) {
+          const __m512i d1 = _mm512_max_epu8(_mm512_subs_epu8(il, _mm512_loadu_si512(rmax + e)),
+                                             _mm512_subs_epu8(_mm512_loadu_si512(rmin + e), il));
+          const __m512i d2 =
+              _mm512_max_epu8(_mm512_subs_epu8(ir, lmax), _mm512_subs_epu8(lmin, ir));
+          diss = _mm512_min_epu8(d1, d2);
+        } else {
+          diss = _mm512_max_epu8(_mm512_subs_epu8(il, ir), _mm512_subs_epu8(ir, il));
+        }
+        v = _mm512_add_epi8(v, _mm512_permutexvar_epi8(_mm512_min_epu8(diss, cap), lut));
+      }
+      _mm512_store_si512(o + j, _mm512_mask_blend_epi8(inside, outside, v));
+    }
+  }
+}
+
+void CostRowAvx512Wide(const CostRowArgs& a);
+
 void CostRowAvx512(const CostRowArgs& a) {
+  if (a.out8 != nullptr) {
+    bool bytes_fit = HasVbmi() && HasBitalg() && a.stride % 64 == 0;
+    if (a.pixel_lut != nullptr) {
+      for (int i = 0; i < 256; ++i) {
+        bytes_fit =
+            bytes_fit && a.pixel_lut[i] <= 255 && (i < 64 || a.pixel_lut[i] == a.pixel_lut[63]);
+      }
+    }
+    if (!bytes_fit) {
+      CostRowToBytes(a, CostRowAvx512Wide);
+      return;
+    }
+    std::unique_ptr<std::uint8_t[]> own;
+    std::uint8_t* scratch = a.scratch;
+    if (scratch == nullptr) {
+      own.reset(new std::uint8_t[CostRowScratch(a.width)]);
+      scratch = own.get();
+    }
+    CostRowBytes(a, scratch);
+    return;
+  }
+  CostRowAvx512Wide(a);
+}
+
+void CostRowAvx512Wide(const CostRowArgs& a) {
   bool lut_fits = true;  // the vector lookup covers the table's first 32 entries
   if (a.pixel_lut != nullptr) {
     for (int i = 32; i < 256; ++i) lut_fits = lut_fits && a.pixel_lut[i] == a.pixel_lut[31];
@@ -603,12 +719,17 @@ __attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRow
   __m512i hprev[NB];
   std::uint16_t hmin = 0;
   for (int x = x_first; x != x_end; x += step) {
-    const std::uint16_t* cp = a.cost + static_cast<std::size_t>(x) * kS;
     __m512i c[NB], acc[2 * NB];
-    for (int v = 0; v < NB; ++v) {
-      const __m256i lo = _mm512_cvtepi16_epi8(Load(cp + 64 * v));
-      const __m256i hi = _mm512_cvtepi16_epi8(Load(cp + 64 * v + 32));
-      c[v] = _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1);
+    if (a.cost8 != nullptr) {
+      const std::uint8_t* cp = a.cost8 + static_cast<std::size_t>(x) * kS;
+      for (int v = 0; v < NB; ++v) c[v] = _mm512_load_si512(cp + 64 * v);
+    } else {
+      const std::uint16_t* cp = a.cost + static_cast<std::size_t>(x) * kS;
+      for (int v = 0; v < NB; ++v) {
+        const __m256i lo = _mm512_cvtepi16_epi8(Load(cp + 64 * v));
+        const __m256i hi = _mm512_cvtepi16_epi8(Load(cp + 64 * v + 32));
+        c[v] = _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1);
+      }
     }
     if (a.sum_in != nullptr) {
       const std::uint16_t* sp = a.sum_in + static_cast<std::size_t>(x) * kS;

@@ -32,15 +32,22 @@ void CensusScalar(const CensusArgs& a) {
 
 void CostRowScalar(const CostRowArgs& a) {
   for (int x = a.x_begin; x < a.x_end; ++x) {
-    std::uint16_t* o = a.out + static_cast<std::size_t>(x) * a.stride;
+    const std::size_t row = static_cast<std::size_t>(x) * a.stride;
+    auto put = [&](int j, int v) {
+      if (a.out8 != nullptr) {
+        a.out8[row + j] = static_cast<std::uint8_t>(v);
+      } else {
+        a.out[row + j] = static_cast<std::uint16_t>(v);
+      }
+    };
     for (int j = 0; j < a.stride; ++j) {
       if (j >= a.num_disparities) {
-        o[j] = a.pad_cost;
+        put(j, a.pad_cost);
         continue;
       }
       const int xr = x - a.min_disparity - j;
       if (xr < 0 || xr >= a.width) {
-        o[j] = a.border_cost;
+        put(j, a.border_cost);
         continue;
       }
       std::uint64_t v = a.census_left[x] ^ a.census_right[xr];
@@ -59,7 +66,7 @@ void CostRowScalar(const CostRowArgs& a) {
         }
         bits += a.pixel_lut[diss];
       }
-      o[j] = static_cast<std::uint16_t>(bits);
+      put(j, bits);
     }
   }
 }

@@ -249,6 +249,7 @@ struct SweepGroup {
   std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint8_t>>>> rows8;
   std::vector<std::vector<float>> prior_step;
   std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
+  std::unique_ptr<AlignedBuffer<std::uint8_t>> cost8;  // narrow rows: the costs as bytes
   std::vector<std::int16_t> best, best_right;
   std::vector<std::uint16_t> best_sum, second, scratch;
   std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
@@ -410,6 +411,9 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     }
     if (prior != nullptr) G.prior_step.assign(G.dirs.size(), std::vector<float>(w));
     G.cost = std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
+    if (narrow) {
+      G.cost8 = std::make_unique<AlignedBuffer<std::uint8_t>>(static_cast<std::size_t>(w) * stride);
+    }
     G.final_sum =
         std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
     G.best.resize(w);
@@ -530,6 +534,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       ca.border_cost = border_cost;
       ca.pad_cost = pad_cost;
       ca.out = cost;
+      if (narrow) ca.out8 = G.cost8->get();
       ca.scratch = G.cost_scratch->get();
       k.cost_row(ca);
 
@@ -545,6 +550,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
         aa.grey = g8_l.data() + row;
       }
       aa.narrow = narrow;
+      if (narrow) aa.cost8 = G.cost8->get();
       for (int d = 0; d < ndir; ++d) {
         const Direction r = G.dirs[d];
         const int ring = static_cast<int>(G.mins[d].size());

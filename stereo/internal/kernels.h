@@ -52,12 +52,15 @@ struct CostRowArgs {
   std::uint16_t border_cost = 0;
   std::uint16_t pad_cost = 0;
   std::uint16_t* out = nullptr;  // width * stride
+  // Instead of out: the same costs as bytes (width * stride, 64-byte aligned
+  // rows), when every one fits (pad_cost <= 255).
+  std::uint8_t* out8 = nullptr;
   // Optional working memory of CostRowScratch(width) bytes, 64-byte aligned;
   // nullptr: the kernel allocates its own.
   std::uint8_t* scratch = nullptr;
 };
 inline std::size_t CostRowScratch(int width) {
-  return static_cast<std::size_t>(width + 64) * (sizeof(std::uint64_t) + 3) + 256;
+  return static_cast<std::size_t>(width + 128) * (sizeof(std::uint64_t) + 3) + 256;
 }
 
 // One path direction over one row.
@@ -121,6 +124,7 @@ struct PathDirection {
 struct AggregateRowArgs {
   int width = 0, stride = 0;
   const std::uint16_t* cost = nullptr;  // width * stride
+  const std::uint8_t* cost8 = nullptr;  // narrow only: the costs as bytes, instead of cost
   int num_directions = 0;
   PathDirection directions[kMaxGroupDirections];
   std::uint16_t p1 = 0, p2 = 0;

@@ -115,8 +115,14 @@ void AggregateRowLoop(const AggregateRowArgs& a) {
   // Narrow rows: L in 16 bits here, min(L, 255) to the row and the sum.
   std::uint16_t wide[kMaxGroupDirections][16 * kLanes];
   const std::size_t s8 = static_cast<std::size_t>(a.stride);
+  std::uint16_t cost_wide[16 * kLanes];
   for (int x = x_first; x != x_end; x += step) {
-    const std::uint16_t* c = a.cost + static_cast<std::size_t>(x) * a.stride;
+    const std::uint16_t* c = cost_wide;
+    if (a.narrow && a.cost8 != nullptr) {
+      for (int j = 0; j < a.stride; ++j) cost_wide[j] = a.cost8[x * s8 + j];
+    } else {
+      c = a.cost + static_cast<std::size_t>(x) * a.stride;
+    }
     for (int k = 0; k < nd; ++k) {
       const PathDirection& d = a.directions[k];
       std::uint16_t* o = a.narrow ? wide[k] : d.out + static_cast<std::size_t>(x) * a.stride;
@@ -177,6 +183,20 @@ void AggregateRowLoop(const AggregateRowArgs& a) {
                      a.stride, a.stream);
   }
   Step::Fence(a.stream);
+}
+
+// A cost row kernel's byte output (CostRowArgs::out8) through a 16-bit row.
+inline void CostRowToBytes(const CostRowArgs& a, void (*wide)(const CostRowArgs&)) {
+  const std::size_t n = static_cast<std::size_t>(a.width) * a.stride;
+  std::unique_ptr<std::uint16_t[]> tmp(new std::uint16_t[n]);
+  CostRowArgs b = a;
+  b.out = tmp.get();
+  b.out8 = nullptr;
+  wide(b);
+  for (int x = a.x_begin; x < a.x_end; ++x) {
+    const std::size_t o = static_cast<std::size_t>(x) * a.stride;
+    for (int j = 0; j < a.stride; ++j) a.out8[o + j] = static_cast<std::uint8_t>(tmp[o + j]);
+  }
 }
 
 // Census with replicated borders: the image is copied into a padded buffer

@@ -342,7 +342,7 @@ struct AggregateOutput {
 AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
                              const std::vector<std::pair<int, int>>& dirs, bool first_row,
                              bool with_sum_in, bool adaptive, bool prior, bool stream,
-                             bool narrow = false) {
+                             bool narrow = false, bool cost_bytes = false) {
   AggregateOutput r;
   std::vector<AlignedRow> outs(dirs.size(), AlignedRow(c.w * c.stride, 5));
   // Narrow rows: bytes in the first half of an aligned row of the same size.
@@ -387,6 +387,12 @@ AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
   a.sum_out = sum.begin();
   a.stream = stream;
   a.narrow = narrow;
+  AlignedRow cost8(c.w * c.stride / 2 + 32, 0);
+  if (cost_bytes) {
+    for (int i = 0; i < c.w * c.stride; ++i) bytes(cost8)[i] = static_cast<std::uint8_t>(c.cost[i]);
+    a.cost8 = bytes(cost8);
+    a.cost = nullptr;
+  }
   t.aggregate_row(a);
   r.sum = sum.vec();
   for (const AlignedRow& o : outs) {
@@ -524,14 +530,81 @@ TEST(Kernels, NarrowAggregateRowEqualsReferenceAndWideSums) {
                 << "nd " << nd << " variant " << variant << " x " << x << " j " << j;
           }
         }
-        for (const KernelTable* t : FastTables()) {
+        std::vector<const KernelTable*> tables = FastTables();
+        tables.push_back(&ScalarKernels());
+        for (const KernelTable* t : tables) {
           const AggregateOutput fast =
-              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, false, false, true);
+              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, false, false, true,
+                           /*cost_bytes=*/t != &ScalarKernels() || variant % 2 == 0);
           EXPECT_EQ(ref.sum, fast.sum) << t->name << " nd " << nd << " variant " << variant;
           for (std::size_t k = 0; k < dirs.size(); ++k) {
             if (dirs[k].second == 0) continue;
             EXPECT_EQ(ref.out[k], fast.out[k]) << t->name << " direction " << k;
             EXPECT_EQ(ref.out_min[k], fast.out_min[k]) << t->name << " direction " << k;
+          }
+        }
+      }
+    }
+  }
+}
+
+// Byte costs equal the 16-bit reference wherever every cost fits a byte.
+TEST(Kernels, CostRowBytesEqualReference) {
+  std::mt19937_64 rng(12);
+  const int w = 150;
+  std::vector<std::uint64_t> cl(w), cr(w);
+  std::vector<std::uint8_t> gl(w), gr(w), lmin(w), lmax(w), rmin(w), rmax(w);
+  for (int x = 0; x < w; ++x) {
+    cl[x] = rng() & ((std::uint64_t{1} << 62) - 1);
+    cr[x] = rng() & ((std::uint64_t{1} << 62) - 1);
+    gl[x] = rng() % 256;
+    gr[x] = rng() % 256;
+    lmin[x] = gl[x] / 2;
+    lmax[x] = std::min(255, gl[x] + 7);
+    rmin[x] = gr[x] / 2;
+    rmax[x] = std::min(255, gr[x] + 3);
+  }
+  std::vector<std::uint16_t> lut(256);
+  for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::min(i, 20));
+  std::vector<const KernelTable*> tables = FastTables();
+  tables.push_back(&ScalarKernels());
+  for (int mode = 0; mode < 3; ++mode) {
+    for (int min_d : {-5, 0, 3}) {
+      for (int nd : {1, 40, 64, 100, 128}) {
+        const int stride = (RoundUpLanes(nd) + 63) / 64 * 64;
+        CostRowArgs a;
+        a.census_left = cl.data();
+        a.census_right = cr.data();
+        if (mode > 0) {
+          a.pixel_lut = lut.data();
+          a.grey_left = gl.data();
+          a.grey_right = gr.data();
+          a.birchfield_tomasi = mode == 2;
+          a.left_min = lmin.data();
+          a.left_max = lmax.data();
+          a.right_min = rmin.data();
+          a.right_max = rmax.data();
+        }
+        a.width = w;
+        a.x_begin = 0;
+        a.x_end = w;
+        a.min_disparity = min_d;
+        a.num_disparities = nd;
+        a.stride = stride;
+        a.border_cost = 41;
+        a.pad_cost = 203;
+        std::vector<std::uint16_t> ref(w * stride);
+        a.out = ref.data();
+        ScalarKernels().cost_row(a);
+        for (const KernelTable* t : tables) {
+          AlignedRow bytes(w * stride / 2 + 32, 7);
+          a.out = nullptr;
+          a.out8 = reinterpret_cast<std::uint8_t*>(bytes.begin());
+          t->cost_row(a);
+          a.out8 = nullptr;
+          for (int i = 0; i < w * stride; ++i) {
+            ASSERT_EQ(ref[i], reinterpret_cast<std::uint8_t*>(bytes.begin())[i])
+                << t->name << " mode " << mode << " min " << min_d << " nd " << nd << " at " << i;
           }
         }
       }
