@@ -32,15 +32,22 @@ void CensusScalar(const CensusArgs& a) {
 
 void CostRowScalar(const CostRowArgs& a) {
   for (int x = a.x_begin; x < a.x_end; ++x) {
-    std::uint16_t* o = a.out + static_cast<std::size_t>(x) * a.stride;
+    const std::size_t row = static_cast<std::size_t>(x) * a.stride;
+    auto put = [&](int j, int v) {
+      if (a.out8 != nullptr) {
+        a.out8[row + j] = static_cast<std::uint8_t>(v);
+      } else {
+        a.out[row + j] = static_cast<std::uint16_t>(v);
+      }
+    };
     for (int j = 0; j < a.stride; ++j) {
       if (j >= a.num_disparities) {
-        o[j] = a.pad_cost;
+        put(j, a.pad_cost);
         continue;
       }
       const int xr = x - a.min_disparity - j;
       if (xr < 0 || xr >= a.width) {
-        o[j] = a.border_cost;
+        put(j, a.border_cost);
         continue;
       }
       std::uint64_t v = a.census_left[x] ^ a.census_right[xr];
@@ -59,7 +66,7 @@ void CostRowScalar(const CostRowArgs& a) {
         }
         bits += a.pixel_lut[diss];
       }
-      o[j] = static_cast<std::uint16_t>(bits);
+      put(j, bits);
     }
   }
 }
@@ -94,7 +101,20 @@ struct ScalarStep {
     }
     return m;
   }
+  static void Accumulate(const std::uint16_t* in, const std::uint16_t* const* outs, int n,
+                         std::uint16_t* sum_out, int stride, bool /*stream*/) {
+    for (int j = 0; j < stride; ++j) {
+      std::uint16_t v = in != nullptr ? in[j] : 0;
+      for (int k = 0; k < n; ++k) v = SatAdd(v, outs[k][j]);
+      sum_out[j] = v;
+    }
+  }
+  static void Fence(bool /*stream*/) {}
 };
+
+void AggregateRowScalar(const AggregateRowArgs& a) { AggregateRowLoop<ScalarStep>(a); }
+
+bool NoNarrowFast(int /*stride*/) { return false; }
 
 void PathRowScalar(const PathRowArgs& a) { PathRowLoop<ScalarStep>(a); }
 
@@ -128,8 +148,11 @@ void WtaRowScalar(const WtaRowArgs& a) {
   }
 }
 
-void RightWtaRowScalar(const std::uint16_t* sum, int width, int stride, int num_disparities,
-                       int min_disparity, std::int16_t* best_right) {
+void RightWtaRowScalar(const RightWtaArgs& a) {
+  const std::uint16_t* sum = a.sum;
+  const int width = a.width, stride = a.stride, num_disparities = a.num_disparities,
+            min_disparity = a.min_disparity;
+  std::int16_t* best_right = a.best_right;
   for (int xr = 0; xr < width; ++xr) {
     int best = -1;
     std::uint16_t best_value = kInf;
@@ -150,8 +173,9 @@ void RightWtaRowScalar(const std::uint16_t* sum, int width, int stride, int num_
 }  // namespace
 
 const KernelTable& ScalarKernels() {
-  static const KernelTable table{"scalar",         CensusScalar, CostRowScalar,    PathRowScalar,
-                                 AccumulateScalar, WtaRowScalar, RightWtaRowScalar};
+  static const KernelTable table{"scalar",          CensusScalar,       CostRowScalar,
+                                 PathRowScalar,     AccumulateScalar,   WtaRowScalar,
+                                 RightWtaRowScalar, AggregateRowScalar, NoNarrowFast};
   return table;
 }
 

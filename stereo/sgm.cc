@@ -108,20 +108,45 @@ const internal::KernelTable& ChooseKernels(KernelIsa isa) {
 }
 
 // Grey versions of an input: at its own depth for the census, and 8-bit for
-// the pixel term and adaptive P2.
+// the pixel term and adaptive P2. Grey is the rounded mean of the first
+// three channels.
 void ToGrey(const Image& im, std::vector<std::uint16_t>* grey, std::vector<std::uint8_t>* grey8) {
   const std::size_t n = static_cast<std::size_t>(im.width) * im.height;
   grey->resize(n);
   grey8->resize(n);
   const int c = im.channels;
   const int nc = c == 1 ? 1 : 3;
-  for (std::size_t i = 0; i < n; ++i) {
-    int sum = 0;
-    for (int k = 0; k < nc; ++k)
-      sum += im.bit_depth == 8 ? im.data8[i * c + k] : im.data16[i * c + k];
-    const int v = (sum + nc / 2) / nc;
-    (*grey)[i] = static_cast<std::uint16_t>(v);
-    (*grey8)[i] = static_cast<std::uint8_t>(im.bit_depth == 8 ? v : v >> 8);
+  std::uint16_t* g = grey->data();
+  std::uint8_t* g8 = grey8->data();
+  const int w = im.width;
+  for (int y = 0; y < im.height; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    if (im.bit_depth == 8) {
+      const std::uint8_t* src = im.data8.data() + row * c;
+      if (nc == 1) {
+        for (int x = 0; x < w; ++x) {
+          g[row + x] = src[x];
+          g8[row + x] = src[x];
+        }
+      } else {
+        for (int x = 0; x < w; ++x) {
+          const std::uint8_t* p = src + static_cast<std::size_t>(x) * c;
+          const int v = (p[0] + p[1] + p[2] + 1) / 3;
+          g[row + x] = static_cast<std::uint16_t>(v);
+          g8[row + x] = static_cast<std::uint8_t>(v);
+        }
+      }
+    } else {
+      const std::uint16_t* src = im.data16.data() + row * c;
+      for (int x = 0; x < w; ++x) {
+        const std::uint16_t* p = src + static_cast<std::size_t>(x) * c;
+        int sum = 0;
+        for (int k = 0; k < nc; ++k) sum += p[k];
+        const int v = (sum + nc / 2) / nc;
+        g[row + x] = static_cast<std::uint16_t>(v);
+        g8[row + x] = static_cast<std::uint8_t>(v >> 8);
+      }
+    }
   }
 }
 
@@ -131,15 +156,21 @@ void HalfSampleRange(const std::vector<std::uint8_t>& g, int w, int h,
                      std::vector<std::uint8_t>* lo, std::vector<std::uint8_t>* hi) {
   lo->resize(g.size());
   hi->resize(g.size());
+  std::uint8_t* lo_p = lo->data();
+  std::uint8_t* hi_p = hi->data();
   for (int y = 0; y < h; ++y) {
-    const std::uint8_t* r = g.data() + static_cast<std::size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    const std::uint8_t* r = g.data() + row;
+    auto one = [&](int x, int left, int right) {
       const int c = r[x];
-      const int a = (c + r[std::max(0, x - 1)] + 1) / 2;
-      const int b = (c + r[std::min(w - 1, x + 1)] + 1) / 2;
-      (*lo)[static_cast<std::size_t>(y) * w + x] = static_cast<std::uint8_t>(std::min({a, b, c}));
-      (*hi)[static_cast<std::size_t>(y) * w + x] = static_cast<std::uint8_t>(std::max({a, b, c}));
-    }
+      const int a = (c + left + 1) / 2;
+      const int b = (c + right + 1) / 2;
+      lo_p[row + x] = static_cast<std::uint8_t>(std::min(std::min(a, b), c));
+      hi_p[row + x] = static_cast<std::uint8_t>(std::max(std::max(a, b), c));
+    };
+    one(0, r[0], r[std::min(w - 1, 1)]);
+    for (int x = 1; x < w - 1; ++x) one(x, r[x - 1], r[x + 1]);
+    if (w > 1) one(w - 1, r[w - 2], r[w - 1]);
   }
 }
 
@@ -165,6 +196,23 @@ struct AlignedBuffer {
   T* ptr = nullptr;
   std::size_t size = 0;
 };
+
+// Runs task(0) ... task(n - 1) on `threads` threads (this one included),
+// task i on thread i % threads. Plain threads rather than an OpenMP team:
+// they end with their work, where idle OpenMP workers spin, which on a
+// machine whose cores share execution units (or are shared with other jobs)
+// slows the threads still working (measured: 8-13 % of the matching time).
+template <typename Task>
+void RunTasks(int n, int threads, const Task& task) {
+  threads = std::max(1, std::min(threads, n));
+  auto run = [&](int t) {
+    for (int i = t; i < n; i += threads) task(i);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
+  run(0);
+  for (std::thread& th : pool) th.join();
+}
 
 void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
   left.Check("left image");
@@ -193,11 +241,31 @@ void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
 namespace internal {
 // Buffers kept between calls of one SgmMatcher: fresh pages cost a kernel
 // page clear each, which at these sizes is a fifth of the run time.
+// One thread's sweep: its directions and their O(W·D) row buffers.
+struct SweepGroup {
+  bool forward = true;
+  std::vector<Direction> dirs;
+  std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>>> rows, mins;
+  std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint8_t>>>> rows8;
+  std::vector<std::vector<float>> prior_step;
+  std::unique_ptr<AlignedBuffer<std::uint16_t>> cost, final_sum;
+  std::unique_ptr<AlignedBuffer<std::uint8_t>> cost8;  // narrow rows: the costs as bytes
+  std::vector<std::int16_t> best, best_right;
+  std::vector<std::uint16_t> best_sum, second, scratch;
+  std::unique_ptr<AlignedBuffer<std::uint8_t>> cost_scratch;
+  std::unique_ptr<MedianScratch> median_scratch;
+};
+
 struct SgmWorkspace {
   std::unique_ptr<AlignedBuffer<std::uint16_t>> sum;
   std::vector<std::uint64_t> census_l, census_r;
   std::vector<std::uint16_t> grey_l, grey_r;
   std::vector<std::uint8_t> g8_l, g8_r;
+  std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
+  std::vector<SweepGroup> groups;
+  std::vector<int> groups_key;  // what the groups were made for
+  FloatImage raw;               // finished rows before the median
+  SpeckleScratch speckle;
 };
 }  // namespace internal
 
@@ -226,46 +294,46 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   const internal::KernelTable& k = ChooseKernels(o.isa);
   const int w = left.width, h = left.height, nd = o.num_disparities;
   const int stride = internal::RoundUpLanes(nd);
-  const int block = stride + 2 * kPathPad;
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
 
   std::vector<std::uint16_t>& grey_l = ws->grey_l;
   std::vector<std::uint16_t>& grey_r = ws->grey_r;
   std::vector<std::uint8_t>& g8_l = ws->g8_l;
   std::vector<std::uint8_t>& g8_r = ws->g8_r;
-  std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
-  ToGrey(left, &grey_l, &g8_l);
-  ToGrey(right, &grey_r, &g8_r);
+  std::vector<std::uint8_t>& lmin = ws->lmin;
+  std::vector<std::uint8_t>& lmax = ws->lmax;
+  std::vector<std::uint8_t>& rmin = ws->rmin;
+  std::vector<std::uint8_t>& rmax = ws->rmax;
+  // Per-view inputs: grey, Birchfield-Tomasi ranges and census codes. The
+  // two views are independent, so each is one thread's task: one parallel
+  // region and one join, which a busy machine delays least.
   const bool bt = o.pixel_cost == PixelCost::kBirchfieldTomasi;
-  if (bt) {
-    HalfSampleRange(g8_l, w, h, &lmin, &lmax);
-    HalfSampleRange(g8_r, w, h, &rmin, &rmax);
-  }
-
-  // Census codes of both views.
   int ww = 9, wh = 7;
   WindowSize(o.census_window, &ww, &wh);
   std::vector<std::uint64_t>& census_l = ws->census_l;
   std::vector<std::uint64_t>& census_r = ws->census_r;
   census_l.resize(static_cast<std::size_t>(w) * h);
   census_r.resize(census_l.size());
-  {
-    const int chunk = 16;
-#pragma omp parallel for num_threads(threads) schedule(dynamic)
-    for (int c = 0; c < 2 * ((h + chunk - 1) / chunk); ++c) {
-      const int view = c % 2, y0 = (c / 2) * chunk;
-      internal::CensusArgs a;
-      a.grey = view == 0 ? grey_l.data() : grey_r.data();
-      a.width = w;
-      a.height = h;
-      a.window_width = ww;
-      a.window_height = wh;
-      a.row_begin = y0;
-      a.row_end = std::min(h, y0 + chunk);
-      a.codes = view == 0 ? census_l.data() : census_r.data();
-      k.census(a);
+  auto prepare_view = [&](int view) {
+    const Image& im = view == 0 ? left : right;
+    std::vector<std::uint16_t>& grey = view == 0 ? grey_l : grey_r;
+    std::vector<std::uint8_t>& g8 = view == 0 ? g8_l : g8_r;
+    ToGrey(im, &grey, &g8);
+    if (bt) {
+      HalfSampleRange(g8, w, h, view == 0 ? &lmin : &rmin, view == 0 ? &lmax : &rmax);
     }
-  }
+    internal::CensusArgs a;
+    a.grey = grey.data();
+    a.width = w;
+    a.height = h;
+    a.window_width = ww;
+    a.window_height = wh;
+    a.row_begin = 0;
+    a.row_end = h;
+    a.codes = view == 0 ? census_l.data() : census_r.data();
+    k.census(a);
+  };
+  RunTasks(2, std::min(threads, 2), prepare_view);
 
   std::vector<std::uint16_t> pixel_lut;
   if (o.pixel_cost != PixelCost::kNone) {
@@ -297,173 +365,262 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
 
   const std::vector<Direction> fdirs = ForwardDirections(o.num_paths);
   const int ndirs = static_cast<int>(fdirs.size());
-  struct PathState {
-    std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>> rows, mins;
-    std::vector<float> prior_step;
-  };
-  std::vector<PathState> state(ndirs);
-  for (int d = 0; d < ndirs; ++d) {
-    const int nrows = std::abs(fdirs[d].ry) + 1;
-    for (int r = 0; r < nrows; ++r) {
-      state[d].rows.push_back(
-          std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * block));
-      std::fill(state[d].rows.back()->get(),
-                state[d].rows.back()->get() + static_cast<std::size_t>(w) * block, kInf);
-      state[d].mins.push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
-    }
-    if (prior != nullptr) state[d].prior_step.resize(w);
-  }
+  const auto t_prepared = std::chrono::steady_clock::now();
 
-  // Each thread owns some path directions for the whole pass and computes
-  // its own cost rows, so no thread waits for another except to add its
-  // paths into a row of S after its predecessor in a chain has added its
-  // own. No barrier per row: on a busy machine a descheduled thread would
-  // stall every barrier.
-  const int pass_threads = std::max(1, std::min(threads, ndirs));
-  std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>> costs;
-  for (int t = 0; t < pass_threads; ++t) {
-    costs.push_back(
-        std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride));
+  // The directions are split into groups, each one sweep over the image by
+  // one thread: per_pass groups run top to bottom (forward directions) and as
+  // many bottom to top (their opposites), all at the same time. Each group
+  // computes its own cost rows and adds its paths into the row of S it has
+  // reached under that row's lock: the first to arrive writes the row,
+  // the others add, and the last sums into a row buffer of
+  // its own and finishes the row (winner takes all, checks, subpixel) at
+  // once, so S is written once and read once. No barriers: a descheduled
+  // thread on a busy machine delays only the rows it holds.
+  const int per_pass = std::max(1, std::min(ndirs, threads / 2));
+  const int ngroups = 2 * per_pass;
+  // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
+  const bool narrow = prior == nullptr && pad_cost <= 255 && k.narrow_fast(stride);
+  const std::vector<int> key = {w,           stride,        narrow ? 1 : 0,         ngroups,
+                                o.num_paths, prior ? 1 : 0, o.median_filter ? 1 : 0};
+  std::vector<internal::SweepGroup>& groups = ws->groups;
+  if (ws->groups_key != key) {
+    groups.clear();
+    groups.resize(ngroups);
+    ws->groups_key = key;
   }
-  std::unique_ptr<std::atomic<int>[]> done(new std::atomic<int>[pass_threads]);
-  for (int pass = 0; pass < 2; ++pass) {
-    const bool forward = pass == 0;
-    for (int t = 0; t < pass_threads; ++t) done[t].store(-1);
-#pragma omp parallel num_threads(pass_threads)
-    {
-      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-      std::uint16_t* cost = costs[t]->get();
-      for (int i = 0; i < h; ++i) {
-        const int y = forward ? i : h - 1 - i;
-        const std::size_t row = static_cast<std::size_t>(y) * w;
-        internal::CostRowArgs ca;
-        ca.census_left = census_l.data() + row;
-        ca.census_right = census_r.data() + row;
-        if (!pixel_lut.empty()) {
-          ca.pixel_lut = pixel_lut.data();
-          ca.grey_left = g8_l.data() + row;
-          ca.grey_right = g8_r.data() + row;
-          if (bt) {
-            ca.birchfield_tomasi = true;
-            ca.left_min = lmin.data() + row;
-            ca.left_max = lmax.data() + row;
-            ca.right_min = rmin.data() + row;
-            ca.right_max = rmax.data() + row;
-          }
+  for (int g = 0; g < ngroups && groups[g].dirs.empty(); ++g) {
+    internal::SweepGroup& G = groups[g];
+    G.forward = g % 2 == 0;
+    for (int d = g / 2; d < ndirs; d += per_pass) {
+      G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
+    }
+    G.rows.resize(G.dirs.size());
+    G.rows8.resize(G.dirs.size());
+    G.mins.resize(G.dirs.size());
+    for (std::size_t d = 0; d < G.dirs.size(); ++d) {
+      const int nrows = std::abs(G.dirs[d].ry) + 1;
+      for (int r = 0; r < nrows; ++r) {
+        const std::size_t n = static_cast<std::size_t>(w) * stride;
+        if (narrow) {
+          G.rows8[d].push_back(std::make_unique<AlignedBuffer<std::uint8_t>>(n));
+        } else {
+          G.rows[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(n));
         }
-        ca.width = w;
-        ca.x_begin = 0;
-        ca.x_end = w;
-        ca.min_disparity = o.min_disparity;
-        ca.num_disparities = nd;
-        ca.stride = stride;
-        ca.border_cost = border_cost;
-        ca.pad_cost = pad_cost;
-        ca.out = cost;
-        k.cost_row(ca);
-        internal::AccumulateArgs aa;
-        for (int d = t; d < ndirs; d += nt) {
-          const Direction r = forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry};
-          const int ring = static_cast<int>(state[d].rows.size());
-          const int ay = std::abs(r.ry);
-          internal::PathRowArgs pa;
-          pa.width = w;
-          pa.stride = stride;
-          pa.block = block;
-          pa.rx = r.rx;
-          pa.horizontal = r.ry == 0;
-          pa.cost = cost;
-          if (ay > 0 && i >= ay) {
-            pa.prev = state[d].rows[(i - ay) % ring]->get();
-            pa.prev_min = state[d].mins[(i - ay) % ring]->get();
-          }
-          pa.out = state[d].rows[i % ring]->get();
-          pa.out_min = state[d].mins[i % ring]->get();
-          pa.p1 = static_cast<std::uint16_t>(o.p1);
-          pa.p2 = static_cast<std::uint16_t>(o.p2);
-          if (!p2_lut.empty()) {
-            pa.p2_lut = p2_lut.data();
-            pa.grey = g8_l.data() + row;
-            const int yp = std::min(h - 1, std::max(0, y - r.ry));
-            pa.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
-          }
-          if (prior != nullptr) {
-            float* step = state[d].prior_step.data();
-            for (int x = 0; x < w; ++x)
-              step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry;
-            pa.prior_step = step;
-          }
-          k.path_row(pa);
-          aa.paths[aa.num_paths++] = pa.out;
-        }
-        if (t > 0) {
-          int spins = 0;
-          while (done[t - 1].load(std::memory_order_acquire) < i) {
-            if (++spins > 64) std::this_thread::yield();
-          }
-        }
-        aa.sum = sum.get() + row * stride;
-        aa.first = forward && t == 0;
-        aa.stride = stride;
-        aa.block = block;
-        aa.x_begin = 0;
-        aa.x_end = w;
-        k.accumulate(aa);
-        done[t].store(i, std::memory_order_release);
+        G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
       }
     }
+    if (prior != nullptr) G.prior_step.assign(G.dirs.size(), std::vector<float>(w));
+    G.cost = std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
+    if (narrow) {
+      G.cost8 = std::make_unique<AlignedBuffer<std::uint8_t>>(static_cast<std::size_t>(w) * stride);
+    }
+    G.final_sum =
+        std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
+    G.best.resize(w);
+    G.best_right.resize(w);
+    G.best_sum.resize(w);
+    G.second.resize(w);
+    G.scratch.resize(internal::RightWtaScratch(w));
+    G.cost_scratch = std::make_unique<AlignedBuffer<std::uint8_t>>(internal::CostRowScratch(w));
+    if (o.median_filter) G.median_scratch = std::make_unique<internal::MedianScratch>(w);
   }
 
-  // Winner takes all, uniqueness, subpixel, left-right check.
   SgmResult result;
   result.disparity = FloatImage(w, h, NAN);
   result.confidence = FloatImage(w, h, 0.0f);
-#pragma omp parallel num_threads(threads)
-  {
-    std::vector<std::int16_t> best(w), best_right(w);
-    std::vector<std::uint16_t> best_sum(w), second(w);
-#pragma omp for schedule(static)
-    for (int y = 0; y < h; ++y) {
-      const std::uint16_t* s = sum.get() + static_cast<std::size_t>(y) * w * stride;
-      internal::WtaRowArgs wa;
-      wa.sum = s;
-      wa.width = w;
-      wa.stride = stride;
-      wa.num_disparities = nd;
-      wa.x_begin = 0;
-      wa.x_end = w;
-      wa.best = best.data();
-      wa.best_sum = best_sum.data();
-      wa.second_sum = second.data();
-      k.wta_row(wa);
-      if (o.lr_tolerance >= 0)
-        k.right_wta_row(s, w, stride, nd, o.min_disparity, best_right.data());
-      for (int x = 0; x < w; ++x) {
-        const int b = best[x];
-        const std::int64_t bs = best_sum[x], ss = second[x];
-        if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
-        if (o.lr_tolerance >= 0) {
-          const int xr = x - o.min_disparity - b;
-          if (xr < 0 || xr >= w || std::abs(best_right[xr] - b) > o.lr_tolerance) continue;
+  // With the median filter, rows are finished into `raw` and each row's
+  // median is taken by whichever thread finishes the last of its three rows.
+  FloatImage& raw = ws->raw;
+  if (o.median_filter && (raw.width != w || raw.height != h)) raw = FloatImage(w, h, NAN);
+  FloatImage& finished = o.median_filter ? raw : result.disparity;
+  std::unique_ptr<std::atomic<int>[]> row_final(new std::atomic<int>[h]);
+  std::unique_ptr<std::atomic<int>[]> median_claimed(new std::atomic<int>[h]);
+  for (int y = 0; y < h; ++y) {
+    row_final[y].store(0, std::memory_order_relaxed);
+    median_claimed[y].store(0, std::memory_order_relaxed);
+  }
+  // Sequentially consistent flags: of two threads finishing neighbouring
+  // rows at once, at least one sees both final.
+  auto try_median = [&](internal::SweepGroup& G, int r) {
+    if (r < 0 || r >= h) return;
+    for (int q = std::max(0, r - 1); q <= std::min(h - 1, r + 1); ++q) {
+      if (row_final[q].load() == 0) return;
+    }
+    if (median_claimed[r].exchange(1) != 0) return;
+    internal::MedianFilterRow(raw, r, &result.disparity.at(0, r), *G.median_scratch);
+  };
+
+  // Winner takes all, uniqueness, subpixel, left-right check on the final
+  // sums s of row y.
+  auto finish_row = [&](internal::SweepGroup& G, int y, const std::uint16_t* s) {
+    internal::WtaRowArgs wa;
+    wa.sum = s;
+    wa.width = w;
+    wa.stride = stride;
+    wa.num_disparities = nd;
+    wa.x_begin = 0;
+    wa.x_end = w;
+    wa.best = G.best.data();
+    wa.best_sum = G.best_sum.data();
+    wa.second_sum = G.second.data();
+    k.wta_row(wa);
+    if (o.lr_tolerance >= 0) {
+      internal::RightWtaArgs ra;
+      ra.sum = s;
+      ra.width = w;
+      ra.stride = stride;
+      ra.num_disparities = nd;
+      ra.min_disparity = o.min_disparity;
+      ra.best_right = G.best_right.data();
+      ra.scratch = G.scratch.data();
+      k.right_wta_row(ra);
+    }
+    float* disp = &finished.at(0, y);
+    float* conf = &result.confidence.at(0, y);
+    for (int x = 0; x < w; ++x) {
+      const int b = G.best[x];
+      const std::int64_t bs = G.best_sum[x], ss = G.second[x];
+      disp[x] = NAN;  // the buffer may hold an earlier image
+      if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
+      if (o.lr_tolerance >= 0) {
+        const int xr = x - o.min_disparity - b;
+        if (xr < 0 || xr >= w || std::abs(G.best_right[xr] - b) > o.lr_tolerance) continue;
+      }
+      float d = static_cast<float>(o.min_disparity + b);
+      if (o.subpixel && b > 0 && b < nd - 1) {
+        const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride;
+        const int sm = sp[b - 1], s0 = sp[b], sq = sp[b + 1];
+        const int denom = sm + sq - 2 * s0;
+        if (denom > 0) d += static_cast<float>(sm - sq) / (2.0f * denom);
+      }
+      disp[x] = d;
+      conf[x] = ss > 0 && ss < kInf
+                    ? std::clamp(1.0f - static_cast<float>(bs) / static_cast<float>(ss), 0.0f, 1.0f)
+                    : 1.0f;
+    }
+  };
+
+  std::unique_ptr<std::atomic<int>[]> row_lock(new std::atomic<int>[h]);
+  std::vector<int> row_count(h, 0);
+  for (int y = 0; y < h; ++y) row_lock[y].store(0, std::memory_order_relaxed);
+
+  auto sweep = [&](internal::SweepGroup& G) {
+    const int ndir = static_cast<int>(G.dirs.size());
+    std::uint16_t* cost = G.cost->get();
+    for (int i = 0; i < h; ++i) {
+      const int y = G.forward ? i : h - 1 - i;
+      const std::size_t row = static_cast<std::size_t>(y) * w;
+      internal::CostRowArgs ca;
+      ca.census_left = census_l.data() + row;
+      ca.census_right = census_r.data() + row;
+      if (!pixel_lut.empty()) {
+        ca.pixel_lut = pixel_lut.data();
+        ca.grey_left = g8_l.data() + row;
+        ca.grey_right = g8_r.data() + row;
+        if (bt) {
+          ca.birchfield_tomasi = true;
+          ca.left_min = lmin.data() + row;
+          ca.left_max = lmax.data() + row;
+          ca.right_min = rmin.data() + row;
+          ca.right_max = rmax.data() + row;
         }
-        float d = static_cast<float>(o.min_disparity + b);
-        if (o.subpixel && b > 0 && b < nd - 1) {
-          const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride;
-          const int sm = sp[b - 1], s0 = sp[b], sq = sp[b + 1];
-          const int denom = sm + sq - 2 * s0;
-          if (denom > 0) d += static_cast<float>(sm - sq) / (2.0f * denom);
+      }
+      ca.width = w;
+      ca.x_begin = 0;
+      ca.x_end = w;
+      ca.min_disparity = o.min_disparity;
+      ca.num_disparities = nd;
+      ca.stride = stride;
+      ca.border_cost = border_cost;
+      ca.pad_cost = pad_cost;
+      ca.out = cost;
+      if (narrow) ca.out8 = G.cost8->get();
+      ca.scratch = G.cost_scratch->get();
+      k.cost_row(ca);
+
+      internal::AggregateRowArgs aa;
+      aa.width = w;
+      aa.stride = stride;
+      aa.cost = cost;
+      aa.num_directions = ndir;
+      aa.p1 = static_cast<std::uint16_t>(o.p1);
+      aa.p2 = static_cast<std::uint16_t>(o.p2);
+      if (!p2_lut.empty()) {
+        aa.p2_lut = p2_lut.data();
+        aa.grey = g8_l.data() + row;
+      }
+      aa.narrow = narrow;
+      if (narrow) aa.cost8 = G.cost8->get();
+      for (int d = 0; d < ndir; ++d) {
+        const Direction r = G.dirs[d];
+        const int ring = static_cast<int>(G.mins[d].size());
+        const int ay = std::abs(r.ry);
+        internal::PathDirection& pd = aa.directions[d];
+        pd.rx = r.rx;
+        pd.ry = r.ry;
+        if (ay > 0 && i >= ay) {
+          if (narrow) {
+            pd.prev8 = G.rows8[d][(i - ay) % ring]->get();
+          } else {
+            pd.prev = G.rows[d][(i - ay) % ring]->get();
+          }
+          pd.prev_min = G.mins[d][(i - ay) % ring]->get();
         }
-        result.disparity.at(x, y) = d;
-        result.confidence.at(x, y) =
-            ss > 0 && ss < kInf
-                ? std::clamp(1.0f - static_cast<float>(bs) / static_cast<float>(ss), 0.0f, 1.0f)
-                : 1.0f;
+        if (narrow) {
+          pd.out8 = G.rows8[d][i % ring]->get();
+        } else {
+          pd.out = G.rows[d][i % ring]->get();
+        }
+        pd.out_min = G.mins[d][i % ring]->get();
+        if (!p2_lut.empty()) {
+          const int yp = std::min(h - 1, std::max(0, y - r.ry));
+          pd.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
+        }
+        if (prior != nullptr) {
+          float* step = G.prior_step[d].data();
+          for (int x = 0; x < w; ++x)
+            step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry;
+          pd.prior_step = step;
+        }
+      }
+
+      int spins = 0;
+      while (row_lock[y].exchange(1, std::memory_order_acquire) != 0) {
+        while (row_lock[y].load(std::memory_order_relaxed) != 0) {
+          if (++spins > 64) std::this_thread::yield();
+        }
+      }
+      const int arrived = row_count[y];
+      const bool last = arrived == ngroups - 1;
+      std::uint16_t* s_row = sum.get() + row * stride;
+      aa.sum_in = arrived == 0 ? nullptr : s_row;
+      aa.sum_out = last ? G.final_sum->get() : s_row;
+      // Plain stores: on the machines measured, non-temporal stores of the
+      // first writer made the sweep slower, not faster.
+      aa.stream = false;
+      k.aggregate_row(aa);
+      row_count[y] = arrived + 1;
+      row_lock[y].store(0, std::memory_order_release);
+      if (last) {
+        finish_row(G, y, G.final_sum->get());
+        if (o.median_filter) {
+          row_final[y].store(1);
+          for (int r = y - 1; r <= y + 1; ++r) try_median(G, r);
+        }
+      }
+    }
+  };
+  RunTasks(ngroups, std::min(threads, ngroups), [&](int g) { sweep(groups[g]); });
+  const auto t_aggregated = std::chrono::steady_clock::now();
+
+  if (o.median_filter) {
+    for (int y = 0; y < h; ++y) {  // none is left, unless a row never finished
+      if (median_claimed[y].load() == 0) {
+        internal::MedianFilterRow(raw, y, &result.disparity.at(0, y), *groups[0].median_scratch);
       }
     }
   }
-
-  if (o.median_filter) internal::MedianFilter3x3(result.disparity);
-  internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range);
+  internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range, &ws->speckle);
   for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
     if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
   }
@@ -478,6 +635,10 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   result.stats.valid_fraction = static_cast<double>(valid) / (static_cast<double>(w) * h);
   result.stats.volume_bytes = static_cast<std::int64_t>(w) * h * stride * 2;
   result.stats.isa = k.name;
+  result.stats.prepare_seconds = std::chrono::duration<double>(t_prepared - t0).count();
+  result.stats.aggregate_seconds = std::chrono::duration<double>(t_aggregated - t_prepared).count();
+  result.stats.postprocess_seconds =
+      seconds - result.stats.prepare_seconds - result.stats.aggregate_seconds;
   result.stats.threads = threads;
   return result;
 }

@@ -1,11 +1,15 @@
 // Every SIMD kernel equals its scalar reference on random input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "stereo/internal/kernels.h"
+#include "stereo/internal/postprocess.h"
 
 namespace aeroscan::stereo::internal {
 namespace {
@@ -234,6 +238,460 @@ TEST(Kernels, WinnerTakesAllEqualsReference) {
       EXPECT_EQ(rb, fb) << t->name << " nd " << nd;
       EXPECT_EQ(rs, fs) << t->name;
       EXPECT_EQ(r2, f2) << t->name;
+    }
+  }
+}
+
+// Random sums with many ties; every disparity offset.
+TEST(Kernels, RightWinnerEqualsReference) {
+  SKIP_WITHOUT_SIMD();
+  std::mt19937 rng(6);
+  const int w = 83;
+  for (int nd : {1, 3, 16, 17, 40, 64, 83}) {
+    for (int min_d : {-7, 0, 5}) {
+      const int stride = RoundUpLanes(nd);
+      std::vector<std::uint16_t> sum(w * stride);
+      for (auto& v : sum) v = static_cast<std::uint16_t>(rng() % 6 == 0 ? 0xFFFF : rng() % 20);
+      RightWtaArgs a;
+      a.sum = sum.data();
+      a.width = w;
+      a.stride = stride;
+      a.num_disparities = nd;
+      a.min_disparity = min_d;
+      std::vector<std::uint16_t> scratch(RightWtaScratch(w));
+      a.scratch = scratch.data();
+      std::vector<std::int16_t> ref(w), fast(w);
+      a.best_right = ref.data();
+      ScalarKernels().right_wta_row(a);
+      for (const KernelTable* t : FastTables()) {
+        std::fill(fast.begin(), fast.end(), 99);
+        a.best_right = fast.data();
+        t->right_wta_row(a);
+        EXPECT_EQ(ref, fast) << t->name << " nd " << nd << " min " << min_d;
+      }
+    }
+  }
+}
+
+// A 64-byte aligned row of n values (path rows of aggregate_row).
+struct AlignedRow {
+  explicit AlignedRow(std::size_t n, std::uint16_t fill = 0) : data(n + 32, fill), size(n) {
+    ptr = data.data();
+    while (reinterpret_cast<std::uintptr_t>(ptr) % 64 != 0) ++ptr;
+  }
+  AlignedRow(const AlignedRow& o) : AlignedRow(o.size) { std::copy(o.begin(), o.end(), ptr); }
+  std::uint16_t* begin() const { return ptr; }
+  std::uint16_t* end() const { return ptr + size; }
+  std::vector<std::uint16_t> vec() const { return std::vector<std::uint16_t>(begin(), end()); }
+  std::vector<std::uint16_t> data;
+  std::size_t size;
+  std::uint16_t* ptr;
+};
+
+// Random inputs of one fused aggregation row.
+struct AggregateCase {
+  int w = 0, nd = 0, stride = 0, block = 0;
+  std::vector<std::uint16_t> cost, sum_in;
+  std::vector<AlignedRow> prev;
+  std::vector<std::vector<std::uint16_t>> prev_min;
+  std::vector<std::uint8_t> grey, grey_prev;
+  std::vector<std::uint16_t> lut;
+  std::vector<float> step;
+  AggregateCase(int width, int ndisp, std::mt19937& rng) : w(width), nd(ndisp) {
+    stride = RoundUpLanes(nd);
+    block = stride + 2 * kPathPad;
+    cost.resize(w * stride);
+    sum_in.resize(w * stride);
+    for (int x = 0; x < w; ++x) {
+      for (int j = 0; j < stride; ++j) {
+        cost[x * stride + j] = static_cast<std::uint16_t>(j < nd ? rng() % 83 : 203);
+        sum_in[x * stride + j] = static_cast<std::uint16_t>(rng() % 3000);
+      }
+    }
+    for (int k = 0; k < kMaxGroupDirections; ++k) {
+      prev.emplace_back(w * stride);
+      prev_min.emplace_back(w);
+      for (int x = 0; x < w; ++x) {
+        std::uint16_t m = kInf;
+        for (int j = 0; j < stride; ++j) {
+          const std::uint16_t v = static_cast<std::uint16_t>(j < nd ? 10 + rng() % 190 : 300);
+          prev.back().begin()[x * stride + j] = v;
+          m = std::min(m, v);
+        }
+        prev_min.back()[x] = m;
+      }
+    }
+    grey.resize(w);
+    grey_prev.resize(w);
+    for (int x = 0; x < w; ++x) {
+      grey[x] = static_cast<std::uint8_t>(rng());
+      grey_prev[x] = static_cast<std::uint8_t>(rng());
+    }
+    lut.resize(256);
+    for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::max(8, 120 - i));
+    step.resize(w);
+    for (int x = 0; x < w; ++x) step[x] = std::uniform_real_distribution<float>(-3, 3)(rng);
+  }
+};
+
+struct AggregateOutput {
+  std::vector<std::uint16_t> sum;
+  std::vector<std::vector<std::uint16_t>> out, out_min;  // out: width * stride
+};
+
+AggregateOutput RunAggregate(const KernelTable& t, const AggregateCase& c,
+                             const std::vector<std::pair<int, int>>& dirs, bool first_row,
+                             bool with_sum_in, bool adaptive, bool prior, bool stream,
+                             bool narrow = false, bool cost_bytes = false) {
+  AggregateOutput r;
+  std::vector<AlignedRow> outs(dirs.size(), AlignedRow(c.w * c.stride, 5));
+  // Narrow rows: bytes in the first half of an aligned row of the same size.
+  std::vector<AlignedRow> prev8(dirs.size(), AlignedRow(c.w * c.stride, 0));
+  auto bytes = [](const AlignedRow& row) { return reinterpret_cast<std::uint8_t*>(row.begin()); };
+  r.out_min.assign(dirs.size(), std::vector<std::uint16_t>(c.w, 0));
+  AggregateRowArgs a;
+  a.width = c.w;
+  a.stride = c.stride;
+  a.cost = c.cost.data();
+  a.num_directions = static_cast<int>(dirs.size());
+  a.p1 = 8;
+  a.p2 = 120;
+  if (adaptive) {
+    a.p2_lut = c.lut.data();
+    a.grey = c.grey.data();
+  }
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    PathDirection& d = a.directions[k];
+    d.rx = dirs[k].first;
+    d.ry = dirs[k].second;
+    if (d.ry != 0 && !first_row) {
+      d.prev = c.prev[k].begin();
+      d.prev_min = c.prev_min[k].data();
+    }
+    d.out = outs[k].begin();
+    if (narrow) {
+      for (int i = 0; i < c.w * c.stride; ++i)
+        bytes(prev8[k])[i] = static_cast<std::uint8_t>(std::min<int>(255, c.prev[k].begin()[i]));
+      if (d.prev != nullptr) d.prev8 = bytes(prev8[k]);
+      d.out8 = bytes(outs[k]);
+      d.prev = nullptr;
+      d.out = nullptr;
+    }
+    d.out_min = r.out_min[k].data();
+    d.grey_prev = d.ry == 0 ? c.grey.data() : c.grey_prev.data();
+    if (prior) d.prior_step = c.step.data();
+  }
+  a.sum_in = with_sum_in ? c.sum_in.data() : nullptr;
+  // 64-byte aligned output for the non-temporal stores.
+  AlignedRow sum(c.w * c.stride, 1);
+  a.sum_out = sum.begin();
+  a.stream = stream;
+  a.narrow = narrow;
+  AlignedRow cost8(c.w * c.stride / 2 + 32, 0);
+  if (cost_bytes) {
+    for (int i = 0; i < c.w * c.stride; ++i) bytes(cost8)[i] = static_cast<std::uint8_t>(c.cost[i]);
+    a.cost8 = bytes(cost8);
+    a.cost = nullptr;
+  }
+  t.aggregate_row(a);
+  r.sum = sum.vec();
+  for (const AlignedRow& o : outs) {
+    if (narrow) {
+      r.out.emplace_back(bytes(o), bytes(o) + c.w * c.stride);
+    } else {
+      r.out.push_back(o.vec());
+    }
+  }
+  return r;
+}
+
+const std::vector<std::vector<std::pair<int, int>>>& DirectionGroups() {
+  static const std::vector<std::vector<std::pair<int, int>>> groups = {
+      {{1, 0}, {1, 1}, {0, 1}, {-1, 1}},  // forward pass of 8 paths
+      {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}},
+      {{1, 0}, {0, 1}},
+      {{-1, 1}},
+      {{-1, 0}},
+      {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {2, 1}, {-2, 1}, {1, 2}, {-1, 2}},  // 16 paths
+  };
+  return groups;
+}
+
+// The fused row equals path_row per direction plus accumulate (scalar).
+TEST(Kernels, AggregateRowEqualsPathRowsPlusAccumulate) {
+  std::mt19937 rng(7);
+  const AggregateCase c(37, 45, rng);
+  const KernelTable& s = ScalarKernels();
+  for (const auto& dirs : DirectionGroups()) {
+    for (int variant = 0; variant < 8; ++variant) {
+      const bool first_row = variant & 1, adaptive = variant & 2, prior = variant & 4;
+      const AggregateOutput fused =
+          RunAggregate(s, c, dirs, first_row, true, adaptive, prior, false);
+      std::vector<std::vector<std::uint16_t>> outs(dirs.size(),
+                                                   std::vector<std::uint16_t>(c.w * c.block, kInf));
+      AccumulateArgs acc;
+      for (std::size_t k = 0; k < dirs.size(); ++k) {
+        PathRowArgs p;
+        p.width = c.w;
+        p.stride = c.stride;
+        p.block = c.block;
+        p.rx = dirs[k].first;
+        p.horizontal = dirs[k].second == 0;
+        p.cost = c.cost.data();
+        std::vector<std::uint16_t> padded_prev(c.w * c.block, kInf);
+        for (int x = 0; x < c.w; ++x) {
+          std::copy(c.prev[k].begin() + x * c.stride, c.prev[k].begin() + (x + 1) * c.stride,
+                    padded_prev.begin() + x * c.block + kPathPad);
+        }
+        if (!p.horizontal && !first_row) {
+          p.prev = padded_prev.data();
+          p.prev_min = c.prev_min[k].data();
+        }
+        std::vector<std::uint16_t> mins(c.w);
+        p.out = outs[k].data();
+        p.out_min = mins.data();
+        p.p1 = 8;
+        p.p2 = 120;
+        if (adaptive) {
+          p.p2_lut = c.lut.data();
+          p.grey = c.grey.data();
+          p.grey_prev = p.horizontal ? c.grey.data() : c.grey_prev.data();
+        }
+        if (prior) p.prior_step = c.step.data();
+        s.path_row(p);
+        std::vector<std::uint16_t> unpadded(c.w * c.stride);
+        for (int x = 0; x < c.w; ++x) {
+          std::copy(outs[k].begin() + x * c.block + kPathPad,
+                    outs[k].begin() + x * c.block + kPathPad + c.stride,
+                    unpadded.begin() + x * c.stride);
+        }
+        EXPECT_EQ(unpadded, fused.out[k]) << "direction " << k << " variant " << variant;
+        EXPECT_EQ(mins, fused.out_min[k]) << "direction " << k << " variant " << variant;
+        acc.paths[acc.num_paths++] = outs[k].data();
+      }
+      std::vector<std::uint16_t> sum = c.sum_in;
+      acc.sum = sum.data();
+      acc.first = false;
+      acc.stride = c.stride;
+      acc.block = c.block;
+      acc.x_begin = 0;
+      acc.x_end = c.w;
+      s.accumulate(acc);
+      EXPECT_EQ(sum, fused.sum) << "variant " << variant;
+    }
+  }
+}
+
+// SIMD fused rows equal the scalar one: sums, and the rows and minima of
+// the directions that have a predecessor row (a horizontal direction's row
+// is scratch).
+TEST(Kernels, AggregateRowEqualsReference) {
+  SKIP_WITHOUT_SIMD();
+  std::mt19937 rng(8);
+  for (int nd : {7, 32, 45, 128, 300}) {
+    const AggregateCase c(29, nd, rng);
+    for (const auto& dirs : DirectionGroups()) {
+      for (int variant = 0; variant < 32; ++variant) {
+        const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4,
+                   prior = variant & 8, stream = variant & 16;
+        const AggregateOutput ref =
+            RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum, adaptive, prior, stream);
+        for (const KernelTable* t : FastTables()) {
+          const AggregateOutput fast =
+              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, prior, stream);
+          EXPECT_EQ(ref.sum, fast.sum) << t->name << " nd " << nd << " variant " << variant;
+          for (std::size_t k = 0; k < dirs.size(); ++k) {
+            if (dirs[k].second == 0) continue;
+            EXPECT_EQ(ref.out[k], fast.out[k]) << t->name << " direction " << k;
+            EXPECT_EQ(ref.out_min[k], fast.out_min[k]) << t->name << " direction " << k;
+          }
+        }
+      }
+    }
+  }
+}
+
+// Narrow (8-bit) path rows: the SIMD rows equal the reference, and the
+// reference's sums of the valid lanes equal those of 16-bit rows.
+TEST(Kernels, NarrowAggregateRowEqualsReferenceAndWideSums) {
+  std::mt19937 rng(10);
+  for (int nd : {7, 64, 100, 128, 256}) {
+    const AggregateCase c(31, nd, rng);
+    for (const auto& dirs : DirectionGroups()) {
+      for (int variant = 0; variant < 8; ++variant) {
+        const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4;
+        const AggregateOutput wide = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
+                                                  adaptive, false, false, false);
+        const AggregateOutput ref = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
+                                                 adaptive, false, false, true);
+        for (int x = 0; x < c.w; ++x) {
+          for (int j = 0; j < nd; ++j) {
+            ASSERT_EQ(wide.sum[x * c.stride + j], ref.sum[x * c.stride + j])
+                << "nd " << nd << " variant " << variant << " x " << x << " j " << j;
+          }
+        }
+        std::vector<const KernelTable*> tables = FastTables();
+        tables.push_back(&ScalarKernels());
+        for (const KernelTable* t : tables) {
+          const AggregateOutput fast =
+              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, false, false, true,
+                           /*cost_bytes=*/t != &ScalarKernels() || variant % 2 == 0);
+          EXPECT_EQ(ref.sum, fast.sum) << t->name << " nd " << nd << " variant " << variant;
+          for (std::size_t k = 0; k < dirs.size(); ++k) {
+            if (dirs[k].second == 0) continue;
+            EXPECT_EQ(ref.out[k], fast.out[k]) << t->name << " direction " << k;
+            EXPECT_EQ(ref.out_min[k], fast.out_min[k]) << t->name << " direction " << k;
+          }
+        }
+      }
+    }
+  }
+}
+
+// Byte costs equal the 16-bit reference wherever every cost fits a byte.
+TEST(Kernels, CostRowBytesEqualReference) {
+  std::mt19937_64 rng(12);
+  const int w = 150;
+  std::vector<std::uint64_t> cl(w), cr(w);
+  std::vector<std::uint8_t> gl(w), gr(w), lmin(w), lmax(w), rmin(w), rmax(w);
+  for (int x = 0; x < w; ++x) {
+    cl[x] = rng() & ((std::uint64_t{1} << 62) - 1);
+    cr[x] = rng() & ((std::uint64_t{1} << 62) - 1);
+    gl[x] = rng() % 256;
+    gr[x] = rng() % 256;
+    lmin[x] = gl[x] / 2;
+    lmax[x] = std::min(255, gl[x] + 7);
+    rmin[x] = gr[x] / 2;
+    rmax[x] = std::min(255, gr[x] + 3);
+  }
+  std::vector<std::uint16_t> lut(256);
+  for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::min(i, 20));
+  std::vector<const KernelTable*> tables = FastTables();
+  tables.push_back(&ScalarKernels());
+  for (int mode = 0; mode < 3; ++mode) {
+    for (int min_d : {-5, 0, 3}) {
+      for (int nd : {1, 40, 64, 100, 128}) {
+        const int stride = (RoundUpLanes(nd) + 63) / 64 * 64;
+        CostRowArgs a;
+        a.census_left = cl.data();
+        a.census_right = cr.data();
+        if (mode > 0) {
+          a.pixel_lut = lut.data();
+          a.grey_left = gl.data();
+          a.grey_right = gr.data();
+          a.birchfield_tomasi = mode == 2;
+          a.left_min = lmin.data();
+          a.left_max = lmax.data();
+          a.right_min = rmin.data();
+          a.right_max = rmax.data();
+        }
+        a.width = w;
+        a.x_begin = 0;
+        a.x_end = w;
+        a.min_disparity = min_d;
+        a.num_disparities = nd;
+        a.stride = stride;
+        a.border_cost = 41;
+        a.pad_cost = 203;
+        std::vector<std::uint16_t> ref(w * stride);
+        a.out = ref.data();
+        ScalarKernels().cost_row(a);
+        for (const KernelTable* t : tables) {
+          AlignedRow bytes(w * stride / 2 + 32, 7);
+          a.out = nullptr;
+          a.out8 = reinterpret_cast<std::uint8_t*>(bytes.begin());
+          t->cost_row(a);
+          a.out8 = nullptr;
+          for (int i = 0; i < w * stride; ++i) {
+            ASSERT_EQ(ref[i], reinterpret_cast<std::uint8_t*>(bytes.begin())[i])
+                << t->name << " mode " << mode << " min " << min_d << " nd " << nd << " at " << i;
+          }
+        }
+      }
+    }
+  }
+}
+
+// Median of the valid values of a 3x3 window, plainly: sort, middle or the
+// mean of the two middle values.
+float PlainMedian(const FloatImage& d, int x, int y) {
+  std::vector<float> v;
+  for (int yy = std::max(0, y - 1); yy <= std::min(d.height - 1, y + 1); ++yy) {
+    for (int xx = std::max(0, x - 1); xx <= std::min(d.width - 1, x + 1); ++xx) {
+      if (!std::isnan(d.at(xx, yy))) v.push_back(d.at(xx, yy));
+    }
+  }
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5f * (v[n / 2] + v[n / 2 - 1]);
+}
+
+TEST(Postprocess, MedianEqualsPlainMedianOfValidNeighbours) {
+  std::mt19937 rng(9);
+  for (int size : {1, 2, 3, 7, 40}) {
+    for (double invalid : {0.0, 0.1, 0.5, 0.9}) {
+      FloatImage d(size + 3, size, 0.0f);
+      for (float& v : d.data) {
+        v = std::uniform_real_distribution<double>(0, 1)(rng) < invalid
+                ? NAN
+                : static_cast<float>(rng() % 20) * 0.25f;  // ties
+      }
+      FloatImage out = d;
+      MedianFilter3x3(out);
+      for (int y = 0; y < d.height; ++y) {
+        for (int x = 0; x < d.width; ++x) {
+          if (std::isnan(d.at(x, y))) {
+            EXPECT_TRUE(std::isnan(out.at(x, y)));
+          } else {
+            EXPECT_EQ(out.at(x, y), PlainMedian(d, x, y)) << size << " " << x << "," << y;
+          }
+        }
+      }
+    }
+  }
+}
+
+// Speckle filter against a plain flood fill of the same rule.
+TEST(Postprocess, SpeckleFilterEqualsPlainFloodFill) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 40), h = 1 + static_cast<int>(rng() % 30);
+    FloatImage d(w, h, 0.0f);
+    for (float& v : d.data) {
+      v = rng() % 7 == 0 ? NAN : static_cast<float>(rng() % 8) * 0.75f;
+    }
+    const int max_size = 1 + static_cast<int>(rng() % 12);
+    const double max_diff = (rng() % 4) * 0.75;
+    FloatImage ref = d;
+    std::vector<int> label(w * h, 0);
+    int next = 0;
+    for (int start = 0; start < w * h; ++start) {
+      if (label[start] != 0 || std::isnan(d.data[start])) continue;
+      std::vector<int> stack = {start}, region;
+      label[start] = ++next;
+      while (!stack.empty()) {
+        const int p = stack.back();
+        stack.pop_back();
+        region.push_back(p);
+        const int x = p % w, y = p / w;
+        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+        for (int k = 0; k < 4; ++k) {
+          if (nx[k] < 0 || nx[k] >= w || ny[k] < 0 || ny[k] >= h) continue;
+          const int q = ny[k] * w + nx[k];
+          if (label[q] != 0 || std::isnan(d.data[q])) continue;
+          if (std::abs(d.data[q] - d.data[p]) > max_diff) continue;
+          label[q] = next;
+          stack.push_back(q);
+        }
+      }
+      if (static_cast<int>(region.size()) < max_size) {
+        for (int p : region) ref.data[p] = NAN;
+      }
+    }
+    FilterSpeckles(d, max_size, max_diff);
+    for (int i = 0; i < w * h; ++i) {
+      ASSERT_TRUE((std::isnan(ref.data[i]) && std::isnan(d.data[i])) || ref.data[i] == d.data[i])
+          << "trial " << trial << " pixel " << i;
     }
   }
 }
