@@ -69,7 +69,7 @@ DemoSize SizeFor(const DemoArgs& args) {
   if (args.quick) {
     s = {15, 800, 800, 480, 1024, 240, 6000, 600, 5, 60000, 2, 120000, 8};
   } else {
-    s = {10, 1000, 1000, 1280, 4096, 300, 20000, 2000, 15, 200000, 1, 500000, 12};
+    s = {10, 1000, 1000, 1000, 2048, 300, 20000, 2000, 15, 200000, 1, 400000, 10};
   }
   if (args.budget_s > 0) s.budget_s = args.budget_s;
   return s;
@@ -210,6 +210,10 @@ void RunDemo(const DemoArgs& args) {
   plan_options.ilp_time_limit_s = size.ilp_time_s;
   plan_options.threads = args.threads;
   plan_options.seed = args.seed;
+  // The photos feed multi-view stereo, which needs each surface seen twice
+  // from nearby directions: the two-views-per-bin objective rewards that.
+  plan_options.views_per_bin = 2;
+  plan_options.hemisphere_bins = 32;
   plan_options.Check();
   planner::Planner planner(coarse_mesh, plan_options, ProgressBar());
   const std::vector<std::string> strategies = {"optimized", "orbit", "grid"};

@@ -139,8 +139,9 @@ CoverageModel::CoverageModel(std::vector<SurfaceSample> samples, double visible_
                              const scenes::RayCaster& caster)
     : samples_(std::move(samples)), camera_(camera), caster_(caster) {
   bins_ = options.hemisphere_bins;
+  views_per_bin_ = options.views_per_bin;
   bin_dirs_ = HemisphereBins(bins_);
-  bit_weight_ = visible_area_m2 / std::max<size_t>(1, samples_.size()) / bins_;
+  bit_weight_ = visible_area_m2 / std::max<size_t>(1, samples_.size()) / bins_ / views_per_bin_;
   cos_bin_radius_ = std::cos(scenes::DegToRad(options.bin_radius_deg));
   cos_incidence_ = std::cos(scenes::DegToRad(options.max_incidence_deg));
   d_min_ = options.min_distance_m;
@@ -197,11 +198,11 @@ std::vector<BinMask> CoverageModel::Cover(const std::vector<scenes::Pose>& views
         if (d2 > d_max_ * d_max_ || d2 < d_min_ * d_min_) continue;
         if (d.dot(samples_[s].normal) < cos_incidence_ * std::sqrt(d2)) continue;
         if (!InFrustum(views[v], samples_[s].position)) continue;
-        local[s] |= BinsSeenFrom(s, c);
+        local[s] = MergeBins(local[s], BinsSeenFrom(s, c), views_per_bin_);
       }
     }
 #pragma omp critical
-    for (int s = 0; s < n; ++s) covered[s] |= local[s];
+    for (int s = 0; s < n; ++s) covered[s] = MergeBins(covered[s], local[s], views_per_bin_);
   }
   return covered;
 }
@@ -299,7 +300,7 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
   return out;
 }
 
-long ViewGain(const CandidatePosition& c, int orientation, const std::vector<BinMask>& covered) {
+long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered) {
   const auto& bits = c.in_frustum[orientation];
   long gain = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
@@ -307,13 +308,13 @@ long ViewGain(const CandidatePosition& c, int orientation, const std::vector<Bin
     while (word) {
       const int e = static_cast<int>(w * 64 + __builtin_ctzll(word));
       word &= word - 1;
-      gain += Popcount(c.seen_bins[e] & ~covered[c.seen_samples[e]]);
+      gain += NewBits(covered[c.seen_samples[e]], c.seen_bins[e], views_per_bin);
     }
   }
   return gain;
 }
 
-long ApplyView(const CandidatePosition& c, int orientation, std::vector<BinMask>* covered) {
+long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered) {
   const auto& bits = c.in_frustum[orientation];
   long gain = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
@@ -322,8 +323,8 @@ long ApplyView(const CandidatePosition& c, int orientation, std::vector<BinMask>
       const int e = static_cast<int>(w * 64 + __builtin_ctzll(word));
       word &= word - 1;
       BinMask& m = (*covered)[c.seen_samples[e]];
-      gain += Popcount(c.seen_bins[e] & ~m);
-      m |= c.seen_bins[e];
+      gain += NewBits(m, c.seen_bins[e], views_per_bin);
+      m = MergeBins(m, c.seen_bins[e], views_per_bin);
     }
   }
   return gain;
@@ -359,7 +360,7 @@ GreedyResult LazyGreedy(const std::vector<CandidatePosition>& candidates,
   std::priority_queue<Entry> heap;
   GreedyResult result;
   for (int v = 0; v < static_cast<int>(views.size()); ++v) {
-    const long g = ViewGain(candidates[views[v].position], views[v].orientation, covered);
+    const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered);
     ++result.evaluations;
     if (g > 0) heap.push({g, -v});
   }
@@ -368,12 +369,12 @@ GreedyResult LazyGreedy(const std::vector<CandidatePosition>& candidates,
     heap.pop();
     const ViewId& view = views[-top.second];
     if (taken[view.position]) continue;
-    const long g = ViewGain(candidates[view.position], view.orientation, covered);
+    const long g = ViewGain(candidates[view.position], view.orientation, model.views_per_bin(), covered);
     ++result.evaluations;
     if (g <= 0) continue;
     const Entry fresh{g, top.second};
     if (heap.empty() || !(fresh < heap.top())) {
-      ApplyView(candidates[view.position], view.orientation, &covered);
+      ApplyView(candidates[view.position], view.orientation, model.views_per_bin(), &covered);
       taken[view.position] = 1;
       result.chosen.push_back(view);
       result.gains_bits.push_back(g);
@@ -396,7 +397,7 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
     int best_v = -1;
     for (int v = 0; v < static_cast<int>(views.size()); ++v) {
       if (taken[views[v].position]) continue;
-      const long g = ViewGain(candidates[views[v].position], views[v].orientation, covered);
+      const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered);
       ++result.evaluations;
       if (g > best) {
         best = g;
@@ -404,7 +405,7 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
       }
     }
     if (best_v < 0) break;
-    ApplyView(candidates[views[best_v].position], views[best_v].orientation, &covered);
+    ApplyView(candidates[views[best_v].position], views[best_v].orientation, model.views_per_bin(), &covered);
     taken[views[best_v].position] = 1;
     result.chosen.push_back(views[best_v]);
     result.gains_bits.push_back(best);

@@ -50,7 +50,21 @@ std::vector<SurfaceSample> SampleSurface(const scenes::Mesh& mesh, const scenes:
 // Bin directions in the sample's local frame (z = normal).
 std::vector<Eigen::Vector3d> HemisphereBins(int count);
 
+// Per sample: the bins seen at least once (low bits); with two views per
+// bin, bins seen twice too (bit b + 32 for bin b < 32).
 using BinMask = std::uint64_t;
+
+// `seen` (bins of one view) joining `covered`: the new state, and the bits
+// it adds. With views_per_bin 2 this is a saturating count per bin; the
+// same MergeBins joins two states (a state's upper bits shift out).
+inline BinMask MergeBins(BinMask covered, BinMask seen, int views_per_bin) {
+  return views_per_bin == 1 ? covered | seen : covered | seen | ((seen & covered) << 32);
+}
+inline int NewBits(BinMask covered, BinMask seen, int views_per_bin) {
+  const int once = __builtin_popcountll(seen & ~covered);
+  return views_per_bin == 1 ? once
+                            : once + __builtin_popcountll(seen & covered & ~(covered >> 32) & 0xffffffffull);
+}
 
 class CoverageModel {
  public:
@@ -60,6 +74,7 @@ class CoverageModel {
 
   int sample_count() const { return static_cast<int>(samples_.size()); }
   int bin_count() const { return bins_; }
+  int views_per_bin() const { return views_per_bin_; }
   const std::vector<SurfaceSample>& samples() const { return samples_; }
   // Square metres per covered bit.
   double bit_weight() const { return bit_weight_; }
@@ -81,6 +96,7 @@ class CoverageModel {
   std::vector<Eigen::Vector3d> tangent_u_, tangent_v_;
   std::vector<Eigen::Vector3d> bin_dirs_;
   int bins_ = 64;
+  int views_per_bin_ = 1;
   double bit_weight_ = 0;
   double cos_bin_radius_ = 0;
   double cos_incidence_ = 0;
@@ -136,7 +152,7 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
                          const CoverageModel& model, const std::vector<int>& allowed = {});
 
 // Adds the bins of view v to `covered`; returns the gain in bits.
-long ApplyView(const CandidatePosition& c, int orientation, std::vector<BinMask>* covered);
-long ViewGain(const CandidatePosition& c, int orientation, const std::vector<BinMask>& covered);
+long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered);
+long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered);
 
 }  // namespace aeroscan::planner

@@ -69,7 +69,7 @@ void Dijkstra(const Graph& g, int source, std::vector<double>* dist, std::vector
 // position to another orientation whenever that raises f (exact, with cover
 // counts per sample and bin). Returns the gain in bits.
 long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vector<int>& positions,
-                     int samples, int bins, std::vector<int>* orientation) {
+                     int samples, int bins, int views_per_bin, std::vector<int>* orientation) {
   std::vector<std::uint16_t> count(static_cast<size_t>(samples) * bins, 0);
   auto visit = [&](const CandidatePosition& c, int o, auto&& f) {
     const auto& bits = c.in_frustum[o];
@@ -108,7 +108,7 @@ long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vec
           while (m) {
             const int b = __builtin_ctzll(m);
             m &= m - 1;
-            gain += count[static_cast<size_t>(s) * bins + b] == 0;
+            gain += count[static_cast<size_t>(s) * bins + b] < views_per_bin;
           }
         });
         if (gain > best || (gain == best && o == current)) {
@@ -121,7 +121,7 @@ long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vec
         while (m) {
           const int b = __builtin_ctzll(m);
           m &= m - 1;
-          current_gain += count[static_cast<size_t>(s) * bins + b] == 0;
+          current_gain += count[static_cast<size_t>(s) * bins + b] < views_per_bin;
         }
       });
       if (best > current_gain) {
@@ -142,7 +142,7 @@ long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vec
 // contributes least per second it costs and refilling, kept only when f grows.
 // `orientation[i]` is the view of ILP node i (-1 = none).
 void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<int>& ilp_node,
-                        const std::vector<CandidatePosition>& cands, int samples,
+                        const std::vector<CandidatePosition>& cands, int samples, int views_per_bin,
                         std::vector<int>* tour, std::vector<int>* orientation) {
   const int n = problem.size();
   auto cover = [&](const std::vector<int>& t, int skip) {
@@ -150,7 +150,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
     long bits = 0;
     for (size_t i = 1; i + 1 < t.size(); ++i) {
       if (static_cast<int>(i) == skip || (*orientation)[t[i]] < 0) continue;
-      bits += ApplyView(cands[ilp_node[t[i]]], (*orientation)[t[i]], &covered);
+      bits += ApplyView(cands[ilp_node[t[i]]], (*orientation)[t[i]], views_per_bin, &covered);
     }
     return std::make_pair(bits, covered);
   };
@@ -194,7 +194,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
         long g = 0;
         int go = -1;
         for (int o = 0; o < static_cast<int>(c.orientations.size()); ++o) {
-          const long gain = ViewGain(c, o, *covered);
+          const long gain = ViewGain(c, o, views_per_bin, *covered);
           if (gain > g) {
             g = gain;
             go = o;
@@ -215,7 +215,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
       in[best_v] = 1;
       (*orientation)[best_v] = best_o;
       *bits += best_gain;
-      ApplyView(cands[ilp_node[best_v]], best_o, covered);
+      ApplyView(cands[ilp_node[best_v]], best_o, views_per_bin, covered);
       TwoOptTour(problem, t);
       cost = TourCostOf(problem, *t);
     }
@@ -434,7 +434,10 @@ double Planner::ReachableMaximum() {
   for (const auto& c : cands) {
     for (size_t o = 0; o < c.orientations.size(); ++o) {
       for (size_t e = 0; e < c.seen_samples.size(); ++e) {
-        if (c.in_frustum[o][e / 64] >> (e % 64) & 1) all[c.seen_samples[e]] |= c.seen_bins[e];
+        if (c.in_frustum[o][e / 64] >> (e % 64) & 1) {
+          BinMask& m = all[c.seen_samples[e]];
+          m = MergeBins(m, c.seen_bins[e], model_->views_per_bin());
+        }
       }
     }
   }
@@ -915,14 +918,14 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
     std::vector<int> improved = final_tour;
     std::vector<int> improved_orientation = node_orientation;
     if (improved.size() >= 2) {
-      ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), &improved,
+      ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), model_->views_per_bin(), &improved,
                          &improved_orientation);
     }
     auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
       std::vector<BinMask> covered(model_->sample_count(), 0);
       long bits = 0;
       for (size_t i = 1; i + 1 < tr.size(); ++i) {
-        if (ori[tr[i]] >= 0) bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], &covered);
+        if (ori[tr[i]] >= 0) bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(), &covered);
       }
       return bits;
     };
@@ -939,8 +942,8 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
   {
     std::vector<int> positions;
     for (size_t i = 1; i + 1 < final_tour.size(); ++i) positions.push_back(ilp_node[final_tour[i]]);
-    s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(),
-                                           model_->bin_count(), &orientation) *
+    s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
+                                           model_->views_per_bin(), &orientation) *
                            model_->bit_weight();
   }
   s.seconds["local_search"] = Since(t);

@@ -66,6 +66,9 @@ void PlannerOptions::Check() const {
           "100 <= sample_count <= 500000");
   Require(hemisphere_bins >= 8 && hemisphere_bins <= 64, "hemisphere_bins", hemisphere_bins,
           "8 <= hemisphere_bins <= 64");
+  Require(views_per_bin == 1 || views_per_bin == 2, "views_per_bin", views_per_bin, "1 or 2");
+  Require(views_per_bin == 1 || hemisphere_bins <= 32, "hemisphere_bins", hemisphere_bins,
+          "at most 32 when views_per_bin = 2 (the second view's bits use the upper half)");
   Require(bin_radius_deg > 0 && bin_radius_deg < 90, "bin_radius_deg", bin_radius_deg,
           "0 < bin_radius_deg < 90");
   Require(std::isnan(ground_z_m) || std::isfinite(ground_z_m), "ground_z_m", ground_z_m,
@@ -161,6 +164,8 @@ PlannerOptions PlannerOptionsFromJson(const std::string& json_text, const std::s
         o.sample_count = v.get<int>();
       else if (k == "hemisphere_bins")
         o.hemisphere_bins = v.get<int>();
+      else if (k == "views_per_bin")
+        o.views_per_bin = v.get<int>();
       else if (k == "bin_radius_deg")
         o.bin_radius_deg = v.get<double>();
       else if (k == "ground_z_m")
@@ -215,6 +220,7 @@ std::string PlannerOptionsToJson(const PlannerOptions& o) {
   j["max_incidence_deg"] = o.max_incidence_deg;
   j["sample_count"] = o.sample_count;
   j["hemisphere_bins"] = o.hemisphere_bins;
+  j["views_per_bin"] = o.views_per_bin;
   j["bin_radius_deg"] = o.bin_radius_deg;
   if (std::isfinite(o.ground_z_m)) j["ground_z_m"] = o.ground_z_m;
   j["candidate_count"] = o.candidate_count;

@@ -64,6 +64,12 @@ struct PlannerOptions {
   // (0, 90). 25: about 10 of 64 bins, so full credit needs several views
   // from different sides, as multi-view stereo does.
   double bin_radius_deg = 25;
+  // Photos a bin needs to count fully, 1 or 2. 1: Roberts et al.'s
+  // coverage. 2: a first photo from a direction counts half and a second
+  // the other half, so the objective rewards the overlapping views that
+  // multi-view stereo matches (still monotone and submodular: a sum of
+  // min(count, 2)). 2 needs hemisphere_bins <= 32.
+  int views_per_bin = 1;
   // Ground level, metres ENU; NaN = the lowest vertex of the mesh. Samples
   // below ground - 0.5 m are dropped (buried faces).
   double ground_z_m = NAN;

@@ -85,7 +85,8 @@ scenes::Mesh CoverageMesh(const scenes::Mesh& mesh, const CoverageModel& model,
   std::vector<int> face_count(mesh.triangles.size(), 0);
   const auto& samples = model.samples();
   for (size_t s = 0; s < samples.size(); ++s) {
-    face_sum[samples[s].triangle] += double(__builtin_popcountll(covered[s])) / model.bin_count();
+    face_sum[samples[s].triangle] +=
+        double(__builtin_popcountll(covered[s])) / (model.bin_count() * model.views_per_bin());
     ++face_count[samples[s].triangle];
   }
   std::vector<double> vsum(mesh.vertices.size(), 0);

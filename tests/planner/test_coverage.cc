@@ -52,10 +52,15 @@ TEST(SampleSurface, KeepsOnlySidesACameraCanSee) {
   EXPECT_NEAR(area, expected, 0.08 * expected);
 }
 
-class CoverageFixture : public ::testing::Test {
+// Every property holds for both coverage models: one view per bin, and two
+// (a saturating count per bin).
+class CoverageFixture : public ::testing::TestWithParam<int> {
  protected:
   void SetUp() override {
-    planner_ = std::make_unique<Planner>(testing::GroundWithBox(), SmallOptions());
+    PlannerOptions o = SmallOptions();
+    o.views_per_bin = GetParam();
+    if (o.views_per_bin == 2) o.hemisphere_bins = 32;
+    planner_ = std::make_unique<Planner>(testing::GroundWithBox(), o);
     candidates_ = &planner_->Candidates();
   }
   std::unique_ptr<Planner> planner_;
@@ -66,11 +71,11 @@ long SetValue(const std::vector<CandidatePosition>& c, const CoverageModel& mode
               const std::vector<ViewId>& views) {
   std::vector<BinMask> covered(model.sample_count(), 0);
   long bits = 0;
-  for (const auto& v : views) bits += ApplyView(c[v.position], v.orientation, &covered);
+  for (const auto& v : views) bits += ApplyView(c[v.position], v.orientation, model.views_per_bin(), &covered);
   return bits;
 }
 
-TEST_F(CoverageFixture, FIsMonotoneAndSubmodularOnRandomViewSets) {
+TEST_P(CoverageFixture, FIsMonotoneAndSubmodularOnRandomViewSets) {
   const auto& c = *candidates_;
   const CoverageModel& model = planner_->model();
   std::vector<ViewId> all;
@@ -92,7 +97,7 @@ TEST_F(CoverageFixture, FIsMonotoneAndSubmodularOnRandomViewSets) {
   }
 }
 
-TEST_F(CoverageFixture, LazyGreedyEqualsPlainGreedy) {
+TEST_P(CoverageFixture, LazyGreedyEqualsPlainGreedy) {
   const GreedyResult lazy = LazyGreedy(*candidates_, planner_->model());
   const GreedyResult plain = PlainGreedy(*candidates_, planner_->model());
   ASSERT_EQ(lazy.chosen.size(), plain.chosen.size());
@@ -108,7 +113,7 @@ TEST_F(CoverageFixture, LazyGreedyEqualsPlainGreedy) {
     EXPECT_LE(lazy.gains_bits[i], lazy.gains_bits[i - 1]);
 }
 
-TEST_F(CoverageFixture, ViewCoverageAgreesWithPoseCoverage) {
+TEST_P(CoverageFixture, ViewCoverageAgreesWithPoseCoverage) {
   // A view's bins through the candidate tables equal Cover() of its pose.
   const auto& c = *candidates_;
   const CoverageModel& model = planner_->model();
@@ -116,13 +121,41 @@ TEST_F(CoverageFixture, ViewCoverageAgreesWithPoseCoverage) {
   for (int p = 0; p < static_cast<int>(c.size()) && checked < 10; ++p) {
     if (c[p].orientations.empty()) continue;
     std::vector<BinMask> table(model.sample_count(), 0);
-    ApplyView(c[p], 0, &table);
+    ApplyView(c[p], 0, model.views_per_bin(), &table);
     const auto direct = model.Cover({scenes::PoseFromAttitude(c[p].orientations[0])});
     EXPECT_EQ(model.Value(table), model.Value(direct));
+    // Two views: the tables and Cover() count the bins both saw alike.
+    const int q = (p + 1) % static_cast<int>(c.size());
+    if (!c[q].orientations.empty()) {
+      ApplyView(c[q], 0, model.views_per_bin(), &table);
+      const auto both = model.Cover({scenes::PoseFromAttitude(c[p].orientations[0]),
+                                     scenes::PoseFromAttitude(c[q].orientations[0])});
+      EXPECT_NEAR(model.Value(table), model.Value(both), 1e-9 * model.Value(both));
+    }
     ++checked;
   }
   EXPECT_GT(checked, 0);
 }
+
+TEST(TwoViewsPerBin, ASecondViewFromTheSameSideEarnsTheOtherHalf) {
+  // One view: each bin it sees counts half; the same view again completes
+  // them; a third adds nothing.
+  const BinMask seen = 0b1011;
+  BinMask state = 0;
+  EXPECT_EQ(NewBits(state, seen, 2), 3);
+  state = MergeBins(state, seen, 2);
+  EXPECT_EQ(NewBits(state, seen, 2), 3);
+  state = MergeBins(state, seen, 2);
+  EXPECT_EQ(NewBits(state, seen, 2), 0);
+  EXPECT_EQ(__builtin_popcountll(state), 6);
+  // One view per bin: the second view adds nothing.
+  EXPECT_EQ(NewBits(MergeBins(0, seen, 1), seen, 1), 0);
+  // Joining two states counts each bin up to two.
+  EXPECT_EQ(MergeBins(MergeBins(0, 0b0011, 2), MergeBins(0, 0b0110, 2), 2),
+            BinMask(0b0111) | (BinMask(0b0010) << 32));
+}
+
+INSTANTIATE_TEST_SUITE_P(ViewsPerBin, CoverageFixture, ::testing::Values(1, 2));
 
 }  // namespace
 }  // namespace aeroscan::planner
