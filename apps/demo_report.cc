@@ -863,6 +863,7 @@ std::string DemoMarkdownTable(const DemoReportInput& input) {
   std::ostringstream out;
   out << "| strategy | budget used | photos | coverage f (coarse mesh) | precision | recall | F-score at "
       << Fixed(input.headline_tau, 2) << " m | total time |\n|---|---|---|---|---|---|---|---|\n";
+  const std::vector<std::string> best_names = BestAt(input.strategies, input.headline_tau);
   for (const StrategyResult& s : input.strategies) {
     out << "| " << s.name << " | " << Fixed(s.flight_time_s, 0) << " s of " << Fixed(s.budget_s, 0) << " s | "
         << s.photos << " | " << Fixed(s.coverage_m2, 0) << " m² (" << Fixed(100 * s.coverage_fraction, 1)
@@ -871,7 +872,9 @@ std::string DemoMarkdownTable(const DemoReportInput& input) {
     if (!s.failure.empty() || k < 0 || k >= static_cast<int>(s.fscore.size())) {
       out << "— | — | " << (s.failure.empty() ? "not measured" : "failed: " + s.failure) << " | ";
     } else {
-      out << Fixed(s.precision[k], 3) << " | " << Fixed(s.recall[k], 3) << " | **" << Fixed(s.fscore[k], 3) << "** | ";
+      const bool best = std::find(best_names.begin(), best_names.end(), s.name) != best_names.end();
+      out << Fixed(s.precision[k], 3) << " | " << Fixed(s.recall[k], 3) << " | " << (best ? "**" : "")
+          << Fixed(s.fscore[k], 3) << (best ? "**" : "") << " | ";
     }
     out << Fixed(TotalSeconds(s.timings), 0) << " s |\n";
   }

@@ -220,7 +220,14 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
                            reconstruction::ReconstructOptions* options) {
   drone_io::PhotoImportOptions import_options;
   import_options.georeference = frame;
-  const drone_io::PhotoSet set = drone_io::ImportPhotos(photos_dir, import_options);
+  drone_io::PhotoSet set;
+  try {
+    set = drone_io::ImportPhotos(photos_dir, import_options);
+  } catch (const BadInputError& e) {
+    // The priors are optional: the reconstruction names what is wrong with
+    // the folder itself.
+    return std::string("no EXIF priors: ") + e.what();
+  }
   std::string note;
   if (!options->colmap.known_camera && set.camera.width > 0) {
     options->colmap.known_camera = set.camera;
