@@ -10,8 +10,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <numeric>
-#include <sstream>
 
 #include "apps/cli_common.h"
 #include "apps/demo_report.h"
@@ -79,14 +77,13 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// Prints "[k/8] what" and times the stage.
+// Prints "[k/8] what" as each stage begins.
 class Stages {
  public:
   void Begin(const std::string& title) {
     std::printf("[%d/8] %s\n", ++index_, title.c_str());
     std::fflush(stdout);
   }
-  int index() const { return index_; }
 
  private:
   int index_ = 0;
