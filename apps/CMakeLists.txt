@@ -1,7 +1,7 @@
 # The demo's report, a library of its own so tests can call it directly.
 add_library(aeroscan_demo_report STATIC demo_report.cc)
 target_include_directories(aeroscan_demo_report PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes
+target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes aeroscan_drone_io
                       PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(aeroscan_demo_report PRIVATE -Wall -Wextra)
 

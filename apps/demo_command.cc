@@ -23,7 +23,6 @@
 #include "reconstruction/evaluation.h"
 #include "reconstruction/pipeline.h"
 #include "scenes/atomic_file.h"
-#include "scenes/colmap_model.h"
 #include "scenes/error.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
@@ -107,17 +106,6 @@ double MeanGsd(const scenes::FlightPlan& plan, int photo_width, const scenes::Ra
     ++n;
   }
   return n ? sum / n : 0;
-}
-
-std::vector<reconstruction::EvaluationView> ViewsOf(const std::string& sparse_dir) {
-  std::vector<reconstruction::EvaluationView> views;
-  const scenes::ColmapTextModel model = scenes::ReadColmapTextModel(sparse_dir);
-  for (const auto& image : model.images) {
-    for (const auto& [id, camera] : model.cameras) {
-      if (id == image.camera_id) views.push_back({camera, image.pose});
-    }
-  }
-  return views;
 }
 
 void RunDemo(const DemoArgs& args) {
@@ -339,7 +327,7 @@ void RunDemo(const DemoArgs& args) {
   stages.Begin("evaluation against the true scene (tau " + std::to_string(headline) + " m = 3 x GSD)");
   std::vector<reconstruction::EvaluationView> views;
   for (const std::string& flight : flight_dirs) {
-    const auto v = ViewsOf((fs::path(flight) / "true" / "sparse").string());
+    const auto v = reconstruction::EvaluationViewsFromModel((fs::path(flight) / "true" / "sparse").string());
     views.insert(views.end(), v.begin(), v.end());
   }
   reconstruction::EvaluationOptions eval_options;

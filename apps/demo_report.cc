@@ -18,6 +18,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "drone_io/xml_lite.h"
 #include "scenes/atomic_file.h"
 #include "scenes/camera.h"
 #include "scenes/error.h"
@@ -105,28 +106,8 @@ std::string Fixed(double v, int digits) {
   return buf;
 }
 
-std::string Html(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+// Text and attribute values: the same escaping as XML.
+std::string Html(const std::string& text) { return drone_io::xml::Escape(text); }
 
 // Nearest τ of a strategy to `tau`; -1 when it has none.
 int NearestTau(const StrategyResult& s, double tau) {

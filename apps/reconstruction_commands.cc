@@ -18,7 +18,6 @@
 #include "reconstruction/pipeline.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/atomic_file.h"
-#include "scenes/colmap_model.h"
 #include "scenes/error.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
@@ -64,14 +63,7 @@ void RunEvaluate(const EvaluateArgs& args) {
   const scenes::Mesh truth = scenes::LoadOrGenerateScene(args.truth, args.seed).mesh;
   const scenes::Mesh model = scenes::ReadPointCloud(args.model);
   std::vector<reconstruction::EvaluationView> views;
-  if (!args.views.empty()) {
-    const scenes::ColmapTextModel colmap = scenes::ReadColmapTextModel(args.views);
-    for (const auto& image : colmap.images) {
-      for (const auto& [id, camera] : colmap.cameras) {
-        if (id == image.camera_id) views.push_back({camera, image.pose});
-      }
-    }
-  }
+  if (!args.views.empty()) views = reconstruction::EvaluationViewsFromModel(args.views);
   const reconstruction::EvaluationResult result = reconstruction::Evaluate(truth, model, views, options);
   nlohmann::json scores = nlohmann::json::array();
   for (const auto& s : result.scores) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "reconstruction/distance_queries.h"
+#include "scenes/colmap_model.h"
 #include "scenes/error.h"
 #include "scenes/ray_caster.h"
 #include "scenes/surface_samples.h"
@@ -73,6 +74,17 @@ void EvaluationOptions::Check() const {
   if (!(sample_spacing_m >= 0) || !std::isfinite(sample_spacing_m))
     fail("sample_spacing_m", std::to_string(sample_spacing_m), "must be >= 0 (0 = automatic)");
   if (max_samples <= 0) fail("max_samples", std::to_string(max_samples), "must be > 0");
+}
+
+std::vector<EvaluationView> EvaluationViewsFromModel(const std::string& colmap_text_dir) {
+  std::vector<EvaluationView> views;
+  const scenes::ColmapTextModel model = scenes::ReadColmapTextModel(colmap_text_dir);
+  for (const auto& image : model.images) {
+    for (const auto& [id, camera] : model.cameras) {
+      if (id == image.camera_id) views.push_back({camera, image.pose});
+    }
+  }
+  return views;
 }
 
 EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,

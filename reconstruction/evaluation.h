@@ -37,6 +37,9 @@ struct EvaluationView {
   scenes::Pose pose;
 };
 
+// The photos of a COLMAP text model (e.g. a simulated flight's true/sparse).
+std::vector<EvaluationView> EvaluationViewsFromModel(const std::string& colmap_text_dir);
+
 struct ToleranceScore {
   double tau_m = 0;
   double precision = 0;  // [0, 1]

@@ -52,27 +52,6 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
   WriteFileAtomically((out / "summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
 }
 
-// Root mean square distance of the model's camera centres from the
-// reference centres ("NAME E N U" lines) of the photos both name; -1 when
-// none match.
-double ReferenceResidualRms(const SparseModel& model, const std::string& reference_path, int* matched) {
-  std::ifstream in(reference_path);
-  if (!in) throw IoError(reference_path + ": cannot read the reference positions");
-  std::map<std::string, Eigen::Vector3d> reference;
-  std::string name;
-  double e, n, u;
-  while (in >> name >> e >> n >> u) reference[name] = Eigen::Vector3d(e, n, u);
-  double sum = 0;
-  *matched = 0;
-  for (const auto& [id, image] : model.images) {
-    const auto it = reference.find(image.name);
-    if (it == reference.end()) continue;
-    sum += (image.pose.Center() - it->second).squaredNorm();
-    ++*matched;
-  }
-  return *matched ? std::sqrt(sum / *matched) : -1;
-}
-
 // Pairs of photo names to match: each photo with its `neighbors` nearest
 // photos (camera centres), among those whose optical axes lie within 75
 // degrees of its own when axes are known; each pair once.
@@ -119,6 +98,23 @@ std::vector<PhotoPosition> PositionsFromReferences(const std::string& path) {
   double e, n, u;
   while (in >> name >> e >> n >> u) photos.push_back({name, Eigen::Vector3d(e, n, u), std::nullopt});
   return photos;
+}
+
+// Root mean square distance of the model's camera centres from the
+// reference centres of the photos both name; -1 when none match.
+double ReferenceResidualRms(const SparseModel& model, const std::vector<PhotoPosition>& references,
+                            int* matched) {
+  std::map<std::string, Eigen::Vector3d> centre;
+  for (const PhotoPosition& p : references) centre[p.name] = p.centre;
+  double sum = 0;
+  *matched = 0;
+  for (const auto& [id, image] : model.images) {
+    const auto it = centre.find(image.name);
+    if (it == centre.end()) continue;
+    sum += (image.pose.Center() - it->second).squaredNorm();
+    ++*matched;
+  }
+  return *matched ? std::sqrt(sum / *matched) : -1;
 }
 
 }  // namespace
@@ -250,7 +246,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       // model_aligner reports success on a model that its references do not
       // fit (a mapper gone wrong on too little overlap); the residual tells.
       int matched = 0;
-      summary.reference_rms_m = ReferenceResidualRms(model, options.reference_positions, &matched);
+      summary.reference_rms_m =
+          ReferenceResidualRms(model, PositionsFromReferences(options.reference_positions), &matched);
       char line[160];
       std::snprintf(line, sizeof line, ", aligned to %d reference positions (RMS %.3f m)", matched,
                     summary.reference_rms_m);
