@@ -1,7 +1,14 @@
+# Pictures of meshes and clouds (the demo report, `aeroscan snapshot`).
+add_library(aeroscan_model_pictures STATIC model_pictures.cc)
+target_include_directories(aeroscan_model_pictures PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(aeroscan_model_pictures PUBLIC aeroscan_scenes opencv_core
+                      PRIVATE opencv_imgproc opencv_imgcodecs)
+target_compile_options(aeroscan_model_pictures PRIVATE -Wall -Wextra)
+
 # The demo's report, a library of its own so tests can call it directly.
 add_library(aeroscan_demo_report STATIC demo_report.cc)
 target_include_directories(aeroscan_demo_report PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes aeroscan_drone_io
+target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes aeroscan_drone_io aeroscan_model_pictures
                       PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(aeroscan_demo_report PRIVATE -Wall -Wextra)
 
@@ -34,7 +41,7 @@ add_executable(aeroscan
   planner_commands.cc mission_commands.cc stereo_commands.cc reconstruction_commands.cc)
 target_include_directories(aeroscan PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(aeroscan PRIVATE aeroscan_scenes aeroscan_drone_io aeroscan_planner
-                      aeroscan_reconstruction aeroscan_demo_report
+                      aeroscan_reconstruction aeroscan_demo_report aeroscan_model_pictures
                       CLI11::CLI11 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 # Modules that exist once their issue lands link here too.
 if(TARGET aeroscan_stereo)

@@ -34,9 +34,7 @@ ProgressCallback ProgressBar() {
   };
 }
 
-namespace {
-
-std::vector<double> ParseList(const std::string& text, size_t count, const std::string& option) {
+std::vector<double> ParseNumberList(const std::string& text, size_t count, const std::string& option) {
   std::vector<double> values;
   std::stringstream in(text);
   std::string item;
@@ -57,15 +55,14 @@ std::vector<double> ParseList(const std::string& text, size_t count, const std::
   return values;
 }
 
-}  // namespace
 
 Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option) {
-  const auto v = ParseList(text, 2, option);
+  const auto v = ParseNumberList(text, 2, option);
   return {v[0], v[1]};
 }
 
 Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option) {
-  const auto v = ParseList(text, 3, option);
+  const auto v = ParseNumberList(text, 3, option);
   return {v[0], v[1], v[2]};
 }
 

@@ -19,6 +19,8 @@ namespace aeroscan::apps {
 // Draws a progress bar on stderr (a line per 10 % when stderr is no terminal).
 ProgressCallback ProgressBar();
 
+// `count` comma-separated numbers; throws BadInputError naming the option.
+std::vector<double> ParseNumberList(const std::string& text, size_t count, const std::string& option);
 // "x,y" / "x,y,z" → vector; throws BadInputError naming the option.
 Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option);
 Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option);

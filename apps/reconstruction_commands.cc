@@ -3,14 +3,20 @@
 // the ground-truth surface.
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "apps/cli_common.h"
+#include "apps/model_pictures.h"
 #include "drone_io/photo_import.h"
+#include "reconstruction/calibrated_cameras.h"
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/fusion.h"
@@ -155,14 +161,39 @@ struct ReconstructArgs {
   reconstruction::ReconstructOptions options;
   std::string mesh_method = "advancing-front";
   std::string frame;  // plan.json whose georeference the model is expressed in
+  std::string camera_params;  // "fx,fy,cx,cy" for photos without EXIF
   bool coarse = false;
 };
+
+// The shared PINHOLE camera of photos whose files say nothing of it, at the
+// size of the folder's first photo.
+scenes::Camera CameraFromParams(const std::string& params, const std::string& photos_dir) {
+  const std::vector<double> v = ParseNumberList(params, 4, "--camera-params");
+  const std::vector<std::string> photos = reconstruction::ListPhotos(photos_dir);
+  if (photos.empty()) throw BadInputError(photos_dir + " holds no photos (JPEG, PNG or TIFF)");
+  const cv::Mat first = cv::imread(photos.front(), cv::IMREAD_UNCHANGED);
+  if (first.empty()) throw BadInputError("cannot read photo " + photos.front());
+  scenes::Camera camera;
+  camera.width = first.cols;
+  camera.height = first.rows;
+  camera.fx = v[0];
+  camera.fy = v[1];
+  camera.cx = v[2];
+  camera.cy = v[3];
+  camera.Check("--camera-params at " + std::to_string(first.cols) + "x" + std::to_string(first.rows));
+  return camera;
+}
 
 void RunReconstruct(ReconstructArgs args) {
   if (args.mesh_method == "poisson") {
     args.options.meshing.method = reconstruction::MeshingMethod::kPoisson;
   } else if (args.mesh_method != "advancing-front") {
     throw BadInputError("--mesh-method " + args.mesh_method + ": use advancing-front or poisson");
+  }
+  if (!args.camera_params.empty()) {
+    if (!args.options.known_poses_dir.empty())
+      throw BadInputError("--camera-params and --known-poses: the known model has its own camera; give one");
+    args.options.colmap.known_camera = CameraFromParams(args.camera_params, args.photos);
   }
   if (args.options.known_poses_dir.empty()) {
     std::optional<scenes::Georeference> frame;
@@ -193,6 +224,12 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "camera centres 'NAME E N U' (ENU metres) to georegister the mapper's model to");
   cmd->add_option("--frame", args.frame,
                   "plan.json whose georeference (ENU origin) the model is expressed in; default: the take-off point");
+  cmd->add_option("--alignment-max-error", args.options.alignment_max_error_m,
+                  "georegistration: largest camera-centre error (reference units, metres) an inlier may have, and the "
+                  "RMS above which the model is refused")
+      ->capture_default_str();
+  cmd->add_option("--camera-params", args.camera_params,
+                  "fx,fy,cx,cy in pixels (PINHOLE, COLMAP's pixel convention) for photos without EXIF intrinsics");
   cmd->add_option("--max-image-size", args.options.max_image_size, "downscale photos to this longer side (0 = full)")
       ->capture_default_str();
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
@@ -203,6 +240,92 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--target-faces", args.options.meshing.target_faces, "simplify the mesh to at most this many faces (0 = no)")
       ->capture_default_str();
   cmd->add_option("--threads", args.options.colmap.threads, "threads (0 = all cores)")->capture_default_str();
+}
+
+struct ImportCamerasArgs {
+  std::string camera_file;
+  std::string photos;  // default: the camera file's folder
+  std::string output;
+};
+
+void RunImportCameras(const ImportCamerasArgs& args) {
+  namespace fs = std::filesystem;
+  const std::string photos_dir =
+      args.photos.empty() ? fs::path(args.camera_file).parent_path().string() : args.photos;
+  const std::vector<std::string> photos = reconstruction::ListPhotos(photos_dir.empty() ? "." : photos_dir);
+  if (photos.empty()) throw BadInputError(photos_dir + " holds no photos to take the image size from (--photos)");
+  const cv::Mat first = cv::imread(photos.front(), cv::IMREAD_UNCHANGED);
+  if (first.empty()) throw BadInputError("cannot read photo " + photos.front());
+  const reconstruction::CalibratedImages cameras =
+      reconstruction::ReadMiddleburyCameras(args.camera_file, first.cols, first.rows);
+  for (const scenes::ColmapImage& image : cameras.images) {
+    if (!fs::exists(fs::path(photos_dir) / image.name))
+      throw BadInputError(args.camera_file + " lists " + image.name + " but " + photos_dir + " has no such photo");
+  }
+  scenes::WriteColmapTextModel(args.output, cameras.camera, cameras.images);
+  const std::string references = (fs::path(args.output) / "reference_positions.txt").string();
+  reconstruction::WriteReferencePositions(cameras.images, references);
+  const scenes::Camera& c = cameras.camera;
+  std::printf("%zu calibrated photos, one PINHOLE camera %dx%d fx %.2f fy %.2f cx %.2f cy %.2f\n"
+              "  known poses (--known-poses): %s\n  camera centres (--reference): %s\n"
+              "  intrinsics (--camera-params): %.6g,%.6g,%.6g,%.6g\n",
+              cameras.images.size(), c.width, c.height, c.fx, c.fy, c.cx, c.cy, args.output.c_str(),
+              references.c_str(), c.fx, c.fy, c.cx, c.cy);
+}
+
+struct SnapshotArgs {
+  std::string model;
+  std::string output;
+  std::string view = "oblique";  // top | oblique | a photo's name in --sparse
+  std::string sparse;
+  std::string photos;
+  int width = 1000;
+  int threads = 0;
+};
+
+void RunSnapshot(const SnapshotArgs& args) {
+  const scenes::Mesh model = scenes::ReadPointCloud(args.model);  // faces kept when it has them
+  if (model.vertices.empty()) throw BadInputError(args.model + " holds no points");
+  if (args.width < 64 || args.width > 8192) throw BadInputError("--width " + std::to_string(args.width) + ": use 64 to 8192");
+  View view;
+  cv::Mat photo;
+  if (args.view == "top" || args.view == "oblique") {
+    if (!args.sparse.empty()) throw BadInputError("--sparse is for --view PHOTO_NAME; top and oblique need no model");
+    const Views views = FrameViews(model.BoundsMin(), model.BoundsMax(), args.width);
+    view = args.view == "top" ? views.top : views.oblique;
+  } else {
+    if (args.sparse.empty()) throw BadInputError("--view " + args.view + ": give --sparse MODEL_DIR holding that photo, or use top or oblique");
+    const reconstruction::SparseModel sparse = reconstruction::ReadSparseModel(args.sparse);
+    const reconstruction::SparseImage* found = nullptr;
+    for (const auto& [id, image] : sparse.images) {
+      if (image.name == args.view) found = &image;
+    }
+    if (!found) throw BadInputError(args.sparse + " has no photo named " + args.view + " (--view)");
+    view.camera = sparse.cameras.at(found->camera_id);
+    view.pose = found->pose;
+    if (!args.photos.empty()) {
+      const std::string path = (std::filesystem::path(args.photos) / args.view).string();
+      photo = cv::imread(path, cv::IMREAD_COLOR);
+      if (photo.empty()) throw BadInputError("cannot read photo " + path + " (--photos)");
+      if (photo.cols != view.camera.width || photo.rows != view.camera.height)
+        cv::resize(photo, photo, cv::Size(view.camera.width, view.camera.height), 0, 0, cv::INTER_AREA);
+    }
+  }
+  cv::Mat picture;
+  if (!model.triangles.empty()) {
+    picture = RenderVertexColors(model, view, args.threads);
+  } else {
+    SurfaceBackdrop empty;
+    empty.bgr = cv::Mat(view.camera.height, view.camera.width, CV_8UC3, kBackgroundBgr);
+    empty.depth.assign(static_cast<size_t>(view.camera.width) * view.camera.height,
+                       std::numeric_limits<float>::infinity());
+    picture = SplatPoints(model, view, empty);
+  }
+  if (!photo.empty()) cv::hconcat(photo, picture, picture);  // the photo beside what the model shows from it
+  WritePng(picture, args.output);
+  std::printf("%s: %zu %s seen from %s, %dx%d\n", args.output.c_str(),
+              model.triangles.empty() ? model.vertices.size() : model.triangles.size(),
+              model.triangles.empty() ? "points" : "faces", args.view.c_str(), picture.cols, picture.rows);
 }
 
 }  // namespace
@@ -259,6 +382,32 @@ void AddReconstructionCommands(CLI::App& app) {
       "coarse", "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");
   AddReconstructOptions(coarse_cmd, *coarse);
   coarse_cmd->callback([coarse] { RunReconstruct(*coarse); });
+
+  auto import_cameras = std::make_shared<ImportCamerasArgs>();
+  CLI::App* import_cameras_cmd = app.add_subcommand(
+      "import-cameras",
+      "Read a calibrated photo set's camera file (Middlebury multi-view _par.txt) into a COLMAP text model "
+      "and camera centres");
+  import_cameras_cmd->add_option("camera_file", import_cameras->camera_file, "the camera file (NAME K R t per line)")
+      ->required();
+  import_cameras_cmd->add_option("--photos", import_cameras->photos,
+                                 "folder of the photos it lists (default: the camera file's folder)");
+  import_cameras_cmd->add_option("-o,--output", import_cameras->output, "output model folder")->required();
+  import_cameras_cmd->callback([import_cameras] { RunImportCameras(*import_cameras); });
+
+  auto snapshot = std::make_shared<SnapshotArgs>();
+  CLI::App* snapshot_cmd = app.add_subcommand(
+      "snapshot", "A PNG of a mesh or point cloud: from above, obliquely, or from a registered photo beside it");
+  snapshot_cmd->add_option("model", snapshot->model, "mesh or point cloud (PLY, OBJ)")->required();
+  snapshot_cmd->add_option("-o,--output", snapshot->output, "PNG to write")->required();
+  snapshot_cmd->add_option("--view", snapshot->view,
+                           "top, oblique (Z-up models), or the name of a photo in --sparse to look from")
+      ->capture_default_str();
+  snapshot_cmd->add_option("--sparse", snapshot->sparse, "COLMAP model holding the --view photo's camera and pose");
+  snapshot_cmd->add_option("--photos", snapshot->photos, "folder of that photo, to show it beside the model");
+  snapshot_cmd->add_option("--width", snapshot->width, "image width for top and oblique")->capture_default_str();
+  snapshot_cmd->add_option("--threads", snapshot->threads, "threads (0 = all cores)")->capture_default_str();
+  snapshot_cmd->callback([snapshot] { RunSnapshot(*snapshot); });
 
   auto fuse = std::make_shared<FuseArgs>();
   CLI::App* fuse_cmd = app.add_subcommand("fuse", "Fuse depth maps (COLMAP dense layout) into a point cloud");

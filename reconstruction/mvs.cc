@@ -134,7 +134,7 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
       const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
       if (!CanRectify(ref.pose, src.pose)) continue;
       const Photo src_photo = ReadPhoto(fs::path(image_dir) / src.name, src_camera);
-      const RectifiedPair pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
+      RectifiedPair pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
       std::vector<double> disparities;
       for (const auto& p : sparse_points) {
         const double z = pair.left_pose.ToCamera(p).z();
@@ -145,8 +145,12 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
       const double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
       stereo::SgmOptions sgm = options.sgm;
       sgm.threads = options.threads;
-      sgm.min_disparity = std::max(0, static_cast<int>(std::floor(d_lo)));
-      sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - sgm.min_disparity + 1, 16,
+      // The right view is shifted by the nearest-scene disparity, so the
+      // search starts at 0 and every left column can find its match.
+      const int offset = std::max(0, static_cast<int>(std::floor(d_lo)));
+      if (offset > 0) SetDisparityOffset(&pair, offset, src_camera, src.pose);
+      sgm.min_disparity = 0;
+      sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - offset + 1, 16,
                                        std::min(options.max_disparities, pair.camera.width - 1));
       const int w = pair.camera.width, h = pair.camera.height;
       const auto left = RemapImage(ref_photo.rgb, ref_photo.width, ref_photo.height, 3, pair.left_map_x,

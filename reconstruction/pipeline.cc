@@ -134,16 +134,22 @@ void ReconstructOptions::Check() const {
   if (!(alignment_max_error_m > 0)) throw BadInputError("ReconstructOptions::alignment_max_error_m must be > 0");
 }
 
+std::vector<std::string> ListPhotos(const std::string& photos_dir) {
+  if (!fs::is_directory(photos_dir)) throw BadInputError("photo folder " + photos_dir + " does not exist");
+  std::vector<std::string> photos;
+  for (const auto& e : fs::directory_iterator(photos_dir)) {
+    if (e.is_regular_file() && IsPhoto(e.path())) photos.push_back(e.path().string());
+  }
+  std::sort(photos.begin(), photos.end());
+  return photos;
+}
+
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options, const ProgressCallback& progress) {
   options.Check();
   const fs::path out(output_dir);
-  if (!fs::is_directory(photos_dir)) throw BadInputError("photo folder " + photos_dir + " does not exist");
   std::vector<fs::path> photos;
-  for (const auto& e : fs::directory_iterator(photos_dir)) {
-    if (e.is_regular_file() && IsPhoto(e.path())) photos.push_back(e.path());
-  }
-  std::sort(photos.begin(), photos.end());
+  for (const std::string& p : ListPhotos(photos_dir)) photos.emplace_back(p);
   if (photos.size() < 3) {
     throw BadInputError(photos_dir + " holds " + std::to_string(photos.size()) +
                         " photos (JPEG, PNG or TIFF); reconstruction needs at least 3");

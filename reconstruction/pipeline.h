@@ -60,6 +60,10 @@ struct ReconstructionSummary {
   std::string sparse_dir, fused_path, mesh_path;
 };
 
+// The photos (JPEG, PNG, TIFF) in a folder, sorted by name; other files are
+// not photos. Throws BadInputError when the folder does not exist.
+std::vector<std::string> ListPhotos(const std::string& photos_dir);
+
 // Throws BadInputError (fewer than 3 photos, unreadable photos, bad
 // options) or ExternalToolError (COLMAP), naming the stage; the summary of
 // finished stages is in OUT/summary.json either way.

@@ -120,6 +120,15 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
   return pair;
 }
 
+void SetDisparityOffset(RectifiedPair* pair, int offset, const scenes::Camera& right_camera,
+                        const scenes::Pose& right_pose) {
+  if (offset < 0) throw BadInputError("rectification: disparity offset " + std::to_string(offset) + " < 0");
+  scenes::Camera shifted = pair->camera;
+  shifted.cx += offset;  // may leave the image: the map only needs the ray
+  pair->disparity_offset = offset;
+  BuildMap(shifted, pair->right_pose.R, right_camera, right_pose, &pair->right_map_x, &pair->right_map_y);
+}
+
 std::vector<std::uint8_t> RemapImage(const std::vector<std::uint8_t>& image, int width, int height,
                                      int channels, const std::vector<float>& map_x,
                                      const std::vector<float>& map_y, int out_width, int out_height) {
@@ -164,7 +173,7 @@ std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair, const std
       const Eigen::Vector3d r = camera_to_rect * ray;
       if (r.z() <= 1e-6) continue;
       const double u = rect.fx * r.x() / r.z() + rect.cx, v = rect.fy * r.y() / r.z() + rect.cy;
-      const float d = sample(u, v);
+      const float d = sample(u, v) + static_cast<float>(pair.disparity_offset);
       if (!std::isfinite(d) || d <= 0) continue;
       const double z_rect = rect.fx * pair.baseline_m / d;
       // The point on this ray at rectified depth z_rect; its original z is

@@ -18,6 +18,10 @@ struct RectifiedPair {
   scenes::Pose left_pose;      // rectified left: left centre, common rotation
   scenes::Pose right_pose;     // rectified right: right centre, same rotation
   double baseline_m = 0;
+  // The right view's principal point sits this many pixels right of the
+  // left's, so a true disparity f·B/z shows as f·B/z − offset: close-range
+  // pairs, whose disparities exceed the image width, fit a search from 0.
+  int disparity_offset = 0;
   // For each rectified pixel, where it samples the original image (COLMAP
   // pixel convention); NaN outside.
   std::vector<float> left_map_x, left_map_y, right_map_x, right_map_y;
@@ -36,6 +40,11 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
                           const scenes::Camera& right_camera, const scenes::Pose& right_pose,
                           double scale = 1.0, int max_size = 4096);
 
+// Re-renders the right view's map with `offset` as the pair's disparity
+// offset (>= 0; pass the smallest disparity the scene can have).
+void SetDisparityOffset(RectifiedPair* pair, int offset, const scenes::Camera& right_camera,
+                        const scenes::Pose& right_pose);
+
 // Resamples an 8-bit image (channels interleaved) through a rectification map.
 std::vector<std::uint8_t> RemapImage(const std::vector<std::uint8_t>& image, int width, int height,
                                      int channels, const std::vector<float>& map_x,
@@ -43,8 +52,8 @@ std::vector<std::uint8_t> RemapImage(const std::vector<std::uint8_t>& image, int
 
 // Depth (camera z) in the original left view from a disparity map of the
 // rectified left view: each original pixel's ray is followed into the
-// rectified frame, the disparity there (bilinear, NaN-aware) gives the
-// point, and its z in the original camera is the depth. NaN where unknown.
+// rectified frame, the disparity there (bilinear, NaN-aware) plus the
+// pair's disparity offset gives the point, and its z in the original camera is the depth. NaN where unknown.
 std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair, const std::vector<float>& disparity,
                                             const scenes::Camera& left_camera,
                                             const scenes::Pose& left_pose);
