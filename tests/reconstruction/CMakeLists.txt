@@ -6,9 +6,11 @@ add_dependencies(test_reconstruction_colmap_driver aeroscan)
 aeroscan_add_test(reconstruction view_selection SOURCES test_view_selection.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction meshing SOURCES test_meshing.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction fusion SOURCES test_fusion.cc LIBS aeroscan_reconstruction)
-aeroscan_add_test(reconstruction dense_pipeline_cli SOURCES test_dense_pipeline_cli.cc LIBS aeroscan_scenes nlohmann_json::nlohmann_json)
+aeroscan_add_test(reconstruction dense_pipeline_cli SOURCES test_dense_pipeline_cli.cc
+  LIBS aeroscan_scenes nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 add_dependencies(test_reconstruction_dense_pipeline_cli aeroscan)
 aeroscan_add_test(reconstruction rectification SOURCES test_rectification.cc LIBS aeroscan_reconstruction)
+aeroscan_add_test(reconstruction calibrated_cameras SOURCES test_calibrated_cameras.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction mvs SOURCES test_mvs.cc LIBS aeroscan_reconstruction opencv_core opencv_imgproc opencv_imgcodecs)
 aeroscan_add_test(reconstruction reconstruct_cli SOURCES test_reconstruct_cli.cc
   LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1500 LABELS integration)

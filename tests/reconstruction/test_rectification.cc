@@ -99,6 +99,52 @@ TEST_F(RectificationOnBlock, TrueDisparityMapsBackToTheTrueDepth) {
   EXPECT_GT(static_cast<double>(good) / known, 0.95);
 }
 
+TEST_F(RectificationOnBlock, DisparityOffsetShiftsTheRightViewAndComesBackInTheDepth) {
+  const Views v;
+  RectifiedPair pair = RectifyPair(v.camera, v.left, v.camera, v.right);
+  const int offset = 7;
+  SetDisparityOffset(&pair, offset, v.camera, v.right);
+  EXPECT_EQ(pair.disparity_offset, offset);
+  const scenes::RenderedImage image = renderer_->Render(v.camera, v.left, scenes::RenderOptions{});
+  // A scene point's right-view pixel now lies `offset` nearer its left-view
+  // pixel: the right map there samples the point in the right photo.
+  int checked = 0;
+  for (int y = 0; y < v.camera.height; y += 7) {
+    for (int x = 0; x < v.camera.width; x += 7) {
+      const float z = image.depth[static_cast<size_t>(y) * v.camera.width + x];
+      if (!std::isfinite(z)) continue;
+      const Eigen::Vector3d p = v.left.ToWorld(z * v.camera.Unproject({x + 0.5, y + 0.5}));
+      const Eigen::Vector2d pr = pair.camera.Project(pair.right_pose.ToCamera(p));
+      const int rx = static_cast<int>(std::floor(pr.x() + offset)), ry = static_cast<int>(std::floor(pr.y()));
+      if (rx < 0 || ry < 0 || rx >= pair.camera.width || ry >= pair.camera.height) continue;
+      const size_t i = static_cast<size_t>(ry) * pair.camera.width + rx;
+      if (!std::isfinite(pair.right_map_x[i])) continue;
+      const Eigen::Vector2d truth = v.camera.Project(v.right.ToCamera(p));
+      EXPECT_NEAR(pair.right_map_x[i], truth.x(), 1.5);
+      EXPECT_NEAR(pair.right_map_y[i], truth.y(), 1.5);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 200);
+  // Disparities measured against the shifted view give the true depth.
+  const scenes::RenderedImage rect = renderer_->Render(pair.camera, pair.left_pose, scenes::RenderOptions{});
+  std::vector<float> disparity(rect.depth.size());
+  for (size_t i = 0; i < disparity.size(); ++i) {
+    disparity[i] = std::isfinite(rect.depth[i])
+                       ? static_cast<float>(pair.camera.fx * pair.baseline_m / rect.depth[i] - offset)
+                       : std::numeric_limits<float>::quiet_NaN();
+  }
+  const std::vector<float> depth = DisparityToOriginalDepth(pair, disparity, v.camera, v.left);
+  long good = 0, known = 0;
+  for (size_t i = 0; i < depth.size(); ++i) {
+    if (!std::isfinite(image.depth[i])) continue;
+    ++known;
+    if (std::isfinite(depth[i]) && std::abs(depth[i] - image.depth[i]) < 0.005 * image.depth[i]) ++good;
+  }
+  EXPECT_GT(static_cast<double>(good) / known, 0.95);
+  EXPECT_THROW(SetDisparityOffset(&pair, -1, v.camera, v.right), BadInputError);
+}
+
 TEST(Rectification, RefusesCoincidentCentres) {
   const scenes::Camera camera = scenes::Camera::FromFov(64, 48, 1.0);
   EXPECT_THROW(RectifyPair(camera, scenes::Pose{}, camera, scenes::Pose{}), BadInputError);
