@@ -9,7 +9,7 @@ aeroscan_add_benchmark(bench_ray_caster aeroscan_scenes)
 aeroscan_add_benchmark(bench_renderer aeroscan_scenes)
 
 # Each module's benchmarks live in bench/<module>.cmake.
-foreach(module stereo planner drone_io)
+foreach(module stereo planner drone_io reconstruction)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${module}.cmake)
   endif()
