@@ -168,8 +168,7 @@ void RunDemo(const DemoArgs& args) {
   std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
   coarse_options.max_image_size = size.coarse_image_size;
   coarse_options.colmap.max_num_features = size.max_features;
-  coarse_options.colmap.exhaustive_max_images = 2;  // match GPS neighbours only: faster, as good on an orbit
-  coarse_options.colmap.spatial_max_neighbors = 10;
+  coarse_options.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit
   coarse_options.colmap.threads = args.threads;
   coarse_options.mvs.threads = args.threads;
   coarse_options.fusion.pixel_step = 2;

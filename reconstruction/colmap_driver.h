@@ -36,13 +36,16 @@ struct ColmapOptions {
   int max_num_features = 8192;  // SiftExtraction.max_num_features, >= 100
   // kAuto: exhaustive up to exhaustive_max_images photos, else spatial when
   // the photos carry GPS, else sequential (flight order). The pipeline
-  // replaces spatial by listed pairs of reference-position neighbours, and
-  // matches listed pairs of overlapping views when poses are known.
+  // matches listed pairs of overlapping views when poses are known, and
+  // pairs of reference-position neighbours (spatial_max_neighbors each)
+  // whenever there are more photos than that: CPU matching costs about a
+  // second per pair at 8192 features, so all pairs of even 30 photos take
+  // minutes.
   MatcherKind matcher = MatcherKind::kAuto;
   int exhaustive_max_images = 60;
   int sequential_overlap = 10;        // photos each one is matched with, >= 1
   double spatial_max_distance_m = 150;  // SpatialMatching.max_distance
-  int spatial_max_neighbors = 30;
+  int spatial_max_neighbors = 15;
   // With known poses and kAuto, each photo is matched with this many of the
   // nearest photos that look the same way (optical axes within 75 degrees).
   int known_pose_neighbors = 12;

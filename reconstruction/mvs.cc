@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <memory>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -99,10 +100,68 @@ void MvsOptions::Check() const {
   if (min_agreeing_pairs < 1) fail("min_agreeing_pairs", min_agreeing_pairs, "must be >= 1");
 }
 
+stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster, const RectifiedPair& pair,
+                                             int threads, double* covered, float max_jump) {
+  const scenes::Camera& cam = pair.camera;
+  const int w = cam.width, h = cam.height;
+  std::vector<scenes::Ray> rays(static_cast<size_t>(w) * h);
+  const Eigen::Matrix3d to_world = pair.left_pose.R.transpose();
+  const Eigen::Vector3f origin = pair.left_pose.Center().cast<float>();
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      scenes::Ray& ray = rays[static_cast<size_t>(y) * w + x];
+      ray.origin = origin;
+      // Unit camera z, so a hit's t is the rectified depth.
+      ray.direction = (to_world * cam.Unproject({x + 0.5, y + 0.5})).cast<float>();
+    }
+  }
+  const std::vector<scenes::Hit> hits = caster.Intersect(rays, threads);
+  std::vector<float> disparity(hits.size(), kNaN);
+  long seen = 0;
+  for (size_t i = 0; i < hits.size(); ++i) {
+    if (hits[i].hit() && hits[i].t > 0) {
+      disparity[i] = static_cast<float>(cam.fx * pair.baseline_m / hits[i].t);
+      ++seen;
+    }
+  }
+  if (covered) *covered = hits.empty() ? 0 : static_cast<double>(seen) / hits.size();
+  // Slope between two samples `gap` pixels apart, or NaN across a hole or
+  // a jump (an occluding edge has no slope to follow).
+  auto slope = [&](float a, float b, float gap) {
+    if (!std::isfinite(a) || !std::isfinite(b) || std::abs(b - a) > max_jump * gap) return kNaN;
+    return (b - a) / gap;
+  };
+  auto gradient = [&](float before, float here, float after) {
+    const float central = slope(before, after, 2);
+    if (std::isfinite(central)) return central;
+    const float forward = slope(here, after, 1);
+    if (std::isfinite(forward)) return forward;
+    const float backward = slope(before, here, 1);
+    return std::isfinite(backward) ? backward : 0.0f;
+  };
+  stereo::DisparityGradientPrior prior;
+  prior.width = w;
+  prior.height = h;
+  prior.dx.assign(hits.size(), 0.0f);
+  prior.dy.assign(hits.size(), 0.0f);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      if (!std::isfinite(disparity[i])) continue;
+      prior.dx[i] = gradient(x > 0 ? disparity[i - 1] : kNaN, disparity[i], x + 1 < w ? disparity[i + 1] : kNaN);
+      prior.dy[i] = gradient(y > 0 ? disparity[i - w] : kNaN, disparity[i], y + 1 < h ? disparity[i + w] : kNaN);
+    }
+  }
+  return prior;
+}
+
 MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_dir,
                             const std::string& dense_dir, const MvsOptions& options,
-                            const ProgressCallback& progress) {
+                            const ProgressCallback& progress, const scenes::Mesh* prior_mesh) {
   options.Check();
+  std::unique_ptr<scenes::RayCaster> prior_caster;
+  if (prior_mesh) prior_caster = std::make_unique<scenes::RayCaster>(*prior_mesh);
+  double prior_coverage_sum = 0;
   const auto start = std::chrono::steady_clock::now();
   const fs::path depth_dir = fs::path(dense_dir) / "stereo" / "depth_maps";
   const fs::path normal_dir = fs::path(dense_dir) / "stereo" / "normal_maps";
@@ -157,7 +216,15 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
                                    pair.left_map_y, w, h);
       const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3, pair.right_map_x,
                                     pair.right_map_y, w, h);
-      const stereo::SgmResult result = stereo::ComputeDisparity(ToStereoImage(left, w, h), ToStereoImage(right, w, h), sgm);
+      stereo::SgmResult result;
+      if (prior_caster) {
+        double covered = 0;
+        const stereo::DisparityGradientPrior prior = PriorFromMesh(*prior_caster, pair, options.threads, &covered);
+        prior_coverage_sum += covered;
+        result = stereo::ComputeDisparity(ToStereoImage(left, w, h), ToStereoImage(right, w, h), sgm, prior);
+      } else {
+        result = stereo::ComputeDisparity(ToStereoImage(left, w, h), ToStereoImage(right, w, h), sgm);
+      }
       summary.sgm_seconds += result.stats.seconds;
       ++summary.pairs;
       std::vector<float> disparity = result.disparity.data;
@@ -212,6 +279,7 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
     if (progress) progress("stereo", ++done, static_cast<long>(selections.size()));
   }
   summary.valid_fraction = summary.images ? valid_sum / summary.images : 0;
+  summary.prior_coverage = summary.pairs ? prior_coverage_sum / summary.pairs : 0;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }

@@ -9,8 +9,11 @@
 
 #include <string>
 
+#include "reconstruction/rectification.h"
 #include "reconstruction/sparse_model.h"
 #include "reconstruction/view_selection.h"
+#include "scenes/mesh.h"
+#include "scenes/ray_caster.h"
 #include "scenes/progress.h"
 #include "stereo/sgm.h"
 
@@ -39,6 +42,7 @@ struct MvsSummary {
   int images = 0;          // depth maps written
   int skipped_images = 0;  // without enough source views or sparse points
   int pairs = 0;           // SGM runs
+  double prior_coverage = 0;  // with a prior mesh: mean share of rectified pixels it covers
   double valid_fraction = 0;  // mean share of pixels with a depth
   double sgm_seconds = 0;
   double seconds = 0;
@@ -47,8 +51,20 @@ struct MvsSummary {
 // Photos are read from image_dir by their model names. Writes into
 // dense_dir/stereo/{depth_maps,normal_maps}. Throws BadInputError for
 // missing photos or bad options.
+//
+// `prior_mesh` (optional, in the model's frame: a coarse mesh of the scene)
+// gives SGM-P orientation priors: in each rectified pair, the disparity
+// slope of the mesh's surface under every pixel, zero where the mesh is
+// absent or jumps.
 MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_dir,
                             const std::string& dense_dir, const MvsOptions& options,
-                            const ProgressCallback& progress = {});
+                            const ProgressCallback& progress = {}, const scenes::Mesh* prior_mesh = nullptr);
+
+// The disparity gradient a mesh implies in the rectified left view of a pair
+// (central differences of f·B/z, one-sided next to holes, zero across
+// jumps of more than `max_jump` disparities); `covered` (optional) gets the
+// share of pixels that see the mesh.
+stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster, const RectifiedPair& pair,
+                                             int threads, double* covered = nullptr, float max_jump = 1.0f);
 
 }  // namespace aeroscan::reconstruction

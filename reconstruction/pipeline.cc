@@ -134,6 +134,30 @@ void ReconstructOptions::Check() const {
   if (!(alignment_max_error_m > 0)) throw BadInputError("ReconstructOptions::alignment_max_error_m must be > 0");
 }
 
+namespace {
+
+// The prior mesh, refused when most sparse points lie outside its bounds
+// (a mesh in another frame would steer SGM with slopes of elsewhere).
+scenes::Mesh ReadPriorMesh(const std::string& path, const SparseModel& model) {
+  scenes::Mesh mesh = scenes::ReadMesh(path);
+  const Eigen::Vector3d lo = mesh.BoundsMin(), hi = mesh.BoundsMax();
+  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(0.05 * (hi - lo).norm());
+  long inside = 0;
+  for (const auto& [id, point] : model.points) {
+    inside += (point.xyz.array() >= (lo - pad).array()).all() && (point.xyz.array() <= (hi + pad).array()).all();
+  }
+  const double share = model.points.empty() ? 0 : static_cast<double>(inside) / model.points.size();
+  if (share < 0.5) {
+    char line[160];
+    std::snprintf(line, sizeof line, "only %.0f %% of the sparse points lie within its bounds", 100 * share);
+    throw BadInputError("prior mesh " + path + ": " + line +
+                        "; give a mesh in the model's frame (ENU metres of --frame, as `coarse` writes)");
+  }
+  return mesh;
+}
+
+}  // namespace
+
 std::vector<std::string> ListPhotos(const std::string& photos_dir) {
   if (!fs::is_directory(photos_dir)) throw BadInputError("photo folder " + photos_dir + " does not exist");
   std::vector<std::string> photos;
@@ -150,6 +174,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
   const fs::path out(output_dir);
   std::vector<fs::path> photos;
   for (const std::string& p : ListPhotos(photos_dir)) photos.emplace_back(p);
+  if (!options.prior_mesh.empty() && !fs::is_regular_file(options.prior_mesh))
+    throw BadInputError("prior mesh " + options.prior_mesh + " does not exist");
   if (photos.size() < 3) {
     throw BadInputError(photos_dir + " holds " + std::to_string(photos.size()) +
                         " photos (JPEG, PNG or TIFF); reconstruction needs at least 3");
@@ -213,7 +239,7 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
                                               colmap.known_pose_neighbors));
       matcher = MatcherKind::kListedPairs;
     } else if (!options.reference_positions.empty() && colmap.matcher == MatcherKind::kAuto &&
-               summary.photos > colmap.exhaustive_max_images) {
+               summary.photos > colmap.spatial_max_neighbors + 1) {
       // Spatial matching from the reference positions rather than COLMAP's
       // spatial_matcher, which needs the EXIF GPS that downscaling drops.
       driver.MatchPairs(database, NearbyPairs(PositionsFromReferences(options.reference_positions),
@@ -270,12 +296,18 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
 
     // Dense: SGM depth maps.
     stage = "stereo";
-    const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(), options.mvs, progress);
+    std::optional<scenes::Mesh> prior;
+    if (!options.prior_mesh.empty()) prior = ReadPriorMesh(options.prior_mesh, model);
+    const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(), options.mvs, progress,
+                                            prior ? &*prior : nullptr);
     summary.depth_maps = mvs.images;
     if (mvs.images == 0) throw Error("no depth map could be computed (too few source views or sparse points)");
     finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) + " SGM pairs (" +
            std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM), " +
-           std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid");
+           std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid" +
+           (prior ? ", SGM-P priors from the prior mesh on " + std::to_string(static_cast<int>(100 * mvs.prior_coverage)) +
+                        " % of pixels"
+                  : std::string()));
 
     // Fusion.
     stage = "fusion";

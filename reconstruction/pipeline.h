@@ -33,6 +33,9 @@ struct ReconstructOptions {
   // Photos larger than this (longer side, pixels) are downscaled into
   // OUT/images first; 0 keeps them. The coarse mesh for planning uses this.
   int max_image_size = 0;
+  // A mesh of the scene in the model's frame (the coarse mesh of a first
+  // flight) whose surface slopes become SGM-P priors; empty = none.
+  std::string prior_mesh;
   MvsOptions mvs;
   FusionOptions fusion;
   MeshingOptions meshing;

@@ -9,8 +9,10 @@
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/fusion.h"
+#include "reconstruction/rectification.h"
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
+#include "scenes/ray_caster.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 #include "tests/test_support.h"
@@ -124,6 +126,67 @@ TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
   std::printf("fused %zu points: precision %.3f at 0.1 m, %.3f at 0.3 m\n", cloud.vertices.size(),
               r.scores[0].precision, r.scores[1].precision);
   EXPECT_GT(r.scores[1].precision, 0.9);
+}
+
+// The prior's slopes are those of the true disparity: the renderer's depth
+// in the rectified view, differentiated, agrees with the ray-cast prior.
+TEST_F(MvsOnRenderedRing, PriorFromMeshIsTheSlopeOfTheSurfacesDisparity) {
+  const SparseImage& a = model_->images.at(1);
+  const SparseImage& b = model_->images.at(2);
+  const scenes::Camera& camera = model_->cameras.at(1);
+  const RectifiedPair pair = RectifyPair(camera, a.pose, camera, b.pose);
+  const scenes::RayCaster caster(scene_->mesh);
+  double covered = 0;
+  const stereo::DisparityGradientPrior prior = PriorFromMesh(caster, pair, 0, &covered);
+  ASSERT_EQ(prior.width, pair.camera.width);
+  ASSERT_EQ(prior.dx.size(), static_cast<size_t>(pair.camera.width) * pair.camera.height);
+  EXPECT_GT(covered, 0.5);
+  scenes::RenderOptions options;
+  options.samples_per_pixel = 1;
+  const scenes::RenderedImage rect = scenes::Renderer(scene_->mesh).Render(pair.camera, pair.left_pose, options);
+  const int w = pair.camera.width;
+  auto disparity = [&](int x, int y) { return pair.camera.fx * pair.baseline_m / rect.depth[static_cast<size_t>(y) * w + x]; };
+  long agree = 0, checked = 0;
+  for (int y = 1; y + 1 < pair.camera.height; y += 3) {
+    for (int x = 1; x + 1 < w; x += 3) {
+      const double l = disparity(x - 1, y), r = disparity(x + 1, y), u = disparity(x, y - 1), d = disparity(x, y + 1);
+      if (!std::isfinite(l + r + u + d) || std::abs(r - l) > 1 || std::abs(d - u) > 1) continue;
+      const size_t i = static_cast<size_t>(y) * w + x;
+      ++checked;
+      agree += std::abs(prior.dx[i] - (r - l) / 2) < 0.02 && std::abs(prior.dy[i] - (d - u) / 2) < 0.02;
+    }
+  }
+  ASSERT_GT(checked, 1000);
+  EXPECT_GT(static_cast<double>(agree) / checked, 0.95);
+  for (size_t i = 0; i < prior.dx.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(prior.dx[i]) && std::isfinite(prior.dy[i]));
+    ASSERT_LE(std::abs(prior.dx[i]), 1.0f);  // no slope across a jump
+  }
+}
+
+TEST_F(MvsOnRenderedRing, TruePriorMeshKeepsTheDepthsRight) {
+  MvsOptions options;
+  const std::string dense = dir_->File("dense_prior");
+  const MvsSummary summary = ComputeDepthMaps(*model_, dir_->path().string(), dense, options, {}, &scene_->mesh);
+  EXPECT_EQ(summary.images, 8);
+  EXPECT_GT(summary.prior_coverage, 0.5);
+  EXPECT_GT(summary.valid_fraction, 0.4);
+  long good = 0, estimated = 0;
+  for (const auto& [id, image] : model_->images) {
+    int w, h, c;
+    const std::vector<float> depth = scenes::ReadColmapDenseMap(
+        dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+    const std::vector<float>& truth = (*true_depths_)[id - 1];
+    for (size_t i = 0; i < depth.size(); ++i) {
+      if (!(depth[i] > 0) || !std::isfinite(truth[i])) continue;
+      ++estimated;
+      if (std::abs(depth[i] - truth[i]) < 0.01 * truth[i]) ++good;
+    }
+  }
+  const double share = static_cast<double>(good) / estimated;
+  std::printf("MVS with the true mesh as SGM-P prior: %.1f %% of pixels with a depth, %.1f %% within 1 %%\n",
+              100 * summary.valid_fraction, 100 * share);
+  EXPECT_GT(share, 0.8);
 }
 
 TEST(Mvs, RefusesBadOptions) {
