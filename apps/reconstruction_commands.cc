@@ -232,6 +232,11 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "fx,fy,cx,cy in pixels (PINHOLE, COLMAP's pixel convention) for photos without EXIF intrinsics");
   cmd->add_option("--prior-mesh", args.options.prior_mesh,
                   "mesh of the scene in the model's frame (a first flight's coarse.ply): its slopes guide SGM (SGM-P)");
+  cmd->add_option("--camera-model", args.options.colmap.camera_model,
+                  "COLMAP camera model: PINHOLE, SIMPLE_RADIAL or RADIAL (lens distortion, for real photos)")
+      ->capture_default_str();
+  cmd->add_flag("--refine-intrinsics", args.options.colmap.refine_intrinsics,
+                "let the mapper refine focal length and distortion (self-calibration) instead of keeping them fixed");
   cmd->add_option("--max-image-size", args.options.max_image_size, "downscale photos to this longer side (0 = full)")
       ->capture_default_str();
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")

@@ -134,12 +134,7 @@ void ReconstructOptions::Check() const {
   if (!(alignment_max_error_m > 0)) throw BadInputError("ReconstructOptions::alignment_max_error_m must be > 0");
 }
 
-namespace {
-
-// The prior mesh, refused when most sparse points lie outside its bounds
-// (a mesh in another frame would steer SGM with slopes of elsewhere).
-scenes::Mesh ReadPriorMesh(const std::string& path, const SparseModel& model) {
-  scenes::Mesh mesh = scenes::ReadMesh(path);
+void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model, const std::string& path) {
   const Eigen::Vector3d lo = mesh.BoundsMin(), hi = mesh.BoundsMax();
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(0.05 * (hi - lo).norm());
   long inside = 0;
@@ -153,10 +148,7 @@ scenes::Mesh ReadPriorMesh(const std::string& path, const SparseModel& model) {
     throw BadInputError("prior mesh " + path + ": " + line +
                         "; give a mesh in the model's frame (ENU metres of --frame, as `coarse` writes)");
   }
-  return mesh;
 }
-
-}  // namespace
 
 std::vector<std::string> ListPhotos(const std::string& photos_dir) {
   if (!fs::is_directory(photos_dir)) throw BadInputError("photo folder " + photos_dir + " does not exist");
@@ -197,6 +189,22 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     fs::remove_all(images);
     MakeDirectories(images.string());
     double downscale = 1.0;
+    // One camera per set: every photo must decode, at one size. JPEGs decode
+    // at 1/8 scale here, which is cheap and enough to compare sizes.
+    cv::Size first_size;
+    for (const fs::path& p : photos) {
+      const cv::Mat probe = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
+      if (probe.empty()) throw BadInputError("photo " + p.string() + " cannot be read (corrupt, or not an image)");
+      if (p == photos.front()) {
+        first_size = probe.size();
+      } else if (probe.size() != first_size) {
+        const cv::Mat a = cv::imread(photos.front().string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat b = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
+        throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" + std::to_string(b.rows) +
+                            " but " + photos.front().filename().string() + " is " + std::to_string(a.cols) + "x" +
+                            std::to_string(a.rows) + "; one camera per set: put each size in its own folder");
+      }
+    }
     for (const fs::path& p : photos) {
       if (options.max_image_size > 0) {
         cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
@@ -297,7 +305,10 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     // Dense: SGM depth maps.
     stage = "stereo";
     std::optional<scenes::Mesh> prior;
-    if (!options.prior_mesh.empty()) prior = ReadPriorMesh(options.prior_mesh, model);
+    if (!options.prior_mesh.empty()) {
+      prior = scenes::ReadMesh(options.prior_mesh);
+      CheckPriorMeshFrame(*prior, model, options.prior_mesh);
+    }
     const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(), options.mvs, progress,
                                             prior ? &*prior : nullptr);
     summary.depth_maps = mvs.images;

@@ -17,6 +17,8 @@
 #include "reconstruction/fusion.h"
 #include "reconstruction/meshing.h"
 #include "reconstruction/mvs.h"
+#include "reconstruction/sparse_model.h"
+#include "scenes/mesh.h"
 #include "scenes/progress.h"
 
 namespace aeroscan::reconstruction {
@@ -66,6 +68,12 @@ struct ReconstructionSummary {
 // The photos (JPEG, PNG, TIFF) in a folder, sorted by name; other files are
 // not photos. Throws BadInputError when the folder does not exist.
 std::vector<std::string> ListPhotos(const std::string& photos_dir);
+
+// A prior mesh in another frame would steer SGM with the slopes of
+// elsewhere: throws BadInputError naming `path` when fewer than half the
+// model's sparse points lie within the mesh's bounds (padded by 5 % of
+// their diagonal).
+void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model, const std::string& path);
 
 // Throws BadInputError (fewer than 3 photos, unreadable photos, bad
 // options) or ExternalToolError (COLMAP), naming the stage; the summary of

@@ -9,6 +9,7 @@
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/fusion.h"
+#include "reconstruction/pipeline.h"
 #include "reconstruction/rectification.h"
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
@@ -187,6 +188,18 @@ TEST_F(MvsOnRenderedRing, TruePriorMeshKeepsTheDepthsRight) {
   std::printf("MVS with the true mesh as SGM-P prior: %.1f %% of pixels with a depth, %.1f %% within 1 %%\n",
               100 * summary.valid_fraction, 100 * share);
   EXPECT_GT(share, 0.8);
+}
+
+TEST_F(MvsOnRenderedRing, PriorMeshInAnotherFrameIsRefused) {
+  EXPECT_NO_THROW(CheckPriorMeshFrame(scene_->mesh, *model_, "scene.ply"));
+  scenes::Mesh elsewhere = scene_->mesh;
+  for (auto& v : elsewhere.vertices) v += Eigen::Vector3d(5000, 0, 0);  // another origin
+  try {
+    CheckPriorMeshFrame(elsewhere, *model_, "elsewhere.ply");
+    ADD_FAILURE() << "no error";
+  } catch (const BadInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("elsewhere.ply: only 0 % of the sparse points"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Mvs, RefusesBadOptions) {

@@ -3,6 +3,9 @@
 // multi-view stereo, fusion, meshing, then evaluate against the true scene.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include <nlohmann/json.hpp>
 
 #include "tests/apps/cli_runner.h"
@@ -40,6 +43,33 @@ TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
   const auto r = testing::RunAeroscan("reconstruct --photos two -o rec", dir.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
+}
+
+TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunAeroscan("orbit --step 90 -o plan.json", dir.path()).exit_code, 0);
+  ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 96 --no-depth -o flight", dir.path()).exit_code, 0);
+  const auto photos = dir.path() / "flight" / "images";
+  // A photo of another size.
+  ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 128 --no-depth -o other", dir.path()).exit_code, 0);
+  std::filesystem::copy_file(dir.path() / "other" / "images" / "IMG_0002.JPG", photos / "IMG_0009.JPG");
+  auto r = testing::RunAeroscan("reconstruct --photos flight/images -o rec", dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("IMG_0009.JPG is 128x"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("stage 'photos'"), std::string::npos) << r.err;
+  const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
+  EXPECT_EQ(summary["failed"]["stage"], "photos");
+  // A file that is no image.
+  std::filesystem::remove(photos / "IMG_0009.JPG");
+  std::ofstream(photos / "IMG_0005.JPG") << "not a jpeg";
+  r = testing::RunAeroscan("reconstruct --photos flight/images -o rec2", dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("IMG_0005.JPG cannot be read"), std::string::npos) << r.err;
+  // A prior mesh that is not there is named before any work starts.
+  std::filesystem::remove(photos / "IMG_0005.JPG");
+  r = testing::RunAeroscan("reconstruct --photos flight/images --prior-mesh nowhere.ply -o rec3", dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nowhere.ply"), std::string::npos) << r.err;
 }
 
 }  // namespace
