@@ -244,6 +244,9 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
   cmd->add_option("--min-views", args.options.fusion.min_views, "fusion: views that must agree")->capture_default_str();
   cmd->add_option("--mesh-method", args.mesh_method, "advancing-front or poisson")->capture_default_str();
+  cmd->add_option("--mesh-max-points", args.options.meshing.max_points,
+                  "thin the fused cloud to at most this many points before meshing (0 = all)")
+      ->capture_default_str();
   cmd->add_option("--target-faces", args.options.meshing.target_faces, "simplify the mesh to at most this many faces (0 = no)")
       ->capture_default_str();
   cmd->add_option("--threads", args.options.colmap.threads, "threads (0 = all cores)")->capture_default_str();

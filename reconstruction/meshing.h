@@ -20,9 +20,10 @@ enum class MeshingMethod { kAdvancingFront, kPoisson };
 struct MeshingOptions {
   MeshingMethod method = MeshingMethod::kAdvancingFront;
   // The cloud is thinned on a regular grid to at most this many points
-  // before meshing (0 = keep all). Advancing front takes about 10 s per
-  // million points on one core.
-  long max_points = 1'000'000;
+  // before meshing (0 = keep all). Advancing front grows faster than the
+  // point count: on a real drone cloud 237k points took 83 s and 775k took
+  // 14 minutes (one core, another job running).
+  long max_points = 300'000;
   // Advancing front: CGAL's candidate filters (radius ratio bound, wedge
   // half-angle in radians), defaults as CGAL recommends.
   double radius_ratio_bound = 5.0;
