@@ -166,6 +166,9 @@ void RunDemo(const DemoArgs& args) {
   reconstruction::ReconstructOptions coarse_options;
   const fs::path coarse_dir = dir / "coarse";
   std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
+  // Rendered photos have an exact pinhole: EXIF's intrinsics stay fixed.
+  coarse_options.colmap.camera_model = "PINHOLE";
+  coarse_options.colmap.refine_intrinsics = false;
   coarse_options.max_image_size = size.coarse_image_size;
   coarse_options.colmap.max_num_features = size.max_features;
   coarse_options.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit

@@ -162,6 +162,7 @@ struct ReconstructArgs {
   std::string mesh_method = "advancing-front";
   std::string frame;  // plan.json whose georeference the model is expressed in
   std::string camera_params;  // "fx,fy,cx,cy" for photos without EXIF
+  std::string camera_model = "auto";
   bool coarse = false;
 };
 
@@ -195,11 +196,22 @@ void RunReconstruct(ReconstructArgs args) {
       throw BadInputError("--camera-params and --known-poses: the known model has its own camera; give one");
     args.options.colmap.known_camera = CameraFromParams(args.camera_params, args.photos);
   }
+  const bool camera_given = args.options.colmap.known_camera.has_value();
   if (args.options.known_poses_dir.empty()) {
     std::optional<scenes::Georeference> frame;
     if (!args.frame.empty()) frame = scenes::ReadFlightPlan(args.frame).georeference;
     const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options);
     if (!note.empty()) std::printf("%s\n", note.c_str());
+  }
+  if (args.camera_model != "auto") {
+    args.options.colmap.camera_model = args.camera_model;
+  } else if (args.options.known_poses_dir.empty() && !camera_given && args.options.colmap.known_camera) {
+    // EXIF gives a nominal focal length and no distortion; left out, the
+    // distortion of a real lens bends a nadir block into a dome (seen: 1.3 m
+    // RMS against RTK positions on the Turin flight, 0.34 m with RADIAL).
+    args.options.colmap.camera_model = "RADIAL";
+    args.options.colmap.refine_intrinsics = true;
+    std::printf("camera: RADIAL, focal length and distortion refined by the mapper (--camera-model PINHOLE keeps EXIF's)\n");
   }
   const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
   for (const auto& stage : summary.stages) {
@@ -232,11 +244,12 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "fx,fy,cx,cy in pixels (PINHOLE, COLMAP's pixel convention) for photos without EXIF intrinsics");
   cmd->add_option("--prior-mesh", args.options.prior_mesh,
                   "mesh of the scene in the model's frame (a first flight's coarse.ply): its slopes guide SGM (SGM-P)");
-  cmd->add_option("--camera-model", args.options.colmap.camera_model,
-                  "COLMAP camera model: PINHOLE, SIMPLE_RADIAL or RADIAL (lens distortion, for real photos)")
+  cmd->add_option("--camera-model", args.camera_model,
+                  "auto, PINHOLE, SIMPLE_RADIAL or RADIAL. auto: RADIAL with the mapper refining focal length and "
+                  "distortion when the intrinsics come from EXIF (real lenses distort), else PINHOLE held fixed")
       ->capture_default_str();
   cmd->add_flag("--refine-intrinsics", args.options.colmap.refine_intrinsics,
-                "let the mapper refine focal length and distortion (self-calibration) instead of keeping them fixed");
+                "with an explicit --camera-model: let the mapper refine focal length and distortion");
   cmd->add_option("--max-image-size", args.options.max_image_size, "downscale photos to this longer side (0 = full)")
       ->capture_default_str();
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
