@@ -85,6 +85,22 @@ class MvsOnRenderedRing : public ::testing::Test {
     delete true_depths_;
     delete dir_;
   }
+  // Of the depths written under `dense`, the share within 1 % of the truth.
+  static double ShareWithinOnePercent(const std::string& dense) {
+    long good = 0, estimated = 0;
+    for (const auto& [id, image] : model_->images) {
+      int w, h, c;
+      const std::vector<float> depth = scenes::ReadColmapDenseMap(
+          dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+      const std::vector<float>& truth = (*true_depths_)[id - 1];
+      for (size_t i = 0; i < depth.size(); ++i) {
+        if (!(depth[i] > 0) || !std::isfinite(truth[i])) continue;
+        ++estimated;
+        if (std::abs(depth[i] - truth[i]) < 0.01 * truth[i]) ++good;
+      }
+    }
+    return estimated ? static_cast<double>(good) / estimated : 0;
+  }
   static inline testing::TempDir* dir_ = nullptr;
   static inline scenes::Scene* scene_ = nullptr;
   static inline SparseModel* model_ = nullptr;
@@ -98,19 +114,7 @@ TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
   EXPECT_EQ(summary.images, 8);
   EXPECT_GT(summary.pairs, 8);
   EXPECT_GT(summary.valid_fraction, 0.4);
-  long good = 0, estimated = 0;
-  for (const auto& [id, image] : model_->images) {
-    int w, h, c;
-    const std::vector<float> depth = scenes::ReadColmapDenseMap(
-        dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
-    const std::vector<float>& truth = (*true_depths_)[id - 1];
-    for (size_t i = 0; i < depth.size(); ++i) {
-      if (!(depth[i] > 0) || !std::isfinite(truth[i])) continue;
-      ++estimated;
-      if (std::abs(depth[i] - truth[i]) < 0.01 * truth[i]) ++good;
-    }
-  }
-  const double share = static_cast<double>(good) / estimated;
+  const double share = ShareWithinOnePercent(dense);
   std::printf("MVS: %d maps, %d SGM pairs, %.1f %% of pixels with a depth, %.1f %% of those within 1 %% of the truth\n",
               summary.images, summary.pairs, 100 * summary.valid_fraction, 100 * share);
   EXPECT_GT(share, 0.8);
@@ -172,19 +176,7 @@ TEST_F(MvsOnRenderedRing, TruePriorMeshKeepsTheDepthsRight) {
   EXPECT_EQ(summary.images, 8);
   EXPECT_GT(summary.prior_coverage, 0.5);
   EXPECT_GT(summary.valid_fraction, 0.4);
-  long good = 0, estimated = 0;
-  for (const auto& [id, image] : model_->images) {
-    int w, h, c;
-    const std::vector<float> depth = scenes::ReadColmapDenseMap(
-        dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
-    const std::vector<float>& truth = (*true_depths_)[id - 1];
-    for (size_t i = 0; i < depth.size(); ++i) {
-      if (!(depth[i] > 0) || !std::isfinite(truth[i])) continue;
-      ++estimated;
-      if (std::abs(depth[i] - truth[i]) < 0.01 * truth[i]) ++good;
-    }
-  }
-  const double share = static_cast<double>(good) / estimated;
+  const double share = ShareWithinOnePercent(dense);
   std::printf("MVS with the true mesh as SGM-P prior: %.1f %% of pixels with a depth, %.1f %% within 1 %%\n",
               100 * summary.valid_fraction, 100 * share);
   EXPECT_GT(share, 0.8);
