@@ -350,6 +350,7 @@ void BenchTurin(const Settings& settings) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // tables appear as each set finishes, also into a file
   Settings settings;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
