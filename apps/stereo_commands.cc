@@ -50,6 +50,7 @@ struct SgmArgs {
   std::string census = "9x7";
   std::string pixel_cost = "none";
   std::string isa = "auto";
+  std::string hole_filling = "scanline";
 };
 
 void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
@@ -80,6 +81,17 @@ void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
       ->capture_default_str();
   cmd->add_flag("!--no-subpixel", a->sgm.subpixel, "integer disparities");
   cmd->add_flag("!--no-median", a->sgm.median_filter, "no 3x3 median");
+  cmd->add_option("--hole-filling", a->hole_filling,
+                  "how holes are filled where the output is dense: scanline (background of "
+                  "the row) or occlusion (Hirschmueller 2008: occlusions from the background, "
+                  "mismatches by the median of 8 directions)")
+      ->capture_default_str();
+  cmd->add_option("--guided-median-radius", a->sgm.guided_median_radius,
+                  "colour-guided weighted median radius, px (0 = off; SgmOptions::Accurate: 8)")
+      ->capture_default_str();
+  cmd->add_option("--guided-median-sigma", a->sgm.guided_median_sigma,
+                  "colour difference scale of the guided median, grey levels")
+      ->capture_default_str();
   cmd->add_option("--threads", a->sgm.threads, "threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--isa", a->isa, "kernels: auto, scalar, avx2, avx512")->capture_default_str();
 }
@@ -112,6 +124,12 @@ stereo::SgmOptions ToOptions(const SgmArgs& a) {
     o.isa = stereo::KernelIsa::kAvx512;
   else
     throw BadInputError("--isa " + a.isa + ": expected auto, scalar, avx2 or avx512");
+  if (a.hole_filling == "scanline")
+    o.hole_filling = stereo::HoleFilling::kScanline;
+  else if (a.hole_filling == "occlusion")
+    o.hole_filling = stereo::HoleFilling::kOcclusionAware;
+  else
+    throw BadInputError("--hole-filling " + a.hole_filling + ": expected scanline or occlusion");
   o.Check();
   return o;
 }

@@ -6,10 +6,14 @@
 // holds the inputs). Same disparity range and thread count for all.
 //
 //   bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b] [--big]
+//                [--skip-hh] [--no-accurate]
 //                [--p1 N --p2 N --alpha X --paths N --census 5x5|7x7|9x7
 //                 --pixel none|ad|bt --pixel-weight X --isa auto|scalar|avx2|avx512]
-// --big adds a synthetic 4000x3000 pair with 256 disparities (ours only) to
-// measure peak memory at that size.
+// "ours" is the fast default (SgmOptions with fill_holes), changed by the
+// options above; "ours-acc" is the accuracy preset SgmOptions::Accurate(),
+// unchanged by them (--no-accurate skips it). --skip-hh skips OpenCV's slow
+// MODE_HH while iterating. --big adds a synthetic 4000x3000 pair with 256
+// disparities (ours only) to measure peak memory at that size.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -264,7 +268,7 @@ int main(int argc, char** argv) {
   const char* env = std::getenv("AEROSCAN_DATA_DIR");
   std::string data = env ? env : "../shared/data";
   int threads = 2, reps = 3;
-  bool big = false;
+  bool big = false, skip_hh = false, accurate = true;
   std::string only;
   SgmOptions ours;
   ours.fill_holes = true;  // dense output, scored dense
@@ -284,7 +288,20 @@ int main(int argc, char** argv) {
       only = "," + next() + ",";
     else if (a == "--big")
       big = true;
-    else if (a == "--p1")
+    else if (a == "--skip-hh")
+      skip_hh = true;
+    else if (a == "--no-accurate")
+      accurate = false;
+    else if (a == "--help" || a == "-h") {
+      std::printf(
+          "bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b,rendered1280] [--big]\n"
+          "             [--skip-hh] [--no-accurate] [--no-fill] [--p1 N] [--p2 N] [--alpha X]\n"
+          "             [--paths 4|8|16] [--uniqueness N] [--census 5x5|7x7|9x7]\n"
+          "             [--pixel none|ad|bt] [--pixel-weight X] [--isa auto|scalar|avx2|avx512]\n"
+          "ours: the default SgmOptions (dense: fill_holes), changed by the options;\n"
+          "ours-acc: SgmOptions::Accurate() as it is. --skip-hh: no OpenCV MODE_HH run.\n");
+      return 0;
+    } else if (a == "--p1")
       ours.p1 = std::stoi(next());
     else if (a == "--p2")
       ours.p2 = std::stoi(next());
@@ -340,6 +357,15 @@ int main(int argc, char** argv) {
       "OpenCV %s StereoSGBM: block 5, P1 200, P2 800, uniqueness 10, speckle 100/2, disp12MaxDiff "
       "1\n",
       CV_VERSION);
+  if (accurate) {
+    const SgmOptions acc = SgmOptions::Accurate();
+    std::printf(
+        "ours-acc: SgmOptions::Accurate(): P1 %d P2 %d alpha %.2f, %d paths, uniqueness %d, "
+        "lr %d, speckle %d/%.1f, median %d, holes filled, guided median radius %d sigma %.0f\n",
+        acc.p1, acc.p2, acc.p2_alpha, acc.num_paths, acc.uniqueness_ratio, acc.lr_tolerance,
+        acc.speckle_size, acc.speckle_range, acc.median_filter ? 1 : 0, acc.guided_median_radius,
+        acc.guided_median_sigma);
+  }
   std::printf(
       "bad-1/bad-2: %% of non-occluded pixels, invalid = bad (dense); avgerr px over valid; "
       "density %%\n\n");
@@ -347,19 +373,23 @@ int main(int argc, char** argv) {
               "avgerr", "density", "MDE/s", "ms", "peak MB");
   double sum_ours = 0, sum_hh = 0;
   int n_mid = 0;
+  SgmOptions acc = SgmOptions::Accurate();
+  acc.threads = threads;
   for (const Pair& p : pairs) {
     const Outcome base = InChild([] { return Outcome(); });
-    const Outcome hh = RunOpenCv(p, cv::StereoSGBM::MODE_HH, threads, reps);
+    const Outcome hh = skip_hh ? Outcome() : RunOpenCv(p, cv::StereoSGBM::MODE_HH, threads, reps);
     const Outcome w3 = RunOpenCv(p, cv::StereoSGBM::MODE_SGBM_3WAY, threads, reps);
     const Outcome us = RunOurs(p, ours, reps);
+    const Outcome us_acc = accurate ? RunOurs(p, acc, reps) : Outcome();
     const char* label = "ours";
     auto row = [&](const char* method, const Outcome& o) {
       std::printf("%-13s %-10s %7.2f %7.2f %7.3f %7.1f %9.1f %8.1f %8.1f\n", p.name.c_str(), method,
                   o.bad1, o.bad2, o.avgerr, o.density, o.mdes, o.seconds * 1e3, o.peak_kb / 1024.0);
     };
-    row("OpenCV-HH", hh);
+    if (!skip_hh) row("OpenCV-HH", hh);
     row("OpenCV-3W", w3);
     row(label, us);
+    if (accurate) row("ours-acc", us_acc);
     std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f   (peak base %.1f MB)\n", p.name.c_str(),
                 "ours/HH", us.bad1 / hh.bad1, us.bad2 / hh.bad2, "", "", us.mdes / hh.mdes,
                 base.peak_kb / 1024.0);
@@ -367,6 +397,12 @@ int main(int argc, char** argv) {
                 us.bad1 / w3.bad1, us.bad2 / w3.bad2, "", "", us.mdes / w3.mdes);
     std::printf("%-13s %-10s prepare %.1f ms, aggregate+WTA %.1f ms, postprocess %.1f ms\n",
                 p.name.c_str(), "ours", us.prepare * 1e3, us.aggregate * 1e3, us.postprocess * 1e3);
+    if (accurate) {
+      std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "acc/HH",
+                  us_acc.bad1 / hh.bad1, us_acc.bad2 / hh.bad2, "", "", us_acc.mdes / hh.mdes);
+      std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "acc/3W",
+                  us_acc.bad1 / w3.bad1, us_acc.bad2 / w3.bad2, "", "", us_acc.mdes / w3.mdes);
+    }
     if (p.name != "rendered1280") {
       sum_ours += us.bad2;
       sum_hh += hh.bad2;

@@ -288,4 +288,205 @@ void FillHolesScanline(FloatImage& d) {
   }
 }
 
+std::vector<std::uint8_t> OccludedInvalidPixels(const FloatImage& d,
+                                                const std::vector<int>& right_disparity) {
+  const int w = d.width, h = d.height;
+  std::vector<std::uint8_t> occluded(static_cast<std::size_t>(w) * h, 0);
+  std::vector<std::uint8_t> seen(w);
+  for (int y = 0; y < h; ++y) {
+    const int* dr = right_disparity.data() + static_cast<std::size_t>(y) * w;
+    std::fill(seen.begin(), seen.end(), 0);
+    auto mark = [&](long long x0, long long x1) {
+      for (long long x = std::max(0LL, x0); x <= std::min<long long>(w - 1, x1); ++x) seen[x] = 1;
+    };
+    for (int xr = 0; xr < w; ++xr) {
+      if (dr[xr] == kNoRightDisparity) continue;
+      const long long xl = static_cast<long long>(xr) + dr[xr];
+      mark(xl, xl);
+      if (xr + 1 < w && dr[xr + 1] != kNoRightDisparity && std::abs(dr[xr + 1] - dr[xr]) <= 1) {
+        mark(xl, static_cast<long long>(xr) + 1 + dr[xr + 1]);
+      }
+    }
+    const float* row = &d.data[static_cast<std::size_t>(y) * w];
+    for (int x = 0; x < w; ++x) {
+      if (std::isnan(row[x]) && seen[x] == 0) occluded[static_cast<std::size_t>(y) * w + x] = 1;
+    }
+  }
+  return occluded;
+}
+
+void FillHolesByClass(FloatImage& d, const std::vector<std::uint8_t>& occluded) {
+  const int w = d.width, h = d.height;
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  std::vector<std::int32_t> hole_index(n, -1);
+  std::int32_t holes = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isnan(d.data[i])) hole_index[i] = holes++;
+  }
+  if (holes == 0) return;
+  constexpr int kDirs = 8;
+  // found[hole * kDirs + k]: nearest valid value seen from the hole along
+  // direction k (NaN: none). One pass per direction, in an order where the
+  // pixel one step back has been visited: its value or what it saw carries on.
+  std::vector<float> found(static_cast<std::size_t>(holes) * kDirs, NAN);
+  std::vector<float> carried(n);
+  static constexpr int kStep[kDirs][2] = {{1, 0}, {-1, 0}, {0, 1},  {0, -1},
+                                          {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
+  for (int k = 0; k < kDirs; ++k) {
+    const int sx = kStep[k][0], sy = kStep[k][1];  // look back towards p - s
+    for (int i = 0; i < h; ++i) {
+      const int y = sy >= 0 ? i : h - 1 - i;
+      for (int j = 0; j < w; ++j) {
+        const int x = sx >= 0 ? j : w - 1 - j;
+        const int xp = x - sx, yp = y - sy;
+        float seen = NAN;
+        if (xp >= 0 && xp < w && yp >= 0 && yp < h) {
+          const std::size_t q = static_cast<std::size_t>(yp) * w + xp;
+          seen = std::isnan(d.data[q]) ? carried[q] : d.data[q];
+        }
+        const std::size_t p = static_cast<std::size_t>(y) * w + x;
+        carried[p] = seen;
+        if (hole_index[p] >= 0) found[static_cast<std::size_t>(hole_index[p]) * kDirs + k] = seen;
+      }
+    }
+  }
+  for (std::size_t p = 0; p < n; ++p) {
+    if (hole_index[p] < 0) continue;
+    float v[kDirs];
+    int m = 0;
+    for (int k = 0; k < kDirs; ++k) {
+      const float f = found[static_cast<std::size_t>(hole_index[p]) * kDirs + k];
+      if (!std::isnan(f)) v[m++] = f;
+    }
+    if (m == 0) continue;
+    std::sort(v, v + m);
+    if (occluded[p] != 0) {
+      d.data[p] = v[std::min(1, m - 1)];
+    } else {
+      d.data[p] = m % 2 == 1 ? v[m / 2] : 0.5f * (v[m / 2 - 1] + v[m / 2]);
+    }
+  }
+}
+
+void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& guide, int radius,
+                              double sigma, int row_begin, int row_end, FloatImage* dst,
+                              GuidedMedianScratch* scratch) {
+  const int w = src.width, h = src.height, c = guide.channels, step = guide.pixel_stride;
+  float weight_of[256];
+  for (int i = 0; i < 256; ++i) weight_of[i] = static_cast<float>(std::exp(-i / sigma));
+  // Samples are binned by disparity (1/16 px bins, in value order): the bin
+  // holding the median is found from the bin weights, and only its few
+  // samples are sorted. The result is the weighted median of a full sort at
+  // a fraction of its cost.
+  constexpr float kBinsPerPixel = 16;
+  // Every second row and column of the window: a quarter of the work, and
+  // on the shared Middlebury pairs as accurate as the full window.
+  constexpr int kSampleStep = 2;
+  float lowest = INFINITY, highest = -INFINITY;
+  for (float v : src.data) {
+    if (std::isnan(v)) continue;
+    lowest = std::min(lowest, v);
+    highest = std::max(highest, v);
+  }
+  if (!(lowest <= highest)) {
+    for (int y = row_begin; y < row_end; ++y) {
+      for (int x = 0; x < w; ++x) dst->at(x, y) = src.at(x, y);
+    }
+    return;
+  }
+  const int bins = static_cast<int>((highest - lowest) * kBinsPerPixel) + 1;
+  std::vector<double>& bin_weight = scratch->bin_weight;
+  bin_weight.assign(bins, 0.0);
+  // Bin of every pixel of the rows the windows reach (-1: invalid).
+  const int band_begin = std::max(0, row_begin - radius);
+  const int band_end = std::min(h, row_end + radius);
+  std::vector<std::int32_t>& bin_of = scratch->bin_of;
+  bin_of.resize(static_cast<std::size_t>(band_end - band_begin) * w);
+  for (int y = band_begin; y < band_end; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const float v = src.at(x, y);
+      bin_of[static_cast<std::size_t>(y - band_begin) * w + x] =
+          std::isnan(v) ? -1 : static_cast<std::int32_t>((v - lowest) * kBinsPerPixel);
+    }
+  }
+  std::vector<std::pair<float, float>>& in_bin = scratch->in_bin;
+  for (int y = row_begin; y < row_end; ++y) {
+    // Even offsets from the centre only: the first row and column at or
+    // inside the border with the centre's parity.
+    const int y0 = y - std::min(y, radius) / kSampleStep * kSampleStep;
+    const int y1 = std::min(h - 1, y + radius);
+    for (int x = 0; x < w; ++x) {
+      float& out = dst->at(x, y);
+      out = src.at(x, y);
+      if (std::isnan(out)) continue;
+      const int x0 = x - std::min(x, radius) / kSampleStep * kSampleStep;
+      const int x1 = std::min(w - 1, x + radius);
+      const std::uint8_t* centre = guide.pixels + (static_cast<std::size_t>(y) * w + x) * step;
+      auto weight = [&](const std::uint8_t* p) {
+        int diff = 0;
+        for (int k = 0; k < c; ++k) diff = std::max(diff, std::abs(p[k] - centre[k]));
+        return weight_of[diff];
+      };
+      double total = 0;
+      int first_bin = bins, last_bin = -1;
+      for (int yy = y0; yy <= y1; yy += kSampleStep) {
+        const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
+        const std::uint8_t* grow = guide.pixels + static_cast<std::size_t>(yy) * w * step;
+        for (int xx = x0; xx <= x1; xx += kSampleStep) {
+          const int bin = brow[xx];
+          if (bin < 0) continue;
+          const float wgt = weight(grow + xx * step);
+          bin_weight[bin] += wgt;
+          total += wgt;
+          first_bin = std::min(first_bin, bin);
+          last_bin = std::max(last_bin, bin);
+        }
+      }
+      const double half = 0.5 * total;
+      double below = 0;
+      int median_bin = last_bin;
+      for (int b = first_bin; b <= last_bin; ++b) {
+        if (below + bin_weight[b] >= half) {
+          median_bin = b;
+          break;
+        }
+        below += bin_weight[b];
+      }
+      for (int b = first_bin; b <= last_bin; ++b) bin_weight[b] = 0;
+      // After the median and the hole filling, the bin often holds one value
+      // only: then it is the answer, without weights or sorting.
+      in_bin.clear();
+      float bin_lo = INFINITY, bin_hi = -INFINITY;
+      for (int yy = y0; yy <= y1; yy += kSampleStep) {
+        const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
+        const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
+        for (int xx = x0; xx <= x1; xx += kSampleStep) {
+          if (brow[xx] != median_bin) continue;
+          bin_lo = std::min(bin_lo, drow[xx]);
+          bin_hi = std::max(bin_hi, drow[xx]);
+        }
+      }
+      if (bin_lo == bin_hi) {
+        out = bin_lo;
+        continue;
+      }
+      for (int yy = y0; yy <= y1; yy += kSampleStep) {
+        const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
+        const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
+        const std::uint8_t* grow = guide.pixels + static_cast<std::size_t>(yy) * w * step;
+        for (int xx = x0; xx <= x1; xx += kSampleStep) {
+          if (brow[xx] == median_bin) in_bin.emplace_back(drow[xx], weight(grow + xx * step));
+        }
+      }
+      std::sort(in_bin.begin(), in_bin.end());
+      double acc = below;
+      for (const auto& [value, wgt] : in_bin) {
+        acc += wgt;
+        out = value;
+        if (acc >= half) break;
+      }
+    }
+  }
+}
+
 }  // namespace aeroscan::stereo::internal

@@ -263,8 +263,9 @@ struct SgmWorkspace {
   std::vector<std::uint8_t> g8_l, g8_r;
   std::vector<std::uint8_t> lmin, lmax, rmin, rmax;
   std::vector<SweepGroup> groups;
-  std::vector<int> groups_key;  // what the groups were made for
-  FloatImage raw;               // finished rows before the median
+  std::vector<int> groups_key;       // what the groups were made for
+  FloatImage raw;                    // finished rows before the median
+  std::vector<int> right_disparity;  // right view's winners, for HoleFilling::kOcclusionAware
   SpeckleScratch speckle;
 };
 }  // namespace internal
@@ -450,6 +451,10 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     internal::MedianFilterRow(raw, r, &result.disparity.at(0, r), *G.median_scratch);
   };
 
+  const bool classify_holes = o.fill_holes && o.hole_filling == HoleFilling::kOcclusionAware;
+  if (classify_holes) ws->right_disparity.resize(static_cast<std::size_t>(w) * h);
+  const bool need_right = o.lr_tolerance >= 0 || classify_holes;
+
   // Winner takes all, uniqueness, subpixel, left-right check on the final
   // sums s of row y.
   auto finish_row = [&](internal::SweepGroup& G, int y, const std::uint16_t* s) {
@@ -464,7 +469,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     wa.best_sum = G.best_sum.data();
     wa.second_sum = G.second.data();
     k.wta_row(wa);
-    if (o.lr_tolerance >= 0) {
+    if (need_right) {
       internal::RightWtaArgs ra;
       ra.sum = s;
       ra.width = w;
@@ -474,6 +479,13 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       ra.best_right = G.best_right.data();
       ra.scratch = G.scratch.data();
       k.right_wta_row(ra);
+    }
+    if (classify_holes) {
+      int* right = ws->right_disparity.data() + static_cast<std::size_t>(y) * w;
+      for (int x = 0; x < w; ++x) {
+        right[x] =
+            G.best_right[x] < 0 ? internal::kNoRightDisparity : o.min_disparity + G.best_right[x];
+      }
     }
     float* disp = &finished.at(0, y);
     float* conf = &result.confidence.at(0, y);
@@ -624,7 +636,30 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
     if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
   }
+  if (classify_holes) {
+    internal::FillHolesByClass(
+        result.disparity, internal::OccludedInvalidPixels(result.disparity, ws->right_disparity));
+  }
+  // Also what the classes leave: pixels that no direction reaches.
   if (o.fill_holes) internal::FillHolesScanline(result.disparity);
+  if (o.guided_median_radius > 0) {
+    internal::GuidedMedianGuide guide;
+    if (left.bit_depth == 8 && left.channels >= 3) {
+      guide.pixels = left.data8.data();
+      guide.channels = 3;
+      guide.pixel_stride = left.channels;
+    } else {
+      guide.pixels = g8_l.data();
+    }
+    const FloatImage unfiltered = result.disparity;
+    const int blocks = std::min(h, 8 * threads);
+    RunTasks(blocks, threads, [&](int b) {
+      internal::GuidedMedianScratch scratch;
+      internal::GuidedWeightedMedianRows(unfiltered, guide, o.guided_median_radius,
+                                         o.guided_median_sigma, h * b / blocks,
+                                         h * (b + 1) / blocks, &result.disparity, &scratch);
+    });
+  }
 
   std::size_t valid = 0;
   for (float v : result.disparity.data) valid += std::isfinite(v) ? 1 : 0;
@@ -679,6 +714,29 @@ void SgmOptions::Check() const {
   if (!(speckle_range >= 0))
     Fail("speckle_range", std::to_string(speckle_range), "speckle_range >= 0");
   if (threads > 1024) Fail("threads", std::to_string(threads), "threads <= 1024");
+  if (guided_median_radius < 0 || guided_median_radius > 15) {
+    Fail("guided_median_radius", std::to_string(guided_median_radius),
+         "0 <= guided_median_radius <= 15");
+  }
+  if (!(guided_median_sigma > 0 && guided_median_sigma <= 255)) {
+    Fail("guided_median_sigma", std::to_string(guided_median_sigma),
+         "0 < guided_median_sigma <= 255");
+  }
+}
+
+SgmOptions SgmOptions::Accurate() {
+  SgmOptions o;
+  // Large P1: with the guided median repairing depth edges afterwards,
+  // stronger smoothing of small steps wins on every shared pair.
+  o.p1 = 32;
+  o.p2 = 80;
+  o.p2_alpha = 0.05;
+  // The fill and the guided median do better than the test's holes.
+  o.uniqueness_ratio = 0;
+  o.fill_holes = true;
+  o.guided_median_radius = 8;
+  o.guided_median_sigma = 10;
+  return o;
 }
 
 SgmMatcher::SgmMatcher(const SgmOptions& options)

@@ -56,6 +56,18 @@ enum class PixelCost {
 // AVX2, else portable scalar code); asking for an ISA the CPU lacks throws.
 enum class KernelIsa { kAuto, kScalar, kAvx2, kAvx512 };
 
+// How fill_holes chooses the disparity of an invalid pixel.
+enum class HoleFilling {
+  // The lower (background) of the nearest valid disparities left and right
+  // on its row.
+  kScanline,
+  // Hirschmüller 2008, Sec. 4.3: an invalid pixel that no pixel of the right
+  // view maps onto (by the right view's winners) is an occlusion and takes
+  // the second lowest of the nearest valid disparities along 8 directions,
+  // the background; any other (a mismatch) takes their median.
+  kOcclusionAware,
+};
+
 struct SgmOptions {
   // Disparities searched: min_disparity ... min_disparity + num_disparities - 1
   // (pixels; left x minus right x). num_disparities in [1, 512] and no wider
@@ -102,12 +114,33 @@ struct SgmOptions {
   // (background) of the nearest valid neighbours left and right. Filled
   // pixels keep confidence 0.
   bool fill_holes = false;
+  HoleFilling hole_filling = HoleFilling::kScanline;
+  // Guided weighted median, the last step (after fill_holes): every valid
+  // pixel takes the weighted median of the valid disparities in the square
+  // window of radius guided_median_radius around it (every second row and
+  // column of it: even offsets from the centre), each weighted by
+  // exp(-ΔI / guided_median_sigma), ΔI the largest 8-bit colour channel
+  // difference to the centre pixel of the left image (grey for grey or
+  // 16-bit input). Disparity steps then follow colour edges, which undoes the
+  // foreground fattening of the census window at depth edges and corrects
+  // fills that crossed an edge. Radius in [0, 15], 0 disables; sigma in
+  // (0, 255] grey levels.
+  int guided_median_radius = 0;
+  double guided_median_sigma = 10.0;
 
   int threads = 0;  // <= 0: all cores
   KernelIsa isa = KernelIsa::kAuto;
 
   // Throws std::invalid_argument naming the field and the rule it broke.
   void Check() const;
+
+  // The accuracy-oriented setting, one for all pairs (the defaults above are
+  // the fast one): P1 32, P2 80, p2_alpha 0.05, no uniqueness test, dense
+  // output (fill_holes, scanline) and the guided weighted median of radius
+  // 8, sigma 10; the rest as the defaults. Chosen on the shared Middlebury
+  // pairs (bench_stereo, "ours-acc"). num_disparities and threads are the
+  // defaults' and are for the caller to set.
+  static SgmOptions Accurate();
 };
 
 // SGM-P prior: expected disparity gradient of the left view, pixels of

@@ -696,5 +696,148 @@ TEST(Postprocess, SpeckleFilterEqualsPlainFloodFill) {
   }
 }
 
+// Guided weighted median, plainly: every valid sample at even offsets within
+// the radius, sorted by value, the first whose running weight reaches half.
+// The guide values below keep every weight above 2^-12, so that sums of them
+// are exact in double and the order of summation cannot matter.
+float PlainGuidedMedian(const FloatImage& d, const GuidedMedianGuide& g, int r, double sigma, int x,
+                        int y) {
+  if (std::isnan(d.at(x, y))) return NAN;
+  const std::uint8_t* centre =
+      g.pixels + (static_cast<std::size_t>(y) * d.width + x) * g.pixel_stride;
+  std::vector<std::pair<float, float>> v;
+  const int even = r / 2 * 2;
+  for (int dy = -even; dy <= even; dy += 2) {
+    for (int dx = -even; dx <= even; dx += 2) {
+      const int xx = x + dx, yy = y + dy;
+      if (xx < 0 || yy < 0 || xx >= d.width || yy >= d.height || std::isnan(d.at(xx, yy))) continue;
+      const std::uint8_t* p =
+          g.pixels + (static_cast<std::size_t>(yy) * d.width + xx) * g.pixel_stride;
+      int diff = 0;
+      for (int k = 0; k < g.channels; ++k) diff = std::max(diff, std::abs(p[k] - centre[k]));
+      v.emplace_back(d.at(xx, yy), static_cast<float>(std::exp(-diff / sigma)));
+    }
+  }
+  std::sort(v.begin(), v.end());
+  double total = 0;
+  for (const auto& s : v) total += s.second;
+  double acc = 0;
+  for (const auto& s : v) {
+    acc += s.second;
+    if (acc >= 0.5 * total) return s.first;
+  }
+  return v.back().first;
+}
+
+TEST(Postprocess, GuidedMedianEqualsPlainWeightedMedian) {
+  std::mt19937 rng(21);
+  for (int trial = 0; trial < 24; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 37), h = 1 + static_cast<int>(rng() % 23);
+    const int channels = trial % 3 == 0 ? 1 : 3, stride = trial % 3 == 2 ? 4 : channels;
+    const int radius = 1 + static_cast<int>(rng() % 7);
+    const double sigma = 10;
+    FloatImage d(w, h, 0.0f);
+    for (float& v : d.data) {
+      const unsigned k = rng() % 10;
+      v = k == 0  ? NAN
+          : k < 6 ? static_cast<float>(rng() % 12) * 0.5f  // ties
+                  : std::uniform_real_distribution<float>(0, 6)(rng);
+    }
+    std::vector<std::uint8_t> guide(static_cast<std::size_t>(w) * h * stride);
+    for (auto& g : guide) g = static_cast<std::uint8_t>(100 + rng() % 80);
+    GuidedMedianGuide g;
+    g.pixels = guide.data();
+    g.channels = channels;
+    g.pixel_stride = stride;
+    FloatImage out(w, h, -1.0f);
+    GuidedMedianScratch scratch;
+    // In two bands of rows, as the matcher's threads do.
+    const int split = h / 2;
+    GuidedWeightedMedianRows(d, g, radius, sigma, 0, split, &out, &scratch);
+    GuidedWeightedMedianRows(d, g, radius, sigma, split, h, &out, &scratch);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const float ref = PlainGuidedMedian(d, g, radius, sigma, x, y);
+        ASSERT_TRUE((std::isnan(ref) && std::isnan(out.at(x, y))) || ref == out.at(x, y))
+            << "trial " << trial << " at " << x << "," << y << ": " << out.at(x, y) << " vs "
+            << ref;
+      }
+    }
+  }
+}
+
+// A foreground (20) that spills 4 px over its colour edge at x = 30 onto the
+// background (8), as a window cost leaves it: the guided median puts the
+// step back on the colour edge.
+TEST(Postprocess, GuidedMedianMovesDepthStepOntoColourEdge) {
+  const int w = 64, h = 24, edge = 30, spill = 4;
+  FloatImage d(w, h, 0.0f);
+  std::vector<std::uint8_t> guide(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      d.at(x, y) = x < edge + spill ? 20.0f : 8.0f;
+      guide[static_cast<std::size_t>(y) * w + x] = x < edge ? 200 : 40;
+    }
+  }
+  GuidedMedianGuide g;
+  g.pixels = guide.data();
+  FloatImage out(w, h, 0.0f);
+  GuidedMedianScratch scratch;
+  GuidedWeightedMedianRows(d, g, 8, 10.0, 0, h, &out, &scratch);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      ASSERT_EQ(out.at(x, y), x < edge ? 20.0f : 8.0f) << x << "," << y;
+    }
+  }
+}
+
+TEST(Postprocess, OccludedPixelsAreThoseNoRightPixelSees) {
+  const int w = 20;
+  // Right view: background at 2, a foreground at 6 on right x 8 .. 11. Left
+  // pixels seen: 2 .. 9 (background), 14 .. 19 (both); unseen: 0, 1, 10 .. 13.
+  std::vector<int> right(w, 2);
+  for (int x = 8; x < 12; ++x) right[x] = 6;
+  FloatImage d(w, 1, 1.0f);
+  for (int x : {0, 5, 11, 16}) d.at(x, 0) = NAN;
+  std::vector<std::uint8_t> occluded = OccludedInvalidPixels(d, right);
+  for (int x = 0; x < w; ++x) {
+    EXPECT_EQ(occluded[x], x == 0 || x == 11 ? 1 : 0) << x;
+  }
+  // A slanted right view (disparity 2 + x) maps to every second left pixel;
+  // the ones between lie on the same surface and count as seen.
+  for (int x = 0; x < w; ++x) right[x] = 2 + x;
+  FloatImage slant(w, 1, NAN);
+  occluded = OccludedInvalidPixels(slant, right);
+  for (int x = 2; x < w; ++x) EXPECT_EQ(occluded[x], 0) << x;
+  EXPECT_EQ(occluded[0], 1);
+  // No right disparity at all: every invalid pixel is occluded.
+  std::fill(right.begin(), right.end(), kNoRightDisparity);
+  occluded = OccludedInvalidPixels(slant, right);
+  for (int x = 0; x < w; ++x) EXPECT_EQ(occluded[x], 1) << x;
+}
+
+TEST(Postprocess, FillByClassTakesBackgroundForOcclusionsAndMedianForMismatches) {
+  // Background 5 left of x = 10, foreground 15 from x = 13, a hole between
+  // in every row: left and the left diagonals see 5, right and the right
+  // diagonals 15, up and down nothing.
+  const int w = 20, h = 11;
+  FloatImage d(w, h, 0.0f);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) d.at(x, y) = x < 10 ? 5.0f : x < 13 ? NAN : 15.0f;
+  }
+  FloatImage occ = d, mis = d;
+  FillHolesByClass(occ, std::vector<std::uint8_t>(w * h, 1));
+  FillHolesByClass(mis, std::vector<std::uint8_t>(w * h, 0));
+  for (int x = 10; x < 13; ++x) {
+    EXPECT_EQ(occ.at(x, 5), 5.0f) << x;
+    EXPECT_EQ(mis.at(x, 5), 10.0f) << x;
+  }
+  for (int x : {0, 9, 13, 19}) EXPECT_EQ(occ.at(x, 5), d.at(x, 5));
+  // Nothing valid anywhere: nothing to fill from.
+  FloatImage empty(4, 3, NAN);
+  FillHolesByClass(empty, std::vector<std::uint8_t>(12, 1));
+  for (float v : empty.data) EXPECT_TRUE(std::isnan(v));
+}
+
 }  // namespace
 }  // namespace aeroscan::stereo::internal

@@ -1,7 +1,14 @@
-// Regression guard on the shared Middlebury pairs: dense bad-2 (non-occluded,
-// holes filled) stays below thresholds set about 25 % above the figures
-// measured when the stereo core landed (cloth3 0.84, cones 2.74, teddy 4.45,
-// tsukuba 2.48, venus 1.27).
+// Regression guard on the shared Middlebury pairs, dense (holes filled) and
+// non-occluded.
+// - The fast default: bad-2 below thresholds set about 25 % above the
+//   figures measured when the stereo core landed (cloth3 0.84, cones 2.74,
+//   teddy 4.45, tsukuba 2.48, venus 1.27).
+// - SgmOptions::Accurate(): bad-1 and bad-2 below thresholds about 10 %
+//   above the figures measured when it landed (bad-1 / bad-2: tsukuba
+//   2.95 / 1.85, venus 0.87 / 0.38, teddy 7.28 / 4.54, cones 2.74 / 2.13,
+//   cloth3 1.90 / 0.85). The tsukuba and venus bad-1 thresholds are also the
+//   published SGM figures (Hirschmüller 2008: 3.26, 1.00), which the preset
+//   must keep beating. The output does not depend on threads or ISA.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -34,7 +41,11 @@ Image Load(const fs::path& p) {
   return im;
 }
 
-double DenseBad2(const std::string& name) {
+struct DenseErrors {
+  double bad_1 = 0, bad_2 = 0;
+};
+
+DenseErrors Evaluate(const std::string& name, SgmOptions o) {
   const fs::path dir = StereoData() / name;
   std::ifstream in(dir / "meta.json");
   const nlohmann::json meta = nlohmann::json::parse(in);
@@ -52,23 +63,25 @@ double DenseBad2(const std::string& name) {
     const cv::Mat m = cv::imread((dir / "mask0nocc.png").string(), cv::IMREAD_GRAYSCALE);
     for (std::size_t i = 0; i < m.total(); ++i) mask.push_back(m.data[i] == 255);
   }
-  SgmOptions o;
   o.num_disparities = (meta.at("ndisp").get<int>() + 15) / 16 * 16;
   o.fill_holes = true;
   o.threads = 2;
   const SgmResult r = ComputeDisparity(Load(dir / "im0.png"), Load(dir / "im1.png"), o);
-  return EvaluateDisparity(r.disparity, gt, mask).nonocc.bad_2;
+  const auto ev = EvaluateDisparity(r.disparity, gt, mask).nonocc;
+  return {ev.bad_1, ev.bad_2};
 }
+
+bool HaveData(const std::string& name) { return fs::exists(StereoData() / name / "im0.png"); }
 
 class Middlebury : public ::testing::TestWithParam<std::pair<const char*, double>> {};
 
 TEST_P(Middlebury, DenseBadTwoStaysBelowRegressionThreshold) {
   const auto [name, threshold] = GetParam();
-  if (!fs::exists(StereoData() / name / "im0.png")) {
+  if (!HaveData(name)) {
     GTEST_SKIP() << "shared data absent: " << (StereoData() / name).string()
                  << " (set AEROSCAN_DATA_DIR)";
   }
-  const double bad2 = DenseBad2(name);
+  const double bad2 = Evaluate(name, SgmOptions()).bad_2;
   std::printf("%s: dense bad-2 (non-occluded) %.2f %%\n", name, bad2);
   EXPECT_LT(bad2, threshold);
 }
@@ -80,6 +93,34 @@ INSTANTIATE_TEST_SUITE_P(SharedPairs, Middlebury,
                                            std::make_pair("cones", 3.5),
                                            std::make_pair("cloth3", 1.1)),
                          [](const auto& info) { return std::string(info.param.first); });
+
+struct AccurateThresholds {
+  const char* name;
+  double bad_1, bad_2;
+};
+
+class MiddleburyAccurate : public ::testing::TestWithParam<AccurateThresholds> {};
+
+TEST_P(MiddleburyAccurate, DenseBadOneAndTwoStayBelowRegressionThresholds) {
+  const AccurateThresholds t = GetParam();
+  if (!HaveData(t.name)) {
+    GTEST_SKIP() << "shared data absent: " << (StereoData() / t.name).string()
+                 << " (set AEROSCAN_DATA_DIR)";
+  }
+  const DenseErrors e = Evaluate(t.name, SgmOptions::Accurate());
+  std::printf("%s (Accurate): dense bad-1 %.2f %%, bad-2 %.2f %% (non-occluded)\n", t.name, e.bad_1,
+              e.bad_2);
+  EXPECT_LT(e.bad_1, t.bad_1);
+  EXPECT_LT(e.bad_2, t.bad_2);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedPairs, MiddleburyAccurate,
+                         ::testing::Values(AccurateThresholds{"tsukuba", 3.25, 2.05},
+                                           AccurateThresholds{"venus", 0.99, 0.45},
+                                           AccurateThresholds{"teddy", 8.0, 5.0},
+                                           AccurateThresholds{"cones", 3.0, 2.35},
+                                           AccurateThresholds{"cloth3", 2.1, 0.95}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace aeroscan::stereo

@@ -269,6 +269,41 @@ TEST(Sgm, MedianFilterChangesValuesAndFillHolesMakesMapDense) {
   }
 }
 
+TEST(Sgm, OcclusionAwareFillingFillsKnownOcclusionFromBackground) {
+  const int x0 = 80, x1 = 140;
+  const SyntheticPair p = OcclusionPair(200, 80, x0, x1);
+  SgmOptions o = Basic(32);
+  o.fill_holes = true;
+  o.hole_filling = HoleFilling::kOcclusionAware;
+  const SgmResult r = ComputeDisparity(p.left, p.right, o);
+  EXPECT_EQ(CountValid(r.disparity), 200 * 80);
+  // Occluded strip left of the band: background (5), not the band (15).
+  int background = 0, n = 0;
+  for (int y = 5; y < 75; ++y) {
+    for (int x = x0 - 9; x < x0 - 1; ++x) {
+      ++n;
+      background += std::abs(r.disparity.at(x, y) - 5.0f) <= 1.0f;
+    }
+  }
+  EXPECT_GT(background, 0.9 * n);
+  EXPECT_GT(FractionWithin(r.disparity, p.disparity, 1.0, 40, 5), 0.9);
+}
+
+TEST(Sgm, GuidedMedianChangesValuesButNotWhichPixelsAreValid) {
+  const SyntheticPair p = HardPair();
+  SgmOptions o = Basic(32);
+  const SgmResult plain = ComputeDisparity(p.left, p.right, o);
+  o.guided_median_radius = 4;
+  const SgmResult guided = ComputeDisparity(p.left, p.right, o);
+  int changed = 0;
+  for (std::size_t i = 0; i < plain.disparity.data.size(); ++i) {
+    const float a = plain.disparity.data[i], b = guided.disparity.data[i];
+    ASSERT_EQ(std::isnan(a), std::isnan(b)) << i;
+    if (!std::isnan(a) && a != b) ++changed;
+  }
+  EXPECT_GT(changed, 0);
+}
+
 TEST(Sgm, SubpixelOffTurnsOutputIntoIntegers) {
   const SyntheticPair p = PlanePair(120, 60, 8, 0.05, 0, Texture(11));
   SgmOptions o = Basic(24);
@@ -381,6 +416,24 @@ TEST(SgmOptions, CheckNamesTheBrokenField) {
   o = SgmOptions();
   o.uniqueness_ratio = 100;
   EXPECT_NE(message(o).find("uniqueness_ratio"), std::string::npos);
+  o = SgmOptions();
+  o.guided_median_radius = 16;
+  EXPECT_NE(message(o).find("guided_median_radius"), std::string::npos);
+  o = SgmOptions();
+  o.guided_median_sigma = 0;
+  EXPECT_NE(message(o).find("guided_median_sigma"), std::string::npos);
+}
+
+TEST(SgmOptions, AccuratePresetIsValidAndDense) {
+  SgmOptions o = SgmOptions::Accurate();
+  EXPECT_NO_THROW(o.Check());
+  EXPECT_TRUE(o.fill_holes);
+  EXPECT_GT(o.guided_median_radius, 0);
+  o.num_disparities = 32;
+  o.threads = 2;
+  const SyntheticPair p = HardPair();
+  const SgmResult r = ComputeDisparity(p.left, p.right, o);
+  EXPECT_DOUBLE_EQ(r.stats.valid_fraction, 1.0);
 }
 
 TEST(SgmMatcher, ReusesItsVolumeAndGivesTheSameResult) {
