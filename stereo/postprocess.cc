@@ -374,11 +374,11 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
   const int w = src.width, h = src.height, c = guide.channels, step = guide.pixel_stride;
   float weight_of[256];
   for (int i = 0; i < 256; ++i) weight_of[i] = static_cast<float>(std::exp(-i / sigma));
-  // Samples are binned by disparity (1/16 px bins, in value order): the bin
+  // Samples are binned by disparity (1/64 px bins, in value order): the bin
   // holding the median is found from the bin weights, and only its few
   // samples are sorted. The result is the weighted median of a full sort at
   // a fraction of its cost.
-  constexpr float kBinsPerPixel = 16;
+  constexpr float kBinsPerPixel = 64;
   // Every second row and column of the window: a quarter of the work, and
   // on the shared Middlebury pairs as accurate as the full window.
   constexpr int kSampleStep = 2;
@@ -410,6 +410,15 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
     }
   }
   std::vector<std::pair<float, float>>& in_bin = scratch->in_bin;
+  // One window's samples; branch-free loops over them, since whether a
+  // sample is valid or in the median's bin does not follow a pattern.
+  const int max_samples = (radius / kSampleStep * 2 + 1) * (radius / kSampleStep * 2 + 1);
+  scratch->sample_bin.resize(max_samples);
+  scratch->sample_weight.resize(max_samples);
+  scratch->sample_value.resize(max_samples);
+  std::int32_t* sample_bin = scratch->sample_bin.data();
+  float* sample_weight = scratch->sample_weight.data();
+  float* sample_value = scratch->sample_value.data();
   for (int y = row_begin; y < row_end; ++y) {
     // Even offsets from the centre only: the first row and column at or
     // inside the border with the centre's parity.
@@ -422,26 +431,32 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
       const int x0 = x - std::min(x, radius) / kSampleStep * kSampleStep;
       const int x1 = std::min(w - 1, x + radius);
       const std::uint8_t* centre = guide.pixels + (static_cast<std::size_t>(y) * w + x) * step;
-      auto weight = [&](const std::uint8_t* p) {
-        int diff = 0;
-        for (int k = 0; k < c; ++k) diff = std::max(diff, std::abs(p[k] - centre[k]));
-        return weight_of[diff];
-      };
-      double total = 0;
-      int first_bin = bins, last_bin = -1;
+      int n = 0;
       for (int yy = y0; yy <= y1; yy += kSampleStep) {
         const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
+        const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
         const std::uint8_t* grow = guide.pixels + static_cast<std::size_t>(yy) * w * step;
-        for (int xx = x0; xx <= x1; xx += kSampleStep) {
+        for (int xx = x0; xx <= x1; xx += kSampleStep, ++n) {
+          const std::uint8_t* p = grow + xx * step;
+          int diff = 0;
+          for (int k = 0; k < c; ++k) diff = std::max(diff, std::abs(p[k] - centre[k]));
           const int bin = brow[xx];
-          if (bin < 0) continue;
-          const float wgt = weight(grow + xx * step);
-          bin_weight[bin] += wgt;
-          total += wgt;
-          first_bin = std::min(first_bin, bin);
-          last_bin = std::max(last_bin, bin);
+          // An invalid sample weighs nothing and sits in bin 0.
+          sample_bin[n] = std::max(bin, 0);
+          sample_weight[n] = bin < 0 ? 0.0f : weight_of[diff];
+          sample_value[n] = drow[xx];
         }
       }
+      double total = 0;
+      int first_bin = bins, last_bin = 0;
+      for (int k = 0; k < n; ++k) {
+        bin_weight[sample_bin[k]] += sample_weight[k];
+        total += sample_weight[k];
+        const bool valid = sample_weight[k] > 0;
+        first_bin = std::min(first_bin, valid ? sample_bin[k] : bins);
+        last_bin = std::max(last_bin, sample_bin[k]);
+      }
+      first_bin = std::min(first_bin, last_bin);
       const double half = 0.5 * total;
       double below = 0;
       int median_bin = last_bin;
@@ -452,37 +467,29 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
         }
         below += bin_weight[b];
       }
+      bin_weight[0] = 0;
       for (int b = first_bin; b <= last_bin; ++b) bin_weight[b] = 0;
-      // After the median and the hole filling, the bin often holds one value
-      // only: then it is the answer, without weights or sorting.
-      in_bin.clear();
+      in_bin.resize(n);
+      int m = 0;
       float bin_lo = INFINITY, bin_hi = -INFINITY;
-      for (int yy = y0; yy <= y1; yy += kSampleStep) {
-        const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
-        const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
-        for (int xx = x0; xx <= x1; xx += kSampleStep) {
-          if (brow[xx] != median_bin) continue;
-          bin_lo = std::min(bin_lo, drow[xx]);
-          bin_hi = std::max(bin_hi, drow[xx]);
-        }
+      for (int k = 0; k < n; ++k) {
+        in_bin[m] = {sample_value[k], sample_weight[k]};
+        const bool take = sample_bin[k] == median_bin && sample_weight[k] > 0;
+        bin_lo = take ? std::min(bin_lo, sample_value[k]) : bin_lo;
+        bin_hi = take ? std::max(bin_hi, sample_value[k]) : bin_hi;
+        m += take ? 1 : 0;
       }
+      // After the median and the hole filling, the bin often holds one value
+      // only: then it is the answer, without sorting.
       if (bin_lo == bin_hi) {
         out = bin_lo;
         continue;
       }
-      for (int yy = y0; yy <= y1; yy += kSampleStep) {
-        const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
-        const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
-        const std::uint8_t* grow = guide.pixels + static_cast<std::size_t>(yy) * w * step;
-        for (int xx = x0; xx <= x1; xx += kSampleStep) {
-          if (brow[xx] == median_bin) in_bin.emplace_back(drow[xx], weight(grow + xx * step));
-        }
-      }
-      std::sort(in_bin.begin(), in_bin.end());
+      std::sort(in_bin.begin(), in_bin.begin() + m);
       double acc = below;
-      for (const auto& [value, wgt] : in_bin) {
-        acc += wgt;
-        out = value;
+      for (int k = 0; k < m; ++k) {
+        acc += in_bin[k].second;
+        out = in_bin[k].first;
         if (acc >= half) break;
       }
     }

@@ -68,6 +68,8 @@ struct GuidedMedianScratch {
   std::vector<std::int32_t> bin_of;             // disparity bin per pixel
   std::vector<double> bin_weight;               // summed weight per bin, one window
   std::vector<std::pair<float, float>> in_bin;  // (disparity, weight) in the median's bin
+  std::vector<std::int32_t> sample_bin;         // one window's samples
+  std::vector<float> sample_weight, sample_value;
 };
 void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& guide, int radius,
                               double sigma, int row_begin, int row_end, FloatImage* dst,
