@@ -110,10 +110,12 @@ struct SgmOptions {
   double speckle_range = 2.0;
   // 3x3 median over the valid neighbours of every valid pixel.
   bool median_filter = true;
-  // Dense output: fill invalid pixels along the scanline from the lower
-  // (background) of the nearest valid neighbours left and right. Filled
-  // pixels keep confidence 0.
+  // Dense output: fill invalid pixels as hole_filling says (pixels that
+  // kOcclusionAware cannot reach then as kScanline). Filled pixels keep
+  // confidence 0.
   bool fill_holes = false;
+  // On the shared Middlebury pairs kOcclusionAware did worse than kScanline
+  // (followed by the guided median or not), so kScanline stays the default.
   HoleFilling hole_filling = HoleFilling::kScanline;
   // Guided weighted median, the last step (after fill_holes): every valid
   // pixel takes the weighted median of the valid disparities in the square
