@@ -48,12 +48,17 @@ stereo::Image ReadImage(const std::string& path) {
 struct SgmArgs {
   stereo::SgmOptions sgm;
   std::string census = "9x7";
-  std::string pixel_cost = "none";
+  std::string pixel_cost = "bt";  // SgmOptions' default
   std::string isa = "auto";
   std::string hole_filling = "scanline";
+  std::string preset = "default";
 };
 
 void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
+  cmd->add_option("--preset", a->preset,
+                  "default (fast) or accurate (SgmOptions::Accurate: stronger smoothing, holes filled, colour-guided "
+                  "median; 5-8x slower); options given beside it override it")
+      ->capture_default_str();
   cmd->add_option("--min-disparity", a->sgm.min_disparity, "smallest disparity searched, px")
       ->capture_default_str();
   cmd->add_option("--census", a->census, "census window: 5x5, 7x7 or 9x7")->capture_default_str();
@@ -98,6 +103,19 @@ void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
 
 stereo::SgmOptions ToOptions(const SgmArgs& a) {
   stereo::SgmOptions o = a.sgm;
+  if (a.preset == "accurate") {
+    // The preset's values, except where the command line set another.
+    const stereo::SgmOptions defaults, accurate = stereo::SgmOptions::Accurate();
+    if (o.p1 == defaults.p1) o.p1 = accurate.p1;
+    if (o.p2 == defaults.p2) o.p2 = accurate.p2;
+    if (o.p2_alpha == defaults.p2_alpha) o.p2_alpha = accurate.p2_alpha;
+    if (o.uniqueness_ratio == defaults.uniqueness_ratio) o.uniqueness_ratio = accurate.uniqueness_ratio;
+    if (o.fill_holes == defaults.fill_holes) o.fill_holes = accurate.fill_holes;
+    if (o.guided_median_radius == defaults.guided_median_radius) o.guided_median_radius = accurate.guided_median_radius;
+    if (o.guided_median_sigma == defaults.guided_median_sigma) o.guided_median_sigma = accurate.guided_median_sigma;
+  } else if (a.preset != "default") {
+    throw BadInputError("--preset " + a.preset + ": expected default or accurate");
+  }
   if (a.census == "5x5")
     o.census_window = stereo::CensusWindow::k5x5;
   else if (a.census == "7x7")

@@ -1,6 +1,7 @@
 // aeroscan stereo / stereo-eval as a user runs them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
@@ -52,6 +53,7 @@ TEST(StereoCli, BadInputIsOneLineExitTwoAndNoOutput) {
       "stereo a/im0.png a/im1.png --num-disparities 200 -o d.pfm",   // range wider than the image
       "stereo a/im0.png missing.png --num-disparities 16 -o d.pfm",  // unreadable
       "stereo a/im0.png a/meta.json --num-disparities 16 -o d.pfm",  // not an image
+      "stereo a/im0.png a/im1.png --num-disparities 16 --preset best -o d.pfm",  // unknown preset
   };
   for (const char* c : cases) {
     const auto r = RunAeroscan(c, dir.path());
@@ -59,6 +61,24 @@ TEST(StereoCli, BadInputIsOneLineExitTwoAndNoOutput) {
     EXPECT_EQ(aeroscan::testing::CountLines(r.err), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir.File("d.pfm"))) << c;
   }
+}
+
+// The accurate preset fills every hole: a dense map, where the default
+// leaves the left border (no match there) invalid.
+TEST(StereoCli, AccuratePresetGivesADenseMap) {
+  TempDir dir;
+  WritePair(dir.path() / "pair", 96, 48, 6);
+  ASSERT_EQ(RunAeroscan("stereo pair/im0.png pair/im1.png --num-disparities 16 -o fast.pfm", dir.path()).exit_code, 0);
+  const auto r = RunAeroscan("stereo pair/im0.png pair/im1.png --num-disparities 16 --preset accurate -o acc.pfm",
+                             dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto invalid = [](const FloatImage& d) {
+    long n = 0;
+    for (float v : d.data) n += !std::isfinite(v);
+    return n;
+  };
+  EXPECT_GT(invalid(ReadPfm(dir.File("fast.pfm"))), 0);
+  EXPECT_EQ(invalid(ReadPfm(dir.File("acc.pfm"))), 0);
 }
 
 TEST(StereoCli, EvalPrintsFiguresAndWritesJson) {
