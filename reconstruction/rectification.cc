@@ -25,6 +25,9 @@ void BuildMap(const scenes::Camera& rect, const Eigen::Matrix3d& rect_rotation,
   const Eigen::Matrix3d rect_to_camera = pose.R * rect_rotation.transpose();
   map_x->assign(static_cast<size_t>(rect.width) * rect.height, kNaN);
   map_y->assign(map_x->size(), kNaN);
+  // Rows are independent; with lens distortion each pixel is an iterative
+  // projection, a large share of multi-view stereo's time outside SGM.
+#pragma omp parallel for schedule(static)
   for (int y = 0; y < rect.height; ++y) {
     for (int x = 0; x < rect.width; ++x) {
       const Eigen::Vector3d ray = rect_to_camera * rect.Unproject({x + 0.5, y + 0.5});
@@ -167,6 +170,7 @@ std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair, const std
     const double tx = gx - x0, ty = gy - y0;
     return static_cast<float>((d00 * (1 - tx) + d10 * tx) * (1 - ty) + (d01 * (1 - tx) + d11 * tx) * ty);
   };
+#pragma omp parallel for schedule(static)
   for (int y = 0; y < left_camera.height; ++y) {
     for (int x = 0; x < left_camera.width; ++x) {
       const Eigen::Vector3d ray = left_camera.Unproject({x + 0.5, y + 0.5});  // z = 1
