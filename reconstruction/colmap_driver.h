@@ -33,7 +33,10 @@ struct ColmapOptions {
   // guesses from EXIF.
   std::optional<scenes::Camera> known_camera;
   int max_image_size = 3200;    // SiftExtraction.max_image_size, pixels, >= 100
-  int max_num_features = 8192;  // SiftExtraction.max_num_features, >= 100
+  // SiftExtraction.max_num_features, >= 100. CPU matching grows with its
+  // square: on 60 photos of 1280 px, 4096 against 8192 took the sparse stage
+  // from 570 s to 390 s and kept every photo registered (F 0.927 vs 0.921).
+  int max_num_features = 4096;
   // kAuto: exhaustive up to exhaustive_max_images photos, else spatial when
   // the photos carry GPS, else sequential (flight order). The pipeline
   // matches listed pairs of overlapping views when poses are known, and
