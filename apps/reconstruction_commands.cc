@@ -166,22 +166,28 @@ struct ReconstructArgs {
   bool coarse = false;
 };
 
+// The size of a folder's first photo (by name), which a set's one camera has.
+cv::Size FirstPhotoSize(const std::string& photos_dir) {
+  const std::vector<std::string> photos = reconstruction::ListPhotos(photos_dir);
+  if (photos.empty()) throw BadInputError(photos_dir + " holds no photos (JPEG, PNG or TIFF) to take the image size from");
+  const cv::Mat first = cv::imread(photos.front(), cv::IMREAD_UNCHANGED);
+  if (first.empty()) throw BadInputError("cannot read photo " + photos.front());
+  return first.size();
+}
+
 // The shared PINHOLE camera of photos whose files say nothing of it, at the
 // size of the folder's first photo.
 scenes::Camera CameraFromParams(const std::string& params, const std::string& photos_dir) {
   const std::vector<double> v = ParseNumberList(params, 4, "--camera-params");
-  const std::vector<std::string> photos = reconstruction::ListPhotos(photos_dir);
-  if (photos.empty()) throw BadInputError(photos_dir + " holds no photos (JPEG, PNG or TIFF)");
-  const cv::Mat first = cv::imread(photos.front(), cv::IMREAD_UNCHANGED);
-  if (first.empty()) throw BadInputError("cannot read photo " + photos.front());
+  const cv::Size first = FirstPhotoSize(photos_dir);
   scenes::Camera camera;
-  camera.width = first.cols;
-  camera.height = first.rows;
+  camera.width = first.width;
+  camera.height = first.height;
   camera.fx = v[0];
   camera.fy = v[1];
   camera.cx = v[2];
   camera.cy = v[3];
-  camera.Check("--camera-params at " + std::to_string(first.cols) + "x" + std::to_string(first.rows));
+  camera.Check("--camera-params at " + std::to_string(first.width) + "x" + std::to_string(first.height));
   return camera;
 }
 
@@ -275,12 +281,9 @@ void RunImportCameras(const ImportCamerasArgs& args) {
   namespace fs = std::filesystem;
   const std::string photos_dir =
       args.photos.empty() ? fs::path(args.camera_file).parent_path().string() : args.photos;
-  const std::vector<std::string> photos = reconstruction::ListPhotos(photos_dir.empty() ? "." : photos_dir);
-  if (photos.empty()) throw BadInputError(photos_dir + " holds no photos to take the image size from (--photos)");
-  const cv::Mat first = cv::imread(photos.front(), cv::IMREAD_UNCHANGED);
-  if (first.empty()) throw BadInputError("cannot read photo " + photos.front());
+  const cv::Size first = FirstPhotoSize(photos_dir.empty() ? "." : photos_dir);
   const reconstruction::CalibratedImages cameras =
-      reconstruction::ReadMiddleburyCameras(args.camera_file, first.cols, first.rows);
+      reconstruction::ReadMiddleburyCameras(args.camera_file, first.width, first.height);
   for (const scenes::ColmapImage& image : cameras.images) {
     if (!fs::exists(fs::path(photos_dir) / image.name))
       throw BadInputError(args.camera_file + " lists " + image.name + " but " + photos_dir + " has no such photo");
@@ -319,10 +322,7 @@ void RunSnapshot(const SnapshotArgs& args) {
   } else {
     if (args.sparse.empty()) throw BadInputError("--view " + args.view + ": give --sparse MODEL_DIR holding that photo, or use top or oblique");
     const reconstruction::SparseModel sparse = reconstruction::ReadSparseModel(args.sparse);
-    const reconstruction::SparseImage* found = nullptr;
-    for (const auto& [id, image] : sparse.images) {
-      if (image.name == args.view) found = &image;
-    }
+    const reconstruction::SparseImage* found = sparse.FindImage(args.view);
     if (!found) throw BadInputError(args.sparse + " has no photo named " + args.view + " (--view)");
     view.camera = sparse.cameras.at(found->camera_id);
     view.pose = found->pose;

@@ -103,21 +103,6 @@ Score ScoreAt(const nlohmann::json& eval, size_t index) {
   return s;
 }
 
-// RMS distance between the camera centres of two models over the photos
-// both hold; `matched` gets their number.
-double CentreRms(const reconstruction::SparseModel& model, const std::map<std::string, Eigen::Vector3d>& truth,
-                 int* matched) {
-  double sum = 0;
-  *matched = 0;
-  for (const auto& [id, image] : model.images) {
-    const auto it = truth.find(image.name);
-    if (it == truth.end()) continue;
-    sum += (image.pose.Center() - it->second).squaredNorm();
-    ++*matched;
-  }
-  return *matched ? std::sqrt(sum / *matched) : -1;
-}
-
 // ------------------------------------------------------------------ block --
 
 void BenchBlock(const Settings& settings) {
@@ -231,7 +216,9 @@ void BenchBlock(const Settings& settings) {
     const Score s = ScoreAt(eval, 0), s2 = ScoreAt(eval, 1);
     int matched = 0;
     double rms = -1;
-    if (fs::exists(dir / run / "sparse")) rms = CentreRms(reconstruction::ReadSparseModel((dir / run / "sparse").string()), true_centres, &matched);
+    if (fs::exists(dir / run / "sparse"))
+      rms = reconstruction::CentreRms(reconstruction::ReadSparseModel((dir / run / "sparse").string()), true_centres,
+                                      &matched);
     std::printf("  | %s | %d of %zu | %.3f m | %.3f | %.3f | %.3f | %.3f | %.0f s |\n",
                 run == "colmap_poses" ? "COLMAP (GPS-aligned)" : "known", summary.value("registered", 0),
                 true_images.size(), rms, s.precision, s.recall, s.f, s2.f,

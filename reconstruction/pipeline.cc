@@ -100,21 +100,12 @@ std::vector<PhotoPosition> PositionsFromReferences(const std::string& path) {
   return photos;
 }
 
-// Root mean square distance of the model's camera centres from the
-// reference centres of the photos both name; -1 when none match.
+// The model's camera centres against the reference centres, RMS.
 double ReferenceResidualRms(const SparseModel& model, const std::vector<PhotoPosition>& references,
                             int* matched) {
-  std::map<std::string, Eigen::Vector3d> centre;
-  for (const PhotoPosition& p : references) centre[p.name] = p.centre;
-  double sum = 0;
-  *matched = 0;
-  for (const auto& [id, image] : model.images) {
-    const auto it = centre.find(image.name);
-    if (it == centre.end()) continue;
-    sum += (image.pose.Center() - it->second).squaredNorm();
-    ++*matched;
-  }
-  return *matched ? std::sqrt(sum / *matched) : -1;
+  std::map<std::string, Eigen::Vector3d> centres;
+  for (const PhotoPosition& p : references) centres[p.name] = p.centre;
+  return CentreRms(model, centres, matched);
 }
 
 }  // namespace

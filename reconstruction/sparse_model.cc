@@ -1,5 +1,6 @@
 #include "reconstruction/sparse_model.h"
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -227,6 +228,18 @@ const SparseImage* SparseModel::FindImage(const std::string& name) const {
     if (image.name == name) return &image;
   }
   return nullptr;
+}
+
+double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres, int* matched) {
+  double sum = 0;
+  *matched = 0;
+  for (const auto& [id, image] : model.images) {
+    const auto it = centres.find(image.name);
+    if (it == centres.end()) continue;
+    sum += (image.pose.Center() - it->second).squaredNorm();
+    ++*matched;
+  }
+  return *matched ? std::sqrt(sum / *matched) : -1;
 }
 
 SparseModel ReadSparseModel(const std::string& folder) {

@@ -40,6 +40,11 @@ struct SparseModel {
   const SparseImage* FindImage(const std::string& name) const;
 };
 
+// Root mean square distance of the model's camera centres from `centres`
+// (by photo name) over the photos both hold; `matched` gets their number.
+// -1 when none match.
+double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres, int* matched);
+
 // Reads a model folder (binary preferred when both layouts are present).
 // Camera models whose parameters start with f or fx fy cx cy and whose
 // distortion is at most k1, k2 are supported; others are refused. Throws
