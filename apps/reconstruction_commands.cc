@@ -163,6 +163,7 @@ struct ReconstructArgs {
   std::string frame;  // plan.json whose georeference the model is expressed in
   std::string camera_params;  // "fx,fy,cx,cy" for photos without EXIF
   std::string camera_model = "auto";
+  std::string position_accuracy = "auto";  // "auto", "off" or "H,V" metres
   bool coarse = false;
 };
 
@@ -203,6 +204,12 @@ void RunReconstruct(ReconstructArgs args) {
     args.options.colmap.known_camera = CameraFromParams(args.camera_params, args.photos);
   }
   const bool camera_given = args.options.colmap.known_camera.has_value();
+  if (args.position_accuracy != "auto" && args.position_accuracy != "off") {
+    const std::vector<double> v = ParseNumberList(args.position_accuracy, 2, "--position-accuracy");
+    if (!(v[0] > 0) || !(v[1] > 0))
+      throw BadInputError("--position-accuracy " + args.position_accuracy + ": both standard deviations must be > 0 m");
+    args.options.position_sigma_m = Eigen::Vector3d(v[0], v[0], v[1]);
+  }
   if (args.options.known_poses_dir.empty()) {
     std::optional<scenes::Georeference> frame;
     if (!args.frame.empty()) frame = scenes::ReadFlightPlan(args.frame).georeference;
@@ -212,13 +219,24 @@ void RunReconstruct(ReconstructArgs args) {
   if (args.camera_model != "auto") {
     args.options.colmap.camera_model = args.camera_model;
   } else if (args.options.known_poses_dir.empty() && !camera_given && args.options.colmap.known_camera) {
-    // EXIF gives a nominal focal length and no distortion; left out, the
-    // distortion of a real lens bends a nadir block into a dome (seen: 1.3 m
-    // RMS against RTK positions on the Turin flight, 0.34 m with RADIAL).
-    args.options.colmap.camera_model = "RADIAL";
-    args.options.colmap.refine_intrinsics = true;
-    std::printf("camera: RADIAL, focal length and distortion refined by the mapper (--camera-model PINHOLE keeps EXIF's)\n");
+    const scenes::Camera& exif = *args.options.colmap.known_camera;
+    if (exif.HasDistortion()) {
+      // A factory lens calibration (DJI DewarpData) is held fixed: refining
+      // it on a two-strip nadir block did not converge.
+      args.options.colmap.camera_model = scenes::ColmapModelName(exif);
+      std::printf("camera: %s from the photos' lens calibration, held fixed\n",
+                  args.options.colmap.camera_model.c_str());
+    } else {
+      // EXIF gives a nominal focal length and no distortion; left out, the
+      // distortion of a real lens bends a nadir block into a dome (seen: 1.3 m
+      // RMS against RTK positions on the Turin flight, 0.34 m with RADIAL).
+      args.options.colmap.camera_model = "RADIAL";
+      args.options.colmap.refine_intrinsics = true;
+      std::printf(
+          "camera: RADIAL, focal length and distortion refined by the mapper (--camera-model PINHOLE keeps EXIF's)\n");
+    }
   }
+  if (args.position_accuracy == "off") args.options.position_sigma_m.reset();
   const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
   for (const auto& stage : summary.stages) {
     std::printf("  %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
@@ -246,13 +264,19 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "georegistration: largest camera-centre error (reference units, metres) an inlier may have, and the "
                   "RMS above which the model is refused")
       ->capture_default_str();
+  cmd->add_option("--position-accuracy", args.position_accuracy,
+                  "H,V: standard deviations (metres) of the reference positions, held as priors in a bundle "
+                  "adjustment after the alignment; auto: the photos' RTK accuracy when every one has a fixed "
+                  "solution, else alignment only; off: alignment only")
+      ->capture_default_str();
   cmd->add_option("--camera-params", args.camera_params,
                   "fx,fy,cx,cy in pixels (PINHOLE, COLMAP's pixel convention) for photos without EXIF intrinsics");
   cmd->add_option("--prior-mesh", args.options.prior_mesh,
                   "mesh of the scene in the model's frame (a first flight's coarse.ply): its slopes guide SGM (SGM-P)");
   cmd->add_option("--camera-model", args.camera_model,
-                  "auto, PINHOLE, SIMPLE_RADIAL or RADIAL. auto: RADIAL with the mapper refining focal length and "
-                  "distortion when the intrinsics come from EXIF (real lenses distort), else PINHOLE held fixed")
+                  "auto, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV. auto: the photos' lens calibration "
+                  "(DJI DewarpData) held fixed; without one, RADIAL with the mapper refining focal length and "
+                  "distortion from EXIF's focal length (real lenses distort); PINHOLE held fixed for --camera-params")
       ->capture_default_str();
   cmd->add_flag("--refine-intrinsics", args.options.colmap.refine_intrinsics,
                 "with an explicit --camera-model: let the mapper refine focal length and distortion");
@@ -385,6 +409,14 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
                   note.empty() ? "" : "\n", set.UsableCount(), o.latitude_deg, o.longitude_deg,
                   set.origin_source.c_str());
     note += line;
+    if (set.rtk_sigma_m && !options->position_sigma_m) {
+      options->position_sigma_m = set.rtk_sigma_m;
+      std::snprintf(line, sizeof line,
+                    "\nRTK fixed on every photo: positions held in bundle adjustment to sigma %.3f, %.3f, %.3f m "
+                    "(E, N, U; --position-accuracy off aligns only)",
+                    set.rtk_sigma_m->x(), set.rtk_sigma_m->y(), set.rtk_sigma_m->z());
+      note += line;
+    }
   }
   return note;
 }

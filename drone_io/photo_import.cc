@@ -44,7 +44,8 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Pinhole guess from one photo's metadata; returns the source, "" if none.
+// Intrinsics from one photo's metadata: DJI's lens calibration when the
+// photo carries one, else a pinhole guess. Returns the source, "" if none.
 std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
   if (m.width <= 0 || m.height <= 0) return "";
   camera = scenes::Camera();
@@ -77,6 +78,29 @@ std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
   if (m.focal_length_mm > 0 && f > 0) {
     camera.sensor_width_mm = m.focal_length_mm * m.width / f;
     camera.sensor_height_mm = m.focal_length_mm * m.height / f;
+  }
+  // DJI's factory calibration replaces the nominal pinhole, unless the
+  // camera has already undistorted the photo (DewarpFlag 1).
+  if (m.dewarp_data && m.dewarp_flag.value_or(0) != 1) {
+    const DewarpData& d = *m.dewarp_data;
+    scenes::Camera calibrated = camera;
+    calibrated.fx = d.fx;
+    calibrated.fy = d.fy;
+    calibrated.cx = camera.cx + d.cx_offset;
+    calibrated.cy = camera.cy + d.cy_offset;
+    calibrated.k1 = d.k1;
+    calibrated.k2 = d.k2;
+    calibrated.p1 = d.p1;
+    calibrated.p2 = d.p2;
+    calibrated.k3 = d.k3;
+    try {
+      calibrated.Check("DewarpData");
+      camera = calibrated;
+      source = "DJI XMP DewarpData (" + d.date + "), principal point offset from " +
+               (has_centre ? std::string("CalibratedOpticalCenterX/Y") : std::string("the image centre"));
+    } catch (const BadInputError& e) {
+      source += "; DewarpData ignored: " + std::string(e.what());
+    }
   }
   return source;
 }
@@ -281,6 +305,21 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
   for (const auto& [key, n] : votes) {
     if (best.empty() || n > votes[best]) best = key;
   }
+  // RTK accuracy only when every usable photo has a fixed solution: one
+  // float or standalone fix among them and the set is GNSS-grade.
+  Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
+  bool all_fixed = set.UsableCount() > 0;
+  for (const ImportedPhoto& p : set.photos) {
+    if (!p.usable) continue;
+    const PhotoMetadata& m = p.metadata;
+    if (m.rtk_flag.value_or(0) != 50 || !m.rtk_std_lon_m || !m.rtk_std_lat_m || !m.rtk_std_hgt_m ||
+        !(*m.rtk_std_lon_m > 0) || !(*m.rtk_std_lat_m > 0) || !(*m.rtk_std_hgt_m > 0)) {
+      all_fixed = false;
+      break;
+    }
+    sigma = sigma.cwiseMax(Eigen::Vector3d(*m.rtk_std_lon_m, *m.rtk_std_lat_m, *m.rtk_std_hgt_m));
+  }
+  if (all_fixed) set.rtk_sigma_m = sigma;
   set.camera_source = GuessCamera(example[best]->metadata, set.camera);
   if (set.camera_source.empty()) {
     set.camera_source = "no EXIF image size: no intrinsics guess";
@@ -305,6 +344,9 @@ std::string PhotoSetToJson(const PhotoSet& set) {
   root["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx},     {"fy", c.fy},
                     {"cx", c.cx},       {"cy", c.cy},         {"make", c.make}, {"model", c.model}};
   root["camera_source"] = set.camera_source;
+  if (set.rtk_sigma_m) {
+    root["rtk_sigma_m"] = {set.rtk_sigma_m->x(), set.rtk_sigma_m->y(), set.rtk_sigma_m->z()};
+  }
   root["photo_count"] = set.photos.size();
   root["usable_count"] = set.UsableCount();
   Json photos = Json::array();
@@ -364,23 +406,23 @@ void WriteColmapReferencePositions(const PhotoSet& set, const std::string& path)
 
 void WriteColmapCamera(const PhotoSet& set, const std::string& path) {
   const scenes::Camera& c = set.camera;
+  const std::string model = scenes::ColmapModelName(c);
   WriteFileAtomically(path, [&](std::ostream& out) {
     out << "# Camera list with one line of data per camera:\n"
            "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
-           "# aeroscan intrinsics guess: "
-        << set.camera_source
-        << "\n"
-           "1 PINHOLE "
-        << c.width << ' ' << c.height << ' ' << Num(c.fx, 6) << ' ' << Num(c.fy, 6) << ' '
-        << Num(c.cx, 6) << ' ' << Num(c.cy, 6) << '\n';
+           "# aeroscan intrinsics: "
+        << set.camera_source << "\n1 " << model << ' ' << c.width << ' ' << c.height;
+    for (double p : scenes::ColmapParams(c, model)) out << ' ' << Num(p, 7);
+    out << '\n';
   });
 }
 
 std::string FeatureExtractorArguments(const PhotoSet& set) {
-  const scenes::Camera& c = set.camera;
-  return "--ImageReader.camera_model PINHOLE\n--ImageReader.single_camera 1\n"
-         "--ImageReader.camera_params " +
-         Num(c.fx, 6) + "," + Num(c.fy, 6) + "," + Num(c.cx, 6) + "," + Num(c.cy, 6) + "\n";
+  const std::string model = scenes::ColmapModelName(set.camera);
+  std::string params;
+  for (double p : scenes::ColmapParams(set.camera, model)) params += (params.empty() ? "" : ",") + Num(p, 7);
+  return "--ImageReader.camera_model " + model + "\n--ImageReader.single_camera 1\n--ImageReader.camera_params " +
+         params + "\n";
 }
 
 }  // namespace aeroscan::drone_io

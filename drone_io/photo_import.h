@@ -72,9 +72,14 @@ struct PhotoSet {
   std::string origin_source;          // how the origin was chosen
   std::vector<ImportedPhoto> photos;  // sorted by name
   std::vector<SkippedFile> skipped;
-  // Intrinsics guess (pinhole) of the most common camera, and its source.
+  // Intrinsics of the most common camera (DJI DewarpData, else a pinhole
+  // guess), and their source.
   scenes::Camera camera;
   std::string camera_source;
+  // Position accuracy (E, N, U standard deviations, metres) when every
+  // usable photo has a fixed RTK solution (DJI RtkFlag 50 with RtkStd*):
+  // the largest of each axis. Nullopt otherwise.
+  std::optional<Eigen::Vector3d> rtk_sigma_m;
   int UsableCount() const;
 };
 
@@ -90,9 +95,10 @@ void WritePhotoSet(const PhotoSet& set, const std::string& path);
 // COLMAP model_aligner --ref_images_path: "NAME X Y Z" (ENU metres), usable
 // photos only (use --ref_is_gps 0 --alignment_type custom).
 void WriteColmapReferencePositions(const PhotoSet& set, const std::string& path);
-// COLMAP cameras.txt with the guess as one PINHOLE camera.
+// COLMAP cameras.txt with the intrinsics as one camera (PINHOLE, or OPENCV /
+// FULL_OPENCV for a lens calibration).
 void WriteColmapCamera(const PhotoSet& set, const std::string& path);
-// The feature_extractor options that impose the guess, one per line.
+// The feature_extractor options that impose the intrinsics, one per line.
 std::string FeatureExtractorArguments(const PhotoSet& set);
 
 }  // namespace aeroscan::drone_io

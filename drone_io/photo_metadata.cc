@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -210,6 +211,12 @@ void WritePhotoMetadata(const std::string& image_path, const PhotoMetadata& m) {
     SetDji(xmp, "CalibratedFocalLength", m.calibrated_focal_length_px, 6, false);
     SetDji(xmp, "CalibratedOpticalCenterX", m.calibrated_optical_center_x_px, 6, false);
     SetDji(xmp, "CalibratedOpticalCenterY", m.calibrated_optical_center_y_px, 6, false);
+    if (m.dewarp_data) xmp[std::string("Xmp.") + kDjiPrefix + ".DewarpData"] = FormatDewarpData(*m.dewarp_data);
+    if (m.dewarp_flag) xmp[std::string("Xmp.") + kDjiPrefix + ".DewarpFlag"] = std::to_string(*m.dewarp_flag);
+    if (m.rtk_flag) xmp[std::string("Xmp.") + kDjiPrefix + ".RtkFlag"] = std::to_string(*m.rtk_flag);
+    SetDji(xmp, "RtkStdLon", m.rtk_std_lon_m, 5, false);
+    SetDji(xmp, "RtkStdLat", m.rtk_std_lat_m, 5, false);
+    SetDji(xmp, "RtkStdHgt", m.rtk_std_hgt_m, 5, false);
 
     image->writeMetadata();
   } catch (const Exiv2::AnyError& e) {
@@ -279,6 +286,12 @@ PhotoMetadata ReadPhotoMetadata(const std::string& image_path) {
     m.calibrated_focal_length_px = DjiNumber(xmp, "CalibratedFocalLength");
     m.calibrated_optical_center_x_px = DjiNumber(xmp, "CalibratedOpticalCenterX");
     m.calibrated_optical_center_y_px = DjiNumber(xmp, "CalibratedOpticalCenterY");
+    m.dewarp_data = ParseDewarpData(XmpString(xmp, std::string("Xmp.") + kDjiPrefix + ".DewarpData"));
+    if (const auto flag = DjiNumber(xmp, "DewarpFlag")) m.dewarp_flag = static_cast<int>(*flag);
+    if (const auto flag = DjiNumber(xmp, "RtkFlag")) m.rtk_flag = static_cast<int>(*flag);
+    m.rtk_std_lon_m = DjiNumber(xmp, "RtkStdLon");
+    m.rtk_std_lat_m = DjiNumber(xmp, "RtkStdLat");
+    m.rtk_std_hgt_m = DjiNumber(xmp, "RtkStdHgt");
   } catch (const Exiv2::AnyError& e) {
     throw BadInputError("ReadPhotoMetadata: '" + image_path + "' is not a readable image (" +
                         e.what() + "); pass a JPEG with EXIF/XMP metadata.");
@@ -289,6 +302,32 @@ PhotoMetadata ReadPhotoMetadata(const std::string& image_path) {
                         e.what() + "); pass a JPEG with valid EXIF/XMP metadata.");
   }
   return m;
+}
+
+std::optional<DewarpData> ParseDewarpData(const std::string& text) {
+  const size_t semicolon = text.find(';');
+  if (semicolon == std::string::npos) return std::nullopt;
+  DewarpData d;
+  d.date = text.substr(0, semicolon);
+  double* const fields[] = {&d.fx, &d.fy, &d.cx_offset, &d.cy_offset, &d.k1, &d.k2, &d.p1, &d.p2, &d.k3};
+  std::istringstream in(text.substr(semicolon + 1));
+  std::string item;
+  size_t n = 0;
+  while (std::getline(in, item, ',')) {
+    if (n == 9) return std::nullopt;
+    const std::optional<double> value = ParseNumber(item);
+    if (!value || !std::isfinite(*value)) return std::nullopt;
+    *fields[n++] = *value;
+  }
+  if (n != 9 || !(d.fx > 0) || !(d.fy > 0)) return std::nullopt;
+  return d;
+}
+
+std::string FormatDewarpData(const DewarpData& d) {
+  std::ostringstream out;
+  out << d.date << ";" << Fixed(d.fx, 7, false);
+  for (double v : {d.fy, d.cx_offset, d.cy_offset, d.k1, d.k2, d.p1, d.p2, d.k3}) out << "," << Fixed(v, 7, false);
+  return out.str();
 }
 
 double HeadingToDjiYawDeg(double heading_deg) {

@@ -8,6 +8,19 @@
 
 namespace aeroscan::drone_io {
 
+// DJI's factory lens calibration (XMP drone-dji:DewarpData), OpenCV's model:
+// "DATE;fx,fy,cx,cy,k1,k2,p1,p2,k3" with fx, fy in pixels and cx, cy the
+// principal point's offset in pixels from CalibratedOpticalCenterX/Y.
+struct DewarpData {
+  std::string date;
+  double fx = 0, fy = 0;
+  double cx_offset = 0, cy_offset = 0;
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+};
+// Nullopt unless `text` is a date, a semicolon and nine finite numbers.
+std::optional<DewarpData> ParseDewarpData(const std::string& text);
+std::string FormatDewarpData(const DewarpData& dewarp);
+
 struct PhotoMetadata {
   std::string make;   // EXIF Make, e.g. "DJI"
   std::string model;  // EXIF Model, e.g. "FC6360"
@@ -26,6 +39,12 @@ struct PhotoMetadata {
   std::optional<double> flight_yaw_deg, flight_pitch_deg, flight_roll_deg;
   std::optional<double> calibrated_focal_length_px;
   std::optional<double> calibrated_optical_center_x_px, calibrated_optical_center_y_px;
+  std::optional<DewarpData> dewarp_data;  // absent or unreadable: nullopt
+  std::optional<int> dewarp_flag;         // 1: the photo is already undistorted
+  // RTK: RtkFlag 50 is a fixed solution; RtkStdLon/Lat/Hgt its standard
+  // deviations in metres.
+  std::optional<int> rtk_flag;
+  std::optional<double> rtk_std_lon_m, rtk_std_lat_m, rtk_std_hgt_m;
 };
 
 // Writes every set field into the existing image file (in place). Throws

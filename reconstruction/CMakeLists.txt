@@ -1,12 +1,14 @@
-# Reconstruction: COLMAP driver, sparse models, view selection, SGM
+# Reconstruction: COLMAP driver, sparse models, position-prior bundle
+# adjustment, view selection, SGM
 # multi-view stereo, fusion, meshing, evaluation. Links aeroscan_scenes and
 # aeroscan_stereo only.
 find_package(CGAL REQUIRED)
+find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 aeroscan_add_module(reconstruction
   SOURCES calibrated_cameras.cc colmap_driver.cc dense_maps.cc distance_queries.cc evaluation.cc fusion.cc mesh_simplification.cc meshing.cc
-          meshing_afsr.cc meshing_poisson.cc mvs.cc pipeline.cc rectification.cc sparse_model.cc
+          meshing_afsr.cc meshing_poisson.cc mvs.cc pipeline.cc position_prior_ba.cc rectification.cc sparse_model.cc
           view_selection.cc
   PUBLIC_LIBS aeroscan_scenes aeroscan_stereo
-  PRIVATE_LIBS CGAL::CGAL PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_LIBS CGAL::CGAL Ceres::ceres PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

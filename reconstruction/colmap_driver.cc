@@ -81,15 +81,16 @@ int RunProcess(const std::vector<std::string>& argv, const std::string& log_path
 
 std::string ThreadsArg(int threads) { return std::to_string(threads > 0 ? threads : -1); }
 
-// COLMAP's parameter list for a known camera in the chosen model.
+// COLMAP's parameter list for a known camera in the chosen model; terms the
+// model lacks are left out (a start value for the mapper to refine).
 std::string CameraParams(const scenes::Camera& c, const std::string& model) {
   std::ostringstream s;
   s.precision(17);
-  if (model == "SIMPLE_PINHOLE") s << 0.5 * (c.fx + c.fy) << "," << c.cx << "," << c.cy;
-  else if (model == "PINHOLE") s << c.fx << "," << c.fy << "," << c.cx << "," << c.cy;
-  else if (model == "SIMPLE_RADIAL") s << 0.5 * (c.fx + c.fy) << "," << c.cx << "," << c.cy << "," << c.k1;
-  else if (model == "RADIAL") s << 0.5 * (c.fx + c.fy) << "," << c.cx << "," << c.cy << "," << c.k1 << "," << c.k2;
-  else s << c.fx << "," << c.fy << "," << c.cx << "," << c.cy << "," << c.k1 << "," << c.k2 << ",0,0";
+  const char* separator = "";
+  for (double p : scenes::ColmapParams(c, model)) {
+    s << separator << p;
+    separator = ",";
+  }
   return s.str();
 }
 
@@ -116,9 +117,10 @@ void ColmapOptions::Check() const {
   };
   if (executable.empty()) fail("executable", "''", "name the colmap binary");
   if (!(timeout_s > 0)) fail("timeout_s", std::to_string(timeout_s), "must be > 0 seconds");
-  const std::vector<std::string> models = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV"};
+  const std::vector<std::string> models = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV",
+                                           "FULL_OPENCV"};
   if (std::find(models.begin(), models.end(), camera_model) == models.end())
-    fail("camera_model", camera_model, "use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL or OPENCV");
+    fail("camera_model", camera_model, "use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
   if (max_image_size < 100) fail("max_image_size", std::to_string(max_image_size), "must be >= 100 pixels");
   if (max_num_features < 100) fail("max_num_features", std::to_string(max_num_features), "must be >= 100");
   if (exhaustive_max_images < 2) fail("exhaustive_max_images", std::to_string(exhaustive_max_images), "must be >= 2");

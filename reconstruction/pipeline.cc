@@ -43,6 +43,7 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
                       {"registered", s.registered},
                       {"sparse_points", s.sparse_points},
                       {"reference_rms_m", s.reference_rms_m},
+                      {"aligned_rms_m", s.aligned_rms_m},
                       {"depth_maps", s.depth_maps},
                       {"fused_points", s.fused_points},
                       {"mesh_faces", s.mesh_faces},
@@ -123,6 +124,13 @@ void ReconstructOptions::Check() const {
     throw BadInputError("give known poses or reference positions, not both: known poses are already in the scene frame");
   }
   if (!(alignment_max_error_m > 0)) throw BadInputError("ReconstructOptions::alignment_max_error_m must be > 0");
+  if (position_sigma_m) {
+    if (!(position_sigma_m->minCoeff() > 0) || !position_sigma_m->allFinite())
+      throw BadInputError("ReconstructOptions::position_sigma_m: every standard deviation must be > 0 metres");
+    if (reference_positions.empty())
+      throw BadInputError("a position accuracy needs reference positions (--reference, or photos with GPS) to apply to");
+    position_prior_ba.Check();
+  }
 }
 
 void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model, const std::string& path) {
@@ -249,6 +257,11 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     }
     const fs::path sparse = out / "sparse";
     fs::remove_all(sparse);
+    // With position priors the aligned model is kept apart, the adjusted
+    // one becomes sparse/.
+    const bool adjust = options.known_poses_dir.empty() && options.position_sigma_m.has_value();
+    const fs::path aligned = adjust ? out / "colmap" / "aligned" : sparse;
+    if (adjust) fs::remove_all(aligned);
     if (!options.known_poses_dir.empty()) {
       // Rewrite the known model at the photos' resolution before triangulating.
       std::string known_dir = options.known_poses_dir;
@@ -263,16 +276,16 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     } else {
       const std::string mapped = driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
       if (!options.reference_positions.empty()) {
-        driver.AlignToReference(mapped, options.reference_positions, sparse.string(), options.alignment_max_error_m);
+        driver.AlignToReference(mapped, options.reference_positions, aligned.string(), options.alignment_max_error_m);
       } else {
         fs::copy(mapped, sparse, fs::copy_options::recursive);
       }
     }
-    const SparseModel model = ReadSparseModel(sparse.string());
+    SparseModel model = ReadSparseModel(aligned.string());
     summary.registered = static_cast<int>(model.images.size());
     summary.sparse_points = static_cast<long>(model.points.size());
     summary.sparse_dir = sparse.string();
-    std::string aligned;
+    std::string alignment;
     if (options.known_poses_dir.empty() && !options.reference_positions.empty()) {
       // model_aligner reports success on a model that its references do not
       // fit (a mapper gone wrong on too little overlap); the residual tells.
@@ -282,7 +295,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       char line[160];
       std::snprintf(line, sizeof line, ", aligned to %d reference positions (RMS %.3f m)", matched,
                     summary.reference_rms_m);
-      aligned = line;
+      alignment = line;
+      summary.aligned_rms_m = summary.reference_rms_m;
       if (summary.reference_rms_m > options.alignment_max_error_m) {
         throw Error("the model does not fit the photos' reference positions: camera centres " +
                     std::to_string(summary.reference_rms_m) + " m RMS from them (limit " +
@@ -290,8 +304,19 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
                     " m); fly more photos with more overlap, or check the GPS");
       }
     }
+    if (adjust) {
+      // The alignment fixed a similarity; the priors now correct the shape.
+      std::map<std::string, PositionPrior> priors;
+      for (const PhotoPosition& p : PositionsFromReferences(options.reference_positions)) {
+        priors[p.name] = {p.centre, *options.position_sigma_m};
+      }
+      const PositionPriorBaReport report = AdjustWithPositionPriors(model, priors, options.position_prior_ba);
+      WriteSparseModelText(model, sparse.string());
+      summary.reference_rms_m = report.final_centre_rms_m;
+      alignment += "; " + report.Summary();
+    }
     finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) + " registered, " +
-           std::to_string(summary.sparse_points) + " points, " + MatcherName(matcher) + " matching" + aligned);
+           std::to_string(summary.sparse_points) + " points, " + MatcherName(matcher) + " matching" + alignment);
 
     // Dense: SGM depth maps.
     stage = "stereo";

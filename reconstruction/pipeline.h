@@ -10,6 +10,7 @@
 //   OUT/summary.json     per-stage timings and counts
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "reconstruction/fusion.h"
 #include "reconstruction/meshing.h"
 #include "reconstruction/mvs.h"
+#include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/mesh.h"
 #include "scenes/progress.h"
@@ -32,6 +34,11 @@ struct ReconstructOptions {
   // model from the mapper is aligned to; empty = no georegistration.
   std::string reference_positions;
   double alignment_max_error_m = 5.0;
+  // Accuracy (E, N, U standard deviations, metres) of the reference
+  // positions. When set, the aligned model is bundle-adjusted with them as
+  // position priors (RTK-grade positions); unset, it is only aligned.
+  std::optional<Eigen::Vector3d> position_sigma_m;
+  PositionPriorBaOptions position_prior_ba;
   // Photos larger than this (longer side, pixels) are downscaled into
   // OUT/images first; 0 keeps them. The coarse mesh for planning uses this.
   int max_image_size = 0;
@@ -55,9 +62,12 @@ struct ReconstructionSummary {
   int photos = 0;
   int registered = 0;
   long sparse_points = 0;
-  // Camera centres against the reference positions after georegistration,
-  // metres RMS; -1 when there was none.
+  // Camera centres against the reference positions after georegistration
+  // (and position-prior adjustment, when it ran), metres RMS; -1 when there
+  // was none.
   double reference_rms_m = -1;
+  // The same after the similarity alignment alone, before position priors.
+  double aligned_rms_m = -1;
   int depth_maps = 0;
   long fused_points = 0;
   long mesh_faces = 0;

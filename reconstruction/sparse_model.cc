@@ -1,13 +1,16 @@
 #include "reconstruction/sparse_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <locale>
 #include <sstream>
 
 #include <Eigen/Geometry>
 
+#include "scenes/atomic_file.h"
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
 
@@ -65,27 +68,17 @@ int ParamCount(int model_id) {
   }
 }
 
+// COLMAP's name of a camera model id (colmap/sensor/models.h).
+std::string ModelName(int model_id) {
+  static const char* const kNames[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL",
+                                       "OPENCV", "OPENCV_FISHEYE", "FULL_OPENCV", "FOV",
+                                       "SIMPLE_RADIAL_FISHEYE", "RADIAL_FISHEYE", "THIN_PRISM_FISHEYE"};
+  return model_id >= 0 && model_id <= 10 ? kNames[model_id] : "id " + std::to_string(model_id);
+}
+
 scenes::Camera CameraFromParams(int model_id, int width, int height, const std::vector<double>& p,
                                 const std::string& where) {
-  scenes::Camera c;
-  c.width = width;
-  c.height = height;
-  switch (model_id) {
-    case 0: c.fx = c.fy = p[0]; c.cx = p[1]; c.cy = p[2]; break;
-    case 1: c.fx = p[0]; c.fy = p[1]; c.cx = p[2]; c.cy = p[3]; break;
-    case 2: c.fx = c.fy = p[0]; c.cx = p[1]; c.cy = p[2]; c.k1 = p[3]; break;
-    case 3: c.fx = c.fy = p[0]; c.cx = p[1]; c.cy = p[2]; c.k1 = p[3]; c.k2 = p[4]; break;
-    case 4:
-      if (p[6] != 0 || p[7] != 0) {
-        throw BadInputError(where + ": OPENCV camera with tangential distortion (p1, p2) is not supported; "
-                            "run the mapper with the RADIAL or PINHOLE model");
-      }
-      c.fx = p[0]; c.fy = p[1]; c.cx = p[2]; c.cy = p[3]; c.k1 = p[4]; c.k2 = p[5];
-      break;
-    default:
-      throw BadInputError(where + ": camera model id " + std::to_string(model_id) +
-                          " is not supported; use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL or OPENCV");
-  }
+  scenes::Camera c = scenes::CameraFromColmap(ModelName(model_id), width, height, p, where);
   c.Check(where);
   return c;
 }
@@ -250,6 +243,53 @@ SparseModel ReadSparseModel(const std::string& folder) {
   if (fs::exists(dir / "cameras.txt") && fs::exists(dir / "images.txt")) return ReadText(dir);
   throw BadInputError("no COLMAP model in " + folder +
                       ": expected cameras/images/points3D as .bin or .txt");
+}
+
+void WriteSparseModelText(const SparseModel& model, const std::string& folder) {
+  MakeDirectories(folder);
+  const fs::path dir(folder);
+  auto exact = [](std::ostream& out) {
+    out.imbue(std::locale::classic());
+    out.precision(17);
+  };
+  WriteFileAtomically((dir / "cameras.txt").string(), [&](std::ostream& out) {
+    exact(out);
+    out << "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n";
+    for (const auto& [id, camera] : model.cameras) {
+      const std::string name = scenes::ColmapModelName(camera);
+      out << id << " " << name << " " << camera.width << " " << camera.height;
+      for (double p : scenes::ColmapParams(camera, name)) out << " " << p;
+      out << "\n";
+    }
+  });
+  WriteFileAtomically((dir / "images.txt").string(), [&](std::ostream& out) {
+    exact(out);
+    out << "# Image list with two lines of data per image:\n"
+           "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n";
+    for (const auto& [id, image] : model.images) {
+      const Eigen::Quaterniond q(image.pose.R);
+      out << id << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << " " << image.pose.t.x() << " "
+          << image.pose.t.y() << " " << image.pose.t.z() << " " << image.camera_id << " " << image.name << "\n";
+      for (size_t i = 0; i < image.points2d.size(); ++i) {
+        out << (i ? " " : "") << image.points2d[i].x() << " " << image.points2d[i].y() << " "
+            << (i < image.point3d_ids.size() ? image.point3d_ids[i] : -1);
+      }
+      out << "\n";
+    }
+  });
+  WriteFileAtomically((dir / "points3D.txt").string(), [&](std::ostream& out) {
+    exact(out);
+    out << "# 3D point list with one line of data per point:\n"
+           "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n";
+    for (const auto& [id, p] : model.points) {
+      out << id << " " << p.xyz.x() << " " << p.xyz.y() << " " << p.xyz.z();
+      for (int a = 0; a < 3; ++a) out << " " << std::lround(std::clamp(p.color[a], 0.0f, 1.0f) * 255);
+      out << " " << p.error_px;
+      for (const auto& [image_id, index] : p.track) out << " " << image_id << " " << index;
+      out << "\n";
+    }
+  });
+  for (const char* name : {"cameras.bin", "images.bin", "points3D.bin"}) fs::remove(dir / name);
 }
 
 }  // namespace aeroscan::reconstruction

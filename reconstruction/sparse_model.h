@@ -46,9 +46,13 @@ struct SparseModel {
 double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres, int* matched);
 
 // Reads a model folder (binary preferred when both layouts are present).
-// Camera models whose parameters start with f or fx fy cx cy and whose
-// distortion is at most k1, k2 are supported; others are refused. Throws
+// The pinhole, radial and OpenCV camera models are supported; fisheye ones
+// are refused. Throws
 // BadInputError naming the file and what is wrong.
 SparseModel ReadSparseModel(const std::string& folder);
+
+// Writes `model` into `folder` (created) in COLMAP's text layout, each file
+// atomically, and removes a binary model there, which readers would prefer.
+void WriteSparseModelText(const SparseModel& model, const std::string& folder);
 
 }  // namespace aeroscan::reconstruction

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
+
+#include <Eigen/LU>
 
 #include "scenes/error.h"
 
@@ -25,35 +28,52 @@ void Camera::Check(const std::string& what) const {
   if (!PositiveFinite(fy)) fail("fy", fy, "focal length must be positive (pixels)");
   if (!std::isfinite(cx) || cx <= 0 || cx >= width) fail("cx", cx, "must lie inside the image");
   if (!std::isfinite(cy) || cy <= 0 || cy >= height) fail("cy", cy, "must lie inside the image");
-  if (!std::isfinite(k1) || std::abs(k1) > 2) fail("k1", k1, "must be finite and within [-2, 2]");
-  if (!std::isfinite(k2) || std::abs(k2) > 2) fail("k2", k2, "must be finite and within [-2, 2]");
+  const std::pair<const char*, double> terms[] = {{"k1", k1}, {"k2", k2}, {"k3", k3}, {"k4", k4},
+                                                  {"k5", k5}, {"k6", k6}, {"p1", p1}, {"p2", p2}};
+  for (const auto& [name, value] : terms) {
+    if (!std::isfinite(value) || std::abs(value) > 2) fail(name, value, "must be finite and within [-2, 2]");
+  }
   if (!std::isfinite(sensor_width_mm) || sensor_width_mm < 0)
     fail("sensor_width_mm", sensor_width_mm, "must be zero (unknown) or positive");
   if (!std::isfinite(sensor_height_mm) || sensor_height_mm < 0)
     fail("sensor_height_mm", sensor_height_mm, "must be zero (unknown) or positive");
 }
 
+bool Camera::HasDistortion() const {
+  return k1 != 0 || k2 != 0 || k3 != 0 || k4 != 0 || k5 != 0 || k6 != 0 || p1 != 0 || p2 != 0;
+}
+
+Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& xy) const {
+  const std::array<double, 8> k = DistortionCoefficients();
+  Eigen::Vector2d d;
+  DistortNormalised(k.data(), xy.x(), xy.y(), &d.x(), &d.y());
+  return d;
+}
+
 Eigen::Vector2d Camera::Project(const Eigen::Vector3d& p) const {
-  const double x = p.x() / p.z(), y = p.y() / p.z();
-  const double r2 = x * x + y * y;
-  const double d = 1 + k1 * r2 + k2 * r2 * r2;
-  return {fx * x * d + cx, fy * y * d + cy};
+  const Eigen::Vector2d d = Distort({p.x() / p.z(), p.y() / p.z()});
+  return {fx * d.x() + cx, fy * d.y() + cy};
 }
 
 Eigen::Vector3d Camera::Unproject(const Eigen::Vector2d& pixel) const {
-  const double xd = (pixel.x() - cx) / fx, yd = (pixel.y() - cy) / fy;
-  double x = xd, y = yd;
-  if (k1 != 0 || k2 != 0) {
-    // Fixed-point inversion of the radial model; converges in a few steps
-    // for the mild distortion of drone cameras.
-    for (int i = 0; i < 20; ++i) {
-      const double r2 = x * x + y * y;
-      const double d = 1 + k1 * r2 + k2 * r2 * r2;
-      x = xd / d;
-      y = yd / d;
+  const Eigen::Vector2d target((pixel.x() - cx) / fx, (pixel.y() - cy) / fy);
+  Eigen::Vector2d xy = target;
+  if (HasDistortion()) {
+    // Newton's method on Distort(xy) = target, with a numerical Jacobian:
+    // strong barrel lenses (DJI's k1 of -0.4) defeat a fixed-point iteration
+    // in the corners, Newton converges there in a few steps.
+    constexpr double kStep = 1e-7;
+    for (int i = 0; i < 30; ++i) {
+      const Eigen::Vector2d residual = Distort(xy) - target;
+      Eigen::Matrix2d jacobian;
+      jacobian.col(0) = (Distort(xy + Eigen::Vector2d(kStep, 0)) - Distort(xy - Eigen::Vector2d(kStep, 0))) / (2 * kStep);
+      jacobian.col(1) = (Distort(xy + Eigen::Vector2d(0, kStep)) - Distort(xy - Eigen::Vector2d(0, kStep))) / (2 * kStep);
+      const Eigen::Vector2d step = jacobian.inverse() * residual;
+      xy -= step;
+      if (step.squaredNorm() < 1e-30) break;
     }
   }
-  return {x, y, 1.0};
+  return {xy.x(), xy.y(), 1.0};
 }
 
 double Camera::FocalLengthMm() const {
@@ -104,6 +124,53 @@ Camera Camera::FromSensor(int width, int height, double sensor_width_mm,
   c.cy = 0.5 * height;
   c.sensor_width_mm = sensor_width_mm;
   c.sensor_height_mm = sensor_height_mm;
+  return c;
+}
+
+std::string ColmapModelName(const Camera& c) {
+  if (!c.HasDistortion()) return "PINHOLE";
+  if (c.k3 == 0 && c.k4 == 0 && c.k5 == 0 && c.k6 == 0) return "OPENCV";
+  return "FULL_OPENCV";
+}
+
+std::vector<double> ColmapParams(const Camera& c, const std::string& model) {
+  const double f = 0.5 * (c.fx + c.fy);
+  if (model == "SIMPLE_PINHOLE") return {f, c.cx, c.cy};
+  if (model == "PINHOLE") return {c.fx, c.fy, c.cx, c.cy};
+  if (model == "SIMPLE_RADIAL") return {f, c.cx, c.cy, c.k1};
+  if (model == "RADIAL") return {f, c.cx, c.cy, c.k1, c.k2};
+  if (model == "OPENCV") return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2};
+  if (model == "FULL_OPENCV") return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.k3, c.k4, c.k5, c.k6};
+  throw BadInputError("COLMAP camera model " + model +
+                      ": use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
+}
+
+Camera CameraFromColmap(const std::string& model, int width, int height, const std::vector<double>& p,
+                        const std::string& where) {
+  auto need = [&](size_t n) {
+    if (p.size() != n) {
+      throw BadInputError(where + ": " + model + " takes " + std::to_string(n) + " parameters, found " +
+                          std::to_string(p.size()));
+    }
+  };
+  Camera c;
+  c.width = width;
+  c.height = height;
+  if (model == "SIMPLE_PINHOLE" || model == "SIMPLE_RADIAL" || model == "RADIAL") {
+    need(model == "SIMPLE_PINHOLE" ? 3 : model == "SIMPLE_RADIAL" ? 4 : 5);
+    c.fx = c.fy = p[0], c.cx = p[1], c.cy = p[2];
+    if (p.size() > 3) c.k1 = p[3];
+    if (p.size() > 4) c.k2 = p[4];
+  } else if (model == "PINHOLE" || model == "OPENCV" || model == "FULL_OPENCV") {
+    need(model == "PINHOLE" ? 4 : model == "OPENCV" ? 8 : 12);
+    c.fx = p[0], c.fy = p[1], c.cx = p[2], c.cy = p[3];
+    if (p.size() > 4) c.k1 = p[4], c.k2 = p[5], c.p1 = p[6], c.p2 = p[7];
+    if (p.size() > 8) c.k3 = p[8], c.k4 = p[9], c.k5 = p[10], c.k6 = p[11];
+  } else {
+    throw BadInputError(where + ": camera model " + model +
+                        " is not supported; use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or "
+                        "FULL_OPENCV (undistort fisheye photos first)");
+  }
   return c;
 }
 

@@ -1,7 +1,10 @@
-// Pinhole camera with two radial terms, in COLMAP's conventions: camera frame
-// x right, y down, z forward; the centre of the first pixel is (0.5, 0.5).
+// Pinhole camera with OpenCV's lens distortion (the model of COLMAP's OPENCV
+// and FULL_OPENCV cameras and of DJI's DewarpData), in COLMAP's conventions:
+// camera frame x right, y down, z forward; the centre of the first pixel is
+// (0.5, 0.5).
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -9,11 +12,28 @@
 
 namespace aeroscan::scenes {
 
+// OpenCV's distortion of normalised coordinates (x, y) with coefficients
+// k = {k1, k2, p1, p2, k3, k4, k5, k6}; templated for automatic
+// differentiation (bundle adjustment) as well as plain doubles.
+template <typename T, typename K>
+void DistortNormalised(const K* k, const T& x, const T& y, T* xd, T* yd) {
+  const T r2 = x * x + y * y;
+  const T radial = (T(1) + r2 * (k[0] + r2 * (k[1] + r2 * k[4]))) / (T(1) + r2 * (k[5] + r2 * (k[6] + r2 * k[7])));
+  *xd = x * radial + T(2) * k[2] * x * y + k[3] * (r2 + T(2) * x * x);
+  *yd = y * radial + k[2] * (r2 + T(2) * y * y) + T(2) * k[3] * x * y;
+}
+
 struct Camera {
   int width = 0;   // pixels
   int height = 0;  // pixels
   double fx = 0, fy = 0, cx = 0, cy = 0;  // pixels
-  double k1 = 0, k2 = 0;  // radial distortion on normalised coordinates
+  // Distortion of normalised coordinates (x, y), r² = x² + y²:
+  //   radial = (1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶)
+  //   x' = x radial + 2 p1 x y + p2 (r² + 2 x²)
+  //   y' = y radial + p1 (r² + 2 y²) + 2 p2 x y
+  double k1 = 0, k2 = 0;
+  double p1 = 0, p2 = 0;
+  double k3 = 0, k4 = 0, k5 = 0, k6 = 0;
   // Physical description, carried into EXIF. Zero / empty when unknown.
   double sensor_width_mm = 0;
   double sensor_height_mm = 0;
@@ -21,13 +41,20 @@ struct Camera {
   std::string model;
 
   // Throws BadInputError naming `what` on a size or focal length that is not
-  // positive and finite, or a principal point outside the image.
+  // positive and finite, a principal point outside the image, or a distortion
+  // coefficient that is not finite or beyond any real lens.
   void Check(const std::string& what = "camera") const;
+
+  bool HasDistortion() const;
+  // {k1, k2, p1, p2, k3, k4, k5, k6}, the order DistortNormalised takes.
+  std::array<double, 8> DistortionCoefficients() const { return {k1, k2, p1, p2, k3, k4, k5, k6}; }
+  // Distorted normalised coordinates of an undistorted (x, y).
+  Eigen::Vector2d Distort(const Eigen::Vector2d& xy) const;
 
   // Pixel (COLMAP convention) of a point in camera coordinates (z > 0).
   Eigen::Vector2d Project(const Eigen::Vector3d& point_camera) const;
   // Unit-depth ray (x, y, 1) in camera coordinates through a pixel; the
-  // distortion is inverted iteratively.
+  // distortion is inverted by Newton's method.
   Eigen::Vector3d Unproject(const Eigen::Vector2d& pixel) const;
 
   double FocalLengthMm() const;           // 0 without a sensor size
@@ -45,6 +72,16 @@ struct Camera {
   static Camera FromSensor(int width, int height, double sensor_width_mm,
                            double sensor_height_mm, double focal_length_mm);
 };
+
+// The camera as a COLMAP model: the simplest of PINHOLE, OPENCV (k1, k2,
+// p1, p2) and FULL_OPENCV that holds it, and its parameters in COLMAP's order.
+std::string ColmapModelName(const Camera& camera);
+std::vector<double> ColmapParams(const Camera& camera, const std::string& model);
+// A camera from COLMAP's model name and parameters. Throws BadInputError
+// starting with `where` for a model we do not project with (the fisheye and
+// thin-prism ones) or a wrong parameter count.
+Camera CameraFromColmap(const std::string& model, int width, int height,
+                        const std::vector<double>& params, const std::string& where);
 
 // Named presets of real drone cameras (full-resolution stills).
 //   "mavic3e"   DJI Mavic 3 Enterprise wide camera

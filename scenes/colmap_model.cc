@@ -62,46 +62,6 @@ bool IsBlankOrComment(const std::string& line) {
   throw BadInputError(path + ":" + std::to_string(line + 1) + ": " + what);
 }
 
-Camera ParseCamera(const std::string& model, const std::vector<double>& p, const std::string& path,
-                   size_t line) {
-  auto need = [&](size_t n) {
-    if (p.size() != n) {
-      BadLine(
-          path, line,
-          model + " takes " + std::to_string(n) + " parameters, found " + std::to_string(p.size()));
-    }
-  };
-  Camera c;
-  if (model == "SIMPLE_PINHOLE") {
-    need(3);
-    c.fx = c.fy = p[0], c.cx = p[1], c.cy = p[2];
-  } else if (model == "PINHOLE") {
-    need(4);
-    c.fx = p[0], c.fy = p[1], c.cx = p[2], c.cy = p[3];
-  } else if (model == "SIMPLE_RADIAL") {
-    need(4);
-    c.fx = c.fy = p[0], c.cx = p[1], c.cy = p[2], c.k1 = p[3];
-  } else if (model == "RADIAL") {
-    need(5);
-    c.fx = c.fy = p[0], c.cx = p[1], c.cy = p[2], c.k1 = p[3], c.k2 = p[4];
-  } else if (model == "OPENCV") {
-    need(8);
-    c.fx = p[0], c.fy = p[1], c.cx = p[2], c.cy = p[3], c.k1 = p[4], c.k2 = p[5];
-    // Our camera has no tangential terms; dropping them would shift pixels.
-    if (p[6] != 0 || p[7] != 0) {
-      BadLine(path, line,
-              "OPENCV camera with tangential distortion (p1, p2) is not supported; "
-              "refine with --ImageReader.camera_model RADIAL or undistort first");
-    }
-  } else {
-    BadLine(path, line,
-            "camera model " + model +
-                " is not supported; use SIMPLE_PINHOLE, "
-                "PINHOLE, SIMPLE_RADIAL, RADIAL or OPENCV");
-  }
-  return c;
-}
-
 }  // namespace
 
 void WriteColmapTextModel(const std::string& folder, const Camera& camera,
@@ -138,16 +98,12 @@ void WriteColmapTextModel(const std::string& folder, const Camera& camera,
         << "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
         << "# Number of cameras: 1\n"
         << camera_id << " ";
-    // OPENCV keeps fx != fy where RADIAL would average them; its k1, k2 are
-    // the same radial model on normalised coordinates as ours.
-    if (camera.k1 != 0 || camera.k2 != 0) {
-      out << "OPENCV " << camera.width << " " << camera.height << " " << camera.fx << " "
-          << camera.fy << " " << camera.cx << " " << camera.cy << " " << camera.k1 << " "
-          << camera.k2 << " 0 0\n";
-    } else {
-      out << "PINHOLE " << camera.width << " " << camera.height << " " << camera.fx << " "
-          << camera.fy << " " << camera.cx << " " << camera.cy << "\n";
-    }
+    // PINHOLE, OPENCV or FULL_OPENCV: each keeps fx != fy where the SIMPLE
+    // and RADIAL models would average them.
+    const std::string model_name = ColmapModelName(camera);
+    out << model_name << " " << camera.width << " " << camera.height;
+    for (double p : ColmapParams(camera, model_name)) out << " " << p;
+    out << "\n";
   });
 
   WriteFileAtomically(JoinPath(folder, "images.txt"), [&](std::ostream& out) {
@@ -194,9 +150,8 @@ ColmapTextModel ReadColmapTextModel(const std::string& folder) {
     std::vector<double> params;
     for (double v; in >> v;) params.push_back(v);
     if (!in.eof()) BadLine(cameras_path, i, "camera parameters must be numbers");
-    Camera camera = ParseCamera(name, params, cameras_path, i);
-    camera.width = width;
-    camera.height = height;
+    Camera camera =
+        CameraFromColmap(name, width, height, params, cameras_path + ":" + std::to_string(i + 1));
     camera.Check(cameras_path + ":" + std::to_string(i + 1) + ": camera " + std::to_string(id));
     if (!camera_index.emplace(id, model.cameras.size()).second) {
       BadLine(cameras_path, i, "camera " + std::to_string(id) + " is defined twice");

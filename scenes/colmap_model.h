@@ -18,13 +18,14 @@ struct ColmapImage {
   Pose pose;
 };
 
-// Writes a model with one PINHOLE camera (OPENCV when k1 or k2 is set), the
+// Writes a model with one camera (PINHOLE, OPENCV or FULL_OPENCV: the
+// simplest that holds its distortion), the
 // images' poses and an empty points3D.txt, into `folder` (created).
 void WriteColmapTextModel(const std::string& folder, const Camera& camera,
                           const std::vector<ColmapImage>& images);
 
-// Reads cameras.txt and images.txt of a text model (any COLMAP camera model
-// whose parameters start with f or fx, fy, cx, cy).
+// Reads cameras.txt and images.txt of a text model (the pinhole, radial and
+// OpenCV camera models; fisheye ones are refused).
 struct ColmapTextModel {
   std::vector<std::pair<int, Camera>> cameras;  // (camera_id, camera)
   std::vector<ColmapImage> images;

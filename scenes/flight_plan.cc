@@ -179,6 +179,12 @@ FlightPlan FlightPlanFromJson(const std::string& json_text, const std::string& s
   // Distortion and the physical description are optional: unknown is zero.
   c.k1 = cam.Number("k1", 0);
   c.k2 = cam.Number("k2", 0);
+  c.p1 = cam.Number("p1", 0);
+  c.p2 = cam.Number("p2", 0);
+  c.k3 = cam.Number("k3", 0);
+  c.k4 = cam.Number("k4", 0);
+  c.k5 = cam.Number("k5", 0);
+  c.k6 = cam.Number("k6", 0);
   c.sensor_width_mm = cam.Number("sensor_width_mm", 0);
   c.sensor_height_mm = cam.Number("sensor_height_mm", 0);
   c.make = cam.String("make", "");
@@ -255,6 +261,12 @@ std::string FlightPlanToJson(const FlightPlan& plan) {
                     {"cy", c.cy},
                     {"k1", c.k1},
                     {"k2", c.k2},
+                    {"p1", c.p1},
+                    {"p2", c.p2},
+                    {"k3", c.k3},
+                    {"k4", c.k4},
+                    {"k5", c.k5},
+                    {"k6", c.k6},
                     {"sensor_width_mm", c.sensor_width_mm},
                     {"sensor_height_mm", c.sensor_height_mm},
                     {"make", c.make},

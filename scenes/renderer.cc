@@ -106,7 +106,7 @@ RenderedImage Renderer::Render(const Camera& camera, const Pose& pose,
                      static_cast<float>(std::sin(el)));
   const float sample_spacing = 1.0f / std::sqrt(static_cast<float>(spp));
   const float inv_f = static_cast<float>(1.0 / std::sqrt(camera.fx * camera.fy));
-  const bool distorted = camera.k1 != 0 || camera.k2 != 0;
+  const bool distorted = camera.HasDistortion();
   const int tiles_x = (width + kTile - 1) / kTile, tiles_y = (height + kTile - 1) / kTile;
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
 
@@ -244,8 +244,8 @@ StereoPair RenderStereoPair(const Renderer& renderer, const Camera& camera,
   if (!(baseline_m > 0) || !std::isfinite(baseline_m)) {
     throw BadInputError("stereo baseline_m = " + std::to_string(baseline_m) + ": must be > 0");
   }
-  if (camera.k1 != 0 || camera.k2 != 0) {
-    throw BadInputError("a rectified stereo pair needs a camera without distortion (k1 = k2 = 0)");
+  if (camera.HasDistortion()) {
+    throw BadInputError("a rectified stereo pair needs a camera without distortion (every k and p zero)");
   }
   StereoPair pair;
   pair.camera = camera;

@@ -96,6 +96,58 @@ TEST(PhotoImport, SimulatedPhotosImportToTheirTruePoses) {
   EXPECT_NE(FeatureExtractorArguments(set).find("--ImageReader.camera_params "), std::string::npos);
 }
 
+TEST(PhotoImport, SimulatedLensCalibrationComesBackAsTheCamera) {
+  // A distorting lens is written as DJI does (DewarpData against the image
+  // centre) and read back as the same camera; DewarpFlag 1 (already
+  // undistorted) falls back to the pinhole of CalibratedFocalLength.
+  TempDir dir;
+  const scenes::Scene scene = scenes::GenerateScene(scenes::SceneOptions());
+  scenes::FlightPlan plan;
+  plan.camera = scenes::CameraPreset("p4m");
+  plan.camera.fx = 1973.09;
+  plan.camera.fy = 1955.65;
+  plan.camera.cx = 780.96;
+  plan.camera.cy = 638.58;
+  plan.camera.k1 = -0.42275;
+  plan.camera.k2 = 0.369101;
+  plan.camera.p1 = 0.002;
+  plan.camera.p2 = 0.0005;
+  plan.camera.k3 = -0.264306;
+  plan.georeference = scene.georeference;
+  for (int i = 0; i < 3; ++i) {
+    scenes::Waypoint w;
+    w.position = {10.0 * i, 0, 40};
+    w.gimbal_pitch_rad = scenes::DegToRad(-90);
+    w.capture = true;
+    plan.waypoints.push_back(w);
+  }
+  plan.UpdateSummary();
+  SimulatorOptions sim;
+  sim.image_width = 200;  // the distortion is on normalised coordinates: it scales
+  sim.write_depth = false;
+  sim.render.samples_per_pixel = 1;
+  SimulateFlight(scene, plan, sim, dir.path().string());
+  const scenes::Camera truth = plan.camera.Scaled(200);
+  const PhotoSet set = ImportPhotos(dir.File("images"));
+  EXPECT_NE(set.camera_source.find("DewarpData"), std::string::npos) << set.camera_source;
+  EXPECT_NEAR(set.camera.fx, truth.fx, 1e-5);
+  EXPECT_NEAR(set.camera.fy, truth.fy, 1e-5);
+  EXPECT_NEAR(set.camera.cx, truth.cx, 1e-5);
+  EXPECT_NEAR(set.camera.cy, truth.cy, 1e-5);
+  EXPECT_EQ(set.camera.DistortionCoefficients(), truth.DistortionCoefficients());
+  EXPECT_FALSE(set.rtk_sigma_m.has_value());  // the simulator writes no RTK fields
+
+  for (const ImportedPhoto& p : set.photos) {
+    PhotoMetadata m = ReadPhotoMetadata(p.path);
+    m.dewarp_flag = 1;
+    WritePhotoMetadata(p.path, m);
+  }
+  const PhotoSet undistorted = ImportPhotos(dir.File("images"));
+  EXPECT_FALSE(undistorted.camera.HasDistortion());
+  EXPECT_EQ(undistorted.camera_source.find("DewarpData"), std::string::npos) << undistorted.camera_source;
+  EXPECT_NEAR(undistorted.camera.cx, 100, 1e-4);
+}
+
 TEST(PhotoImport, FlagsPhotosWithoutGpsOrWithImplausibleAltitudeAndListsOtherFiles) {
   TempDir dir;
   const cv::Mat image(16, 16, CV_8UC3, cv::Scalar(90, 120, 150));
@@ -203,9 +255,22 @@ TEST(PhotoImport, RealDjiFlightTurinNadir) {
   EXPECT_GT(step, 1.5);
   EXPECT_LT(step, 6);
   EXPECT_EQ(set.camera.model, "FC6360");
-  EXPECT_NEAR(set.camera.fx, 1913.333374, 1e-3);
-  EXPECT_NEAR(set.camera.cx, 800, 1e-6);
-  EXPECT_NEAR(set.camera.cy, 650, 1e-6);
+  // DJI's lens calibration (DewarpData) replaces the nominal pinhole: its
+  // principal point is an offset from CalibratedOpticalCenterX/Y (800, 650).
+  EXPECT_NEAR(set.camera.fx, 1973.0899658, 1e-6);
+  EXPECT_NEAR(set.camera.fy, 1955.6500244, 1e-6);
+  EXPECT_NEAR(set.camera.cx, 800 - 19.0419922, 1e-6);
+  EXPECT_NEAR(set.camera.cy, 650 - 11.4249878, 1e-6);
+  EXPECT_NEAR(set.camera.k1, -0.42275, 1e-9);
+  EXPECT_NEAR(set.camera.k2, 0.369101, 1e-9);
+  EXPECT_NEAR(set.camera.p1, 0.0040638, 1e-9);
+  EXPECT_NEAR(set.camera.p2, 0.0040638, 1e-9);
+  EXPECT_NEAR(set.camera.k3, -0.264306, 1e-9);
+  EXPECT_NE(set.camera_source.find("DewarpData"), std::string::npos) << set.camera_source;
+  // Every photo has a fixed RTK solution; the accuracy is the worst per axis.
+  ASSERT_TRUE(set.rtk_sigma_m.has_value());
+  EXPECT_GT(set.rtk_sigma_m->x(), 0.005);
+  EXPECT_LT(set.rtk_sigma_m->maxCoeff(), 0.05);
   std::printf(
       "[ photo import ] turin_nadir: %zu photos, %d usable, origin %.7f %.7f %.2f m (%s), step "
       "%.2f m\n",

@@ -60,6 +60,23 @@ PhotoMetadata FullMetadata() {
   m.calibrated_focal_length_px = 3666.666504;
   m.calibrated_optical_center_x_px = 2736.0;
   m.calibrated_optical_center_y_px = 1824.0;
+  DewarpData dewarp;
+  dewarp.date = "2024-05-06";
+  dewarp.fx = 3680.25;
+  dewarp.fy = 3678.5;
+  dewarp.cx_offset = -12.5;
+  dewarp.cy_offset = 7.25;
+  dewarp.k1 = -0.2731;
+  dewarp.k2 = 0.1123;
+  dewarp.p1 = 0.0004;
+  dewarp.p2 = -0.0002;
+  dewarp.k3 = -0.0345;
+  m.dewarp_data = dewarp;
+  m.dewarp_flag = 0;
+  m.rtk_flag = 50;
+  m.rtk_std_lon_m = 0.01053;
+  m.rtk_std_lat_m = 0.0138;
+  m.rtk_std_hgt_m = 0.0205;
   return m;
 }
 
@@ -90,6 +107,16 @@ void ExpectEqual(const PhotoMetadata& a, const PhotoMetadata& b) {
   near(a.calibrated_focal_length_px, b.calibrated_focal_length_px, 1e-5, "focal_px");
   near(a.calibrated_optical_center_x_px, b.calibrated_optical_center_x_px, 1e-5, "cx");
   near(a.calibrated_optical_center_y_px, b.calibrated_optical_center_y_px, 1e-5, "cy");
+  ASSERT_EQ(a.dewarp_data.has_value(), b.dewarp_data.has_value());
+  if (a.dewarp_data) {
+    EXPECT_EQ(a.dewarp_data->date, b.dewarp_data->date);
+    EXPECT_EQ(FormatDewarpData(*a.dewarp_data), FormatDewarpData(*b.dewarp_data));
+  }
+  EXPECT_EQ(a.dewarp_flag, b.dewarp_flag);
+  EXPECT_EQ(a.rtk_flag, b.rtk_flag);
+  near(a.rtk_std_lon_m, b.rtk_std_lon_m, 1e-5, "rtk_std_lon");
+  near(a.rtk_std_lat_m, b.rtk_std_lat_m, 1e-5, "rtk_std_lat");
+  near(a.rtk_std_hgt_m, b.rtk_std_hgt_m, 1e-5, "rtk_std_hgt");
 }
 
 class PhotoMetadataTest : public ::testing::Test {
@@ -161,6 +188,39 @@ TEST_F(PhotoMetadataTest, ReadsRealDjiPhoto) {
   EXPECT_DOUBLE_EQ(m.calibrated_focal_length_px.value(), 1913.333374);
   EXPECT_DOUBLE_EQ(m.calibrated_optical_center_x_px.value(), 800.0);
   EXPECT_DOUBLE_EQ(m.calibrated_optical_center_y_px.value(), 650.0);
+  // drone-dji:DewarpData "2022-03-02;1973.0899658,1955.6500244,-19.0419922,
+  // -11.4249878,-0.4227500,0.3691010,0.0040638,0.0040638,-0.2643060".
+  ASSERT_TRUE(m.dewarp_data.has_value());
+  EXPECT_EQ(m.dewarp_data->date, "2022-03-02");
+  EXPECT_DOUBLE_EQ(m.dewarp_data->fx, 1973.0899658);
+  EXPECT_DOUBLE_EQ(m.dewarp_data->cy_offset, -11.4249878);
+  EXPECT_DOUBLE_EQ(m.dewarp_data->k3, -0.264306);
+  EXPECT_EQ(m.dewarp_flag, 0);
+  EXPECT_EQ(m.rtk_flag, 50);
+  EXPECT_DOUBLE_EQ(m.rtk_std_lon_m.value(), 0.01053);
+  EXPECT_DOUBLE_EQ(m.rtk_std_hgt_m.value(), 0.0205);
+}
+
+TEST(DewarpData, ParsesDjisLayoutAndRefusesAnythingElse) {
+  const auto d = ParseDewarpData("2022-03-02;1973.0899658,1955.65,-19.04,-11.42,-0.42275,0.369101,0.004,0.005,-0.264306");
+  ASSERT_TRUE(d.has_value());
+  EXPECT_EQ(d->date, "2022-03-02");
+  EXPECT_DOUBLE_EQ(d->fx, 1973.0899658);
+  EXPECT_DOUBLE_EQ(d->fy, 1955.65);
+  EXPECT_DOUBLE_EQ(d->cx_offset, -19.04);
+  EXPECT_DOUBLE_EQ(d->cy_offset, -11.42);
+  EXPECT_DOUBLE_EQ(d->k1, -0.42275);
+  EXPECT_DOUBLE_EQ(d->k2, 0.369101);
+  EXPECT_DOUBLE_EQ(d->p1, 0.004);
+  EXPECT_DOUBLE_EQ(d->p2, 0.005);
+  EXPECT_DOUBLE_EQ(d->k3, -0.264306);
+  EXPECT_EQ(ParseDewarpData(FormatDewarpData(*d))->fx, d->fx);
+  EXPECT_FALSE(ParseDewarpData(""));
+  EXPECT_FALSE(ParseDewarpData("1973,1955,0,0,0,0,0,0,0"));                 // no date
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,0,0,0,0"));        // eight numbers
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,0,0,0,0,0,0"));    // ten
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,x,0,0,0,0"));      // not a number
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;0,1955,0,0,0,0,0,0,0"));         // no focal length
 }
 
 TEST_F(PhotoMetadataTest, BareJpegReadsAsEmpty) {

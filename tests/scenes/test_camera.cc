@@ -191,6 +191,100 @@ TEST(Camera, UnprojectInvertsProjectWithRadialDistortion) {
   EXPECT_LT(WorstPixelRoundTrip(wide), 1e-9);
 }
 
+// DJI's factory calibration of the P4 Multispectral RGB camera (the Turin
+// photos' DewarpData): strong barrel distortion with tangential terms.
+Camera DjiP4mCalibrated() {
+  Camera c = CameraPreset("p4m");
+  c.fx = 1973.0899658;
+  c.fy = 1955.6500244;
+  c.cx = 800 - 19.0419922;
+  c.cy = 650 - 11.4249878;
+  c.k1 = -0.42275;
+  c.k2 = 0.369101;
+  c.p1 = 0.0040638;
+  c.p2 = 0.0040638;
+  c.k3 = -0.264306;
+  return c;
+}
+
+TEST(Camera, UnprojectInvertsProjectWithOpenCvDistortion) {
+  EXPECT_LT(WorstPixelRoundTrip(DjiP4mCalibrated()), 1e-9);
+  Camera rational = DjiP4mCalibrated();
+  rational.k4 = 0.05;
+  rational.k5 = -0.01;
+  rational.k6 = 0.002;
+  EXPECT_LT(WorstPixelRoundTrip(rational), 1e-9);
+}
+
+TEST(Camera, DistortFollowsOpenCvsFormula) {
+  Camera c = ValidCamera();
+  c.k1 = -0.3, c.k2 = 0.1, c.k3 = -0.02, c.k4 = 0.01, c.k5 = 0.002, c.k6 = -0.001;
+  c.p1 = 0.003, c.p2 = -0.004;
+  const double x = 0.31, y = -0.22, r2 = x * x + y * y;
+  const double radial = (1 - 0.3 * r2 + 0.1 * r2 * r2 - 0.02 * r2 * r2 * r2) /
+                        (1 + 0.01 * r2 + 0.002 * r2 * r2 - 0.001 * r2 * r2 * r2);
+  const Eigen::Vector2d d = c.Distort({x, y});
+  EXPECT_NEAR(d.x(), x * radial + 2 * 0.003 * x * y - 0.004 * (r2 + 2 * x * x), 1e-15);
+  EXPECT_NEAR(d.y(), y * radial + 0.003 * (r2 + 2 * y * y) + 2 * -0.004 * x * y, 1e-15);
+  const Eigen::Vector2d px = c.Project({x, y, 1});
+  EXPECT_NEAR(px.x(), c.fx * d.x() + c.cx, 1e-9);
+  EXPECT_NEAR(px.y(), c.fy * d.y() + c.cy, 1e-9);
+}
+
+TEST(Camera, CheckRejectsNonFiniteOrHugeDistortionTerms) {
+  const std::pair<const char*, double Camera::*> terms[] = {{"k3", &Camera::k3}, {"k4", &Camera::k4},
+                                                            {"k5", &Camera::k5}, {"k6", &Camera::k6},
+                                                            {"p1", &Camera::p1}, {"p2", &Camera::p2}};
+  for (const auto& [name, member] : terms) {
+    for (double bad : {kNaN, 3.0}) {
+      Camera c = ValidCamera();
+      c.*member = bad;
+      ExpectCheckFails(c, name);
+    }
+  }
+}
+
+TEST(Camera, ColmapModelsRoundTrip) {
+  Camera pinhole = ValidCamera();
+  EXPECT_EQ(ColmapModelName(pinhole), "PINHOLE");
+  Camera opencv = ValidCamera();
+  opencv.k1 = -0.1, opencv.k2 = 0.02, opencv.p1 = 0.001, opencv.p2 = -0.002;
+  EXPECT_EQ(ColmapModelName(opencv), "OPENCV");
+  const Camera full = DjiP4mCalibrated();
+  EXPECT_EQ(ColmapModelName(full), "FULL_OPENCV");
+  for (const Camera& c : {pinhole, opencv, full}) {
+    const std::string model = ColmapModelName(c);
+    const Camera back = CameraFromColmap(model, c.width, c.height, ColmapParams(c, model), "test");
+    EXPECT_EQ(back.width, c.width);
+    EXPECT_EQ(back.DistortionCoefficients(), c.DistortionCoefficients()) << model;
+    EXPECT_EQ(back.fx, c.fx);
+    EXPECT_EQ(back.fy, c.fy);
+    EXPECT_EQ(back.cx, c.cx);
+    EXPECT_EQ(back.cy, c.cy);
+  }
+  // RADIAL shares one focal length and has k1, k2 only.
+  const Camera radial = CameraFromColmap("RADIAL", 100, 80, {90, 50, 40, -0.1, 0.01}, "test");
+  EXPECT_EQ(radial.fx, 90);
+  EXPECT_EQ(radial.fy, 90);
+  EXPECT_EQ(radial.k2, 0.01);
+  EXPECT_EQ(ColmapParams(full, "RADIAL").size(), 5u);
+}
+
+TEST(Camera, CameraFromColmapNamesWhatIsWrong) {
+  try {
+    CameraFromColmap("OPENCV_FISHEYE", 100, 80, {90, 90, 50, 40, 0, 0, 0, 0}, "cameras.txt:4");
+    ADD_FAILURE() << "a fisheye model was accepted";
+  } catch (const BadInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cameras.txt:4: camera model OPENCV_FISHEYE"), std::string::npos) << e.what();
+  }
+  try {
+    CameraFromColmap("FULL_OPENCV", 100, 80, {90, 90, 50, 40, 0, 0, 0, 0}, "cameras.txt:4");
+    ADD_FAILURE() << "a short parameter list was accepted";
+  } catch (const BadInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("FULL_OPENCV takes 12 parameters, found 8"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Camera, ProjectThenUnprojectRecoversTheRay) {
   Camera c = ValidCamera();
   c.k1 = -0.1;
