@@ -28,6 +28,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_io.h"
@@ -306,6 +307,47 @@ void BenchTemple(const Settings& settings) {
 
 // ------------------------------------------------------------------ turin --
 
+// Two-fold check photos: the aligned model is adjusted with the priors of
+// every other photo, and the photos left out are measured against their own
+// RTK positions (an error the adjustment could not fit).
+void TurinCheckPhotos(const fs::path& out) {
+  const fs::path aligned = out / "colmap" / "aligned";
+  if (!fs::exists(aligned)) {
+    std::printf("  check photos: no %s (the position-prior adjustment did not run)\n", aligned.c_str());
+    return;
+  }
+  std::map<std::string, Eigen::Vector3d> rtk;
+  std::ifstream in(out / "reference_positions.txt");
+  std::string name;
+  Eigen::Vector3d p;
+  while (in >> name >> p.x() >> p.y() >> p.z()) rtk[name] = p;
+  const nlohmann::json summary = ReadJson(out / "summary.json");
+  const nlohmann::json& s = summary.at("position_sigma_m");
+  const Eigen::Vector3d sigma(s[0].get<double>(), s[1].get<double>(), s[2].get<double>());
+  double sum = 0, sum_h = 0, sum_v = 0;
+  int n = 0;
+  for (int fold = 0; fold < 2; ++fold) {
+    reconstruction::SparseModel model = reconstruction::ReadSparseModel(aligned.string());
+    std::map<std::string, reconstruction::PositionPrior> priors;
+    int index = 0;
+    for (const auto& [photo, position] : rtk) {
+      if (index++ % 2 == fold) priors[photo] = {position, sigma};
+    }
+    reconstruction::AdjustWithPositionPriors(model, priors);
+    for (const auto& [id, image] : model.images) {
+      if (priors.count(image.name) || !rtk.count(image.name)) continue;
+      const Eigen::Vector3d e = image.pose.Center() - rtk[image.name];
+      sum += e.squaredNorm();
+      sum_h += e.head<2>().squaredNorm();
+      sum_v += e.z() * e.z();
+      ++n;
+    }
+  }
+  std::printf("  check photos (two folds, priors on the other half): %d photos, %.3f m RMS (horizontal %.3f, "
+              "vertical %.3f); RTK sigma %.3f, %.3f, %.3f m\n",
+              n, std::sqrt(sum / n), std::sqrt(sum_h / n), std::sqrt(sum_v / n), sigma.x(), sigma.y(), sigma.z());
+}
+
 void BenchTurin(const Settings& settings) {
   const fs::path photos = fs::absolute(fs::path(settings.data) / "drone" / "turin_nadir");
   std::printf("\n== turin: real DJI nadir flight (%s), EXIF intrinsics and GPS ==\n", photos.c_str());
@@ -318,12 +360,14 @@ void BenchTurin(const Settings& settings) {
   const double t = Run(settings, dir, "reconstruct",
                        "reconstruct --photos " + Quote(photos.string()) + " -o colmap_poses" + ThreadsArg(settings));
   const nlohmann::json summary = ReadJson(dir / "colmap_poses" / "summary.json");
-  std::printf("  | registered | centres vs EXIF GPS (RMS) | sparse points | fused points | mesh faces | reconstruct |\n"
-              "  |---|---|---|---|---|---|\n");
-  std::printf("  | %d of %d | %.3f m | %ld | %ld | %ld | %.0f s |\n", summary.value("registered", 0),
-              summary.value("photos", 0), summary.value("reference_rms_m", -1.0), summary.value("sparse_points", 0L),
-              summary.value("fused_points", 0L), summary.value("mesh_faces", 0L), t);
+  std::printf("  | registered | centres vs RTK, aligned only | after position priors | sparse points | fused points | "
+              "mesh faces | reconstruct |\n  |---|---|---|---|---|---|---|\n");
+  std::printf("  | %d of %d | %.3f m | %.3f m | %ld | %ld | %ld | %.0f s |\n", summary.value("registered", 0),
+              summary.value("photos", 0), summary.value("aligned_rms_m", -1.0), summary.value("reference_rms_m", -1.0),
+              summary.value("sparse_points", 0L), summary.value("fused_points", 0L), summary.value("mesh_faces", 0L),
+              t);
   PrintStages(summary);
+  TurinCheckPhotos(dir / "colmap_poses");
   for (const std::string model : {"fused", "mesh"}) {
     Run(settings, dir, "snapshot", "snapshot colmap_poses/" + model + ".ply --view top -o " + model + "_top.png");
     Run(settings, dir, "snapshot", "snapshot colmap_poses/" + model + ".ply --view oblique -o " + model + "_oblique.png");

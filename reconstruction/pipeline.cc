@@ -49,6 +49,7 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
                       {"mesh_faces", s.mesh_faces},
                       {"stages", stages},
                       {"frame", "local ENU metres"}};
+  if (s.position_sigma_m) j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(), s.position_sigma_m->z()};
   if (!failed_stage.empty()) j["failed"] = {{"stage", failed_stage}, {"error", error}};
   WriteFileAtomically((out / "summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
 }
@@ -313,6 +314,7 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       const PositionPriorBaReport report = AdjustWithPositionPriors(model, priors, options.position_prior_ba);
       WriteSparseModelText(model, sparse.string());
       summary.reference_rms_m = report.final_centre_rms_m;
+      summary.position_sigma_m = options.position_sigma_m;
       alignment += "; " + report.Summary();
     }
     finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) + " registered, " +

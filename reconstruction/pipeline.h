@@ -68,6 +68,7 @@ struct ReconstructionSummary {
   double reference_rms_m = -1;
   // The same after the similarity alignment alone, before position priors.
   double aligned_rms_m = -1;
+  std::optional<Eigen::Vector3d> position_sigma_m;  // the priors' accuracy, when they were used
   int depth_maps = 0;
   long fused_points = 0;
   long mesh_faces = 0;

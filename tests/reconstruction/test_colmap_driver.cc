@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "reconstruction/evaluation.h"
+#include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
 #include "scenes/error.h"
@@ -118,6 +119,18 @@ TEST_F(ColmapOnSimulatedOrbit, RegistersAlignsAndTriangulatesInTheSceneFrame) {
   const double rms = CentreRms(ReadSparseModel(aligned), false);
   std::printf("camera centre RMS in ENU after model_aligner: %.3f m\n", rms);
   EXPECT_LT(rms, 0.5);
+
+  SCOPED_TRACE("position priors");
+  SparseModel adjusted = ReadSparseModel(aligned);
+  std::map<std::string, PositionPrior> priors;
+  for (const auto& image : truth_->images) priors[image.name] = {image.pose.Center(), Eigen::Vector3d(0.02, 0.02, 0.02)};
+  PositionPriorBaOptions ba;
+  ba.refine_distortion = false;  // the simulator's camera is a pinhole
+  const PositionPriorBaReport report = AdjustWithPositionPriors(adjusted, priors, ba);
+  std::printf("%s\n", report.Summary().c_str());
+  EXPECT_LT(report.final_centre_rms_m, std::min(0.05, rms));
+  EXPECT_LT(report.final_reprojection_rms_px, 1.0);
+  EXPECT_NEAR(CentreRms(adjusted, false), report.final_centre_rms_m, 1e-9);
 
   SCOPED_TRACE("point_triangulator");
   const std::string out = (dir_ / "work/known").string();

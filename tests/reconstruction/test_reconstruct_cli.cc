@@ -45,6 +45,23 @@ TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
   EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
 }
 
+TEST(ReconstructCli, BadPositionAccuracyIsBadInputNamingTheOption) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir.path() / "photos");
+  for (const char* value : {"0,0.02", "0.01", "a,b"}) {
+    const auto r = testing::RunAeroscan(std::string("reconstruct --photos photos -o rec --position-accuracy ") + value,
+                                        dir.path());
+    EXPECT_EQ(r.exit_code, 2) << value;
+    EXPECT_NE(r.err.find("--position-accuracy"), std::string::npos) << r.err;
+  }
+  // Priors need positions to hold the cameras to; known poses have none.
+  std::filesystem::create_directories(dir.path() / "known");
+  const auto r = testing::RunAeroscan("reconstruct --photos photos -o rec --known-poses known --position-accuracy 0.02,0.03",
+                                      dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("reference positions"), std::string::npos) << r.err;
+}
+
 TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunAeroscan("orbit --step 90 -o plan.json", dir.path()).exit_code, 0);
