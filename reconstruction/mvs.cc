@@ -58,7 +58,8 @@ std::vector<float> NormalsFromDepth(const scenes::Camera& camera, const std::vec
   auto point = [&](int x, int y) -> Eigen::Vector3d {
     return depth[static_cast<size_t>(y) * w + x] * camera.Unproject({x + 0.5, y + 0.5});
   };
-  for (int y = 1; y + 1 < h; ++y) {
+#pragma omp parallel for schedule(static)
+  for (int y = 1; y < h - 1; ++y) {
     for (int x = 1; x + 1 < w; ++x) {
       const float zl = depth[static_cast<size_t>(y) * w + x - 1], zr = depth[static_cast<size_t>(y) * w + x + 1];
       const float zu = depth[static_cast<size_t>(y - 1) * w + x], zd = depth[static_cast<size_t>(y + 1) * w + x];

@@ -5,7 +5,6 @@
 #include <sstream>
 #include <utility>
 
-#include <Eigen/LU>
 
 #include "scenes/error.h"
 
@@ -56,24 +55,31 @@ Eigen::Vector2d Camera::Project(const Eigen::Vector3d& p) const {
 }
 
 Eigen::Vector3d Camera::Unproject(const Eigen::Vector2d& pixel) const {
-  const Eigen::Vector2d target((pixel.x() - cx) / fx, (pixel.y() - cy) / fy);
-  Eigen::Vector2d xy = target;
+  const double u = (pixel.x() - cx) / fx, v = (pixel.y() - cy) / fy;
+  double x = u, y = v;
   if (HasDistortion()) {
-    // Newton's method on Distort(xy) = target, with a numerical Jacobian:
-    // strong barrel lenses (DJI's k1 of -0.4) defeat a fixed-point iteration
-    // in the corners, Newton converges there in a few steps.
-    constexpr double kStep = 1e-7;
-    for (int i = 0; i < 30; ++i) {
-      const Eigen::Vector2d residual = Distort(xy) - target;
-      Eigen::Matrix2d jacobian;
-      jacobian.col(0) = (Distort(xy + Eigen::Vector2d(kStep, 0)) - Distort(xy - Eigen::Vector2d(kStep, 0))) / (2 * kStep);
-      jacobian.col(1) = (Distort(xy + Eigen::Vector2d(0, kStep)) - Distort(xy - Eigen::Vector2d(0, kStep))) / (2 * kStep);
-      const Eigen::Vector2d step = jacobian.inverse() * residual;
-      xy -= step;
-      if (step.squaredNorm() < 1e-30) break;
+    // Newton's method on Distort(x, y) = (u, v) with the analytic Jacobian:
+    // strong barrel lenses (DJI's k1 of -0.4) defeat a fixed-point
+    // iteration in the corners; Newton converges there in a few steps.
+    for (int i = 0; i < 20; ++i) {
+      const double r2 = x * x + y * y;
+      const double num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3)), den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
+      const double radial = num / den;
+      const double dnum = k1 + r2 * (2 * k2 + 3 * r2 * k3), dden = k4 + r2 * (2 * k5 + 3 * r2 * k6);
+      const double dradial = (dnum * den - num * dden) / (den * den);  // d radial / d r²
+      const double ex = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x) - u;
+      const double ey = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y - v;
+      const double jxx = radial + 2 * x * x * dradial + 2 * p1 * y + 6 * p2 * x;
+      const double jxy = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
+      const double jyy = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x;
+      const double det = jxx * jyy - jxy * jxy;
+      const double sx = (jyy * ex - jxy * ey) / det, sy = (jxx * ey - jxy * ex) / det;
+      x -= sx;
+      y -= sy;
+      if (sx * sx + sy * sy < 1e-30) break;
     }
   }
-  return {xy.x(), xy.y(), 1.0};
+  return {x, y, 1.0};
 }
 
 double Camera::FocalLengthMm() const {
