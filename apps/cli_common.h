@@ -31,11 +31,13 @@ scenes::Camera CameraFromOptions(const std::string& preset, int width);
 // Photos of a real or simulated flight, before COLMAP: the intrinsics
 // guess from EXIF and, when no reference positions are given, their GPS
 // positions (written to OUTPUT_DIR/reference_positions.txt) for the
-// georegistration, in `frame` or else at the take-off point. Returns what
-// was used, for the user to read. Defined in reconstruction_commands.cc.
+// georegistration, in `frame` or else at the take-off point; with
+// `rtk_priors`, their RTK accuracy for the position-prior adjustment when
+// every photo has a fixed solution. Returns what was used, for the user to
+// read. Defined in reconstruction_commands.cc.
 std::string UsePhotoPriors(const std::string& photos_dir, const std::string& output_dir,
                            const std::optional<scenes::Georeference>& frame,
-                           reconstruction::ReconstructOptions* options);
+                           reconstruction::ReconstructOptions* options, bool rtk_priors = true);
 
 // Each file registers its commands on the app.
 void AddSceneCommands(CLI::App& app);      // scene_commands.cc

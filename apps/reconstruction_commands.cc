@@ -213,7 +213,8 @@ void RunReconstruct(ReconstructArgs args) {
   if (args.options.known_poses_dir.empty()) {
     std::optional<scenes::Georeference> frame;
     if (!args.frame.empty()) frame = scenes::ReadFlightPlan(args.frame).georeference;
-    const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options);
+    const std::string note =
+        UsePhotoPriors(args.photos, args.output, frame, &args.options, args.position_accuracy != "off");
     if (!note.empty()) std::printf("%s\n", note.c_str());
   }
   if (args.camera_model != "auto") {
@@ -236,7 +237,6 @@ void RunReconstruct(ReconstructArgs args) {
           "camera: RADIAL, focal length and distortion refined by the mapper (--camera-model PINHOLE keeps EXIF's)\n");
     }
   }
-  if (args.position_accuracy == "off") args.options.position_sigma_m.reset();
   const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
   for (const auto& stage : summary.stages) {
     std::printf("  %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
@@ -379,7 +379,7 @@ void RunSnapshot(const SnapshotArgs& args) {
 
 std::string UsePhotoPriors(const std::string& photos_dir, const std::string& output_dir,
                            const std::optional<scenes::Georeference>& frame,
-                           reconstruction::ReconstructOptions* options) {
+                           reconstruction::ReconstructOptions* options, bool rtk_priors) {
   drone_io::PhotoImportOptions import_options;
   import_options.georeference = frame;
   drone_io::PhotoSet set;
@@ -409,7 +409,7 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
                   note.empty() ? "" : "\n", set.UsableCount(), o.latitude_deg, o.longitude_deg,
                   set.origin_source.c_str());
     note += line;
-    if (set.rtk_sigma_m && !options->position_sigma_m) {
+    if (rtk_priors && set.rtk_sigma_m && !options->position_sigma_m) {
       options->position_sigma_m = set.rtk_sigma_m;
       std::snprintf(line, sizeof line,
                     "\nRTK fixed on every photo: positions held in bundle adjustment to sigma %.3f, %.3f, %.3f m "
