@@ -37,6 +37,37 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   EXPECT_GT(eval["scores"][1]["f_score"].get<double>(), 0.6);
 }
 
+TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
+  // COLMAP's own poses (no known ones), georegistered to the photos' GPS and
+  // then adjusted with those positions as priors.
+  if (std::system("command -v colmap >/dev/null 2>&1") != 0) GTEST_SKIP() << "colmap is not installed";
+  testing::TempDir dir;
+  auto run = [&](const std::string& args) {
+    const auto r = testing::RunAeroscan(args, dir.path());
+    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
+    return r;
+  };
+  run("orbit --scene block --ring 85,62 --target-height 12 --step 24 -o plan.json");
+  run("simulate --scene block --plan plan.json --image-width 480 --no-depth -o flight");
+  const auto r = run("coarse --photos flight/images -o rec --max-image-size 480 --position-accuracy 0.03,0.05");
+  std::printf("%s", r.out.c_str());
+  const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
+  EXPECT_EQ(summary["registered"].get<int>(), 15);
+  ASSERT_TRUE(summary.contains("position_sigma_m"));
+  EXPECT_EQ(summary["position_sigma_m"][2].get<double>(), 0.05);
+  const double aligned = summary["aligned_rms_m"].get<double>(), adjusted = summary["reference_rms_m"].get<double>();
+  EXPECT_GT(aligned, 0);
+  EXPECT_LE(adjusted, aligned + 1e-6);
+  EXPECT_LT(adjusted, 0.1);  // the simulator's GPS is exact
+  EXPECT_NE(summary["stages"][1]["details"].get<std::string>().find("position-prior adjustment"), std::string::npos);
+  // The aligned model is kept; the adjusted one, in text, is what the later
+  // stages used.
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec/colmap/aligned"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec/sparse/points3D.txt"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "rec/sparse/points3D.bin"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec/coarse.ply"));
+}
+
 TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
   testing::TempDir dir;
   std::filesystem::create_directories(dir.path() / "two");
