@@ -123,15 +123,18 @@ std::string XmpString(const Exiv2::XmpData& xmp, const std::string& key) {
   return it == xmp.end() ? std::string() : Trim(it->toString());
 }
 
+// The exiv2 key of a drone-dji XMP property.
+std::string DjiKey(const std::string& name) { return std::string("Xmp.") + kDjiPrefix + "." + name; }
+
 std::optional<double> DjiNumber(const Exiv2::XmpData& xmp, const std::string& name) {
-  const std::string text = XmpString(xmp, std::string("Xmp.") + kDjiPrefix + "." + name);
+  const std::string text = XmpString(xmp, DjiKey(name));
   return text.empty() ? std::nullopt : ParseNumber(text);
 }
 
 void SetDji(Exiv2::XmpData& xmp, const std::string& name,
             const std::optional<double>& value, int decimals, bool explicit_plus) {
   if (value) {
-    xmp[std::string("Xmp.") + kDjiPrefix + "." + name] = Fixed(*value, decimals, explicit_plus);
+    xmp[DjiKey(name)] = Fixed(*value, decimals, explicit_plus);
   }
 }
 
@@ -211,9 +214,9 @@ void WritePhotoMetadata(const std::string& image_path, const PhotoMetadata& m) {
     SetDji(xmp, "CalibratedFocalLength", m.calibrated_focal_length_px, 6, false);
     SetDji(xmp, "CalibratedOpticalCenterX", m.calibrated_optical_center_x_px, 6, false);
     SetDji(xmp, "CalibratedOpticalCenterY", m.calibrated_optical_center_y_px, 6, false);
-    if (m.dewarp_data) xmp[std::string("Xmp.") + kDjiPrefix + ".DewarpData"] = FormatDewarpData(*m.dewarp_data);
-    if (m.dewarp_flag) xmp[std::string("Xmp.") + kDjiPrefix + ".DewarpFlag"] = std::to_string(*m.dewarp_flag);
-    if (m.rtk_flag) xmp[std::string("Xmp.") + kDjiPrefix + ".RtkFlag"] = std::to_string(*m.rtk_flag);
+    if (m.dewarp_data) xmp[DjiKey("DewarpData")] = FormatDewarpData(*m.dewarp_data);
+    if (m.dewarp_flag) xmp[DjiKey("DewarpFlag")] = std::to_string(*m.dewarp_flag);
+    if (m.rtk_flag) xmp[DjiKey("RtkFlag")] = std::to_string(*m.rtk_flag);
     SetDji(xmp, "RtkStdLon", m.rtk_std_lon_m, 5, false);
     SetDji(xmp, "RtkStdLat", m.rtk_std_lat_m, 5, false);
     SetDji(xmp, "RtkStdHgt", m.rtk_std_hgt_m, 5, false);
@@ -286,7 +289,7 @@ PhotoMetadata ReadPhotoMetadata(const std::string& image_path) {
     m.calibrated_focal_length_px = DjiNumber(xmp, "CalibratedFocalLength");
     m.calibrated_optical_center_x_px = DjiNumber(xmp, "CalibratedOpticalCenterX");
     m.calibrated_optical_center_y_px = DjiNumber(xmp, "CalibratedOpticalCenterY");
-    m.dewarp_data = ParseDewarpData(XmpString(xmp, std::string("Xmp.") + kDjiPrefix + ".DewarpData"));
+    m.dewarp_data = ParseDewarpData(XmpString(xmp, DjiKey("DewarpData")));
     if (const auto flag = DjiNumber(xmp, "DewarpFlag")) m.dewarp_flag = static_cast<int>(*flag);
     if (const auto flag = DjiNumber(xmp, "RtkFlag")) m.rtk_flag = static_cast<int>(*flag);
     m.rtk_std_lon_m = DjiNumber(xmp, "RtkStdLon");

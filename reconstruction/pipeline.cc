@@ -287,12 +287,14 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     summary.sparse_points = static_cast<long>(model.points.size());
     summary.sparse_dir = sparse.string();
     std::string alignment;
-    if (options.known_poses_dir.empty() && !options.reference_positions.empty()) {
+    const bool georegistered = options.known_poses_dir.empty() && !options.reference_positions.empty();
+    const std::vector<PhotoPosition> references =
+        georegistered ? PositionsFromReferences(options.reference_positions) : std::vector<PhotoPosition>();
+    if (georegistered) {
       // model_aligner reports success on a model that its references do not
       // fit (a mapper gone wrong on too little overlap); the residual tells.
       int matched = 0;
-      summary.reference_rms_m =
-          ReferenceResidualRms(model, PositionsFromReferences(options.reference_positions), &matched);
+      summary.reference_rms_m = ReferenceResidualRms(model, references, &matched);
       char line[160];
       std::snprintf(line, sizeof line, ", aligned to %d reference positions (RMS %.3f m)", matched,
                     summary.reference_rms_m);
@@ -308,9 +310,7 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     if (adjust) {
       // The alignment fixed a similarity; the priors now correct the shape.
       std::map<std::string, PositionPrior> priors;
-      for (const PhotoPosition& p : PositionsFromReferences(options.reference_positions)) {
-        priors[p.name] = {p.centre, *options.position_sigma_m};
-      }
+      for (const PhotoPosition& p : references) priors[p.name] = {p.centre, *options.position_sigma_m};
       const PositionPriorBaReport report = AdjustWithPositionPriors(model, priors, options.position_prior_ba);
       WriteSparseModelText(model, sparse.string());
       summary.reference_rms_m = report.final_centre_rms_m;

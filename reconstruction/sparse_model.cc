@@ -5,7 +5,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <locale>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -248,22 +247,16 @@ SparseModel ReadSparseModel(const std::string& folder) {
 void WriteSparseModelText(const SparseModel& model, const std::string& folder) {
   MakeDirectories(folder);
   const fs::path dir(folder);
-  auto exact = [](std::ostream& out) {
-    out.imbue(std::locale::classic());
-    out.precision(17);
-  };
   WriteFileAtomically((dir / "cameras.txt").string(), [&](std::ostream& out) {
-    exact(out);
+    scenes::UseExactNumbers(out);
     out << "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n";
     for (const auto& [id, camera] : model.cameras) {
-      const std::string name = scenes::ColmapModelName(camera);
-      out << id << " " << name << " " << camera.width << " " << camera.height;
-      for (double p : scenes::ColmapParams(camera, name)) out << " " << p;
+      scenes::WriteColmapCameraLine(out, id, camera);
       out << "\n";
     }
   });
   WriteFileAtomically((dir / "images.txt").string(), [&](std::ostream& out) {
-    exact(out);
+    scenes::UseExactNumbers(out);
     out << "# Image list with two lines of data per image:\n"
            "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n";
     for (const auto& [id, image] : model.images) {
@@ -278,7 +271,7 @@ void WriteSparseModelText(const SparseModel& model, const std::string& folder) {
     }
   });
   WriteFileAtomically((dir / "points3D.txt").string(), [&](std::ostream& out) {
-    exact(out);
+    scenes::UseExactNumbers(out);
     out << "# 3D point list with one line of data per point:\n"
            "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n";
     for (const auto& [id, p] : model.points) {

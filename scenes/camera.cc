@@ -5,7 +5,6 @@
 #include <sstream>
 #include <utility>
 
-
 #include "scenes/error.h"
 
 namespace aeroscan::scenes {
@@ -62,18 +61,19 @@ Eigen::Vector3d Camera::Unproject(const Eigen::Vector2d& pixel) const {
     // strong barrel lenses (DJI's k1 of -0.4) defeat a fixed-point
     // iteration in the corners; Newton converges there in a few steps.
     for (int i = 0; i < 20; ++i) {
+      const Eigen::Vector2d residual = Distort({x, y}) - Eigen::Vector2d(u, v);
+      // The Jacobian of Distort (see the formula in camera.h).
       const double r2 = x * x + y * y;
       const double num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3)), den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
       const double radial = num / den;
       const double dnum = k1 + r2 * (2 * k2 + 3 * r2 * k3), dden = k4 + r2 * (2 * k5 + 3 * r2 * k6);
       const double dradial = (dnum * den - num * dden) / (den * den);  // d radial / d r²
-      const double ex = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x) - u;
-      const double ey = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y - v;
       const double jxx = radial + 2 * x * x * dradial + 2 * p1 * y + 6 * p2 * x;
       const double jxy = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
       const double jyy = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x;
       const double det = jxx * jyy - jxy * jxy;
-      const double sx = (jyy * ex - jxy * ey) / det, sy = (jxx * ey - jxy * ex) / det;
+      const double sx = (jyy * residual.x() - jxy * residual.y()) / det;
+      const double sy = (jxx * residual.y() - jxy * residual.x()) / det;
       x -= sx;
       y -= sy;
       if (sx * sx + sy * sy < 1e-30) break;

@@ -25,12 +25,6 @@ std::string JoinPath(const std::string& folder, const std::string& name) {
   return (fs::path(folder) / name).string();
 }
 
-// Text that reads back bit-exactly, whatever the global locale.
-void UseExactNumbers(std::ios_base& stream) {
-  stream.imbue(std::locale::classic());
-  stream.precision(17);
-}
-
 std::string ReadWholeFile(const std::string& path, const std::string& what) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
@@ -64,6 +58,17 @@ bool IsBlankOrComment(const std::string& line) {
 
 }  // namespace
 
+void UseExactNumbers(std::ios_base& stream) {
+  stream.imbue(std::locale::classic());
+  stream.precision(17);
+}
+
+void WriteColmapCameraLine(std::ostream& out, int camera_id, const Camera& camera) {
+  const std::string model = ColmapModelName(camera);
+  out << camera_id << " " << model << " " << camera.width << " " << camera.height;
+  for (double p : ColmapParams(camera, model)) out << " " << p;
+}
+
 void WriteColmapTextModel(const std::string& folder, const Camera& camera,
                           const std::vector<ColmapImage>& images) {
   camera.Check("COLMAP model camera");
@@ -96,13 +101,8 @@ void WriteColmapTextModel(const std::string& folder, const Camera& camera,
     UseExactNumbers(out);
     out << "# Camera list with one line of data per camera:\n"
         << "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
-        << "# Number of cameras: 1\n"
-        << camera_id << " ";
-    // PINHOLE, OPENCV or FULL_OPENCV: each keeps fx != fy where the SIMPLE
-    // and RADIAL models would average them.
-    const std::string model_name = ColmapModelName(camera);
-    out << model_name << " " << camera.width << " " << camera.height;
-    for (double p : ColmapParams(camera, model_name)) out << " " << p;
+        << "# Number of cameras: 1\n";
+    WriteColmapCameraLine(out, camera_id, camera);
     out << "\n";
   });
 

@@ -3,6 +3,8 @@
 // ground truth and our outputs open in COLMAP's tools.
 #pragma once
 
+#include <ios>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,15 @@ struct ColmapImage {
   std::string name;
   Pose pose;
 };
+
+// Makes a stream write numbers that read back bit-exactly, whatever the
+// global locale.
+void UseExactNumbers(std::ios_base& stream);
+// One cameras.txt line, "ID MODEL WIDTH HEIGHT PARAMS...", without the
+// newline: PINHOLE, OPENCV or FULL_OPENCV, the simplest that holds the
+// camera (each keeps fx != fy where the SIMPLE and RADIAL models would
+// average them). Numbers as the stream writes them.
+void WriteColmapCameraLine(std::ostream& out, int camera_id, const Camera& camera);
 
 // Writes a model with one camera (PINHOLE, OPENCV or FULL_OPENCV: the
 // simplest that holds its distortion), the

@@ -14,14 +14,19 @@
 namespace aeroscan {
 namespace {
 
+bool ColmapInstalled() { return std::system("command -v colmap >/dev/null 2>&1") == 0; }
+
+// Runs one aeroscan command in `dir`, expecting it to succeed.
+testing::CommandResult RunOk(const testing::TempDir& dir, const std::string& args) {
+  const auto r = testing::RunAeroscan(args, dir.path());
+  EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
+  return r;
+}
+
 TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
-  if (std::system("command -v colmap >/dev/null 2>&1") != 0) GTEST_SKIP() << "colmap is not installed";
+  if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
   testing::TempDir dir;
-  auto run = [&](const std::string& args) {
-    const auto r = testing::RunAeroscan(args, dir.path());
-    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
-    return r;
-  };
+  auto run = [&](const std::string& args) { return RunOk(dir, args); };
   run("scene --preset tower -o tower.ply");
   run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 -o plan.json");
   run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
@@ -40,13 +45,9 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
 TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
   // COLMAP's own poses (no known ones), georegistered to the photos' GPS and
   // then adjusted with those positions as priors.
-  if (std::system("command -v colmap >/dev/null 2>&1") != 0) GTEST_SKIP() << "colmap is not installed";
+  if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
   testing::TempDir dir;
-  auto run = [&](const std::string& args) {
-    const auto r = testing::RunAeroscan(args, dir.path());
-    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
-    return r;
-  };
+  auto run = [&](const std::string& args) { return RunOk(dir, args); };
   run("orbit --scene block --ring 85,62 --target-height 12 --step 24 -o plan.json");
   run("simulate --scene block --plan plan.json --image-width 480 --no-depth -o flight");
   const auto r = run("coarse --photos flight/images -o rec --max-image-size 480 --position-accuracy 0.03,0.05");
