@@ -199,6 +199,16 @@ inline void CostRowToBytes(const CostRowArgs& a, void (*wide)(const CostRowArgs&
   }
 }
 
+// Whether byte costs can take the pixel term from a 64-entry byte table:
+// every entry fits a byte and those from 63 on are equal.
+inline bool CostRowBytesFit(const CostRowArgs& a) {
+  if (a.pixel_lut == nullptr) return true;
+  for (int i = 0; i < 256; ++i) {
+    if (a.pixel_lut[i] > 255 || (i >= 64 && a.pixel_lut[i] != a.pixel_lut[63])) return false;
+  }
+  return true;
+}
+
 // Census with replicated borders: the image is copied into a padded buffer
 // so that the inner loop over x has no branches and vectorises.
 inline void CensusPadded(const CensusArgs& a) {

@@ -570,41 +570,44 @@ TEST(Kernels, CostRowBytesEqualReference) {
   tables.push_back(&ScalarKernels());
   for (int mode = 0; mode < 3; ++mode) {
     for (int min_d : {-5, 0, 3}) {
-      for (int nd : {1, 40, 64, 100, 128}) {
-        const int stride = (RoundUpLanes(nd) + 63) / 64 * 64;
-        CostRowArgs a;
-        a.census_left = cl.data();
-        a.census_right = cr.data();
-        if (mode > 0) {
-          a.pixel_lut = lut.data();
-          a.grey_left = gl.data();
-          a.grey_right = gr.data();
-          a.birchfield_tomasi = mode == 2;
-          a.left_min = lmin.data();
-          a.left_max = lmax.data();
-          a.right_min = rmin.data();
-          a.right_max = rmax.data();
-        }
-        a.width = w;
-        a.x_begin = 0;
-        a.x_end = w;
-        a.min_disparity = min_d;
-        a.num_disparities = nd;
-        a.stride = stride;
-        a.border_cost = 41;
-        a.pad_cost = 203;
-        std::vector<std::uint16_t> ref(w * stride);
-        a.out = ref.data();
-        ScalarKernels().cost_row(a);
-        for (const KernelTable* t : tables) {
-          AlignedRow bytes(w * stride / 2 + 32, 7);
-          a.out = nullptr;
-          a.out8 = reinterpret_cast<std::uint8_t*>(bytes.begin());
-          t->cost_row(a);
-          a.out8 = nullptr;
-          for (int i = 0; i < w * stride; ++i) {
-            ASSERT_EQ(ref[i], reinterpret_cast<std::uint8_t*>(bytes.begin())[i])
-                << t->name << " mode " << mode << " min " << min_d << " nd " << nd << " at " << i;
+      for (int nd : {1, 32, 40, 64, 100, 128}) {
+        // Strides of 32 lanes (the AVX2 byte path) and of 64 (AVX-512's).
+        for (int stride : {RoundUpLanes(nd), (RoundUpLanes(nd) + 63) / 64 * 64}) {
+          CostRowArgs a;
+          a.census_left = cl.data();
+          a.census_right = cr.data();
+          if (mode > 0) {
+            a.pixel_lut = lut.data();
+            a.grey_left = gl.data();
+            a.grey_right = gr.data();
+            a.birchfield_tomasi = mode == 2;
+            a.left_min = lmin.data();
+            a.left_max = lmax.data();
+            a.right_min = rmin.data();
+            a.right_max = rmax.data();
+          }
+          a.width = w;
+          a.x_begin = 0;
+          a.x_end = w;
+          a.min_disparity = min_d;
+          a.num_disparities = nd;
+          a.stride = stride;
+          a.border_cost = 41;
+          a.pad_cost = 203;
+          std::vector<std::uint16_t> ref(w * stride);
+          a.out = ref.data();
+          ScalarKernels().cost_row(a);
+          for (const KernelTable* t : tables) {
+            AlignedRow bytes(w * stride / 2 + 32, 7);
+            a.out = nullptr;
+            a.out8 = reinterpret_cast<std::uint8_t*>(bytes.begin());
+            t->cost_row(a);
+            a.out8 = nullptr;
+            for (int i = 0; i < w * stride; ++i) {
+              ASSERT_EQ(ref[i], reinterpret_cast<std::uint8_t*>(bytes.begin())[i])
+                  << t->name << " mode " << mode << " min " << min_d << " nd " << nd << " stride "
+                  << stride << " at " << i;
+            }
           }
         }
       }
