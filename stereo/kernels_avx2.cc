@@ -223,6 +223,12 @@ void CostRowBytes(const CostRowArgs& a) {
     }
     quarter[q] = _mm256_load_si256(reinterpret_cast<const __m256i*>(t));
   }
+  // The usual table, weight one: min(dissimilarity, truncation), no lookup.
+  bool plain_min = pixel;
+  for (int i = 0; pixel && i < 256; ++i) {
+    plain_min = plain_min && a.pixel_lut[i] == Min(i, a.pixel_lut[255]);
+  }
+  const __m256i truncation = _mm256_set1_epi8(static_cast<char>(pixel ? a.pixel_lut[255] : 0));
   const __m256i cap = _mm256_set1_epi8(63);
   const __m256i low = _mm256_set1_epi8(0x0F);
   const __m256i border = _mm256_set1_epi8(static_cast<char>(a.border_cost));
@@ -265,13 +271,19 @@ void CostRowBytes(const CostRowArgs& a) {
         } else {
           diss = _mm256_max_epu8(_mm256_subs_epu8(il, ir), _mm256_subs_epu8(ir, il));
         }
-        diss = _mm256_min_epu8(diss, cap);
-        const __m256i lo = _mm256_and_si256(diss, low);
-        const __m256i hi = _mm256_and_si256(_mm256_srli_epi16(diss, 4), low);
-        __m256i term = _mm256_setzero_si256();
-        for (int q = 0; q < 4; ++q) {
-          const __m256i here = _mm256_cmpeq_epi8(hi, _mm256_set1_epi8(static_cast<char>(q)));
-          term = _mm256_or_si256(term, _mm256_and_si256(here, _mm256_shuffle_epi8(quarter[q], lo)));
+        __m256i term;
+        if (plain_min) {
+          term = _mm256_min_epu8(diss, truncation);
+        } else {
+          diss = _mm256_min_epu8(diss, cap);
+          const __m256i lo = _mm256_and_si256(diss, low);
+          const __m256i hi = _mm256_and_si256(_mm256_srli_epi16(diss, 4), low);
+          term = _mm256_setzero_si256();
+          for (int q = 0; q < 4; ++q) {
+            const __m256i here = _mm256_cmpeq_epi8(hi, _mm256_set1_epi8(static_cast<char>(q)));
+            term =
+                _mm256_or_si256(term, _mm256_and_si256(here, _mm256_shuffle_epi8(quarter[q], lo)));
+          }
         }
         v = _mm256_add_epi8(v, term);
       }

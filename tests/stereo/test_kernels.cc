@@ -564,11 +564,17 @@ TEST(Kernels, CostRowBytesEqualReference) {
     rmin[x] = gr[x] / 2;
     rmax[x] = std::min(255, gr[x] + 3);
   }
-  std::vector<std::uint16_t> lut(256);
-  for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::min(i, 20));
+  // The plain truncated difference (weight one) and a weighted one.
+  std::vector<std::uint16_t> plain(256), weighted(256);
+  for (int i = 0; i < 256; ++i) {
+    plain[i] = static_cast<std::uint16_t>(std::min(i, 20));
+    weighted[i] = static_cast<std::uint16_t>(std::lround(2.5 * std::min(i, 20)));
+  }
   std::vector<const KernelTable*> tables = FastTables();
   tables.push_back(&ScalarKernels());
-  for (int mode = 0; mode < 3; ++mode) {
+  // Mode 0: census only; 1, 2: AD, BT with the plain table; 3, 4: weighted.
+  for (int mode = 0; mode < 5; ++mode) {
+    const std::vector<std::uint16_t>& lut = mode > 2 ? weighted : plain;
     for (int min_d : {-5, 0, 3}) {
       for (int nd : {1, 32, 40, 64, 100, 128}) {
         // Strides of 32 lanes (the AVX2 byte path) and of 64 (AVX-512's).
@@ -580,7 +586,7 @@ TEST(Kernels, CostRowBytesEqualReference) {
             a.pixel_lut = lut.data();
             a.grey_left = gl.data();
             a.grey_right = gr.data();
-            a.birchfield_tomasi = mode == 2;
+            a.birchfield_tomasi = mode % 2 == 0;
             a.left_min = lmin.data();
             a.left_max = lmax.data();
             a.right_min = rmin.data();
