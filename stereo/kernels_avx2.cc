@@ -438,6 +438,35 @@ inline void Step8(const __m256i* pr, const __m256i* c, std::uint16_t pmin, std::
   }
 }
 
+// The SGM-P step on 8-bit rows (AggregateRowArgs::narrow holds with priors
+// too: every transition still costs at most P2 above the minimum). The
+// predecessor goes to a buffer between INF pads, and the shifted lanes
+// j - f and j - f ± 1 are read back from it unaligned.
+template <int NB>
+inline void Step8Prior(const __m256i* pr, const __m256i* c, std::uint16_t pmin, const PriorShift& s,
+                       std::uint16_t p2, __m256i* out) {
+  alignas(32) std::uint8_t buffer[32 * (NB + 2)];
+  const __m256i inf = _mm256_set1_epi8(-1);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(buffer), inf);
+  for (int v = 0; v < NB; ++v)
+    _mm256_store_si256(reinterpret_cast<__m256i*>(buffer + 32 * (v + 1)), pr[v]);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(buffer + 32 * (NB + 1)), inf);
+  const __m256i vpa = _mm256_set1_epi8(static_cast<char>(s.pa));
+  const __m256i vpb = _mm256_set1_epi8(static_cast<char>(s.pb));
+  const __m256i vpc = _mm256_set1_epi8(static_cast<char>(s.pc));
+  const __m256i vmp2 = _mm256_set1_epi8(static_cast<char>(SatAdd(pmin, p2)));
+  const __m256i vpmin = _mm256_set1_epi8(static_cast<char>(pmin));
+  const std::uint8_t* q = buffer + 32 - s.f;
+  auto load = [q](int at) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + at)); };
+  for (int v = 0; v < NB; ++v) {
+    __m256i t = _mm256_min_epu8(_mm256_adds_epu8(load(32 * v), vpa),
+                                _mm256_adds_epu8(load(32 * v - 1), vpb));
+    t = _mm256_min_epu8(t, _mm256_adds_epu8(load(32 * v + 1), vpc));
+    t = _mm256_min_epu8(t, vmp2);
+    out[v] = _mm256_adds_epu8(c[v], _mm256_subs_epu8(t, vpmin));
+  }
+}
+
 // acc += the NB byte vectors l, widened without shuffles: acc[2v] holds
 // the even lanes of vector v as 16 bits, acc[2v + 1] the odd ones (see
 // StoreSums).
@@ -525,7 +554,11 @@ void AggregateRowNarrow(const AggregateRowArgs& a) {
         std::uint16_t p2 = a.p2;
         if (a.p2_lut != nullptr)
           p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
-        Step8<NB>(hprev, c, hmin, p2, vp1, next);
+        if (d.prior_step != nullptr) {
+          Step8Prior<NB>(hprev, c, hmin, MakePriorShift(d.prior_step[x], a.p1), p2, next);
+        } else {
+          Step8<NB>(hprev, c, hmin, p2, vp1, next);
+        }
       }
       __m256i m = next[0];
       for (int v = 0; v < NB; ++v) {
@@ -549,7 +582,11 @@ void AggregateRowNarrow(const AggregateRowArgs& a) {
         __m256i pr[NB];
         for (int v = 0; v < NB; ++v)
           pr[v] = _mm256_load_si256(reinterpret_cast<const __m256i*>(pv + 32 * v));
-        Step8<NB>(pr, c, d.prev_min[xp], p2, vp1, l);
+        if (d.prior_step != nullptr) {
+          Step8Prior<NB>(pr, c, d.prev_min[xp], MakePriorShift(d.prior_step[x], a.p1), p2, l);
+        } else {
+          Step8<NB>(pr, c, d.prev_min[xp], p2, vp1, l);
+        }
       }
       __m256i m = l[0];
       for (int v = 0; v < NB; ++v) {
@@ -606,13 +643,11 @@ void AggregateRowNarrowAvx2(const AggregateRowArgs& a) {
 
 void AggregateRowAvx2(const AggregateRowArgs& a) {
   if (a.narrow) {
-    bool fast = true;
     int horizontal = 0;
     for (int k = 0; k < a.num_directions; ++k) {
-      fast = fast && a.directions[k].prior_step == nullptr;
       if (a.directions[k].ry == 0) ++horizontal;
     }
-    if (fast && horizontal <= 1 && NarrowFastAvx2(a.stride)) {
+    if (horizontal <= 1 && NarrowFastAvx2(a.stride)) {
       AggregateRowNarrowAvx2(a);
       return;
     }

@@ -678,6 +678,44 @@ __attribute__((target("avx512vbmi"), always_inline)) inline void Step8(
   }
 }
 
+// Lane j: pr[v][j + k] across the vectors, INF beyond the ends;
+// |k| <= kMaxPriorShift + 1.
+template <int NB>
+__attribute__((target("avx512vbmi"), always_inline)) inline __m512i Shifted(const __m512i* pr,
+                                                                            int v, int k,
+                                                                            __m512i lane) {
+  const __m512i inf = _mm512_set1_epi8(-1);
+  if (k == 0) return pr[v];
+  if (k < 0) {
+    const __m512i idx = _mm512_add_epi8(lane, _mm512_set1_epi8(static_cast<char>(64 + k)));
+    return _mm512_permutex2var_epi8(v > 0 ? pr[v - 1] : inf, idx, pr[v]);
+  }
+  const __m512i idx = _mm512_add_epi8(lane, _mm512_set1_epi8(static_cast<char>(k)));
+  return _mm512_permutex2var_epi8(pr[v], idx, v + 1 < NB ? pr[v + 1] : inf);
+}
+
+// The SGM-P step on 8-bit rows: lane j reads the predecessor at j - f and
+// j - f ± 1, from this vector and the one before or after it, by a
+// two-source byte permute whose index is the lane plus the shift (INF
+// beyond the ends).
+template <int NB>
+__attribute__((target("avx512vbmi"), always_inline)) inline void Step8Prior(
+    const __m512i* pr, const __m512i* c, std::uint16_t pmin, const PriorShift& s, std::uint16_t p2,
+    __m512i lane, __m512i* out) {
+  const __m512i vpa = _mm512_set1_epi8(static_cast<char>(s.pa));
+  const __m512i vpb = _mm512_set1_epi8(static_cast<char>(s.pb));
+  const __m512i vpc = _mm512_set1_epi8(static_cast<char>(s.pc));
+  const __m512i vmp2 = _mm512_set1_epi8(static_cast<char>(SatAdd(pmin, p2)));
+  const __m512i vpmin = _mm512_set1_epi8(static_cast<char>(pmin));
+  for (int v = 0; v < NB; ++v) {
+    __m512i t = _mm512_min_epu8(_mm512_adds_epu8(Shifted<NB>(pr, v, -s.f, lane), vpa),
+                                _mm512_adds_epu8(Shifted<NB>(pr, v, -s.f - 1, lane), vpb));
+    t = _mm512_min_epu8(t, _mm512_adds_epu8(Shifted<NB>(pr, v, -s.f + 1, lane), vpc));
+    t = _mm512_min_epu8(t, vmp2);
+    out[v] = _mm512_adds_epu8(c[v], _mm512_subs_epu8(t, vpmin));
+  }
+}
+
 // acc (2 * NB vectors of 16 bits) += the NB byte vectors l, widened.
 template <int NB>
 __attribute__((target("avx512vbmi"), always_inline)) inline void AddWide(__m512i* acc,
@@ -716,6 +754,9 @@ __attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRow
   }
   const __m512i idx_down = _mm512_load_si512(down_idx);
   const __m512i idx_up = _mm512_load_si512(up_idx);
+  alignas(64) std::uint8_t lanes[64];
+  for (int i = 0; i < 64; ++i) lanes[i] = static_cast<std::uint8_t>(i);
+  const __m512i lane = _mm512_load_si512(lanes);
   __m512i hprev[NB];
   std::uint16_t hmin = 0;
   for (int x = x_first; x != x_end; x += step) {
@@ -746,7 +787,11 @@ __attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRow
         std::uint16_t p2 = a.p2;
         if (a.p2_lut != nullptr)
           p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[x - d.rx]))];
-        Step8<NB>(hprev, c, hmin, p2, vp1, idx_down, idx_up, next);
+        if (d.prior_step != nullptr) {
+          Step8Prior<NB>(hprev, c, hmin, MakePriorShift(d.prior_step[x], a.p1), p2, lane, next);
+        } else {
+          Step8<NB>(hprev, c, hmin, p2, vp1, idx_down, idx_up, next);
+        }
       }
       __m512i m = next[0];
       for (int v = 0; v < NB; ++v) {
@@ -769,7 +814,11 @@ __attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRow
         if (a.p2_lut != nullptr) p2 = a.p2_lut[std::abs(int(a.grey[x]) - int(d.grey_prev[xp]))];
         __m512i pr[NB];
         for (int v = 0; v < NB; ++v) pr[v] = _mm512_load_si512(pv + 64 * v);
-        Step8<NB>(pr, c, d.prev_min[xp], p2, vp1, idx_down, idx_up, l);
+        if (d.prior_step != nullptr) {
+          Step8Prior<NB>(pr, c, d.prev_min[xp], MakePriorShift(d.prior_step[x], a.p1), p2, lane, l);
+        } else {
+          Step8<NB>(pr, c, d.prev_min[xp], p2, vp1, idx_down, idx_up, l);
+        }
       }
       __m512i m = l[0];
       for (int v = 0; v < NB; ++v) {
@@ -794,13 +843,11 @@ bool NarrowFastAvx512(int stride) { return HasVbmi() && stride % 64 == 0 && stri
 
 void AggregateRowAvx512(const AggregateRowArgs& a) {
   if (a.narrow) {
-    bool prior = false;
     int horizontal = 0;
     for (int k = 0; k < a.num_directions; ++k) {
-      prior = prior || a.directions[k].prior_step != nullptr;
       if (a.directions[k].ry == 0) ++horizontal;
     }
-    if (prior || horizontal > 1 || !NarrowFastAvx512(a.stride)) {
+    if (horizontal > 1 || !NarrowFastAvx512(a.stride)) {
       AggregateRowLoop<Avx512Step>(a);
       return;
     }

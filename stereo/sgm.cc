@@ -380,7 +380,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   const int per_pass = std::max(1, std::min(ndirs, threads / 2));
   const int ngroups = 2 * per_pass;
   // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
-  const bool narrow = prior == nullptr && pad_cost <= 255 && k.narrow_fast(stride);
+  const bool narrow = pad_cost <= 255 && k.narrow_fast(stride);
   const std::vector<int> key = {w,           stride,        narrow ? 1 : 0,         ngroups,
                                 o.num_paths, prior ? 1 : 0, o.median_filter ? 1 : 0};
   std::vector<internal::SweepGroup>& groups = ws->groups;

@@ -139,7 +139,8 @@ struct AggregateRowArgs {
   // every cost lane (pad_cost included) plus p2 stays below 256: since
   // min_k L(p, k) <= max cost, L <= cost + p2, so a valid lane never clips
   // and a clipped pad lane never wins a transition; the sums of the valid
-  // lanes equal the 16-bit ones. Without priors.
+  // lanes equal the 16-bit ones. The same holds with priors, whose
+  // transitions cost at most P2 above the minimum too.
   bool narrow = false;
 };
 

@@ -33,7 +33,9 @@ struct PriorShift {
   std::uint16_t pa = 0, pb = 0, pc = 0;  // Δ = n, n + 1, n - 1
 };
 inline std::uint16_t PriorPenalty(float dist, int p1) {
-  return static_cast<std::uint16_t>(std::lround((dist < 1.0f ? dist : 1.0f) * p1));
+  // Rounded by adding one half (dist >= 0): lround per pixel and direction
+  // showed in profiles.
+  return static_cast<std::uint16_t>((dist < 1.0f ? dist : 1.0f) * static_cast<float>(p1) + 0.5f);
 }
 inline PriorShift MakePriorShift(float g, int p1) {
   const float lim = static_cast<float>(kMaxPriorShift);

@@ -511,19 +511,21 @@ TEST(Kernels, AggregateRowEqualsReference) {
   }
 }
 
-// Narrow (8-bit) path rows: the SIMD rows equal the reference, and the
-// reference's sums of the valid lanes equal those of 16-bit rows.
+// Narrow (8-bit) path rows, with and without SGM-P priors: the SIMD rows
+// equal the reference, and the reference's sums of the valid lanes equal
+// those of 16-bit rows.
 TEST(Kernels, NarrowAggregateRowEqualsReferenceAndWideSums) {
   std::mt19937 rng(10);
   for (int nd : {7, 64, 100, 128, 256}) {
     const AggregateCase c(31, nd, rng);
     for (const auto& dirs : DirectionGroups()) {
-      for (int variant = 0; variant < 8; ++variant) {
-        const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4;
+      for (int variant = 0; variant < 16; ++variant) {
+        const bool first_row = variant & 1, with_sum = variant & 2, adaptive = variant & 4,
+                   prior = variant & 8;
         const AggregateOutput wide = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
-                                                  adaptive, false, false, false);
+                                                  adaptive, prior, false, false);
         const AggregateOutput ref = RunAggregate(ScalarKernels(), c, dirs, first_row, with_sum,
-                                                 adaptive, false, false, true);
+                                                 adaptive, prior, false, true);
         for (int x = 0; x < c.w; ++x) {
           for (int j = 0; j < nd; ++j) {
             ASSERT_EQ(wide.sum[x * c.stride + j], ref.sum[x * c.stride + j])
@@ -534,7 +536,7 @@ TEST(Kernels, NarrowAggregateRowEqualsReferenceAndWideSums) {
         tables.push_back(&ScalarKernels());
         for (const KernelTable* t : tables) {
           const AggregateOutput fast =
-              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, false, false, true,
+              RunAggregate(*t, c, dirs, first_row, with_sum, adaptive, prior, false, true,
                            /*cost_bytes=*/t != &ScalarKernels() || variant % 2 == 0);
           EXPECT_EQ(ref.sum, fast.sum) << t->name << " nd " << nd << " variant " << variant;
           for (std::size_t k = 0; k < dirs.size(); ++k) {
