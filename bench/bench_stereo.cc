@@ -6,14 +6,15 @@
 // holds the inputs). Same disparity range and thread count for all.
 //
 //   bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b] [--big]
-//                [--skip-hh] [--no-accurate]
+//                [--skip-hh] [--no-accurate] [--prior]
 //                [--p1 N --p2 N --alpha X --paths N --census 5x5|7x7|9x7
 //                 --pixel none|ad|bt --pixel-weight X --isa auto|scalar|avx2|avx512]
 // "ours" is the fast default (SgmOptions with fill_holes), changed by the
 // options above; "ours-acc" is the accuracy preset SgmOptions::Accurate(),
 // unchanged by them (--no-accurate skips it). --skip-hh skips OpenCV's slow
-// MODE_HH while iterating. --big adds a synthetic 4000x3000 pair with 256
-// disparities (ours only) to measure peak memory at that size.
+// MODE_HH while iterating. --prior adds SGM-P runs with the ground truth's
+// disparity gradient as the prior (the best a prior can be). --big adds a synthetic 4000x3000 pair
+// with 256 disparities (ours only) to measure peak memory at that size.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -236,7 +237,33 @@ Outcome RunOpenCv(const Pair& p, int mode, int threads, int reps) {
   });
 }
 
-Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int reps) {
+// SGM-P prior from the ground truth: central differences where both
+// neighbours are known and within 3 px of each other (not across a depth
+// step), else 0.
+aeroscan::stereo::DisparityGradientPrior TruePrior(const Pair& p) {
+  const FloatImage& g = p.gt;
+  aeroscan::stereo::DisparityGradientPrior prior;
+  prior.width = g.width;
+  prior.height = g.height;
+  prior.dx.assign(static_cast<std::size_t>(g.width) * g.height, 0.0f);
+  prior.dy = prior.dx;
+  auto slope = [](float a, float b) {
+    return std::isfinite(a) && std::isfinite(b) && a > 0 && b > 0 && std::abs(a - b) < 3
+               ? 0.5f * (a - b)
+               : 0.0f;
+  };
+  for (int y = 1; y + 1 < g.height; ++y) {
+    for (int x = 1; x + 1 < g.width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * g.width + x;
+      prior.dx[i] = slope(g.at(x + 1, y), g.at(x - 1, y));
+      prior.dy[i] = slope(g.at(x, y + 1), g.at(x, y - 1));
+    }
+  }
+  return prior;
+}
+
+Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int reps,
+                const aeroscan::stereo::DisparityGradientPrior* prior = nullptr) {
   return InChild([&] {
     aeroscan::stereo::SgmOptions o = base;
     o.num_disparities = p.ndisp;
@@ -246,7 +273,7 @@ Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int rep
     aeroscan::stereo::SgmMatcher matcher(o);  // keeps its volume across runs, as StereoSGBM does
     Outcome out;
     for (int k = 0; k < reps; ++k) {
-      res = matcher.Compute(l, r);
+      res = prior != nullptr ? matcher.Compute(l, r, *prior) : matcher.Compute(l, r);
       if (res.stats.seconds < best) {
         best = res.stats.seconds;
         out.prepare = res.stats.prepare_seconds;
@@ -268,7 +295,7 @@ int main(int argc, char** argv) {
   const char* env = std::getenv("AEROSCAN_DATA_DIR");
   std::string data = env ? env : "../shared/data";
   int threads = 2, reps = 3;
-  bool big = false, skip_hh = false, accurate = true;
+  bool big = false, skip_hh = false, accurate = true, with_prior = false;
   std::string only;
   SgmOptions ours;
   ours.fill_holes = true;  // dense output, scored dense
@@ -292,6 +319,8 @@ int main(int argc, char** argv) {
       skip_hh = true;
     else if (a == "--no-accurate")
       accurate = false;
+    else if (a == "--prior")
+      with_prior = true;
     else if (a == "--help" || a == "-h") {
       std::printf(
           "bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b,rendered1280] [--big]\n"
@@ -299,7 +328,9 @@ int main(int argc, char** argv) {
           "             [--paths 4|8|16] [--uniqueness N] [--census 5x5|7x7|9x7]\n"
           "             [--pixel none|ad|bt] [--pixel-weight X] [--isa auto|scalar|avx2|avx512]\n"
           "ours: the default SgmOptions (dense: fill_holes), changed by the options;\n"
-          "ours-acc: SgmOptions::Accurate() as it is. --skip-hh: no OpenCV MODE_HH run.\n");
+          "ours-acc: SgmOptions::Accurate() as it is. --skip-hh: no OpenCV MODE_HH run.\n"
+          "--prior: also ours-gtp, ours with the ground truth's disparity gradient as SGM-P\n"
+          "prior, and acc-gtp, Accurate() with it.\n");
       return 0;
     } else if (a == "--p1")
       ours.p1 = std::stoi(next());
@@ -381,6 +412,10 @@ int main(int argc, char** argv) {
     const Outcome w3 = RunOpenCv(p, cv::StereoSGBM::MODE_SGBM_3WAY, threads, reps);
     const Outcome us = RunOurs(p, ours, reps);
     const Outcome us_acc = accurate ? RunOurs(p, acc, reps) : Outcome();
+    const aeroscan::stereo::DisparityGradientPrior truth =
+        with_prior ? TruePrior(p) : aeroscan::stereo::DisparityGradientPrior();
+    const Outcome us_gtp = with_prior ? RunOurs(p, ours, reps, &truth) : Outcome();
+    const Outcome acc_gtp = with_prior && accurate ? RunOurs(p, acc, reps, &truth) : Outcome();
     const char* label = "ours";
     auto row = [&](const char* method, const Outcome& o) {
       std::printf("%-13s %-10s %7.2f %7.2f %7.3f %7.1f %9.1f %8.1f %8.1f\n", p.name.c_str(), method,
@@ -390,6 +425,8 @@ int main(int argc, char** argv) {
     row("OpenCV-3W", w3);
     row(label, us);
     if (accurate) row("ours-acc", us_acc);
+    if (with_prior) row("ours-gtp", us_gtp);
+    if (with_prior && accurate) row("acc-gtp", acc_gtp);
     std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f   (peak base %.1f MB)\n", p.name.c_str(),
                 "ours/HH", us.bad1 / hh.bad1, us.bad2 / hh.bad2, "", "", us.mdes / hh.mdes,
                 base.peak_kb / 1024.0);
@@ -402,6 +439,10 @@ int main(int argc, char** argv) {
                   us_acc.bad1 / hh.bad1, us_acc.bad2 / hh.bad2, "", "", us_acc.mdes / hh.mdes);
       std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "acc/3W",
                   us_acc.bad1 / w3.bad1, us_acc.bad2 / w3.bad2, "", "", us_acc.mdes / w3.mdes);
+    }
+    if (with_prior) {
+      std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "gtp/ours",
+                  us_gtp.bad1 / us.bad1, us_gtp.bad2 / us.bad2, "", "", us_gtp.mdes / us.mdes);
     }
     if (p.name != "rendered1280") {
       sum_ours += us.bad2;
