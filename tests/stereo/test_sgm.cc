@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <random>
 #include <stdexcept>
 
@@ -468,6 +469,14 @@ TEST(SgmMatcher, AlternatingPairsGiveFreshResults) {
       }
     }
   }
+}
+
+// Run under an emulated CPU (tests/stereo/CMakeLists.txt), the run-time
+// choice must be the kernels that CPU has: AEROSCAN_EXPECT_ISA names them.
+TEST(Sgm, AutoPicksTheKernelsOfTheCpu) {
+  const char* expected = std::getenv("AEROSCAN_EXPECT_ISA");
+  if (expected == nullptr) GTEST_SKIP() << "AEROSCAN_EXPECT_ISA is not set";
+  EXPECT_EQ(BestKernelIsa(), expected);
 }
 
 }  // namespace
