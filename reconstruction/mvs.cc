@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <list>
 #include <memory>
 
 #include <opencv2/imgcodecs.hpp>
@@ -43,6 +44,28 @@ Photo ReadPhoto(const fs::path& path, const scenes::Camera& camera) {
   p.rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
   return p;
 }
+
+// The last few photos read, decoded: a source view serves several
+// reference views in a row, and decoding is a good part of a pair's time.
+class PhotoCache {
+ public:
+  explicit PhotoCache(size_t capacity) : capacity_(capacity) {}
+  const Photo& Get(const fs::path& path, const scenes::Camera& camera) {
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->first == path) {
+        entries_.splice(entries_.begin(), entries_, it);  // most recent first
+        return entries_.front().second;
+      }
+    }
+    entries_.emplace_front(path, ReadPhoto(path, camera));
+    if (entries_.size() > capacity_) entries_.pop_back();
+    return entries_.front().second;
+  }
+
+ private:
+  size_t capacity_;
+  std::list<std::pair<fs::path, Photo>> entries_;
+};
 
 double Percentile(std::vector<double> v, double q) {
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1)));
@@ -173,10 +196,15 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
   summary.skipped_images = static_cast<int>(model.images.size() - selections.size());
   double valid_sum = 0;
   int done = 0;
+  // One matcher for every pair: its volume is reused, not faulted in anew.
+  stereo::SgmOptions first = options.sgm;
+  first.threads = options.threads;
+  stereo::SgmMatcher matcher(first);
+  PhotoCache photos(16);
   for (const ViewSelection& selection : selections) {
     const SparseImage& ref = model.images.at(selection.reference_id);
     const scenes::Camera& ref_camera = model.cameras.at(ref.camera_id);
-    const Photo ref_photo = ReadPhoto(fs::path(image_dir) / ref.name, ref_camera);
+    const Photo ref_photo = photos.Get(fs::path(image_dir) / ref.name, ref_camera);
     // The reference image's sparse points fix the depth range.
     std::vector<Eigen::Vector3d> sparse_points;
     for (std::int64_t id : ref.point3d_ids) {
@@ -193,7 +221,7 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
       const SparseImage& src = model.images.at(source.image_id);
       const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
       if (!CanRectify(ref.pose, src.pose)) continue;
-      const Photo src_photo = ReadPhoto(fs::path(image_dir) / src.name, src_camera);
+      const Photo& src_photo = photos.Get(fs::path(image_dir) / src.name, src_camera);
       RectifiedPair pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
       std::vector<double> disparities;
       for (const auto& p : sparse_points) {
@@ -217,14 +245,15 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
                                    pair.left_map_y, w, h);
       const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3, pair.right_map_x,
                                     pair.right_map_y, w, h);
+      matcher.set_options(sgm);
       stereo::SgmResult result;
       if (prior_caster) {
         double covered = 0;
         const stereo::DisparityGradientPrior prior = PriorFromMesh(*prior_caster, pair, options.threads, &covered);
         prior_coverage_sum += covered;
-        result = stereo::ComputeDisparity(ToStereoImage(left, w, h), ToStereoImage(right, w, h), sgm, prior);
+        result = matcher.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h), prior);
       } else {
-        result = stereo::ComputeDisparity(ToStereoImage(left, w, h), ToStereoImage(right, w, h), sgm);
+        result = matcher.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h));
       }
       summary.sgm_seconds += result.stats.seconds;
       ++summary.pairs;

@@ -746,6 +746,11 @@ SgmMatcher::SgmMatcher(const SgmOptions& options)
 
 SgmMatcher::~SgmMatcher() = default;
 
+void SgmMatcher::set_options(const SgmOptions& options) {
+  options.Check();
+  options_ = options;
+}
+
 SgmResult SgmMatcher::Compute(const Image& left, const Image& right) {
   return Run(left, right, options_, nullptr, workspace_.get());
 }

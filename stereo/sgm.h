@@ -184,7 +184,8 @@ struct SgmWorkspace;
 }
 
 // A matcher that keeps its W×H×D volume between calls of the same or smaller
-// size (as OpenCV's StereoSGBM keeps its buffer), for repeated matching.
+// size (as OpenCV's StereoSGBM keeps its buffer), for repeated matching:
+// a fresh volume costs its page faults on every call.
 class SgmMatcher {
  public:
   explicit SgmMatcher(const SgmOptions& options);  // throws on invalid options
@@ -192,6 +193,9 @@ class SgmMatcher {
   SgmResult Compute(const Image& left, const Image& right);
   SgmResult Compute(const Image& left, const Image& right, const DisparityGradientPrior& prior);
   const SgmOptions& options() const { return options_; }
+  // New options for the next calls (another disparity range, say); the
+  // volume is kept where it is large enough. Throws on invalid options.
+  void set_options(const SgmOptions& options);
 
  private:
   SgmOptions options_;

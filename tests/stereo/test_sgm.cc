@@ -471,6 +471,39 @@ TEST(SgmMatcher, AlternatingPairsGiveFreshResults) {
   }
 }
 
+// New options between calls (as multi-view stereo changes the disparity
+// range per pair, with and without priors): each result is what a fresh
+// matcher with those options gives; bad options are refused and leave the
+// matcher as it was.
+TEST(SgmMatcher, NewOptionsBetweenCallsGiveTheirOwnResults) {
+  const SyntheticPair p = PlanePair(100, 50, 5, 0.02, 0, Texture(14), 1.0);
+  DisparityGradientPrior prior;
+  prior.width = 100;
+  prior.height = 50;
+  prior.dx.assign(100 * 50, 0.02f);
+  prior.dy.assign(100 * 50, 0.0f);
+  SgmMatcher m(Basic(16));
+  for (int nd : {16, 48, 24}) {
+    for (bool with_prior : {false, true}) {
+      SgmOptions o = Basic(nd);
+      o.p1 = with_prior ? 12 : 8;
+      m.set_options(o);
+      const SgmResult a =
+          with_prior ? m.Compute(p.left, p.right, prior) : m.Compute(p.left, p.right);
+      const SgmResult c = with_prior ? ComputeDisparity(p.left, p.right, o, prior)
+                                     : ComputeDisparity(p.left, p.right, o);
+      for (std::size_t i = 0; i < a.disparity.data.size(); ++i) {
+        const float x = a.disparity.data[i], y = c.disparity.data[i];
+        ASSERT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << "nd " << nd << " at " << i;
+      }
+    }
+  }
+  SgmOptions bad = Basic(16);
+  bad.p2 = 1;
+  EXPECT_THROW(m.set_options(bad), std::invalid_argument);
+  EXPECT_EQ(m.options().num_disparities, 24);
+}
+
 // Run under an emulated CPU (tests/stereo/CMakeLists.txt), the run-time
 // choice must be the kernels that CPU has: AEROSCAN_EXPECT_ISA names them.
 TEST(Sgm, AutoPicksTheKernelsOfTheCpu) {
