@@ -192,6 +192,21 @@ inline __m256i CensusBytes(const std::uint8_t* planes, int pw, int e, const __m2
   return v;
 }
 
+// Pixel x of a cost row: its lanes inside the image, j_lo .. j_hi; the
+// reversed-row entry of its lane 0; its census code, one byte plane per
+// vector.
+struct CostPixel {
+  CostPixel(const CostRowArgs& a, int x)
+      : j_lo(Max(0, x - a.min_disparity - a.width + 1)),
+        j_hi(Min(a.num_disparities - 1, x - a.min_disparity)),
+        base(kRevPad + a.width - 1 - x + a.min_disparity) {
+    const std::uint64_t cl = a.census_left[x];
+    for (int q = 0; q < 8; ++q) census[q] = _mm256_set1_epi8(static_cast<char>(cl >> (8 * q)));
+  }
+  int j_lo, j_hi, base;
+  __m256i census[8];
+};
+
 std::unique_ptr<std::uint8_t[]> OwnScratch(const CostRowArgs& a, std::uint8_t** scratch) {
   std::unique_ptr<std::uint8_t[]> own;
   *scratch = a.scratch;
@@ -238,12 +253,9 @@ void CostRowBytes(const CostRowArgs& a) {
   };
   for (int x = a.x_begin; x < a.x_end; ++x) {
     std::uint8_t* o = a.out8 + static_cast<std::size_t>(x) * a.stride;
-    const int j_lo = Max(0, x - a.min_disparity - a.width + 1);
-    const int j_hi = Min(a.num_disparities - 1, x - a.min_disparity);
-    const int base = kRevPad + w - 1 - x + a.min_disparity;
-    const std::uint64_t cl = a.census_left[x];
-    __m256i vcl[8];
-    for (int q = 0; q < 8; ++q) vcl[q] = _mm256_set1_epi8(static_cast<char>(cl >> (8 * q)));
+    const CostPixel px(a, x);
+    const int j_lo = px.j_lo, j_hi = px.j_hi, base = px.base;
+    const __m256i* vcl = px.census;
     const __m256i il = _mm256_set1_epi8(static_cast<char>(pixel ? a.grey_left[x] : 0));
     const __m256i lmin =
         _mm256_set1_epi8(static_cast<char>(a.birchfield_tomasi ? a.left_min[x] : 0));
@@ -303,12 +315,9 @@ void CostRowAvx2Wide(const CostRowArgs& a) {
   const __m256i pad = _mm256_set1_epi16(static_cast<short>(a.pad_cost));
   for (int x = a.x_begin; x < a.x_end; ++x) {
     std::uint16_t* o = a.out + static_cast<std::size_t>(x) * a.stride;
-    const int j_lo = Max(0, x - a.min_disparity - a.width + 1);
-    const int j_hi = Min(a.num_disparities - 1, x - a.min_disparity);
-    const int base = kRevPad + w - 1 - x + a.min_disparity;
-    const std::uint64_t cl = a.census_left[x];
-    __m256i vcl[8];
-    for (int q = 0; q < 8; ++q) vcl[q] = _mm256_set1_epi8(static_cast<char>(cl >> (8 * q)));
+    const CostPixel px(a, x);
+    const int j_lo = px.j_lo, j_hi = px.j_hi, base = px.base;
+    const __m256i* vcl = px.census;
     for (int j = 0; j < a.stride; j += 32) {
       const __m256i real = ByteLanes(0, a.num_disparities - 1 - j);
       const __m256i inside = ByteLanes(j_lo - j, j_hi - j);

@@ -51,50 +51,66 @@ TEST(Kernels, CensusEqualsReferenceForEveryWindow) {
   }
 }
 
+// One row of random census codes and grey values (with Birchfield-Tomasi's
+// min / max) for the cost-row tests, and their arguments.
+struct CostRowInputs {
+  CostRowInputs(int width, std::uint64_t seed) : w(width) {
+    std::mt19937_64 rng(seed);
+    cl.resize(w), cr.resize(w), gl.resize(w), gr.resize(w);
+    lmin.resize(w), lmax.resize(w), rmin.resize(w), rmax.resize(w);
+    for (int x = 0; x < w; ++x) {
+      cl[x] = rng() & ((std::uint64_t{1} << 62) - 1);
+      cr[x] = rng() & ((std::uint64_t{1} << 62) - 1);
+      gl[x] = rng() % 256;
+      gr[x] = rng() % 256;
+      lmin[x] = gl[x] / 2;
+      lmax[x] = std::min(255, gl[x] + 7);
+      rmin[x] = gr[x] / 2;
+      rmax[x] = std::min(255, gr[x] + 3);
+    }
+  }
+  // lut nullptr: census only; bt: Birchfield-Tomasi, else AD.
+  CostRowArgs Args(const std::vector<std::uint16_t>* lut, bool bt, int min_d, int nd, int stride,
+                   std::uint16_t border_cost, std::uint16_t pad_cost) const {
+    CostRowArgs a;
+    a.census_left = cl.data();
+    a.census_right = cr.data();
+    if (lut != nullptr) {
+      a.pixel_lut = lut->data();
+      a.grey_left = gl.data();
+      a.grey_right = gr.data();
+      a.birchfield_tomasi = bt;
+      a.left_min = lmin.data();
+      a.left_max = lmax.data();
+      a.right_min = rmin.data();
+      a.right_max = rmax.data();
+    }
+    a.width = w;
+    a.x_begin = 0;
+    a.x_end = w;
+    a.min_disparity = min_d;
+    a.num_disparities = nd;
+    a.stride = stride;
+    a.border_cost = border_cost;
+    a.pad_cost = pad_cost;
+    return a;
+  }
+  int w;
+  std::vector<std::uint64_t> cl, cr;
+  std::vector<std::uint8_t> gl, gr, lmin, lmax, rmin, rmax;
+};
+
 TEST(Kernels, CostRowEqualsReferenceWithAndWithoutPixelTerm) {
   SKIP_WITHOUT_SIMD();
-  std::mt19937_64 rng(2);
-  const int w = 77;
-  std::vector<std::uint64_t> cl(w), cr(w);
-  std::vector<std::uint8_t> gl(w), gr(w), lmin(w), lmax(w), rmin(w), rmax(w);
-  for (int x = 0; x < w; ++x) {
-    cl[x] = rng() & ((std::uint64_t{1} << 62) - 1);
-    cr[x] = rng() & ((std::uint64_t{1} << 62) - 1);
-    gl[x] = rng() % 256;
-    gr[x] = rng() % 256;
-    lmin[x] = gl[x] / 2;
-    lmax[x] = std::min(255, gl[x] + 7);
-    rmin[x] = gr[x] / 2;
-    rmax[x] = std::min(255, gr[x] + 3);
-  }
+  const CostRowInputs in(77, 2);
   std::vector<std::uint16_t> lut(256);
   for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::min(i, 20) / 2);
   for (int mode = 0; mode < 3; ++mode) {
     for (int min_d : {-5, 0, 3}) {
       for (int nd : {1, 13, 40, 64}) {
         const int stride = RoundUpLanes(nd);
-        CostRowArgs a;
-        a.census_left = cl.data();
-        a.census_right = cr.data();
-        if (mode > 0) {
-          a.pixel_lut = lut.data();
-          a.grey_left = gl.data();
-          a.grey_right = gr.data();
-          a.birchfield_tomasi = mode == 2;
-          a.left_min = lmin.data();
-          a.left_max = lmax.data();
-          a.right_min = rmin.data();
-          a.right_max = rmax.data();
-        }
-        a.width = w;
-        a.x_begin = 0;
-        a.x_end = w;
-        a.min_disparity = min_d;
-        a.num_disparities = nd;
-        a.stride = stride;
-        a.border_cost = 31;
-        a.pad_cost = 500;
-        std::vector<std::uint16_t> ref(w * stride), fast(w * stride, 7);
+        CostRowArgs a = in.Args(mode > 0 ? &lut : nullptr, mode == 2, min_d, nd, stride, 31, 500);
+        std::vector<std::uint16_t> ref(in.w * stride), fast(in.w * stride, 7);
         a.out = ref.data();
         ScalarKernels().cost_row(a);
         for (const KernelTable* t : FastTables()) {
@@ -552,20 +568,8 @@ TEST(Kernels, NarrowAggregateRowEqualsReferenceAndWideSums) {
 
 // Byte costs equal the 16-bit reference wherever every cost fits a byte.
 TEST(Kernels, CostRowBytesEqualReference) {
-  std::mt19937_64 rng(12);
-  const int w = 150;
-  std::vector<std::uint64_t> cl(w), cr(w);
-  std::vector<std::uint8_t> gl(w), gr(w), lmin(w), lmax(w), rmin(w), rmax(w);
-  for (int x = 0; x < w; ++x) {
-    cl[x] = rng() & ((std::uint64_t{1} << 62) - 1);
-    cr[x] = rng() & ((std::uint64_t{1} << 62) - 1);
-    gl[x] = rng() % 256;
-    gr[x] = rng() % 256;
-    lmin[x] = gl[x] / 2;
-    lmax[x] = std::min(255, gl[x] + 7);
-    rmin[x] = gr[x] / 2;
-    rmax[x] = std::min(255, gr[x] + 3);
-  }
+  const CostRowInputs in(150, 12);
+  const int w = in.w;
   // The plain truncated difference (weight one) and a weighted one.
   std::vector<std::uint16_t> plain(256), weighted(256);
   for (int i = 0; i < 256; ++i) {
@@ -576,32 +580,12 @@ TEST(Kernels, CostRowBytesEqualReference) {
   tables.push_back(&ScalarKernels());
   // Mode 0: census only; 1, 2: AD, BT with the plain table; 3, 4: weighted.
   for (int mode = 0; mode < 5; ++mode) {
-    const std::vector<std::uint16_t>& lut = mode > 2 ? weighted : plain;
+    const std::vector<std::uint16_t>* lut = mode == 0 ? nullptr : mode > 2 ? &weighted : &plain;
     for (int min_d : {-5, 0, 3}) {
       for (int nd : {1, 32, 40, 64, 100, 128}) {
         // Strides of 32 lanes (the AVX2 byte path) and of 64 (AVX-512's).
         for (int stride : {RoundUpLanes(nd), (RoundUpLanes(nd) + 63) / 64 * 64}) {
-          CostRowArgs a;
-          a.census_left = cl.data();
-          a.census_right = cr.data();
-          if (mode > 0) {
-            a.pixel_lut = lut.data();
-            a.grey_left = gl.data();
-            a.grey_right = gr.data();
-            a.birchfield_tomasi = mode % 2 == 0;
-            a.left_min = lmin.data();
-            a.left_max = lmax.data();
-            a.right_min = rmin.data();
-            a.right_max = rmax.data();
-          }
-          a.width = w;
-          a.x_begin = 0;
-          a.x_end = w;
-          a.min_disparity = min_d;
-          a.num_disparities = nd;
-          a.stride = stride;
-          a.border_cost = 41;
-          a.pad_cost = 203;
+          CostRowArgs a = in.Args(lut, mode % 2 == 0, min_d, nd, stride, 41, 203);
           std::vector<std::uint16_t> ref(w * stride);
           a.out = ref.data();
           ScalarKernels().cost_row(a);
