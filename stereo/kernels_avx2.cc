@@ -1,6 +1,7 @@
-// AVX2 kernels (16 lanes of 16 bits); compiled with -mavx2 -mpopcnt and only
-// called when the CPU reports AVX2. No std:: templates here (see
-// kernels_common.h).
+// AVX2 kernels: 16 lanes of 16 bits, or 32 of 8 bits for the byte costs and
+// the narrow path rows; compiled with -mavx2 -mpopcnt -mbmi2 and only called
+// when the CPU reports AVX2 (the stereo tests also run under an emulated
+// AVX2-only CPU). No std:: templates here (see kernels_common.h).
 #include <immintrin.h>
 
 #include "stereo/internal/kernels.h"
