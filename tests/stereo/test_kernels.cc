@@ -106,7 +106,7 @@ TEST(Kernels, CostRowEqualsReferenceWithAndWithoutPixelTerm) {
   std::vector<std::uint16_t> lut(256);
   for (int i = 0; i < 256; ++i) lut[i] = static_cast<std::uint16_t>(std::min(i, 20) / 2);
   for (int mode = 0; mode < 3; ++mode) {
-    for (int min_d : {-5, 0, 3}) {
+    for (int min_d : {-60, -5, 0, 3, 50}) {
       for (int nd : {1, 13, 40, 64}) {
         const int stride = RoundUpLanes(nd);
         CostRowArgs a = in.Args(mode > 0 ? &lut : nullptr, mode == 2, min_d, nd, stride, 31, 500);
@@ -581,7 +581,7 @@ TEST(Kernels, CostRowBytesEqualReference) {
   // Mode 0: census only; 1, 2: AD, BT with the plain table; 3, 4: weighted.
   for (int mode = 0; mode < 5; ++mode) {
     const std::vector<std::uint16_t>* lut = mode == 0 ? nullptr : mode > 2 ? &weighted : &plain;
-    for (int min_d : {-5, 0, 3}) {
+    for (int min_d : {-120, -5, 0, 3, 100}) {
       for (int nd : {1, 32, 40, 64, 100, 128}) {
         // Strides of 32 lanes (the AVX2 byte path) and of 64 (AVX-512's).
         for (int stride : {RoundUpLanes(nd), (RoundUpLanes(nd) + 63) / 64 * 64}) {
