@@ -83,16 +83,7 @@ std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
   // camera has already undistorted the photo (DewarpFlag 1).
   if (m.dewarp_data && m.dewarp_flag.value_or(0) != 1) {
     const DewarpData& d = *m.dewarp_data;
-    scenes::Camera calibrated = camera;
-    calibrated.fx = d.fx;
-    calibrated.fy = d.fy;
-    calibrated.cx = camera.cx + d.cx_offset;
-    calibrated.cy = camera.cy + d.cy_offset;
-    calibrated.k1 = d.k1;
-    calibrated.k2 = d.k2;
-    calibrated.p1 = d.p1;
-    calibrated.p2 = d.p2;
-    calibrated.k3 = d.k3;
+    const scenes::Camera calibrated = CameraFromDewarpData(d, camera);
     try {
       calibrated.Check("DewarpData");
       camera = calibrated;

@@ -333,6 +333,37 @@ std::string FormatDewarpData(const DewarpData& d) {
   return out.str();
 }
 
+scenes::Camera CameraFromDewarpData(const DewarpData& d, const scenes::Camera& nominal) {
+  scenes::Camera c = nominal;
+  c.fx = d.fx;
+  c.fy = d.fy;
+  c.cx = nominal.cx + d.cx_offset;
+  c.cy = nominal.cy + d.cy_offset;
+  c.k1 = d.k1;
+  c.k2 = d.k2;
+  c.p1 = d.p1;
+  c.p2 = d.p2;
+  c.k3 = d.k3;
+  c.k4 = c.k5 = c.k6 = 0;
+  return c;
+}
+
+DewarpData DewarpDataOfCamera(const scenes::Camera& c, double centre_x, double centre_y,
+                              const std::string& date) {
+  DewarpData d;
+  d.date = date;
+  d.fx = c.fx;
+  d.fy = c.fy;
+  d.cx_offset = c.cx - centre_x;
+  d.cy_offset = c.cy - centre_y;
+  d.k1 = c.k1;
+  d.k2 = c.k2;
+  d.p1 = c.p1;
+  d.p2 = c.p2;
+  d.k3 = c.k3;
+  return d;
+}
+
 double HeadingToDjiYawDeg(double heading_deg) {
   double yaw = std::fmod(heading_deg, 360.0);  // (-360, 360)
   if (yaw > 180.0) yaw -= 360.0;

@@ -6,6 +6,8 @@
 #include <optional>
 #include <string>
 
+#include "scenes/camera.h"
+
 namespace aeroscan::drone_io {
 
 // DJI's factory lens calibration (XMP drone-dji:DewarpData), OpenCV's model:
@@ -20,6 +22,14 @@ struct DewarpData {
 // Nullopt unless `text` is a date, a semicolon and nine finite numbers.
 std::optional<DewarpData> ParseDewarpData(const std::string& text);
 std::string FormatDewarpData(const DewarpData& dewarp);
+// The camera a DewarpData describes: `nominal` (size, sensor, names) with its
+// focal lengths and distortion, the principal point at nominal's (the
+// optical centre DJI writes) plus the offset.
+scenes::Camera CameraFromDewarpData(const DewarpData& dewarp, const scenes::Camera& nominal);
+// The DewarpData of a camera without rational terms (k4 = k5 = k6 = 0), its
+// principal point as an offset from (centre_x, centre_y).
+DewarpData DewarpDataOfCamera(const scenes::Camera& camera, double centre_x, double centre_y,
+                              const std::string& date);
 
 struct PhotoMetadata {
   std::string make;   // EXIF Make, e.g. "DJI"

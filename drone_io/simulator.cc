@@ -131,18 +131,8 @@ SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::Fligh
       // nominal optical centre, the calibration in DewarpData.
       meta.calibrated_optical_center_x_px = 0.5 * camera.width;
       meta.calibrated_optical_center_y_px = 0.5 * camera.height;
-      DewarpData dewarp;
-      dewarp.date = "simulated";
-      dewarp.fx = camera.fx;
-      dewarp.fy = camera.fy;
-      dewarp.cx_offset = camera.cx - 0.5 * camera.width;
-      dewarp.cy_offset = camera.cy - 0.5 * camera.height;
-      dewarp.k1 = camera.k1;
-      dewarp.k2 = camera.k2;
-      dewarp.p1 = camera.p1;
-      dewarp.p2 = camera.p2;
-      dewarp.k3 = camera.k3;
-      meta.dewarp_data = dewarp;
+      meta.dewarp_data =
+          DewarpDataOfCamera(camera, 0.5 * camera.width, 0.5 * camera.height, "simulated");
       meta.dewarp_flag = 0;
     }
 

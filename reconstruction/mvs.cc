@@ -196,14 +196,14 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
   summary.skipped_images = static_cast<int>(model.images.size() - selections.size());
   double valid_sum = 0;
   int done = 0;
-  // One matcher for every pair: its volume is reused, not faulted in anew.
-  stereo::SgmOptions first = options.sgm;
-  first.threads = options.threads;
-  stereo::SgmMatcher matcher(first);
+  // One matcher for every pair (its options are set per pair): its volume
+  // is reused, not faulted in anew.
+  stereo::SgmMatcher matcher(options.sgm);
   PhotoCache photos(16);
   for (const ViewSelection& selection : selections) {
     const SparseImage& ref = model.images.at(selection.reference_id);
     const scenes::Camera& ref_camera = model.cameras.at(ref.camera_id);
+    // A copy: reading the sources may evict it from the cache.
     const Photo ref_photo = photos.Get(fs::path(image_dir) / ref.name, ref_camera);
     // The reference image's sparse points fix the depth range.
     std::vector<Eigen::Vector3d> sparse_points;

@@ -678,26 +678,24 @@ __attribute__((target("avx512vbmi"), always_inline)) inline void Step8(
   }
 }
 
-// Lane j: pr[v][j + k] across the vectors, INF beyond the ends;
-// |k| <= kMaxPriorShift + 1.
+// Lane j: pr[v][j + k] across the vectors, INF beyond the ends, by a
+// two-source byte permute; idx is ShiftIndex(lane, k), |k| <= kMaxPriorShift + 1.
+__attribute__((target("avx512vbmi"), always_inline)) inline __m512i ShiftIndex(__m512i lane,
+                                                                               int k) {
+  return _mm512_add_epi8(lane, _mm512_set1_epi8(static_cast<char>(k < 0 ? 64 + k : k)));
+}
 template <int NB>
 __attribute__((target("avx512vbmi"), always_inline)) inline __m512i Shifted(const __m512i* pr,
                                                                             int v, int k,
-                                                                            __m512i lane) {
+                                                                            __m512i idx) {
   const __m512i inf = _mm512_set1_epi8(-1);
   if (k == 0) return pr[v];
-  if (k < 0) {
-    const __m512i idx = _mm512_add_epi8(lane, _mm512_set1_epi8(static_cast<char>(64 + k)));
-    return _mm512_permutex2var_epi8(v > 0 ? pr[v - 1] : inf, idx, pr[v]);
-  }
-  const __m512i idx = _mm512_add_epi8(lane, _mm512_set1_epi8(static_cast<char>(k)));
+  if (k < 0) return _mm512_permutex2var_epi8(v > 0 ? pr[v - 1] : inf, idx, pr[v]);
   return _mm512_permutex2var_epi8(pr[v], idx, v + 1 < NB ? pr[v + 1] : inf);
 }
 
 // The SGM-P step on 8-bit rows: lane j reads the predecessor at j - f and
-// j - f ± 1, from this vector and the one before or after it, by a
-// two-source byte permute whose index is the lane plus the shift (INF
-// beyond the ends).
+// j - f ± 1, from this vector and the one before or after it (Shifted).
 template <int NB>
 __attribute__((target("avx512vbmi"), always_inline)) inline void Step8Prior(
     const __m512i* pr, const __m512i* c, std::uint16_t pmin, const PriorShift& s, std::uint16_t p2,
@@ -707,10 +705,14 @@ __attribute__((target("avx512vbmi"), always_inline)) inline void Step8Prior(
   const __m512i vpc = _mm512_set1_epi8(static_cast<char>(s.pc));
   const __m512i vmp2 = _mm512_set1_epi8(static_cast<char>(SatAdd(pmin, p2)));
   const __m512i vpmin = _mm512_set1_epi8(static_cast<char>(pmin));
+  // Shifts -f (Δ = f), -f - 1 (Δ = f + 1) and -f + 1 (Δ = f - 1), their
+  // permute indices once for all vectors.
+  const int ka = -s.f, kb = -s.f - 1, kc = -s.f + 1;
+  const __m512i ia = ShiftIndex(lane, ka), ib = ShiftIndex(lane, kb), ic = ShiftIndex(lane, kc);
   for (int v = 0; v < NB; ++v) {
-    __m512i t = _mm512_min_epu8(_mm512_adds_epu8(Shifted<NB>(pr, v, -s.f, lane), vpa),
-                                _mm512_adds_epu8(Shifted<NB>(pr, v, -s.f - 1, lane), vpb));
-    t = _mm512_min_epu8(t, _mm512_adds_epu8(Shifted<NB>(pr, v, -s.f + 1, lane), vpc));
+    __m512i t = _mm512_min_epu8(_mm512_adds_epu8(Shifted<NB>(pr, v, ka, ia), vpa),
+                                _mm512_adds_epu8(Shifted<NB>(pr, v, kb, ib), vpb));
+    t = _mm512_min_epu8(t, _mm512_adds_epu8(Shifted<NB>(pr, v, kc, ic), vpc));
     t = _mm512_min_epu8(t, vmp2);
     out[v] = _mm512_adds_epu8(c[v], _mm512_subs_epu8(t, vpmin));
   }
