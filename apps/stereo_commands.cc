@@ -52,12 +52,37 @@ struct SgmArgs {
   std::string isa = "auto";
   std::string hole_filling = "scanline";
   std::string preset = "default";
+  std::string slants;  // empty: the preset's
 };
+
+// "none" or comma-separated px per row, e.g. "-0.45,0,0.45".
+std::vector<float> ParseSlants(const std::string& text) {
+  std::vector<float> slants;
+  if (text == "none") return slants;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, end - begin);
+    std::size_t used = 0;
+    float v = 0;
+    try {
+      v = std::stof(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || !std::isfinite(v)) {
+      throw BadInputError("--slants " + text + ": expected none or numbers separated by commas (px per row)");
+    }
+    slants.push_back(v);
+    begin = end + 1;
+  }
+  return slants;
+}
 
 void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
   cmd->add_option("--preset", a->preset,
                   "default (fast) or accurate (SgmOptions::Accurate: stronger smoothing, holes filled, colour-guided "
-                  "median; 5-8x slower); options given beside it override it")
+                  "median, five slant hypotheses; 11-16x slower); options given beside it override it")
       ->capture_default_str();
   cmd->add_option("--min-disparity", a->sgm.min_disparity, "smallest disparity searched, px")
       ->capture_default_str();
@@ -97,6 +122,16 @@ void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
   cmd->add_option("--guided-median-sigma", a->sgm.guided_median_sigma,
                   "colour difference scale of the guided median, grey levels")
       ->capture_default_str();
+  cmd->add_option("--slants", a->slants,
+                  "slant hypotheses, disparity px per row, comma-separated, or none: one run each, "
+                  "the most confident neighbourhood wins (default: none; --preset accurate: "
+                  "-0.9,-0.45,0,0.45,0.9)");
+  cmd->add_option("--slant-radius", a->sgm.slant_selection_radius,
+                  "radius of the neighbourhood whose mean energy chooses the slant, px")
+      ->capture_default_str();
+  cmd->add_option("--slant-margin", a->sgm.slant_selection_margin,
+                  "fraction by which a slanted run's energy must be lower than the plain run's")
+      ->capture_default_str();
   cmd->add_option("--threads", a->sgm.threads, "threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--isa", a->isa, "kernels: auto, scalar, avx2, avx512")->capture_default_str();
 }
@@ -113,9 +148,13 @@ stereo::SgmOptions ToOptions(const SgmArgs& a) {
     if (o.fill_holes == defaults.fill_holes) o.fill_holes = accurate.fill_holes;
     if (o.guided_median_radius == defaults.guided_median_radius) o.guided_median_radius = accurate.guided_median_radius;
     if (o.guided_median_sigma == defaults.guided_median_sigma) o.guided_median_sigma = accurate.guided_median_sigma;
+    if (o.slant_selection_radius == defaults.slant_selection_radius) o.slant_selection_radius = accurate.slant_selection_radius;
+    if (o.slant_selection_margin == defaults.slant_selection_margin) o.slant_selection_margin = accurate.slant_selection_margin;
+    o.slant_hypotheses = accurate.slant_hypotheses;
   } else if (a.preset != "default") {
     throw BadInputError("--preset " + a.preset + ": expected default or accurate");
   }
+  if (!a.slants.empty()) o.slant_hypotheses = ParseSlants(a.slants);
   if (a.census == "5x5")
     o.census_window = stereo::CensusWindow::k5x5;
   else if (a.census == "7x7")

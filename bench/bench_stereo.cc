@@ -330,7 +330,7 @@ int main(int argc, char** argv) {
           "ours: the default SgmOptions (dense: fill_holes), changed by the options;\n"
           "ours-acc: SgmOptions::Accurate() as it is. --skip-hh: no OpenCV MODE_HH run.\n"
           "--prior: also ours-gtp, ours with the ground truth's disparity gradient as SGM-P\n"
-          "prior, and acc-gtp, Accurate() with it.\n");
+          "prior, and acc-gtp, Accurate() with it in place of its slant hypotheses.\n");
       return 0;
     } else if (a == "--p1")
       ours.p1 = std::stoi(next());
@@ -392,10 +392,13 @@ int main(int argc, char** argv) {
     const SgmOptions acc = SgmOptions::Accurate();
     std::printf(
         "ours-acc: SgmOptions::Accurate(): P1 %d P2 %d alpha %.2f, %d paths, uniqueness %d, "
-        "lr %d, speckle %d/%.1f, median %d, holes filled, guided median radius %d sigma %.0f\n",
+        "lr %d, speckle %d/%.1f, median %d, holes filled, guided median radius %d sigma %.0f, "
+        "slants",
         acc.p1, acc.p2, acc.p2_alpha, acc.num_paths, acc.uniqueness_ratio, acc.lr_tolerance,
         acc.speckle_size, acc.speckle_range, acc.median_filter ? 1 : 0, acc.guided_median_radius,
         acc.guided_median_sigma);
+    for (const float b : acc.slant_hypotheses) std::printf(" %.2f", b);
+    std::printf(" px/row (radius %d)\n", acc.slant_selection_radius);
   }
   std::printf(
       "bad-1/bad-2: %% of non-occluded pixels, invalid = bad (dense); avgerr px over valid; "
@@ -415,7 +418,12 @@ int main(int argc, char** argv) {
     const aeroscan::stereo::DisparityGradientPrior truth =
         with_prior ? TruePrior(p) : aeroscan::stereo::DisparityGradientPrior();
     const Outcome us_gtp = with_prior ? RunOurs(p, ours, reps, &truth) : Outcome();
-    const Outcome acc_gtp = with_prior && accurate ? RunOurs(p, acc, reps, &truth) : Outcome();
+    // The true prior in place of the slant hypotheses, which would be
+    // offsets from it.
+    SgmOptions acc_prior = acc;
+    acc_prior.slant_hypotheses.clear();
+    const Outcome acc_gtp =
+        with_prior && accurate ? RunOurs(p, acc_prior, reps, &truth) : Outcome();
     const char* label = "ours";
     auto row = [&](const char* method, const Outcome& o) {
       std::printf("%-13s %-10s %7.2f %7.2f %7.3f %7.1f %9.1f %8.1f %8.1f\n", p.name.c_str(), method,

@@ -1,6 +1,8 @@
 // Plain scalar references of every stage; the SIMD variants must equal them.
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <vector>
 
 #include "stereo/internal/kernels.h"
 #include "stereo/internal/kernels_common.h"
@@ -171,6 +173,54 @@ void RightWtaRowScalar(const RightWtaArgs& a) {
 }
 
 }  // namespace
+
+void ShearedCensus(const CensusArgs& a, float slant) {
+  const int rw = a.window_width / 2, rh = a.window_height / 2;
+  const int w = a.width;
+  // Window row dy of every pixel is the image row y + dy moved by
+  // -slant * dy: one interpolated copy per window row (in 1/256 grey
+  // levels), indexed from -rw so that x + dx needs no clamping.
+  const int span = w + 2 * rw;
+  std::vector<std::int32_t> rows(static_cast<std::size_t>(a.window_height) * span);
+  std::vector<std::int32_t> centre256(w);
+  for (int y = a.row_begin; y < a.row_end; ++y) {
+    for (int dy = -rh; dy <= rh; ++dy) {
+      const double offset = -static_cast<double>(slant) * dy;
+      int whole = static_cast<int>(std::floor(offset));
+      int frac = static_cast<int>(std::lround((offset - whole) * 256.0));
+      if (frac == 256) {
+        ++whole;
+        frac = 0;
+      }
+      const int sy = std::min(a.height - 1, std::max(0, y + dy));
+      const std::uint16_t* g = a.grey + static_cast<std::size_t>(sy) * w;
+      std::int32_t* out = rows.data() + static_cast<std::size_t>(dy + rh) * span;
+      for (int i = 0; i < span; ++i) {
+        const int x0 = i - rw + whole;
+        const int v0 = g[std::min(w - 1, std::max(0, x0))];
+        const int v1 = g[std::min(w - 1, std::max(0, x0 + 1))];
+        out[i] = v0 * (256 - frac) + v1 * frac;
+      }
+    }
+    // Bit by bit over the whole row, which the compiler vectorises; pixel
+    // by pixel with 63 bits each it cannot.
+    const std::uint16_t* centre = a.grey + static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) centre256[x] = static_cast<std::int32_t>(centre[x]) * 256;
+    std::uint64_t* codes = a.codes + static_cast<std::size_t>(y) * w;
+    std::fill(codes, codes + w, std::uint64_t{0});
+    int bit = 0;
+    for (int dy = -rh; dy <= rh; ++dy) {
+      for (int dx = -rw; dx <= rw; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const std::int32_t* r = rows.data() + static_cast<std::size_t>(dy + rh) * span + rw + dx;
+        for (int x = 0; x < w; ++x) {
+          codes[x] |= static_cast<std::uint64_t>(r[x] < centre256[x]) << bit;
+        }
+        ++bit;
+      }
+    }
+  }
+}
 
 const KernelTable& ScalarKernels() {
   static const KernelTable table{"scalar",          CensusScalar,       CostRowScalar,

@@ -370,7 +370,7 @@ void FillHolesByClass(FloatImage& d, const std::vector<std::uint8_t>& occluded) 
 
 void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& guide, int radius,
                               double sigma, int row_begin, int row_end, FloatImage* dst,
-                              GuidedMedianScratch* scratch) {
+                              GuidedMedianScratch* scratch, const std::uint8_t* centres) {
   const int w = src.width, h = src.height, c = guide.channels, step = guide.pixel_stride;
   float weight_of[256];
   for (int i = 0; i < 256; ++i) weight_of[i] = static_cast<float>(std::exp(-i / sigma));
@@ -390,7 +390,10 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
   }
   if (!(lowest <= highest)) {
     for (int y = row_begin; y < row_end; ++y) {
-      for (int x = 0; x < w; ++x) dst->at(x, y) = src.at(x, y);
+      for (int x = 0; x < w; ++x) {
+        if (centres == nullptr || centres[static_cast<std::size_t>(y) * w + x] != 0)
+          dst->at(x, y) = src.at(x, y);
+      }
     }
     return;
   }
@@ -425,6 +428,7 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
     const int y0 = y - std::min(y, radius) / kSampleStep * kSampleStep;
     const int y1 = std::min(h - 1, y + radius);
     for (int x = 0; x < w; ++x) {
+      if (centres != nullptr && centres[static_cast<std::size_t>(y) * w + x] == 0) continue;
       float& out = dst->at(x, y);
       out = src.at(x, y);
       if (std::isnan(out)) continue;

@@ -272,11 +272,7 @@ struct SgmWorkspace {
 
 namespace {
 
-SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
-              const DisparityGradientPrior* prior, internal::SgmWorkspace* ws) {
-  const auto t0 = std::chrono::steady_clock::now();
-  o.Check();
-  CheckInputs(left, right, o);
+void CheckPrior(const Image& left, const DisparityGradientPrior* prior) {
   if (prior != nullptr) {
     if (prior->width != left.width || prior->height != left.height ||
         prior->dx.size() != static_cast<std::size_t>(left.width) * left.height ||
@@ -292,6 +288,67 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       }
     }
   }
+}
+
+// The guided weighted median of `disparity` (SgmOptions::guided_median_*).
+// choice (nullptr: slant 0 everywhere) gives each pixel's index into
+// slants: its window compares disparities along that slope, since on a
+// slanted surface it would otherwise see a ramp of ±slant·radius px and,
+// weighted by colour, take its value from another row.
+void GuidedMedian(const Image& left, const std::vector<std::uint8_t>& grey8, const SgmOptions& o,
+                  int threads, const std::vector<float>& slants,
+                  const std::vector<std::uint8_t>* choice, FloatImage* disparity) {
+  internal::GuidedMedianGuide guide;
+  if (left.bit_depth == 8 && left.channels >= 3) {
+    guide.pixels = left.data8.data();
+    guide.channels = 3;
+    guide.pixel_stride = left.channels;
+  } else {
+    guide.pixels = grey8.data();
+  }
+  const int w = disparity->width, h = disparity->height;
+  const auto slope_at = [h](float slant, int y) { return slant * static_cast<float>(y - h / 2); };
+  const FloatImage unfiltered = *disparity;
+  std::vector<std::uint8_t> mask;
+  for (std::size_t k = 0; k < slants.size(); ++k) {
+    const float slant = slants[k];
+    if (choice != nullptr) {
+      mask.assign(choice->size(), 0);
+      bool any = false;
+      for (std::size_t i = 0; i < mask.size(); ++i) {
+        mask[i] = (*choice)[i] == k ? 1 : 0;
+        any = any || mask[i] != 0;
+      }
+      if (!any) continue;
+    }
+    FloatImage src = unfiltered;
+    for (int y = 0; y < h && slant != 0.0f; ++y) {
+      for (int x = 0; x < w; ++x) src.at(x, y) -= slope_at(slant, y);
+    }
+    const std::uint8_t* centres = choice != nullptr ? mask.data() : nullptr;
+    const int blocks = std::min(h, 8 * threads);
+    RunTasks(blocks, threads, [&](int b) {
+      internal::GuidedMedianScratch scratch;
+      internal::GuidedWeightedMedianRows(src, guide, o.guided_median_radius, o.guided_median_sigma,
+                                         h * b / blocks, h * (b + 1) / blocks, disparity, &scratch,
+                                         centres);
+    });
+    for (int y = 0; y < h && slant != 0.0f; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (centres == nullptr || centres[static_cast<std::size_t>(y) * w + x] != 0)
+          disparity->at(x, y) += slope_at(slant, y);
+      }
+    }
+  }
+}
+
+// One run of SGM; `slant` (one of SgmOptions::slant_hypotheses, or 0)
+// shears the right view's census windows and adds to the prior's dy.
+SgmResult RunOnce(const Image& left, const Image& right, const SgmOptions& o,
+                  const DisparityGradientPrior* prior, float slant, internal::SgmWorkspace* ws,
+                  FloatImage* energy = nullptr) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool has_prior = prior != nullptr || slant != 0.0f;
   const internal::KernelTable& k = ChooseKernels(o.isa);
   const int w = left.width, h = left.height, nd = o.num_disparities;
   const int stride = internal::RoundUpLanes(nd);
@@ -332,7 +389,11 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     a.row_begin = 0;
     a.row_end = h;
     a.codes = view == 0 ? census_l.data() : census_r.data();
-    k.census(a);
+    if (view == 1 && slant != 0.0f) {
+      internal::ShearedCensus(a, slant);
+    } else {
+      k.census(a);
+    }
   };
   RunTasks(2, std::min(threads, 2), prepare_view);
 
@@ -382,7 +443,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
   const bool narrow = pad_cost <= 255 && k.narrow_fast(stride);
   const std::vector<int> key = {w,           stride,        narrow ? 1 : 0,         ngroups,
-                                o.num_paths, prior ? 1 : 0, o.median_filter ? 1 : 0};
+                                o.num_paths, has_prior ? 1 : 0, o.median_filter ? 1 : 0};
   std::vector<internal::SweepGroup>& groups = ws->groups;
   if (ws->groups_key != key) {
     groups.clear();
@@ -410,7 +471,7 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
         G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
       }
     }
-    if (prior != nullptr) G.prior_step.assign(G.dirs.size(), std::vector<float>(w));
+    if (has_prior) G.prior_step.assign(G.dirs.size(), std::vector<float>(w));
     G.cost = std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
     if (narrow) {
       G.cost8 = std::make_unique<AlignedBuffer<std::uint8_t>>(static_cast<std::size_t>(w) * stride);
@@ -489,6 +550,10 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
     }
     float* disp = &finished.at(0, y);
     float* conf = &result.confidence.at(0, y);
+    if (energy != nullptr) {
+      float* e = &energy->at(0, y);
+      for (int x = 0; x < w; ++x) e[x] = static_cast<float>(G.best_sum[x]);
+    }
     for (int x = 0; x < w; ++x) {
       const int b = G.best[x];
       const std::int64_t bs = G.best_sum[x], ss = G.second[x];
@@ -588,10 +653,15 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
           const int yp = std::min(h - 1, std::max(0, y - r.ry));
           pd.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
         }
-        if (prior != nullptr) {
+        if (has_prior) {
           float* step = G.prior_step[d].data();
-          for (int x = 0; x < w; ++x)
-            step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry;
+          const float slant_step = slant * static_cast<float>(r.ry);
+          if (prior != nullptr) {
+            for (int x = 0; x < w; ++x)
+              step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry + slant_step;
+          } else {
+            std::fill(step, step + w, slant_step);
+          }
           pd.prior_step = step;
         }
       }
@@ -642,23 +712,9 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   }
   // Also what the classes leave: pixels that no direction reaches.
   if (o.fill_holes) internal::FillHolesScanline(result.disparity);
-  if (o.guided_median_radius > 0) {
-    internal::GuidedMedianGuide guide;
-    if (left.bit_depth == 8 && left.channels >= 3) {
-      guide.pixels = left.data8.data();
-      guide.channels = 3;
-      guide.pixel_stride = left.channels;
-    } else {
-      guide.pixels = g8_l.data();
-    }
-    const FloatImage unfiltered = result.disparity;
-    const int blocks = std::min(h, 8 * threads);
-    RunTasks(blocks, threads, [&](int b) {
-      internal::GuidedMedianScratch scratch;
-      internal::GuidedWeightedMedianRows(unfiltered, guide, o.guided_median_radius,
-                                         o.guided_median_sigma, h * b / blocks,
-                                         h * (b + 1) / blocks, &result.disparity, &scratch);
-    });
+  // Under slant hypotheses the median follows the fusion (Run).
+  if (o.guided_median_radius > 0 && o.slant_hypotheses.empty()) {
+    GuidedMedian(left, g8_l, o, threads, {0.0f}, nullptr, &result.disparity);
   }
 
   std::size_t valid = 0;
@@ -676,6 +732,96 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
       seconds - result.stats.prepare_seconds - result.stats.aggregate_seconds;
   result.stats.threads = threads;
   return result;
+}
+
+// Mean of v over the (2r+1)² square around every pixel (clipped at the
+// borders), from a summed-area table.
+std::vector<float> BoxMean(const FloatImage& v, int r) {
+  const int w = v.width, h = v.height;
+  std::vector<double> sat(static_cast<std::size_t>(w + 1) * (h + 1), 0.0);
+  for (int y = 0; y < h; ++y) {
+    double run = 0;
+    for (int x = 0; x < w; ++x) {
+      run += v.at(x, y);
+      sat[static_cast<std::size_t>(y + 1) * (w + 1) + x + 1] =
+          sat[static_cast<std::size_t>(y) * (w + 1) + x + 1] + run;
+    }
+  }
+  std::vector<float> mean(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y) {
+    const int y0 = std::max(0, y - r), y1 = std::min(h, y + r + 1);
+    for (int x = 0; x < w; ++x) {
+      const int x0 = std::max(0, x - r), x1 = std::min(w, x + r + 1);
+      const auto at = [&](int xx, int yy) { return sat[static_cast<std::size_t>(yy) * (w + 1) + xx]; };
+      const double s = at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
+      mean[static_cast<std::size_t>(y) * w + x] =
+          static_cast<float>(s / ((x1 - x0) * static_cast<double>(y1 - y0)));
+    }
+  }
+  return mean;
+}
+
+SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
+              const DisparityGradientPrior* prior, internal::SgmWorkspace* ws) {
+  const auto t0 = std::chrono::steady_clock::now();
+  o.Check();
+  CheckInputs(left, right, o);
+  CheckPrior(left, prior);
+  if (o.slant_hypotheses.empty()) return RunOnce(left, right, o, prior, 0.0f, ws);
+
+  // One run per hypothesis; per pixel the run whose winners have the lowest
+  // energy (the sum of the path costs, matching cost and smoothness
+  // penalties under that run's slope) over a neighbourhood wins. A single
+  // pixel's is too noisy to choose by; a neighbourhood's tells which slope
+  // explains the surface there.
+  SgmResult fused;
+  std::vector<float> best_score;
+  std::vector<std::uint8_t> choice;
+  for (std::size_t k = 0; k < o.slant_hypotheses.size(); ++k) {
+    const float slant = o.slant_hypotheses[k];
+    FloatImage energy(left.width, left.height, 0.0f);
+    SgmResult run = RunOnce(left, right, o, prior, slant, ws, &energy);
+    // Lower is better: the neighbourhood's mean energy, a slanted run's
+    // raised by the margin.
+    std::vector<float> score = BoxMean(energy, o.slant_selection_radius);
+    if (slant != 0.0f) {
+      const float raise = 1.0f + static_cast<float>(o.slant_selection_margin);
+      for (float& v : score) v *= raise;
+    }
+    if (best_score.empty()) {
+      fused = std::move(run);
+      best_score = score;
+      choice.assign(score.size(), 0);
+      continue;
+    }
+    for (std::size_t i = 0; i < score.size(); ++i) {
+      const bool valid = std::isfinite(run.disparity.data[i]);
+      const bool fused_valid = std::isfinite(fused.disparity.data[i]);
+      if (valid && (!fused_valid || score[i] < best_score[i])) {
+        fused.disparity.data[i] = run.disparity.data[i];
+        fused.confidence.data[i] = run.confidence.data[i];
+        best_score[i] = score[i];
+        choice[i] = static_cast<std::uint8_t>(k);
+      }
+    }
+    fused.stats.prepare_seconds += run.stats.prepare_seconds;
+    fused.stats.aggregate_seconds += run.stats.aggregate_seconds;
+  }
+  if (o.guided_median_radius > 0) {
+    const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+    GuidedMedian(left, ws->g8_l, o, threads, o.slant_hypotheses, &choice, &fused.disparity);
+  }
+  std::size_t valid = 0;
+  for (float v : fused.disparity.data) valid += std::isfinite(v) ? 1 : 0;
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double w = left.width, h = left.height;
+  fused.stats.seconds = seconds;
+  fused.stats.mde_per_second = w * h * o.num_disparities / std::max(seconds, 1e-9) / 1e6;
+  fused.stats.valid_fraction = static_cast<double>(valid) / (w * h);
+  fused.stats.postprocess_seconds =
+      seconds - fused.stats.prepare_seconds - fused.stats.aggregate_seconds;
+  return fused;
 }
 
 }  // namespace
@@ -722,6 +868,23 @@ void SgmOptions::Check() const {
     Fail("guided_median_sigma", std::to_string(guided_median_sigma),
          "0 < guided_median_sigma <= 255");
   }
+  if (slant_hypotheses.size() > 8) {
+    Fail("slant_hypotheses", std::to_string(slant_hypotheses.size()) + " values",
+         "at most 8 slant hypotheses");
+  }
+  for (const float b : slant_hypotheses) {
+    if (!(b >= -2.0f && b <= 2.0f)) {
+      Fail("slant_hypotheses", std::to_string(b), "every slant in [-2, 2] px per row");
+    }
+  }
+  if (slant_selection_radius < 0 || slant_selection_radius > 50) {
+    Fail("slant_selection_radius", std::to_string(slant_selection_radius),
+         "0 <= slant_selection_radius <= 50");
+  }
+  if (!(slant_selection_margin >= 0 && slant_selection_margin <= 1)) {
+    Fail("slant_selection_margin", std::to_string(slant_selection_margin),
+         "0 <= slant_selection_margin <= 1");
+  }
 }
 
 SgmOptions SgmOptions::Accurate() {
@@ -736,6 +899,9 @@ SgmOptions SgmOptions::Accurate() {
   o.fill_holes = true;
   o.guided_median_radius = 8;
   o.guided_median_sigma = 10;
+  o.slant_hypotheses = {-0.9f, -0.45f, 0.0f, 0.45f, 0.9f};
+  o.slant_selection_radius = 15;
+  o.slant_selection_margin = 0.04;
   return o;
 }
 

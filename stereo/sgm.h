@@ -19,6 +19,12 @@
 // Δd = dx·rx + dy·ry, split linearly between floor and ceil for a fractional
 // slope, so that following the prior slope costs nothing.
 //
+// Slant hypotheses (SgmOptions::slant_hypotheses): for surfaces whose
+// disparity changes steeply down the image, one run per assumed vertical
+// slope, with the right census window sheared to it and the SGM-P prior set
+// to it; per pixel the run with the lowest energy over a neighbourhood wins,
+// and the guided median then compares disparities along the winner's slope.
+//
 // Memory: the only W×H×D array is the 16-bit sum S; the matching cost is
 // recomputed per row from the census codes and the path costs live in O(W·D)
 // row buffers (8-bit where every path cost fits, as with the defaults). Paths
@@ -130,6 +136,25 @@ struct SgmOptions {
   int guided_median_radius = 0;
   double guided_median_sigma = 10.0;
 
+  // Slant hypotheses for surfaces seen at a grazing angle (a floor, a road,
+  // the ground in an oblique view), whose disparity changes steeply down the
+  // image: a window cost blurs across such a slope, and periodic texture on
+  // it then matches at the wrong period. Each hypothesis b (disparity px per
+  // row) is one full run with the right view's census window sheared to
+  // follow b (internal::ShearedCensus) and b added to the SGM-P prior's dy,
+  // so that following the slope costs nothing. Per pixel the run with the
+  // lowest energy (its winners' summed path costs) averaged over the square
+  // of radius slant_selection_radius gives the disparity and confidence; a
+  // run with b != 0 must beat that mean by the fraction
+  // slant_selection_margin, so near-ties stay fronto-parallel. The guided
+  // median then runs once, on the fused map, comparing each pixel's window
+  // along its run's slope. Empty: one plain run. At most 8 values, each in
+  // [-2, 2]; radius in [0, 50]; margin in [0, 1]. Each hypothesis costs one
+  // run.
+  std::vector<float> slant_hypotheses;
+  int slant_selection_radius = 15;
+  double slant_selection_margin = 0.04;
+
   int threads = 0;  // <= 0: all cores
   KernelIsa isa = KernelIsa::kAuto;
 
@@ -138,8 +163,9 @@ struct SgmOptions {
 
   // The accuracy-oriented setting, one for all pairs (the defaults above are
   // the fast one): P1 32, P2 80, p2_alpha 0.05, no uniqueness test, dense
-  // output (fill_holes, scanline) and the guided weighted median of radius
-  // 8, sigma 10; the rest as the defaults. Chosen on the shared Middlebury
+  // output (fill_holes, scanline), the guided weighted median of radius
+  // 8, sigma 10, and five slant hypotheses (-0.9, -0.45, 0, 0.45, 0.9 px per
+  // row), so five runs; the rest as the defaults. Chosen on the shared Middlebury
   // pairs (bench_stereo, "ours-acc"). num_disparities and threads are the
   // defaults' and are for the caller to set.
   static SgmOptions Accurate();

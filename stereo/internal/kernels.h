@@ -28,6 +28,15 @@ struct CensusArgs {
   std::uint64_t* codes = nullptr;  // width * height
 };
 
+// Census codes of the right view for a surface whose disparity grows by
+// `slant` px per row (SgmOptions::slant_hypotheses): the neighbour at window
+// offset (dx, dy) is read at x + dx - slant * dy, linearly interpolated along
+// its row, which is where row dy of a left window lands on such a surface.
+// Matched against the left view's plain codes, the window then follows the
+// slant instead of blurring across it. slant 0 gives the plain codes. Only
+// this scalar version exists: it runs once per hypothesis, not per path.
+void ShearedCensus(const CensusArgs& a, float slant);
+
 // One row of matching cost, `stride` lanes per pixel:
 // lane j < num_disparities: popcount(census_l[x] ^ census_r[x - d]) + pixel
 // term, d = min_disparity + j; border_cost where x - d is outside the image;

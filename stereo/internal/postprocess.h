@@ -71,8 +71,10 @@ struct GuidedMedianScratch {
   std::vector<std::int32_t> sample_bin;         // one window's samples
   std::vector<float> sample_weight, sample_value;
 };
+// centres (width * height, nullptr: all): only pixels where it is nonzero
+// are written, the others of dst are left as they are.
 void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& guide, int radius,
                               double sigma, int row_begin, int row_end, FloatImage* dst,
-                              GuidedMedianScratch* scratch);
+                              GuidedMedianScratch* scratch, const std::uint8_t* centres = nullptr);
 
 }  // namespace aeroscan::stereo::internal

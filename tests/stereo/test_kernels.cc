@@ -51,6 +51,81 @@ TEST(Kernels, CensusEqualsReferenceForEveryWindow) {
   }
 }
 
+// The sheared census: slant 0 is the plain census; an integer slant is the
+// plain census of the image with row y moved by slant * y; a fractional
+// one matches a direct evaluation of its definition (neighbour (dx, dy)
+// interpolated at x + dx - slant * dy, borders replicated).
+TEST(Kernels, ShearedCensusFollowsItsDefinition) {
+  std::mt19937 rng(2);
+  const int w = 61, h = 19;
+  std::vector<std::uint16_t> grey(w * h);
+  for (auto& g : grey) g = static_cast<std::uint16_t>(rng() % 300);
+  CensusArgs a;
+  a.width = w;
+  a.height = h;
+  a.row_begin = 0;
+  a.row_end = h;
+  std::vector<std::uint64_t> plain(w * h), sheared(w * h);
+  for (const auto& win : {std::pair{5, 5}, std::pair{7, 7}, std::pair{9, 7}}) {
+    a.window_width = win.first;
+    a.window_height = win.second;
+    a.grey = grey.data();
+    a.codes = plain.data();
+    ScalarKernels().census(a);
+    a.codes = sheared.data();
+    ShearedCensus(a, 0.0f);
+    EXPECT_EQ(plain, sheared) << "slant 0, window " << win.first << "x" << win.second;
+
+    for (const int slant : {1, -2}) {
+      std::vector<std::uint16_t> moved(w * h);
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          moved[y * w + x] = grey[y * w + std::clamp(x - slant * y, 0, w - 1)];
+        }
+      }
+      a.grey = moved.data();
+      a.codes = plain.data();
+      ScalarKernels().census(a);
+      a.grey = grey.data();
+      a.codes = sheared.data();
+      ShearedCensus(a, static_cast<float>(slant));
+      // Away from the columns where the moved image replicates its border.
+      const int rw = win.first / 2, rh = win.second / 2;
+      for (int y = rh; y < h - rh; ++y) {
+        for (int x = 2 * h + rw; x < w - 2 * h - rw; ++x) {
+          ASSERT_EQ(sheared[y * w + x], plain[y * w + x - slant * y])
+              << "slant " << slant << " at (" << x << ", " << y << ")";
+        }
+      }
+    }
+
+    const float slant = 0.35f;
+    ShearedCensus(a, slant);
+    const int rw = win.first / 2, rh = win.second / 2;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const double c = grey[y * w + x];
+        std::uint64_t code = 0;
+        int bit = 0;
+        for (int dy = -rh; dy <= rh; ++dy) {
+          const int sy = std::clamp(y + dy, 0, h - 1);
+          for (int dx = -rw; dx <= rw; ++dx) {
+            if (dx == 0 && dy == 0) continue;
+            const double at = x + dx - static_cast<double>(slant) * dy;
+            const int x0 = static_cast<int>(std::floor(at));
+            const double t = std::round((at - x0) * 256) / 256;  // the kernel's 1/256 steps
+            const double v = (1 - t) * grey[sy * w + std::clamp(x0, 0, w - 1)] +
+                             t * grey[sy * w + std::clamp(x0 + 1, 0, w - 1)];
+            if (v < c) code |= std::uint64_t{1} << bit;
+            ++bit;
+          }
+        }
+        ASSERT_EQ(sheared[y * w + x], code) << "slant 0.35 at (" << x << ", " << y << ")";
+      }
+    }
+  }
+}
+
 // One row of random census codes and grey values (with Birchfield-Tomasi's
 // min / max) for the cost-row tests, and their arguments.
 struct CostRowInputs {

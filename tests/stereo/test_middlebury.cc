@@ -4,11 +4,12 @@
 //   figures measured when the stereo core landed (cloth3 0.84, cones 2.74,
 //   teddy 4.45, tsukuba 2.48, venus 1.27).
 // - SgmOptions::Accurate(): bad-1 and bad-2 below thresholds about 10 %
-//   above the figures measured when it landed (bad-1 / bad-2: tsukuba
-//   2.95 / 1.85, venus 0.87 / 0.38, teddy 7.28 / 4.54, cones 2.74 / 2.13,
-//   cloth3 1.90 / 0.85). The tsukuba and venus bad-1 thresholds are also the
-//   published SGM figures (Hirschmüller 2008: 3.26, 1.00), which the preset
-//   must keep beating. The output does not depend on threads or ISA.
+//   above the figures measured with its slant hypotheses (bad-1 / bad-2:
+//   tsukuba 2.95 / 1.85, venus 0.88 / 0.39, teddy 4.82 / 2.68, cones
+//   2.74 / 2.13, cloth3 1.88 / 0.83). Every bad-1 threshold is also below
+//   the published SGM figure (Hirschmüller 2008: tsukuba 3.26, venus 1.00,
+//   teddy 6.02, cones 3.06), which the preset must keep beating. The output
+//   does not depend on threads or ISA.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -117,7 +118,7 @@ TEST_P(MiddleburyAccurate, DenseBadOneAndTwoStayBelowRegressionThresholds) {
 INSTANTIATE_TEST_SUITE_P(SharedPairs, MiddleburyAccurate,
                          ::testing::Values(AccurateThresholds{"tsukuba", 3.25, 2.05},
                                            AccurateThresholds{"venus", 0.99, 0.45},
-                                           AccurateThresholds{"teddy", 8.0, 5.0},
+                                           AccurateThresholds{"teddy", 5.3, 2.95},
                                            AccurateThresholds{"cones", 3.0, 2.35},
                                            AccurateThresholds{"cloth3", 2.1, 0.95}),
                          [](const auto& info) { return std::string(info.param.name); });

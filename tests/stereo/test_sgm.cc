@@ -360,6 +360,53 @@ TEST(SgmPrior, TruePriorLowersBadOneOnWeakSlantedSurface) {
   EXPECT_LT(e1.all.bad_1, e0.all.bad_1);
 }
 
+// Slant hypotheses: a finely textured floor seen at a grazing angle
+// (disparity +0.8 px per row). A 9x7 window spans 5 px of disparity there;
+// the sheared windows and the SGM-P slope of the nearest hypothesis follow it.
+TEST(SgmSlants, HypothesesLowerBadOneOnASteepFloor) {
+  const int w = 200, h = 120;
+  const SyntheticPair p = PlanePair(w, h, 4, 0, 0.8, Texture(21, 1.1, 50), 1.0);
+  SgmOptions o = SgmOptions::Accurate();
+  o.num_disparities = 112;
+  o.threads = 2;
+  ASSERT_FALSE(o.slant_hypotheses.empty());
+  const SgmResult slanted = ComputeDisparity(p.left, p.right, o);
+  o.slant_hypotheses.clear();
+  const SgmResult plain = ComputeDisparity(p.left, p.right, o);
+  const auto e0 = EvaluateDisparity(plain.disparity, p.disparity);
+  const auto e1 = EvaluateDisparity(slanted.disparity, p.disparity);
+  std::printf("floor bad-1: one plain run %.2f %%, slant hypotheses %.2f %%\n", e0.all.bad_1,
+              e1.all.bad_1);
+  EXPECT_LT(e1.all.bad_1, 0.8 * e0.all.bad_1);
+  EXPECT_DOUBLE_EQ(slanted.stats.valid_fraction, 1.0);
+}
+
+// One hypothesis of slope 0 is the plain run, bit for bit; each other
+// hypothesis changes the map, and the fused map's values come from its runs.
+TEST(SgmSlants, ZeroHypothesisIsThePlainRunAndFusionPicksFromTheRuns) {
+  const SyntheticPair p = PlanePair(120, 60, 5, 0.05, 0.3, Texture(22), 1.0);
+  SgmOptions o = Basic(40);
+  const SgmResult plain = ComputeDisparity(p.left, p.right, o);
+  o.slant_hypotheses = {0.0f};
+  const SgmResult zero = ComputeDisparity(p.left, p.right, o);
+  o.slant_hypotheses = {0.5f};
+  const SgmResult half = ComputeDisparity(p.left, p.right, o);
+  o.slant_hypotheses = {0.0f, 0.5f};
+  const SgmResult both = ComputeDisparity(p.left, p.right, o);
+  int changed = 0;
+  for (std::size_t i = 0; i < plain.disparity.data.size(); ++i) {
+    const float a = plain.disparity.data[i], b = zero.disparity.data[i];
+    ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << "pixel " << i;
+    ASSERT_EQ(plain.confidence.data[i], zero.confidence.data[i]);
+    const float c = half.disparity.data[i];
+    changed += (std::isnan(a) != std::isnan(c)) || (!std::isnan(a) && a != c) ? 1 : 0;
+    const float f = both.disparity.data[i];
+    const bool from_runs = (std::isnan(f) && std::isnan(a) && std::isnan(c)) || f == a || f == c;
+    ASSERT_TRUE(from_runs) << "pixel " << i;
+  }
+  EXPECT_GT(changed, 100);
+}
+
 TEST(SgmPrior, RejectsNanAndWrongSize) {
   const SyntheticPair p = PlanePair(64, 32, 4, 0, 0, Texture(13));
   DisparityGradientPrior g;
@@ -423,6 +470,19 @@ TEST(SgmOptions, CheckNamesTheBrokenField) {
   o = SgmOptions();
   o.guided_median_sigma = 0;
   EXPECT_NE(message(o).find("guided_median_sigma"), std::string::npos);
+  o = SgmOptions();
+  o.slant_hypotheses.assign(9, 0.0f);
+  EXPECT_NE(message(o).find("slant_hypotheses"), std::string::npos);
+  o.slant_hypotheses = {0.0f, 2.5f};
+  EXPECT_NE(message(o).find("slant_hypotheses"), std::string::npos);
+  o.slant_hypotheses = {NAN};
+  EXPECT_NE(message(o).find("slant_hypotheses"), std::string::npos);
+  o = SgmOptions();
+  o.slant_selection_radius = 51;
+  EXPECT_NE(message(o).find("slant_selection_radius"), std::string::npos);
+  o = SgmOptions();
+  o.slant_selection_margin = -0.1;
+  EXPECT_NE(message(o).find("slant_selection_margin"), std::string::npos);
 }
 
 TEST(SgmOptions, AccuratePresetIsValidAndDense) {

@@ -54,6 +54,8 @@ TEST(StereoCli, BadInputIsOneLineExitTwoAndNoOutput) {
       "stereo a/im0.png missing.png --num-disparities 16 -o d.pfm",  // unreadable
       "stereo a/im0.png a/meta.json --num-disparities 16 -o d.pfm",  // not an image
       "stereo a/im0.png a/im1.png --num-disparities 16 --preset best -o d.pfm",  // unknown preset
+      "stereo a/im0.png a/im1.png --num-disparities 16 --slants 0,x -o d.pfm",    // not a number
+      "stereo a/im0.png a/im1.png --num-disparities 16 --slants 0,3 -o d.pfm",    // out of range
   };
   for (const char* c : cases) {
     const auto r = RunAeroscan(c, dir.path());
