@@ -825,12 +825,23 @@ TEST(Postprocess, GuidedMedianEqualsPlainWeightedMedian) {
     const int split = h / 2;
     GuidedWeightedMedianRows(d, g, radius, sigma, 0, split, &out, &scratch);
     GuidedWeightedMedianRows(d, g, radius, sigma, split, h, &out, &scratch);
+    // With a centre mask: the masked pixels as before, the others untouched.
+    std::vector<std::uint8_t> centres(static_cast<std::size_t>(w) * h);
+    for (auto& c : centres) c = static_cast<std::uint8_t>(rng() % 2);
+    FloatImage masked(w, h, -1.0f);
+    GuidedWeightedMedianRows(d, g, radius, sigma, 0, h, &masked, &scratch, centres.data());
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
         const float ref = PlainGuidedMedian(d, g, radius, sigma, x, y);
         ASSERT_TRUE((std::isnan(ref) && std::isnan(out.at(x, y))) || ref == out.at(x, y))
             << "trial " << trial << " at " << x << "," << y << ": " << out.at(x, y) << " vs "
             << ref;
+        const float m = masked.at(x, y);
+        if (centres[static_cast<std::size_t>(y) * w + x] != 0) {
+          ASSERT_TRUE((std::isnan(ref) && std::isnan(m)) || ref == m) << x << "," << y;
+        } else {
+          ASSERT_EQ(m, -1.0f) << x << "," << y;
+        }
       }
     }
   }
