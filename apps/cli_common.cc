@@ -48,11 +48,18 @@ std::vector<double> ParseNumberList(const std::string& text, size_t count, const
     }
     if (!std::isfinite(values.back())) throw BadInputError(option + " '" + text + "': not finite");
   }
-  if (values.size() != count) {
+  if (count != 0 && values.size() != count) {
     throw BadInputError(option + " '" + text + "': expected " + std::to_string(count) +
                         " comma-separated numbers");
   }
+  if (values.empty()) throw BadInputError(option + " '" + text + "': expected comma-separated numbers");
   return values;
+}
+
+std::vector<float> ParseSlants(const std::string& text, const std::string& option) {
+  if (text == "none") return {};
+  const std::vector<double> values = ParseNumberList(text, 0, option);
+  return std::vector<float>(values.begin(), values.end());
 }
 
 

@@ -19,8 +19,11 @@ namespace aeroscan::apps {
 // Draws a progress bar on stderr (a line per 10 % when stderr is no terminal).
 ProgressCallback ProgressBar();
 
-// `count` comma-separated numbers; throws BadInputError naming the option.
+// `count` comma-separated numbers (0: any number, at least one); throws
+// BadInputError naming the option.
 std::vector<double> ParseNumberList(const std::string& text, size_t count, const std::string& option);
+// SgmOptions::slant_hypotheses from "none" or comma-separated px per row.
+std::vector<float> ParseSlants(const std::string& text, const std::string& option);
 // "x,y" / "x,y,z" → vector; throws BadInputError naming the option.
 Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option);
 Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option);

@@ -164,6 +164,7 @@ struct ReconstructArgs {
   std::string camera_params;  // "fx,fy,cx,cy" for photos without EXIF
   std::string camera_model = "auto";
   std::string position_accuracy = "auto";  // "auto", "off" or "H,V" metres
+  std::string slants = "none";             // multi-view stereo's slant hypotheses
   bool coarse = false;
 };
 
@@ -204,6 +205,7 @@ void RunReconstruct(ReconstructArgs args) {
     args.options.colmap.known_camera = CameraFromParams(args.camera_params, args.photos);
   }
   const bool camera_given = args.options.colmap.known_camera.has_value();
+  args.options.mvs.sgm.slant_hypotheses = ParseSlants(args.slants, "--slants");
   if (args.position_accuracy != "auto" && args.position_accuracy != "off") {
     const std::vector<double> v = ParseNumberList(args.position_accuracy, 2, "--position-accuracy");
     if (!(v[0] > 0) || !(v[1] > 0))
@@ -285,6 +287,11 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
       ->capture_default_str();
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
+  cmd->add_option("--slants", args.slants,
+                  "SGM slant hypotheses, disparity px per row, comma-separated, or none: one SGM run each per "
+                  "pair, for ground and walls seen obliquely; -0.9,-0.45,0,0.45,0.9 recovers more of the surface "
+                  "at about 8x the SGM time")
+      ->capture_default_str();
   cmd->add_option("--min-views", args.options.fusion.min_views, "fusion: views that must agree")->capture_default_str();
   cmd->add_option("--mesh-method", args.mesh_method, "advancing-front or poisson")->capture_default_str();
   cmd->add_option("--mesh-max-points", args.options.meshing.max_points,

@@ -55,30 +55,6 @@ struct SgmArgs {
   std::string slants;  // empty: the preset's
 };
 
-// "none" or comma-separated px per row, e.g. "-0.45,0,0.45".
-std::vector<float> ParseSlants(const std::string& text) {
-  std::vector<float> slants;
-  if (text == "none") return slants;
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t end = std::min(text.find(',', begin), text.size());
-    const std::string item = text.substr(begin, end - begin);
-    std::size_t used = 0;
-    float v = 0;
-    try {
-      v = std::stof(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (item.empty() || used != item.size() || !std::isfinite(v)) {
-      throw BadInputError("--slants " + text + ": expected none or numbers separated by commas (px per row)");
-    }
-    slants.push_back(v);
-    begin = end + 1;
-  }
-  return slants;
-}
-
 void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
   cmd->add_option("--preset", a->preset,
                   "default (fast) or accurate (SgmOptions::Accurate: stronger smoothing, holes filled, colour-guided "
@@ -154,7 +130,7 @@ stereo::SgmOptions ToOptions(const SgmArgs& a) {
   } else if (a.preset != "default") {
     throw BadInputError("--preset " + a.preset + ": expected default or accurate");
   }
-  if (!a.slants.empty()) o.slant_hypotheses = ParseSlants(a.slants);
+  if (!a.slants.empty()) o.slant_hypotheses = ParseSlants(a.slants, "--slants");
   if (a.census == "5x5")
     o.census_window = stereo::CensusWindow::k5x5;
   else if (a.census == "7x7")

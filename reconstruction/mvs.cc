@@ -122,6 +122,11 @@ void MvsOptions::Check() const {
   if (!(depth_margin >= 0 && depth_margin <= 1)) fail("depth_margin", depth_margin, "must be in [0, 1]");
   if (!(pair_consistency > 0 && pair_consistency <= 0.2)) fail("pair_consistency", pair_consistency, "must be in (0, 0.2]");
   if (min_agreeing_pairs < 1) fail("min_agreeing_pairs", min_agreeing_pairs, "must be >= 1");
+  try {
+    sgm.Check();
+  } catch (const std::invalid_argument& e) {
+    throw BadInputError(std::string("MvsOptions::sgm: ") + e.what());
+  }
 }
 
 stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster, const RectifiedPair& pair,

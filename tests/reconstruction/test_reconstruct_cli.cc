@@ -94,6 +94,19 @@ TEST(ReconstructCli, BadPositionAccuracyIsBadInputNamingTheOption) {
   EXPECT_NE(r.err.find("reference positions"), std::string::npos) << r.err;
 }
 
+TEST(ReconstructCli, BadSlantsAreBadInputNamingTheOptionAndWriteNothing) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir.path() / "photos");
+  for (const char* value : {"0,x", "0,,1", "0,3"}) {
+    const auto r =
+        testing::RunAeroscan(std::string("reconstruct --photos photos -o rec --slants ") + value, dir.path());
+    EXPECT_EQ(r.exit_code, 2) << value;
+    EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("slant"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "rec")) << value;
+  }
+}
+
 TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunAeroscan("orbit --step 90 -o plan.json", dir.path()).exit_code, 0);
