@@ -41,6 +41,7 @@ struct DemoArgs {
   double budget_s = 0;  // 0 = the size's default
   std::string output = "aeroscan_demo";
   int threads = 0;
+  std::string slants = "none";  // the final reconstructions' SGM slant hypotheses
   std::string command;  // as typed, for the report
 };
 
@@ -113,6 +114,12 @@ void RunDemo(const DemoArgs& args) {
     throw BadInputError("--scene " + args.scene + ": the demo runs on block or tower");
   }
   if (args.budget_s < 0) throw BadInputError("--budget-s must be positive (0 = the default)");
+  const std::vector<float> slants = ParseSlants(args.slants, "--slants");
+  {
+    reconstruction::MvsOptions check;  // refuses bad slants before any work
+    check.sgm.slant_hypotheses = slants;
+    check.Check();
+  }
   const auto run_start = std::chrono::steady_clock::now();
   const DemoSize size = SizeFor(args);
   const fs::path dir(args.output);
@@ -302,6 +309,7 @@ void RunDemo(const DemoArgs& args) {
     options.colmap.max_num_features = size.max_features;
     options.colmap.threads = args.threads;
     options.mvs.threads = args.threads;
+    options.mvs.sgm.slant_hypotheses = slants;
     options.meshing.target_faces = size.target_faces;
     options.meshing.max_points = size.max_mesh_points;
     options.fusion.pixel_step = size.fusion_step;
@@ -381,6 +389,9 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--budget-s", demo->budget_s, "flight budget of each plan, seconds (default 300, quick 240)");
   cmd->add_flag("--quick", demo->quick, "fewer, smaller photos: about 5 minutes on 2 cores");
   cmd->add_option("--threads", demo->threads, "threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--slants", demo->slants,
+                  "SGM slant hypotheses of the final reconstructions (as reconstruct --slants)")
+      ->capture_default_str();
   cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
   cmd->callback([demo] { RunDemo(*demo); });
 }

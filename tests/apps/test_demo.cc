@@ -60,5 +60,18 @@ TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
   EXPECT_EQ(names, (std::set<std::string>{"optimized", "orbit", "grid"}));
 }
 
+// Bad slant hypotheses are refused before any work: one line, exit 2, no
+// output folder.
+TEST(DemoCli, BadSlantsAreRefusedBeforeAnyWork) {
+  TempDir dir;
+  for (const char* value : {"0,x", "0,3"}) {
+    const CommandResult r = RunAeroscan(std::string("demo --quick --slants ") + value + " -o out", dir.path());
+    EXPECT_EQ(r.exit_code, 2) << value;
+    EXPECT_EQ(CountLines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("slant"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir.path() / "out")) << value;
+  }
+}
+
 }  // namespace
 }  // namespace aeroscan::testing
