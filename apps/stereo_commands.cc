@@ -100,7 +100,7 @@ void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
       ->capture_default_str();
   cmd->add_option("--slants", a->slants,
                   "slant hypotheses, disparity px per row, comma-separated, or none: one run each, "
-                  "the most confident neighbourhood wins (default: none; --preset accurate: "
+                  "the neighbourhood of lowest energy wins (default: none; --preset accurate: "
                   "-0.9,-0.45,0,0.45,0.9)");
   cmd->add_option("--slant-radius", a->sgm.slant_selection_radius,
                   "radius of the neighbourhood whose mean energy chooses the slant, px")

@@ -321,10 +321,15 @@ void GuidedMedian(const Image& left, const std::vector<std::uint8_t>& grey8, con
       }
       if (!any) continue;
     }
-    FloatImage src = unfiltered;
-    for (int y = 0; y < h && slant != 0.0f; ++y) {
-      for (int x = 0; x < w; ++x) src.at(x, y) -= slope_at(slant, y);
+    // Along the slope: the map with the slope taken out (slant 0: as it is).
+    FloatImage levelled;
+    if (slant != 0.0f) {
+      levelled = unfiltered;
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) levelled.at(x, y) -= slope_at(slant, y);
+      }
     }
+    const FloatImage& src = slant != 0.0f ? levelled : unfiltered;
     const std::uint8_t* centres = choice != nullptr ? mask.data() : nullptr;
     const int blocks = std::min(h, 8 * threads);
     RunTasks(blocks, threads, [&](int b) {
@@ -777,9 +782,9 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
   SgmResult fused;
   std::vector<float> best_score;
   std::vector<std::uint8_t> choice;
+  FloatImage energy(left.width, left.height, 0.0f);  // every pixel written by each run
   for (std::size_t k = 0; k < o.slant_hypotheses.size(); ++k) {
     const float slant = o.slant_hypotheses[k];
-    FloatImage energy(left.width, left.height, 0.0f);
     SgmResult run = RunOnce(left, right, o, prior, slant, ws, &energy);
     // Lower is better: the neighbourhood's mean energy, a slanted run's
     // raised by the margin.
