@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <sstream>
 
@@ -32,6 +33,14 @@ ProgressCallback ProgressBar() {
     }
     std::fflush(stderr);
   };
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw BadInputError(path + ": cannot open the file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 std::vector<double> ParseNumberList(const std::string& text, size_t count, const std::string& option) {

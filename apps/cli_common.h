@@ -28,6 +28,9 @@ std::vector<float> ParseSlants(const std::string& text, const std::string& optio
 Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option);
 Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option);
 
+// A whole text file; throws BadInputError naming it when it cannot be read.
+std::string ReadText(const std::string& path);
+
 // A preset name, optionally rescaled to `width` pixels (0 keeps it).
 scenes::Camera CameraFromOptions(const std::string& preset, int width);
 

@@ -19,6 +19,7 @@
 #include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
+#include "planner/reconstructability.h"
 #include "planner/report.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/pipeline.h"
@@ -42,6 +43,7 @@ struct DemoArgs {
   std::string output = "aeroscan_demo";
   int threads = 0;
   std::string slants = "none";  // the final reconstructions' SGM slant hypotheses
+  std::string planner_config;   // planner.json over the demo's planner options
   std::string command;  // as typed, for the report
 };
 
@@ -109,9 +111,31 @@ double MeanGsd(const scenes::FlightPlan& plan, int photo_width, const scenes::Ra
   return n ? sum / n : 0;
 }
 
+// A preset, or a mesh file Assimp reads (with FILE.geo.json or the default
+// origin); faces without a material take the renderer's default one (the
+// vertex colour under multi-scale noise), so SIFT and stereo find texture. Refused like `plan` refuses it.
+scenes::Scene LoadDemoScene(const DemoArgs& args, bool preset) {
+  if (preset) {
+    scenes::SceneOptions scene_options;
+    scene_options.preset = args.scene;
+    scene_options.seed = args.seed;
+    return scenes::GenerateScene(scene_options);
+  }
+  scenes::Scene scene = scenes::LoadScene(args.scene);
+  scenes::ValidateMesh(scene.mesh, args.scene);
+  try {
+    planner::CheckMeshUnits(scene.mesh, false);
+  } catch (const BadInputError& e) {
+    throw BadInputError(args.scene + ": " + e.what());
+  }
+  return scene;
+}
+
 void RunDemo(const DemoArgs& args) {
-  if (args.scene != "block" && args.scene != "tower") {
-    throw BadInputError("--scene " + args.scene + ": the demo runs on block or tower");
+  const std::vector<std::string> presets = scenes::ScenePresetNames();
+  const bool preset = std::find(presets.begin(), presets.end(), args.scene) != presets.end();
+  if (!preset && !fs::is_regular_file(args.scene)) {
+    throw BadInputError("--scene " + args.scene + ": neither a preset (block, tower) nor a mesh file");
   }
   if (args.budget_s < 0) throw BadInputError("--budget-s must be positive (0 = the default)");
   const std::vector<float> slants = ParseSlants(args.slants, "--slants");
@@ -123,7 +147,6 @@ void RunDemo(const DemoArgs& args) {
   const auto run_start = std::chrono::steady_clock::now();
   const DemoSize size = SizeFor(args);
   const fs::path dir(args.output);
-  MakeDirectories(dir.string());
   Stages stages;
   DemoReportInput report;
   report.scene_name = args.scene;
@@ -132,11 +155,10 @@ void RunDemo(const DemoArgs& args) {
   report.threads = args.threads;
 
   // 1. The scene and the first flight: an orbit that sees facades and roofs.
+  // A mesh file is checked as `plan` checks one before any folder is made.
   auto t = std::chrono::steady_clock::now();
-  scenes::SceneOptions scene_options;
-  scene_options.preset = args.scene;
-  scene_options.seed = args.seed;
-  const scenes::Scene scene = scenes::GenerateScene(scene_options);
+  const scenes::Scene scene = LoadDemoScene(args, preset);
+  MakeDirectories(dir.string());
   const std::string scene_path = (dir / "scene.ply").string();
   scenes::WriteMesh(scene.mesh, scene_path);
   scenes::WriteSceneInfo(scene, scenes::SceneInfoPathFor(scene_path));
@@ -204,10 +226,15 @@ void RunDemo(const DemoArgs& args) {
   plan_options.ilp_time_limit_s = size.ilp_time_s;
   plan_options.threads = args.threads;
   plan_options.seed = args.seed;
-  // The photos feed multi-view stereo, which needs each surface seen twice
-  // from nearby directions: the two-views-per-bin objective rewards that.
-  plan_options.views_per_bin = 2;
+  // The photos feed multi-view stereo, which gives a pixel a depth only where
+  // a reference photo and two sources agree: each candidate view is a strip
+  // of three photos, credited with what all three see.
+  plan_options.strip_photos = 3;
+  plan_options.views_per_bin = 1;
   plan_options.hemisphere_bins = 32;
+  if (!args.planner_config.empty())
+    plan_options = planner::PlannerOptionsFromJson(ReadText(args.planner_config), args.planner_config,
+                                                   plan_options);
   plan_options.Check();
   planner::Planner planner(coarse_mesh, plan_options, ProgressBar());
   const std::vector<std::string> strategies = {"optimized", "orbit", "grid"};
@@ -239,6 +266,21 @@ void RunDemo(const DemoArgs& args) {
                 100 * result.coverage_fraction);
     report.strategies.push_back(result);
     plans.push_back(plan);
+  }
+  {
+    // Predicted before any of them flies, over what any of them sees.
+    std::vector<std::vector<scenes::Pose>> photo_sets;
+    for (const auto& plan : plans) {
+      photo_sets.emplace_back();
+      for (const auto& w : plan.waypoints)
+        if (w.capture) photo_sets.back().push_back(w.CameraPose());
+    }
+    const std::vector<double> predicted =
+        planner::PredictRecall(planner.model(), photo_sets, planner::ReconstructabilityOptions());
+    for (size_t i = 0; i < plans.size(); ++i) {
+      report.strategies[i].predicted_recall = predicted[i];
+      std::printf("  %-9s predicted recall %.3f\n", strategies[i].c_str(), predicted[i]);
+    }
   }
   report.shared_timings.push_back({"planning", Seconds(t)});
 
@@ -384,7 +426,7 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   CLI::App* cmd = app.add_subcommand(
       "demo", "The whole loop on a built-in scene: first flight, coarse mesh, optimized plan against orbit and "
               "grid at the same budget, simulated flights, reconstructions, evaluation, report");
-  cmd->add_option("--scene", demo->scene, "block or tower")->capture_default_str();
+  cmd->add_option("--scene", demo->scene, "block, tower, or a mesh file (metres, Z up; FILE.geo.json gives its origin)")->capture_default_str();
   cmd->add_option("--seed", demo->seed, "scene, planner and sensor-noise seed")->capture_default_str();
   cmd->add_option("--budget-s", demo->budget_s, "flight budget of each plan, seconds (default 300, quick 240)");
   cmd->add_flag("--quick", demo->quick, "fewer, smaller photos: about 5 minutes on 2 cores");
@@ -392,6 +434,8 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--slants", demo->slants,
                   "SGM slant hypotheses of the final reconstructions (as reconstruct --slants)")
       ->capture_default_str();
+  cmd->add_option("--planner-config", demo->planner_config,
+                  "planner.json: PlannerOptions fields over the demo's (as plan --config)");
   cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
   cmd->callback([demo] { RunDemo(*demo); });
 }

@@ -438,6 +438,9 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
   row("coverage f (m²)", [&](const StrategyResult& s) { return num(Fixed(s.coverage_m2, 1)); });
   row("coverage, share of reachable",
       [&](const StrategyResult& s) { return num(Fixed(100 * s.coverage_fraction, 1) + " %"); });
+  row("predicted recall (coarse mesh)", [&](const StrategyResult& s) {
+    return num(s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—");
+  });
   for (double tau : all_taus) {
     for (const char* metric : {"precision", "recall", "F-score"}) {
       // The best of the strategies at this τ is marked for the F-score.
@@ -643,6 +646,7 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["photos"] = s.photos;
     e["coverage_m2"] = s.coverage_m2;
     e["coverage_fraction"] = s.coverage_fraction;
+    e["predicted_recall"] = s.predicted_recall >= 0 ? Json(s.predicted_recall) : Json(nullptr);
     Json metrics = Json::array();
     for (size_t i = 0; i < s.taus.size(); ++i) {
       metrics.push_back({{"tau_m", s.taus[i]},
@@ -666,13 +670,14 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
 
 std::string DemoMarkdownTable(const DemoReportInput& input) {
   std::ostringstream out;
-  out << "| strategy | budget used | photos | coverage f (coarse mesh) | precision | recall | F-score at "
-      << Fixed(input.headline_tau, 2) << " m | total time |\n|---|---|---|---|---|---|---|---|\n";
+  out << "| strategy | budget used | photos | coverage f (coarse mesh) | predicted recall | precision | recall | "
+         "F-score at "
+      << Fixed(input.headline_tau, 2) << " m | total time |\n|---|---|---|---|---|---|---|---|---|\n";
   const std::vector<std::string> best_names = BestAt(input.strategies, input.headline_tau);
   for (const StrategyResult& s : input.strategies) {
     out << "| " << s.name << " | " << Fixed(s.flight_time_s, 0) << " s of " << Fixed(s.budget_s, 0) << " s | "
         << s.photos << " | " << Fixed(s.coverage_m2, 0) << " m² (" << Fixed(100 * s.coverage_fraction, 1)
-        << " % of reachable) | ";
+        << " % of reachable) | " << (s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—") << " | ";
     const int k = NearestTau(s, input.headline_tau);
     if (!s.failure.empty() || k < 0 || k >= static_cast<int>(s.fscore.size())) {
       out << "— | — | " << (s.failure.empty() ? "not measured" : "failed: " + s.failure) << " | ";

@@ -24,14 +24,6 @@
 namespace aeroscan::apps {
 namespace {
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw BadInputError(path + ": cannot open the file");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Options shared by the three commands; a flag given on the command line
 // overrides --config, which overrides the defaults.
 struct CommonArgs {

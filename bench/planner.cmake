@@ -5,3 +5,12 @@ target_include_directories(bench_planner PRIVATE ${PROJECT_SOURCE_DIR})
 get_filename_component(aeroscan_bench_data_dir "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 target_compile_definitions(bench_planner PRIVATE AEROSCAN_DEFAULT_DATA_DIR="${aeroscan_bench_data_dir}")
 target_link_libraries(bench_planner PRIVATE aeroscan_planner aeroscan_scenes OpenMP::OpenMP_CXX)
+
+# The closed loop end to end: runs `aeroscan demo` per scene x seed x budget
+# and tabulates its report (not Google Benchmark; one table per run).
+# Run: build/bench/bench_closed_loop [--size quick|full] [--scene S --seed N --budget B]
+add_executable(bench_closed_loop bench_closed_loop.cc)
+target_compile_definitions(bench_closed_loop PRIVATE AEROSCAN_DEFAULT_DATA_DIR="${aeroscan_bench_data_dir}"
+                                                     AEROSCAN_CLI_PATH="$<TARGET_FILE:aeroscan>")
+target_link_libraries(bench_closed_loop PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(bench_closed_loop aeroscan)

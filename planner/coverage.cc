@@ -154,6 +154,15 @@ CoverageModel::CoverageModel(std::vector<SurfaceSample> samples, double visible_
   }
 }
 
+bool CoverageModel::Sees(int s, const Eigen::Vector3d& center) const {
+  const SurfaceSample& sample = samples_[s];
+  const Eigen::Vector3d d = center - sample.position;
+  const double dist2 = d.squaredNorm();
+  if (dist2 < d_min_ * d_min_ || dist2 > d_max_ * d_max_) return false;
+  if (d.dot(sample.normal) < cos_incidence_ * std::sqrt(dist2)) return false;
+  return !caster_.Occluded(sample.position + kNudge * sample.normal, center, 1e-3);
+}
+
 BinMask CoverageModel::BinsSeenFrom(int s, const Eigen::Vector3d& center) const {
   const SurfaceSample& sample = samples_[s];
   const Eigen::Vector3d d = center - sample.position;
@@ -215,7 +224,10 @@ double CoverageModel::Value(const std::vector<BinMask>& covered) const {
 
 std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vector3d>& positions,
                                                    const CoverageModel& model,
-                                                   const PlannerOptions& options) {
+                                                   const PlannerOptions& options,
+                                                   const SegmentFlyable& flyable) {
+  if (options.strip_photos > 1 && !flyable)
+    throw Error("BuildCandidateViews: strips need a flyability test (a planner bug)");
   const int n = static_cast<int>(positions.size());
   std::vector<CandidatePosition> out(n);
   const double d_max = options.ResolvedMaxDistance();
@@ -286,18 +298,60 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
         c.orientations.push_back(a);
       }
     }
+    const int photos = options.strip_photos;
+    if (photos > 1 && !c.seen_samples.empty()) {
+      // The step that gives strip_angle_deg between neighbours at the median
+      // distance of what the position sees.
+      std::vector<double> dist;
+      for (int s : c.seen_samples) dist.push_back((samples[s].position - c.position).norm());
+      std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
+      const double step = dist[dist.size() / 2] * std::tan(scenes::DegToRad(options.strip_angle_deg));
+      c.strip_half_span_m = step * (photos - 1) / 2;
+      std::vector<scenes::DroneAttitude> kept;
+      for (const auto& a : c.orientations) {
+        // Across the look: the camera's right, horizontal (heading clockwise from north).
+        const Eigen::Vector3d across(std::cos(a.heading_rad), -std::sin(a.heading_rad), 0);
+        const Eigen::Vector3d half = c.strip_half_span_m * across;
+        if (!flyable(c.position - half, c.position + half)) continue;
+        kept.push_back(a);
+        c.strip_step.push_back(step * across);
+      }
+      c.orientations = std::move(kept);
+    } else {
+      c.strip_step.assign(c.orientations.size(), Eigen::Vector3d::Zero());
+    }
     const size_t words = (c.seen_samples.size() + 63) / 64;
-    for (const auto& a : c.orientations) {
-      const scenes::Pose pose = scenes::PoseFromAttitude(a);
+    for (size_t o = 0; o < c.orientations.size(); ++o) {
+      const std::vector<Eigen::Vector3d> centres = c.PhotoCentres(static_cast<int>(o));
+      std::vector<scenes::Pose> poses;
+      for (const Eigen::Vector3d& centre : centres) {
+        scenes::DroneAttitude a = c.orientations[o];
+        a.center = centre;
+        poses.push_back(scenes::PoseFromAttitude(a));
+      }
       std::vector<std::uint64_t> bits(words, 0);
       for (size_t e = 0; e < c.seen_samples.size(); ++e) {
-        if (model.InFrustum(pose, samples[c.seen_samples[e]].position))
-          bits[e / 64] |= 1ull << (e % 64);
+        const int s = c.seen_samples[e];
+        bool all = true;
+        for (size_t k = 0; k < poses.size() && all; ++k) {
+          all = model.InFrustum(poses[k], samples[s].position) &&
+                ((centres[k] - c.position).squaredNorm() < 1e-12 || model.BinsSeenFrom(s, centres[k]) != 0);
+        }
+        if (all) bits[e / 64] |= 1ull << (e % 64);
       }
       c.in_frustum.push_back(std::move(bits));
     }
   }
   return out;
+}
+
+std::vector<Eigen::Vector3d> CandidatePosition::PhotoCentres(int o) const {
+  const Eigen::Vector3d step = o < static_cast<int>(strip_step.size()) ? strip_step[o] : Eigen::Vector3d::Zero();
+  if (step.squaredNorm() == 0) return {position};
+  const int n = static_cast<int>(std::lround(2 * strip_half_span_m / step.norm())) + 1;
+  std::vector<Eigen::Vector3d> centres;
+  for (int k = 0; k < n; ++k) centres.push_back(position + (k - 0.5 * (n - 1)) * step);
+  return centres;
 }
 
 long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered) {

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -79,10 +80,14 @@ class CoverageModel {
   // Square metres per covered bit.
   double bit_weight() const { return bit_weight_; }
   const scenes::Camera& camera() const { return camera_; }
+  int threads() const { return threads_; }
 
   // Bins of sample s covered by a camera at `center`, or 0 when the sample
   // is out of range, beyond the incidence limit or occluded (no frustum test).
   BinMask BinsSeenFrom(int s, const Eigen::Vector3d& center) const;
+  // Whether a camera at `center` sees sample s (range, incidence, occlusion;
+  // no frustum test).
+  bool Sees(int s, const Eigen::Vector3d& center) const;
   // Bins covered by a view (frustum included), every sample.
   bool InFrustum(const scenes::Pose& pose, const Eigen::Vector3d& point) const;
 
@@ -114,19 +119,37 @@ struct CandidatePosition {
   std::vector<int> seen_samples;   // sample ids
   std::vector<BinMask> seen_bins;  // bins per seen sample
   std::vector<scenes::DroneAttitude> orientations;
-  // Per orientation: bitset over seen_samples (inside the frustum).
+  // Per orientation: bitset over seen_samples (inside the frustum; for a
+  // stereo strip, inside every photo's frustum and seen from every photo).
   std::vector<std::vector<std::uint64_t>> in_frustum;
+  // Stereo strips (PlannerOptions::strip_photos > 1): per orientation, the
+  // step from one photo centre to the next (horizontal, across the look);
+  // the photos sit at position + k * step, k = -(n-1)/2 .. (n-1)/2.
+  std::vector<Eigen::Vector3d> strip_step;
+  // Distance from the centre to an end photo, metres (0 for single photos).
+  double strip_half_span_m = 0;
+
+  // Photo centres of orientation o, in strip order.
+  std::vector<Eigen::Vector3d> PhotoCentres(int o) const;
 };
+
+// Whether a straight flight between two points keeps the planner's limits
+// (clearance, altitude, geofence); strips failing it are not candidates.
+using SegmentFlyable = std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>;
 
 // Computes visibility and orientations for given positions (parallel).
 // Orientations: toward the centroid of the seen samples, and toward the
 // centroid of those in each of 8 heading sectors (the most populated first),
 // pitch clamped to the gimbal range; then nadir and four -60 degree obliques
 // (north, east, south, west); `orientations_per_position` in all (up to 9
-// aimed ones, 5 fixed ones after them).
+// aimed ones, 5 fixed ones after them). With strip_photos > 1 each
+// orientation becomes a strip whose step is the median seen-sample distance
+// times tan(strip_angle_deg); orientations whose strip `flyable` refuses are
+// dropped (`flyable` is required then).
 std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vector3d>& positions,
                                                    const CoverageModel& model,
-                                                   const PlannerOptions& options);
+                                                   const PlannerOptions& options,
+                                                   const SegmentFlyable& flyable = nullptr);
 
 // A view id = (position, orientation).
 struct ViewId {

@@ -528,7 +528,17 @@ void Planner::BuildCandidates() {
   setup_seconds_["candidate_positions"] = Since(t0);
   const auto t1 = Clock::now();
   if (progress_) progress_("visibility", 0, 1);
-  candidates_ = BuildCandidateViews(positions, *model_, options_);
+  // A strip's end photos keep the same clearance as candidate positions,
+  // and the flight between them keeps the margin.
+  const SegmentFlyable flyable = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    for (const Eigen::Vector3d& p : {a, b}) {
+      if (p.z() < z_lo || p.z() > z_hi || !InsideGeofence(options_.geofence, p.head<2>()) ||
+          !distance_->Clear(p, need))
+        return false;
+    }
+    return distance_->SegmentClear(a, b, m, m * kEdgeStepFraction);
+  };
+  candidates_ = BuildCandidateViews(positions, *model_, options_, flyable);
   setup_seconds_["visibility"] = Since(t1);
   candidates_built_ = true;
 }
@@ -865,7 +875,12 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
   for (int i = 0; i < n; ++i) {
     if (i > 0) {
       problem.reward[i] = reward[ilp_node[i]];
-      problem.node_cost[i] = time_budget ? options_.hover_time_s : 0;
+      // A strip costs its hovers and at most four half spans of flight:
+      // in to one end, across, and out from the other (see the expansion).
+      const CandidatePosition& c = cands[ilp_node[i]];
+      const double strip_m = 4 * c.strip_half_span_m;
+      problem.node_cost[i] = time_budget ? options_.strip_photos * options_.hover_time_s + strip_m / speed
+                                         : strip_m;
     }
     for (int j = 0; j < n; ++j) {
       const double d = dist[i][ilp_node[j]];
@@ -911,85 +926,157 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
   // Exact-gain local search on the tour, kept when it raises f.
   t = Clock::now();
   std::vector<int> final_tour = tour.tour;
-  {
-    std::vector<int> node_orientation(n, -1);
-    for (size_t i = 1; i + 1 < final_tour.size(); ++i)
-      node_orientation[final_tour[i]] = orientation[ilp_node[final_tour[i]]];
-    std::vector<int> improved = final_tour;
-    std::vector<int> improved_orientation = node_orientation;
-    if (improved.size() >= 2) {
-      ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), model_->views_per_bin(), &improved,
-                         &improved_orientation);
-    }
-    auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
-      std::vector<BinMask> covered(model_->sample_count(), 0);
-      long bits = 0;
-      for (size_t i = 1; i + 1 < tr.size(); ++i) {
-        if (ori[tr[i]] >= 0) bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(), &covered);
-      }
-      return bits;
-    };
-    const long before = bits_of(final_tour, node_orientation);
-    const long after = bits_of(improved, improved_orientation);
-    if (after > before && TourCostOf(problem, improved) <= problem.budget + 1e-9) {
-      final_tour = improved;
-      std::fill(orientation.begin(), orientation.end(), -1);
+  auto improve = [&](const OrienteeringProblem& problem) {
+    {
+      std::vector<int> node_orientation(n, -1);
       for (size_t i = 1; i + 1 < final_tour.size(); ++i)
-        orientation[ilp_node[final_tour[i]]] = improved_orientation[final_tour[i]];
+        node_orientation[final_tour[i]] = orientation[ilp_node[final_tour[i]]];
+      std::vector<int> improved = final_tour;
+      std::vector<int> improved_orientation = node_orientation;
+      if (improved.size() >= 2) {
+        ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), model_->views_per_bin(), &improved,
+                           &improved_orientation);
+      }
+      auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
+        std::vector<BinMask> covered(model_->sample_count(), 0);
+        long bits = 0;
+        for (size_t i = 1; i + 1 < tr.size(); ++i) {
+          if (ori[tr[i]] >= 0) bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(), &covered);
+        }
+        return bits;
+      };
+      const long before = bits_of(final_tour, node_orientation);
+      const long after = bits_of(improved, improved_orientation);
+      if (after > before && TourCostOf(problem, improved) <= problem.budget + 1e-9) {
+        final_tour = improved;
+        std::fill(orientation.begin(), orientation.end(), -1);
+        for (size_t i = 1; i + 1 < final_tour.size(); ++i)
+          orientation[ilp_node[final_tour[i]]] = improved_orientation[final_tour[i]];
+      }
+      s.local_search_gain += (std::max(after, before) - before) * model_->bit_weight();
     }
-    s.local_search_gain = (std::max(after, before) - before) * model_->bit_weight();
-  }
-  {
-    std::vector<int> positions;
-    for (size_t i = 1; i + 1 < final_tour.size(); ++i) positions.push_back(ilp_node[final_tour[i]]);
-    s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
-                                           model_->views_per_bin(), &orientation) *
-                           model_->bit_weight();
-  }
+    {
+      std::vector<int> positions;
+      for (size_t i = 1; i + 1 < final_tour.size(); ++i) positions.push_back(ilp_node[final_tour[i]]);
+      s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
+                                             model_->views_per_bin(), &orientation) *
+                             model_->bit_weight();
+    }
+  };
+  improve(problem);
   s.seconds["local_search"] = Since(t);
   t = Clock::now();
-  // Expand into waypoints along the roadmap.
-  scenes::FlightPlan plan = BasePlan("optimized");
-  auto add_point = [&](int node) {
-    scenes::Waypoint w;
-    w.position = nodes[node];
-    if (!plan.waypoints.empty() && (plan.waypoints.back().position - w.position).norm() < 1e-9)
-      return;
-    plan.waypoints.push_back(w);
-  };
-  add_point(column0);
-  for (size_t i = 0; i + 1 < final_tour.size(); ++i) {
-    const int a = final_tour[i], b = final_tour[i + 1];
-    std::vector<int> path;
-    for (int v = ilp_node[b]; v != ilp_node[a] && v >= 0; v = pred[a][v]) path.push_back(v);
-    std::reverse(path.begin(), path.end());
-    for (int v : path) {
-      add_point(v);
-      if (v == ilp_node[b] && v < nc) {
-        scenes::Waypoint& w = plan.waypoints.back();
-        const int o = orientation[v];
-        if (o >= 0) {
+  auto expand = [&](const std::vector<int>& final_tour, const std::vector<int>& orientation) {
+    // Expand into waypoints along the roadmap.
+    scenes::FlightPlan plan = BasePlan("optimized");
+    auto add_point = [&](int node) {
+      scenes::Waypoint w;
+      w.position = nodes[node];
+      if (!plan.waypoints.empty() && (plan.waypoints.back().position - w.position).norm() < 1e-9)
+        return;
+      plan.waypoints.push_back(w);
+    };
+    // After a strip the drone is at its far end; the next roadmap point is
+    // flown to straight when that leg is clear, else through the strip's
+    // centre (a roadmap node). The same rule enters a strip at its near end.
+    Eigen::Vector3d strip_centre = Eigen::Vector3d::Constant(NAN);
+    auto leave_strip = [&](const Eigen::Vector3d& next) {
+      if (strip_centre.allFinite() && !distance_->SegmentClear(plan.waypoints.back().position, next, m, step)) {
+        scenes::Waypoint w;
+        w.position = strip_centre;
+        plan.waypoints.push_back(w);
+      }
+      strip_centre = Eigen::Vector3d::Constant(NAN);
+    };
+    auto add_capture = [&](int v, int o) {
+      const CandidatePosition& c = cands[v];
+      std::vector<Eigen::Vector3d> centres = c.PhotoCentres(o);
+      const Eigen::Vector3d from = plan.waypoints.back().position;
+      if ((centres.back() - from).squaredNorm() < (centres.front() - from).squaredNorm())
+        std::reverse(centres.begin(), centres.end());
+      if (centres.size() > 1 && !distance_->SegmentClear(from, centres.front(), m, step)) {
+        scenes::Waypoint w;
+        w.position = c.position;
+        plan.waypoints.push_back(w);
+      }
+      for (const Eigen::Vector3d& centre : centres) {
+        scenes::Waypoint w;
+        w.position = centre;
+        w.capture = true;
+        w.heading_rad = c.orientations[o].heading_rad;
+        w.gimbal_pitch_rad = c.orientations[o].pitch_rad;
+        plan.waypoints.push_back(w);
+      }
+      if (centres.size() > 1) strip_centre = c.position;
+    };
+    add_point(column0);
+    for (size_t i = 0; i + 1 < final_tour.size(); ++i) {
+      const int a = final_tour[i], b = final_tour[i + 1];
+      std::vector<int> path;
+      for (int v = ilp_node[b]; v != ilp_node[a] && v >= 0; v = pred[a][v]) path.push_back(v);
+      std::reverse(path.begin(), path.end());
+      for (int v : path) {
+        const bool target = v == ilp_node[b] && v < nc && orientation[v] >= 0;
+        leave_strip(nodes[v]);
+        if (target && cands[v].strip_half_span_m > 0) {
+          add_capture(v, orientation[v]);
+          continue;
+        }
+        add_point(v);
+        if (target) {
+          scenes::Waypoint& w = plan.waypoints.back();
+          const int o = orientation[v];
           w.capture = true;
           w.heading_rad = cands[v].orientations[o].heading_rad;
           w.gimbal_pitch_rad = cands[v].orientations[o].pitch_rad;
         }
       }
     }
-  }
-  if (plan.waypoints.size() == 1) plan.waypoints.clear();
-  // Pass-through waypoints look along the flight.
-  for (size_t i = 0; i < plan.waypoints.size(); ++i) {
-    scenes::Waypoint& w = plan.waypoints[i];
-    if (w.capture) continue;
-    if (i + 1 < plan.waypoints.size()) {
-      const Eigen::Vector3d d = plan.waypoints[i + 1].position - w.position;
-      if (d.head<2>().norm() > 1e-6) w.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
+    if (plan.waypoints.size() == 1) plan.waypoints.clear();
+    // Pass-through waypoints look along the flight.
+    for (size_t i = 0; i < plan.waypoints.size(); ++i) {
+      scenes::Waypoint& w = plan.waypoints[i];
+      if (w.capture) continue;
+      if (i + 1 < plan.waypoints.size()) {
+        const Eigen::Vector3d d = plan.waypoints[i + 1].position - w.position;
+        if (d.head<2>().norm() > 1e-6) w.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
+      }
+      w.gimbal_pitch_rad =
+          std::clamp(scenes::DegToRad(-45.0), scenes::DegToRad(options_.gimbal_pitch_min_deg),
+                     scenes::DegToRad(options_.gimbal_pitch_max_deg));
     }
-    w.gimbal_pitch_rad =
-        std::clamp(scenes::DegToRad(-45.0), scenes::DegToRad(options_.gimbal_pitch_min_deg),
-                   scenes::DegToRad(options_.gimbal_pitch_max_deg));
+    plan.UpdateSummary();
+    return plan;
+  };
+  scenes::FlightPlan plan = expand(final_tour, orientation);
+  // The ILP charged every strip its worst case (four half spans); the real
+  // flight is shorter. Offer what it left over to the exact-gain fill, and
+  // keep the longer tour only when the real flight still fits.
+  for (int round = 0; round < 4 && options_.strip_photos > 1; ++round) {
+    const double slack = time_budget ? options_.budget_s - plan.Duration()
+                                     : options_.budget_m - plan.PathLength();
+    const double one_strip = time_budget ? options_.strip_photos * options_.hover_time_s : 0;
+    if (slack <= one_strip + 1e-6) break;
+    bool grown = false;
+    for (double share : {1.0, 0.5, 0.25}) {
+      OrienteeringProblem wider = problem;
+      wider.budget = TourCostOf(problem, final_tour) + share * slack;  // seconds, or metres without a time budget
+      const std::vector<int> saved_tour = final_tour;
+      const std::vector<int> saved_orientation = orientation;
+      const double saved_gain = s.local_search_gain;
+      improve(wider);
+      const scenes::FlightPlan longer = expand(final_tour, orientation);
+      if (final_tour != saved_tour && WithinBudget(longer)) {
+        plan = longer;
+        grown = true;
+        break;
+      }
+      final_tour = saved_tour;
+      orientation = saved_orientation;
+      s.local_search_gain = saved_gain;
+    }
+    if (!grown) break;
   }
-  plan.UpdateSummary();
   s.seconds["tour"] = Since(t);
   FinishSummary(plan, &s);
   plan.summary.coverage = s.coverage_m2;

@@ -74,6 +74,21 @@ struct PlannerOptions {
   // below ground - 0.5 m are dropped (buried faces).
   double ground_z_m = NAN;
 
+  // --- stereo strips ----------------------------------------------------------
+  // Photos per candidate view, 1 or 3. 3: a view is a short horizontal strip
+  // of three photos with one attitude (centre and one step to either side,
+  // across the look direction), and it covers only the samples that all
+  // three photos see. Multi-view stereo gives a pixel a depth only where a
+  // reference photo and two source photos agree, so a strip is the smallest
+  // unit that reconstructs on its own; single views scattered over the
+  // scene are credited by coverage but left without stereo partners.
+  int strip_photos = 1;
+  // Triangulation angle between neighbouring photos of a strip at the
+  // view's median sample distance, degrees, [2, 30]. 8: the outer pair then
+  // spans 16 degrees, both inside multi-view stereo's 3-45 degree window
+  // and near its preferred 15 (reconstruction::ViewSelectionOptions).
+  double strip_angle_deg = 8;
+
   // --- candidates -------------------------------------------------------------
   int candidate_count = 2000;  // positions, [10, 100000]
   // Orientations per position, [1, 14]: up to 9 aimed at visible samples,

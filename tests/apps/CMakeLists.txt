@@ -14,5 +14,5 @@ aeroscan_add_test(apps report_browser SOURCES test_report_browser.cc
 add_dependencies(test_apps_report_browser aeroscan)
 
 # The whole loop at --quick size (COLMAP, planner, MVS): several minutes.
-aeroscan_add_test(apps demo SOURCES test_demo.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 1200 LABELS demo)
+aeroscan_add_test(apps demo SOURCES test_demo.cc LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1200 LABELS demo)
 add_dependencies(test_apps_demo aeroscan)

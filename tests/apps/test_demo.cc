@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "scenes/mesh.h"
+#include "scenes/mesh_io.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/test_support.h"
 
@@ -70,6 +73,56 @@ TEST(DemoCli, BadSlantsAreRefusedBeforeAnyWork) {
     EXPECT_EQ(CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("slant"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir.path() / "out")) << value;
+  }
+}
+
+// A ground square with a box on it, in metres, as a user's mesh file.
+scenes::Mesh GroundAndBox(double scale) {
+  scenes::Mesh m;
+  auto quad = [&](Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c, Eigen::Vector3d d) {
+    const int i = static_cast<int>(m.vertices.size());
+    for (const auto& v : {a, b, c, d}) m.vertices.push_back(scale * v);
+    m.triangles.emplace_back(i, i + 1, i + 2);
+    m.triangles.emplace_back(i, i + 2, i + 3);
+  };
+  quad({-40, -40, 0}, {40, -40, 0}, {40, 40, 0}, {-40, 40, 0});
+  const double x = 8, y = 6, h = 12;
+  quad({-x, -y, h}, {x, -y, h}, {x, y, h}, {-x, y, h});
+  quad({-x, -y, 0}, {x, -y, 0}, {x, -y, h}, {-x, -y, h});
+  quad({x, -y, 0}, {x, y, 0}, {x, y, h}, {x, -y, h});
+  quad({x, y, 0}, {-x, y, 0}, {-x, y, h}, {x, y, h});
+  quad({-x, y, 0}, {-x, -y, 0}, {-x, -y, h}, {-x, y, h});
+  return m;
+}
+
+// demo --scene FILE refuses what plan refuses, before any folder is made:
+// a missing file, an empty mesh, a mesh in millimetres.
+TEST(DemoCli, BadSceneFilesAreRefusedBeforeAnyWork) {
+  TempDir dir;
+  scenes::WriteMesh(GroundAndBox(1000), dir.File("millimetres.ply"));
+  std::ofstream(dir.File("empty.obj")) << "# nothing\n";
+  for (const char* file : {"missing.ply", "empty.obj", "millimetres.ply"}) {
+    const CommandResult r = RunAeroscan(std::string("demo --quick --scene ") + file + " -o out", dir.path());
+    EXPECT_EQ(r.exit_code, 2) << file << ": " << r.err;
+    EXPECT_EQ(CountLines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir.path() / "out")) << file;
+  }
+}
+
+// demo --scene FILE on a small mesh runs the whole loop and scores all three.
+TEST(DemoFile, RunsTheLoopOnAUsersMesh) {
+  TempDir dir;
+  scenes::WriteMesh(GroundAndBox(1), dir.File("site.ply"));
+  const CommandResult result = RunAeroscan("demo --quick --scene site.ply -o out", dir.path());
+  ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+  nlohmann::json summary;
+  std::ifstream(dir.path() / "out" / "report" / "summary.json") >> summary;
+  ASSERT_EQ(summary["strategies"].size(), 3u);
+  for (const auto& s : summary["strategies"]) {
+    EXPECT_EQ(s["status"], "ok") << s["name"];
+    EXPECT_TRUE(s["predicted_recall"].is_number()) << s["name"];
+    EXPECT_GT(s["metrics"].back()["recall"].get<double>(), 0.05) << s["name"];
   }
 }
 

@@ -6,3 +6,4 @@ aeroscan_add_test(planner plan_verifier SOURCES test_plan_verifier.cc LIBS aeros
 aeroscan_add_test(planner planner SOURCES test_planner.cc LIBS aeroscan_planner)
 aeroscan_add_test(planner planner_cli SOURCES test_planner_cli.cc LIBS aeroscan_scenes nlohmann_json::nlohmann_json)
 add_dependencies(test_planner_planner_cli aeroscan)
+aeroscan_add_test(planner reconstructability SOURCES test_reconstructability.cc LIBS aeroscan_planner)

@@ -104,6 +104,42 @@ TEST(Planner, RefusesBadInputWithAHint) {
   EXPECT_NE(ErrorMessage([&] { Planner p(mesh, tiny); }).find("too small"), std::string::npos);
 }
 
+// Stereo strips: every capture belongs to a run of three photos with one
+// attitude, evenly spaced across the look direction; the plan keeps the
+// budget and passes the verifier, and f of its photos is what was reported.
+TEST(Planner, StripsComeAsThreeEvenlySpacedPhotosWithOneAttitude) {
+  scenes::SceneOptions so;
+  so.preset = "block";
+  const scenes::Scene scene = scenes::GenerateScene(so);
+  PlannerOptions o = SmallOptions();
+  o.strip_photos = 3;
+  Planner planner(scene.mesh, o);
+  PlannerSummary s;
+  const scenes::FlightPlan plan = planner.PlanOptimized(&s);
+  EXPECT_TRUE(s.verify.safe()) << s.BriefReport();
+  EXPECT_LE(s.duration_s, o.budget_s + 1e-6);
+  std::vector<const scenes::Waypoint*> captures;
+  for (const auto& w : plan.waypoints)
+    if (w.capture) captures.push_back(&w);
+  ASSERT_GE(captures.size(), 6u);
+  ASSERT_EQ(captures.size() % 3, 0u);
+  for (size_t i = 0; i < captures.size(); i += 3) {
+    const auto &a = *captures[i], &b = *captures[i + 1], &c = *captures[i + 2];
+    EXPECT_DOUBLE_EQ(a.heading_rad, b.heading_rad);
+    EXPECT_DOUBLE_EQ(b.heading_rad, c.heading_rad);
+    EXPECT_DOUBLE_EQ(a.gimbal_pitch_rad, c.gimbal_pitch_rad);
+    const Eigen::Vector3d ab = b.position - a.position, bc = c.position - b.position;
+    EXPECT_GT(ab.norm(), 0.5);
+    EXPECT_NEAR(ab.norm(), bc.norm(), 1e-6);
+    EXPECT_NEAR(ab.normalized().dot(bc.normalized()), 1, 1e-9);
+    EXPECT_NEAR(ab.z(), 0, 1e-9);
+    // Across the look: perpendicular to the heading.
+    const Eigen::Vector3d forward(std::sin(a.heading_rad), std::cos(a.heading_rad), 0);
+    EXPECT_NEAR(ab.normalized().dot(forward), 0, 1e-9);
+  }
+  EXPECT_NEAR(planner.Coverage(plan), s.coverage_m2, 1e-9);
+}
+
 TEST(PlannerOptions, CheckNamesTheField) {
   PlannerOptions o;
   o.margin_m = -1;
@@ -116,6 +152,12 @@ TEST(PlannerOptions, CheckNamesTheField) {
   o = PlannerOptions();
   o.hemisphere_bins = 65;
   EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("hemisphere_bins"), std::string::npos);
+  o = PlannerOptions();
+  o.strip_photos = 2;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("strip_photos"), std::string::npos);
+  o = PlannerOptions();
+  o.strip_angle_deg = 45;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("strip_angle_deg"), std::string::npos);
   EXPECT_NO_THROW(PlannerOptions().Check());
 }
 
@@ -124,10 +166,14 @@ TEST(PlannerOptions, JsonRoundTripAndUnknownKeys) {
   o.margin_m = 7;
   o.geofence = {{0, 0}, {10, 0}, {10, 10}};
   o.home = Eigen::Vector3d(1, 2, 3);
+  o.strip_photos = 3;
+  o.strip_angle_deg = 10;
   const PlannerOptions back = PlannerOptionsFromJson(PlannerOptionsToJson(o), "test");
   EXPECT_EQ(back.margin_m, 7);
   EXPECT_EQ(back.geofence.size(), 3u);
   EXPECT_EQ(back.home, o.home);
+  EXPECT_EQ(back.strip_photos, 3);
+  EXPECT_EQ(back.strip_angle_deg, 10);
   EXPECT_NE(ErrorMessage([] {
               PlannerOptionsFromJson("{\"margni_m\": 3}", "cfg.json");
             }).find("margni_m"),

@@ -1,0 +1,97 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "planner/planner.h"
+#include "planner/reconstructability.h"
+#include "planner_test_meshes.h"
+#include "scenes/error.h"
+#include "scenes/pose.h"
+
+namespace aeroscan::planner {
+namespace {
+
+// A ground square seen from above, and photos looking straight down from a
+// 40 m high row along x, `spacing` metres apart.
+class Prediction : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PlannerOptions o;
+    o.sample_count = 800;
+    o.candidate_count = 10;
+    o.budget_s = 300;
+    o.threads = 2;
+    planner_ = std::make_unique<Planner>(testing::Ground(40), o);
+  }
+  static scenes::Pose Nadir(double x) {
+    scenes::DroneAttitude a;
+    a.center = Eigen::Vector3d(x, 0, 40);
+    a.heading_rad = 0;
+    a.pitch_rad = -scenes::kPi / 2;
+    return scenes::PoseFromAttitude(a);
+  }
+  static std::vector<scenes::Pose> Row(int n, double spacing) {
+    std::vector<scenes::Pose> row;
+    for (int i = 0; i < n; ++i) row.push_back(Nadir((i - 0.5 * (n - 1)) * spacing));
+    return row;
+  }
+  double Mean(const std::vector<scenes::Pose>& photos) const {
+    const SamplePrediction p = PredictSamples(planner_->model(), photos, ReconstructabilityOptions());
+    double sum = 0;
+    for (float v : p.probability) sum += v;
+    return sum / p.probability.size();
+  }
+  std::unique_ptr<Planner> planner_;
+};
+
+TEST_F(Prediction, ZeroForOneViewAndForPairsOutsideTheAngleBand) {
+  EXPECT_EQ(Mean({Nadir(0)}), 0);
+  // Two views: one partner each, two are needed.
+  EXPECT_EQ(Mean(Row(2, 6)), 0);
+  // Three views 0.5 m apart: under 1 degree at 40 m, below the 3 degree floor.
+  EXPECT_EQ(Mean(Row(3, 0.5)), 0);
+  // Three views 6 m apart: about 8.5 degrees between neighbours, reconstructs.
+  EXPECT_GT(Mean(Row(3, 6)), 0.05);
+}
+
+TEST_F(Prediction, MonotoneInAddedViewsAndSaturating) {
+  const ReconstructabilityOptions options;
+  double previous = 0;
+  for (int n = 3; n <= 9; ++n) {
+    const SamplePrediction p = PredictSamples(planner_->model(), Row(n, 6), options);
+    const double mean = Mean(Row(n, 6));
+    EXPECT_GE(mean + 1e-12, previous) << n;
+    previous = mean;
+    for (float v : p.probability) {
+      EXPECT_GE(v, 0);
+      EXPECT_LE(v, 1);
+    }
+  }
+  // Many frontal photos: the probability tends to one, never beyond.
+  EXPECT_GT(previous, 0.3);
+}
+
+TEST_F(Prediction, RecallSharesOneDenominator) {
+  const std::vector<double> r = PredictRecall(planner_->model(), {Row(3, 6), {Nadir(0)}}, ReconstructabilityOptions());
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_GT(r[0], 0);
+  EXPECT_EQ(r[1], 0);
+  // A set that sees nothing more leaves the other's share unchanged.
+  const std::vector<double> alone = PredictRecall(planner_->model(), {Row(3, 6)}, ReconstructabilityOptions());
+  EXPECT_NEAR(alone[0], r[0], 1e-12);
+}
+
+TEST(ReconstructabilityOptions, CheckNamesTheField) {
+  ReconstructabilityOptions o;
+  o.min_angle_deg = 50;
+  try {
+    o.Check();
+    FAIL();
+  } catch (const BadInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("min_angle_deg"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace aeroscan::planner
