@@ -228,8 +228,13 @@ void RunDemo(const DemoArgs& args) {
   plan_options.seed = args.seed;
   // The photos feed multi-view stereo, which gives a pixel a depth only where
   // a reference photo and two sources agree: each candidate view is a strip
-  // of three photos, credited with what all three see.
+  // of three photos 5 degrees apart, credited with what all three see, and a
+  // sample counts at most six direction bins (about two strips' worth), so
+  // the budget goes to surface no strip has reconstructed yet. Measured in
+  // the closed loop (README, "Stereo strips").
   plan_options.strip_photos = 3;
+  plan_options.strip_angle_deg = 5;
+  plan_options.sample_bin_cap = 6;
   plan_options.views_per_bin = 1;
   plan_options.hemisphere_bins = 32;
   if (!args.planner_config.empty())

@@ -14,6 +14,7 @@
 #include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
+#include "planner/reconstructability.h"
 #include "planner/planner_options.h"
 #include "planner/report.h"
 #include "scenes/atomic_file.h"
@@ -178,6 +179,48 @@ void RunCoverage(const CoverageArgs& a) {
   }
 }
 
+struct PredictArgs {
+  CommonArgs common;
+  std::vector<std::string> plans;
+  int samples = 20000;
+  planner::ReconstructabilityOptions model;
+  std::string json;
+};
+
+// Predicted recall of each plan over the surface any of them sees, as the
+// demo reports it; the model's constants are options so that it can be
+// calibrated against flown and reconstructed plans.
+void RunPredict(const PredictArgs& a) {
+  a.model.Check();
+  planner::PlannerOptions o = OptionsFrom(a.common);
+  const scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
+  std::vector<std::vector<scenes::Pose>> sets;
+  std::vector<int> photos;
+  for (const std::string& path : a.plans) {
+    const scenes::FlightPlan plan = ReadAnyPlan(path, scene);
+    if (sets.empty()) {
+      o.home = plan.home;
+      if (plan.camera.width > 0) o.camera = plan.camera;
+    }
+    sets.emplace_back();
+    for (const auto& w : plan.waypoints)
+      if (w.capture) sets.back().push_back(w.CameraPose());
+    photos.push_back(static_cast<int>(sets.back().size()));
+  }
+  o.budget_s = 36000;  // the budget plays no part in the prediction
+  o.budget_m = 0;
+  o.sample_count = a.samples;
+  o.Check();
+  planner::Planner p(scene.mesh, o, ProgressBar());
+  const std::vector<double> recall = planner::PredictRecall(p.model(), sets, a.model);
+  nlohmann::json j = nlohmann::json::array();
+  for (size_t i = 0; i < a.plans.size(); ++i) {
+    std::printf("%s: predicted recall %.3f (%d photos)\n", a.plans[i].c_str(), recall[i], photos[i]);
+    j.push_back({{"plan", a.plans[i]}, {"predicted_recall", recall[i]}, {"photos", photos[i]}});
+  }
+  if (!a.json.empty()) WriteFileAtomically(a.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+}
+
 }  // namespace
 
 void AddPlannerCommands(CLI::App& app) {
@@ -228,6 +271,29 @@ void AddPlannerCommands(CLI::App& app) {
   coverage_cmd->add_option("--json", coverage->json,
                            "write the figures as JSON (top-level numeric 'coverage')");
   coverage_cmd->callback([coverage] { RunCoverage(*coverage); });
+
+  auto predict = std::make_shared<PredictArgs>();
+  CLI::App* predict_cmd = app.add_subcommand(
+      "predict", "Predicted recall of plans before flying, over the mesh surface any of them sees");
+  AddCommon(predict_cmd, predict->common);
+  predict_cmd->add_option("--plan", predict->plans, "plan.json or a mission file; repeat to compare")->required();
+  predict_cmd->add_option("--samples", predict->samples, "surface samples")->capture_default_str();
+  predict_cmd->add_option("--success", predict->model.success_frontal, "success of one photo at frontal incidence")
+      ->capture_default_str();
+  predict_cmd->add_option("--incidence-full", predict->model.incidence_full_deg, "degrees")->capture_default_str();
+  predict_cmd->add_option("--incidence-zero", predict->model.incidence_zero_deg, "degrees")->capture_default_str();
+  predict_cmd->add_option("--distance-full", predict->model.distance_full_m,
+                          "metres (0 = the planner's max distance)")
+      ->capture_default_str();
+  predict_cmd->add_option("--min-views", predict->model.min_views, "depth maps fusion needs")->capture_default_str();
+  predict_cmd->add_option("--min-angle", predict->model.min_angle_deg, "partner angle window, degrees")
+      ->capture_default_str();
+  predict_cmd->add_option("--max-angle", predict->model.max_angle_deg, "partner angle window, degrees")
+      ->capture_default_str();
+  predict_cmd->add_option("--min-partners", predict->model.min_partners, "partners a reference needs")
+      ->capture_default_str();
+  predict_cmd->add_option("--json", predict->json, "write the figures as JSON");
+  predict_cmd->callback([predict] { RunPredict(*predict); });
 }
 
 }  // namespace aeroscan::apps

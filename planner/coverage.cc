@@ -22,7 +22,6 @@ constexpr double kEscapeMinZ = 0.1;
 // Offsets off the surface so a ray does not hit the face it starts on.
 constexpr double kNudge = 0.02;
 
-int Popcount(BinMask m) { return __builtin_popcountll(m); }
 
 void TangentFrame(const Eigen::Vector3d& n, Eigen::Vector3d* u, Eigen::Vector3d* v) {
   const Eigen::Vector3d a =
@@ -140,6 +139,7 @@ CoverageModel::CoverageModel(std::vector<SurfaceSample> samples, double visible_
     : samples_(std::move(samples)), camera_(camera), caster_(caster) {
   bins_ = options.hemisphere_bins;
   views_per_bin_ = options.views_per_bin;
+  bin_cap_ = options.sample_bin_cap;
   bin_dirs_ = HemisphereBins(bins_);
   bit_weight_ = visible_area_m2 / std::max<size_t>(1, samples_.size()) / bins_ / views_per_bin_;
   cos_bin_radius_ = std::cos(scenes::DegToRad(options.bin_radius_deg));
@@ -155,11 +155,15 @@ CoverageModel::CoverageModel(std::vector<SurfaceSample> samples, double visible_
 }
 
 bool CoverageModel::Sees(int s, const Eigen::Vector3d& center) const {
+  return Sees(s, center, d_max_, cos_incidence_);
+}
+
+bool CoverageModel::Sees(int s, const Eigen::Vector3d& center, double max_distance, double cos_incidence) const {
   const SurfaceSample& sample = samples_[s];
   const Eigen::Vector3d d = center - sample.position;
   const double dist2 = d.squaredNorm();
-  if (dist2 < d_min_ * d_min_ || dist2 > d_max_ * d_max_) return false;
-  if (d.dot(sample.normal) < cos_incidence_ * std::sqrt(dist2)) return false;
+  if (dist2 < d_min_ * d_min_ || dist2 > max_distance * max_distance) return false;
+  if (d.dot(sample.normal) < cos_incidence * std::sqrt(dist2)) return false;
   return !caster_.Occluded(sample.position + kNudge * sample.normal, center, 1e-3);
 }
 
@@ -218,7 +222,7 @@ std::vector<BinMask> CoverageModel::Cover(const std::vector<scenes::Pose>& views
 
 double CoverageModel::Value(const std::vector<BinMask>& covered) const {
   long bits = 0;
-  for (BinMask m : covered) bits += Popcount(m);
+  for (BinMask m : covered) bits += CountedBits(m, bin_cap_);
   return bits * bit_weight_;
 }
 
@@ -330,14 +334,18 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
         poses.push_back(scenes::PoseFromAttitude(a));
       }
       std::vector<std::uint64_t> bits(words, 0);
+      // Three neighbouring photos that all see the sample: a reference and
+      // its two sources (a single photo needs only itself).
+      const int window = std::min<int>(3, static_cast<int>(poses.size()));
       for (size_t e = 0; e < c.seen_samples.size(); ++e) {
         const int s = c.seen_samples[e];
-        bool all = true;
-        for (size_t k = 0; k < poses.size() && all; ++k) {
-          all = model.InFrustum(poses[k], samples[s].position) &&
-                ((centres[k] - c.position).squaredNorm() < 1e-12 || model.BinsSeenFrom(s, centres[k]) != 0);
+        int run = 0;
+        for (size_t k = 0; k < poses.size() && run < window; ++k) {
+          const bool sees = model.InFrustum(poses[k], samples[s].position) &&
+                            ((centres[k] - c.position).squaredNorm() < 1e-12 || model.Sees(s, centres[k]));
+          run = sees ? run + 1 : 0;
         }
-        if (all) bits[e / 64] |= 1ull << (e % 64);
+        if (run >= window) bits[e / 64] |= 1ull << (e % 64);
       }
       c.in_frustum.push_back(std::move(bits));
     }
@@ -354,7 +362,8 @@ std::vector<Eigen::Vector3d> CandidatePosition::PhotoCentres(int o) const {
   return centres;
 }
 
-long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered) {
+long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered,
+              int cap) {
   const auto& bits = c.in_frustum[orientation];
   long gain = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
@@ -362,13 +371,16 @@ long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, co
     while (word) {
       const int e = static_cast<int>(w * 64 + __builtin_ctzll(word));
       word &= word - 1;
-      gain += NewBits(covered[c.seen_samples[e]], c.seen_bins[e], views_per_bin);
+      const BinMask m = covered[c.seen_samples[e]];
+      gain += cap > 0 ? CountedBits(MergeBins(m, c.seen_bins[e], views_per_bin), cap) - CountedBits(m, cap)
+                      : NewBits(m, c.seen_bins[e], views_per_bin);
     }
   }
   return gain;
 }
 
-long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered) {
+long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered,
+               int cap) {
   const auto& bits = c.in_frustum[orientation];
   long gain = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
@@ -377,8 +389,9 @@ long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, s
       const int e = static_cast<int>(w * 64 + __builtin_ctzll(word));
       word &= word - 1;
       BinMask& m = (*covered)[c.seen_samples[e]];
-      gain += NewBits(m, c.seen_bins[e], views_per_bin);
-      m = MergeBins(m, c.seen_bins[e], views_per_bin);
+      const BinMask merged = MergeBins(m, c.seen_bins[e], views_per_bin);
+      gain += cap > 0 ? CountedBits(merged, cap) - CountedBits(m, cap) : NewBits(m, c.seen_bins[e], views_per_bin);
+      m = merged;
     }
   }
   return gain;
@@ -414,7 +427,7 @@ GreedyResult LazyGreedy(const std::vector<CandidatePosition>& candidates,
   std::priority_queue<Entry> heap;
   GreedyResult result;
   for (int v = 0; v < static_cast<int>(views.size()); ++v) {
-    const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered);
+    const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered, model.bin_cap());
     ++result.evaluations;
     if (g > 0) heap.push({g, -v});
   }
@@ -423,12 +436,12 @@ GreedyResult LazyGreedy(const std::vector<CandidatePosition>& candidates,
     heap.pop();
     const ViewId& view = views[-top.second];
     if (taken[view.position]) continue;
-    const long g = ViewGain(candidates[view.position], view.orientation, model.views_per_bin(), covered);
+    const long g = ViewGain(candidates[view.position], view.orientation, model.views_per_bin(), covered, model.bin_cap());
     ++result.evaluations;
     if (g <= 0) continue;
     const Entry fresh{g, top.second};
     if (heap.empty() || !(fresh < heap.top())) {
-      ApplyView(candidates[view.position], view.orientation, model.views_per_bin(), &covered);
+      ApplyView(candidates[view.position], view.orientation, model.views_per_bin(), &covered, model.bin_cap());
       taken[view.position] = 1;
       result.chosen.push_back(view);
       result.gains_bits.push_back(g);
@@ -451,7 +464,7 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
     int best_v = -1;
     for (int v = 0; v < static_cast<int>(views.size()); ++v) {
       if (taken[views[v].position]) continue;
-      const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered);
+      const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered, model.bin_cap());
       ++result.evaluations;
       if (g > best) {
         best = g;
@@ -459,7 +472,7 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
       }
     }
     if (best_v < 0) break;
-    ApplyView(candidates[views[best_v].position], views[best_v].orientation, model.views_per_bin(), &covered);
+    ApplyView(candidates[views[best_v].position], views[best_v].orientation, model.views_per_bin(), &covered, model.bin_cap());
     taken[views[best_v].position] = 1;
     result.chosen.push_back(views[best_v]);
     result.gains_bits.push_back(best);

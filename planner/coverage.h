@@ -76,11 +76,14 @@ class CoverageModel {
   int sample_count() const { return static_cast<int>(samples_.size()); }
   int bin_count() const { return bins_; }
   int views_per_bin() const { return views_per_bin_; }
+  // Covered bits a sample counts at most (0 = all); PlannerOptions::sample_bin_cap.
+  int bin_cap() const { return bin_cap_; }
   const std::vector<SurfaceSample>& samples() const { return samples_; }
   // Square metres per covered bit.
   double bit_weight() const { return bit_weight_; }
   const scenes::Camera& camera() const { return camera_; }
   int threads() const { return threads_; }
+  double max_distance() const { return d_max_; }
 
   // Bins of sample s covered by a camera at `center`, or 0 when the sample
   // is out of range, beyond the incidence limit or occluded (no frustum test).
@@ -88,6 +91,8 @@ class CoverageModel {
   // Whether a camera at `center` sees sample s (range, incidence, occlusion;
   // no frustum test).
   bool Sees(int s, const Eigen::Vector3d& center) const;
+  // The same with another range limit and incidence limit (cosine).
+  bool Sees(int s, const Eigen::Vector3d& center, double max_distance, double cos_incidence) const;
   // Bins covered by a view (frustum included), every sample.
   bool InFrustum(const scenes::Pose& pose, const Eigen::Vector3d& point) const;
 
@@ -102,6 +107,7 @@ class CoverageModel {
   std::vector<Eigen::Vector3d> bin_dirs_;
   int bins_ = 64;
   int views_per_bin_ = 1;
+  int bin_cap_ = 0;
   double bit_weight_ = 0;
   double cos_bin_radius_ = 0;
   double cos_incidence_ = 0;
@@ -120,7 +126,8 @@ struct CandidatePosition {
   std::vector<BinMask> seen_bins;  // bins per seen sample
   std::vector<scenes::DroneAttitude> orientations;
   // Per orientation: bitset over seen_samples (inside the frustum; for a
-  // stereo strip, inside every photo's frustum and seen from every photo).
+  // stereo strip, inside the frustum of three neighbouring photos and seen
+  // from each of them).
   std::vector<std::vector<std::uint64_t>> in_frustum;
   // Stereo strips (PlannerOptions::strip_photos > 1): per orientation, the
   // step from one photo centre to the next (horizontal, across the look);
@@ -175,7 +182,16 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
                          const CoverageModel& model, const std::vector<int>& allowed = {});
 
 // Adds the bins of view v to `covered`; returns the gain in bits.
-long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered);
-long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered);
+// `cap` > 0 counts at most `cap` covered bits per sample (CoverageModel::bin_cap).
+long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered,
+               int cap = 0);
+long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered,
+              int cap = 0);
+
+// The bits a sample's state counts, at most `cap` when cap > 0.
+inline int CountedBits(BinMask state, int cap) {
+  const int bits = __builtin_popcountll(state);
+  return cap > 0 && bits > cap ? cap : bits;
+}
 
 }  // namespace aeroscan::planner

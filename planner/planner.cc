@@ -17,6 +17,7 @@
 #include <unordered_map>
 
 #include "planner/flight_patterns.h"
+#include "planner/reconstructability.h"
 #include "scenes/error.h"
 #include "scenes/pose.h"
 
@@ -142,7 +143,7 @@ long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vec
 // contributes least per second it costs and refilling, kept only when f grows.
 // `orientation[i]` is the view of ILP node i (-1 = none).
 void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<int>& ilp_node,
-                        const std::vector<CandidatePosition>& cands, int samples, int views_per_bin,
+                        const std::vector<CandidatePosition>& cands, int samples, int views_per_bin, int cap,
                         std::vector<int>* tour, std::vector<int>* orientation) {
   const int n = problem.size();
   auto cover = [&](const std::vector<int>& t, int skip) {
@@ -150,7 +151,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
     long bits = 0;
     for (size_t i = 1; i + 1 < t.size(); ++i) {
       if (static_cast<int>(i) == skip || (*orientation)[t[i]] < 0) continue;
-      bits += ApplyView(cands[ilp_node[t[i]]], (*orientation)[t[i]], views_per_bin, &covered);
+      bits += ApplyView(cands[ilp_node[t[i]]], (*orientation)[t[i]], views_per_bin, &covered, cap);
     }
     return std::make_pair(bits, covered);
   };
@@ -194,7 +195,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
         long g = 0;
         int go = -1;
         for (int o = 0; o < static_cast<int>(c.orientations.size()); ++o) {
-          const long gain = ViewGain(c, o, views_per_bin, *covered);
+          const long gain = ViewGain(c, o, views_per_bin, *covered, cap);
           if (gain > g) {
             g = gain;
             go = o;
@@ -215,7 +216,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
       in[best_v] = 1;
       (*orientation)[best_v] = best_o;
       *bits += best_gain;
-      ApplyView(cands[ilp_node[best_v]], best_o, views_per_bin, covered);
+      ApplyView(cands[ilp_node[best_v]], best_o, views_per_bin, covered, cap);
       TwoOptTour(problem, t);
       cost = TourCostOf(problem, *t);
     }
@@ -609,6 +610,12 @@ void Planner::FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* s) {
   s->seconds["coverage"] += Since(t0);
   s->reachable_max_m2 = ReachableMaximum();
   s->coverage_share = s->reachable_max_m2 > 0 ? s->coverage_m2 / s->reachable_max_m2 : 0;
+  {
+    std::vector<scenes::Pose> photos;
+    for (const auto& w : plan.waypoints)
+      if (w.capture) photos.push_back(w.CameraPose());
+    s->predicted_recall = PredictRecallOverMesh(*model_, photos, ReconstructabilityOptions());
+  }
   s->length_m = plan.PathLength();
   s->duration_s = plan.Duration();
   s->photo_count = plan.CaptureCount();
@@ -934,14 +941,16 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
       std::vector<int> improved = final_tour;
       std::vector<int> improved_orientation = node_orientation;
       if (improved.size() >= 2) {
-        ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), model_->views_per_bin(), &improved,
-                           &improved_orientation);
+        ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), model_->views_per_bin(),
+                           model_->bin_cap(), &improved, &improved_orientation);
       }
       auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
         std::vector<BinMask> covered(model_->sample_count(), 0);
         long bits = 0;
         for (size_t i = 1; i + 1 < tr.size(); ++i) {
-          if (ori[tr[i]] >= 0) bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(), &covered);
+          if (ori[tr[i]] >= 0)
+            bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(), &covered,
+                              model_->bin_cap());
         }
         return bits;
       };
@@ -955,7 +964,8 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
       }
       s.local_search_gain += (std::max(after, before) - before) * model_->bit_weight();
     }
-    {
+    // Per-bin counts cannot see a per-sample cap: reorientation runs without one.
+    if (model_->bin_cap() == 0) {
       std::vector<int> positions;
       for (size_t i = 1; i + 1 < final_tour.size(); ++i) positions.push_back(ilp_node[final_tour[i]]);
       s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
@@ -1090,7 +1100,8 @@ std::string PlannerSummary::BriefReport() const {
   std::ostringstream out;
   out << strategy << ": coverage " << Fmt("%.1f m2", coverage_m2)
       << Fmt(" (%.1f %% of the reachable %.1f m2)", 100 * coverage_share, reachable_max_m2) << ", "
-      << photo_count << " photos, " << Fmt("%.0f m, %.0f s", length_m, duration_s) << "\n";
+      << photo_count << " photos, " << Fmt("%.0f m, %.0f s", length_m, duration_s)
+      << Fmt(", predicted recall %.3f", predicted_recall) << "\n";
   if (!ilp_status.empty()) {
     out << "  ILP: " << ilp_status << Fmt(", gap %.2f %%, reward %.1f", 100 * ilp_gap, ilp_reward)
         << Fmt(" (bound %.1f), ", ilp_bound) << ilp_nodes << " nodes, " << ilp_edges << " edges, "
@@ -1115,6 +1126,8 @@ std::string PlannerSummary::ToJson() const {
   j["coverage_unit"] = "m2 (area x covered share of each sample's direction hemisphere)";
   j["reachable_max"] = reachable_max_m2;
   j["coverage_share_of_reachable"] = coverage_share;
+  j["predicted_recall"] = predicted_recall;
+  j["predicted_recall_over"] = "the mesh's visible surface (planner samples)";
   j["greedy_upper_bound"] = greedy_bound_m2;
   if (greedy_bound_m2 > 0) j["coverage_share_of_greedy_bound"] = coverage_m2 / greedy_bound_m2;
   j["length_m"] = length_m;

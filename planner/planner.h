@@ -40,6 +40,8 @@ struct PlannerSummary {
   double reachable_max_m2 = 0;  // f of every candidate view together
   double greedy_bound_m2 = 0;   // greedy f over all positions, no budget
   double coverage_share = 0;    // coverage / reachable max
+  // Predicted recall over the mesh's visible surface (reconstructability.h).
+  double predicted_recall = 0;
   double length_m = 0, duration_s = 0;
   int photo_count = 0;
   int sample_count = 0, candidate_count = 0, roadmap_edges = 0;

@@ -71,7 +71,9 @@ void PlannerOptions::Check() const {
           "at most 32 when views_per_bin = 2 (the second view's bits use the upper half)");
   Require(bin_radius_deg > 0 && bin_radius_deg < 90, "bin_radius_deg", bin_radius_deg,
           "0 < bin_radius_deg < 90");
-  Require(strip_photos == 1 || strip_photos == 3, "strip_photos", strip_photos, "1 or 3");
+  Require(strip_photos == 1 || (strip_photos >= 3 && strip_photos <= 5), "strip_photos", strip_photos,
+          "1, 3, 4 or 5");
+  Require(sample_bin_cap >= 0 && sample_bin_cap <= 64, "sample_bin_cap", sample_bin_cap, "0 <= sample_bin_cap <= 64");
   Require(strip_angle_deg >= 2 && strip_angle_deg <= 30, "strip_angle_deg", strip_angle_deg,
           "2 <= strip_angle_deg <= 30");
   Require(std::isnan(ground_z_m) || std::isfinite(ground_z_m), "ground_z_m", ground_z_m,
@@ -171,6 +173,8 @@ PlannerOptions PlannerOptionsFromJson(const std::string& json_text, const std::s
         o.views_per_bin = v.get<int>();
       else if (k == "bin_radius_deg")
         o.bin_radius_deg = v.get<double>();
+      else if (k == "sample_bin_cap")
+        o.sample_bin_cap = v.get<int>();
       else if (k == "strip_photos")
         o.strip_photos = v.get<int>();
       else if (k == "strip_angle_deg")
@@ -229,6 +233,7 @@ std::string PlannerOptionsToJson(const PlannerOptions& o) {
   j["hemisphere_bins"] = o.hemisphere_bins;
   j["views_per_bin"] = o.views_per_bin;
   j["bin_radius_deg"] = o.bin_radius_deg;
+  j["sample_bin_cap"] = o.sample_bin_cap;
   j["strip_photos"] = o.strip_photos;
   j["strip_angle_deg"] = o.strip_angle_deg;
   if (std::isfinite(o.ground_z_m)) j["ground_z_m"] = o.ground_z_m;

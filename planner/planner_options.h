@@ -70,15 +70,21 @@ struct PlannerOptions {
   // multi-view stereo matches (still monotone and submodular: a sum of
   // min(count, 2)). 2 needs hemisphere_bins <= 32.
   int views_per_bin = 1;
+  // Covered bits a sample counts at most, [0, 64]; 0 = all (Roberts et
+  // al.'s f). Recall asks that each sample be reconstructed once, not seen
+  // from every direction: with a cap of about two views' bins, a sample
+  // seen from two sides is done and the next view earns more on samples no
+  // one has seen (still monotone submodular: a capped coverage function).
+  int sample_bin_cap = 0;
   // Ground level, metres ENU; NaN = the lowest vertex of the mesh. Samples
   // below ground - 0.5 m are dropped (buried faces).
   double ground_z_m = NAN;
 
   // --- stereo strips ----------------------------------------------------------
-  // Photos per candidate view, 1 or 3. 3: a view is a short horizontal strip
-  // of three photos with one attitude (centre and one step to either side,
-  // across the look direction), and it covers only the samples that all
-  // three photos see. Multi-view stereo gives a pixel a depth only where a
+  // Photos per candidate view, 1, 3, 4 or 5. 3 and more: a view is a short
+  // horizontal strip of photos with one attitude, evenly spaced across the
+  // look direction, and it covers only the samples that three neighbouring
+  // photos of it all see. Multi-view stereo gives a pixel a depth only where a
   // reference photo and two source photos agree, so a strip is the smallest
   // unit that reconstructs on its own; single views scattered over the
   // scene are credited by coverage but left without stereo partners.

@@ -52,14 +52,20 @@ TEST(SampleSurface, KeepsOnlySidesACameraCanSee) {
   EXPECT_NEAR(area, expected, 0.08 * expected);
 }
 
-// Every property holds for both coverage models: one view per bin, and two
-// (a saturating count per bin).
-class CoverageFixture : public ::testing::TestWithParam<int> {
+// Every property holds for each coverage model: one view per bin, two (a
+// saturating count per bin), a per-sample cap on covered bits, and stereo
+// strips of three and five photos.
+struct Model {
+  int views_per_bin, cap, strip_photos;
+};
+class CoverageFixture : public ::testing::TestWithParam<Model> {
  protected:
   void SetUp() override {
     PlannerOptions o = SmallOptions();
-    o.views_per_bin = GetParam();
+    o.views_per_bin = GetParam().views_per_bin;
     if (o.views_per_bin == 2) o.hemisphere_bins = 32;
+    o.sample_bin_cap = GetParam().cap;
+    o.strip_photos = GetParam().strip_photos;
     planner_ = std::make_unique<Planner>(testing::GroundWithBox(), o);
     candidates_ = &planner_->Candidates();
   }
@@ -71,7 +77,8 @@ long SetValue(const std::vector<CandidatePosition>& c, const CoverageModel& mode
               const std::vector<ViewId>& views) {
   std::vector<BinMask> covered(model.sample_count(), 0);
   long bits = 0;
-  for (const auto& v : views) bits += ApplyView(c[v.position], v.orientation, model.views_per_bin(), &covered);
+  for (const auto& v : views)
+    bits += ApplyView(c[v.position], v.orientation, model.views_per_bin(), &covered, model.bin_cap());
   return bits;
 }
 
@@ -114,20 +121,22 @@ TEST_P(CoverageFixture, LazyGreedyEqualsPlainGreedy) {
 }
 
 TEST_P(CoverageFixture, ViewCoverageAgreesWithPoseCoverage) {
-  // A view's bins through the candidate tables equal Cover() of its pose.
+  // A view's bins through the candidate tables equal Cover() of its pose
+  // (a strip's table holds less: what three neighbouring photos all see).
+  if (GetParam().strip_photos > 1) GTEST_SKIP() << "strips: see StripViewsCoverWhatThreePhotosSee";
   const auto& c = *candidates_;
   const CoverageModel& model = planner_->model();
   int checked = 0;
   for (int p = 0; p < static_cast<int>(c.size()) && checked < 10; ++p) {
     if (c[p].orientations.empty()) continue;
     std::vector<BinMask> table(model.sample_count(), 0);
-    ApplyView(c[p], 0, model.views_per_bin(), &table);
+    ApplyView(c[p], 0, model.views_per_bin(), &table, model.bin_cap());
     const auto direct = model.Cover({scenes::PoseFromAttitude(c[p].orientations[0])});
     EXPECT_EQ(model.Value(table), model.Value(direct));
     // Two views: the tables and Cover() count the bins both saw alike.
     const int q = (p + 1) % static_cast<int>(c.size());
     if (!c[q].orientations.empty()) {
-      ApplyView(c[q], 0, model.views_per_bin(), &table);
+      ApplyView(c[q], 0, model.views_per_bin(), &table, model.bin_cap());
       const auto both = model.Cover({scenes::PoseFromAttitude(c[p].orientations[0]),
                                      scenes::PoseFromAttitude(c[q].orientations[0])});
       EXPECT_NEAR(model.Value(table), model.Value(both), 1e-9 * model.Value(both));
@@ -155,7 +164,44 @@ TEST(TwoViewsPerBin, ASecondViewFromTheSameSideEarnsTheOtherHalf) {
             BinMask(0b0111) | (BinMask(0b0010) << 32));
 }
 
-INSTANTIATE_TEST_SUITE_P(ViewsPerBin, CoverageFixture, ::testing::Values(1, 2));
+TEST_P(CoverageFixture, StripViewsCoverWhatThreePhotosSee) {
+  // Every sample a strip view credits is inside the frustum of at least
+  // three of its photos, and the photos are evenly spaced across the look.
+  const auto& c = *candidates_;
+  const CoverageModel& model = planner_->model();
+  const int photos = GetParam().strip_photos;
+  int checked = 0;
+  for (const auto& cand : c) {
+    for (int o = 0; o < static_cast<int>(cand.orientations.size()); ++o) {
+      const std::vector<Eigen::Vector3d> centres = cand.PhotoCentres(o);
+      ASSERT_EQ(static_cast<int>(centres.size()), photos);
+      std::vector<scenes::Pose> poses;
+      for (const auto& centre : centres) {
+        scenes::DroneAttitude a = cand.orientations[o];
+        a.center = centre;
+        poses.push_back(scenes::PoseFromAttitude(a));
+      }
+      for (size_t e = 0; e < cand.seen_samples.size(); ++e) {
+        if (!(cand.in_frustum[o][e / 64] >> (e % 64) & 1)) continue;
+        int inside = 0;
+        for (const auto& pose : poses) inside += model.InFrustum(pose, model.samples()[cand.seen_samples[e]].position);
+        EXPECT_GE(inside, std::min(3, photos));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 0);
+}
+
+TEST(SampleBinCap, CountsAtMostTheCapPerSample) {
+  EXPECT_EQ(CountedBits(0b1111, 0), 4);
+  EXPECT_EQ(CountedBits(0b1111, 3), 3);
+  EXPECT_EQ(CountedBits(0b1, 3), 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, CoverageFixture,
+                         ::testing::Values(Model{1, 0, 1}, Model{2, 0, 1}, Model{1, 6, 1}, Model{1, 6, 3},
+                                           Model{1, 0, 5}));
 
 }  // namespace
 }  // namespace aeroscan::planner

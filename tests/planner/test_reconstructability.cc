@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -70,6 +71,20 @@ TEST_F(Prediction, MonotoneInAddedViewsAndSaturating) {
   }
   // Many frontal photos: the probability tends to one, never beyond.
   EXPECT_GT(previous, 0.3);
+}
+
+TEST_F(Prediction, FusionNeedsThreeSuccessfulPhotos) {
+  // Four frontal photos, each succeeding with 0.5: P(at least 3 of 4) =
+  // 5/16 for a sample all four see with partners.
+  ReconstructabilityOptions options;
+  options.success_frontal = 0.5;
+  const SamplePrediction p = PredictSamples(planner_->model(), Row(4, 6), options);
+  const float best = *std::max_element(p.probability.begin(), p.probability.end());
+  EXPECT_NEAR(best, 5.0 / 16, 1e-6);
+  // Fusion content with one depth map: P(at least 1 of 4) = 15/16.
+  options.min_views = 1;
+  const SamplePrediction one = PredictSamples(planner_->model(), Row(4, 6), options);
+  EXPECT_NEAR(*std::max_element(one.probability.begin(), one.probability.end()), 15.0 / 16, 1e-6);
 }
 
 TEST_F(Prediction, RecallSharesOneDenominator) {
