@@ -201,7 +201,11 @@ TEST(SampleBinCap, CountsAtMostTheCapPerSample) {
 
 INSTANTIATE_TEST_SUITE_P(Models, CoverageFixture,
                          ::testing::Values(Model{1, 0, 1}, Model{2, 0, 1}, Model{1, 6, 1}, Model{1, 6, 3},
-                                           Model{1, 0, 5}));
+                                           Model{1, 0, 5}),
+                         [](const ::testing::TestParamInfo<Model>& info) {
+                           return "views" + std::to_string(info.param.views_per_bin) + "_cap" +
+                                  std::to_string(info.param.cap) + "_strip" + std::to_string(info.param.strip_photos);
+                         });
 
 }  // namespace
 }  // namespace aeroscan::planner

@@ -37,6 +37,21 @@ TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
   const auto j = nlohmann::json::parse(aeroscan::testing::ReadAll(dir.path() / "c.json"));
   EXPECT_TRUE(j.at("coverage").is_number());
   EXPECT_GT(j.at("coverage").get<double>(), 0);
+  // `predict` scores the plan against an orbit over the surface either sees.
+  ASSERT_EQ(RunAeroscan("orbit --scene block --ring 85,62 --target-height 12 -o orbit.json", dir.path()).exit_code, 0);
+  const auto pr = RunAeroscan(
+      "predict --mesh block --plan opt.json --plan orbit.json --samples 1500 --json p.json", dir.path());
+  ASSERT_EQ(pr.exit_code, 0) << pr.err;
+  const auto pj = nlohmann::json::parse(aeroscan::testing::ReadAll(dir.path() / "p.json"));
+  ASSERT_EQ(pj.size(), 2u);
+  for (const auto& e : pj) {
+    EXPECT_GT(e.at("predicted_recall").get<double>(), 0) << e;
+    EXPECT_LE(e.at("predicted_recall").get<double>(), 1) << e;
+  }
+  // Bad model constants are bad input naming the field.
+  const auto bad = RunAeroscan("predict --mesh block --plan opt.json --success 2", dir.path());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("success_frontal"), std::string::npos) << bad.err;
 }
 
 TEST(PlannerCli, VerifyExitsThreeOnUnsafePlanAndTwoOnBadInput) {
