@@ -13,6 +13,10 @@
 //      with exact gains (insert by gain per second, drop-and-refill), the tour expanded
 //      into roadmap waypoints, the exact f of the final photos, and the plan
 //      verifier (plan_verifier.h).
+// With strip_photos > 1 every candidate view is a stereo strip (coverage.h):
+// the ILP charges its worst-case flight, and the time the expanded tour
+// leaves over goes back to the exact-gain fill. Every plan's summary holds
+// its predicted recall (reconstructability.h).
 // Baselines at the same budget and camera: orbit rings and an oblique double
 // grid (flight_patterns.h), fitted to the budget, scored with the same f.
 #pragma once
