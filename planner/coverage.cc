@@ -163,21 +163,14 @@ bool CoverageModel::Sees(int s, const Eigen::Vector3d& center, double max_distan
   const Eigen::Vector3d d = center - sample.position;
   const double dist2 = d.squaredNorm();
   if (dist2 < d_min_ * d_min_ || dist2 > max_distance * max_distance) return false;
-  if (d.dot(sample.normal) < cos_incidence * std::sqrt(dist2)) return false;
+  if ((d / std::sqrt(dist2)).dot(sample.normal) < cos_incidence) return false;
   return !caster_.Occluded(sample.position + kNudge * sample.normal, center, 1e-3);
 }
 
 BinMask CoverageModel::BinsSeenFrom(int s, const Eigen::Vector3d& center) const {
-  const SurfaceSample& sample = samples_[s];
-  const Eigen::Vector3d d = center - sample.position;
-  const double dist2 = d.squaredNorm();
-  if (dist2 < d_min_ * d_min_ || dist2 > d_max_ * d_max_) return 0;
-  const double dist = std::sqrt(dist2);
-  const Eigen::Vector3d dir = d / dist;
-  const double cos_inc = dir.dot(sample.normal);
-  if (cos_inc < cos_incidence_) return 0;
-  if (caster_.Occluded(sample.position + kNudge * sample.normal, center, 1e-3)) return 0;
-  const Eigen::Vector3d local(dir.dot(tangent_u_[s]), dir.dot(tangent_v_[s]), cos_inc);
+  if (!Sees(s, center)) return 0;
+  const Eigen::Vector3d dir = (center - samples_[s].position).normalized();
+  const Eigen::Vector3d local(dir.dot(tangent_u_[s]), dir.dot(tangent_v_[s]), dir.dot(samples_[s].normal));
   BinMask mask = 0;
   for (int b = 0; b < bins_; ++b) {
     if (bin_dirs_[b].dot(local) >= cos_bin_radius_) mask |= BinMask(1) << b;
