@@ -282,8 +282,11 @@ void AddPlannerCommands(CLI::App& app) {
       ->capture_default_str();
   predict_cmd->add_option("--incidence-full", predict->model.incidence_full_deg, "degrees")->capture_default_str();
   predict_cmd->add_option("--incidence-zero", predict->model.incidence_zero_deg, "degrees")->capture_default_str();
-  predict_cmd->add_option("--distance-full", predict->model.distance_full_m,
-                          "metres (0 = the planner's max distance)")
+  predict_cmd->add_option("--distance-full", predict->model.distance_full_gsd_ratio,
+                          "GSD, in units of tau / 3, up to which a photo's success holds (zero at twice it)")
+      ->capture_default_str();
+  predict_cmd->add_option("--tolerance", predict->model.tolerance_m,
+                          "tau, metres (0 = three times the plans' mean GSD)")
       ->capture_default_str();
   predict_cmd->add_option("--min-views", predict->model.min_views, "depth maps fusion needs")->capture_default_str();
   predict_cmd->add_option("--min-angle", predict->model.min_angle_deg, "partner angle window, degrees")

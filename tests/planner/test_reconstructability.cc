@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "planner/planner.h"
 #include "planner/reconstructability.h"
@@ -50,7 +52,7 @@ TEST_F(Prediction, ZeroForOneViewAndForPairsOutsideTheAngleBand) {
   EXPECT_EQ(Mean({Nadir(0)}), 0);
   // Two views: one partner each, two are needed.
   EXPECT_EQ(Mean(Row(2, 6)), 0);
-  // Three views 0.5 m apart: under 1 degree at 40 m, below the 3 degree floor.
+  // Three views 0.5 m apart: under 1 degree at 40 m, below the 4 degree floor.
   EXPECT_EQ(Mean(Row(3, 0.5)), 0);
   // Three views 6 m apart: about 8.5 degrees between neighbours, reconstructs.
   EXPECT_GT(Mean(Row(3, 6)), 0.05);
@@ -87,6 +89,30 @@ TEST_F(Prediction, FusionNeedsThreeSuccessfulPhotos) {
   EXPECT_NEAR(*std::max_element(one.probability.begin(), one.probability.end()), 15.0 / 16, 1e-6);
 }
 
+// A photo's success falls with its ground sampling distance against tau:
+// at the photos' own tolerance (3 x their GSD) the row reconstructs; at a
+// tolerance whose full-success range is a quarter of the height it cannot.
+TEST_F(Prediction, FallsWithGroundSamplingDistanceAgainstTheTolerance) {
+  ReconstructabilityOptions options;
+  const auto mean = [&](const ReconstructabilityOptions& o) {
+    const SamplePrediction p = PredictSamples(planner_->model(), Row(5, 6), o);
+    double sum = 0;
+    for (float v : p.probability) sum += v;
+    return sum / p.probability.size();
+  };
+  const double own = mean(options);
+  EXPECT_GT(own, 0.05);
+  const double fx = planner_->model().camera().fx;
+  // Full success up to 10 m and none past 20 m: every photo is 40 m or more away.
+  options.tolerance_m = 3 * 10 / (options.distance_full_gsd_ratio * fx);
+  EXPECT_EQ(mean(options), 0);
+  // Halfway down the ramp (30 m full range): less than at the own tolerance, more than none.
+  options.tolerance_m = 3 * 30 / (options.distance_full_gsd_ratio * fx);
+  const double half = mean(options);
+  EXPECT_GT(half, 0);
+  EXPECT_LT(half, own);
+}
+
 TEST_F(Prediction, RecallSharesOneDenominator) {
   const std::vector<double> r = PredictRecall(planner_->model(), {Row(3, 6), {Nadir(0)}}, ReconstructabilityOptions());
   ASSERT_EQ(r.size(), 2u);
@@ -106,6 +132,21 @@ TEST(ReconstructabilityOptions, CheckNamesTheField) {
   } catch (const BadInputError& e) {
     EXPECT_NE(std::string(e.what()).find("min_angle_deg"), std::string::npos);
   }
+}
+
+// The defaults are the fit scripts/fit_reconstructability.py made of the
+// committed stereo measurements (its own test checks that it reproduces it).
+TEST(ReconstructabilityOptions, DefaultsAreTheCommittedFitToMeasuredStereo) {
+  std::ifstream in(std::string(AEROSCAN_SOURCE_DIR) + "/docs/calibration/reconstructability_fit.json");
+  ASSERT_TRUE(in.good());
+  const nlohmann::json fit = nlohmann::json::parse(in);
+  const ReconstructabilityOptions o;
+  EXPECT_DOUBLE_EQ(o.min_angle_deg, fit["min_angle_deg"].get<double>());
+  EXPECT_DOUBLE_EQ(o.max_angle_deg, fit["max_angle_deg"].get<double>());
+  EXPECT_DOUBLE_EQ(o.success_frontal, fit["success_frontal"].get<double>());
+  EXPECT_DOUBLE_EQ(o.incidence_full_deg, fit["incidence_full_deg"].get<double>());
+  EXPECT_DOUBLE_EQ(o.incidence_zero_deg, fit["incidence_zero_deg"].get<double>());
+  EXPECT_DOUBLE_EQ(o.distance_full_gsd_ratio, fit["distance_full_gsd_ratio"].get<double>());
 }
 
 }  // namespace
