@@ -185,6 +185,7 @@ struct PredictArgs {
   int samples = 20000;
   planner::ReconstructabilityOptions model;
   std::string json;
+  std::string samples_csv;
 };
 
 // Predicted recall of each plan over the surface any of them sees, as the
@@ -219,6 +220,29 @@ void RunPredict(const PredictArgs& a) {
     j.push_back({{"plan", a.plans[i]}, {"predicted_recall", recall[i]}, {"photos", photos[i]}});
   }
   if (!a.json.empty()) WriteFileAtomically(a.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+  if (!a.samples_csv.empty()) {
+    // Where each flight is predicted to fail: one row per surface sample
+    // (CloudCompare and GIS tools read it as a point cloud).
+    const std::vector<planner::SamplePrediction> each = planner::PredictSampleSets(p.model(), sets, a.model);
+    WriteFileAtomically(a.samples_csv, [&](std::ostream& out) {
+      out << "x,y,z,nx,ny,nz";
+      for (size_t k = 0; k < sets.size(); ++k) out << ",seen_" << k << ",p_" << k;
+      out << "\n";
+      const auto& samples = p.model().samples();
+      char line[64];
+      for (size_t s = 0; s < samples.size(); ++s) {
+        const auto& x = samples[s];
+        std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", x.position.x(), x.position.y(),
+                      x.position.z(), x.normal.x(), x.normal.y(), x.normal.z());
+        out << line;
+        for (const auto& e : each) {
+          std::snprintf(line, sizeof line, ",%d,%.4f", e.seen[s] ? 1 : 0, e.probability[s]);
+          out << line;
+        }
+        out << "\n";
+      }
+    });
+  }
 }
 
 }  // namespace
@@ -295,7 +319,12 @@ void AddPlannerCommands(CLI::App& app) {
       ->capture_default_str();
   predict_cmd->add_option("--min-partners", predict->model.min_partners, "partners a reference needs")
       ->capture_default_str();
+  predict_cmd->add_option("--max-baseline-tilt", predict->model.max_baseline_tilt_deg,
+                          "degrees a partner's baseline may tilt from across the ray toward the sample")
+      ->capture_default_str();
   predict_cmd->add_option("--json", predict->json, "write the figures as JSON");
+  predict_cmd->add_option("--samples-csv", predict->samples_csv,
+                          "write each surface sample with, per plan, whether it is seen and its probability");
   predict_cmd->callback([predict] { RunPredict(*predict); });
 }
 

@@ -1,19 +1,22 @@
 // What our multi-view stereo reconstructs from one reference photo and two
 // sources, against the geometry that predicted recall models
-// (planner/reconstructability.h): the triangulation angle to each source, the
-// incidence on the surface and the distance. Each configuration renders a
-// textured plane of one scene material from a reference camera and two
-// sources rotated +-theta about the target point (across the look
-// direction, as a strip's neighbours are), builds the sparse model from the
-// true depth, runs the reconstruction's own MVS (its default options), and
-// counts the share of the reference's central pixels whose depth lands within
-// tau of the plane. The table it writes is what
+// (planner/reconstructability.h): the triangulation angle to each source,
+// the incidence on the surface, the distance, and how far the baseline tilts
+// from across the look toward it (photos along a line that look ahead).
+// Each configuration renders a textured plane of one scene material from a
+// reference camera and two sources rotated +-theta about the target point
+// (across the look direction, as a strip's neighbours are), builds the
+// sparse model from the true depth, runs the reconstruction's own MVS (its
+// default options), and counts the share of the reference's central pixels
+// whose depth lands within tau of the plane. The table it writes is what
 // scripts/fit_reconstructability.py fits the model's constants to.
 //
 //   bench_stereo_success [--out FILE.csv] [--width 1000] [--tau 0.30] [--threads N]
+//                        [--sweeps angle,incidence,distance,baseline]
 //
 // Defaults: the demo's photos (p4pro at 1000 px) and the default block demo's
 // tolerance (tau = 3 x GSD = 0.30 m, GSD at 67 m).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -44,6 +47,10 @@ struct Config {
   bool vertical;  // a facade (normal south) or a horizontal surface (normal up)
   double theta_deg, incidence_deg, distance_m;
   std::string sweep;  // which variable this configuration varies
+  // Baseline sweep: the sources sit on a line through the reference tilted
+  // this far from across-the-look toward the target, and all three share
+  // the reference's attitude (as photos along a grid line do); 0 otherwise.
+  double baseline_deg = 0;
 };
 
 // A 600 m square plane through the origin, so it fills the view at any
@@ -76,7 +83,7 @@ Eigen::Vector3d Rotate(const Eigen::Vector3d& v, const Eigen::Vector3d& k, doubl
 }
 
 struct Measured {
-  long pixels = 0, correct = 0, with_depth = 0;
+  long pixels = 0, with_depth = 0, correct = 0;
 };
 
 Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, int threads, const fs::path& work) {
@@ -96,8 +103,17 @@ Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, 
   baseline.normalize();
   const Eigen::Vector3d axis = to_ref.cross(baseline).normalized();
   const double th = cfg.theta_deg * M_PI / 180;
-  const std::vector<Eigen::Vector3d> centres = {ref_centre, target + Rotate(ref_centre - target, axis, th),
-                                                target + Rotate(ref_centre - target, axis, -th)};
+  std::vector<Eigen::Vector3d> centres = {ref_centre, target + Rotate(ref_centre - target, axis, th),
+                                          target + Rotate(ref_centre - target, axis, -th)};
+  const bool one_attitude = cfg.sweep == "baseline";
+  if (one_attitude) {
+    // The across-the-look offset keeps theta; the along-the-look part moves
+    // one source toward the target and the other away.
+    const double psi = cfg.baseline_deg * M_PI / 180;
+    const Eigen::Vector3d line = std::cos(psi) * baseline - std::sin(psi) * to_ref;
+    const double offset = cfg.distance_m * std::tan(th) / std::cos(psi);
+    centres = {ref_centre, ref_centre + offset * line, ref_centre - offset * line};
+  }
 
   const scenes::Renderer renderer(plane);
   scenes::RenderOptions render;
@@ -112,7 +128,8 @@ Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, 
     image.image_id = static_cast<int>(k) + 1;
     image.camera_id = 1;
     image.name = "photo" + std::to_string(k) + ".png";
-    image.pose = LookAt(centres[k], target);
+    image.pose = LookAt(one_attitude ? centres[0] : centres[k], target);
+    image.pose = scenes::Pose{image.pose.R, -image.pose.R * centres[k]};
     render.seed = 7 + k;
     const scenes::RenderedImage r = renderer.Render(camera, image.pose, render);
     cv::Mat rgb(r.height, r.width, CV_8UC3, const_cast<std::uint8_t*>(r.rgb.data())), bgr;
@@ -152,7 +169,9 @@ Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, 
   Measured m;
   try {
     reconstruction::ComputeDepthMaps(model, work.string(), dense.string(), mvs);
-  } catch (const std::exception&) {
+  } catch (const std::exception& e) {
+    // Counted as nothing reconstructed, and said.
+    std::fprintf(stderr, "bench_stereo_success: MVS failed at theta %.1f: %s\n", cfg.theta_deg, e.what());
   }
   // The reference's central half (what all three photos see at every angle
   // swept): the share of its pixels on the plane whose depth is within tau.
@@ -183,6 +202,7 @@ int main(int argc, char** argv) {
   std::string out_path = "stereo_success.csv";
   int width = 1000, threads = 0;
   double tau = 0.30;
+  std::string sweeps;  // empty = all
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -196,6 +216,7 @@ int main(int argc, char** argv) {
     else if (a == "--width") width = std::stoi(next());
     else if (a == "--tau") tau = std::stod(next());
     else if (a == "--threads") threads = std::stoi(next());
+    else if (a == "--sweeps") sweeps = next();
     else {
       std::cerr << "bench_stereo_success: unknown option " << a << " (see the header of bench_stereo_success.cc)\n";
       return 2;
@@ -219,24 +240,31 @@ int main(int argc, char** argv) {
       configs.push_back({material, vertical, 5, inc, nominal_m, "incidence"});
     for (double f : {0.5, 0.75, 1.25, 1.5, 2.0, 2.5, 3.0})
       configs.push_back({material, vertical, 5, 20, f * nominal_m, "distance"});
+    for (double psi : {0.0, 20.0, 40.0, 50.0, 60.0, 70.0, 80.0})
+      configs.push_back({material, vertical, 10, 30, nominal_m, "baseline", psi});
   }
+  if (!sweeps.empty())
+    configs.erase(std::remove_if(configs.begin(), configs.end(),
+                                 [&](const Config& c) { return sweeps.find(c.sweep) == std::string::npos; }),
+                  configs.end());
   const fs::path work = fs::temp_directory_path() / ("bench_stereo_success_" + std::to_string(::getpid()));
   std::ostringstream csv;
-  csv << "material,surface,sweep,theta_deg,incidence_deg,distance_m,gsd_m,tau_m,pixels,with_depth,correct,share\n";
-  std::printf("%-11s %-8s %-9s %6s %6s %7s %8s %8s\n", "material", "surface", "sweep", "theta", "incid", "dist_m",
-              "depth", "correct");
+  csv << "material,surface,sweep,theta_deg,incidence_deg,distance_m,baseline_deg,gsd_m,tau_m,pixels,with_depth,correct,share\n";
+  std::printf("%-11s %-8s %-9s %6s %6s %7s %6s %8s %8s\n", "material", "surface", "sweep", "theta", "incid", "dist_m",
+              "base", "depth", "correct");
   for (const Config& c : configs) {
     const Measured m = RunConfig(c, camera, tau, threads, work);
     const double share = m.pixels ? static_cast<double>(m.correct) / m.pixels : 0;
     const double with = m.pixels ? static_cast<double>(m.with_depth) / m.pixels : 0;
     const char* surface = c.vertical ? "facade" : "ground";
-    std::printf("%-11s %-8s %-9s %6.1f %6.1f %7.1f %8.3f %8.3f\n", scenes::MaterialName(c.material), surface,
-                c.sweep.c_str(), c.theta_deg, c.incidence_deg, c.distance_m, with, share);
+    std::printf("%-11s %-8s %-9s %6.1f %6.1f %7.1f %6.1f %8.3f %8.3f\n", scenes::MaterialName(c.material), surface,
+                c.sweep.c_str(), c.theta_deg, c.incidence_deg, c.distance_m, c.baseline_deg, with, share);
     std::fflush(stdout);
     char line[256];
-    std::snprintf(line, sizeof line, "%s,%s,%s,%.1f,%.1f,%.2f,%.4f,%.3f,%ld,%ld,%ld,%.4f\n",
+    std::snprintf(line, sizeof line, "%s,%s,%s,%.1f,%.1f,%.2f,%.1f,%.4f,%.3f,%ld,%ld,%ld,%.4f\n",
                   scenes::MaterialName(c.material), surface, c.sweep.c_str(), c.theta_deg, c.incidence_deg,
-                  c.distance_m, c.distance_m / camera.fx, tau, m.pixels, m.with_depth, m.correct, share);
+                  c.distance_m, c.baseline_deg, c.distance_m / camera.fx, tau, m.pixels, m.with_depth, m.correct,
+                  share);
     csv << line;
   }
   WriteFileAtomically(out_path, [&](std::ostream& o) { o << csv.str(); });

@@ -52,6 +52,47 @@ void TwoOpt(const OrienteeringProblem& p, std::vector<int>* tour) {
   }
 }
 
+// Or-opt: moves a run of 1-3 consecutive nodes elsewhere in the tour, in
+// either direction, whenever that shortens it (first improvement, repeated).
+// Returns whether any move was made.
+bool OrOpt(const OrienteeringProblem& p, std::vector<int>* tour) {
+  std::vector<int>& t = *tour;
+  bool moved_any = false;
+  bool improved = true;
+  while (improved) {
+    improved = false;
+    const int n = static_cast<int>(t.size());
+    for (int len = 1; len <= 3 && !improved; ++len) {
+      for (int i = 1; i + len < n && !improved; ++i) {
+        const int first = t[i], last = t[i + len - 1];
+        const int before = t[i - 1], after = t[i + len];
+        const double removal = p.Cost(before, first) + p.Cost(last, after) - p.Cost(before, after);
+        // Insert between t[k] and t[k+1], outside the run.
+        for (int k = 0; k + 1 < n && !improved; ++k) {
+          if (k >= i - 1 && k <= i + len - 1) continue;
+          const int a = t[k], b = t[k + 1];
+          const double forward = p.Cost(a, first) + p.Cost(last, b) - p.Cost(a, b);
+          const double backward = p.Cost(a, last) + p.Cost(first, b) - p.Cost(a, b);
+          const bool reverse = backward < forward;
+          if (std::min(forward, backward) - removal >= -1e-9) continue;
+          std::vector<int> run(t.begin() + i, t.begin() + i + len);
+          if (reverse) std::reverse(run.begin(), run.end());
+          std::vector<int> next;
+          next.reserve(n);
+          for (int m = 0; m < n; ++m) {
+            if (m >= i && m < i + len) continue;
+            next.push_back(t[m]);
+            if (m == k) next.insert(next.end(), run.begin(), run.end());
+          }
+          t.swap(next);
+          improved = moved_any = true;
+        }
+      }
+    }
+  }
+  return moved_any;
+}
+
 std::vector<int> InsertionTour(const OrienteeringProblem& p, double exponent) {
   const int n = p.size();
   std::vector<int> tour = {0, 0};
@@ -385,8 +426,10 @@ OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
   return result;
 }
 
-void TwoOptTour(const OrienteeringProblem& problem, std::vector<int>* tour) {
-  TwoOpt(problem, tour);
+void ShortenTour(const OrienteeringProblem& problem, std::vector<int>* tour) {
+  do {
+    TwoOpt(problem, tour);
+  } while (OrOpt(problem, tour));
 }
 double TourCostOf(const OrienteeringProblem& problem, const std::vector<int>& tour) {
   return TourCost(problem, tour);

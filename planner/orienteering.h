@@ -60,8 +60,10 @@ std::vector<OrienteeringEdge> SparseEdges(const OrienteeringProblem& problem, in
 OrienteeringResult SolveOrienteeringHeuristic(const OrienteeringProblem& problem);
 // The ILP with lazy subtour cuts, warm-started from the heuristic.
 OrienteeringResult SolveOrienteering(const OrienteeringProblem& problem);
-// Shortens a tour (closure costs) by 2-opt moves; node set unchanged.
-void TwoOptTour(const OrienteeringProblem& problem, std::vector<int>* tour);
+// Shortens a tour (closure costs) by 2-opt and or-opt moves (a run of 1-3
+// nodes moved elsewhere, either way round) until neither finds one; the
+// node set and the home ends are unchanged, the cost never grows.
+void ShortenTour(const OrienteeringProblem& problem, std::vector<int>* tour);
 // Closure cost of a tour plus its node costs.
 double TourCostOf(const OrienteeringProblem& problem, const std::vector<int>& tour);
 

@@ -217,7 +217,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
       (*orientation)[best_v] = best_o;
       *bits += best_gain;
       ApplyView(cands[ilp_node[best_v]], best_o, views_per_bin, covered, cap);
-      TwoOptTour(problem, t);
+      ShortenTour(problem, t);
       cost = TourCostOf(problem, *t);
     }
   };
@@ -252,7 +252,7 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
     fill(&filled, &filled_covered, &filled_bits, removed);
     if (filled_bits > bits) {
       *tour = filled;
-      TwoOptTour(problem, tour);
+      ShortenTour(problem, tour);
       bits = filled_bits;
       covered = filled_covered;
       failures = 0;

@@ -16,6 +16,8 @@ void ReconstructabilityOptions::Check() const {
   if (!(min_angle_deg > 0 && min_angle_deg < max_angle_deg)) fail("min_angle_deg", min_angle_deg, "must be in (0, max_angle_deg)");
   if (!(max_angle_deg < 90)) fail("max_angle_deg", max_angle_deg, "must be below 90");
   if (min_partners < 1) fail("min_partners", min_partners, "must be >= 1");
+  if (!(max_baseline_tilt_deg > 0 && max_baseline_tilt_deg <= 90))
+    fail("max_baseline_tilt_deg", max_baseline_tilt_deg, "must be in (0, 90]");
   if (min_views < 1 || min_views > 16) fail("min_views", min_views, "must be in [1, 16]");
   if (!(distance_full_gsd_ratio > 0)) fail("distance_full_gsd_ratio", distance_full_gsd_ratio, "must be > 0");
   if (!(tolerance_m >= 0)) fail("tolerance_m", tolerance_m, "must be >= 0 (0 = three times the photos' mean GSD)");
@@ -26,7 +28,10 @@ void ReconstructabilityOptions::Check() const {
 
 namespace {
 
-// The photos that see one sample: direction to each, cosine of incidence, range.
+int Threads(const CoverageModel& model) { return model.threads() > 0 ? model.threads() : omp_get_max_threads(); }
+
+// The photos that see one sample: photo index, unit direction from the
+// sample to each, cosine of incidence, range.
 struct SampleViews {
   std::vector<int> photo;
   std::vector<Eigen::Vector3d> dir;
@@ -44,8 +49,7 @@ std::vector<SampleViews> SeeSamples(const CoverageModel& model, const std::vecto
   const double cos_zero = std::cos(options.incidence_zero_deg * M_PI / 180);
   const double range_m = 2 * model.max_distance();
   std::vector<SampleViews> out(n);
-  const int threads = model.threads() > 0 ? model.threads() : omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads)
+#pragma omp parallel for schedule(dynamic, 64) num_threads(Threads(model))
   for (int s = 0; s < n; ++s) {
     for (size_t i = 0; i < photos.size(); ++i) {
       if (!model.InFrustum(photos[i], samples[s].position) || !model.Sees(s, centres[i], range_m, cos_zero))
@@ -81,8 +85,16 @@ double MeanGsd(const std::vector<SampleViews>& views, size_t photos, double fx) 
   return count ? sum / count : 0;
 }
 
-SamplePrediction Probabilities(const std::vector<SampleViews>& views, const ReconstructabilityOptions& options,
-                               double tolerance_m, double fx, int threads) {
+SamplePrediction Probabilities(const std::vector<SampleViews>& views, const std::vector<scenes::Pose>& photos,
+                               const ReconstructabilityOptions& options, double tolerance_m, double fx,
+                               int threads) {
+  std::vector<Eigen::Vector3d> centres, axes;
+  for (const auto& p : photos) {
+    centres.push_back(p.Center());
+    axes.push_back(p.Forward());
+  }
+  // |cos| of the angle between baseline and optical axis at the largest tilt allowed.
+  const double max_along = std::sin(options.max_baseline_tilt_deg * M_PI / 180);
   const int n = static_cast<int>(views.size());
   SamplePrediction out;
   out.probability.assign(n, 0.f);
@@ -107,7 +119,9 @@ SamplePrediction Probabilities(const std::vector<SampleViews>& views, const Reco
       for (size_t j = 0; j < v.photo.size() && partners < options.min_partners; ++j) {
         if (j == i) continue;
         const double c = v.dir[i].dot(v.dir[j]);
-        if (c <= cos_lo && c >= cos_hi) ++partners;
+        if (c > cos_lo || c < cos_hi) continue;
+        const Eigen::Vector3d baseline = (centres[v.photo[j]] - centres[v.photo[i]]).normalized();
+        if (std::abs(baseline.dot(axes[v.photo[i]])) <= max_along) ++partners;
       }
       if (partners < options.min_partners) continue;
       const double incidence = std::clamp((v.cos_inc[i] - cos_zero) / (cos_full - cos_zero), 0.0, 1.0);
@@ -122,17 +136,11 @@ SamplePrediction Probabilities(const std::vector<SampleViews>& views, const Reco
   return out;
 }
 
-int Threads(const CoverageModel& model) { return model.threads() > 0 ? model.threads() : omp_get_max_threads(); }
-
 }  // namespace
 
 SamplePrediction PredictSamples(const CoverageModel& model, const std::vector<scenes::Pose>& photos,
                                 const ReconstructabilityOptions& options) {
-  options.Check();
-  const std::vector<SampleViews> views = SeeSamples(model, photos, options);
-  const double tau =
-      options.tolerance_m > 0 ? options.tolerance_m : 3 * MeanGsd(views, photos.size(), model.camera().fx);
-  return Probabilities(views, options, tau, model.camera().fx, Threads(model));
+  return PredictSampleSets(model, {photos}, options).front();
 }
 
 double PredictRecallOverMesh(const CoverageModel& model, const std::vector<scenes::Pose>& photos,
@@ -143,9 +151,9 @@ double PredictRecallOverMesh(const CoverageModel& model, const std::vector<scene
   return p.probability.empty() ? 0 : sum / p.probability.size();
 }
 
-std::vector<double> PredictRecall(const CoverageModel& model,
-                                  const std::vector<std::vector<scenes::Pose>>& photo_sets,
-                                  const ReconstructabilityOptions& options) {
+std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
+                                               const std::vector<std::vector<scenes::Pose>>& photo_sets,
+                                               const ReconstructabilityOptions& options) {
   options.Check();
   // One tolerance for all sets, as the evaluation scores them all at one
   // tau: three times the mean over the sets of each one's mean GSD.
@@ -162,11 +170,18 @@ std::vector<double> PredictRecall(const CoverageModel& model,
   }
   const double tau = options.tolerance_m > 0 ? options.tolerance_m : (flights ? 3 * gsd_sum / flights : 0);
   std::vector<SamplePrediction> each;
+  for (size_t k = 0; k < views.size(); ++k)
+    each.push_back(Probabilities(views[k], photo_sets[k], options, tau, model.camera().fx, Threads(model)));
+  return each;
+}
+
+std::vector<double> PredictRecall(const CoverageModel& model,
+                                  const std::vector<std::vector<scenes::Pose>>& photo_sets,
+                                  const ReconstructabilityOptions& options) {
+  const std::vector<SamplePrediction> each = PredictSampleSets(model, photo_sets, options);
   std::vector<char> seen(model.sample_count(), 0);
-  for (const auto& v : views) {
-    each.push_back(Probabilities(v, options, tau, model.camera().fx, Threads(model)));
-    for (int s = 0; s < model.sample_count(); ++s) seen[s] |= each.back().seen[s];
-  }
+  for (const auto& p : each)
+    for (int s = 0; s < model.sample_count(); ++s) seen[s] |= p.seen[s];
   const long denominator = std::count(seen.begin(), seen.end(), 1);
   std::vector<double> recall;
   for (const auto& p : each) {

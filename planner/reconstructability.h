@@ -6,7 +6,7 @@
 // photos agree, and a source only helps at a triangulation angle inside a
 // window. So a photo i that sees a sample s can reconstruct it when at least
 // `min_partners` other photos see s at an angle to i inside [min_angle_deg,
-// max_angle_deg]; it then succeeds with a probability q_i that falls with
+// max_angle_deg] and with a baseline across i's look; it then succeeds with a probability q_i that falls with
 // the incidence angle (stereo on grazing surfaces fails) and with the ground
 // sampling distance against the tolerance tau. Fusion keeps a point only
 // where `min_views` depth maps agree (reconstruction/fusion.h), so with
@@ -39,6 +39,11 @@ struct ReconstructabilityOptions {
   // plateau's share.
   double min_angle_deg = 4;
   double max_angle_deg = 40;
+  // A partner also needs a baseline across the reference's look: the pair's
+  // rectification degenerates, and stereo fails, when the baseline tilts
+  // more than this from perpendicular to the reference's optical axis
+  // toward it (forward motion, as photos along a grid line that look ahead).
+  double max_baseline_tilt_deg = 50;
   // Matches MvsOptions::min_agreeing_pairs.
   int min_partners = 2;
   // Matches FusionOptions::min_views.
@@ -72,6 +77,11 @@ SamplePrediction PredictSamples(const CoverageModel& model, const std::vector<sc
 // Predicted recall over every sample of the mesh's visible surface.
 double PredictRecallOverMesh(const CoverageModel& model, const std::vector<scenes::Pose>& photos,
                              const ReconstructabilityOptions& options);
+
+// Per sample, each photo set's prediction at one tolerance for all sets.
+std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
+                                               const std::vector<std::vector<scenes::Pose>>& photo_sets,
+                                               const ReconstructabilityOptions& options);
 
 // Predicted recall of each photo set over the samples that any of the sets
 // sees (0 when none does).

@@ -13,6 +13,10 @@ planner::ReconstructabilityOptions, whose per-photo success is
             [min_angle_deg, max_angle_deg], else 0: the swept angles whose mean
             share (over materials) is at least half the plateau;
   plateau   the median share of the angles at or above half the best one;
+  baseline  a partner counts only while the baseline tilts at most
+            max_baseline_tilt_deg from across the reference's look toward
+            it: the largest swept tilt whose mean share is at least half the
+            baseline sweep's plateau (same rule as the angle window);
   incidence linear in cos(incidence) from 1 at incidence_full_deg to 0 at
             incidence_zero_deg; success_frontal, full and zero by least
             squares on the incidence sweep (1-degree grid);
@@ -53,7 +57,7 @@ def distance_ramp(ratio, full_ratio):
 
 def fit(rows):
     for r in rows:
-        for k in ("theta_deg", "incidence_deg", "distance_m", "gsd_m", "tau_m", "share"):
+        for k in ("theta_deg", "incidence_deg", "distance_m", "baseline_deg", "gsd_m", "tau_m", "share"):
             r[k] = float(r[k])
     taus = {r["tau_m"] for r in rows}
     if len(taus) != 1:
@@ -62,8 +66,9 @@ def fit(rows):
     angle_rows = [r for r in rows if r["sweep"] == "angle"]
     inc_rows = [r for r in rows if r["sweep"] == "incidence"]
     dist_rows = [r for r in rows if r["sweep"] == "distance"]
-    if not angle_rows or not inc_rows or not dist_rows:
-        raise SystemExit("fit_reconstructability: the table needs angle, incidence and distance sweeps")
+    base_rows = [r for r in rows if r["sweep"] == "baseline"]
+    if not angle_rows or not inc_rows or not dist_rows or not base_rows:
+        raise SystemExit("fit_reconstructability: the table needs angle, incidence, distance and baseline sweeps")
     # Nominal distance: where GSD = tau / 3 (distance / GSD is the focal length in pixels).
     fx = angle_rows[0]["distance_m"] / angle_rows[0]["gsd_m"]
     nominal_m = tau / 3 * fx
@@ -73,6 +78,11 @@ def fit(rows):
     plateau = statistics.median(v for v in by_angle.values() if v >= best / 2)
     inside = [a for a, v in by_angle.items() if v >= plateau / 2]
     min_angle, max_angle = min(inside), max(inside)
+
+    by_tilt = mean_by(base_rows, "baseline_deg")
+    best_tilt = max(by_tilt.values())
+    tilt_plateau = statistics.median(v for v in by_tilt.values() if v >= best_tilt / 2)
+    max_tilt = max(t for t, v in by_tilt.items() if v >= tilt_plateau / 2)
 
     by_inc = mean_by(inc_rows, "incidence_deg")
     best_fit = None
@@ -108,6 +118,7 @@ def fit(rows):
         "nominal_distance_m": round(nominal_m, 2),
         "min_angle_deg": min_angle,
         "max_angle_deg": max_angle,
+        "max_baseline_tilt_deg": max_tilt,
         "success_frontal": round(success, 3),
         "incidence_full_deg": float(inc_full),
         "incidence_zero_deg": float(inc_zero),
@@ -115,6 +126,7 @@ def fit(rows):
         "measured": {
             "angle_deg": {str(k): round(v, 4) for k, v in by_angle.items()},
             "incidence_deg": {str(k): round(v, 4) for k, v in by_inc.items()},
+            "baseline_tilt_deg": {str(k): round(v, 4) for k, v in by_tilt.items()},
             "distance_ratio": {str(round(k, 3)): round(v, 4) for k, v in sorted(points.items())},
         },
         "fitted": {

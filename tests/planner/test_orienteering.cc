@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <numeric>
 #include <random>
 
 #include "planner/orienteering.h"
@@ -90,6 +92,65 @@ TEST(Orienteering, BudgetBelowAnyTourGivesEmptyTour) {
   EXPECT_EQ(r.tour, (std::vector<int>{0, 0}));
   EXPECT_EQ(r.reward, 0);
   EXPECT_EQ(r.status, "empty");
+}
+
+// A tour from home through a random 8-19 of the nodes, in random order.
+std::vector<int> RandomTour(const OrienteeringProblem& p, unsigned seed) {
+  std::vector<int> inner(p.size() - 1);
+  std::iota(inner.begin(), inner.end(), 1);
+  std::mt19937 rng(seed);
+  std::shuffle(inner.begin(), inner.end(), rng);
+  inner.resize(8 + seed % 12);
+  std::vector<int> tour = {0};
+  tour.insert(tour.end(), inner.begin(), inner.end());
+  tour.push_back(0);
+  return tour;
+}
+
+// 2-opt alone: segment reversals until none shortens the tour.
+void TwoOptOnly(const OrienteeringProblem& p, std::vector<int>* tour) {
+  std::vector<int>& t = *tour;
+  for (bool improved = true; improved;) {
+    improved = false;
+    for (size_t i = 0; i + 2 < t.size(); ++i)
+      for (size_t j = i + 2; j + 1 < t.size(); ++j) {
+        const double d =
+            p.Cost(t[i], t[j]) + p.Cost(t[i + 1], t[j + 1]) - p.Cost(t[i], t[i + 1]) - p.Cost(t[j], t[j + 1]);
+        if (d < -1e-9) {
+          std::reverse(t.begin() + i + 1, t.begin() + j + 1);
+          improved = true;
+        }
+      }
+  }
+}
+
+// Tour improvement after the ILP: from random orders of random instances it
+// never lengthens a tour, keeps the node set and the home ends, stops at a
+// local optimum, and ends shorter in total than 2-opt alone (or-opt moves
+// runs that 2-opt cannot).
+TEST(Orienteering, ShortenTourNeverLengthensAndKeepsTheNodes) {
+  double two_opt_sum = 0, shortened_sum = 0;
+  for (unsigned seed = 1; seed <= 30; ++seed) {
+    const OrienteeringProblem p = RandomProblem(25, seed, 1.0);
+    const std::vector<int> tour = RandomTour(p, seed);
+    std::vector<int> shortened = tour;
+    ShortenTour(p, &shortened);
+    EXPECT_LE(TourCostOf(p, shortened), TourCostOf(p, tour) + 1e-9) << seed;
+    EXPECT_EQ(shortened.front(), 0);
+    EXPECT_EQ(shortened.back(), 0);
+    std::vector<int> a(tour.begin() + 1, tour.end() - 1), b(shortened.begin() + 1, shortened.end() - 1);
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    EXPECT_EQ(a, b) << seed;
+    std::vector<int> again = shortened;
+    ShortenTour(p, &again);
+    EXPECT_EQ(again, shortened) << seed;
+    shortened_sum += TourCostOf(p, shortened);
+    std::vector<int> two_opt = tour;
+    TwoOptOnly(p, &two_opt);
+    two_opt_sum += TourCostOf(p, two_opt);
+  }
+  EXPECT_LT(shortened_sum, two_opt_sum);
 }
 
 }  // namespace

@@ -113,6 +113,31 @@ TEST_F(Prediction, FallsWithGroundSamplingDistanceAgainstTheTolerance) {
   EXPECT_LT(half, own);
 }
 
+// Photos in a line along their own look (a grid line flown looking ahead,
+// 30 degrees down): the baselines tilt 60 degrees from across the look, past
+// the 50 that stereo was measured to tolerate, so no photo has a partner;
+// allowing any tilt, the same photos reconstruct.
+TEST_F(Prediction, ForwardMotionPairsDoNotCount) {
+  std::vector<scenes::Pose> ahead;
+  for (int i = 0; i < 5; ++i) {
+    scenes::DroneAttitude a;
+    a.center = Eigen::Vector3d(-60 + 12.0 * i, 0, 25);
+    a.heading_rad = scenes::kPi / 2;  // east, along the line
+    a.pitch_rad = -scenes::kPi / 6;
+    ahead.push_back(scenes::PoseFromAttitude(a));
+  }
+  ReconstructabilityOptions options;
+  const auto mean = [&](const ReconstructabilityOptions& o) {
+    const SamplePrediction p = PredictSamples(planner_->model(), ahead, o);
+    double sum = 0;
+    for (float v : p.probability) sum += v;
+    return sum / p.probability.size();
+  };
+  EXPECT_EQ(mean(options), 0);
+  options.max_baseline_tilt_deg = 90;
+  EXPECT_GT(mean(options), 0.01);
+}
+
 TEST_F(Prediction, RecallSharesOneDenominator) {
   const std::vector<double> r = PredictRecall(planner_->model(), {Row(3, 6), {Nadir(0)}}, ReconstructabilityOptions());
   ASSERT_EQ(r.size(), 2u);
@@ -143,6 +168,7 @@ TEST(ReconstructabilityOptions, DefaultsAreTheCommittedFitToMeasuredStereo) {
   const ReconstructabilityOptions o;
   EXPECT_DOUBLE_EQ(o.min_angle_deg, fit["min_angle_deg"].get<double>());
   EXPECT_DOUBLE_EQ(o.max_angle_deg, fit["max_angle_deg"].get<double>());
+  EXPECT_DOUBLE_EQ(o.max_baseline_tilt_deg, fit["max_baseline_tilt_deg"].get<double>());
   EXPECT_DOUBLE_EQ(o.success_frontal, fit["success_frontal"].get<double>());
   EXPECT_DOUBLE_EQ(o.incidence_full_deg, fit["incidence_full_deg"].get<double>());
   EXPECT_DOUBLE_EQ(o.incidence_zero_deg, fit["incidence_zero_deg"].get<double>());
