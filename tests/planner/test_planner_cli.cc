@@ -1,6 +1,10 @@
 // The plan / verify / coverage commands as a user runs them.
 #include <gtest/gtest.h>
 
+#include <sstream>
+#include <string>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "scenes/flight_plan.h"
@@ -40,7 +44,8 @@ TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
   // `predict` scores the plan against an orbit over the surface either sees.
   ASSERT_EQ(RunAeroscan("orbit --scene block --ring 85,62 --target-height 12 -o orbit.json", dir.path()).exit_code, 0);
   const auto pr = RunAeroscan(
-      "predict --mesh block --plan opt.json --plan orbit.json --samples 1500 --json p.json", dir.path());
+      "predict --mesh block --plan opt.json --plan orbit.json --samples 1500 --json p.json --samples-csv s.csv",
+      dir.path());
   ASSERT_EQ(pr.exit_code, 0) << pr.err;
   const auto pj = nlohmann::json::parse(aeroscan::testing::ReadAll(dir.path() / "p.json"));
   ASSERT_EQ(pj.size(), 2u);
@@ -48,6 +53,31 @@ TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
     EXPECT_GT(e.at("predicted_recall").get<double>(), 0) << e;
     EXPECT_LE(e.at("predicted_recall").get<double>(), 1) << e;
   }
+  // The per-sample table: a header naming both plans' columns, one row per
+  // sample, and the mean of p over the samples either plan sees is each
+  // plan's predicted recall.
+  std::istringstream csv(aeroscan::testing::ReadAll(dir.path() / "s.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "x,y,z,nx,ny,nz,seen_0,p_0,seen_1,p_1");
+  double sum[2] = {0, 0};
+  long rows = 0, seen = 0;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    std::istringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) v.push_back(std::stod(f));
+    ASSERT_EQ(v.size(), 10u) << line;
+    ++rows;
+    if (v[6] > 0 || v[8] > 0) {
+      ++seen;
+      sum[0] += v[7];
+      sum[1] += v[9];
+    }
+  }
+  EXPECT_GT(rows, 1000);
+  ASSERT_GT(seen, 0);
+  EXPECT_NEAR(sum[0] / seen, pj[0].at("predicted_recall").get<double>(), 1e-3);
+  EXPECT_NEAR(sum[1] / seen, pj[1].at("predicted_recall").get<double>(), 1e-3);
   // Bad model constants are bad input naming the field.
   const auto bad = RunAeroscan("predict --mesh block --plan opt.json --success 2", dir.path());
   EXPECT_EQ(bad.exit_code, 2);
