@@ -6,9 +6,10 @@
 // photos agree, and a source only helps at a triangulation angle inside a
 // window. So a photo i that sees a sample s can reconstruct it when at least
 // `min_partners` other photos see s at an angle to i inside [min_angle_deg,
-// max_angle_deg] and with a baseline across i's look; it then succeeds with a probability q_i that falls with
-// the incidence angle (stereo on grazing surfaces fails) and with the ground
-// sampling distance against the tolerance tau. Fusion keeps a point only
+// max_angle_deg] and with a baseline across i's look; it then succeeds with
+// a probability q_i that falls with the incidence angle (stereo on grazing
+// surfaces fails) and with the ground sampling distance against the
+// tolerance tau. Fusion keeps a point only
 // where `min_views` depth maps agree (reconstruction/fusion.h), so with
 // photos succeeding independently
 //   p(s) = P(at least min_views of the photos succeed)
@@ -28,8 +29,8 @@ namespace aeroscan::planner {
 
 // The defaults are fitted to our own stereo on rendered photos:
 // bench_stereo_success measures, for a reference photo and two sources at
-// known triangulation angle, incidence and distance, the share of surface
-// points whose depth lands within tau; scripts/fit_reconstructability.py fits
+// known triangulation angle, incidence, distance and baseline tilt, the
+// share of surface points whose depth lands within tau; scripts/fit_reconstructability.py fits
 // the constants below to that table (docs/calibration/, README "Predicted
 // recall"; a test checks these defaults against the committed fit).
 struct ReconstructabilityOptions {
