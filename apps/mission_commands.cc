@@ -125,7 +125,7 @@ void AddMissionCommands(CLI::App& app) {
       ->capture_default_str();
   exp_cmd
       ->add_option("--litchi-max", exp->options.litchi_max_waypoints,
-                   "waypoints per Litchi file (<= 99)")
+                   "waypoints per Litchi file (5 to 99)")
       ->capture_default_str();
   exp_cmd
       ->add_option("--safe-margin", exp->options.safe_altitude_margin_m,

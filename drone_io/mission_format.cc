@@ -209,8 +209,12 @@ void CheckLimits(const scenes::FlightPlan& plan, const GeoMission& m, MissionFor
   }
 }
 
-// Litchi parts of at most `max` waypoints; each starts and ends at a safe
-// point straight above its first and last waypoint at the safe altitude.
+// Litchi parts of at most `max` waypoints. The drone flies home between
+// parts, so each part climbs straight above home to the safe altitude, flies
+// there to the point straight above its first waypoint, and ends the same way
+// round: up above its last waypoint, across to above home, then down in the
+// column the take-off uses. A straight leg from the last waypoint home would
+// cut low across the site.
 std::vector<GeoMission> SplitForLitchi(const GeoMission& m, const ExportOptions& o) {
   const int max = o.litchi_max_waypoints;
   if (static_cast<int>(m.waypoints.size()) <= max) return {m};
@@ -232,16 +236,33 @@ std::vector<GeoMission> SplitForLitchi(const GeoMission& m, const ExportOptions&
     s.point.ellipsoidal_height_m = m.home.ellipsoidal_height_m + safe;
     return s;
   };
+  auto above_home = [&](const GeoWaypoint& w) {
+    GeoWaypoint s = safe_point(w);
+    s.point.latitude_deg = m.home.latitude_deg;
+    s.point.longitude_deg = m.home.longitude_deg;
+    return s;
+  };
+  // Horizontal metres between two points (equirectangular; metres apart).
+  auto apart_m = [](const scenes::GeodeticPoint& a, const scenes::GeodeticPoint& b) {
+    const double r = 6371000.0, lat = (a.latitude_deg + b.latitude_deg) / 2 * M_PI / 180;
+    const double dx = (a.longitude_deg - b.longitude_deg) * M_PI / 180 * std::cos(lat) * r;
+    const double dy = (a.latitude_deg - b.latitude_deg) * M_PI / 180 * r;
+    return std::hypot(dx, dy);
+  };
   std::vector<GeoMission> parts;
-  const size_t per_part = static_cast<size_t>(max - 2);
+  const size_t per_part = static_cast<size_t>(max - 4);
   for (size_t start = 0; start < m.waypoints.size(); start += per_part) {
     const size_t end = std::min(start + per_part, m.waypoints.size());
     GeoMission part = m;
     part.waypoints.clear();
-    part.waypoints.push_back(safe_point(m.waypoints[start]));
+    const GeoWaypoint first = safe_point(m.waypoints[start]), last = safe_point(m.waypoints[end - 1]);
+    // Above home, unless that is where the part's own safe point already is.
+    if (apart_m(first.point, m.home) >= 1) part.waypoints.push_back(above_home(m.waypoints[start]));
+    part.waypoints.push_back(first);
     part.waypoints.insert(part.waypoints.end(), m.waypoints.begin() + start,
                           m.waypoints.begin() + end);
-    part.waypoints.push_back(safe_point(m.waypoints[end - 1]));
+    part.waypoints.push_back(last);
+    if (apart_m(last.point, m.home) >= 1) part.waypoints.push_back(above_home(m.waypoints[end - 1]));
     parts.push_back(std::move(part));
   }
   return parts;
@@ -350,10 +371,10 @@ void ExportOptions::Check() const {
   if (firmware != "px4" && firmware != "ardupilot") {
     throw BadInputError("ExportOptions::firmware = '" + firmware + "': use px4 or ardupilot");
   }
-  if (litchi_max_waypoints < 3 || litchi_max_waypoints > 99) {
+  if (litchi_max_waypoints < 5 || litchi_max_waypoints > 99) {
     throw BadInputError(
         "ExportOptions::litchi_max_waypoints = " + std::to_string(litchi_max_waypoints) +
-        ": must be in [3, 99] (Litchi's limit is 99)");
+        ": must be in [5, 99] (Litchi's limit is 99; a part adds four safe points)");
   }
   if (!(safe_altitude_margin_m >= 1 && safe_altitude_margin_m <= 100)) {
     throw BadInputError("ExportOptions::safe_altitude_margin_m = " +

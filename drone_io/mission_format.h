@@ -42,11 +42,12 @@ struct ExportOptions {
   std::string name = "mission";
   // MAVLink autopilot for the .plan: "px4" (firmwareType 12) or "ardupilot" (3).
   std::string firmware = "px4";
-  // Litchi: waypoints per mission file, at most 99 (Litchi's limit).
+  // Litchi: waypoints per mission file, 5 to 99 (Litchi's limit).
   int litchi_max_waypoints = 99;
-  // Litchi split parts start and end at a safe point: straight above their
-  // first and last waypoint at the highest altitude of the plan plus this
-  // margin (metres).
+  // Litchi split parts fly at the safe altitude (the plan's highest
+  // waypoint plus this margin, metres) from straight above home to straight
+  // above their first waypoint, and from above their last waypoint back to
+  // above home, so each part leaves and returns through the take-off column.
   double safe_altitude_margin_m = 10;
   // DJI WPML heights: "relativeToStartPoint" or "WGS84" (ellipsoidal).
   std::string dji_height_mode = "relativeToStartPoint";

@@ -160,7 +160,7 @@ TEST(MissionFormat, LitchiSplitsLongMissionsAtSafePoints) {
   scenes::FlightPlan plan = TestPlan(0);
   for (int i = 0; i < 250; ++i) {
     scenes::Waypoint w;
-    w.position = {2.0 * i, 10.0 * (i % 2), 40.0 + (i % 5)};
+    w.position = {30 + 2.0 * i, 10.0 * (i % 2), 40.0 + (i % 5)};  // 30 m east of home onwards
     w.capture = true;
     w.gimbal_pitch_rad = scenes::DegToRad(-90);
     plan.waypoints.push_back(w);
@@ -170,14 +170,24 @@ TEST(MissionFormat, LitchiSplitsLongMissionsAtSafePoints) {
   int captures = 0;
   ImportOptions options;
   options.georeference = plan.georeference;
+  options.takeoff_enu = plan.home;
   for (const std::string& f : files) {
     const scenes::FlightPlan part = ImportMission(f, options).plan;
+    ASSERT_GE(part.waypoints.size(), 5u) << f;
     EXPECT_LE(part.waypoints.size(), 99u) << f;
-    // Starts and ends at a safe point: no photo, 10 m above the highest waypoint.
-    for (const scenes::Waypoint* w : {&part.waypoints.front(), &part.waypoints.back()}) {
-      EXPECT_FALSE(w->capture);
-      EXPECT_NEAR(w->position.z(), 44 + 10, 0.05) << f;
+    // Leaves and returns straight above home, and reaches its first and
+    // last photo straight from above, all at the safe altitude (10 m above
+    // the highest waypoint), taking no photo on the way.
+    const size_t n = part.waypoints.size();
+    for (size_t k : {size_t{0}, size_t{1}, n - 2, n - 1}) {
+      EXPECT_FALSE(part.waypoints[k].capture) << f << " " << k;
+      EXPECT_NEAR(part.waypoints[k].position.z(), plan.home.z() + 44 + 10, 0.05) << f << " " << k;
     }
+    for (size_t k : {size_t{0}, n - 1})
+      EXPECT_LT((part.waypoints[k].position.head<2>() - plan.home.head<2>()).norm(), 0.05) << f << " " << k;
+    EXPECT_LT((part.waypoints[1].position.head<2>() - part.waypoints[2].position.head<2>()).norm(), 0.05) << f;
+    EXPECT_LT((part.waypoints[n - 2].position.head<2>() - part.waypoints[n - 3].position.head<2>()).norm(), 0.05)
+        << f;
     captures += part.CaptureCount();
   }
   EXPECT_EQ(captures, 250);
