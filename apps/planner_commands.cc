@@ -213,7 +213,8 @@ void RunPredict(const PredictArgs& a) {
   o.sample_count = a.samples;
   o.Check();
   planner::Planner p(scene.mesh, o, ProgressBar());
-  const std::vector<double> recall = planner::PredictRecall(p.model(), sets, a.model);
+  const std::vector<planner::SamplePrediction> each = planner::PredictSampleSets(p.model(), sets, a.model);
+  const std::vector<double> recall = planner::RecallOverAnySeen(each);
   nlohmann::json j = nlohmann::json::array();
   for (size_t i = 0; i < a.plans.size(); ++i) {
     std::printf("%s: predicted recall %.3f (%d photos)\n", a.plans[i].c_str(), recall[i], photos[i]);
@@ -223,7 +224,6 @@ void RunPredict(const PredictArgs& a) {
   if (!a.samples_csv.empty()) {
     // Where each flight is predicted to fail: one row per surface sample
     // (CloudCompare and GIS tools read it as a point cloud).
-    const std::vector<planner::SamplePrediction> each = planner::PredictSampleSets(p.model(), sets, a.model);
     WriteFileAtomically(a.samples_csv, [&](std::ostream& out) {
       out << "x,y,z,nx,ny,nz";
       for (size_t k = 0; k < sets.size(); ++k) out << ",seen_" << k << ",p_" << k;

@@ -175,22 +175,26 @@ std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
   return each;
 }
 
-std::vector<double> PredictRecall(const CoverageModel& model,
-                                  const std::vector<std::vector<scenes::Pose>>& photo_sets,
-                                  const ReconstructabilityOptions& options) {
-  const std::vector<SamplePrediction> each = PredictSampleSets(model, photo_sets, options);
-  std::vector<char> seen(model.sample_count(), 0);
+std::vector<double> RecallOverAnySeen(const std::vector<SamplePrediction>& each) {
+  const size_t n = each.empty() ? 0 : each.front().seen.size();
+  std::vector<char> seen(n, 0);
   for (const auto& p : each)
-    for (int s = 0; s < model.sample_count(); ++s) seen[s] |= p.seen[s];
+    for (size_t s = 0; s < n; ++s) seen[s] |= p.seen[s];
   const long denominator = std::count(seen.begin(), seen.end(), 1);
   std::vector<double> recall;
   for (const auto& p : each) {
     double sum_p = 0;
-    for (int s = 0; s < model.sample_count(); ++s)
+    for (size_t s = 0; s < n; ++s)
       if (seen[s]) sum_p += p.probability[s];
     recall.push_back(denominator > 0 ? sum_p / denominator : 0);
   }
   return recall;
+}
+
+std::vector<double> PredictRecall(const CoverageModel& model,
+                                  const std::vector<std::vector<scenes::Pose>>& photo_sets,
+                                  const ReconstructabilityOptions& options) {
+  return RecallOverAnySeen(PredictSampleSets(model, photo_sets, options));
 }
 
 }  // namespace aeroscan::planner

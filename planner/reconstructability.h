@@ -84,6 +84,10 @@ std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
                                                const std::vector<std::vector<scenes::Pose>>& photo_sets,
                                                const ReconstructabilityOptions& options);
 
+// Each prediction's mean probability over the samples that any of them
+// sees (0 when none does).
+std::vector<double> RecallOverAnySeen(const std::vector<SamplePrediction>& each);
+
 // Predicted recall of each photo set over the samples that any of the sets
 // sees (0 when none does).
 std::vector<double> PredictRecall(const CoverageModel& model,
