@@ -34,6 +34,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import statistics
 import sys
 from collections import defaultdict
@@ -162,7 +163,6 @@ def main():
         tmp = args.out + ".tmp"
         with open(tmp, "w") as f:
             f.write(text)
-        import os
         os.replace(tmp, args.out)
     sys.stdout.write(text)
     return 0
