@@ -26,6 +26,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(GeographicLib REQUIRED)
 find_package(PROJ REQUIRED CONFIG)
+find_package(octomap REQUIRED)
 
 if(AEROSCAN_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "apps/cli_common.h"
 #include "apps/demo_report.h"
@@ -26,6 +27,7 @@
 #include "scenes/atomic_file.h"
 #include "scenes/error.h"
 #include "scenes/flight_plan.h"
+#include "scenes/free_space.h"
 #include "scenes/mesh_io.h"
 #include "scenes/ray_caster.h"
 #include "scenes/synthetic_scene.h"
@@ -44,6 +46,8 @@ struct DemoArgs {
   int threads = 0;
   std::string slants = "none";  // the final reconstructions' SGM slant hypotheses
   std::string planner_config;   // planner.json over the demo's planner options
+  bool allow_unsafe = false;    // report plans unsafe against the true scene, do not fail
+  bool no_free_space = false;   // plan against the coarse mesh only
   std::string command;  // as typed, for the report
 };
 
@@ -205,6 +209,7 @@ void RunDemo(const DemoArgs& args) {
   coarse_options.mvs.threads = args.threads;
   coarse_options.fusion.pixel_step = 2;
   coarse_options.meshing.target_faces = 100000;
+  coarse_options.free_space_map = true;
   const reconstruction::ReconstructionSummary coarse =
       reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options, ProgressBar());
   const std::string coarse_path = (coarse_dir / "coarse.ply").string();
@@ -241,7 +246,15 @@ void RunDemo(const DemoArgs& args) {
     plan_options = planner::PlannerOptionsFromJson(ReadText(args.planner_config), args.planner_config,
                                                    plan_options);
   plan_options.Check();
-  planner::Planner planner(coarse_mesh, plan_options, ProgressBar());
+  // The first flight's free space: the plans fly only where it saw empty air.
+  std::optional<scenes::FreeSpaceMap> free_space;
+  if (!args.no_free_space && !coarse.free_space_path.empty()) {
+    free_space = scenes::FreeSpaceMap::Read(coarse.free_space_path);
+    const auto& v = coarse.free_space->volumes;
+    std::printf("  free space %s (%.2f m voxels): %.0f m3 free, %.0f occupied, %.0f unknown in the site's box\n",
+                coarse.free_space_path.c_str(), coarse.free_space->resolution_m, v.free_m3, v.occupied_m3, v.unknown_m3);
+  }
+  planner::Planner planner(coarse_mesh, plan_options, ProgressBar(), free_space ? &*free_space : nullptr);
   const std::vector<std::string> strategies = {"optimized", "orbit", "grid"};
   std::vector<scenes::FlightPlan> plans;
   for (const std::string& strategy : strategies) {
@@ -265,6 +278,8 @@ void RunDemo(const DemoArgs& args) {
     result.coverage_fraction = summary.coverage_share;
     result.plan_path = plan_path;
     result.plan_report_dir = (strategy_dir / "plan_report").string();
+    result.checked_against = summary.checked_against;
+    result.margin_m = plan_options.margin_m;
     result.timings.push_back({"plan", Seconds(plan_start)});
     std::printf("  %-9s %3d photos, %5.0f s of %.0f s, coverage %.0f m2 (%.1f %% of reachable)\n",
                 strategy.c_str(), result.photos, result.flight_time_s, size.budget_s, result.coverage_m2,
@@ -308,7 +323,8 @@ void RunDemo(const DemoArgs& args) {
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
     for (const std::string& file : drone_io::ExportMission(plans[0], format, mission_dir.string())) {
       const drone_io::ImportedMission mission = drone_io::ImportMission(file, read_back);
-      const planner::VerifyReport check = planner::VerifyPlan(mission.plan, planner.distance(), verifier);
+      const planner::VerifyReport check =
+          planner::VerifyPlan(mission.plan, planner.distance(), verifier, planner.free_space());
       std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), file.c_str(),
                   check.BriefReport().c_str());
       if (!check.safe()) throw Error(file + " read back breaks the planner's limits; see above");
@@ -344,6 +360,8 @@ void RunDemo(const DemoArgs& args) {
     const planner::VerifyReport clearance = planner::VerifyPlan(plans[i], true_distance, truth_check);
     std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", strategies[i].c_str(), flown.photos,
                 flown.seconds, clearance.BriefReport().c_str());
+    report.strategies[i].true_clearance_m = clearance.min_clearance_m;
+    for (const auto& v : clearance.violations) report.strategies[i].truth_violations.push_back(v.message);
     report.strategies[i].timings.push_back({"simulate", Seconds(t)});
   }
 
@@ -421,6 +439,16 @@ void RunDemo(const DemoArgs& args) {
   for (const StrategyResult& result : report.strategies) {
     if (!result.failure.empty()) throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
   }
+  // The safety gate: a plan that would have broken the margin against the
+  // real structure fails the run, after the report shows where.
+  for (const StrategyResult& result : report.strategies) {
+    if (result.truth_violations.empty()) continue;
+    const std::string what = result.name + " plan breaks the margin against the true scene: " +
+                             result.truth_violations.front() + " (" + std::to_string(result.truth_violations.size()) +
+                             " violation(s); the report shows them)";
+    if (!args.allow_unsafe) throw Error(what + "; --allow-unsafe reports without failing");
+    std::printf("  warning: %s\n", what.c_str());
+  }
 }
 
 }  // namespace
@@ -442,6 +470,10 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--planner-config", demo->planner_config,
                   "planner.json: PlannerOptions fields over the demo's (as plan --config)");
   cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
+  cmd->add_flag("--allow-unsafe", demo->allow_unsafe,
+                "report plans that break the margin against the true scene instead of failing the run");
+  cmd->add_flag("--no-free-space", demo->no_free_space,
+                "plan against the coarse mesh only, without the first flight's free-space map");
   cmd->callback([demo] { RunDemo(*demo); });
 }
 

@@ -427,6 +427,13 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
   row("status", [&](const StrategyResult& s) {
     return s.failure.empty() ? num("ok") : "<td class=\"num failed\">failed</td>";
   });
+  row("clearance from the true scene (m)", [&](const StrategyResult& s) {
+    if (s.true_clearance_m < 0) return num("—");
+    const std::string v = Fixed(s.true_clearance_m, 2) + " of " + Fixed(s.margin_m, 1);
+    if (s.truth_violations.empty()) return num(v + (s.true_clearance_m >= s.margin_m ? " (≥ margin)" : ""));
+    return "<td class=\"num failed\">" + v + ": UNSAFE, " + std::to_string(s.truth_violations.size()) + " violation(s)</td>";
+  });
+  row("planned against", [&](const StrategyResult& s) { return num(s.checked_against.empty() ? "—" : Html(s.checked_against)); });
   row("flight budget (s)", [&](const StrategyResult& s) { return num(Fixed(s.budget_s, 0)); });
   row("budget used (s)", [&](const StrategyResult& s) {
     std::string v = Fixed(s.flight_time_s, 0);
@@ -531,6 +538,8 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
       << "\"><h3><span class=\"swatch\" style=\"background:" << StrategyColor(s.name, k)
       << "\"></span>" << Html(s.name) << "</h3>\n";
     if (!s.failure.empty()) h << "<p class=\"failed\">Failed: " << Html(s.failure) << "</p>\n";
+    for (const std::string& v : s.truth_violations)
+      h << "<p class=\"failed\">Unsafe against the true scene: " << Html(v) << "</p>\n";
     h << "<table><tr><td>budget used</td><td class=\"num\">" << Fixed(s.flight_time_s, 0) << " of "
       << Fixed(s.budget_s, 0) << " s</td></tr><tr><td>photos</td><td class=\"num\">" << s.photos
       << "</td></tr><tr><td>path length</td><td class=\"num\">" << Fixed(s.path_length_m, 0)
@@ -647,6 +656,10 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["coverage_m2"] = s.coverage_m2;
     e["coverage_fraction"] = s.coverage_fraction;
     e["predicted_recall"] = s.predicted_recall >= 0 ? Json(s.predicted_recall) : Json(nullptr);
+    e["true_clearance_m"] = s.true_clearance_m >= 0 ? Json(s.true_clearance_m) : Json(nullptr);
+    e["safe_against_truth"] = s.true_clearance_m >= 0 ? Json(s.truth_violations.empty()) : Json(nullptr);
+    e["truth_violations"] = s.truth_violations;
+    e["checked_against"] = text_or_null(s.checked_against);
     Json metrics = Json::array();
     for (size_t i = 0; i < s.taus.size(); ++i) {
       metrics.push_back({{"tau_m", s.taus[i]},

@@ -49,6 +49,14 @@ struct StrategyResult {
   std::string model_path;  // reconstructed mesh or cloud; empty when reconstruction failed
   std::string error_ply;   // evaluate's error-coloured points; may be empty
   std::string failure;     // non-empty: which stage failed and why
+  // The flown plan against the true scene: its smallest clearance (capped
+  // at the margin; < 0 not measured), the margin, and the verifier's
+  // violations there (shown in red; the demo fails on them unless told not to).
+  double true_clearance_m = -1;
+  double margin_m = 0;
+  std::vector<std::string> truth_violations;
+  // What the plan was checked against when it was made ("mesh", "mesh and free-space map").
+  std::string checked_against;
 };
 
 struct DemoReportInput {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "apps/cli_common.h"
@@ -20,6 +21,7 @@
 #include "scenes/atomic_file.h"
 #include "scenes/error.h"
 #include "scenes/flight_plan.h"
+#include "scenes/free_space.h"
 #include "scenes/synthetic_scene.h"
 
 namespace aeroscan::apps {
@@ -76,6 +78,7 @@ struct PlanArgs {
   int samples = 0, candidates = 0;
   double ilp_time = 0;
   std::string output, report;
+  std::string free_space;  // the first flight's OctoMap .bt
   CLI::Option *budget_opt = nullptr, *budget_m_opt = nullptr, *speed_opt = nullptr,
               *hover_opt = nullptr, *camera_opt = nullptr;
 };
@@ -95,7 +98,9 @@ void RunPlan(const PlanArgs& a) {
   const scenes::Scene scene = scenes::LoadOrGenerateScene(a.common.mesh, a.common.seed);
   const std::string units = planner::CheckMeshUnits(scene.mesh, o.allow_units);
   if (!units.empty()) std::fprintf(stderr, "aeroscan: warning: %s\n", units.c_str());
-  planner::Planner p(scene.mesh, o, ProgressBar());
+  std::optional<scenes::FreeSpaceMap> free_space;
+  if (!a.free_space.empty()) free_space = scenes::FreeSpaceMap::Read(a.free_space);
+  planner::Planner p(scene.mesh, o, ProgressBar(), free_space ? &*free_space : nullptr);
   planner::PlannerSummary summary;
   scenes::FlightPlan plan = p.Plan(a.strategy, &summary);
   plan.georeference = scene.georeference;
@@ -125,6 +130,7 @@ scenes::FlightPlan ReadAnyPlan(const std::string& path, const scenes::Scene& sce
 struct VerifyArgs {
   CommonArgs common;
   std::string plan;
+  std::string free_space;
 };
 
 void RunVerify(const VerifyArgs& a) {
@@ -139,8 +145,28 @@ void RunVerify(const VerifyArgs& a) {
   v.alt_min_m = o.alt_min_m;
   v.alt_max_m = o.alt_max_m;
   v.geofence = o.geofence;
-  const planner::VerifyReport report = planner::VerifyPlan(plan, distance, v);
+  std::unique_ptr<planner::FreeSpaceClearance> clearance;
+  if (!a.free_space.empty()) {
+    // Where the plan flies and the mesh stands, from below the ground to
+    // above the highest waypoint.
+    Eigen::Vector3d lo = scene.mesh.BoundsMin().cwiseMin(plan.home), hi = scene.mesh.BoundsMax().cwiseMax(plan.home);
+    for (const auto& w : plan.waypoints) {
+      lo = lo.cwiseMin(w.position);
+      hi = hi.cwiseMax(w.position);
+    }
+    const Eigen::Vector3d pad = Eigen::Vector3d::Constant(2 * o.margin_m);
+    try {
+      clearance = std::make_unique<planner::FreeSpaceClearance>(scenes::FreeSpaceMap::Read(a.free_space), lo - pad,
+                                                                hi + pad, scene.mesh.BoundsMax().z(), o.margin_m,
+                                                                o.threads);
+    } catch (const BadInputError& e) {
+      const std::string what = e.what();
+      throw BadInputError(what.rfind(a.free_space, 0) == 0 ? what : a.free_space + ": " + what);
+    }
+  }
+  const planner::VerifyReport report = planner::VerifyPlan(plan, distance, v, clearance.get());
   std::printf("%s: %s", a.plan.c_str(), report.BriefReport().c_str());
+  if (!clearance) std::printf("  (checked against the mesh only: --free-space FILE.bt adds the first flight's map)\n");
   std::fflush(stdout);
   if (!report.safe()) std::exit(3);
 }
@@ -275,6 +301,8 @@ void AddPlannerCommands(CLI::App& app) {
   plan_cmd->add_option("-o,--output", plan->output, "plan.json to write")->required();
   plan_cmd->add_option("--report", plan->report,
                        "folder for coverage.ply, top.png, oblique.png, summary.json");
+  plan_cmd->add_option("--free-space", plan->free_space,
+                       "the first flight's free-space map (coarse's free_space.bt): fly only where it saw empty air");
   plan_cmd->callback([plan] { RunPlan(*plan); });
 
   auto verify = std::make_shared<VerifyArgs>();
@@ -285,6 +313,8 @@ void AddPlannerCommands(CLI::App& app) {
   verify_cmd->add_option("--plan", verify->plan,
                          "plan.json or a mission file (.plan, .waypoints, Litchi .csv, .kmz, .kml, .geojson)")
       ->required();
+  verify_cmd->add_option("--free-space", verify->free_space,
+                         "free-space map (.bt): also keep the margin from its occupied and unknown voxels");
   verify_cmd->callback([verify] { RunVerify(*verify); });
 
   auto coverage = std::make_shared<CoverageArgs>();

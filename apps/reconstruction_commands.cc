@@ -248,6 +248,13 @@ void RunReconstruct(ReconstructArgs args) {
     const std::string coarse = (std::filesystem::path(args.output) / "coarse.ply").string();
     scenes::WriteMesh(scenes::ReadMesh(summary.mesh_path), coarse);
     std::printf("coarse mesh (ENU metres): %s\n", coarse.c_str());
+    if (summary.free_space) {
+      const auto& v = summary.free_space->volumes;
+      const double box = v.free_m3 + v.occupied_m3 + v.unknown_m3;
+      std::printf("free space (OctoMap, %.2f m voxels): %s\n  in the site's box: %.0f %% free, %.1f %% occupied, %.0f %% unknown\n",
+                  summary.free_space->resolution_m, summary.free_space_path.c_str(), 100 * v.free_m3 / box,
+                  100 * v.occupied_m3 / box, 100 * v.unknown_m3 / box);
+    }
   } else {
     std::printf("model: %s\n       %s\n", summary.fused_path.c_str(), summary.mesh_path.c_str());
   }
@@ -440,9 +447,13 @@ void AddReconstructionCommands(CLI::App& app) {
   coarse->options.max_image_size = 1000;       // fast: the planner needs shape, not detail
   coarse->options.fusion.pixel_step = 2;
   coarse->options.meshing.target_faces = 100000;
+  coarse->options.free_space_map = true;  // OUT/free_space.bt: where the planner may fly
   CLI::App* coarse_cmd = app.add_subcommand(
       "coarse", "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");
   AddReconstructOptions(coarse_cmd, *coarse);
+  coarse_cmd->add_option("--free-space-resolution", coarse->options.free_space.resolution_m,
+                         "voxel edge of OUT/free_space.bt, metres (0 = the site's longest side / 400, 0.25–1 m)")
+      ->capture_default_str();
   coarse_cmd->callback([coarse] { RunReconstruct(*coarse); });
 
   auto import_cameras = std::make_shared<ImportCamerasArgs>();

@@ -1,5 +1,6 @@
 #include "planner/mesh_distance.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
@@ -37,6 +38,79 @@ double PointTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vecto
   const double denom = 1.0 / (va + vb + vc);
   const double v = vb * denom, w = vc * denom;
   return (p - (a + ab * v + ac * w)).squaredNorm();
+}
+
+namespace {
+
+// Ericson 5.1.9: closest points of segments p1-q1 and p2-q2; `s` is the
+// parameter on the first.
+double SegmentSegmentDistanceSquared(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1,
+                                     const Eigen::Vector3d& p2, const Eigen::Vector3d& q2, double* s_out) {
+  constexpr double kEps = 1e-18;
+  const Eigen::Vector3d d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0, t = 0;
+  if (a <= kEps && e <= kEps) {
+  } else if (a <= kEps) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= kEps) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  *s_out = s;
+  return (p1 + d1 * s - (p2 + d2 * t)).squaredNorm();
+}
+
+}  // namespace
+
+double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& a,
+                                      const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* where) {
+  // Two convex sets: either the segment crosses the triangle, or a closest
+  // pair has an end of the segment or a point on an edge of the triangle.
+  const Eigen::Vector3d e1 = b - a, e2 = c - a, d = q - p;
+  const Eigen::Vector3d h = d.cross(e2);
+  const double det = e1.dot(h);
+  if (std::abs(det) > 1e-14 * e1.norm() * e2.norm() * std::max(d.norm(), 1e-12)) {
+    const double inv = 1.0 / det;
+    const Eigen::Vector3d sv = p - a;
+    const double u = inv * sv.dot(h);
+    const Eigen::Vector3d qv = sv.cross(e1);
+    const double v = inv * d.dot(qv), t = inv * e2.dot(qv);
+    if (u >= 0 && v >= 0 && u + v <= 1 && t >= 0 && t <= 1) {
+      if (where) *where = t;
+      return 0;
+    }
+  }
+  double best = PointTriangleDistanceSquared(p, a, b, c), best_t = 0;
+  const double at_q = PointTriangleDistanceSquared(q, a, b, c);
+  if (at_q < best) {
+    best = at_q;
+    best_t = 1;
+  }
+  const Eigen::Vector3d* corners[3] = {&a, &b, &c};
+  for (int k = 0; k < 3; ++k) {
+    double s = 0;
+    const double e = SegmentSegmentDistanceSquared(p, q, *corners[k], *corners[(k + 1) % 3], &s);
+    if (e < best) {
+      best = e;
+      best_t = s;
+    }
+  }
+  if (where) *where = best_t;
+  return best;
 }
 
 MeshDistance::MeshDistance(const scenes::Mesh& mesh, double cell_m) {
@@ -147,6 +221,50 @@ bool MeshDistance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d&
     if (!Clear(a + t * (b - a), need)) return false;
   }
   return true;
+}
+
+double MeshDistance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
+                                         double* where) const {
+  // Triangles in the cells within `radius` of the segment, gathered piece
+  // by piece (short pieces keep the boxes tight on long diagonal legs).
+  const double length = (b - a).norm();
+  const double piece_m = std::max(cell_, radius);
+  const int pieces = std::max(1, static_cast<int>(std::ceil(length / piece_m)));
+  const Eigen::Vector3d grid_hi = origin_ + dims_.cast<double>() * cell_;
+  const double reach = radius + 0.5 * std::sqrt(3.0) * cell_;
+  std::vector<int> near;
+  for (int piece = 0; piece < pieces; ++piece) {
+    const Eigen::Vector3d p0 = a + (b - a) * (double(piece) / pieces);
+    const Eigen::Vector3d p1 = a + (b - a) * (double(piece + 1) / pieces);
+    const Eigen::Vector3d lo = p0.cwiseMin(p1) - Eigen::Vector3d::Constant(radius);
+    const Eigen::Vector3d hi = p0.cwiseMax(p1) + Eigen::Vector3d::Constant(radius);
+    if ((hi.array() < origin_.array()).any() || (lo.array() > grid_hi.array()).any()) continue;
+    const Eigen::Vector3i l = CellOf(lo), h = CellOf(hi);
+    const Eigen::Vector3d d = p1 - p0;
+    const double len2 = d.squaredNorm();
+    for (int z = l.z(); z <= h.z(); ++z)
+      for (int y = l.y(); y <= h.y(); ++y)
+        for (int x = l.x(); x <= h.x(); ++x) {
+          const Eigen::Vector3d centre = origin_ + (Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) * cell_;
+          const double t = len2 > 0 ? std::clamp((centre - p0).dot(d) / len2, 0.0, 1.0) : 0.0;
+          if ((p0 + t * d - centre).norm() > reach) continue;
+          const size_t c = (static_cast<size_t>(z) * dims_.y() + y) * dims_.x() + x;
+          near.insert(near.end(), cell_items_.begin() + cell_start_[c], cell_items_.begin() + cell_start_[c + 1]);
+        }
+  }
+  std::sort(near.begin(), near.end());
+  near.erase(std::unique(near.begin(), near.end()), near.end());
+  double best = radius * radius, best_t = 0;
+  for (int i : near) {
+    double t = 0;
+    const double d2 = SegmentTriangleDistanceSquared(a, b, a_[i], b_[i], c_[i], &t);
+    if (d2 < best) {
+      best = d2;
+      best_t = t;
+    }
+  }
+  if (where) *where = best_t;
+  return std::min(radius, std::sqrt(best));
 }
 
 }  // namespace aeroscan::planner

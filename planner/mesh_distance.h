@@ -36,6 +36,11 @@ class MeshDistance {
   double SegmentMinDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
                             double step, double* where = nullptr) const;
 
+  // The exact smallest distance from segment a-b to the mesh when it is
+  // below `radius`, else `radius`; `where` gets its parameter in [0, 1].
+  double SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
+                             double* where = nullptr) const;
+
   int triangle_count() const { return static_cast<int>(a_.size()); }
 
  private:
@@ -47,6 +52,11 @@ class MeshDistance {
   std::vector<int> cell_start_;  // CSR over cells
   std::vector<int> cell_items_;
 };
+
+// Exact squared distance from segment p-q to triangle abc; `where` gets the
+// parameter on p-q of a closest point.
+double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& a,
+                                      const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* where = nullptr);
 
 // Exact squared distance from p to triangle abc.
 double PointTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& a,

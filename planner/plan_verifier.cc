@@ -54,15 +54,48 @@ void VerifierOptions::Check() const {
     throw BadInputError("Invalid configuration. VerifierOptions::step_m must be >= 0");
 }
 
+namespace {
+
+// The part [t0, t1] of a-b inside the take-off column (0.5 m around home,
+// below `height` above it); t0 > t1 when it does not enter it.
+std::pair<double, double> ColumnSpan(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& home,
+                                     double height) {
+  double t0 = 0, t1 = 1;
+  const Eigen::Vector2d A = a.head<2>() - home.head<2>(), D = (b - a).head<2>();
+  const double r2 = 0.25;
+  const double qa = D.squaredNorm(), qb = 2 * A.dot(D), qc = A.squaredNorm() - r2;
+  if (qa < 1e-18) {
+    if (qc >= 0) return {1, 0};
+  } else {
+    const double disc = qb * qb - 4 * qa * qc;
+    if (disc <= 0) return {1, 0};
+    const double root = std::sqrt(disc);
+    t0 = std::max(t0, (-qb - root) / (2 * qa));
+    t1 = std::min(t1, (-qb + root) / (2 * qa));
+  }
+  const double za = a.z() - home.z(), dz = b.z() - a.z();
+  if (std::abs(dz) < 1e-12) {
+    if (za >= height) return {1, 0};
+  } else if (dz > 0) {
+    t1 = std::min(t1, (height - za) / dz);
+  } else {
+    t0 = std::max(t0, (height - za) / dz);
+  }
+  return {t0, t1};
+}
+
+}  // namespace
+
 VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& distance,
-                        const VerifierOptions& options) {
+                        const VerifierOptions& options, const FreeSpaceClearance* free_space) {
   options.Check();
   VerifyReport report;
   report.min_clearance_m = options.margin_m;
   const double step = options.step_m > 0 ? options.step_m : options.margin_m / 8;
   const Eigen::Vector3d home = plan.home;
+  const double column_height = 1.5 * options.margin_m;
   auto in_column = [&](const Eigen::Vector3d& p) {
-    return (p.head<2>() - home.head<2>()).norm() < 0.5 && p.z() - home.z() < 1.5 * options.margin_m;
+    return (p.head<2>() - home.head<2>()).norm() < 0.5 && p.z() - home.z() < column_height;
   };
   std::vector<Eigen::Vector3d> points = {home};
   for (const auto& w : plan.waypoints) points.push_back(w.position);
@@ -70,16 +103,36 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
   const int n = static_cast<int>(plan.waypoints.size());
   for (int leg = 0; leg + 1 < static_cast<int>(points.size()); ++leg) {
     const Eigen::Vector3d a = points[leg], b = points[leg + 1];
-    const int samples = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    const std::string leg_name = leg < n ? "leg into waypoint " + std::to_string(leg) : std::string("leg back home");
+    // The exact distance over the leg, less its part in the take-off column.
+    const auto [e0, e1] = ColumnSpan(a, b, home, column_height);
+    std::vector<std::pair<double, double>> checked;
+    if (e0 > e1) {
+      checked.push_back({0, 1});
+    } else {
+      if (e0 > 0) checked.push_back({0, e0});
+      if (e1 < 1) checked.push_back({e1, 1});
+    }
     double worst = options.margin_m;
     Eigen::Vector3d worst_at = a;
-    for (int i = 0; i <= samples; ++i) {
-      const Eigen::Vector3d p = a + (b - a) * (double(i) / samples);
-      if (in_column(p)) continue;
-      const double d = distance.DistanceUpTo(p, options.margin_m);
+    std::string near = "mesh";
+    for (const auto& [s0, s1] : checked) {
+      const Eigen::Vector3d p = a + s0 * (b - a), q = a + s1 * (b - a);
+      double t = 0;
+      const double d = distance.SegmentDistanceUpTo(p, q, worst, &t);
       if (d < worst) {
         worst = d;
-        worst_at = p;
+        worst_at = p + t * (q - p);
+        near = "mesh";
+      }
+      if (free_space) {
+        scenes::SpaceState state = scenes::SpaceState::kFree;
+        const double f = free_space->SegmentDistanceUpTo(p, q, worst, &t, &state);
+        if (f < worst) {
+          worst = f;
+          worst_at = p + t * (q - p);
+          near = std::string(scenes::SpaceStateName(state)) + " space";
+        }
       }
     }
     ++report.legs_checked;
@@ -91,15 +144,36 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
       v.value = worst;
       v.limit = options.margin_m;
       v.where = worst_at;
-      v.message =
-          (leg < n ? "leg into waypoint " + std::to_string(leg) : std::string("leg back home")) +
-          Fmt(" passes %.2f m from the mesh (margin %.2f m) at (%.1f, %.1f, ", worst,
-              options.margin_m, worst_at.x(), worst_at.y()) +
-          Fmt("%.1f)", worst_at.z());
+      v.near = near;
+      v.message = leg_name +
+                  Fmt(" passes %.2f m from the ", worst) + near + Fmt(" (margin %.2f m) at (%.1f, ", options.margin_m, worst_at.x()) +
+                  Fmt("%.1f, %.1f)", worst_at.y(), worst_at.z());
       report.violations.push_back(v);
+    }
+    // In the take-off column the map must still say free (above the ground
+    // voxels at home).
+    if (free_space && e0 <= e1) {
+      const double floor = home.z() + std::max(0.5, 2 * free_space->cell_m());
+      const double length = (b - a).norm();
+      const int samples = std::max(1, static_cast<int>(std::ceil((e1 - e0) * length / (free_space->cell_m() / 2))));
+      for (int i = 0; i <= samples; ++i) {
+        const Eigen::Vector3d p = a + (e0 + (e1 - e0) * i / samples) * (b - a);
+        if (p.z() < floor) continue;
+        const scenes::SpaceState state = free_space->State(p);
+        if (state == scenes::SpaceState::kFree) continue;
+        Violation v;
+        v.kind = Violation::Kind::kTakeOff;
+        v.waypoint = leg;
+        v.where = p;
+        v.near = std::string(scenes::SpaceStateName(state)) + " space";
+        v.message = leg_name + " climbs through " + v.near + Fmt(" above home at %.1f m", p.z() - home.z());
+        report.violations.push_back(v);
+        break;
+      }
     }
     // Geofence on sampled points of every leg.
     if (!options.geofence.empty()) {
+      const int samples = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
       for (int i = 0; i <= samples; ++i) {
         const Eigen::Vector3d p = a + (b - a) * (double(i) / samples);
         if (!InsideGeofence(options.geofence, p.head<2>())) {

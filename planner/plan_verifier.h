@@ -1,6 +1,7 @@
-// Safety check of a flight plan against a mesh: every leg keeps the margin
-// from every triangle, every waypoint lies within the altitude limits and the
-// geofence, and the tour fits the budget. The planner runs it on every plan
+// Safety check of a flight plan against a mesh (and the first flight's
+// free-space map, when there is one): every leg keeps the margin from every
+// triangle and every occupied or unknown voxel, every waypoint lies within
+// the altitude limits and the geofence, and the tour fits the budget. The planner runs it on every plan
 // it writes; `aeroscan verify` runs it on any plan.json.
 //
 // Take-off and landing: the drone starts on the ground, so the vertical column
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "planner/free_space_clearance.h"
 #include "planner/mesh_distance.h"
 #include "scenes/flight_plan.h"
 
@@ -22,7 +24,7 @@ struct VerifierOptions {
   double alt_min_m = 10;                  // above home z, metres
   double alt_max_m = 120;                 // above home z, metres, > alt_min_m
   std::vector<Eigen::Vector2d> geofence;  // empty = none
-  // Segment sampling step, metres; 0 = margin / 8.
+  // Geofence sampling step along each leg, metres; 0 = margin / 8.
   double step_m = 0;
   // Budget tolerance, seconds or metres (float round-off of summed legs).
   double budget_tolerance = 1e-6;
@@ -43,6 +45,9 @@ struct Violation {
   double value = 0;  // distance to the mesh, altitude, seconds, metres
   double limit = 0;  // the limit it broke
   Eigen::Vector3d where = Eigen::Vector3d::Zero();
+  // What a clearance or take-off violation came near: "mesh", "occupied
+  // space" or "unknown space" (the free-space map's voxels).
+  std::string near;
   std::string message;
 };
 
@@ -54,8 +59,11 @@ struct VerifyReport {
   std::string BriefReport() const;
 };
 
+// Clearance is exact: each leg's true smallest distance to the mesh
+// (segment–triangle) and, with `free_space`, to its occupied and unknown
+// voxels (segment–box); the take-off column must be free in the map.
 VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& distance,
-                        const VerifierOptions& options);
+                        const VerifierOptions& options, const FreeSpaceClearance* free_space = nullptr);
 
 const char* ViolationKindName(Violation::Kind kind);
 

@@ -1,5 +1,6 @@
 #include "planner/planner.h"
 
+
 #include <omp.h>
 
 #include <algorithm>
@@ -280,7 +281,8 @@ std::string CheckMeshUnits(const scenes::Mesh& mesh, bool allow) {
   return message;
 }
 
-Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, ProgressCallback progress)
+Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, ProgressCallback progress,
+                 const scenes::FreeSpaceMap* free_space)
     : mesh_(mesh), options_(options), progress_(std::move(progress)) {
   options_.Check();
   const auto t0 = Clock::now();
@@ -291,6 +293,17 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   distance_ = std::make_unique<MeshDistance>(mesh_);
   const Eigen::Vector3d lo = mesh_.BoundsMin(), hi = mesh_.BoundsMax();
   ground_z_ = std::isfinite(options_.ground_z_m) ? options_.ground_z_m : lo.z();
+  if (free_space) {
+    // Everywhere a candidate, a baseline or a transit leg may go: the capture
+    // range and the margin around the mesh, from below the ground to the
+    // altitude limit.
+    const double reach = options_.ResolvedMaxDistance() + 2 * options_.margin_m;
+    const double top = (options_.home.allFinite() ? options_.home.z() : ground_z_) + options_.alt_max_m + options_.margin_m;
+    free_space_ = std::make_unique<FreeSpaceClearance>(
+        *free_space, Eigen::Vector3d(lo.x() - reach, lo.y() - reach, std::min(lo.z(), ground_z_) - options_.margin_m),
+        Eigen::Vector3d(hi.x() + reach, hi.y() + reach, std::max(top, hi.z() + options_.margin_m)), hi.z(),
+        options_.margin_m, options_.threads);
+  }
   auto ground_below = [&](const Eigen::Vector2d& xy) {
     scenes::Ray ray;
     ray.origin = Eigen::Vector3f(xy.x(), xy.y(), hi.z() + 10);
@@ -305,12 +318,48 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
     ray.t_far = static_cast<float>(options_.alt_max_m);
     return !caster_->Occluded(ray);
   };
+  // With a free-space map the take-off column, exempt from the margin up to
+  // 1.5 margins, must still be air the first flight saw empty.
+  auto free_column = [&](const Eigen::Vector3d& h) {
+    if (!free_space_) return true;
+    const double step = free_space_->cell_m() / 2;
+    for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= 1.5 * options_.margin_m; z += step)
+      if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree) return false;
+    return true;
+  };
+  const double climb = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
+  auto take_off_ok = [&](const Eigen::Vector3d& h) {
+    const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb);
+    return column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
+           ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
+                    0.5 * options_.margin_m) &&
+           ClearAt(top, 1.25 * options_.margin_m);
+  };
   if (options_.home.allFinite()) {
     home_ = options_.home;
     if (!column_clear(home_)) {
       throw BadInputError(Fmt("home (%.1f, %.1f, ", home_.x(), home_.y()) +
                           Fmt("%.1f) is inside or under a structure: ", home_.z()) +
                           "the column above it is blocked; choose a take-off point in the open");
+    }
+    if (!free_column(home_)) {
+      // The nearest ground point whose column the first flight saw empty.
+      std::string hint = "no free take-off point within 200 m: fly the first flight over the take-off area";
+      bool found = false;
+      for (double r = 2; r <= 200 && !found; r += 2) {
+        const int n = std::max(8, static_cast<int>(2 * M_PI * r / 2));
+        for (int k = 0; k < n && !found; ++k) {
+          const Eigen::Vector2d xy = home_.head<2>() + r * Eigen::Vector2d(std::cos(2 * M_PI * k / n), std::sin(2 * M_PI * k / n));
+          const Eigen::Vector3d h(xy.x(), xy.y(), ground_below(xy));
+          if (h.z() > ground_z_ + 1 || !take_off_ok(h)) continue;
+          hint = Fmt("the nearest free take-off point is (%.1f, %.1f, ", h.x(), h.y()) +
+                 Fmt("%.1f): pass --home ", h.z()) + Fmt("%.1f,%.1f,", h.x(), h.y()) + Fmt("%.1f", h.z());
+          found = true;
+        }
+      }
+      throw BadInputError(Fmt("home (%.1f, %.1f, ", home_.x(), home_.y()) +
+                          Fmt("%.1f) lies in space the first flight did not see empty (unknown or occupied in the ", home_.z()) +
+                          "free-space map); " + hint);
     }
   } else {
     // Ground at the corners of the bounds (inset), else outside them: never
@@ -324,12 +373,7 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
                                  (corner & 2) ? hi.y() - d : lo.y() + d);
         home_ = Eigen::Vector3d(xy.x(), xy.y(), ground_below(xy));
         if (pass == 0 && home_.z() > ground_z_ + 1) continue;  // a roof, not the ground
-        const Eigen::Vector3d top =
-            home_ + Eigen::Vector3d(0, 0, std::max(options_.alt_min_m, 1.5 * options_.margin_m));
-        found = column_clear(home_) && InsideGeofence(options_.geofence, xy) &&
-                distance_->SegmentClear(home_ + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top,
-                                        options_.margin_m, 0.5 * options_.margin_m) &&
-                distance_->Clear(top, 1.25 * options_.margin_m);
+        found = take_off_ok(home_);
       }
     }
     if (!found)
@@ -346,13 +390,13 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   // The verifier exempts the column only up to 1.5 margins: above that the
   // climb must keep the margin like any leg.
   const Eigen::Vector3d exempt_top = home_ + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m);
-  if (!distance_->SegmentClear(exempt_top, first, options_.margin_m, 0.5 * options_.margin_m)) {
+  if (!ClearLeg(exempt_top, first, options_.margin_m, 0.5 * options_.margin_m)) {
     throw BadInputError(
         Fmt("home (%.1f, %.1f) is closer than the margin %.1f m to a structure beside ", home_.x(),
             home_.y(), options_.margin_m) +
         "its take-off column: move it into the open");
   }
-  if (!distance_->Clear(first, options_.margin_m * 1.25)) {
+  if (!ClearAt(first, options_.margin_m * 1.25)) {
     throw BadInputError(
         Fmt("home (%.1f, %.1f) is within the margin of a structure at the take-off height %.1f m: "
             "move it into the open",
@@ -382,6 +426,14 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
 
 Planner::~Planner() = default;
 
+bool Planner::ClearAt(const Eigen::Vector3d& p, double radius) const {
+  return distance_->Clear(p, radius) && (!free_space_ || free_space_->Clear(p, radius));
+}
+
+bool Planner::ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, double step) const {
+  return distance_->SegmentClear(a, b, radius, step) && (!free_space_ || free_space_->SegmentClear(a, b, radius));
+}
+
 scenes::FlightPlan Planner::BasePlan(const std::string& strategy) const {
   scenes::FlightPlan plan;
   plan.camera = camera_;
@@ -400,7 +452,7 @@ VerifyReport Planner::Verify(const scenes::FlightPlan& plan) const {
   v.alt_min_m = options_.alt_min_m;
   v.alt_max_m = options_.alt_max_m;
   v.geofence = options_.geofence;
-  return VerifyPlan(plan, *distance_, v);
+  return VerifyPlan(plan, *distance_, v, free_space_.get());
 }
 
 std::vector<BinMask> Planner::CoverPlan(const scenes::FlightPlan& plan) const {
@@ -500,7 +552,7 @@ void Planner::BuildCandidates() {
     for (int i = 0; i < batch; ++i) {
       const Eigen::Vector3d& p = proposals[i];
       if (!InsideGeofence(options_.geofence, p.head<2>())) continue;
-      if (!distance_->Clear(p, need)) continue;
+      if (!ClearAt(p, need)) continue;
       const SurfaceSample& s = samples[origin[i]];
       // Reached from the visible side without crossing the mesh: outside.
       if (caster_->Occluded(s.position + 0.05 * s.normal, p, 1e-3)) continue;
@@ -534,10 +586,10 @@ void Planner::BuildCandidates() {
   const SegmentFlyable flyable = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     for (const Eigen::Vector3d& p : {a, b}) {
       if (p.z() < z_lo || p.z() > z_hi || !InsideGeofence(options_.geofence, p.head<2>()) ||
-          !distance_->Clear(p, need))
+          !ClearAt(p, need))
         return false;
     }
-    return distance_->SegmentClear(a, b, m, m * kEdgeStepFraction);
+    return ClearLeg(a, b, m, m * kEdgeStepFraction);
   };
   candidates_ = BuildCandidateViews(positions, *model_, options_, flyable);
   setup_seconds_["visibility"] = Since(t1);
@@ -554,15 +606,15 @@ std::vector<scenes::Waypoint> Planner::SafeConnect(const Eigen::Vector3d& a,
     w.position = p;
     return w;
   };
-  if (distance_->SegmentClear(a, b, m, step)) {
+  if (ClearLeg(a, b, m, step)) {
     *ok = true;
     return out;
   }
   const double top = home_.z() + options_.alt_max_m;
   const double z = std::min(top, std::max({a.z(), b.z(), mesh_.BoundsMax().z() + 1.5 * m}));
   const Eigen::Vector3d a_up(a.x(), a.y(), z), b_up(b.x(), b.y(), z);
-  *ok = distance_->SegmentClear(a, a_up, m, step) && distance_->SegmentClear(a_up, b_up, m, step) &&
-        distance_->SegmentClear(b_up, b, m, step);
+  *ok = ClearLeg(a, a_up, m, step) && ClearLeg(a_up, b_up, m, step) &&
+        ClearLeg(b_up, b, m, step);
   if ((a_up - a).norm() > 1e-6) out.push_back(point(a_up));
   if ((b_up - b).norm() > 1e-6) out.push_back(point(b_up));
   return out;
@@ -608,6 +660,7 @@ void Planner::FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* s) {
   const auto t0 = Clock::now();
   s->coverage_m2 = Coverage(plan);
   s->seconds["coverage"] += Since(t0);
+  s->checked_against = free_space_ ? "mesh and free-space map" : "mesh";
   s->reachable_max_m2 = ReachableMaximum();
   s->coverage_share = s->reachable_max_m2 > 0 ? s->coverage_m2 / s->reachable_max_m2 : 0;
   {
@@ -837,7 +890,7 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
     std::partial_sort(near.begin(), near.begin() + kk, near.end());
     for (int q = 0; q < kk; ++q) {
       const int j = near[q].second;
-      if (distance_->SegmentClear(nodes[i], nodes[j], m, step))
+      if (ClearLeg(nodes[i], nodes[j], m, step))
         proposals[i].push_back({j, std::sqrt(near[q].first)});
     }
   }
@@ -991,7 +1044,7 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
     // centre (a roadmap node). The same rule enters a strip at its near end.
     Eigen::Vector3d strip_centre = Eigen::Vector3d::Constant(NAN);
     auto leave_strip = [&](const Eigen::Vector3d& next) {
-      if (strip_centre.allFinite() && !distance_->SegmentClear(plan.waypoints.back().position, next, m, step)) {
+      if (strip_centre.allFinite() && !ClearLeg(plan.waypoints.back().position, next, m, step)) {
         scenes::Waypoint w;
         w.position = strip_centre;
         plan.waypoints.push_back(w);
@@ -1004,7 +1057,7 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
       const Eigen::Vector3d from = plan.waypoints.back().position;
       if ((centres.back() - from).squaredNorm() < (centres.front() - from).squaredNorm())
         std::reverse(centres.begin(), centres.end());
-      if (centres.size() > 1 && !distance_->SegmentClear(from, centres.front(), m, step)) {
+      if (centres.size() > 1 && !ClearLeg(from, centres.front(), m, step)) {
         scenes::Waypoint w;
         w.position = c.position;
         plan.waypoints.push_back(w);
@@ -1114,7 +1167,8 @@ std::string PlannerSummary::BriefReport() const {
   if (roadmap_edges > 0) out << ", " << roadmap_edges << " roadmap edges";
   out << "\n  seconds:";
   for (const auto& [k, v] : seconds) out << " " << k << Fmt(" %.2f", v);
-  out << "\n  verifier: " << verify.BriefReport();
+  out << "\n  verifier (against the " << checked_against
+      << (checked_against == "mesh" ? " only; no free-space map" : "") << "): " << verify.BriefReport();
   for (const auto& w : warnings) out << "  warning: " << w << "\n";
   return out.str();
 }
@@ -1146,6 +1200,7 @@ std::string PlannerSummary::ToJson() const {
   j["seconds"] = seconds;
   j["warnings"] = warnings;
   j["verify"] = {{"safe", verify.safe()},
+                 {"checked_against", checked_against},
                  {"violations", verify.violations.size()},
                  {"min_clearance_m", verify.min_clearance_m}};
   return j.dump(2);

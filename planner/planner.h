@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "planner/coverage.h"
+#include "planner/free_space_clearance.h"
 #include "planner/mesh_distance.h"
 #include "planner/orienteering.h"
 #include "planner/plan_verifier.h"
@@ -59,6 +60,8 @@ struct PlannerSummary {
   std::string fit;
   std::map<std::string, double> seconds;  // per stage
   std::vector<std::string> warnings;
+  // What the plan's safety was checked against: "mesh" or "mesh and free-space map".
+  std::string checked_against = "mesh";
   VerifyReport verify;
 
   std::string BriefReport() const;
@@ -69,8 +72,12 @@ class Planner {
  public:
   // Validates the mesh (units, home, emptiness) and builds samples, ray
   // caster and distance grid. Throws BadInputError with a hint.
+  // With `free_space` (the first flight's map, scenes/free_space.h) every
+  // candidate, leg and take-off column must also keep the margin from its
+  // occupied and unknown voxels (free_space_clearance.h); without it the plan
+  // is checked against the mesh only.
   Planner(const scenes::Mesh& mesh, const PlannerOptions& options,
-          ProgressCallback progress = nullptr);
+          ProgressCallback progress = nullptr, const scenes::FreeSpaceMap* free_space = nullptr);
   ~Planner();
 
   scenes::FlightPlan PlanOptimized(PlannerSummary* summary);
@@ -91,6 +98,8 @@ class Planner {
   const Eigen::Vector3d& home() const { return home_; }
   const PlannerOptions& options() const { return options_; }
   const MeshDistance& distance() const { return *distance_; }
+  // The free-space clearance, or null when planning against the mesh only.
+  const FreeSpaceClearance* free_space() const { return free_space_.get(); }
   // Candidate views (built on first use).
   const std::vector<CandidatePosition>& Candidates();
   // A plan with this planner's camera, home and budget and no waypoints.
@@ -98,6 +107,9 @@ class Planner {
 
  private:
   void BuildCandidates();
+  // Clearance from the mesh and, with a map, from its obstacle voxels.
+  bool ClearAt(const Eigen::Vector3d& p, double radius) const;
+  bool ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, double step) const;
   std::vector<scenes::Waypoint> SafeConnect(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                             bool* ok) const;
   scenes::FlightPlan WithTransit(const scenes::FlightPlan& pattern, bool* ok) const;
@@ -113,6 +125,7 @@ class Planner {
   ProgressCallback progress_;
   std::unique_ptr<scenes::RayCaster> caster_;
   std::unique_ptr<MeshDistance> distance_;
+  std::unique_ptr<FreeSpaceClearance> free_space_;
   std::unique_ptr<CoverageModel> model_;
   Eigen::Vector3d home_;
   double ground_z_ = 0;

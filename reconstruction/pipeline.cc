@@ -49,6 +49,19 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
                       {"mesh_faces", s.mesh_faces},
                       {"stages", stages},
                       {"frame", "local ENU metres"}};
+  if (s.free_space) {
+    const FreeSpaceSummary& f = *s.free_space;
+    j["free_space"] = {{"path", s.free_space_path},
+                       {"resolution_m", f.resolution_m},
+                       {"views", f.views},
+                       {"rays", f.rays},
+                       {"box_min", {f.box_lo.x(), f.box_lo.y(), f.box_lo.z()}},
+                       {"box_max", {f.box_hi.x(), f.box_hi.y(), f.box_hi.z()}},
+                       {"free_m3", f.volumes.free_m3},
+                       {"occupied_m3", f.volumes.occupied_m3},
+                       {"unknown_m3", f.volumes.unknown_m3},
+                       {"seconds", f.seconds}};
+  }
   if (s.position_sigma_m) j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(), s.position_sigma_m->z()};
   if (!failed_stage.empty()) j["failed"] = {{"stage", failed_stage}, {"error", error}};
   WriteFileAtomically((out / "summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
@@ -345,12 +358,34 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     paths.normal_dir = (out / "dense" / "stereo" / "normal_maps").string();
     paths.image_dir = images.string();
     FusionSummary fusion;
-    const scenes::Mesh cloud = FuseDepthMaps(LoadDepthViews(model, paths), {}, options.fusion, &fusion);
+    const std::vector<DepthView> depth_views = LoadDepthViews(model, paths);
+    const scenes::Mesh cloud = FuseDepthMaps(depth_views, {}, options.fusion, &fusion);
     if (cloud.vertices.size() < 3) throw Error("fusion kept " + std::to_string(cloud.vertices.size()) + " points");
     summary.fused_path = (out / "fused.ply").string();
     scenes::WriteMesh(cloud, summary.fused_path);
     summary.fused_points = fusion.points;
     finish(std::to_string(fusion.points) + " points from " + std::to_string(fusion.candidate_pixels) + " pixels");
+
+    if (options.free_space_map) {
+      // The site's box: the fused surface and the cameras that saw it.
+      stage = "free space";
+      Eigen::Vector3d lo = cloud.BoundsMin(), hi = cloud.BoundsMax();
+      for (const DepthView& v : depth_views) {
+        lo = lo.cwiseMin(v.pose.Center());
+        hi = hi.cwiseMax(v.pose.Center());
+      }
+      FreeSpaceSummary fs_summary;
+      const scenes::FreeSpaceMap map = BuildFreeSpaceMap(depth_views, lo, hi, options.free_space, &fs_summary);
+      summary.free_space_path = (out / "free_space.bt").string();
+      map.Write(summary.free_space_path);
+      summary.free_space = fs_summary;
+      char line[256];
+      std::snprintf(line, sizeof(line),
+                    "%.2f m voxels from %ld rays of %d views; in the site's box %.0f m3 free, %.0f occupied, %.0f unknown",
+                    fs_summary.resolution_m, fs_summary.rays, fs_summary.views, fs_summary.volumes.free_m3,
+                    fs_summary.volumes.occupied_m3, fs_summary.volumes.unknown_m3);
+      finish(line);
+    }
 
     // Meshing.
     stage = "meshing";

@@ -7,6 +7,7 @@
 //   OUT/dense/stereo/{depth_maps,normal_maps}/NAME.geometric.bin
 //   OUT/fused.ply        point cloud with normals and colours
 //   OUT/mesh.ply         surface mesh
+//   OUT/free_space.bt    free/occupied/unknown space (OctoMap), on request
 //   OUT/summary.json     per-stage timings and counts
 #pragma once
 
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "reconstruction/colmap_driver.h"
+#include "reconstruction/free_space_mapping.h"
 #include "reconstruction/fusion.h"
 #include "reconstruction/meshing.h"
 #include "reconstruction/mvs.h"
@@ -48,6 +50,10 @@ struct ReconstructOptions {
   MvsOptions mvs;
   FusionOptions fusion;
   MeshingOptions meshing;
+  // Also write OUT/free_space.bt, the free space the photos' depths saw
+  // (free_space_mapping.h); `coarse` turns it on for the planner.
+  bool free_space_map = false;
+  FreeSpaceOptions free_space;
 
   void Check() const;
 };
@@ -72,8 +78,9 @@ struct ReconstructionSummary {
   int depth_maps = 0;
   long fused_points = 0;
   long mesh_faces = 0;
+  std::optional<FreeSpaceSummary> free_space;  // when the map was built
   std::vector<StageSummary> stages;
-  std::string sparse_dir, fused_path, mesh_path;
+  std::string sparse_dir, fused_path, mesh_path, free_space_path;
 };
 
 // The photos (JPEG, PNG, TIFF) in a folder, sorted by name; other files are

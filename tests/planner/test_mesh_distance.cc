@@ -58,5 +58,50 @@ TEST(MeshDistance, SegmentThroughBoxIsNotClear) {
       distance.SegmentClear(Eigen::Vector3d(-5, 0, 21), Eigen::Vector3d(5, 0, 21), 7, 0.5));
 }
 
+TEST(MeshDistance, ExactSegmentDistanceNeverMissesWhatDenseSamplingFinds) {
+  scenes::Mesh mesh = testing::GroundWithBox();
+  mesh.Append(testing::Box(Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(25, 30, 40)));
+  const MeshDistance distance(mesh);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-40, 40), z(1, 45), len(1, 40);
+  const double r = 6;
+  int near = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3d a(u(rng), u(rng), z(rng));
+    const Eigen::Vector3d dir = Eigen::Vector3d(u(rng), u(rng), 0.3 * u(rng)).normalized();
+    const Eigen::Vector3d b = a + len(rng) * dir;
+    double sampled = r;
+    const int n = static_cast<int>(std::ceil((b - a).norm() / 0.01));
+    for (int i = 0; i <= n; ++i) sampled = std::min(sampled, distance.DistanceUpTo(a + (b - a) * (double(i) / n), r));
+    double where = -1;
+    const double exact = distance.SegmentDistanceUpTo(a, b, r, &where);
+    // Never above any sample; samples 1 cm apart are within 5 mm of the minimum.
+    EXPECT_LE(exact, sampled + 1e-9) << a.transpose() << " -> " << b.transpose();
+    EXPECT_GE(exact, sampled - 0.005 - 1e-9) << a.transpose() << " -> " << b.transpose();
+    if (exact < r) {
+      ++near;
+      EXPECT_NEAR(distance.DistanceUpTo(a + where * (b - a), r), exact, 1e-6);
+    }
+  }
+  EXPECT_GT(near, 30);  // the test exercised legs near the mesh
+}
+
+TEST(MeshDistance, ExactSegmentDistanceSeparatesACentimetreEitherSideOfTheMargin) {
+  // A wall face at x = 10 (the box's side), a leg parallel to it.
+  const MeshDistance distance(testing::Box(Eigen::Vector3d(10, -20, 0), Eigen::Vector3d(20, 20, 30)));
+  const double margin = 5;
+  for (double off : {-0.01, 0.01}) {
+    const double x = 10 - margin - off;
+    const double d = distance.SegmentDistanceUpTo(Eigen::Vector3d(x, -15, 12), Eigen::Vector3d(x, 15, 18), margin);
+    if (off > 0) {
+      EXPECT_EQ(d, margin) << "at " << x;  // 5.01 m away: the query stops at the margin
+    } else {
+      EXPECT_NEAR(d, margin - 0.01, 1e-9) << "at " << x;
+    }
+  }
+  // A leg crossing a face: distance zero.
+  EXPECT_EQ(distance.SegmentDistanceUpTo(Eigen::Vector3d(0, 0, 5), Eigen::Vector3d(15, 0, 5), margin), 0.0);
+}
+
 }  // namespace
 }  // namespace aeroscan::planner

@@ -1,0 +1,156 @@
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+
+#include "planner/free_space_clearance.h"
+#include "planner/mesh_distance.h"
+#include "planner/plan_verifier.h"
+#include "planner/planner.h"
+#include "planner_test_meshes.h"
+#include "scenes/error.h"
+
+namespace aeroscan::planner {
+namespace {
+
+// A room seen from its middle: ground at z = 0, walls at x, y = ±30 and a
+// roof at z = 30, all one voxel thick (endpoints at voxel centres just
+// outside the faces), every ray from (0, 0, 10).
+scenes::FreeSpaceMap Room() {
+  scenes::FreeSpaceMap map(0.5);
+  std::vector<Eigen::Vector3d> ends;
+  for (double u = -29.75; u <= 29.75; u += 0.25) {
+    for (double v = -29.75; v <= 29.75; v += 0.25) {
+      ends.emplace_back(u, v, -0.25);
+      ends.emplace_back(u, v, 30.25);
+    }
+    for (double z = 0.25; z <= 29.75; z += 0.25) {
+      ends.emplace_back(30.25, u, z);
+      ends.emplace_back(-30.25, u, z);
+      ends.emplace_back(u, 30.25, z);
+      ends.emplace_back(u, -30.25, z);
+    }
+  }
+  map.InsertScan(Eigen::Vector3d(0, 0, 10), ends, 200);
+  return map;
+}
+
+class RoomFixture : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { map_ = new scenes::FreeSpaceMap(Room()); }
+  static void TearDownTestSuite() { delete map_; }
+  FreeSpaceClearance Clearance() const {
+    return FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 0, 5);
+  }
+  static scenes::FreeSpaceMap* map_;
+};
+scenes::FreeSpaceMap* RoomFixture::map_ = nullptr;
+
+TEST_F(RoomFixture, TheRoomIsFreeAndItsWallsAndTheOutsideAreObstacles) {
+  const FreeSpaceClearance c = Clearance();
+  EXPECT_EQ(c.State({0, 0, 10}), scenes::SpaceState::kFree);
+  EXPECT_EQ(c.State({30.25, 0, 10}), scenes::SpaceState::kOccupied);
+  EXPECT_EQ(c.State({35, 0, 10}), scenes::SpaceState::kUnknown);
+  // The ceiling: the roof's top (30.5) plus the margin, on the cell lattice.
+  EXPECT_GE(c.ceiling_z(), 35.5 - 1e-9);
+  EXPECT_LT(c.ceiling_z(), 36.0 + 1e-9);
+  EXPECT_EQ(c.State({35, 0, 37}), scenes::SpaceState::kFree);  // above the ceiling
+  // The lower bound never exceeds the true distance (here: to the faces).
+  for (const Eigen::Vector3d p : {Eigen::Vector3d(0, 0, 10), Eigen::Vector3d(20, 5, 15), Eigen::Vector3d(-25, 25, 5)}) {
+    const double truth = std::min({30 - std::abs(p.x()), 30 - std::abs(p.y()), p.z(), 30 - p.z()});
+    EXPECT_LE(c.DistanceLowerBound(p), truth + 1e-9) << p.transpose();
+    EXPECT_GE(c.DistanceLowerBound(p), truth - std::sqrt(3.0) * 0.5 - 0.5 - 1e-9) << p.transpose();
+  }
+}
+
+TEST_F(RoomFixture, SegmentsInsideAreClearAndOnesLeavingTheRoomAreNot) {
+  const FreeSpaceClearance c = Clearance();
+  EXPECT_TRUE(c.SegmentClear({-10, -10, 12}, {10, 10, 15}, 5));
+  EXPECT_FALSE(c.SegmentClear({-10, -10, 12}, {45, -10, 12}, 5));  // through the wall into unknown
+  EXPECT_FALSE(c.SegmentClear({0, 0, 12}, {0, 0, 2}, 5));          // too close to the ground
+}
+
+scenes::FlightPlan Loop(double x) {
+  scenes::FlightPlan plan;
+  plan.home = Eigen::Vector3d(0, 0, 0);
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 15), Eigen::Vector3d(x, -10, 15), Eigen::Vector3d(x, 10, 15),
+                                   Eigen::Vector3d(0, 0, 15)}) {
+    scenes::Waypoint w;
+    w.position = p;
+    plan.waypoints.push_back(w);
+  }
+  return plan;
+}
+
+TEST_F(RoomFixture, TheExactVerifierCatchesALegOneCentimetreTooCloseAndPassesOneCentimetreClear) {
+  const FreeSpaceClearance c = Clearance();
+  // A mesh far away: only the map matters here.
+  const MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
+  VerifierOptions options;
+  options.margin_m = 5;
+  options.alt_min_m = 5;
+  // The wall's face is x = 30.
+  const VerifyReport inside = VerifyPlan(Loop(30 - 5 - 0.01), far, options, &c);  // 5.01 m from the face
+  EXPECT_TRUE(inside.safe()) << inside.BriefReport();
+  EXPECT_NEAR(inside.min_clearance_m, 5, 1e-9);
+  const VerifyReport outside = VerifyPlan(Loop(30 - 5 + 0.01), far, options, &c);  // 4.99 m
+  ASSERT_FALSE(outside.safe());
+  // The legs into and out of the wall-side leg end there too: three legs.
+  ASSERT_EQ(outside.violations.size(), 3u) << outside.BriefReport();
+  const Violation& v = outside.violations[1];
+  EXPECT_EQ(v.waypoint, 2);
+  EXPECT_EQ(v.near, "occupied space");
+  EXPECT_NEAR(v.value, 4.99, 1e-6);
+}
+
+TEST_F(RoomFixture, TheVerifierNamesUnknownSpace) {
+  const FreeSpaceClearance c = Clearance();
+  const MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
+  VerifierOptions options;
+  options.alt_min_m = 5;
+  // Out through the roof (occupied), then along the unknown above it,
+  // below the ceiling.
+  scenes::FlightPlan plan = Loop(0);
+  plan.waypoints[1].position = Eigen::Vector3d(0, -10, 33);
+  plan.waypoints[2].position = Eigen::Vector3d(10, -10, 33);
+  const VerifyReport r = VerifyPlan(plan, far, options, &c);
+  ASSERT_FALSE(r.safe());
+  std::map<int, std::string> near;
+  for (const auto& v : r.violations) near[v.waypoint] = v.near;
+  EXPECT_EQ(near[1], "occupied space") << r.BriefReport();
+  EXPECT_EQ(near[2], "unknown space") << r.BriefReport();
+}
+
+TEST_F(RoomFixture, RefusesAMapOfAnotherSite) {
+  EXPECT_THROW(FreeSpaceClearance(*map_, {1000, 1000, 0}, {1100, 1100, 50}, 10, 5), BadInputError);
+}
+
+TEST_F(RoomFixture, APlannerRefusesATakeOffPointInUnknownSpaceAndSuggestsAFreeOne) {
+  scenes::Mesh mesh = testing::Ground(28, 8);
+  mesh.Append(testing::Box({-5, -5, 0}, {5, 5, 10}));
+  PlannerOptions options;
+  options.budget_s = 300;
+  options.sample_count = 500;
+  options.candidate_count = 50;
+  options.home = Eigen::Vector3d(35, 0, 0);  // outside the room the first flight saw
+  try {
+    Planner planner(mesh, options, nullptr, map_);
+    FAIL() << "took off from unknown space";
+  } catch (const BadInputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("did not see empty"), std::string::npos) << m;
+    EXPECT_NE(m.find("nearest free take-off point"), std::string::npos) << m;
+  }
+  // Inside the room the same mesh plans, and every plan keeps the map's margin.
+  options.home = Eigen::Vector3d(20, 0, 0);
+  Planner planner(mesh, options, nullptr, map_);
+  ASSERT_NE(planner.free_space(), nullptr);
+  PlannerSummary summary;
+  const scenes::FlightPlan plan = planner.Plan("optimized", &summary);
+  EXPECT_TRUE(summary.verify.safe()) << summary.verify.BriefReport();
+  EXPECT_EQ(summary.checked_against, "mesh and free-space map");
+  for (const auto& w : plan.waypoints) EXPECT_TRUE(planner.free_space()->Clear(w.position, 0.1)) << w.position.transpose();
+}
+
+}  // namespace
+}  // namespace aeroscan::planner
