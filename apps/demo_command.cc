@@ -12,6 +12,8 @@
 #include <memory>
 #include <optional>
 
+#include <nlohmann/json.hpp>
+
 #include "apps/cli_common.h"
 #include "apps/demo_report.h"
 #include "drone_io/mission_format.h"
@@ -48,6 +50,8 @@ struct DemoArgs {
   std::string planner_config;   // planner.json over the demo's planner options
   bool allow_unsafe = false;    // report plans unsafe against the true scene, do not fail
   bool no_free_space = false;   // plan against the coarse mesh only
+  bool reuse_coarse = false;    // take OUT/coarse from an earlier run of the same scene and seed
+  bool plans_only = false;      // stop after the plans and their check against the true scene
   std::string command;  // as typed, for the report
 };
 
@@ -135,6 +139,39 @@ scenes::Scene LoadDemoScene(const DemoArgs& args, bool preset) {
   return scene;
 }
 
+// An earlier run's coarse stage, from its summary.json (for --reuse-coarse).
+reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_dir) {
+  const fs::path path = coarse_dir / "summary.json";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadText(path.string()));
+  } catch (const nlohmann::json::exception& e) {
+    throw BadInputError(path.string() + ": not a reconstruction summary (" + e.what() + "); delete the folder to rebuild it");
+  }
+  if (j.contains("failed")) throw BadInputError(path.string() + ": that coarse run failed; delete the folder to rebuild it");
+  reconstruction::ReconstructionSummary s;
+  s.photos = j.value("photos", 0);
+  s.registered = j.value("registered", 0);
+  s.mesh_faces = j.value("mesh_faces", 0L);
+  s.mesh_path = (coarse_dir / "mesh.ply").string();
+  for (const auto& stage : j.value("stages", nlohmann::json::array()))
+    s.stages.push_back({stage.value("name", ""), stage.value("seconds", 0.0), stage.value("details", "")});
+  if (j.contains("free_space") && fs::is_regular_file(coarse_dir / "free_space.bt")) {
+    const auto& f = j["free_space"];
+    reconstruction::FreeSpaceSummary fs_summary;
+    fs_summary.resolution_m = f.value("resolution_m", 0.0);
+    fs_summary.views = f.value("views", 0);
+    fs_summary.rays = f.value("rays", 0L);
+    fs_summary.volumes.free_m3 = f.value("free_m3", 0.0);
+    fs_summary.volumes.occupied_m3 = f.value("occupied_m3", 0.0);
+    fs_summary.volumes.unknown_m3 = f.value("unknown_m3", 0.0);
+    fs_summary.seconds = f.value("seconds", 0.0);
+    s.free_space = fs_summary;
+    s.free_space_path = (coarse_dir / "free_space.bt").string();
+  }
+  return s;
+}
+
 void RunDemo(const DemoArgs& args) {
   const std::vector<std::string> presets = scenes::ScenePresetNames();
   const bool preset = std::find(presets.begin(), presets.end(), args.scene) != presets.end();
@@ -180,45 +217,54 @@ void RunDemo(const DemoArgs& args) {
   orbit.photo_every_deg = size.first_orbit_step_deg;
   const scenes::FlightPlan first_plan = planner::MakeOrbitPlan(orbit, first_base);
   const fs::path first_dir = dir / "first_flight";
-  MakeDirectories(first_dir.string());
-  scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
+  const fs::path coarse_dir = dir / "coarse";
   drone_io::SimulatorOptions sim;
   sim.render.threads = args.threads;
   sim.render.seed = args.seed;
   sim.image_width = size.first_photo_width;
-  const drone_io::SimulationSummary first =
-      drone_io::SimulateFlight(scene, first_plan, sim, first_dir.string(), ProgressBar());
-  std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim.image_width, first.seconds,
-              first.images_dir.c_str());
-  report.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
+  reconstruction::ReconstructionSummary coarse;
+  const bool reuse = args.reuse_coarse && fs::is_regular_file(coarse_dir / "summary.json") &&
+                     fs::is_regular_file(coarse_dir / "coarse.ply");
+  if (reuse) {
+    // The same scene and seed's first flight, made by an earlier run here.
+    coarse = ReadCoarseSummary(coarse_dir);
+    std::printf("  reusing %s (from an earlier run of this scene and seed)\n", coarse_dir.c_str());
+    stages.Begin("coarse mesh: reused");
+  } else {
+    MakeDirectories(first_dir.string());
+    scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
+    const drone_io::SimulationSummary first =
+        drone_io::SimulateFlight(scene, first_plan, sim, first_dir.string(), ProgressBar());
+    std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim.image_width, first.seconds,
+                first.images_dir.c_str());
+    report.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
 
-  // 2. The coarse mesh: COLMAP poses georegistered to the photos' GPS, as
-  // with a real first flight.
-  stages.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
-  t = std::chrono::steady_clock::now();
-  reconstruction::ReconstructOptions coarse_options;
-  const fs::path coarse_dir = dir / "coarse";
-  std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
-  // Rendered photos have an exact pinhole: EXIF's intrinsics stay fixed.
-  coarse_options.colmap.camera_model = "PINHOLE";
-  coarse_options.colmap.refine_intrinsics = false;
-  coarse_options.max_image_size = size.coarse_image_size;
-  coarse_options.colmap.max_num_features = size.max_features;
-  coarse_options.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit
-  coarse_options.colmap.threads = args.threads;
-  coarse_options.mvs.threads = args.threads;
-  coarse_options.fusion.pixel_step = 2;
-  coarse_options.meshing.target_faces = 100000;
-  coarse_options.free_space_map = true;
-  const reconstruction::ReconstructionSummary coarse =
-      reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options, ProgressBar());
+    // 2. The coarse mesh: COLMAP poses georegistered to the photos' GPS, as
+    // with a real first flight.
+    stages.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
+    t = std::chrono::steady_clock::now();
+    reconstruction::ReconstructOptions coarse_options;
+    std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
+    // Rendered photos have an exact pinhole: EXIF's intrinsics stay fixed.
+    coarse_options.colmap.camera_model = "PINHOLE";
+    coarse_options.colmap.refine_intrinsics = false;
+    coarse_options.max_image_size = size.coarse_image_size;
+    coarse_options.colmap.max_num_features = size.max_features;
+    coarse_options.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit
+    coarse_options.colmap.threads = args.threads;
+    coarse_options.mvs.threads = args.threads;
+    coarse_options.fusion.pixel_step = 2;
+    coarse_options.meshing.target_faces = 100000;
+    coarse_options.free_space_map = true;
+    coarse = reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options, ProgressBar());
+    report.shared_timings.push_back({"coarse mesh", Seconds(t)});
+  }
   const std::string coarse_path = (coarse_dir / "coarse.ply").string();
-  const scenes::Mesh coarse_mesh = scenes::ReadMesh(coarse.mesh_path);
-  scenes::WriteMesh(coarse_mesh, coarse_path);
+  const scenes::Mesh coarse_mesh = scenes::ReadMesh(reuse ? coarse_path : coarse.mesh_path);
+  if (!reuse) scenes::WriteMesh(coarse_mesh, coarse_path);
   report.coarse_mesh_path = coarse_path;
   std::printf("  %d of %d photos registered, %ld faces -> %s\n", coarse.registered, coarse.photos,
               coarse.mesh_faces, coarse_path.c_str());
-  report.shared_timings.push_back({"coarse mesh", Seconds(t)});
 
   // 3. Plans on the coarse mesh: optimized, orbit and grid at one budget.
   stages.Begin("plans on the coarse mesh at a " + std::to_string(static_cast<int>(size.budget_s)) +
@@ -304,6 +350,51 @@ void RunDemo(const DemoArgs& args) {
   }
   report.shared_timings.push_back({"planning", Seconds(t)});
 
+  // Each plan against the true scene: what a real flight would have risked
+  // (the plans were made on the coarse mesh and the first flight's map).
+  planner::VerifierOptions verifier;
+  verifier.margin_m = plan_options.margin_m;
+  verifier.alt_min_m = plan_options.alt_min_m;
+  verifier.alt_max_m = plan_options.alt_max_m;
+  const planner::MeshDistance true_distance(scene.mesh);
+  std::vector<planner::VerifyReport> truth;
+  for (size_t i = 0; i < plans.size(); ++i) {
+    truth.push_back(planner::VerifyPlan(plans[i], true_distance, verifier));
+    report.strategies[i].true_clearance_m = truth.back().min_clearance_m;
+    for (const auto& v : truth.back().violations) report.strategies[i].truth_violations.push_back(v.message);
+  }
+  if (args.plans_only) {
+    nlohmann::json j = {{"scene", args.scene}, {"seed", args.seed}, {"budget_s", size.budget_s},
+                        {"margin_m", plan_options.margin_m}, {"free_space", free_space.has_value()},
+                        {"coarse_reused", reuse}};
+    double coarse_seconds = 0;
+    for (const auto& stage : coarse.stages) coarse_seconds += stage.seconds;
+    j["coarse_seconds"] = coarse_seconds;
+    j["free_space_seconds"] = coarse.free_space ? coarse.free_space->seconds : 0.0;
+    j["strategies"] = nlohmann::json::array();
+    for (size_t i = 0; i < plans.size(); ++i) {
+      int unsafe_legs = 0;
+      for (const auto& v : truth[i].violations) unsafe_legs += v.kind == planner::Violation::Kind::kClearance;
+      const StrategyResult& r = report.strategies[i];
+      j["strategies"].push_back({{"name", r.name}, {"photos", r.photos}, {"flight_time_s", r.flight_time_s},
+                                 {"legs", truth[i].legs_checked}, {"unsafe_legs", unsafe_legs},
+                                 {"true_clearance_m", truth[i].min_clearance_m},
+                                 {"plan_seconds", r.timings.empty() ? 0.0 : r.timings.front().seconds},
+                                 {"predicted_recall", r.predicted_recall}, {"checked_against", r.checked_against}});
+      std::printf("  %-9s against the true scene: %s", r.name.c_str(), truth[i].BriefReport().c_str());
+    }
+    WriteFileAtomically((dir / "plans_summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+    std::printf("  %s\n", (dir / "plans_summary.json").c_str());
+    for (size_t i = 0; i < plans.size(); ++i) {
+      if (truth[i].safe()) continue;
+      const std::string what = strategies[i] + " plan breaks the margin against the true scene: " +
+                               truth[i].violations.front().message;
+      if (!args.allow_unsafe) throw Error(what + "; --allow-unsafe reports without failing");
+      std::printf("  warning: %s\n", what.c_str());
+    }
+    return;
+  }
+
   // 4. Mission files of the optimized plan, each read back and verified
   // against the coarse mesh with the planner's limits.
   stages.Begin("mission files of the optimized plan, each read back and verified");
@@ -316,10 +407,6 @@ void RunDemo(const DemoArgs& args) {
   read_back.georeference = scene.georeference;
   read_back.camera = plans[0].camera;
   read_back.takeoff_enu = plans[0].home;  // for the formats that do not store it (Litchi)
-  planner::VerifierOptions verifier;
-  verifier.margin_m = plan_options.margin_m;
-  verifier.alt_min_m = plan_options.alt_min_m;
-  verifier.alt_max_m = plan_options.alt_max_m;
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
     for (const std::string& file : drone_io::ExportMission(plans[0], format, mission_dir.string())) {
       const drone_io::ImportedMission mission = drone_io::ImportMission(file, read_back);
@@ -345,7 +432,6 @@ void RunDemo(const DemoArgs& args) {
   const std::vector<double> taus = {std::max(0.01, headline / 2), headline, 2 * headline, 4 * headline};
 
   stages.Begin("the three plans flown over the true scene");
-  const planner::MeshDistance true_distance(scene.mesh);
   std::vector<std::string> flight_dirs;
   for (size_t i = 0; i < plans.size(); ++i) {
     t = std::chrono::steady_clock::now();
@@ -354,14 +440,8 @@ void RunDemo(const DemoArgs& args) {
     const drone_io::SimulationSummary flown =
         drone_io::SimulateFlight(scene, plans[i], sim, flight_dir.string(), ProgressBar());
     flight_dirs.push_back(flight_dir.string());
-    // The plan was made on the coarse mesh; how close it came to the truth
-    // is what a real flight would have risked.
-    planner::VerifierOptions truth_check = verifier;
-    const planner::VerifyReport clearance = planner::VerifyPlan(plans[i], true_distance, truth_check);
     std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", strategies[i].c_str(), flown.photos,
-                flown.seconds, clearance.BriefReport().c_str());
-    report.strategies[i].true_clearance_m = clearance.min_clearance_m;
-    for (const auto& v : clearance.violations) report.strategies[i].truth_violations.push_back(v.message);
+                flown.seconds, truth[i].BriefReport().c_str());
     report.strategies[i].timings.push_back({"simulate", Seconds(t)});
   }
 
@@ -472,6 +552,10 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
   cmd->add_flag("--allow-unsafe", demo->allow_unsafe,
                 "report plans that break the margin against the true scene instead of failing the run");
+  cmd->add_flag("--reuse-coarse", demo->reuse_coarse,
+                "reuse OUTPUT/coarse from an earlier run of the same scene and seed (skips the first flight)");
+  cmd->add_flag("--plans-only", demo->plans_only,
+                "stop after the three plans and their check against the true scene (OUTPUT/plans_summary.json)");
   cmd->add_flag("--no-free-space", demo->no_free_space,
                 "plan against the coarse mesh only, without the first flight's free-space map");
   cmd->callback([demo] { RunDemo(*demo); });

@@ -11,4 +11,4 @@ aeroscan_add_module(reconstruction
           meshing_afsr.cc meshing_poisson.cc mvs.cc pipeline.cc position_prior_ba.cc rectification.cc sparse_model.cc
           view_selection.cc
   PUBLIC_LIBS aeroscan_scenes aeroscan_stereo
-  PRIVATE_LIBS CGAL::CGAL Ceres::ceres PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_LIBS OpenMP::OpenMP_CXX CGAL::CGAL Ceres::ceres PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include <omp.h>
 
 #include "scenes/error.h"
 
@@ -23,47 +27,168 @@ double FreeSpaceResolution(const Eigen::Vector3d& box_lo, const Eigen::Vector3d&
   return std::round(r * 20) / 20;
 }
 
+namespace {
+
+// The voxels of the site's box, on the map's key lattice (faces at
+// multiples of the resolution).
+struct VoxelBox {
+  Eigen::Vector3i first;  // world index of voxel (0, 0, 0): floor(coordinate / resolution)
+  Eigen::Vector3i dims;
+  double res = 1;
+  long Index(const Eigen::Vector3i& v) const {
+    return (static_cast<long>(v.z()) * dims.y() + v.y()) * dims.x() + v.x();
+  }
+  bool Inside(const Eigen::Vector3i& v) const { return (v.array() >= 0).all() && (v.array() < dims.array()).all(); }
+  Eigen::Vector3i Local(const Eigen::Vector3d& p) const {
+    return (p / res).array().floor().cast<int>().matrix() - first;
+  }
+};
+
+// Voxels from the one holding `a` towards `b` (Amanatides and Woo), the one
+// holding `b` excluded, while inside the box; `visit(index)` for each.
+template <typename Visit>
+void TraverseRay(const VoxelBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Visit visit) {
+  Eigen::Vector3i v = box.Local(a);
+  const Eigen::Vector3i end = box.Local(b);
+  const Eigen::Vector3d d = b - a;
+  Eigen::Vector3i step;
+  Eigen::Vector3d t_max, t_delta;
+  for (int k = 0; k < 3; ++k) {
+    const double lo = (v[k] + box.first[k]) * box.res;
+    if (d[k] > 0) {
+      step[k] = 1;
+      t_max[k] = (lo + box.res - a[k]) / d[k];
+      t_delta[k] = box.res / d[k];
+    } else if (d[k] < 0) {
+      step[k] = -1;
+      t_max[k] = (lo - a[k]) / d[k];
+      t_delta[k] = -box.res / d[k];
+    } else {
+      step[k] = 0;
+      t_max[k] = t_delta[k] = std::numeric_limits<double>::infinity();
+    }
+  }
+  const int limit = (end - v).cwiseAbs().sum() + 3;
+  for (int i = 0; i < limit && v != end; ++i) {
+    if (!box.Inside(v)) return;
+    visit(box.Index(v));
+    int k = 0;
+    if (t_max[1] < t_max[k]) k = 1;
+    if (t_max[2] < t_max[k]) k = 2;
+    if (t_max[k] > 1) return;  // b's voxel reached (round-off)
+    v[k] += step[k];
+    t_max[k] += t_delta[k];
+  }
+}
+
+}  // namespace
+
 scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, const Eigen::Vector3d& box_lo,
                                        const Eigen::Vector3d& box_hi, const FreeSpaceOptions& options,
                                        FreeSpaceSummary* summary) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   const double res = options.resolution_m > 0 ? options.resolution_m : FreeSpaceResolution(box_lo, box_hi);
-  scenes::FreeSpaceMap map(res);
   FreeSpaceSummary s;
   s.resolution_m = res;
   s.box_lo = box_lo;
   s.box_hi = box_hi;
-  // Longer rays than the site's diagonal are not depths of this site.
-  const double max_range = 2 * (box_hi - box_lo).norm();
-  for (const DepthView& view : views) {
-    const scenes::Camera& cam = view.camera;
-    const int w = cam.width, h = cam.height;
-    if (w <= 0 || h <= 0 || static_cast<int>(view.depth.size()) != w * h) continue;
-    std::vector<float> valid;
-    for (size_t i = 0; i < view.depth.size(); i += 7)
-      if (std::isfinite(view.depth[i]) && view.depth[i] > 0) valid.push_back(view.depth[i]);
-    if (valid.empty()) continue;
-    std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
-    const double median = valid[valid.size() / 2];
-    // Pixel footprint at the median depth is median / fx metres.
-    const int step = std::max(1, static_cast<int>(std::floor(options.endpoint_spacing_voxels * res * cam.fx / median)));
-    const Eigen::Vector3d origin = view.pose.Center();
-    std::vector<Eigen::Vector3d> endpoints;
-    endpoints.reserve(static_cast<size_t>(w / step + 1) * (h / step + 1));
-    for (int v = step / 2; v < h; v += step) {
-      for (int u = step / 2; u < w; u += step) {
-        const float z = view.depth[static_cast<size_t>(v) * w + u];
-        if (!(std::isfinite(z) && z > 0)) continue;
-        const Eigen::Vector3d ray = cam.Unproject(Eigen::Vector2d(u + 0.5, v + 0.5));
-        endpoints.push_back(view.pose.ToWorld(ray * z));
+  // Rays are counted in a dense grid over the box (padded by a few voxels),
+  // as OctoMap counts one scan: a voxel at most once per photo, occupied
+  // where a depth ends, free where a ray passed before it ended. A ray
+  // leaving the box marks free space up to the box's face.
+  VoxelBox box;
+  box.res = res;
+  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(2 * res);
+  box.first = ((box_lo - pad) / res).array().floor().cast<int>();
+  box.dims = (((box_hi + pad) / res).array().ceil().cast<int>().matrix() - box.first).cwiseMax(1);
+  const long total = static_cast<long>(box.dims.x()) * box.dims.y() * box.dims.z();
+  if (total > 400l * 1000 * 1000)
+    throw BadInputError("free-space map: " + std::to_string(total) + " voxels of " + std::to_string(res) +
+                        " m over the site's box; pass a coarser --free-space-resolution");
+  std::vector<std::uint32_t> hits(total, 0), misses(total, 0);
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int n = static_cast<int>(views.size());
+  std::vector<long> rays_of(n, 0);
+  std::vector<char> used(n, 0);
+#pragma omp parallel num_threads(threads)
+  {
+    // Marks per voxel: 2·view for this view's endpoints, 2·view + 1 for its free voxels.
+    std::vector<std::int32_t> mark(total, -1);
+#pragma omp for schedule(dynamic, 1)
+    for (int i = 0; i < n; ++i) {
+      const DepthView& view = views[i];
+      const scenes::Camera& cam = view.camera;
+      const int w = cam.width, h = cam.height;
+      if (w <= 0 || h <= 0 || static_cast<long>(view.depth.size()) != static_cast<long>(w) * h) continue;
+      std::vector<float> valid;
+      for (size_t k = 0; k < view.depth.size(); k += 7)
+        if (std::isfinite(view.depth[k]) && view.depth[k] > 0) valid.push_back(view.depth[k]);
+      if (valid.empty()) continue;
+      std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
+      const double median = valid[valid.size() / 2];
+      // Pixel footprint at the median depth is median / fx metres.
+      const int step =
+          std::max(1, static_cast<int>(std::floor(options.endpoint_spacing_voxels * res * cam.fx / median)));
+      const Eigen::Vector3d origin = view.pose.Center();
+      const std::int32_t occupied_mark = 2 * i, free_mark = 2 * i + 1;
+      // Endpoints: one ray per distinct voxel, to its centre.
+      std::vector<long> ends;
+      std::vector<Eigen::Vector3d> outside;  // depths beyond the box
+      for (int v = step / 2; v < h; v += step) {
+        for (int u = step / 2; u < w; u += step) {
+          const float z = view.depth[static_cast<size_t>(v) * w + u];
+          if (!(std::isfinite(z) && z > 0)) continue;
+          const Eigen::Vector3d p = view.pose.ToWorld(cam.Unproject(Eigen::Vector2d(u + 0.5, v + 0.5)) * z);
+          const Eigen::Vector3i local = box.Local(p);
+          if (!box.Inside(local)) {
+            outside.push_back(p);
+            continue;
+          }
+          const long index = box.Index(local);
+          if (mark[index] == occupied_mark) continue;
+          mark[index] = occupied_mark;
+          ends.push_back(index);
+        }
       }
+      auto centre_of = [&](long index) {
+        const long x = index % box.dims.x(), y = (index / box.dims.x()) % box.dims.y(),
+                   zz = index / (static_cast<long>(box.dims.x()) * box.dims.y());
+        return Eigen::Vector3d((box.first.x() + x + 0.5) * res, (box.first.y() + y + 0.5) * res,
+                               (box.first.z() + zz + 0.5) * res);
+      };
+      auto free_voxel = [&](long index) {
+        if (mark[index] == occupied_mark || mark[index] == free_mark) return;
+        mark[index] = free_mark;
+#pragma omp atomic
+        ++misses[index];
+      };
+      for (long index : ends) TraverseRay(box, origin, centre_of(index), free_voxel);
+      for (const Eigen::Vector3d& p : outside) TraverseRay(box, origin, p, free_voxel);
+      for (long index : ends) {
+#pragma omp atomic
+        ++hits[index];
+      }
+      rays_of[i] = static_cast<long>(ends.size() + outside.size());
+      used[i] = 1;
     }
-    map.InsertScan(origin, endpoints, max_range);
-    s.rays += static_cast<long>(endpoints.size());
-    ++s.views;
   }
-  map.Prune();
+  for (int i = 0; i < n; ++i) {
+    s.rays += rays_of[i];
+    s.views += used[i];
+  }
+  // Log-odds of each voxel a ray reached: hits and misses summed, then
+  // clamped to OctoMap's bounds (the same counts in any order of photos).
+  scenes::FreeSpaceMap map(res);
+  const float hit = scenes::FreeSpaceMap::HitLogOdds(), miss = scenes::FreeSpaceMap::MissLogOdds();
+  for (int z = 0; z < box.dims.z(); ++z)
+    for (int y = 0; y < box.dims.y(); ++y)
+      for (int x = 0; x < box.dims.x(); ++x) {
+        const long index = box.Index({x, y, z});
+        if (hits[index] == 0 && misses[index] == 0) continue;
+        map.SetLogOdds(box.first + Eigen::Vector3i(x, y, z), hits[index] * hit + misses[index] * miss);
+      }
+  map.FinishUpdates();
   s.volumes = map.Volumes(box_lo, box_hi);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (summary) *summary = s;

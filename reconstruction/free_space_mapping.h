@@ -20,6 +20,7 @@ struct FreeSpaceOptions {
   // neighbouring endpoints at the photo's median depth lie this many voxels
   // apart (0.5: every surface voxel a photo sees gets about four endpoints).
   double endpoint_spacing_voxels = 0.5;
+  int threads = 0;  // 0 = all cores
   void Check() const;
 };
 
@@ -37,9 +38,12 @@ struct FreeSpaceSummary {
 // from the map stays under about 50 million cells).
 double FreeSpaceResolution(const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi);
 
-// The map of `views` (world poses, depth along the camera z). `box_lo`,
-// `box_hi` bound the site (the planning box) for the resolution and the
-// summary's volumes; rays are not clipped to it.
+// The map of `views` (world poses, depth along the camera z) over the box
+// `box_lo`–`box_hi` (the site: its surface and the cameras), which also sets
+// the resolution and the summary's volumes. Rays are cast in parallel over
+// photos into a dense count of hits and misses per voxel, each voxel counted
+// at most once per photo (occupied wins over free), then written into the
+// octree as log-odds with OctoMap's sensor model.
 scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, const Eigen::Vector3d& box_lo,
                                        const Eigen::Vector3d& box_hi, const FreeSpaceOptions& options,
                                        FreeSpaceSummary* summary = nullptr);

@@ -78,6 +78,24 @@ void FreeSpaceMap::InsertScan(const Eigen::Vector3d& origin, const std::vector<E
 
 void FreeSpaceMap::Prune() { impl_->tree.prune(); }
 
+void FreeSpaceMap::SetLogOdds(const Eigen::Vector3i& index, float log_odds) {
+  const octomap::OcTreeKey key(static_cast<octomap::key_type>(index.x() + 32768),
+                               static_cast<octomap::key_type>(index.y() + 32768),
+                               static_cast<octomap::key_type>(index.z() + 32768));
+  impl_->tree.setNodeValue(key, std::clamp(log_odds, MinLogOdds(), MaxLogOdds()), /*lazy_eval=*/true);
+}
+
+void FreeSpaceMap::FinishUpdates() {
+  impl_->tree.updateInnerOccupancy();
+  impl_->tree.prune();
+}
+
+// OctoMap's defaults, the values its own scan insertion uses.
+float FreeSpaceMap::HitLogOdds() { return octomap::logodds(0.7); }
+float FreeSpaceMap::MissLogOdds() { return octomap::logodds(0.4); }
+float FreeSpaceMap::MinLogOdds() { return octomap::logodds(0.1192); }
+float FreeSpaceMap::MaxLogOdds() { return octomap::logodds(0.971); }
+
 SpaceState FreeSpaceMap::State(const Eigen::Vector3d& p) const {
   const octomap::OcTreeNode* node = impl_->tree.search(p.x(), p.y(), p.z());
   if (!node) return SpaceState::kUnknown;

@@ -44,8 +44,20 @@ class FreeSpaceMap {
   // `max_range_m` (> 0) mark free space up to that range and nothing occupied.
   void InsertScan(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3d>& endpoints,
                   double max_range_m);
+  // Sets one voxel's occupancy log-odds directly (clamped to the sensor
+  // model's bounds); `index` is floor(coordinate / resolution). For
+  // mappers that count hits and misses themselves; call FinishUpdates after.
+  void SetLogOdds(const Eigen::Vector3i& index, float log_odds);
+  // Brings inner nodes up to date after SetLogOdds, then prunes.
+  void FinishUpdates();
   // Merges and prunes equal children (smaller file, same content).
   void Prune();
+
+  // OctoMap's sensor model in log-odds: a hit, a miss, the clamping bounds.
+  static float HitLogOdds();
+  static float MissLogOdds();
+  static float MinLogOdds();
+  static float MaxLogOdds();
 
   SpaceState State(const Eigen::Vector3d& p) const;
   // The box of every known voxel; false when the map is empty.

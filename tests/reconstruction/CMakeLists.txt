@@ -16,3 +16,4 @@ aeroscan_add_test(reconstruction reconstruct_cli SOURCES test_reconstruct_cli.cc
   LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1500 LABELS integration)
 add_dependencies(test_reconstruction_reconstruct_cli aeroscan)
 aeroscan_add_test(reconstruction position_prior_ba SOURCES test_position_prior_ba.cc LIBS aeroscan_reconstruction)
+aeroscan_add_test(reconstruction free_space_mapping SOURCES test_free_space_mapping.cc LIBS aeroscan_reconstruction)
