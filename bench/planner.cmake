@@ -14,3 +14,12 @@ target_compile_definitions(bench_closed_loop PRIVATE AEROSCAN_DEFAULT_DATA_DIR="
                                                      AEROSCAN_CLI_PATH="$<TARGET_FILE:aeroscan>")
 target_link_libraries(bench_closed_loop PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(bench_closed_loop aeroscan)
+
+# Safety with the first flight's free space: the exact verifier against dense
+# sampling, then `aeroscan demo --plans-only` with and without the map.
+# Run: build/bench/bench_free_space_safety [--verifier-only] [--seeds 1-10] [--budgets 300,600]
+add_executable(bench_free_space_safety bench_free_space_safety.cc)
+target_include_directories(bench_free_space_safety PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(bench_free_space_safety PRIVATE AEROSCAN_CLI_PATH="$<TARGET_FILE:aeroscan>")
+target_link_libraries(bench_free_space_safety PRIVATE aeroscan_planner aeroscan_scenes nlohmann_json::nlohmann_json)
+add_dependencies(bench_free_space_safety aeroscan)

@@ -128,7 +128,7 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
                         std::to_string(known_hi.x()) + ", " + std::to_string(known_hi.y()) +
                         ") m; use the map `coarse` wrote beside this mesh");
   const double res = map.resolution();
-  // The ceiling: the highest solid thing seen, plus the margin.
+  // The ceiling: the highest solid thing seen, plus one voxel.
   double top = solid_top_z;
   map.ForEachLeaf(box_lo, box_hi, [&](const Eigen::Vector3d& corner, double size, scenes::SpaceState s) {
     if (s == scenes::SpaceState::kOccupied) top = std::max(top, corner.z() + size);
@@ -136,7 +136,9 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
   // Cells: the map's voxels, coarsened by 2 or 4 on very large boxes.
   int factor = 1;
   cell_ = res;
-  const double grid_top_wanted = top + margin_m + 4 * margin_m + 2 * res;
+  // Above the ceiling nothing is blocked: the grid needs only the queries'
+  // reach (a few margins) above it.
+  const double grid_top_wanted = top + 5 * margin_m + 4 * res;
   auto size_for = [&](double cell) {
     const Eigen::Vector3d hi(box_hi.x(), box_hi.y(), std::min(box_hi.z(), grid_top_wanted));
     const Eigen::Vector3d lo = (box_lo / cell).array().floor() * cell - cell;
@@ -152,7 +154,7 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
   origin_ = lo;
   dims_ = n.cwiseMax(3);
   // On the cell lattice, so "above the ceiling" is whole cells.
-  ceiling_z_ = origin_.z() + std::ceil((top + margin_m - origin_.z()) / cell_) * cell_;
+  ceiling_z_ = origin_.z() + std::ceil((top + res - origin_.z()) / cell_) * cell_;
   const long total = static_cast<long>(dims_.x()) * dims_.y() * dims_.z();
   state_.assign(total, kUnknown);
   // A cell is free when all its voxels are: count free voxels per cell.

@@ -1,9 +1,12 @@
 // Clearance from what the first flight did not see empty. The planner may
 // fly only where the free-space map (scenes/free_space.h) is free: occupied
-// and unknown voxels are obstacles alike. Above the ceiling, the highest
-// point the first flight found solid (occupied voxel or coarse-mesh vertex)
-// plus the margin, unknown counts as free: whatever stands in the site was
-// seen by the first flight and lies below it (README, "Free space").
+// and unknown voxels are obstacles alike, up to the ceiling. The ceiling is
+// the top of the highest solid thing the first flight found (an occupied
+// voxel or a coarse-mesh vertex) plus one voxel; above it unknown counts as
+// free. Every first-flight photo looks down on the site from above its
+// structures, so a structure rising above the highest one seen would have
+// been seen; the air above the rooftops is unknown only because no depth
+// lies beyond it. Occupied voxels keep the margin at any height.
 //
 // The map is rasterised over the planning box into a grid of the map's
 // voxels (coarsened when the box would exceed 64 million cells) and an exact
@@ -28,9 +31,10 @@ class FreeSpaceClearance {
  public:
   // `box_lo`/`box_hi`: where the plan may fly; outside the box below the
   // ceiling counts as unknown. `solid_top_z`: the top of the coarse mesh
-  // (the map's own occupied voxels are added); `margin_m` lifts the ceiling
-  // above it. Throws BadInputError when the map does not overlap the box
-  // (another frame or site).
+  // (the map's own occupied voxels are added). `margin_m`: the largest
+  // clearance asked of it (sizes the grid above the ceiling). Throws
+  // BadInputError when the map does not overlap the box (another frame or
+  // site).
   FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi,
                      double solid_top_z, double margin_m, int threads = 0);
 

@@ -376,8 +376,24 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
         found = take_off_ok(home_);
       }
     }
+    // With a map the corners may lie beyond what the first flight saw: walk
+    // from each corner towards the centre to the first ground point whose
+    // column it saw empty.
+    const Eigen::Vector2d centre = 0.5 * (lo + hi).head<2>();
+    for (int corner = 0; corner < 4 && !found && free_space_; ++corner) {
+      const Eigen::Vector2d from((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y());
+      const double length = (centre - from).norm();
+      for (double d = inset; d < length && !found; d += 2) {
+        const Eigen::Vector2d xy = from + (centre - from) * (d / length);
+        home_ = Eigen::Vector3d(xy.x(), xy.y(), ground_below(xy));
+        if (home_.z() > ground_z_ + 1) continue;
+        found = take_off_ok(home_);
+      }
+    }
     if (!found)
-      throw BadInputError("no clear take-off point at the corners of the mesh: pass --home X,Y,Z");
+      throw BadInputError(free_space_ ? "no clear take-off point the first flight saw empty between the mesh's "
+                                        "corners and its centre: pass --home X,Y,Z"
+                                      : "no clear take-off point at the corners of the mesh: pass --home X,Y,Z");
   }
   if (!InsideGeofence(options_.geofence, home_.head<2>())) {
     throw BadInputError("home lies outside the geofence");
@@ -814,9 +830,17 @@ scenes::FlightPlan Planner::PlanGrid(PlannerSummary* summary) {
       return WithTransit(MakeGridPlan(g, base), ok);
     };
     if (z_low >= z_high) break;
+    // The highest altitude has the fewest photos but the longest climb: when
+    // it does not fit, a lower one may.
     bool ok = true;
-    if (!WithinBudget(build(z_high, &ok)) || !ok) continue;
-    double a = z_low, b = z_high;  // lowest altitude that fits: most photos
+    double fits = -1;
+    for (int level = 0; level <= 8 && fits < 0; ++level) {
+      const double z = z_high - (z_high - z_low) * level / 8;
+      ok = true;
+      if (WithinBudget(build(z, &ok)) && ok) fits = z;
+    }
+    if (fits < 0) continue;
+    double a = z_low, b = fits;  // lowest altitude that fits: most photos
     {
       bool ok_low = true;
       if (WithinBudget(build(z_low, &ok_low)) && ok_low) b = z_low;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "scenes/atomic_file.h"
@@ -48,7 +49,15 @@ FreeSpaceMap FreeSpaceMap::Read(const std::string& path) {
   // OctoMap's reader prints to stderr and returns false on a bad header;
   // a truncated body is caught by the stream state.
   octomap::OcTree probe(0.1);
-  if (!in || !probe.readBinary(in))
+  // OctoMap's reader reports progress on std::cout and std::cerr: keep
+  // them quiet (the caller says what it read).
+  std::ostringstream quiet;
+  std::streambuf* out_buf = std::cout.rdbuf(quiet.rdbuf());
+  std::streambuf* err_buf = std::cerr.rdbuf(quiet.rdbuf());
+  const bool parsed = in && probe.readBinary(in);
+  std::cout.rdbuf(out_buf);
+  std::cerr.rdbuf(err_buf);
+  if (!parsed)
     throw BadInputError(path + ": not an OctoMap binary (.bt) file; write one with `aeroscan coarse`");
   if (probe.size() == 0 || probe.getNumLeafNodes() == 0)
     throw BadInputError(path + ": the free-space map is empty (no voxel known); rebuild it from the first flight");

@@ -51,10 +51,10 @@ TEST_F(RoomFixture, TheRoomIsFreeAndItsWallsAndTheOutsideAreObstacles) {
   EXPECT_EQ(c.State({0, 0, 10}), scenes::SpaceState::kFree);
   EXPECT_EQ(c.State({30.25, 0, 10}), scenes::SpaceState::kOccupied);
   EXPECT_EQ(c.State({35, 0, 10}), scenes::SpaceState::kUnknown);
-  // The ceiling: the roof's top (30.5) plus the margin, on the cell lattice.
-  EXPECT_GE(c.ceiling_z(), 35.5 - 1e-9);
-  EXPECT_LT(c.ceiling_z(), 36.0 + 1e-9);
-  EXPECT_EQ(c.State({35, 0, 37}), scenes::SpaceState::kFree);  // above the ceiling
+  // The ceiling: the roof's top (30.5) plus a voxel.
+  EXPECT_NEAR(c.ceiling_z(), 31.0, 1e-9);
+  EXPECT_EQ(c.State({35, 0, 32}), scenes::SpaceState::kFree);  // above the ceiling, outside the room
+  EXPECT_EQ(c.State({35, 0, 29}), scenes::SpaceState::kUnknown);
   // The lower bound never exceeds the true distance (here: to the faces).
   for (const Eigen::Vector3d p : {Eigen::Vector3d(0, 0, 10), Eigen::Vector3d(20, 5, 15), Eigen::Vector3d(-25, 25, 5)}) {
     const double truth = std::min({30 - std::abs(p.x()), 30 - std::abs(p.y()), p.z(), 30 - p.z()});
@@ -108,17 +108,17 @@ TEST_F(RoomFixture, TheVerifierNamesUnknownSpace) {
   const MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
   VerifierOptions options;
   options.alt_min_m = 5;
-  // Out through the roof (occupied), then along the unknown above it,
-  // below the ceiling.
+  // Out through the wall (occupied), then along the unknown outside the
+  // room, 15 m from the wall and below the ceiling.
   scenes::FlightPlan plan = Loop(0);
-  plan.waypoints[1].position = Eigen::Vector3d(0, -10, 33);
-  plan.waypoints[2].position = Eigen::Vector3d(10, -10, 33);
+  plan.waypoints[1].position = Eigen::Vector3d(45, -10, 15);
+  plan.waypoints[2].position = Eigen::Vector3d(45, 10, 15);
   const VerifyReport r = VerifyPlan(plan, far, options, &c);
   ASSERT_FALSE(r.safe());
   std::map<int, std::string> near;
   for (const auto& v : r.violations) near[v.waypoint] = v.near;
-  EXPECT_EQ(near[1], "occupied space") << r.BriefReport();
   EXPECT_EQ(near[2], "unknown space") << r.BriefReport();
+  EXPECT_EQ(near.count(0), 0u) << r.BriefReport();  // the climb inside the room is clear
 }
 
 TEST_F(RoomFixture, RefusesAMapOfAnotherSite) {
