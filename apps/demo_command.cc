@@ -52,6 +52,7 @@ struct DemoArgs {
   bool no_free_space = false;   // plan against the coarse mesh only
   bool reuse_coarse = false;    // take OUT/coarse from an earlier run of the same scene and seed
   bool plans_only = false;      // stop after the plans and their check against the true scene
+  std::string truth_obstacle;   // a mesh the first flight did not see, added to the truth check
   std::string command;  // as typed, for the report
 };
 
@@ -356,7 +357,17 @@ void RunDemo(const DemoArgs& args) {
   verifier.margin_m = plan_options.margin_m;
   verifier.alt_min_m = plan_options.alt_min_m;
   verifier.alt_max_m = plan_options.alt_max_m;
-  const planner::MeshDistance true_distance(scene.mesh);
+  scenes::Mesh truth_mesh = scene.mesh;
+  if (!args.truth_obstacle.empty()) {
+    // Something that was not there for the first flight (a crane, a new
+    // mast): the plans are checked against the truth with it.
+    scenes::Mesh obstacle = scenes::ReadMesh(args.truth_obstacle);
+    scenes::ValidateMesh(obstacle, args.truth_obstacle);
+    truth_mesh.Append(obstacle);
+    std::printf("  the true scene is checked with %s added (%zu triangles, not rendered)\n",
+                args.truth_obstacle.c_str(), obstacle.triangles.size());
+  }
+  const planner::MeshDistance true_distance(truth_mesh);
   std::vector<planner::VerifyReport> truth;
   for (size_t i = 0; i < plans.size(); ++i) {
     truth.push_back(planner::VerifyPlan(plans[i], true_distance, verifier));
@@ -556,6 +567,9 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
                 "reuse OUTPUT/coarse from an earlier run of the same scene and seed (skips the first flight)");
   cmd->add_flag("--plans-only", demo->plans_only,
                 "stop after the three plans and their check against the true scene (OUTPUT/plans_summary.json)");
+  cmd->add_option("--truth-obstacle", demo->truth_obstacle,
+                  "a mesh the first flight did not see (an obstacle that arrived since), added to the true scene "
+                  "when the plans are checked against it (not rendered)");
   cmd->add_flag("--no-free-space", demo->no_free_space,
                 "plan against the coarse mesh only, without the first flight's free-space map");
   cmd->callback([demo] { RunDemo(*demo); });

@@ -45,7 +45,7 @@ struct VoxelBox {
 };
 
 // Voxels from the one holding `a` towards `b` (Amanatides and Woo), the one
-// holding `b` excluded, while inside the box; `visit(index)` for each.
+// holding `b` excluded, while inside the box and `visit(index)` returns true.
 template <typename Visit>
 void TraverseRay(const VoxelBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Visit visit) {
   Eigen::Vector3i v = box.Local(a);
@@ -71,7 +71,7 @@ void TraverseRay(const VoxelBox& box, const Eigen::Vector3d& a, const Eigen::Vec
   const int limit = (end - v).cwiseAbs().sum() + 3;
   for (int i = 0; i < limit && v != end; ++i) {
     if (!box.Inside(v)) return;
-    visit(box.Index(v));
+    if (!visit(box.Index(v))) return;
     int k = 0;
     if (t_max[1] < t_max[k]) k = 1;
     if (t_max[2] < t_max[k]) k = 2;
@@ -80,6 +80,10 @@ void TraverseRay(const VoxelBox& box, const Eigen::Vector3d& a, const Eigen::Vec
     t_max[k] += t_delta[k];
   }
 }
+
+// Rays walking back to the camera stop after this many voxels in a row that
+// their photo has already marked free.
+constexpr int kMarkedRunToStop = 12;
 
 }  // namespace
 
@@ -158,12 +162,29 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, cons
                                (box.first.z() + zz + 0.5) * res);
       };
       auto free_voxel = [&](long index) {
-        if (mark[index] == occupied_mark || mark[index] == free_mark) return;
+        if (mark[index] == occupied_mark || mark[index] == free_mark) return true;
         mark[index] = free_mark;
 #pragma omp atomic
         ++misses[index];
+        return true;
       };
-      for (long index : ends) TraverseRay(box, origin, centre_of(index), free_voxel);
+      // From each endpoint back towards the camera: near the camera every
+      // voxel is on many rays, so a ray stops after a run of voxels this
+      // photo has already marked free. A voxel missed that way stays
+      // unknown, which the planner treats as an obstacle.
+      for (long index : ends) {
+        int marked_run = 0;
+        bool first = true;
+        TraverseRay(box, centre_of(index), origin, [&](long v) {
+          if (first) {  // the endpoint's own voxel: occupied
+            first = false;
+            return true;
+          }
+          if (mark[v] == free_mark) return ++marked_run < kMarkedRunToStop;
+          marked_run = 0;
+          return free_voxel(v);
+        });
+      }
       for (const Eigen::Vector3d& p : outside) TraverseRay(box, origin, p, free_voxel);
       for (long index : ends) {
 #pragma omp atomic

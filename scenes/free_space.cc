@@ -26,6 +26,26 @@ const char* SpaceStateName(SpaceState state) {
   return "?";
 }
 
+namespace {
+
+// OctoMap's reader and writer report progress on std::cout and std::cerr
+// (its debug output); users' logs should hold only what aeroscan says.
+class QuietStreams {
+ public:
+  QuietStreams() : out_(std::cout.rdbuf(sink_.rdbuf())), err_(std::cerr.rdbuf(sink_.rdbuf())) {}
+  ~QuietStreams() {
+    std::cout.rdbuf(out_);
+    std::cerr.rdbuf(err_);
+  }
+
+ private:
+  std::ostringstream sink_;
+  std::streambuf* out_;
+  std::streambuf* err_;
+};
+
+}  // namespace
+
 struct FreeSpaceMap::Impl {
   explicit Impl(double resolution) : tree(resolution) {}
   octomap::OcTree tree;
@@ -49,14 +69,11 @@ FreeSpaceMap FreeSpaceMap::Read(const std::string& path) {
   // OctoMap's reader prints to stderr and returns false on a bad header;
   // a truncated body is caught by the stream state.
   octomap::OcTree probe(0.1);
-  // OctoMap's reader reports progress on std::cout and std::cerr: keep
-  // them quiet (the caller says what it read).
-  std::ostringstream quiet;
-  std::streambuf* out_buf = std::cout.rdbuf(quiet.rdbuf());
-  std::streambuf* err_buf = std::cerr.rdbuf(quiet.rdbuf());
-  const bool parsed = in && probe.readBinary(in);
-  std::cout.rdbuf(out_buf);
-  std::cerr.rdbuf(err_buf);
+  bool parsed = false;
+  {
+    QuietStreams quiet;
+    parsed = in && probe.readBinary(in);
+  }
   if (!parsed)
     throw BadInputError(path + ": not an OctoMap binary (.bt) file; write one with `aeroscan coarse`");
   if (probe.size() == 0 || probe.getNumLeafNodes() == 0)
@@ -69,7 +86,12 @@ FreeSpaceMap FreeSpaceMap::Read(const std::string& path) {
 
 void FreeSpaceMap::Write(const std::string& path) const {
   WriteFileAtomically(path, [&](std::ostream& out) {
-    if (!impl_->tree.writeBinaryConst(out)) throw IoError("cannot write the free-space map " + path);
+    bool written = false;
+    {
+      QuietStreams quiet;
+      written = impl_->tree.writeBinaryConst(out);
+    }
+    if (!written) throw IoError("cannot write the free-space map " + path);
   });
 }
 

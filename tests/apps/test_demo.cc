@@ -126,5 +126,45 @@ TEST(DemoFile, RunsTheLoopOnAUsersMesh) {
   }
 }
 
+// The safety gate: a wall the first flight never saw (added to the truth
+// only) stands across every flight; the run fails naming it, and with
+// --allow-unsafe it reports the same plans without failing. Without the
+// wall every plan made with the first flight's map is safe.
+TEST(DemoFile, TheSafetyGateFailsAPlanUnsafeAgainstTheTrueScene) {
+  TempDir dir;
+  scenes::WriteMesh(GroundAndBox(1), dir.File("site.ply"));
+  scenes::Mesh wall;  // a 2 m thick wall along x = 0 from the box to the edge, 150 m high
+  for (int k = 0; k < 8; ++k)
+    wall.vertices.emplace_back((k & 1) ? 1.0 : -1.0, (k & 2) ? 40.0 : 7.0, (k & 4) ? 150.0 : 0.0);
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    wall.triangles.emplace_back(f[0], f[1], f[2]);
+    wall.triangles.emplace_back(f[0], f[2], f[3]);
+  }
+  scenes::WriteMesh(wall, dir.File("wall.ply"));
+  const CommandResult safe = RunAeroscan("demo --quick --plans-only --scene site.ply -o out", dir.path());
+  ASSERT_EQ(safe.exit_code, 0) << safe.out << safe.err;
+  nlohmann::json plans;
+  std::ifstream(dir.path() / "out" / "plans_summary.json") >> plans;
+  EXPECT_TRUE(plans["free_space"].get<bool>());
+  for (const auto& s : plans["strategies"]) {
+    EXPECT_EQ(s["unsafe_legs"].get<int>(), 0) << s["name"];
+    EXPECT_EQ(s["checked_against"], "mesh and free-space map") << s["name"];
+  }
+  const CommandResult unsafe = RunAeroscan(
+      "demo --quick --plans-only --reuse-coarse --scene site.ply --truth-obstacle wall.ply -o out", dir.path());
+  EXPECT_EQ(unsafe.exit_code, 1) << unsafe.out << unsafe.err;
+  EXPECT_NE(unsafe.err.find("breaks the margin against the true scene"), std::string::npos) << unsafe.err;
+  EXPECT_NE(unsafe.err.find("--allow-unsafe"), std::string::npos) << unsafe.err;
+  const CommandResult allowed = RunAeroscan(
+      "demo --quick --plans-only --reuse-coarse --allow-unsafe --scene site.ply --truth-obstacle wall.ply -o out",
+      dir.path());
+  EXPECT_EQ(allowed.exit_code, 0) << allowed.err;
+  std::ifstream(dir.path() / "out" / "plans_summary.json") >> plans;
+  int unsafe_plans = 0;
+  for (const auto& s : plans["strategies"]) unsafe_plans += s["unsafe_legs"].get<int>() > 0;
+  EXPECT_GE(unsafe_plans, 1);
+}
+
 }  // namespace
 }  // namespace aeroscan::testing
