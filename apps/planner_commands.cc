@@ -100,7 +100,15 @@ void RunPlan(const PlanArgs& a) {
   if (!units.empty()) std::fprintf(stderr, "aeroscan: warning: %s\n", units.c_str());
   std::optional<scenes::FreeSpaceMap> free_space;
   if (!a.free_space.empty()) free_space = scenes::FreeSpaceMap::Read(a.free_space);
-  planner::Planner p(scene.mesh, o, ProgressBar(), free_space ? &*free_space : nullptr);
+  std::unique_ptr<planner::Planner> planner_ptr;
+  try {
+    planner_ptr = std::make_unique<planner::Planner>(scene.mesh, o, ProgressBar(), free_space ? &*free_space : nullptr);
+  } catch (const BadInputError& e) {
+    const std::string what = e.what();
+    if (what.rfind("the free-space map", 0) == 0) throw BadInputError(a.free_space + ": " + what);
+    throw;
+  }
+  planner::Planner& p = *planner_ptr;
   planner::PlannerSummary summary;
   scenes::FlightPlan plan = p.Plan(a.strategy, &summary);
   plan.georeference = scene.georeference;

@@ -1,6 +1,9 @@
 // The plan / verify / coverage commands as a user runs them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
+
 #include <sstream>
 #include <string>
 #include <vector>
@@ -98,6 +101,23 @@ TEST(PlannerCli, VerifyExitsThreeOnUnsafePlanAndTwoOnBadInput) {
   EXPECT_NE(r.out.find("waypoint 0"), std::string::npos) << r.out;
   EXPECT_EQ(RunAeroscan("verify --mesh block --plan missing.json", dir.path()).exit_code, 2);
   EXPECT_EQ(RunAeroscan("plan --mesh block --budget-s 2 -o x.json", dir.path()).exit_code, 2);
+}
+
+// A free-space map that is not an OctoMap file, or is missing, is refused
+// in one line naming the file (exit 2), and no plan is written.
+TEST(PlannerCli, PlanRefusesABadFreeSpaceMap) {
+  aeroscan::testing::TempDir dir;
+  aeroscan::testing::WriteText(dir.File("garbage.bt"), "not an octree\n");
+  const auto bad = RunAeroscan(std::string("plan --mesh block --budget-s 200 --free-space garbage.bt -o p.json ") + kSmall,
+                               dir.path());
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("garbage.bt"), std::string::npos) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "p.json"));
+  const auto missing = RunAeroscan(std::string("plan --mesh block --budget-s 200 --free-space none.bt -o p.json ") + kSmall,
+                                   dir.path());
+  EXPECT_EQ(missing.exit_code, 2) << missing.err;
+  EXPECT_NE(missing.err.find("none.bt"), std::string::npos) << missing.err;
 }
 
 }  // namespace
