@@ -330,10 +330,18 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   const double climb = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
   auto take_off_ok = [&](const Eigen::Vector3d& h) {
     const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb);
-    return column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
-           ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
-                    0.5 * options_.margin_m) &&
-           ClearAt(top, 1.25 * options_.margin_m);
+    if (!(column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
+          ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
+                   0.5 * options_.margin_m) &&
+          ClearAt(top, 1.25 * options_.margin_m)))
+      return false;
+    if (!free_space_) return true;
+    // With a map, the column must also be clear up to where transit flies
+    // over the site (above the mesh and the ceiling), as the baselines and
+    // the transit legs climb there straight above home.
+    const double over = std::min(h.z() + options_.alt_max_m,
+                                 std::max(free_space_->ceiling_z() + options_.margin_m, hi.z() + 1.5 * options_.margin_m));
+    return over <= top.z() || ClearLeg(top, Eigen::Vector3d(h.x(), h.y(), over), options_.margin_m, 0.5 * options_.margin_m);
   };
   if (options_.home.allFinite()) {
     home_ = options_.home;

@@ -1,13 +1,17 @@
 #include "scenes/free_space.h"
 
-#include <octomap/OcTree.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+
+#include <octomap/OcTree.h>
 
 #include "scenes/atomic_file.h"
 #include "scenes/error.h"
@@ -28,20 +32,43 @@ const char* SpaceStateName(SpaceState state) {
 
 namespace {
 
-// OctoMap's reader and writer report progress on std::cout and std::cerr
-// (its debug output); users' logs should hold only what aeroscan says.
+// OctoMap's reader and writer report progress on stdout and stderr (its
+// debug output, partly through C stdio); users' logs should hold only what
+// aeroscan says, so both descriptors point at /dev/null meanwhile.
 class QuietStreams {
  public:
-  QuietStreams() : out_(std::cout.rdbuf(sink_.rdbuf())), err_(std::cerr.rdbuf(sink_.rdbuf())) {}
-  ~QuietStreams() {
-    std::cout.rdbuf(out_);
-    std::cerr.rdbuf(err_);
+  QuietStreams() {
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(stdout);
+    std::fflush(stderr);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (null < 0) return;
+    saved_out_ = ::dup(1);
+    saved_err_ = ::dup(2);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    ::close(null);
   }
+  ~QuietStreams() {
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(stdout);
+    std::fflush(stderr);
+    if (saved_out_ >= 0) {
+      ::dup2(saved_out_, 1);
+      ::close(saved_out_);
+    }
+    if (saved_err_ >= 0) {
+      ::dup2(saved_err_, 2);
+      ::close(saved_err_);
+    }
+  }
+  QuietStreams(const QuietStreams&) = delete;
+  QuietStreams& operator=(const QuietStreams&) = delete;
 
  private:
-  std::ostringstream sink_;
-  std::streambuf* out_;
-  std::streambuf* err_;
+  int saved_out_ = -1, saved_err_ = -1;
 };
 
 }  // namespace
