@@ -12,7 +12,7 @@ namespace aeroscan::planner {
 namespace {
 
 constexpr double kSqrt3 = 1.7320508075688772;
-constexpr long kMaxCells = 64l * 1000 * 1000;
+constexpr long kMaxCells = 100l * 1000 * 1000;
 constexpr std::uint8_t kFree = 0, kOccupied = 1, kUnknown = 2;
 
 // One pass of the 1-D squared distance transform of sampled function f
@@ -128,17 +128,21 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
                         std::to_string(known_hi.x()) + ", " + std::to_string(known_hi.y()) +
                         ") m; use the map `coarse` wrote beside this mesh");
   const double res = map.resolution();
-  // The ceiling: the highest solid thing seen, plus one voxel.
-  double top = solid_top_z;
+  // The ceiling: the top of the mesh, plus one voxel. Occupied voxels above
+  // it are single stray depths (a real structure reaches the mesh: fusion
+  // keeps what three photos agree on) or masts the mesh lost; either way
+  // they stay obstacles, they only do not lift the ceiling.
+  const double top = solid_top_z;
+  double occupied_top = top;
   map.ForEachLeaf(box_lo, box_hi, [&](const Eigen::Vector3d& corner, double size, scenes::SpaceState s) {
-    if (s == scenes::SpaceState::kOccupied) top = std::max(top, corner.z() + size);
+    if (s == scenes::SpaceState::kOccupied) occupied_top = std::max(occupied_top, corner.z() + size);
   });
   // Cells: the map's voxels, coarsened by 2 or 4 on very large boxes.
   int factor = 1;
   cell_ = res;
   // Above the ceiling nothing is blocked: the grid needs only the queries'
   // reach (a few margins) above it.
-  const double grid_top_wanted = top + 5 * margin_m + 4 * res;
+  const double grid_top_wanted = std::max(top, occupied_top) + 5 * margin_m + 4 * res;
   auto size_for = [&](double cell) {
     const Eigen::Vector3d hi(box_hi.x(), box_hi.y(), std::min(box_hi.z(), grid_top_wanted));
     const Eigen::Vector3d lo = (box_lo / cell).array().floor() * cell - cell;
@@ -155,6 +159,7 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
   dims_ = n.cwiseMax(3);
   // On the cell lattice, so "above the ceiling" is whole cells.
   ceiling_z_ = origin_.z() + std::ceil((top + res - origin_.z()) / cell_) * cell_;
+  blocked_top_ = std::max(ceiling_z_, origin_.z() + std::ceil((occupied_top - origin_.z()) / cell_) * cell_);
   const long total = static_cast<long>(dims_.x()) * dims_.y() * dims_.z();
   state_.assign(total, kUnknown);
   // A cell is free when all its voxels are: count free voxels per cell.
@@ -232,14 +237,14 @@ bool FreeSpaceClearance::CellOf(const Eigen::Vector3d& p, Eigen::Vector3i* cell)
 }
 
 double FreeSpaceClearance::OutsideBound(const Eigen::Vector3d& p) const {
-  return std::max(0.0, p.z() - ceiling_z_);
+  return std::max(0.0, p.z() - blocked_top_);
 }
 
 double FreeSpaceClearance::DistanceLowerBound(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
   if (!CellOf(p, &c)) return OutsideBound(p);
   const double edt = distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_;
-  return std::max({0.0, edt, p.z() - ceiling_z_});
+  return std::max({0.0, edt, p.z() - blocked_top_});
 }
 
 scenes::SpaceState FreeSpaceClearance::State(const Eigen::Vector3d& p) const {
@@ -291,7 +296,7 @@ bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vec
   bool clear = true;
   auto bound = [&](const Eigen::Vector3i& c) {
     const double bottom = origin_.z() + c.z() * cell_;
-    const double above = bottom - ceiling_z_;
+    const double above = bottom - blocked_top_;
     if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) return std::max(0.0, above);
     return std::max({0.0, distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_, above});
   };
@@ -311,7 +316,7 @@ double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const E
   // there can an obstacle come closer.
   std::vector<std::pair<double, double>> spans;
   auto bound = [&](const Eigen::Vector3i& c) {
-    const double above = origin_.z() + c.z() * cell_ - ceiling_z_;
+    const double above = origin_.z() + c.z() * cell_ - blocked_top_;
     if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) return std::max(0.0, above);
     return std::max({0.0, distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_, above});
   };
@@ -340,12 +345,12 @@ double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const E
       const Eigen::Vector3i c1 = ((hi - origin_) / cell_).array().floor().cast<int>();
       for (int z = c0.z(); z <= c1.z(); ++z) {
         const double bottom = origin_.z() + z * cell_;
-        if (bottom >= ceiling_z_ - 1e-9) break;  // free above the ceiling
+        if (bottom >= blocked_top_ - 1e-9) break;  // nothing blocked higher
         for (int y = c0.y(); y <= c1.y(); ++y)
           for (int x = c0.x(); x <= c1.x(); ++x) {
             const Eigen::Vector3i c(x, y, z);
             const bool inside = (c.array() >= 0).all() && (c.array() < dims_.array()).all();
-            const std::uint8_t s = inside ? state_[Index(x, y, z)] : kUnknown;
+            const std::uint8_t s = inside ? state_[Index(x, y, z)] : bottom < ceiling_z_ - 1e-9 ? kUnknown : kFree;
             if (s == kFree) continue;
             const Eigen::Vector3d box_lo = origin_ + c.cast<double>() * cell_;
             const Eigen::Vector3d centre = box_lo + Eigen::Vector3d::Constant(cell_ / 2);

@@ -1,15 +1,16 @@
 // Clearance from what the first flight did not see empty. The planner may
 // fly only where the free-space map (scenes/free_space.h) is free: occupied
 // and unknown voxels are obstacles alike, up to the ceiling. The ceiling is
-// the top of the highest solid thing the first flight found (an occupied
-// voxel or a coarse-mesh vertex) plus one voxel; above it unknown counts as
-// free. Every first-flight photo looks down on the site from above its
-// structures, so a structure rising above the highest one seen would have
-// been seen; the air above the rooftops is unknown only because no depth
-// lies beyond it. Occupied voxels keep the margin at any height.
+// the top of the coarse mesh (what three photos agreed on) plus one voxel;
+// above it unknown counts as free. Every first-flight photo looks down on
+// the site from above its structures, so a structure rising above the
+// highest one seen would have been seen; the air above the rooftops is
+// unknown only because no depth lies beyond it. Occupied voxels keep the
+// margin at any height, above the ceiling too (a stray depth in the sky
+// would otherwise lift the ceiling: seen at 51 m over a 36 m mesh).
 //
 // The map is rasterised over the planning box into a grid of the map's
-// voxels (coarsened when the box would exceed 64 million cells) and an exact
+// voxels (coarsened when the box would exceed 100 million cells) and an exact
 // Euclidean distance transform of the blocked cell centres (Felzenszwalb and
 // Huttenlocher, "Distance Transforms of Sampled Functions", 2012). For any
 // point p in cell v, the distance to the nearest blocked cube is at least
@@ -30,8 +31,8 @@ namespace aeroscan::planner {
 class FreeSpaceClearance {
  public:
   // `box_lo`/`box_hi`: where the plan may fly; outside the box below the
-  // ceiling counts as unknown. `solid_top_z`: the top of the coarse mesh
-  // (the map's own occupied voxels are added). `margin_m`: the largest
+  // ceiling counts as unknown. `solid_top_z`: the top of the coarse mesh.
+  // `margin_m`: the largest
   // clearance asked of it (sizes the grid above the ceiling). Throws
   // BadInputError when the map does not overlap the box (another frame or
   // site).
@@ -65,6 +66,7 @@ class FreeSpaceClearance {
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
   double cell_ = 1;
   double ceiling_z_ = 0;
+  double blocked_top_ = 0;  // no obstacle cell above: the ceiling or the highest occupied voxel
   std::vector<std::uint8_t> state_;  // 0 free, 1 occupied, 2 unknown
   std::vector<float> distance_;      // metres from the cell centre to the nearest blocked centre
 };

@@ -330,18 +330,10 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   const double climb = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
   auto take_off_ok = [&](const Eigen::Vector3d& h) {
     const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb);
-    if (!(column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
-          ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
-                   0.5 * options_.margin_m) &&
-          ClearAt(top, 1.25 * options_.margin_m)))
-      return false;
-    if (!free_space_) return true;
-    // With a map, the column must also be clear up to where transit flies
-    // over the site (above the mesh and the ceiling), as the baselines and
-    // the transit legs climb there straight above home.
-    const double over = std::min(h.z() + options_.alt_max_m,
-                                 std::max(free_space_->ceiling_z() + options_.margin_m, hi.z() + 1.5 * options_.margin_m));
-    return over <= top.z() || ClearLeg(top, Eigen::Vector3d(h.x(), h.y(), over), options_.margin_m, 0.5 * options_.margin_m);
+    return column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
+           ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
+                    0.5 * options_.margin_m) &&
+           ClearAt(top, 1.25 * options_.margin_m);
   };
   if (options_.home.allFinite()) {
     home_ = options_.home;
@@ -635,12 +627,132 @@ std::vector<scenes::Waypoint> Planner::SafeConnect(const Eigen::Vector3d& a,
     return out;
   }
   const double top = home_.z() + options_.alt_max_m;
-  const double z = std::min(top, std::max({a.z(), b.z(), mesh_.BoundsMax().z() + 1.5 * m}));
+  double over = mesh_.BoundsMax().z() + 1.5 * m;
+  if (free_space_) over = std::max(over, free_space_->ceiling_z() + m);
+  const double z = std::min(top, std::max({a.z(), b.z(), over}));
   const Eigen::Vector3d a_up(a.x(), a.y(), z), b_up(b.x(), b.y(), z);
   *ok = ClearLeg(a, a_up, m, step) && ClearLeg(a_up, b_up, m, step) &&
         ClearLeg(b_up, b, m, step);
+  if (!*ok && free_space_) return TransitThroughFreeSpace(a, b, ok);
   if ((a_up - a).norm() > 1e-6) out.push_back(point(a_up));
   if ((b_up - b).norm() > 1e-6) out.push_back(point(b_up));
+  return out;
+}
+
+std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                                               bool* ok) const {
+  // A* over a lattice of 2 m cells (or the map's cells, when larger). A
+  // cell is passable when its centre keeps the margin plus half a cell
+  // diagonal from the mesh and the map's obstacles, so the straight move
+  // between two neighbouring passable centres keeps the margin (every point
+  // of it lies within half a diagonal of one of them). The path is then
+  // shortened by line of sight, each shortcut checked as any leg.
+  *ok = false;
+  const double m = options_.margin_m;
+  const double step = m * kEdgeStepFraction;
+  const double c = std::max(2.0, free_space_->cell_m());
+  const double need = m + 0.5 * std::sqrt(3.0) * c;  // a 26-neighbour move spans up to c·√3
+  const Eigen::Vector3d lo = mesh_.BoundsMin() - Eigen::Vector3d(options_.ResolvedMaxDistance(), options_.ResolvedMaxDistance(), 0);
+  const Eigen::Vector3d hi = mesh_.BoundsMax() + Eigen::Vector3d(options_.ResolvedMaxDistance(), options_.ResolvedMaxDistance(), 0);
+  const double z0 = home_.z() + options_.alt_min_m;  // every waypoint keeps the altitude floor
+  const double z1 = std::min(home_.z() + options_.alt_max_m, free_space_->ceiling_z() + need + c);
+  const Eigen::Vector3i dims(static_cast<int>(std::ceil((hi.x() - lo.x()) / c)) + 1,
+                             static_cast<int>(std::ceil((hi.y() - lo.y()) / c)) + 1,
+                             std::max(1, static_cast<int>(std::ceil((z1 - z0) / c)) + 1));
+  const Eigen::Vector3d origin(lo.x(), lo.y(), z0);
+  auto centre = [&](const Eigen::Vector3i& v) { return Eigen::Vector3d(origin + v.cast<double>() * c); };
+  auto index = [&](const Eigen::Vector3i& v) {
+    return (static_cast<long>(v.z()) * dims.y() + v.y()) * dims.x() + v.x();
+  };
+  const long total = static_cast<long>(dims.x()) * dims.y() * dims.z();
+  std::vector<std::int8_t> passable(total, -1);  // -1 not yet known
+  auto pass = [&](const Eigen::Vector3i& v) {
+    if ((v.array() < 0).any() || (v.array() >= dims.array()).any()) return false;
+    std::int8_t& p = passable[index(v)];
+    if (p < 0) {
+      const Eigen::Vector3d q = centre(v);
+      p = InsideGeofence(options_.geofence, q.head<2>()) && free_space_->Clear(q, need) && distance_->Clear(q, need);
+    }
+    return p == 1;
+  };
+  // The passable cells nearest a and b that a straight leg reaches.
+  auto attach = [&](const Eigen::Vector3d& p, Eigen::Vector3i* cell) {
+    const Eigen::Vector3i v0 = ((p - origin) / c).array().round().cast<int>();
+    for (int r = 0; r <= 3; ++r)
+      for (int dz = -r; dz <= r; ++dz)
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
+            const Eigen::Vector3i v = v0 + Eigen::Vector3i(dx, dy, dz);
+            if (pass(v) && ClearLeg(p, centre(v), m, step)) {
+              *cell = v;
+              return true;
+            }
+          }
+    return false;
+  };
+  Eigen::Vector3i start, goal;
+  if (!attach(a, &start) || !attach(b, &goal)) return {};
+  std::vector<float> g(total, std::numeric_limits<float>::infinity());
+  std::vector<long> parent(total, -1);
+  using Item = std::pair<float, long>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  const Eigen::Vector3d goal_centre = centre(goal);
+  g[index(start)] = 0;
+  open.push({static_cast<float>((centre(start) - goal_centre).norm()), index(start)});
+  auto cell_of = [&](long i) {
+    return Eigen::Vector3i(static_cast<int>(i % dims.x()), static_cast<int>((i / dims.x()) % dims.y()),
+                           static_cast<int>(i / (static_cast<long>(dims.x()) * dims.y())));
+  };
+  bool reached = false;
+  for (long expanded = 0; !open.empty() && expanded < 2000000; ++expanded) {
+    const auto [f, i] = open.top();
+    open.pop();
+    const Eigen::Vector3i v = cell_of(i);
+    if (f - static_cast<float>((centre(v) - goal_centre).norm()) > g[i] + 1e-3f) continue;  // stale
+    if (v == goal) {
+      reached = true;
+      break;
+    }
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy && !dz) continue;
+          const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
+          if (!pass(w)) continue;
+          const long j = index(w);
+          const float cost = g[i] + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
+          if (cost < g[j]) {
+            g[j] = cost;
+            parent[j] = i;
+            open.push({cost + static_cast<float>((centre(w) - goal_centre).norm()), j});
+          }
+        }
+  }
+  if (!reached) return {};
+  std::vector<Eigen::Vector3d> path = {b};
+  for (long i = index(goal); i >= 0; i = parent[i]) path.push_back(centre(cell_of(i)));
+  path.push_back(a);
+  std::reverse(path.begin(), path.end());
+  // Line of sight: from each kept point, the furthest later point a clear
+  // leg reaches.
+  std::vector<scenes::Waypoint> out;
+  size_t at = 0;
+  while (at + 1 < path.size()) {
+    size_t next = at + 1;
+    for (size_t k = path.size() - 1; k > at + 1; --k)
+      if (ClearLeg(path[at], path[k], m, step)) {
+        next = k;
+        break;
+      }
+    if (next + 1 < path.size()) {
+      scenes::Waypoint w;
+      w.position = path[next];
+      out.push_back(w);
+    }
+    at = next;
+  }
+  *ok = true;
   return out;
 }
 

@@ -112,6 +112,11 @@ class Planner {
   bool ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, double step) const;
   std::vector<scenes::Waypoint> SafeConnect(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                             bool* ok) const;
+  // With a map, when neither the straight leg nor the climb over the site
+  // is clear: a shortest path through known-free space (A*), shortened by
+  // line of sight. `ok` false when there is none.
+  std::vector<scenes::Waypoint> TransitThroughFreeSpace(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                                        bool* ok) const;
   scenes::FlightPlan WithTransit(const scenes::FlightPlan& pattern, bool* ok) const;
   void FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* summary);
   // The common end of a fitted baseline: refuse when nothing fitted, else

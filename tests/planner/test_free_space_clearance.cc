@@ -40,7 +40,7 @@ class RoomFixture : public ::testing::Test {
   static void SetUpTestSuite() { map_ = new scenes::FreeSpaceMap(Room()); }
   static void TearDownTestSuite() { delete map_; }
   FreeSpaceClearance Clearance() const {
-    return FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 0, 5);
+    return FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 30.5, 5);  // the roof is the mesh top
   }
   static scenes::FreeSpaceMap* map_;
 };
@@ -51,7 +51,7 @@ TEST_F(RoomFixture, TheRoomIsFreeAndItsWallsAndTheOutsideAreObstacles) {
   EXPECT_EQ(c.State({0, 0, 10}), scenes::SpaceState::kFree);
   EXPECT_EQ(c.State({30.25, 0, 10}), scenes::SpaceState::kOccupied);
   EXPECT_EQ(c.State({35, 0, 10}), scenes::SpaceState::kUnknown);
-  // The ceiling: the roof's top (30.5) plus a voxel.
+  // The ceiling: the mesh top (the roof, 30.5) plus a voxel.
   EXPECT_NEAR(c.ceiling_z(), 31.0, 1e-9);
   EXPECT_EQ(c.State({35, 0, 32}), scenes::SpaceState::kFree);  // above the ceiling, outside the room
   EXPECT_EQ(c.State({35, 0, 29}), scenes::SpaceState::kUnknown);
