@@ -240,6 +240,12 @@ double FreeSpaceClearance::OutsideBound(const Eigen::Vector3d& p) const {
   return std::max(0.0, p.z() - blocked_top_);
 }
 
+double FreeSpaceClearance::CellBound(const Eigen::Vector3i& c) const {
+  const double above = origin_.z() + c.z() * cell_ - blocked_top_;
+  if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) return std::max(0.0, above);
+  return std::max({0.0, distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_, above});
+}
+
 double FreeSpaceClearance::DistanceLowerBound(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
   if (!CellOf(p, &c)) return OutsideBound(p);
@@ -294,12 +300,7 @@ void WalkCells(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::
 
 bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius) const {
   bool clear = true;
-  auto bound = [&](const Eigen::Vector3i& c) {
-    const double bottom = origin_.z() + c.z() * cell_;
-    const double above = bottom - blocked_top_;
-    if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) return std::max(0.0, above);
-    return std::max({0.0, distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_, above});
-  };
+  auto bound = [&](const Eigen::Vector3i& c) { return CellBound(c); };
   WalkCells(a, b, origin_, cell_, bound, [&](double, double, double lb) {
     if (lb < radius) {
       clear = false;
@@ -315,11 +316,7 @@ double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const E
   // Spans of the segment whose cells' bound falls below the radius: only
   // there can an obstacle come closer.
   std::vector<std::pair<double, double>> spans;
-  auto bound = [&](const Eigen::Vector3i& c) {
-    const double above = origin_.z() + c.z() * cell_ - blocked_top_;
-    if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) return std::max(0.0, above);
-    return std::max({0.0, distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_, above});
-  };
+  auto bound = [&](const Eigen::Vector3i& c) { return CellBound(c); };
   WalkCells(a, b, origin_, cell_, bound, [&](double t0, double t1, double lb) {
     if (lb >= radius) return lb - radius;
     if (!spans.empty() && t0 <= spans.back().second + 1e-6) {

@@ -59,6 +59,9 @@ class FreeSpaceClearance {
  private:
   long Index(int x, int y, int z) const { return (static_cast<long>(z) * dims_.y() + y) * dims_.x() + x; }
   bool CellOf(const Eigen::Vector3d& p, Eigen::Vector3i* cell) const;
+  // The lower bound that holds over the whole lattice cell c (inside the
+  // grid or not).
+  double CellBound(const Eigen::Vector3i& c) const;
   // Obstacle below the ceiling, for a point outside the grid.
   double OutsideBound(const Eigen::Vector3d& p) const;
 
