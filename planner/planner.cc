@@ -1,6 +1,5 @@
 #include "planner/planner.h"
 
-
 #include <omp.h>
 
 #include <algorithm>
