@@ -654,7 +654,9 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   const Eigen::Vector3d lo = mesh_.BoundsMin() - Eigen::Vector3d(options_.ResolvedMaxDistance(), options_.ResolvedMaxDistance(), 0);
   const Eigen::Vector3d hi = mesh_.BoundsMax() + Eigen::Vector3d(options_.ResolvedMaxDistance(), options_.ResolvedMaxDistance(), 0);
   const double z0 = home_.z() + options_.alt_min_m;  // every waypoint keeps the altitude floor
-  const double z1 = std::min(home_.z() + options_.alt_max_m, free_space_->ceiling_z() + need + c);
+  // Up to the ceiling's margin, and to both ends (a photo may hang above it).
+  const double z1 = std::min(home_.z() + options_.alt_max_m,
+                             std::max(free_space_->ceiling_z() + need, std::max(a.z(), b.z())) + c);
   const Eigen::Vector3i dims(static_cast<int>(std::ceil((hi.x() - lo.x()) / c)) + 1,
                              static_cast<int>(std::ceil((hi.y() - lo.y()) / c)) + 1,
                              std::max(1, static_cast<int>(std::ceil((z1 - z0) / c)) + 1));
@@ -783,6 +785,51 @@ scenes::FlightPlan Planner::WithTransit(const scenes::FlightPlan& pattern, bool*
   return plan;
 }
 
+std::vector<scenes::Waypoint> Planner::ClearPhotos(const std::vector<scenes::Waypoint>& waypoints) const {
+  std::vector<scenes::Waypoint> kept;
+  for (const auto& w : waypoints)
+    if (!w.capture || ClearAt(w.position, options_.margin_m)) kept.push_back(w);
+  return kept;
+}
+
+scenes::FlightPlan Planner::OrbitAroundGaps(const scenes::FlightPlan& pattern, int photos_per_ring) const {
+  const double m = options_.margin_m;
+  scenes::FlightPlan out = pattern;
+  out.waypoints.clear();
+  const auto& all = pattern.waypoints;
+  for (size_t first = 0; first < all.size(); first += photos_per_ring) {
+    // Ring positions (0 .. photos_per_ring - 1) of the photos that keep the margin.
+    std::vector<int> kept;
+    for (int i = 0; i < photos_per_ring && first + i < all.size(); ++i)
+      if (ClearAt(all[first + i].position, m)) kept.push_back(i);
+    const int n = static_cast<int>(kept.size());
+    if (n == 0) continue;
+    // The widest broken leg between neighbouring kept photos (the closing
+    // one included): the ring starts after it, so that leg is never flown.
+    int cut = -1, widest = 0;
+    for (int j = 0; j < n; ++j) {
+      const int k = (j + 1) % n;
+      const int span = ((kept[k] - kept[j]) % photos_per_ring + photos_per_ring) % photos_per_ring;
+      if (n > 1 && span > widest &&
+          !ClearLeg(all[first + kept[j]].position, all[first + kept[k]].position, m, m * kEdgeStepFraction)) {
+        widest = span;
+        cut = j;
+      }
+    }
+    std::vector<scenes::Waypoint> ring;
+    for (int j = 0; j < n; ++j) ring.push_back(all[first + kept[(cut + 1 + j) % n]]);
+    // Each ring starts at whichever of its ends is nearer where the last ended.
+    if (!out.waypoints.empty()) {
+      const Eigen::Vector3d& end = out.waypoints.back().position;
+      if ((ring.back().position - end).norm() < (ring.front().position - end).norm())
+        std::reverse(ring.begin(), ring.end());
+    }
+    out.waypoints.insert(out.waypoints.end(), ring.begin(), ring.end());
+  }
+  out.UpdateSummary();
+  return out;
+}
+
 namespace {
 bool WithinBudget(const scenes::FlightPlan& plan) {
   if (plan.budget.max_time_s > 0 && plan.Duration() > plan.budget.max_time_s) return false;
@@ -874,7 +921,7 @@ scenes::FlightPlan Planner::PlanOrbit(PlannerSummary* summary) {
       // Largest photo count per ring (5 to 10 degrees when the budget allows) that fits.
       auto build = [&](int count, bool* ok) {
         o.photo_every_deg = 360.0 / count;
-        return WithTransit(MakeOrbitPlan(o, base), ok);
+        return WithTransit(OrbitAroundGaps(MakeOrbitPlan(o, base), count), ok);
       };
       int lo_c = 4, hi_c = 72, fit = -1;
       while (lo_c <= hi_c) {
@@ -899,7 +946,10 @@ scenes::FlightPlan Planner::PlanOrbit(PlannerSummary* summary) {
         s.fit =
             std::to_string(rings) + " ring(s), first at " +
             Fmt("%.1f m altitude, radius %.1f m, ", o.rings[0].altitude_m, o.rings[0].radius_m) +
-            Fmt("photo every %.1f deg, pitch -45", 360.0 / fit);
+            Fmt("photo every %.1f deg, pitch -45", 360.0 / fit) +
+            (p.CaptureCount() < rings * fit
+                 ? Fmt(", %.0f photos left out within the margin of the mesh or unseen air", rings * fit - p.CaptureCount())
+                 : std::string());
       }
     }
   }
@@ -946,7 +996,9 @@ scenes::FlightPlan Planner::PlanGrid(PlannerSummary* summary) {
     g.speed_mps = options_.cruise_speed_mps;
     auto build = [&](double z, bool* ok) {
       g.altitude_m = z;
-      return WithTransit(MakeGridPlan(g, base), ok);
+      scenes::FlightPlan pattern = MakeGridPlan(g, base);
+      pattern.waypoints = ClearPhotos(pattern.waypoints);
+      return WithTransit(pattern, ok);
     };
     if (z_low >= z_high) break;
     // The highest altitude has the fewest photos but the longest climb: when

@@ -104,6 +104,12 @@ class Planner {
   const std::vector<CandidatePosition>& Candidates();
   // A plan with this planner's camera, home and budget and no waypoints.
   scenes::FlightPlan BasePlan(const std::string& strategy) const;
+  // The waypoints a baseline flies between two points that keep the margin:
+  // none when the straight leg is clear, else a climb over the site, else
+  // (with a map) a path through known-free space. `ok` false when none is clear.
+  std::vector<scenes::Waypoint> Connect(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool* ok) const {
+    return SafeConnect(a, b, ok);
+  }
 
  private:
   void BuildCandidates();
@@ -118,6 +124,14 @@ class Planner {
   std::vector<scenes::Waypoint> TransitThroughFreeSpace(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                                         bool* ok) const;
   scenes::FlightPlan WithTransit(const scenes::FlightPlan& pattern, bool* ok) const;
+  // A baseline's photos that keep the margin from the mesh and the map's
+  // obstacles; the others are left out, as interval shooting skips them.
+  std::vector<scenes::Waypoint> ClearPhotos(const std::vector<scenes::Waypoint>& waypoints) const;
+  // An orbit of rings of `photos_per_ring` photos, its photos within the
+  // margin left out, each ring flown as an arc that starts after its widest
+  // broken leg (so a careful pilot's "C" round air the first flight never
+  // saw, not a detour), and each ring from the end nearer the last one's.
+  scenes::FlightPlan OrbitAroundGaps(const scenes::FlightPlan& pattern, int photos_per_ring) const;
   void FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* summary);
   // The common end of a fitted baseline: refuse when nothing fitted, else
   // summarise and verify it.

@@ -152,5 +152,103 @@ TEST_F(RoomFixture, APlannerRefusesATakeOffPointInUnknownSpaceAndSuggestsAFreeOn
   for (const auto& w : plan.waypoints) EXPECT_TRUE(planner.free_space()->Clear(w.position, 0.1)) << w.position.transpose();
 }
 
+
+// A map at 1 m voxels, known free over [-60, 60]² × [0, 60] above an
+// occupied ground layer, except where `unknown` (left unseen) or `occupied`
+// say otherwise.
+template <class Unknown, class Occupied>
+scenes::FreeSpaceMap SiteMap(Unknown unknown, Occupied occupied) {
+  scenes::FreeSpaceMap map(1.0);
+  for (int x = -60; x < 60; ++x)
+    for (int y = -60; y < 60; ++y)
+      for (int z = -1; z < 60; ++z) {
+        const Eigen::Vector3d c(x + 0.5, y + 0.5, z + 0.5);
+        if (z < 0 || occupied(c))
+          map.SetLogOdds({x, y, z}, scenes::FreeSpaceMap::MaxLogOdds());
+        else if (!unknown(c))
+          map.SetLogOdds({x, y, z}, scenes::FreeSpaceMap::MinLogOdds());
+      }
+  map.FinishUpdates();
+  return map;
+}
+
+PlannerOptions SmallSiteOptions() {
+  PlannerOptions options;
+  options.budget_s = 300;
+  options.sample_count = 1500;
+  options.candidate_count = 100;
+  options.home = Eigen::Vector3d(-30, -30, 0);
+  return options;
+}
+
+TEST(OrbitUnderAMap, LeavesOutThePhotosInUnseenAirAndFliesTheRestAsOneArc) {
+  // A 40 m tower whose first flight never saw one wedge of air beside it
+  // (+x, up to the altitude limit): a pilot flies the orbit's rings as a
+  // "C" past it instead of detouring round it.
+  scenes::Mesh mesh = testing::Ground(50, 8);
+  mesh.Append(testing::Box({-5, -5, 0}, {5, 5, 40}));
+  const auto pocket = [](const Eigen::Vector3d& c) { return c.x() > 8 && std::abs(c.y()) < 6; };
+  const scenes::FreeSpaceMap map = SiteMap(pocket, [](const Eigen::Vector3d&) { return false; });
+  PlannerOptions options = SmallSiteOptions();
+  options.alt_max_m = 38;  // every ring below the ceiling
+  PlannerSummary without_map, with_map;
+  Planner plain(mesh, options);
+  const scenes::FlightPlan reference = plain.Plan("orbit", &without_map);
+  Planner planner(mesh, options, nullptr, &map);
+  const scenes::FlightPlan orbit = planner.Plan("orbit", &with_map);
+  EXPECT_TRUE(with_map.verify.safe()) << with_map.verify.BriefReport();
+  for (const auto& w : orbit.waypoints) EXPECT_FALSE(pocket(w.position)) << w.position.transpose();
+  // The pocket costs the photos in it, not the ring: most of the photos stay.
+  EXPECT_GE(orbit.CaptureCount(), 0.75 * reference.CaptureCount())
+      << with_map.fit << " against " << without_map.fit;
+  EXPECT_LE(with_map.duration_s, options.budget_s);
+}
+
+TEST(TransitUnderAMap, GoesThroughTheDoorOfAWallItCannotCrossOrClimb) {
+  // An occupied wall across the site at x in [0, 1], higher than the
+  // altitude limit, with a 30 m door at y in [10, 40]. A mast in a corner
+  // lifts the ceiling above the altitude limit, so the unknown air beyond
+  // the wall's ends is no way round.
+  scenes::Mesh mesh = testing::Ground(50, 8);
+  mesh.Append(testing::Box({-45, -45, 0}, {-40, -40, 55}));
+  const auto wall = [](bool door) {
+    return [door](const Eigen::Vector3d& c) {
+      return c.x() > 0 && c.x() < 1 && !(door && c.y() > 10 && c.y() < 40);
+    };
+  };
+  const auto none = [](const Eigen::Vector3d&) { return false; };
+  PlannerOptions options = SmallSiteOptions();
+  options.alt_max_m = 50;
+  const Eigen::Vector3d a(-15, 0, 20), b(15, 0, 20);
+  {
+    const scenes::FreeSpaceMap map = SiteMap(none, wall(true));
+    Planner planner(mesh, options, nullptr, &map);
+    bool ok = false;
+    const std::vector<scenes::Waypoint> via = planner.Connect(a, b, &ok);
+    ASSERT_TRUE(ok);
+    ASSERT_FALSE(via.empty());
+    std::vector<Eigen::Vector3d> path = {a};
+    for (const auto& w : via) path.push_back(w.position);
+    path.push_back(b);
+    double length = 0;
+    for (size_t i = 0; i + 1 < path.size(); ++i) {
+      EXPECT_TRUE(planner.free_space()->SegmentClear(path[i], path[i + 1], options.margin_m))
+          << path[i].transpose() << " -> " << path[i + 1].transpose();
+      length += (path[i + 1] - path[i]).norm();
+    }
+    // Through the door (its middle is 25 m off the straight line), and
+    // shortened by line of sight: well under a lattice path's zigzag.
+    EXPECT_GT(length, 2 * std::hypot(15.0, 16.7) - 1);
+    EXPECT_LT(length, 2 * std::hypot(15.0, 33.3) + 10);
+  }
+  {
+    const scenes::FreeSpaceMap map = SiteMap(none, wall(false));
+    Planner planner(mesh, options, nullptr, &map);
+    bool ok = true;
+    planner.Connect(a, b, &ok);
+    EXPECT_FALSE(ok) << "crossed a wall with no door";
+  }
+}
+
 }  // namespace
 }  // namespace aeroscan::planner
