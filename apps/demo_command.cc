@@ -140,6 +140,20 @@ scenes::Scene LoadDemoScene(const DemoArgs& args, bool preset) {
   return scene;
 }
 
+// The safety gate: a plan that would have broken the margin against the
+// real structure fails the run, after the report (or plans_summary.json)
+// shows where; with --allow-unsafe it is a warning.
+void ApplySafetyGate(const std::vector<StrategyResult>& strategies, bool allow_unsafe) {
+  for (const StrategyResult& result : strategies) {
+    if (result.truth_violations.empty()) continue;
+    const std::string what = result.name + " plan breaks the margin against the true scene: " +
+                             result.truth_violations.front() + " (" + std::to_string(result.truth_violations.size()) +
+                             " violation(s))";
+    if (!allow_unsafe) throw Error(what + "; --allow-unsafe reports without failing");
+    std::printf("  warning: %s\n", what.c_str());
+  }
+}
+
 // An earlier run's coarse stage, from its summary.json (for --reuse-coarse).
 reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_dir) {
   const fs::path path = coarse_dir / "summary.json";
@@ -396,13 +410,7 @@ void RunDemo(const DemoArgs& args) {
     }
     WriteFileAtomically((dir / "plans_summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
     std::printf("  %s\n", (dir / "plans_summary.json").c_str());
-    for (size_t i = 0; i < plans.size(); ++i) {
-      if (truth[i].safe()) continue;
-      const std::string what = strategies[i] + " plan breaks the margin against the true scene: " +
-                               truth[i].violations.front().message;
-      if (!args.allow_unsafe) throw Error(what + "; --allow-unsafe reports without failing");
-      std::printf("  warning: %s\n", what.c_str());
-    }
+    ApplySafetyGate(report.strategies, args.allow_unsafe);
     return;
   }
 
@@ -411,15 +419,22 @@ void RunDemo(const DemoArgs& args) {
   stages.Begin("mission files of the optimized plan, each read back and verified");
   t = std::chrono::steady_clock::now();
   const fs::path mission_dir = dir / "optimized" / "missions";
+  // Litchi parts end only where the drone can climb clear of the coarse
+  // mesh and the map to a safe altitude above the structure, and fly home.
+  drone_io::ExportOptions export_options;
+  export_options.litchi_min_safe_altitude_m = coarse_mesh.BoundsMax().z() + plan_options.margin_m - plans[0].home.z();
+  export_options.litchi_leg_clear = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return planner.LegKeepsMargin(a, b);
+  };
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
-    drone_io::CheckExport(plans[0], format);
+    drone_io::CheckExport(plans[0], format, export_options);
   }
   drone_io::ImportOptions read_back;
   read_back.georeference = scene.georeference;
   read_back.camera = plans[0].camera;
   read_back.takeoff_enu = plans[0].home;  // for the formats that do not store it (Litchi)
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
-    for (const std::string& file : drone_io::ExportMission(plans[0], format, mission_dir.string())) {
+    for (const std::string& file : drone_io::ExportMission(plans[0], format, mission_dir.string(), export_options)) {
       const drone_io::ImportedMission mission = drone_io::ImportMission(file, read_back);
       const planner::VerifyReport check =
           planner::VerifyPlan(mission.plan, planner.distance(), verifier, planner.free_space());
@@ -530,16 +545,7 @@ void RunDemo(const DemoArgs& args) {
   for (const StrategyResult& result : report.strategies) {
     if (!result.failure.empty()) throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
   }
-  // The safety gate: a plan that would have broken the margin against the
-  // real structure fails the run, after the report shows where.
-  for (const StrategyResult& result : report.strategies) {
-    if (result.truth_violations.empty()) continue;
-    const std::string what = result.name + " plan breaks the margin against the true scene: " +
-                             result.truth_violations.front() + " (" + std::to_string(result.truth_violations.size()) +
-                             " violation(s); the report shows them)";
-    if (!args.allow_unsafe) throw Error(what + "; --allow-unsafe reports without failing");
-    std::printf("  warning: %s\n", what.c_str());
-  }
+  ApplySafetyGate(report.strategies, args.allow_unsafe);
 }
 
 }  // namespace

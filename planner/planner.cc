@@ -326,9 +326,12 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
       if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree) return false;
     return true;
   };
-  const double climb = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
+  climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
+  if (climb_m_ > options_.alt_max_m) {
+    throw BadInputError("alt_max_m is below 1.5 margins: no room to fly above the take-off point");
+  }
   auto take_off_ok = [&](const Eigen::Vector3d& h) {
-    const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb);
+    const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb_m_);
     return column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
            ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
                     0.5 * options_.margin_m) &&
@@ -397,10 +400,6 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   if (!InsideGeofence(options_.geofence, home_.head<2>())) {
     throw BadInputError("home lies outside the geofence");
   }
-  climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
-  if (climb_m_ > options_.alt_max_m) {
-    throw BadInputError("alt_max_m is below 1.5 margins: no room to fly above the take-off point");
-  }
   const Eigen::Vector3d first = home_ + Eigen::Vector3d(0, 0, climb_m_);
   // The verifier exempts the column only up to 1.5 margins: above that the
   // climb must keep the margin like any leg.
@@ -447,6 +446,10 @@ bool Planner::ClearAt(const Eigen::Vector3d& p, double radius) const {
 
 bool Planner::ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, double step) const {
   return distance_->SegmentClear(a, b, radius, step) && (!free_space_ || free_space_->SegmentClear(a, b, radius));
+}
+
+bool Planner::LegKeepsMargin(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  return ClearLeg(a, b, options_.margin_m, options_.margin_m * kEdgeStepFraction);
 }
 
 scenes::FlightPlan Planner::BasePlan(const std::string& strategy) const {

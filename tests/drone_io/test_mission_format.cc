@@ -193,6 +193,55 @@ TEST(MissionFormat, LitchiSplitsLongMissionsAtSafePoints) {
   EXPECT_EQ(captures, 250);
 }
 
+TEST(MissionFormat, LitchiEndsPartsOnlyWhereTheCallerSaysTheClimbIsClear) {
+  TempDir dir;
+  scenes::FlightPlan plan = TestPlan(0);
+  for (int i = 0; i < 250; ++i) {
+    scenes::Waypoint w;
+    w.position = {30 + 2.0 * i, 10.0 * (i % 2), 40.0 + (i % 5)};
+    w.capture = true;
+    plan.waypoints.push_back(w);
+  }
+  // Only every tenth waypoint (index 3, 13, ...) may climb straight up.
+  auto index_of = [](const Eigen::Vector3d& p) { return static_cast<int>(std::lround((p.x() - 30) / 2)); };
+  ExportOptions options;
+  options.litchi_min_safe_altitude_m = 70;
+  options.litchi_leg_clear = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const bool vertical = (a - b).head<2>().norm() < 1e-9;
+    if (!vertical || a.z() > 60) return true;  // the transit at the safe altitude, the home column
+    return index_of(a) % 10 == 3;
+  };
+  const auto files = ExportMission(plan, MissionFormat::kLitchi, dir.path().string(), options);
+  ASSERT_GE(files.size(), 3u);
+  ImportOptions read;
+  read.georeference = plan.georeference;
+  read.takeoff_enu = plan.home;
+  int captures = 0, previous_end = -1;
+  for (size_t f = 0; f < files.size(); ++f) {
+    const scenes::FlightPlan part = ImportMission(files[f], read).plan;
+    const size_t n = part.waypoints.size();
+    EXPECT_LE(n, 99u);
+    EXPECT_NEAR(part.waypoints[1].position.z(), plan.home.z() + 70, 0.05);  // the caller's safe altitude
+    const int first = index_of(part.waypoints[2].position), last = index_of(part.waypoints[n - 3].position);
+    if (f > 0) {
+      EXPECT_EQ(first, previous_end) << files[f];  // starts where the last part ended, without its photo
+      EXPECT_FALSE(part.waypoints[2].capture);
+    }
+    if (f + 1 < files.size()) EXPECT_EQ(last % 10, 3) << files[f];
+    previous_end = last;
+    captures += part.CaptureCount();
+  }
+  EXPECT_EQ(previous_end, 249);
+  EXPECT_EQ(captures, 250);
+  // No waypoint may climb: nothing can end the first part.
+  options.litchi_leg_clear = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return (a - b).head<2>().norm() > 1e-9 || a.z() > 60;
+  };
+  EXPECT_NE(ErrorMessage([&] { ExportMission(plan, MissionFormat::kLitchi, dir.path().string(), options); })
+                .find("can climb clear to the safe altitude"),
+            std::string::npos);
+}
+
 TEST(MissionFormat, RefusesWhatTheFormatCannotFly) {
   TempDir dir;
   scenes::FlightPlan plan = TestPlan(4);
