@@ -697,12 +697,16 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   };
   Eigen::Vector3i start, goal;
   if (!attach(a, &start) || !attach(b, &goal)) return {};
-  std::vector<float> g(total, std::numeric_limits<float>::infinity());
-  std::vector<long> parent(total, -1);
+  // Cost and parent of the cells reached so far (few, against the lattice).
+  struct Reached {
+    float g = std::numeric_limits<float>::infinity();
+    long parent = -1;
+  };
+  std::unordered_map<long, Reached> reached_cells;
   using Item = std::pair<float, long>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
   const Eigen::Vector3d goal_centre = centre(goal);
-  g[index(start)] = 0;
+  reached_cells[index(start)].g = 0;
   open.push({static_cast<float>((centre(start) - goal_centre).norm()), index(start)});
   auto cell_of = [&](long i) {
     return Eigen::Vector3i(static_cast<int>(i % dims.x()), static_cast<int>((i / dims.x()) % dims.y()),
@@ -713,7 +717,8 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
     const auto [f, i] = open.top();
     open.pop();
     const Eigen::Vector3i v = cell_of(i);
-    if (f - static_cast<float>((centre(v) - goal_centre).norm()) > g[i] + 1e-3f) continue;  // stale
+    const float gi = reached_cells[i].g;
+    if (f - static_cast<float>((centre(v) - goal_centre).norm()) > gi + 1e-3f) continue;  // stale
     if (v == goal) {
       reached = true;
       break;
@@ -725,17 +730,18 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
           const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
           if (!pass(w)) continue;
           const long j = index(w);
-          const float cost = g[i] + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
-          if (cost < g[j]) {
-            g[j] = cost;
-            parent[j] = i;
+          const float cost = gi + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
+          Reached& r = reached_cells[j];
+          if (cost < r.g) {
+            r.g = cost;
+            r.parent = i;
             open.push({cost + static_cast<float>((centre(w) - goal_centre).norm()), j});
           }
         }
   }
   if (!reached) return {};
   std::vector<Eigen::Vector3d> path = {b};
-  for (long i = index(goal); i >= 0; i = parent[i]) path.push_back(centre(cell_of(i)));
+  for (long i = index(goal); i >= 0; i = reached_cells[i].parent) path.push_back(centre(cell_of(i)));
   path.push_back(a);
   std::reverse(path.begin(), path.end());
   // Line of sight: from each kept point, the furthest later point a clear
