@@ -419,29 +419,34 @@ void RunDemo(const DemoArgs& args) {
   stages.Begin("mission files of the optimized plan, each read back and verified");
   t = std::chrono::steady_clock::now();
   const fs::path mission_dir = dir / "optimized" / "missions";
-  // Litchi parts end only where the drone can climb clear of the coarse
-  // mesh and the map to a safe altitude above the structure, and fly home.
-  drone_io::ExportOptions export_options;
-  export_options.litchi_min_safe_altitude_m = coarse_mesh.BoundsMax().z() + plan_options.margin_m - plans[0].home.z();
-  export_options.litchi_leg_clear = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return planner.LegKeepsMargin(a, b);
-  };
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
-    drone_io::CheckExport(plans[0], format, export_options);
+    drone_io::CheckExport(plans[0], format);
   }
   drone_io::ImportOptions read_back;
   read_back.georeference = scene.georeference;
   read_back.camera = plans[0].camera;
   read_back.takeoff_enu = plans[0].home;  // for the formats that do not store it (Litchi)
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
-    for (const std::string& file : drone_io::ExportMission(plans[0], format, mission_dir.string(), export_options)) {
-      const drone_io::ImportedMission mission = drone_io::ImportMission(file, read_back);
-      const planner::VerifyReport check =
-          planner::VerifyPlan(mission.plan, planner.distance(), verifier, planner.free_space());
-      std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), file.c_str(),
-                  check.BriefReport().c_str());
-      if (!check.safe()) throw Error(file + " read back breaks the planner's limits; see above");
+    // Split parts (Litchi) are flown one after the other, each starting
+    // where the last ended: they are checked joined, as flown.
+    const std::vector<std::string> files = drone_io::ExportMission(plans[0], format, mission_dir.string());
+    scenes::FlightPlan flown;
+    for (const std::string& file : files) {
+      scenes::FlightPlan part = drone_io::ImportMission(file, read_back).plan;
+      if (flown.waypoints.empty()) {
+        flown = std::move(part);
+      } else {
+        flown.waypoints.insert(flown.waypoints.end(), part.waypoints.begin() + 1, part.waypoints.end());
+      }
     }
+    flown.UpdateSummary();
+    const std::string what = files.size() == 1 ? files.front()
+                                               : files.front() + " to " + fs::path(files.back()).filename().string() +
+                                                     " joined";
+    const planner::VerifyReport check = planner::VerifyPlan(flown, planner.distance(), verifier, planner.free_space());
+    std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), what.c_str(),
+                check.BriefReport().c_str());
+    if (!check.safe()) throw Error(what + " read back breaks the planner's limits; see above");
   }
   report.shared_timings.push_back({"mission files", Seconds(t)});
 

@@ -127,10 +127,6 @@ void AddMissionCommands(CLI::App& app) {
       ->add_option("--litchi-max", exp->options.litchi_max_waypoints,
                    "waypoints per Litchi file (5 to 99)")
       ->capture_default_str();
-  exp_cmd
-      ->add_option("--safe-margin", exp->options.safe_altitude_margin_m,
-                   "Litchi split parts start/end this far above the highest waypoint, m")
-      ->capture_default_str();
   exp_cmd->callback([exp] { RunExport(*exp); });
 
   auto imp = std::make_shared<ImportMissionArgs>();

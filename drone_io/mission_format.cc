@@ -209,80 +209,20 @@ void CheckLimits(const scenes::FlightPlan& plan, const GeoMission& m, MissionFor
   }
 }
 
-// Litchi parts of at most `max` waypoints. The drone flies home between
-// parts, so each part climbs straight above home to the safe altitude, flies
-// there to the point straight above its first waypoint, and ends the same way
-// round: up above its last waypoint, across to above home, then down in the
-// column the take-off uses. A straight leg from the last waypoint home would
-// cut low across the site. Part k + 1 starts where part k ended, so every leg
-// of the plan is flown; with `litchi_leg_clear` a part ends only at a
-// waypoint whose transits keep the caller's clearance.
-std::vector<GeoMission> SplitForLitchi(const GeoMission& m, const scenes::FlightPlan& plan, const ExportOptions& o) {
-  const int max = o.litchi_max_waypoints;
-  if (static_cast<int>(m.waypoints.size()) <= max) return {m};
-  double highest = -1e9;
-  for (const GeoWaypoint& w : m.waypoints) highest = std::max(highest, m.Relative(w));
-  const double safe = std::max(highest + o.safe_altitude_margin_m, o.litchi_min_safe_altitude_m);
-  const FormatLimits limits = LimitsOf(MissionFormat::kLitchi);
-  if (safe > limits.max_altitude_m) {
-    throw BadInputError(
-        "cannot split the mission for Litchi: the safe altitude (highest waypoint " +
-        internal::Fixed(highest, 1) + " m + margin " +
-        internal::Fixed(o.safe_altitude_margin_m, 1) + " m, or the structure's top) exceeds Litchi's " +
-        internal::Fixed(limits.max_altitude_m, 0) + " m; lower the plan or the margin");
-  }
-  auto safe_point = [&](const GeoWaypoint& w) {
-    GeoWaypoint s = w;
-    s.capture = false;
-    s.speed_mps = 0;
-    s.point.ellipsoidal_height_m = m.home.ellipsoidal_height_m + safe;
-    return s;
-  };
-  auto above_home = [&](const GeoWaypoint& w) {
-    GeoWaypoint s = safe_point(w);
-    s.point.latitude_deg = m.home.latitude_deg;
-    s.point.longitude_deg = m.home.longitude_deg;
-    return s;
-  };
-  // Horizontal metres between two points (equirectangular; metres apart).
-  auto apart_m = [](const scenes::GeodeticPoint& a, const scenes::GeodeticPoint& b) {
-    const double r = 6371000.0, lat = (a.latitude_deg + b.latitude_deg) / 2 * M_PI / 180;
-    const double dx = (a.longitude_deg - b.longitude_deg) * M_PI / 180 * std::cos(lat) * r;
-    const double dy = (a.latitude_deg - b.latitude_deg) * M_PI / 180 * r;
-    return std::hypot(dx, dy);
-  };
-  // Whether a part may end (and the next start) at waypoint j.
-  const Eigen::Vector3d home_up = plan.home + Eigen::Vector3d(0, 0, safe);
-  auto may_split_at = [&](size_t j) {
-    if (!o.litchi_leg_clear) return true;
-    const Eigen::Vector3d& p = plan.waypoints[j].position;
-    const Eigen::Vector3d up(p.x(), p.y(), plan.home.z() + safe);
-    const Eigen::Vector3d column_top = plan.waypoints.front().position;  // the plan leaves home through it
-    return o.litchi_leg_clear(p, up) && o.litchi_leg_clear(up, home_up) && o.litchi_leg_clear(home_up, column_top);
-  };
+// Litchi parts of at most `max` waypoints, flown one after the other
+// without landing: part k + 1 starts at the waypoint where part k ended (its
+// photo already taken), so the parts fly exactly the plan's legs and no
+// others. A way home between parts would add legs no one has checked
+// against the structure (the exporter has no mesh).
+std::vector<GeoMission> SplitForLitchi(const GeoMission& m, const ExportOptions& o) {
+  const size_t max = static_cast<size_t>(o.litchi_max_waypoints), n = m.waypoints.size();
+  if (n <= max) return {m};
   std::vector<GeoMission> parts;
-  const size_t per_part = static_cast<size_t>(max - 4), n = m.waypoints.size();
   for (size_t start = 0; start + 1 < n;) {
-    size_t end = n - 1;  // the part's last waypoint
-    if (start + per_part < n) {
-      end = start + per_part - 1;
-      while (end > start && !may_split_at(end)) --end;
-      if (end == start)
-        throw BadInputError("cannot split the mission for Litchi: no waypoint among " + std::to_string(start + 1) +
-                            " to " + std::to_string(start + per_part) +
-                            " can climb clear to the safe altitude " + internal::Fixed(safe, 1) +
-                            " m and fly home; export another format");
-    }
+    const size_t end = std::min(start + max - 1, n - 1);  // the part's last waypoint
     GeoMission part = m;
-    part.waypoints.clear();
-    const GeoWaypoint first = safe_point(m.waypoints[start]), last = safe_point(m.waypoints[end]);
-    // Above home, unless that is where the part's own safe point already is.
-    if (apart_m(first.point, m.home) >= 1) part.waypoints.push_back(above_home(m.waypoints[start]));
-    part.waypoints.push_back(first);
-    part.waypoints.insert(part.waypoints.end(), m.waypoints.begin() + start, m.waypoints.begin() + end + 1);
-    if (!parts.empty()) part.waypoints[part.waypoints.size() - (end - start + 1)].capture = false;  // shot by the last part
-    part.waypoints.push_back(last);
-    if (apart_m(last.point, m.home) >= 1) part.waypoints.push_back(above_home(m.waypoints[end]));
+    part.waypoints.assign(m.waypoints.begin() + start, m.waypoints.begin() + end + 1);
+    if (start > 0) part.waypoints.front().capture = false;  // shot by the part before
     parts.push_back(std::move(part));
     start = end;
   }
@@ -397,10 +337,6 @@ void ExportOptions::Check() const {
         "ExportOptions::litchi_max_waypoints = " + std::to_string(litchi_max_waypoints) +
         ": must be in [5, 99] (Litchi's limit is 99; a part adds four safe points)");
   }
-  if (!(safe_altitude_margin_m >= 1 && safe_altitude_margin_m <= 100)) {
-    throw BadInputError("ExportOptions::safe_altitude_margin_m = " +
-                        internal::Fixed(safe_altitude_margin_m, 2) + ": must be in [1, 100] m");
-  }
   if (dji_height_mode != "relativeToStartPoint" && dji_height_mode != "WGS84") {
     throw BadInputError("ExportOptions::dji_height_mode = '" + dji_height_mode +
                         "': use relativeToStartPoint or WGS84");
@@ -415,7 +351,7 @@ void CheckExport(const scenes::FlightPlan& plan, MissionFormat format,
   CheckLimits(plan, m, format);
   const FormatLimits limits = LimitsOf(format);
   if (format == MissionFormat::kLitchi) {
-    SplitForLitchi(m, plan, options);
+    SplitForLitchi(m, options);
   } else if (static_cast<int>(m.waypoints.size()) > limits.max_waypoints) {
     throw BadInputError("cannot export to " + MissionFormatName(format) + ": " +
                         std::to_string(m.waypoints.size()) + " waypoints, " + limits.who +
@@ -443,7 +379,7 @@ std::vector<std::string> ExportMission(const scenes::FlightPlan& plan, MissionFo
       files.push_back(path);
       break;
     case MissionFormat::kLitchi: {
-      const std::vector<GeoMission> parts = SplitForLitchi(m, plan, options);
+      const std::vector<GeoMission> parts = SplitForLitchi(m, options);
       for (size_t i = 0; i < parts.size(); ++i) {
         const std::string part_path =
             parts.size() == 1 ? path : base.string() + "_part" + std::to_string(i + 1) + ".csv";

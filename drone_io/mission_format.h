@@ -17,7 +17,6 @@
 // with an error that names the waypoint and the limit.
 #pragma once
 
-#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,23 +44,10 @@ struct ExportOptions {
   std::string firmware = "px4";
   // Litchi: waypoints per mission file, 5 to 99 (Litchi's limit).
   int litchi_max_waypoints = 99;
-  // Litchi split parts fly at the safe altitude (the plan's highest
-  // waypoint plus this margin, metres) from straight above home to straight
-  // above their first waypoint, and from above their last waypoint back to
-  // above home, so each part leaves and returns through the take-off column.
-  // Each part after the first starts at the waypoint where the last ended
-  // (without its photo), so no leg of the plan is left out.
-  double safe_altitude_margin_m = 10;
-  // The lowest safe altitude above home for those transits (0 = none), for
-  // a caller that knows the structure's top (the plan's highest waypoint
-  // may lie below it).
-  double litchi_min_safe_altitude_m = 0;
-  // When set, a part may end (and the next begin) only at a waypoint whose
-  // transits it finds clear: straight up to the safe altitude, across to
-  // above home, down to the take-off column's top. The callback gets ENU
-  // points in the plan's frame (a leg's two ends). Without it any waypoint
-  // may end a part, and the caller should verify the parts it reads back.
-  std::function<bool(const Eigen::Vector3d& a, const Eigen::Vector3d& b)> litchi_leg_clear;
+  // A longer mission is split into parts flown one after the other without
+  // landing: each part after the first starts, without its photo, at the
+  // waypoint where the last one ended, so the parts fly the plan's legs and
+  // no others.
   // DJI WPML heights: "relativeToStartPoint" or "WGS84" (ellipsoidal).
   std::string dji_height_mode = "relativeToStartPoint";
 

@@ -448,10 +448,6 @@ bool Planner::ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, doubl
   return distance_->SegmentClear(a, b, radius, step) && (!free_space_ || free_space_->SegmentClear(a, b, radius));
 }
 
-bool Planner::LegKeepsMargin(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
-  return ClearLeg(a, b, options_.margin_m, options_.margin_m * kEdgeStepFraction);
-}
-
 scenes::FlightPlan Planner::BasePlan(const std::string& strategy) const {
   scenes::FlightPlan plan;
   plan.camera = camera_;

@@ -110,8 +110,6 @@ class Planner {
   std::vector<scenes::Waypoint> Connect(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool* ok) const {
     return SafeConnect(a, b, ok);
   }
-  // Whether the straight leg keeps the margin from the mesh and the map.
-  bool LegKeepsMargin(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
 
  private:
   void BuildCandidates();

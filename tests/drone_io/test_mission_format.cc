@@ -155,7 +155,7 @@ TEST(MissionFormat, LitchiTakesTheGivenTakeOffPoint) {
   ExpectSamePlan(plan, back.plan, "litchi-takeoff");
 }
 
-TEST(MissionFormat, LitchiSplitsLongMissionsAtSafePoints) {
+TEST(MissionFormat, LitchiSplitsLongMissionsIntoPartsFlownOneAfterTheOther) {
   TempDir dir;
   scenes::FlightPlan plan = TestPlan(0);
   for (int i = 0; i < 250; ++i) {
@@ -166,80 +166,27 @@ TEST(MissionFormat, LitchiSplitsLongMissionsAtSafePoints) {
     plan.waypoints.push_back(w);
   }
   const auto files = ExportMission(plan, MissionFormat::kLitchi, dir.path().string());
-  ASSERT_EQ(files.size(), 3u);
-  int captures = 0;
+  ASSERT_EQ(files.size(), 3u);  // 99 + 98 + 53 waypoints of the plan's 250
   ImportOptions options;
   options.georeference = plan.georeference;
   options.takeoff_enu = plan.home;
-  for (const std::string& f : files) {
-    const scenes::FlightPlan part = ImportMission(f, options).plan;
-    ASSERT_GE(part.waypoints.size(), 5u) << f;
-    EXPECT_LE(part.waypoints.size(), 99u) << f;
-    // Leaves and returns straight above home, and reaches its first and
-    // last photo straight from above, all at the safe altitude (10 m above
-    // the highest waypoint), taking no photo on the way.
-    const size_t n = part.waypoints.size();
-    for (size_t k : {size_t{0}, size_t{1}, n - 2, n - 1}) {
-      EXPECT_FALSE(part.waypoints[k].capture) << f << " " << k;
-      EXPECT_NEAR(part.waypoints[k].position.z(), plan.home.z() + 44 + 10, 0.05) << f << " " << k;
-    }
-    for (size_t k : {size_t{0}, n - 1})
-      EXPECT_LT((part.waypoints[k].position.head<2>() - plan.home.head<2>()).norm(), 0.05) << f << " " << k;
-    EXPECT_LT((part.waypoints[1].position.head<2>() - part.waypoints[2].position.head<2>()).norm(), 0.05) << f;
-    EXPECT_LT((part.waypoints[n - 2].position.head<2>() - part.waypoints[n - 3].position.head<2>()).norm(), 0.05)
-        << f;
-    captures += part.CaptureCount();
-  }
-  EXPECT_EQ(captures, 250);
-}
-
-TEST(MissionFormat, LitchiEndsPartsOnlyWhereTheCallerSaysTheClimbIsClear) {
-  TempDir dir;
-  scenes::FlightPlan plan = TestPlan(0);
-  for (int i = 0; i < 250; ++i) {
-    scenes::Waypoint w;
-    w.position = {30 + 2.0 * i, 10.0 * (i % 2), 40.0 + (i % 5)};
-    w.capture = true;
-    plan.waypoints.push_back(w);
-  }
-  // Only every tenth waypoint (index 3, 13, ...) may climb straight up.
-  auto index_of = [](const Eigen::Vector3d& p) { return static_cast<int>(std::lround((p.x() - 30) / 2)); };
-  ExportOptions options;
-  options.litchi_min_safe_altitude_m = 70;
-  options.litchi_leg_clear = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    const bool vertical = (a - b).head<2>().norm() < 1e-9;
-    if (!vertical || a.z() > 60) return true;  // the transit at the safe altitude, the home column
-    return index_of(a) % 10 == 3;
-  };
-  const auto files = ExportMission(plan, MissionFormat::kLitchi, dir.path().string(), options);
-  ASSERT_GE(files.size(), 3u);
-  ImportOptions read;
-  read.georeference = plan.georeference;
-  read.takeoff_enu = plan.home;
-  int captures = 0, previous_end = -1;
+  int captures = 0;
+  std::vector<Eigen::Vector3d> flown;
   for (size_t f = 0; f < files.size(); ++f) {
-    const scenes::FlightPlan part = ImportMission(files[f], read).plan;
-    const size_t n = part.waypoints.size();
-    EXPECT_LE(n, 99u);
-    EXPECT_NEAR(part.waypoints[1].position.z(), plan.home.z() + 70, 0.05);  // the caller's safe altitude
-    const int first = index_of(part.waypoints[2].position), last = index_of(part.waypoints[n - 3].position);
+    const scenes::FlightPlan part = ImportMission(files[f], options).plan;
+    ASSERT_LE(part.waypoints.size(), 99u) << files[f];
     if (f > 0) {
-      EXPECT_EQ(first, previous_end) << files[f];  // starts where the last part ended, without its photo
-      EXPECT_FALSE(part.waypoints[2].capture);
+      // Starts where the last part ended, without taking that photo again.
+      EXPECT_LT((part.waypoints.front().position - flown.back()).norm(), 0.05) << files[f];
+      EXPECT_FALSE(part.waypoints.front().capture) << files[f];
     }
-    if (f + 1 < files.size()) EXPECT_EQ(last % 10, 3) << files[f];
-    previous_end = last;
+    for (size_t k = f > 0 ? 1 : 0; k < part.waypoints.size(); ++k) flown.push_back(part.waypoints[k].position);
     captures += part.CaptureCount();
   }
-  EXPECT_EQ(previous_end, 249);
+  // Joined, the parts are the plan: the same waypoints, no leg added.
+  ASSERT_EQ(flown.size(), plan.waypoints.size());
+  for (size_t k = 0; k < flown.size(); ++k) EXPECT_LT((flown[k] - plan.waypoints[k].position).norm(), 0.05) << k;
   EXPECT_EQ(captures, 250);
-  // No waypoint may climb: nothing can end the first part.
-  options.litchi_leg_clear = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return (a - b).head<2>().norm() > 1e-9 || a.z() > 60;
-  };
-  EXPECT_NE(ErrorMessage([&] { ExportMission(plan, MissionFormat::kLitchi, dir.path().string(), options); })
-                .find("can climb clear to the safe altitude"),
-            std::string::npos);
 }
 
 TEST(MissionFormat, RefusesWhatTheFormatCannotFly) {
@@ -255,17 +202,6 @@ TEST(MissionFormat, RefusesWhatTheFormatCannotFly) {
   EXPECT_NE(ErrorMessage([&] {
               ExportMission(plan, MissionFormat::kDjiKmz, dir.path().string());
             }).find("waypoints[3] is 1600.0 m above take-off; DJI WPML accepts -200 to 1500 m"),
-            std::string::npos);
-  // A 120-waypoint mission at 495 m must split, but the safe altitude would be 505 m.
-  plan = TestPlan(0);
-  for (int i = 0; i < 120; ++i) {
-    scenes::Waypoint w;
-    w.position = {3.0 * i, 0, 495};
-    plan.waypoints.push_back(w);
-  }
-  EXPECT_NE(ErrorMessage([&] {
-              ExportMission(plan, MissionFormat::kLitchi, dir.path().string());
-            }).find("cannot split the mission for Litchi"),
             std::string::npos);
   EXPECT_TRUE(fs::is_empty(dir.path()) || !fs::exists(dir.File("mission.csv")));
 }
