@@ -335,7 +335,7 @@ void ExportOptions::Check() const {
   if (litchi_max_waypoints < 5 || litchi_max_waypoints > 99) {
     throw BadInputError(
         "ExportOptions::litchi_max_waypoints = " + std::to_string(litchi_max_waypoints) +
-        ": must be in [5, 99] (Litchi's limit is 99; a part adds four safe points)");
+        ": must be in [5, 99] (Litchi's limit is 99)");
   }
   if (dji_height_mode != "relativeToStartPoint" && dji_height_mode != "WGS84") {
     throw BadInputError("ExportOptions::dji_height_mode = '" + dji_height_mode +
