@@ -75,14 +75,21 @@ TEST(Meshing, AdvancingFrontDoesNotBridgeAGap) {
   }
 }
 
-TEST(Meshing, TrimmedPoissonKeepsOnlyFacesNearThePoints) {
+TEST(Meshing, TrimmedPoissonKeepsOnlyFacesNearThePointsTheSameOnEveryRun) {
   const scenes::Mesh truth = GroundAndBox();
   MeshingOptions options;
   options.method = MeshingMethod::kPoisson;
   MeshingSummary summary;
-  const scenes::Mesh mesh = MeshPointCloud(Cloud(truth, 0.3), options, &summary);
+  const scenes::Mesh cloud = Cloud(truth, 0.3);
+  const scenes::Mesh mesh = MeshPointCloud(cloud, options, &summary);
   EXPECT_GT(summary.removed_faces, 0) << "the closed surface's bubble is trimmed";
   EXPECT_GT(FScore(truth, mesh, 0.2), 0.9);
+  // The contouring draws random starting points: a second run in the same
+  // process must give the same mesh.
+  const scenes::Mesh again = MeshPointCloud(cloud, options);
+  ASSERT_EQ(again.vertices.size(), mesh.vertices.size());
+  ASSERT_EQ(again.triangles.size(), mesh.triangles.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) ASSERT_EQ(again.vertices[i], mesh.vertices[i]) << "vertex " << i;
 }
 
 TEST(Meshing, ThinsToThePointBudgetAndSimplifiesToTheFaceTarget) {
