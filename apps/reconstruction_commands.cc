@@ -293,6 +293,10 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
       ->capture_default_str();
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
       ->capture_default_str();
+  cmd->add_option("--sift-first-octave", args.options.colmap.sift_first_octave,
+                  "-1: SIFT on each photo doubled first (finest features); 0: at its own size, about 3x faster "
+                  "extraction")
+      ->capture_default_str();
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
   cmd->add_option("--slants", args.slants,
                   "SGM slant hypotheses, disparity px per row, comma-separated, or none: one SGM run each per "

@@ -123,6 +123,8 @@ void ColmapOptions::Check() const {
     fail("camera_model", camera_model, "use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
   if (max_image_size < 100) fail("max_image_size", std::to_string(max_image_size), "must be >= 100 pixels");
   if (max_num_features < 100) fail("max_num_features", std::to_string(max_num_features), "must be >= 100");
+  if (sift_first_octave != -1 && sift_first_octave != 0)
+    fail("sift_first_octave", std::to_string(sift_first_octave), "must be -1 (photos doubled first) or 0");
   if (exhaustive_max_images < 2) fail("exhaustive_max_images", std::to_string(exhaustive_max_images), "must be >= 2");
   if (sequential_overlap < 1) fail("sequential_overlap", std::to_string(sequential_overlap), "must be >= 1");
   if (!(spatial_max_distance_m > 0)) fail("spatial_max_distance_m", std::to_string(spatial_max_distance_m), "must be > 0");
@@ -169,7 +171,8 @@ void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::stri
                                    "--SiftExtraction.use_gpu", "0",
                                    "--SiftExtraction.num_threads", ThreadsArg(options_.threads),
                                    "--SiftExtraction.max_image_size", std::to_string(options_.max_image_size),
-                                   "--SiftExtraction.max_num_features", std::to_string(options_.max_num_features)};
+                                   "--SiftExtraction.max_num_features", std::to_string(options_.max_num_features),
+                                   "--SiftExtraction.first_octave", std::to_string(options_.sift_first_octave)};
   if (options_.known_camera) {
     args.insert(args.end(), {"--ImageReader.camera_params", CameraParams(*options_.known_camera, options_.camera_model)});
   }

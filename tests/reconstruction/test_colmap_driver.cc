@@ -172,6 +172,11 @@ TEST(ColmapDriver, RefusesBadOptions) {
   options = ColmapOptions{};
   options.timeout_s = 0;
   EXPECT_THROW(options.Check(), BadInputError);
+  options = ColmapOptions{};
+  options.sift_first_octave = 1;
+  EXPECT_THROW(options.Check(), BadInputError);
+  options.sift_first_octave = 0;
+  EXPECT_NO_THROW(options.Check());
 }
 
 TEST(SparseModel, MissingFolderIsBadInput) {
