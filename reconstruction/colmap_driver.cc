@@ -2,16 +2,19 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <cstring>
 #include <thread>
 #include <algorithm>
 
@@ -46,22 +49,26 @@ std::string LastLines(const std::string& path, int count) {
 
 // Runs argv with stdout and stderr appended to log_path; kills it after
 // timeout_s. Returns the exit code (124 on timeout, 127 when it cannot start).
+// posix_spawn, not fork + exec: a forked child of a process whose OpenMP
+// threads are running may not allocate (a lock held by another thread stays
+// held in the child), and building argv or opening the log there would.
 int RunProcess(const std::vector<std::string>& argv, const std::string& log_path, double timeout_s) {
-  const pid_t pid = ::fork();
-  if (pid < 0) throw ExternalToolError("cannot start " + argv[0] + ": fork failed");
-  if (pid == 0) {
-    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      ::close(fd);
-    }
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    ::execvp(args[0], args.data());
-    ::_exit(127);
-  }
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  // Opened here, so that a spawn failure can only mean the executable.
+  const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (log < 0) throw IoError("cannot write the COLMAP log " + log_path + ": " + std::strerror(errno));
+  posix_spawn_file_actions_t actions;
+  ::posix_spawn_file_actions_init(&actions);
+  ::posix_spawn_file_actions_adddup2(&actions, log, 1);
+  ::posix_spawn_file_actions_adddup2(&actions, log, 2);
+  pid_t pid = 0;
+  const int spawned = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  ::posix_spawn_file_actions_destroy(&actions);
+  ::close(log);
+  if (spawned == ENOENT || spawned == EACCES || spawned == ENOEXEC) return 127;
+  if (spawned != 0) throw ExternalToolError("cannot start " + argv[0] + ": " + std::strerror(spawned));
   const auto start = std::chrono::steady_clock::now();
   while (true) {
     int status = 0;
