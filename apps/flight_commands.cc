@@ -76,16 +76,7 @@ struct OrbitArgs {
 // "radius,altitude[,pitch]"; without a pitch the camera aims at the target
 // axis at target height, as Pix4D's circular missions do.
 planner::OrbitRing ParseRing(const std::string& text, double target_height) {
-  std::vector<double> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    try {
-      v.push_back(std::stod(item));
-    } catch (const std::exception&) {
-      throw BadInputError("--ring '" + text + "': '" + item + "' is not a number");
-    }
-  }
+  const std::vector<double> v = ParseNumberList(text, 0, "--ring");
   if (v.size() != 2 && v.size() != 3) {
     throw BadInputError("--ring '" + text + "': expected radius,altitude or radius,altitude,pitch");
   }

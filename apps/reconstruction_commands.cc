@@ -44,25 +44,9 @@ struct EvaluateArgs {
   int threads = 0;
 };
 
-std::vector<double> ParseTaus(const std::string& text) {
-  std::vector<double> taus;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    try {
-      size_t used = 0;
-      taus.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw BadInputError("--tau '" + text + "': '" + item + "' is not a number of metres");
-    }
-  }
-  return taus;
-}
-
 void RunEvaluate(const EvaluateArgs& args) {
   reconstruction::EvaluationOptions options;
-  options.taus_m = ParseTaus(args.taus);
+  options.taus_m = ParseNumberList(args.taus, 0, "--tau");
   options.sample_spacing_m = args.spacing_m;
   options.threads = args.threads;
   options.Check();

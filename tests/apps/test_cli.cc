@@ -101,6 +101,8 @@ TEST_F(Cli, ZeroFocalLengthInAPlanIsBadInput) {
 
 TEST_F(Cli, BadNumbersAreBadInput) {
   ExpectBadInput(RunAeroscan("orbit --ring 50,abc -o p.json", dir_), "abc");
+  ExpectBadInput(RunAeroscan("orbit --ring 50x,40 -o p.json", dir_), "50x");
+  ExpectBadInput(RunAeroscan("evaluate --gt a.ply --model b.ply --tau 0.3m -o e.json", dir_), "0.3m");
   ExpectBadInput(RunAeroscan("orbit --step 0 -o p.json", dir_), "photo_every_deg");
   ExpectBadInput(RunAeroscan("grid --front-overlap 1.5 -o p.json", dir_), "front_overlap");
   ExpectBadInput(RunAeroscan("orbit --camera nikon -o p.json", dir_), "nikon");
