@@ -60,14 +60,17 @@ int RunProcess(const std::vector<std::string>& argv, const std::string& log_path
   const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (log < 0) throw IoError("cannot write the COLMAP log " + log_path + ": " + std::strerror(errno));
   posix_spawn_file_actions_t actions;
-  ::posix_spawn_file_actions_init(&actions);
-  ::posix_spawn_file_actions_adddup2(&actions, log, 1);
-  ::posix_spawn_file_actions_adddup2(&actions, log, 2);
+  if (::posix_spawn_file_actions_init(&actions) != 0) {
+    ::close(log);
+    throw ExternalToolError("cannot start " + argv[0] + ": out of memory");
+  }
+  int spawned = ::posix_spawn_file_actions_adddup2(&actions, log, 1);
+  if (spawned == 0) spawned = ::posix_spawn_file_actions_adddup2(&actions, log, 2);
   pid_t pid = 0;
-  const int spawned = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  if (spawned == 0) spawned = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
   ::posix_spawn_file_actions_destroy(&actions);
   ::close(log);
-  if (spawned == ENOENT || spawned == EACCES || spawned == ENOEXEC) return 127;
+  if (spawned == ENOENT || spawned == EACCES) return 127;
   if (spawned != 0) throw ExternalToolError("cannot start " + argv[0] + ": " + std::strerror(spawned));
   const auto start = std::chrono::steady_clock::now();
   while (true) {

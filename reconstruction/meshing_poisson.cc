@@ -52,8 +52,11 @@ scenes::Mesh PoissonSurface(const std::vector<Eigen::Vector3d>& points,
   }
   // Eigen's conjugate gradient sums in thread order: one thread makes the
   // implicit function, and so the mesh, the same on every run.
-  const int eigen_threads = Eigen::nbThreads();
-  Eigen::setNbThreads(1);
+  struct OneEigenThread {
+    int before = Eigen::nbThreads();
+    OneEigenThread() { Eigen::setNbThreads(1); }
+    ~OneEigenThread() { Eigen::setNbThreads(before); }
+  } one_thread;
   Polyhedron output;
   std::string failure;
   try {
@@ -70,7 +73,8 @@ scenes::Mesh PoissonSurface(const std::vector<Eigen::Vector3d>& points,
       const double dichotomy_error = kFacetDistanceSpacings * spacing / 1000.0;
       Domain domain = Domain::create_implicit_mesh_domain(
           function, Kernel::Sphere_3(centre, radius * radius),
-          CGAL::parameters::relative_error_bound = dichotomy_error / radius);
+          // The domain scales the bound by half its box's diagonal, sqrt(3) radii.
+          CGAL::parameters::relative_error_bound = dichotomy_error / (std::sqrt(3.0) * radius));
       const Criteria criteria(CGAL::parameters::facet_angle = kFacetAngleDeg,
                               CGAL::parameters::facet_size = kFacetSizeSpacings * spacing,
                               CGAL::parameters::facet_distance = kFacetDistanceSpacings * spacing);
@@ -85,7 +89,6 @@ scenes::Mesh PoissonSurface(const std::vector<Eigen::Vector3d>& points,
   } catch (const CGAL::Failure_exception& e) {
     failure = e.what();
   }
-  Eigen::setNbThreads(eigen_threads);
   if (!failure.empty()) throw Error("Poisson reconstruction failed: " + failure);
   scenes::Mesh mesh;
   std::map<Polyhedron::Vertex_const_handle, int> index;
