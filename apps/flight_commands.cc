@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <sstream>
 
 #include "apps/cli_common.h"
 #include "drone_io/simulator.h"

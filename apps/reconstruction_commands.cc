@@ -6,7 +6,6 @@
 #include <limits>
 #include <memory>
 #include <optional>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -278,8 +277,8 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
       ->capture_default_str();
   cmd->add_option("--sift-first-octave", args.options.colmap.sift_first_octave,
-                  "-1: SIFT on each photo doubled first (finest features); 0: at its own size, about 3x faster "
-                  "extraction")
+                  "-1: SIFT on each photo doubled first (finest features); 0: at its own size, about half the "
+                  "extraction time")
       ->capture_default_str();
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
   cmd->add_option("--slants", args.slants,

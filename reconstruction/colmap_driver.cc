@@ -10,11 +10,11 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <cstring>
 #include <thread>
 #include <algorithm>
 

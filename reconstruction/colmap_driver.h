@@ -38,8 +38,9 @@ struct ColmapOptions {
   // from 570 s to 390 s and kept every photo registered (F 0.927 vs 0.921).
   int max_num_features = 4096;
   // SiftExtraction.first_octave, -1 or 0. COLMAP's -1 doubles each photo
-  // before the pyramid, which finds the finest features and costs about
-  // three quarters of the extraction; 0 starts at the photo's own size.
+  // before the pyramid, which finds the finest features; 0 starts at the
+  // photo's own size: on the demo's 51 photos of 1000 px, extraction took
+  // 16 s (another job beside it) against 38 s.
   int sift_first_octave = -1;
   // kAuto: exhaustive up to exhaustive_max_images photos, else spatial when
   // the photos carry GPS, else sequential (flight order). The pipeline
