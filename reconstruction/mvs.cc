@@ -23,6 +23,10 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+// The coarsest resolution, relative to MvsOptions::scale, at which a pair
+// deeper than the disparity search is matched; deeper still, its nearest
+// part is cut off.
+constexpr double kMinRangeScale = 0.25;
 
 struct Photo {
   int width = 0, height = 0;
@@ -234,8 +238,19 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
         if (z > 0) disparities.push_back(pair.camera.fx * pair.baseline_m / z);
       }
       if (disparities.size() < 10) continue;
-      const double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
-      const double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
+      double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
+      double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
+      // A scene deeper than the search (a roof a few metres under the
+      // camera and the ground far beyond it) would lose its nearest part:
+      // match such a pair at the resolution where its whole range fits.
+      const double needed = std::ceil(d_hi) - std::floor(d_lo) + 1;
+      if (needed > options.max_disparities) {
+        const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
+        pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
+        d_lo *= shrink;
+        d_hi *= shrink;
+        ++summary.reduced_pairs;
+      }
       stereo::SgmOptions sgm = options.sgm;
       sgm.threads = options.threads;
       // The right view is shifted by the nearest-scene disparity, so the

@@ -345,7 +345,10 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     summary.depth_maps = mvs.images;
     if (mvs.images == 0) throw Error("no depth map could be computed (too few source views or sparse points)");
     finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) + " SGM pairs (" +
-           std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM), " +
+           std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
+           (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) + " at a lower resolution to fit their depth range"
+                              : std::string()) +
+           "), " +
            std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid" +
            (prior ? ", SGM-P priors from the prior mesh on " + std::to_string(static_cast<int>(100 * mvs.prior_coverage)) +
                         " % of pixels"

@@ -133,6 +133,47 @@ TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
   EXPECT_GT(r.scores[1].precision, 0.9);
 }
 
+// A scene deeper than the disparity search keeps its nearest part: the pair
+// is matched at the lower resolution where its whole range fits, not cut
+// off at the search's end.
+TEST_F(MvsOnRenderedRing, SceneDeeperThanTheSearchKeepsItsNearestPart) {
+  // Of the pixels nearer than each view's median true depth, the share with
+  // a depth within 2 % of the truth.
+  auto near_share = [](const std::string& dense) {
+    long near = 0, good = 0;
+    for (const auto& [id, image] : model_->images) {
+      int w, h, c;
+      const std::vector<float> depth = scenes::ReadColmapDenseMap(
+          dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+      const std::vector<float>& truth = (*true_depths_)[id - 1];
+      std::vector<float> finite;
+      for (float z : truth)
+        if (std::isfinite(z)) finite.push_back(z);
+      std::nth_element(finite.begin(), finite.begin() + finite.size() / 2, finite.end());
+      const float median = finite[finite.size() / 2];
+      for (size_t i = 0; i < depth.size(); ++i) {
+        if (!(truth[i] < median)) continue;
+        ++near;
+        good += depth[i] > 0 && std::abs(depth[i] - truth[i]) < 0.02 * truth[i];
+      }
+    }
+    return static_cast<double>(good) / near;
+  };
+  MvsOptions options;
+  const std::string full = dir_->File("dense_full_range");
+  const MvsSummary wide = ComputeDepthMaps(*model_, dir_->path().string(), full, options);
+  EXPECT_LT(wide.reduced_pairs, wide.pairs / 2);
+  options.max_disparities = 64;  // a third to a half of what most of these pairs need
+  const std::string short_search = dir_->File("dense_short_search");
+  const MvsSummary narrow = ComputeDepthMaps(*model_, dir_->path().string(), short_search, options);
+  EXPECT_GT(narrow.reduced_pairs, narrow.pairs / 2);
+  const double full_share = near_share(full), short_share = near_share(short_search);
+  std::printf("near half within 2 %%: %.1f %% with the whole search, %.1f %% with 64 disparities\n",
+              100 * full_share, 100 * short_share);
+  EXPECT_GT(full_share, 0.4);
+  EXPECT_GT(short_share, 0.6 * full_share);
+}
+
 // The prior's slopes are those of the true disparity: the renderer's depth
 // in the rectified view, differentiated, agrees with the ray-cast prior.
 TEST_F(MvsOnRenderedRing, PriorFromMeshIsTheSlopeOfTheSurfacesDisparity) {
