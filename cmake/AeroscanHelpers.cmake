@@ -1,7 +1,8 @@
 # aeroscan_add_module(NAME SOURCES ... [PUBLIC_LIBS ...] [PRIVATE_LIBS ...])
 # Makes the library aeroscan_NAME. Includes are rooted at the source tree
 # ("scenes/mesh.h"), so every module sees the others through one include path;
-# the direction rules of ARCHITECTURE.md are kept by what each module links.
+# the direction rules of docs/ARCHITECTURE.md are kept by what each module
+# links and checked over every include by architecture/IncludeRules.
 function(aeroscan_add_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_LIBS;PRIVATE_LIBS" ${ARGN})
   add_library(aeroscan_${name} STATIC ${ARG_SOURCES})
