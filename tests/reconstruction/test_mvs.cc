@@ -85,13 +85,16 @@ class MvsOnRenderedRing : public ::testing::Test {
     delete true_depths_;
     delete dir_;
   }
+  // The depth map ComputeDepthMaps wrote under `dense` for `image`.
+  static std::vector<float> WrittenDepth(const std::string& dense, const SparseImage& image) {
+    int w, h, c;
+    return scenes::ReadColmapDenseMap(dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+  }
   // Of the depths written under `dense`, the share within 1 % of the truth.
   static double ShareWithinOnePercent(const std::string& dense) {
     long good = 0, estimated = 0;
     for (const auto& [id, image] : model_->images) {
-      int w, h, c;
-      const std::vector<float> depth = scenes::ReadColmapDenseMap(
-          dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+      const std::vector<float> depth = WrittenDepth(dense, image);
       const std::vector<float>& truth = (*true_depths_)[id - 1];
       for (size_t i = 0; i < depth.size(); ++i) {
         if (!(depth[i] > 0) || !std::isfinite(truth[i])) continue;
@@ -142,9 +145,7 @@ TEST_F(MvsOnRenderedRing, SceneDeeperThanTheSearchKeepsItsNearestPart) {
   auto near_share = [](const std::string& dense) {
     long near = 0, good = 0;
     for (const auto& [id, image] : model_->images) {
-      int w, h, c;
-      const std::vector<float> depth = scenes::ReadColmapDenseMap(
-          dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+      const std::vector<float> depth = WrittenDepth(dense, image);
       const std::vector<float>& truth = (*true_depths_)[id - 1];
       std::vector<float> finite;
       for (float z : truth)
