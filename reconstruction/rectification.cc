@@ -106,14 +106,19 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
     min_y *= shrink;
     max_y *= shrink;
   }
+  if (!(min_x < max_x && min_y < max_y)) {
+    throw BadInputError("rectification: the left image does not face the common viewing direction");
+  }
   scenes::Camera& rect = pair.camera;
   rect.width = std::clamp(static_cast<int>(std::ceil(max_x - min_x)), 16, max_size);
   rect.height = std::clamp(static_cast<int>(std::ceil(max_y - min_y)), 16, max_size);
   rect.fx = rect.fy = f;
+  // The image starts where the left photo's footprint does, even when the
+  // principal point lies outside it: an oblique photo whose baseline runs
+  // along its heading (a grid strip) looks away from the common axis, and
+  // centring the axis instead would cut its footprint in half.
   rect.cx = -min_x;
   rect.cy = -min_y;
-  if (rect.cx <= 0 || rect.cx >= rect.width) rect.cx = 0.5 * rect.width;
-  if (rect.cy <= 0 || rect.cy >= rect.height) rect.cy = 0.5 * rect.height;
   pair.left_pose.R = rotation;
   pair.left_pose.t = -rotation * c1;
   pair.right_pose.R = rotation;

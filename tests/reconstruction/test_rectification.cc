@@ -145,6 +145,37 @@ TEST_F(RectificationOnBlock, DisparityOffsetShiftsTheRightViewAndComesBackInTheD
   EXPECT_THROW(SetDisparityOffset(&pair, -1, v.camera, v.right), BadInputError);
 }
 
+// Two photos of a grid strip: pitched 60 degrees down, the second 13 m
+// further along the heading. The common axis (straight down) lies outside
+// both photos, yet every pixel of the left one must land in the rectified
+// image, or its depth is lost.
+TEST(Rectification, OnePhotoAheadOfTheOtherKeepsTheWholeLeftImage) {
+  const scenes::Camera camera = scenes::Camera::FromFov(300, 200, scenes::DegToRad(60));
+  const scenes::Pose left = scenes::PoseFromAttitude({{0, 0, 45}, 0, scenes::DegToRad(-60)});
+  const scenes::Pose right = scenes::PoseFromAttitude({{0, 13.2, 45}, 0, scenes::DegToRad(-60)});
+  ASSERT_TRUE(CanRectify(left, right));
+  const RectifiedPair pair = RectifyPair(camera, left, camera, right);
+  const Eigen::Matrix3d camera_to_rect = pair.left_pose.R * left.R.transpose();
+  long inside = 0, total = 0;
+  for (int y = 0; y < camera.height; y += 4) {
+    for (int x = 0; x < camera.width; x += 4) {
+      ++total;
+      const Eigen::Vector3d r = camera_to_rect * camera.Unproject({x + 0.5, y + 0.5});
+      ASSERT_GT(r.z(), 0);
+      const Eigen::Vector2d p = pair.camera.Project(r);
+      const int u = static_cast<int>(std::floor(p.x())), v = static_cast<int>(std::floor(p.y()));
+      if (u < 0 || v < 0 || u >= pair.camera.width || v >= pair.camera.height) continue;
+      const size_t i = static_cast<size_t>(v) * pair.camera.width + u;
+      // The rectified pixel samples the photo where this ray came from.
+      if (std::isfinite(pair.left_map_x[i]) && std::abs(pair.left_map_x[i] - (x + 0.5)) < 3 &&
+          std::abs(pair.left_map_y[i] - (y + 0.5)) < 3) {
+        ++inside;
+      }
+    }
+  }
+  EXPECT_GT(static_cast<double>(inside) / total, 0.99) << inside << " of " << total;
+}
+
 TEST(Rectification, RefusesCoincidentCentres) {
   const scenes::Camera camera = scenes::Camera::FromFov(64, 48, 1.0);
   EXPECT_THROW(RectifyPair(camera, scenes::Pose{}, camera, scenes::Pose{}), BadInputError);
