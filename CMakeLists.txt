@@ -27,6 +27,7 @@ list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(GeographicLib REQUIRED)
 find_package(PROJ REQUIRED CONFIG)
 find_package(octomap REQUIRED)
+find_package(fmt REQUIRED)
 
 if(AEROSCAN_BUILD_TESTS)
   enable_testing()
@@ -35,6 +36,7 @@ if(AEROSCAN_BUILD_TESTS)
 endif()
 
 # Modules, in include order: scenes and stereo depend on nothing of ours.
+add_subdirectory(base)
 add_subdirectory(scenes)
 add_subdirectory(stereo)
 add_subdirectory(drone_io)

@@ -8,7 +8,7 @@
 #include <memory>
 #include <sstream>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::apps {
 

@@ -12,7 +12,7 @@
 #include "reconstruction/pipeline.h"
 #include "scenes/camera.h"
 #include "scenes/georeference.h"
-#include "scenes/progress.h"
+#include "base/progress.h"
 
 namespace aeroscan::apps {
 

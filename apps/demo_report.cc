@@ -20,9 +20,9 @@
 
 #include "apps/model_pictures.h"
 #include "drone_io/xml_lite.h"
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/camera.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/pose.h"

@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/cli_common.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines appear as they happen, piped or not
@@ -37,10 +37,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "aeroscan: %s (see --help)\n", e.what());
     return 2;
   } catch (const aeroscan::BadInputError& e) {
-    std::fprintf(stderr, "aeroscan: %s\n", e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    // stereo/ includes nothing of ours, so it reports bad input this way.
     std::fprintf(stderr, "aeroscan: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

@@ -6,8 +6,8 @@
 #include "apps/cli_common.h"
 #include "drone_io/mission_format.h"
 #include "drone_io/photo_import.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 #include "scenes/flight_plan.h"
 
 namespace aeroscan::apps {

@@ -10,9 +10,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "apps/cli_common.h"
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/mesh_io.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "apps/cli_common.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 #include "stereo/metrics.h"
 #include "stereo/pfm.h"
 #include "stereo/sgm.h"

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "planner/planner.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/mesh_io.h"
 #include "scenes/ray_caster.h"
 #include "scenes/synthetic_scene.h"

@@ -32,7 +32,7 @@
 
 #include "reconstruction/mvs.h"
 #include "reconstruction/pipeline.h"
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/camera.h"
 #include "scenes/colmap_model.h"
 #include "scenes/renderer.h"

@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io {
 namespace {

@@ -13,8 +13,8 @@
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
 #include "drone_io/xml_lite.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

@@ -8,8 +8,9 @@
 #include <iterator>
 
 #include "drone_io/mission_internal.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::drone_io {
 namespace internal {
@@ -325,22 +326,14 @@ MissionFormat DetectMissionFormat(const std::string& path, const std::string& co
 }
 
 void ExportOptions::Check() const {
-  if (name.empty() || name.find('/') != std::string::npos) {
-    throw BadInputError("ExportOptions::name = '" + name +
-                        "': must be a file name without folders");
-  }
-  if (firmware != "px4" && firmware != "ardupilot") {
-    throw BadInputError("ExportOptions::firmware = '" + firmware + "': use px4 or ardupilot");
-  }
-  if (litchi_max_waypoints < 5 || litchi_max_waypoints > 99) {
-    throw BadInputError(
-        "ExportOptions::litchi_max_waypoints = " + std::to_string(litchi_max_waypoints) +
-        ": must be in [5, 99] (Litchi's limit is 99)");
-  }
-  if (dji_height_mode != "relativeToStartPoint" && dji_height_mode != "WGS84") {
-    throw BadInputError("ExportOptions::dji_height_mode = '" + dji_height_mode +
-                        "': use relativeToStartPoint or WGS84");
-  }
+  const OptionCheck check("ExportOptions");
+  check.Require(!name.empty() && name.find('/') == std::string::npos, "name", name,
+                "must be a file name without folders");
+  check.Require(firmware == "px4" || firmware == "ardupilot", "firmware", firmware, "use px4 or ardupilot");
+  check.Require(litchi_max_waypoints >= 5 && litchi_max_waypoints <= 99, "litchi_max_waypoints",
+                litchi_max_waypoints, "must be in [5, 99] (Litchi's limit is 99)");
+  check.Require(dji_height_mode == "relativeToStartPoint" || dji_height_mode == "WGS84", "dji_height_mode",
+                dji_height_mode, "use relativeToStartPoint or WGS84");
 }
 
 void CheckExport(const scenes::FlightPlan& plan, MissionFormat format,

@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "drone_io/mission_internal.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

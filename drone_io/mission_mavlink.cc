@@ -10,7 +10,7 @@
 
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

@@ -8,8 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "drone_io/geoid.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -99,17 +100,16 @@ std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
 }  // namespace
 
 void PhotoImportOptions::Check() const {
-  if (!(min_altitude_amsl_m < max_altitude_amsl_m)) {
-    throw BadInputError(
-        "PhotoImportOptions: min_altitude_amsl_m must be below max_altitude_amsl_m");
-  }
-  if (!(min_relative_altitude_m < max_relative_altitude_m)) {
-    throw BadInputError(
-        "PhotoImportOptions: min_relative_altitude_m must be below max_relative_altitude_m");
-  }
-  if (!(max_takeoff_disagreement_m > 0) || !(max_altitude_source_disagreement_m > 0)) {
-    throw BadInputError("PhotoImportOptions: disagreement thresholds must be positive metres");
-  }
+  const OptionCheck check("PhotoImportOptions");
+  check.Require(min_altitude_amsl_m < max_altitude_amsl_m, "min_altitude_amsl_m", min_altitude_amsl_m,
+                fmt::format("must be below max_altitude_amsl_m ({})", FormatOptionValue(max_altitude_amsl_m)));
+  check.Require(min_relative_altitude_m < max_relative_altitude_m, "min_relative_altitude_m",
+                min_relative_altitude_m,
+                fmt::format("must be below max_relative_altitude_m ({})", FormatOptionValue(max_relative_altitude_m)));
+  check.Require(max_takeoff_disagreement_m > 0, "max_takeoff_disagreement_m", max_takeoff_disagreement_m,
+                "must be > 0 metres");
+  check.Require(max_altitude_source_disagreement_m > 0, "max_altitude_source_disagreement_m",
+                max_altitude_source_disagreement_m, "must be > 0 metres");
 }
 
 int PhotoSet::UsableCount() const {

@@ -13,7 +13,7 @@
 #include <string>
 #include <system_error>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io {
 namespace {

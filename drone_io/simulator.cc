@@ -14,9 +14,10 @@
 
 #include "drone_io/geoid.h"
 #include "drone_io/photo_metadata.h"
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -52,14 +53,10 @@ std::string PhotoName(int index) {
 
 void SimulatorOptions::Check() const {
   render.Check();
-  if (image_width < 0 || (image_width > 0 && image_width < 16)) {
-    throw BadInputError("SimulatorOptions::image_width = " + std::to_string(image_width) +
-                        ": must be 0 (full resolution) or at least 16 pixels");
-  }
-  if (jpeg_quality < 1 || jpeg_quality > 100) {
-    throw BadInputError("SimulatorOptions::jpeg_quality = " + std::to_string(jpeg_quality) +
-                        ": must be in [1, 100]");
-  }
+  const OptionCheck check("SimulatorOptions");
+  check.Require(image_width == 0 || image_width >= 16, "image_width", image_width,
+                "must be 0 (full resolution) or at least 16 pixels");
+  check.Require(jpeg_quality >= 1 && jpeg_quality <= 100, "jpeg_quality", jpeg_quality, "must be in [1, 100]");
   ParseExifTime(start_datetime);
 }
 

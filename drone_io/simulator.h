@@ -7,7 +7,7 @@
 #include <string>
 
 #include "scenes/flight_plan.h"
-#include "scenes/progress.h"
+#include "base/progress.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 

@@ -2,7 +2,7 @@
 
 #include <cstdint>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io::xml {
 namespace {

@@ -9,7 +9,7 @@
 #include <queue>
 #include <random>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::planner {
 namespace {

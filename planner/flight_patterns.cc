@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {
@@ -14,18 +14,6 @@ namespace {
 using scenes::DegToRad;
 using scenes::kPi;
 using scenes::WrapTwoPi;
-
-std::string Format(double value) {
-  std::ostringstream out;
-  out << value;
-  return out.str();
-}
-
-// Throws "field = value: rule" (Ceres style) unless `ok`. Callers write the
-// condition so that NaN fails it.
-void Require(bool ok, const std::string& field, double value, const std::string& rule) {
-  if (!ok) throw BadInputError(field + " = " + Format(value) + ": " + rule);
-}
 
 // Unit vector of a heading (clockwise from north) in the ENU plane.
 Eigen::Vector2d HeadingDirection(double heading_rad) {
@@ -99,45 +87,48 @@ void AppendGridPass(const GridOptions& options, const scenes::Camera& camera, do
 }  // namespace
 
 void OrbitOptions::Check() const {
-  Require(center.allFinite(), "OrbitOptions::center.x", center.x(), "must be finite");
-  if (rings.empty()) throw BadInputError("OrbitOptions::rings is empty: must hold at least one ring");
+  // Conditions are written so that NaN fails them.
+  const OptionCheck check("OrbitOptions");
+  check.Require(center.allFinite(), "center.x", center.x(), "must be finite");
+  check.Require(!rings.empty(), "rings.size()", rings.size(), "must be >= 1 (one ring at least)");
   for (size_t i = 0; i < rings.size(); ++i) {
-    const std::string ring = "OrbitOptions::rings[" + std::to_string(i) + "].";
+    const std::string ring = fmt::format("rings[{}].", i);
     const OrbitRing& r = rings[i];
-    Require(r.radius_m > 0 && std::isfinite(r.radius_m), ring + "radius_m", r.radius_m,
+    check.Require(r.radius_m > 0 && std::isfinite(r.radius_m), ring + "radius_m", r.radius_m,
             "must be > 0 and finite");
-    Require(std::isfinite(r.altitude_m), ring + "altitude_m", r.altitude_m, "must be finite");
-    Require(r.gimbal_pitch_deg >= -90 && r.gimbal_pitch_deg <= 30, ring + "gimbal_pitch_deg",
+    check.Require(std::isfinite(r.altitude_m), ring + "altitude_m", r.altitude_m, "must be finite");
+    check.Require(r.gimbal_pitch_deg >= -90 && r.gimbal_pitch_deg <= 30, ring + "gimbal_pitch_deg",
             r.gimbal_pitch_deg, "must be in [-90, 30]");
   }
-  Require(photo_every_deg > 0 && photo_every_deg <= 90, "OrbitOptions::photo_every_deg",
+  check.Require(photo_every_deg > 0 && photo_every_deg <= 90, "photo_every_deg",
           photo_every_deg, "must be in (0, 90]");
-  Require(std::isfinite(start_angle_deg), "OrbitOptions::start_angle_deg", start_angle_deg,
+  check.Require(std::isfinite(start_angle_deg), "start_angle_deg", start_angle_deg,
           "must be finite");
-  Require(speed_mps > 0 && std::isfinite(speed_mps), "OrbitOptions::speed_mps", speed_mps,
+  check.Require(speed_mps > 0 && std::isfinite(speed_mps), "speed_mps", speed_mps,
           "must be > 0 and finite");
 }
 
 void GridOptions::Check() const {
-  Require(min_corner.allFinite(), "GridOptions::min_corner.x", min_corner.x(), "must be finite");
-  Require(max_corner.allFinite(), "GridOptions::max_corner.x", max_corner.x(), "must be finite");
-  Require(max_corner.x() > min_corner.x(), "GridOptions::max_corner.x", max_corner.x(),
-          "must be > min_corner.x = " + Format(min_corner.x()));
-  Require(max_corner.y() > min_corner.y(), "GridOptions::max_corner.y", max_corner.y(),
-          "must be > min_corner.y = " + Format(min_corner.y()));
-  Require(std::isfinite(ground_height_m), "GridOptions::ground_height_m", ground_height_m,
+  const OptionCheck check("GridOptions");
+  check.Require(min_corner.allFinite(), "min_corner.x", min_corner.x(), "must be finite");
+  check.Require(max_corner.allFinite(), "max_corner.x", max_corner.x(), "must be finite");
+  check.Require(max_corner.x() > min_corner.x(), "max_corner.x", max_corner.x(),
+          "must be > min_corner.x = " + FormatOptionValue(min_corner.x()));
+  check.Require(max_corner.y() > min_corner.y(), "max_corner.y", max_corner.y(),
+          "must be > min_corner.y = " + FormatOptionValue(min_corner.y()));
+  check.Require(std::isfinite(ground_height_m), "ground_height_m", ground_height_m,
           "must be finite");
-  Require(altitude_m > ground_height_m && std::isfinite(altitude_m), "GridOptions::altitude_m",
-          altitude_m, "must be finite and > ground_height_m = " + Format(ground_height_m));
-  Require(front_overlap >= 0 && front_overlap <= 0.95, "GridOptions::front_overlap", front_overlap,
+  check.Require(altitude_m > ground_height_m && std::isfinite(altitude_m), "altitude_m",
+          altitude_m, "must be finite and > ground_height_m = " + FormatOptionValue(ground_height_m));
+  check.Require(front_overlap >= 0 && front_overlap <= 0.95, "front_overlap", front_overlap,
           "must be in [0, 0.95]");
-  Require(side_overlap >= 0 && side_overlap <= 0.95, "GridOptions::side_overlap", side_overlap,
+  check.Require(side_overlap >= 0 && side_overlap <= 0.95, "side_overlap", side_overlap,
           "must be in [0, 0.95]");
-  Require(gimbal_pitch_deg >= -90 && gimbal_pitch_deg < 0, "GridOptions::gimbal_pitch_deg",
+  check.Require(gimbal_pitch_deg >= -90 && gimbal_pitch_deg < 0, "gimbal_pitch_deg",
           gimbal_pitch_deg, "must be in [-90, 0)");
-  Require(std::isfinite(strip_heading_deg), "GridOptions::strip_heading_deg", strip_heading_deg,
+  check.Require(std::isfinite(strip_heading_deg), "strip_heading_deg", strip_heading_deg,
           "must be finite");
-  Require(speed_mps > 0 && std::isfinite(speed_mps), "GridOptions::speed_mps", speed_mps,
+  check.Require(speed_mps > 0 && std::isfinite(speed_mps), "speed_mps", speed_mps,
           "must be > 0 and finite");
 }
 

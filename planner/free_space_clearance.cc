@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::planner {
 namespace {

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::planner {
 

@@ -12,7 +12,7 @@
 #include <map>
 #include <numeric>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::planner {
 namespace {

@@ -5,7 +5,8 @@
 #include <sstream>
 
 #include "planner/planner_options.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::planner {
 namespace {
@@ -37,21 +38,13 @@ const char* ViolationKindName(Violation::Kind kind) {
 }
 
 void VerifierOptions::Check() const {
-  if (!(limit_tolerance_m >= 0 && limit_tolerance_m <= 0.01)) {
-    throw BadInputError("Invalid configuration. VerifierOptions::limit_tolerance_m = " +
-                        std::to_string(limit_tolerance_m) + ". Violated constraint: 0 <= limit_tolerance_m <= 0.01");
-  }
-  if (!(margin_m > 0 && margin_m <= 100)) {
-    throw BadInputError("Invalid configuration. VerifierOptions::margin_m = " +
-                        std::to_string(margin_m) + ". Violated constraint: 0 < margin_m <= 100");
-  }
-  if (!(alt_max_m > alt_min_m && std::isfinite(alt_min_m))) {
-    throw BadInputError(
-        "Invalid configuration. VerifierOptions::alt_max_m = " + std::to_string(alt_max_m) +
-        ". Violated constraint: alt_max_m > alt_min_m = " + std::to_string(alt_min_m));
-  }
-  if (!(step_m >= 0))
-    throw BadInputError("Invalid configuration. VerifierOptions::step_m must be >= 0");
+  const OptionCheck check("VerifierOptions");
+  check.Require(limit_tolerance_m >= 0 && limit_tolerance_m <= 0.01, "limit_tolerance_m", limit_tolerance_m,
+                "must be in [0, 0.01]");
+  check.Require(margin_m > 0 && margin_m <= 100, "margin_m", margin_m, "must be in (0, 100]");
+  check.Require(alt_max_m > alt_min_m && std::isfinite(alt_min_m), "alt_max_m", alt_max_m,
+                fmt::format("must be > alt_min_m ({})", FormatOptionValue(alt_min_m)));
+  check.Require(step_m >= 0, "step_m", step_m, "must be >= 0");
 }
 
 namespace {

@@ -18,7 +18,7 @@
 
 #include "planner/flight_patterns.h"
 #include "planner/reconstructability.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {

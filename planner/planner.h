@@ -34,7 +34,7 @@
 #include "planner/planner_options.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh.h"
-#include "scenes/progress.h"
+#include "base/progress.h"
 #include "scenes/ray_caster.h"
 
 namespace aeroscan::planner {

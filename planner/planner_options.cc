@@ -2,95 +2,80 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::planner {
-namespace {
-
-std::string Format(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
-
-void Require(bool ok, const std::string& field, double value, const std::string& rule) {
-  if (!ok) {
-    throw BadInputError("Invalid configuration. PlannerOptions::" + field + " = " + Format(value) +
-                        ". Violated constraint: " + rule);
-  }
-}
-
-}  // namespace
 
 void PlannerOptions::Check() const {
+  const OptionCheck check("PlannerOptions");
   if (camera.width > 0)
     camera.Check("PlannerOptions::camera");
   else
     ResolvedCamera();  // throws for an unknown preset
-  Require(budget_s >= 0 && budget_s <= 36000, "budget_s", budget_s, "0 <= budget_s <= 36000");
-  Require(budget_m >= 0 && std::isfinite(budget_m), "budget_m", budget_m, "budget_m >= 0, finite");
-  Require(budget_s > 0 || budget_m > 0, "budget_s", budget_s, "budget_s > 0 or budget_m > 0");
-  Require(cruise_speed_mps > 0 && cruise_speed_mps <= 30, "cruise_speed_mps", cruise_speed_mps,
+  check.Require(budget_s >= 0 && budget_s <= 36000, "budget_s", budget_s, "0 <= budget_s <= 36000");
+  check.Require(budget_m >= 0 && std::isfinite(budget_m), "budget_m", budget_m, "budget_m >= 0, finite");
+  check.Require(budget_s > 0 || budget_m > 0, "budget_s", budget_s, "budget_s > 0 or budget_m > 0");
+  check.Require(cruise_speed_mps > 0 && cruise_speed_mps <= 30, "cruise_speed_mps", cruise_speed_mps,
           "0 < cruise_speed_mps <= 30");
-  Require(hover_time_s >= 0 && hover_time_s <= 60, "hover_time_s", hover_time_s,
+  check.Require(hover_time_s >= 0 && hover_time_s <= 60, "hover_time_s", hover_time_s,
           "0 <= hover_time_s <= 60");
-  Require(!home.hasNaN() || home.array().isNaN().all(), "home.x", home.x(),
+  check.Require(!home.hasNaN() || home.array().isNaN().all(), "home.x", home.x(),
           "all three coordinates finite, or all NaN (automatic)");
-  Require(home.hasNaN() || home.allFinite(), "home.x", home.x(), "finite");
-  Require(margin_m > 0 && margin_m <= 100, "margin_m", margin_m, "0 < margin_m <= 100");
-  Require(std::isfinite(alt_min_m) && alt_min_m >= 0, "alt_min_m", alt_min_m, "alt_min_m >= 0");
-  Require(alt_max_m > alt_min_m && alt_max_m <= 10000, "alt_max_m", alt_max_m,
-          "alt_min_m < alt_max_m <= 10000 (alt_min_m = " + Format(alt_min_m) + ")");
-  Require(geofence.empty() || geofence.size() >= 3, "geofence.size()", double(geofence.size()),
+  check.Require(home.hasNaN() || home.allFinite(), "home.x", home.x(), "finite");
+  check.Require(margin_m > 0 && margin_m <= 100, "margin_m", margin_m, "0 < margin_m <= 100");
+  check.Require(std::isfinite(alt_min_m) && alt_min_m >= 0, "alt_min_m", alt_min_m, "alt_min_m >= 0");
+  check.Require(alt_max_m > alt_min_m && alt_max_m <= 10000, "alt_max_m", alt_max_m,
+          "alt_min_m < alt_max_m <= 10000 (alt_min_m = " + FormatOptionValue(alt_min_m) + ")");
+  check.Require(geofence.empty() || geofence.size() >= 3, "geofence.size()", double(geofence.size()),
           "empty or >= 3 corners");
   for (size_t i = 0; i < geofence.size(); ++i) {
-    Require(geofence[i].allFinite(), "geofence[" + std::to_string(i) + "].x", geofence[i].x(),
+    check.Require(geofence[i].allFinite(), "geofence[" + std::to_string(i) + "].x", geofence[i].x(),
             "finite");
   }
-  Require(gimbal_pitch_min_deg >= -90 && gimbal_pitch_min_deg < gimbal_pitch_max_deg,
+  check.Require(gimbal_pitch_min_deg >= -90 && gimbal_pitch_min_deg < gimbal_pitch_max_deg,
           "gimbal_pitch_min_deg", gimbal_pitch_min_deg, "-90 <= min < gimbal_pitch_max_deg");
-  Require(gimbal_pitch_max_deg <= 30, "gimbal_pitch_max_deg", gimbal_pitch_max_deg, "<= 30");
-  Require(min_distance_m > 0 && std::isfinite(min_distance_m), "min_distance_m", min_distance_m,
+  check.Require(gimbal_pitch_max_deg <= 30, "gimbal_pitch_max_deg", gimbal_pitch_max_deg, "<= 30");
+  check.Require(min_distance_m > 0 && std::isfinite(min_distance_m), "min_distance_m", min_distance_m,
           "min_distance_m > 0");
-  Require(target_gsd_m >= 0 && target_gsd_m < 1, "target_gsd_m", target_gsd_m,
+  check.Require(target_gsd_m >= 0 && target_gsd_m < 1, "target_gsd_m", target_gsd_m,
           "0 <= target_gsd_m < 1 (metres per pixel)");
-  Require(ResolvedMaxDistance() > min_distance_m && ResolvedMaxDistance() <= 5000,
+  check.Require(ResolvedMaxDistance() > min_distance_m && ResolvedMaxDistance() <= 5000,
           target_gsd_m > 0 ? "target_gsd_m" : "max_distance_m",
           target_gsd_m > 0 ? target_gsd_m : max_distance_m,
           "min_distance_m < max distance <= 5000 m");
-  Require(max_incidence_deg > 0 && max_incidence_deg < 90, "max_incidence_deg", max_incidence_deg,
+  check.Require(max_incidence_deg > 0 && max_incidence_deg < 90, "max_incidence_deg", max_incidence_deg,
           "0 < max_incidence_deg < 90");
-  Require(sample_count >= 100 && sample_count <= 500000, "sample_count", sample_count,
+  check.Require(sample_count >= 100 && sample_count <= 500000, "sample_count", sample_count,
           "100 <= sample_count <= 500000");
-  Require(hemisphere_bins >= 8 && hemisphere_bins <= 64, "hemisphere_bins", hemisphere_bins,
+  check.Require(hemisphere_bins >= 8 && hemisphere_bins <= 64, "hemisphere_bins", hemisphere_bins,
           "8 <= hemisphere_bins <= 64");
-  Require(views_per_bin == 1 || views_per_bin == 2, "views_per_bin", views_per_bin, "1 or 2");
-  Require(views_per_bin == 1 || hemisphere_bins <= 32, "hemisphere_bins", hemisphere_bins,
+  check.Require(views_per_bin == 1 || views_per_bin == 2, "views_per_bin", views_per_bin, "1 or 2");
+  check.Require(views_per_bin == 1 || hemisphere_bins <= 32, "hemisphere_bins", hemisphere_bins,
           "at most 32 when views_per_bin = 2 (the second view's bits use the upper half)");
-  Require(bin_radius_deg > 0 && bin_radius_deg < 90, "bin_radius_deg", bin_radius_deg,
+  check.Require(bin_radius_deg > 0 && bin_radius_deg < 90, "bin_radius_deg", bin_radius_deg,
           "0 < bin_radius_deg < 90");
-  Require(strip_photos == 1 || (strip_photos >= 3 && strip_photos <= 5), "strip_photos", strip_photos,
+  check.Require(strip_photos == 1 || (strip_photos >= 3 && strip_photos <= 5), "strip_photos", strip_photos,
           "1, 3, 4 or 5");
-  Require(sample_bin_cap >= 0 && sample_bin_cap <= 64, "sample_bin_cap", sample_bin_cap, "0 <= sample_bin_cap <= 64");
-  Require(strip_angle_deg >= 2 && strip_angle_deg <= 30, "strip_angle_deg", strip_angle_deg,
+  check.Require(sample_bin_cap >= 0 && sample_bin_cap <= 64, "sample_bin_cap", sample_bin_cap, "0 <= sample_bin_cap <= 64");
+  check.Require(strip_angle_deg >= 2 && strip_angle_deg <= 30, "strip_angle_deg", strip_angle_deg,
           "2 <= strip_angle_deg <= 30");
-  Require(std::isnan(ground_z_m) || std::isfinite(ground_z_m), "ground_z_m", ground_z_m,
+  check.Require(std::isnan(ground_z_m) || std::isfinite(ground_z_m), "ground_z_m", ground_z_m,
           "finite or NaN");
-  Require(candidate_count >= 10 && candidate_count <= 100000, "candidate_count", candidate_count,
+  check.Require(candidate_count >= 10 && candidate_count <= 100000, "candidate_count", candidate_count,
           "10 <= candidate_count <= 100000");
-  Require(orientations_per_position >= 1 && orientations_per_position <= 14,
+  check.Require(orientations_per_position >= 1 && orientations_per_position <= 14,
           "orientations_per_position", orientations_per_position, "1 <= value <= 14");
-  Require(ilp_time_limit_s > 0 && ilp_time_limit_s <= 3600, "ilp_time_limit_s", ilp_time_limit_s,
+  check.Require(ilp_time_limit_s > 0 && ilp_time_limit_s <= 3600, "ilp_time_limit_s", ilp_time_limit_s,
           "0 < ilp_time_limit_s <= 3600");
-  Require(ilp_relative_gap >= 0 && ilp_relative_gap < 1, "ilp_relative_gap", ilp_relative_gap,
+  check.Require(ilp_relative_gap >= 0 && ilp_relative_gap < 1, "ilp_relative_gap", ilp_relative_gap,
           "0 <= ilp_relative_gap < 1");
-  Require(ilp_max_nodes >= 1 && ilp_max_nodes <= 5000, "ilp_max_nodes", ilp_max_nodes,
+  check.Require(ilp_max_nodes >= 1 && ilp_max_nodes <= 5000, "ilp_max_nodes", ilp_max_nodes,
           "1 <= ilp_max_nodes <= 5000");
-  Require(ilp_neighbors >= 2 && ilp_neighbors <= 200, "ilp_neighbors", ilp_neighbors,
+  check.Require(ilp_neighbors >= 2 && ilp_neighbors <= 200, "ilp_neighbors", ilp_neighbors,
           "2 <= ilp_neighbors <= 200");
-  Require(roadmap_neighbors >= 4 && roadmap_neighbors <= 100, "roadmap_neighbors",
+  check.Require(roadmap_neighbors >= 4 && roadmap_neighbors <= 100, "roadmap_neighbors",
           roadmap_neighbors, "4 <= roadmap_neighbors <= 100");
 }
 

@@ -115,8 +115,7 @@ struct PlannerOptions {
   // Accept a mesh whose size suggests kilometres or millimetres.
   bool allow_units = false;
 
-  // Throws BadInputError: "Invalid configuration. PlannerOptions::x = v.
-  // Violated constraint: ...".
+  // Throws BadInputError "PlannerOptions::x = v: rule" (base/option_check.h).
   void Check() const;
   // The camera in use (preset or explicit).
   scenes::Camera ResolvedCamera() const;

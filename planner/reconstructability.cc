@@ -5,25 +5,24 @@
 #include <algorithm>
 #include <cmath>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::planner {
 
 void ReconstructabilityOptions::Check() const {
-  auto fail = [](const std::string& field, double v, const std::string& rule) {
-    throw BadInputError("ReconstructabilityOptions::" + field + " = " + std::to_string(v) + ": " + rule);
-  };
-  if (!(min_angle_deg > 0 && min_angle_deg < max_angle_deg)) fail("min_angle_deg", min_angle_deg, "must be in (0, max_angle_deg)");
-  if (!(max_angle_deg < 90)) fail("max_angle_deg", max_angle_deg, "must be below 90");
-  if (min_partners < 1) fail("min_partners", min_partners, "must be >= 1");
+  const OptionCheck check("ReconstructabilityOptions");
+  if (!(min_angle_deg > 0 && min_angle_deg < max_angle_deg)) check.Fail("min_angle_deg", min_angle_deg, "must be in (0, max_angle_deg)");
+  if (!(max_angle_deg < 90)) check.Fail("max_angle_deg", max_angle_deg, "must be below 90");
+  if (min_partners < 1) check.Fail("min_partners", min_partners, "must be >= 1");
   if (!(max_baseline_tilt_deg > 0 && max_baseline_tilt_deg <= 90))
-    fail("max_baseline_tilt_deg", max_baseline_tilt_deg, "must be in (0, 90]");
-  if (min_views < 1 || min_views > 16) fail("min_views", min_views, "must be in [1, 16]");
-  if (!(distance_full_gsd_ratio > 0)) fail("distance_full_gsd_ratio", distance_full_gsd_ratio, "must be > 0");
-  if (!(tolerance_m >= 0)) fail("tolerance_m", tolerance_m, "must be >= 0 (0 = three times the photos' mean GSD)");
-  if (!(success_frontal > 0 && success_frontal <= 1)) fail("success_frontal", success_frontal, "must be in (0, 1]");
+    check.Fail("max_baseline_tilt_deg", max_baseline_tilt_deg, "must be in (0, 90]");
+  if (min_views < 1 || min_views > 16) check.Fail("min_views", min_views, "must be in [1, 16]");
+  if (!(distance_full_gsd_ratio > 0)) check.Fail("distance_full_gsd_ratio", distance_full_gsd_ratio, "must be > 0");
+  if (!(tolerance_m >= 0)) check.Fail("tolerance_m", tolerance_m, "must be >= 0 (0 = three times the photos' mean GSD)");
+  if (!(success_frontal > 0 && success_frontal <= 1)) check.Fail("success_frontal", success_frontal, "must be in (0, 1]");
   if (!(incidence_full_deg >= 0 && incidence_full_deg < incidence_zero_deg && incidence_zero_deg <= 90))
-    fail("incidence_full_deg", incidence_full_deg, "must satisfy 0 <= full < zero <= 90");
+    check.Fail("incidence_full_deg", incidence_full_deg, "must satisfy 0 <= full < zero <= 90");
 }
 
 namespace {

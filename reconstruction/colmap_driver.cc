@@ -19,9 +19,10 @@
 #include <algorithm>
 
 #include "reconstruction/sparse_model.h"
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -118,27 +119,20 @@ const char* MatcherName(MatcherKind kind) {
 }
 
 void ColmapOptions::Check() const {
-  if (known_pose_neighbors < 1) {
-    throw BadInputError("ColmapOptions::known_pose_neighbors = " + std::to_string(known_pose_neighbors) +
-                        ": must be at least 1");
-  }
-  auto fail = [](const std::string& field, const std::string& value, const std::string& rule) {
-    throw BadInputError("ColmapOptions::" + field + " = " + value + ": " + rule);
-  };
-  if (executable.empty()) fail("executable", "''", "name the colmap binary");
-  if (!(timeout_s > 0)) fail("timeout_s", std::to_string(timeout_s), "must be > 0 seconds");
-  const std::vector<std::string> models = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV",
-                                           "FULL_OPENCV"};
-  if (std::find(models.begin(), models.end(), camera_model) == models.end())
-    fail("camera_model", camera_model, "use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
-  if (max_image_size < 100) fail("max_image_size", std::to_string(max_image_size), "must be >= 100 pixels");
-  if (max_num_features < 100) fail("max_num_features", std::to_string(max_num_features), "must be >= 100");
+  const OptionCheck check("ColmapOptions");
+  check.Require(known_pose_neighbors >= 1, "known_pose_neighbors", known_pose_neighbors, "must be at least 1");
+  check.Require(!executable.empty(), "executable", executable, "name the colmap binary");
+  if (!(timeout_s > 0)) check.Fail("timeout_s", timeout_s, "must be > 0 seconds");
+  const scenes::ColmapCameraModel* model = scenes::FindColmapCameraModel(camera_model);
+  check.Require(model && model->supported, "camera_model", camera_model, "use " + scenes::SupportedColmapModelList());
+  if (max_image_size < 100) check.Fail("max_image_size", max_image_size, "must be >= 100 pixels");
+  if (max_num_features < 100) check.Fail("max_num_features", max_num_features, "must be >= 100");
   if (sift_first_octave != -1 && sift_first_octave != 0)
-    fail("sift_first_octave", std::to_string(sift_first_octave), "must be -1 (photos doubled first) or 0");
-  if (exhaustive_max_images < 2) fail("exhaustive_max_images", std::to_string(exhaustive_max_images), "must be >= 2");
-  if (sequential_overlap < 1) fail("sequential_overlap", std::to_string(sequential_overlap), "must be >= 1");
-  if (!(spatial_max_distance_m > 0)) fail("spatial_max_distance_m", std::to_string(spatial_max_distance_m), "must be > 0");
-  if (spatial_max_neighbors < 1) fail("spatial_max_neighbors", std::to_string(spatial_max_neighbors), "must be >= 1");
+    check.Fail("sift_first_octave", sift_first_octave, "must be -1 (photos doubled first) or 0");
+  if (exhaustive_max_images < 2) check.Fail("exhaustive_max_images", exhaustive_max_images, "must be >= 2");
+  if (sequential_overlap < 1) check.Fail("sequential_overlap", sequential_overlap, "must be >= 1");
+  if (!(spatial_max_distance_m > 0)) check.Fail("spatial_max_distance_m", spatial_max_distance_m, "must be > 0");
+  if (spatial_max_neighbors < 1) check.Fail("spatial_max_neighbors", spatial_max_neighbors, "must be >= 1");
   if (known_camera) known_camera->Check("ColmapOptions::known_camera");
 }
 

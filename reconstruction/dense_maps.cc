@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 

@@ -12,7 +12,7 @@
 
 #include <cmath>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {

@@ -8,7 +8,8 @@
 
 #include "reconstruction/distance_queries.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 #include "scenes/ray_caster.h"
 #include "scenes/surface_samples.h"
 
@@ -61,19 +62,17 @@ std::vector<char> SeenByViews(const scenes::Mesh& truth, const scenes::SurfaceSa
 }  // namespace
 
 void EvaluationOptions::Check() const {
-  auto fail = [](const std::string& field, const std::string& value, const std::string& rule) {
-    throw BadInputError("EvaluationOptions::" + field + " = " + value + ": " + rule);
-  };
-  if (taus_m.empty()) fail("taus_m", "[]", "give at least one tolerance");
+  const OptionCheck check("EvaluationOptions");
+  if (taus_m.empty()) check.Fail("taus_m", "[]", "give at least one tolerance");
   for (size_t i = 0; i < taus_m.size(); ++i) {
     if (!(taus_m[i] > 0) || !std::isfinite(taus_m[i]))
-      fail("taus_m[" + std::to_string(i) + "]", std::to_string(taus_m[i]), "must be > 0 metres");
+      check.Fail(fmt::format("taus_m[{}]", i), taus_m[i], "must be > 0 metres");
     if (i > 0 && taus_m[i] <= taus_m[i - 1])
-      fail("taus_m", "...", "tolerances must be ascending");
+      check.Fail("taus_m", "...", "tolerances must be ascending");
   }
   if (!(sample_spacing_m >= 0) || !std::isfinite(sample_spacing_m))
-    fail("sample_spacing_m", std::to_string(sample_spacing_m), "must be >= 0 (0 = automatic)");
-  if (max_samples <= 0) fail("max_samples", std::to_string(max_samples), "must be > 0");
+    check.Fail("sample_spacing_m", sample_spacing_m, "must be >= 0 (0 = automatic)");
+  if (max_samples <= 0) check.Fail("max_samples", max_samples, "must be > 0");
 }
 
 std::vector<EvaluationView> EvaluationViewsFromModel(const std::string& colmap_text_dir) {

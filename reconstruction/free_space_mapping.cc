@@ -8,17 +8,17 @@
 
 #include <omp.h>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 
 void FreeSpaceOptions::Check() const {
-  if (!(resolution_m == 0 || (resolution_m >= 0.05 && resolution_m <= 10)))
-    throw BadInputError("FreeSpaceOptions::resolution_m = " + std::to_string(resolution_m) +
-                        ": use 0 (from the scene) or 0.05–10 m");
-  if (!(endpoint_spacing_voxels > 0 && endpoint_spacing_voxels <= 4))
-    throw BadInputError("FreeSpaceOptions::endpoint_spacing_voxels = " + std::to_string(endpoint_spacing_voxels) +
-                        ": use (0, 4]");
+  const OptionCheck check("FreeSpaceOptions");
+  check.Require(resolution_m == 0 || (resolution_m >= 0.05 && resolution_m <= 10), "resolution_m", resolution_m,
+                "use 0 (from the scene) or 0.05–10 m");
+  check.Require(endpoint_spacing_voxels > 0 && endpoint_spacing_voxels <= 4, "endpoint_spacing_voxels",
+                endpoint_spacing_voxels, "use (0, 4]");
 }
 
 double FreeSpaceResolution(const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi) {

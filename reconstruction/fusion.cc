@@ -9,7 +9,8 @@
 
 #include <Eigen/Geometry>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -39,15 +40,13 @@ Eigen::Vector3f NormalFromDepth(const DepthView& v, int x, int y) {
 }  // namespace
 
 void FusionOptions::Check() const {
-  auto fail = [](const std::string& field, double v, const std::string& rule) {
-    throw BadInputError("FusionOptions::" + field + " = " + std::to_string(v) + ": " + rule);
-  };
-  if (min_views < 1) fail("min_views", min_views, "must be >= 1");
-  if (!(max_relative_depth_error > 0)) fail("max_relative_depth_error", max_relative_depth_error, "must be > 0");
-  if (!(max_reprojection_error_px > 0)) fail("max_reprojection_error_px", max_reprojection_error_px, "must be > 0");
+  const OptionCheck check("FusionOptions");
+  if (min_views < 1) check.Fail("min_views", min_views, "must be >= 1");
+  if (!(max_relative_depth_error > 0)) check.Fail("max_relative_depth_error", max_relative_depth_error, "must be > 0");
+  if (!(max_reprojection_error_px > 0)) check.Fail("max_reprojection_error_px", max_reprojection_error_px, "must be > 0");
   if (!(max_normal_error_deg > 0 && max_normal_error_deg <= 180))
-    fail("max_normal_error_deg", max_normal_error_deg, "must be in (0, 180]");
-  if (pixel_step < 1) fail("pixel_step", pixel_step, "must be >= 1");
+    check.Fail("max_normal_error_deg", max_normal_error_deg, "must be in (0, 180]");
+  if (pixel_step < 1) check.Fail("pixel_step", pixel_step, "must be >= 1");
 }
 
 scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,

@@ -13,7 +13,7 @@
 
 #include "reconstruction/distance_queries.h"
 #include "reconstruction/meshing.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {

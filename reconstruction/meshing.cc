@@ -6,7 +6,8 @@
 #include <string>
 
 #include "reconstruction/distance_queries.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -43,15 +44,13 @@ void RemoveUnusedVertices(scenes::Mesh& mesh) {
 }  // namespace
 
 void MeshingOptions::Check() const {
-  auto fail = [](const std::string& field, double v, const std::string& rule) {
-    throw BadInputError("MeshingOptions::" + field + " = " + std::to_string(v) + ": " + rule);
-  };
-  if (max_points < 0) fail("max_points", static_cast<double>(max_points), "must be >= 0 (0 = all)");
-  if (!(radius_ratio_bound > 0)) fail("radius_ratio_bound", radius_ratio_bound, "must be > 0");
-  if (!(beta > 0 && beta < 1.57)) fail("beta", beta, "must be in (0, pi/2) radians");
-  if (!(max_edge_spacings > 1)) fail("max_edge_spacings", max_edge_spacings, "must be > 1");
-  if (!(poisson_trim_spacings > 0)) fail("poisson_trim_spacings", poisson_trim_spacings, "must be > 0");
-  if (target_faces < 0) fail("target_faces", static_cast<double>(target_faces), "must be >= 0 (0 = keep all)");
+  const OptionCheck check("MeshingOptions");
+  if (max_points < 0) check.Fail("max_points", static_cast<double>(max_points), "must be >= 0 (0 = all)");
+  if (!(radius_ratio_bound > 0)) check.Fail("radius_ratio_bound", radius_ratio_bound, "must be > 0");
+  if (!(beta > 0 && beta < 1.57)) check.Fail("beta", beta, "must be in (0, pi/2) radians");
+  if (!(max_edge_spacings > 1)) check.Fail("max_edge_spacings", max_edge_spacings, "must be > 1");
+  if (!(poisson_trim_spacings > 0)) check.Fail("poisson_trim_spacings", poisson_trim_spacings, "must be > 0");
+  if (target_faces < 0) check.Fail("target_faces", static_cast<double>(target_faces), "must be >= 0 (0 = keep all)");
 }
 
 scenes::Mesh MeshPointCloud(const scenes::Mesh& cloud, const MeshingOptions& options,

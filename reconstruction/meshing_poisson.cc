@@ -17,7 +17,7 @@
 #include <utility>
 
 #include "reconstruction/meshing.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction::internal {
 namespace {

@@ -14,9 +14,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "reconstruction/rectification.h"
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -118,14 +119,12 @@ stereo::Image ToStereoImage(const std::vector<std::uint8_t>& rgb, int width, int
 
 void MvsOptions::Check() const {
   view_selection.Check();
-  auto fail = [](const std::string& field, double v, const std::string& rule) {
-    throw BadInputError("MvsOptions::" + field + " = " + std::to_string(v) + ": " + rule);
-  };
-  if (!(scale > 0 && scale <= 2)) fail("scale", scale, "must be in (0, 2]");
-  if (max_disparities < 16 || max_disparities > 512) fail("max_disparities", max_disparities, "must be in [16, 512]");
-  if (!(depth_margin >= 0 && depth_margin <= 1)) fail("depth_margin", depth_margin, "must be in [0, 1]");
-  if (!(pair_consistency > 0 && pair_consistency <= 0.2)) fail("pair_consistency", pair_consistency, "must be in (0, 0.2]");
-  if (min_agreeing_pairs < 1) fail("min_agreeing_pairs", min_agreeing_pairs, "must be >= 1");
+  const OptionCheck check("MvsOptions");
+  if (!(scale > 0 && scale <= 2)) check.Fail("scale", scale, "must be in (0, 2]");
+  if (max_disparities < 16 || max_disparities > 512) check.Fail("max_disparities", max_disparities, "must be in [16, 512]");
+  if (!(depth_margin >= 0 && depth_margin <= 1)) check.Fail("depth_margin", depth_margin, "must be in [0, 1]");
+  if (!(pair_consistency > 0 && pair_consistency <= 0.2)) check.Fail("pair_consistency", pair_consistency, "must be in (0, 0.2]");
+  if (min_agreeing_pairs < 1) check.Fail("min_agreeing_pairs", min_agreeing_pairs, "must be >= 1");
   try {
     sgm.Check();
   } catch (const std::invalid_argument& e) {

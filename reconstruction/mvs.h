@@ -14,7 +14,7 @@
 #include "reconstruction/view_selection.h"
 #include "scenes/mesh.h"
 #include "scenes/ray_caster.h"
-#include "scenes/progress.h"
+#include "base/progress.h"
 #include "stereo/sgm.h"
 
 namespace aeroscan::reconstruction {

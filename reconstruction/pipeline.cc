@@ -15,8 +15,9 @@
 
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/sparse_model.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
+#include "base/option_check.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_io.h"
 
@@ -130,17 +131,17 @@ void ReconstructOptions::Check() const {
   mvs.Check();
   fusion.Check();
   meshing.Check();
-  if (max_image_size < 0 || (max_image_size > 0 && max_image_size < 100)) {
-    throw BadInputError("ReconstructOptions::max_image_size = " + std::to_string(max_image_size) +
-                        ": must be 0 (full size) or at least 100 pixels");
-  }
+  const OptionCheck check("ReconstructOptions");
+  check.Require(max_image_size == 0 || max_image_size >= 100, "max_image_size", max_image_size,
+                "must be 0 (full size) or at least 100 pixels");
   if (!known_poses_dir.empty() && !reference_positions.empty()) {
     throw BadInputError("give known poses or reference positions, not both: known poses are already in the scene frame");
   }
-  if (!(alignment_max_error_m > 0)) throw BadInputError("ReconstructOptions::alignment_max_error_m must be > 0");
+  check.Require(alignment_max_error_m > 0, "alignment_max_error_m", alignment_max_error_m, "must be > 0");
   if (position_sigma_m) {
-    if (!(position_sigma_m->minCoeff() > 0) || !position_sigma_m->allFinite())
-      throw BadInputError("ReconstructOptions::position_sigma_m: every standard deviation must be > 0 metres");
+    check.Require(position_sigma_m->minCoeff() > 0 && position_sigma_m->allFinite(), "position_sigma_m",
+                  fmt::format("({}, {}, {})", (*position_sigma_m)[0], (*position_sigma_m)[1], (*position_sigma_m)[2]),
+                  "every standard deviation must be > 0 metres");
     if (reference_positions.empty())
       throw BadInputError("a position accuracy needs reference positions (--reference, or photos with GPS) to apply to");
     position_prior_ba.Check();

@@ -23,7 +23,7 @@
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/mesh.h"
-#include "scenes/progress.h"
+#include "base/progress.h"
 
 namespace aeroscan::reconstruction {
 

@@ -11,7 +11,8 @@
 #include <vector>
 
 #include "scenes/camera.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -74,11 +75,9 @@ struct ImageBlock {
 }  // namespace
 
 void PositionPriorBaOptions::Check() const {
-  if (!(huber_px > 0) || !std::isfinite(huber_px))
-    throw BadInputError("PositionPriorBaOptions::huber_px = " + std::to_string(huber_px) + ": must be > 0 pixels");
-  if (max_iterations < 1)
-    throw BadInputError("PositionPriorBaOptions::max_iterations = " + std::to_string(max_iterations) +
-                        ": must be at least 1");
+  const OptionCheck check("PositionPriorBaOptions");
+  check.Require(huber_px > 0 && std::isfinite(huber_px), "huber_px", huber_px, "must be > 0 pixels");
+  check.Require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
 }
 
 std::string PositionPriorBaReport::Summary() const {

@@ -7,7 +7,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 

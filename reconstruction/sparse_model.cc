@@ -9,9 +9,9 @@
 
 #include <Eigen/Geometry>
 
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -49,35 +49,11 @@ class BinaryReader {
   std::ifstream in_;
 };
 
-// COLMAP's camera model ids and parameter counts (colmap/sensor/models.h).
-int ParamCount(int model_id) {
-  switch (model_id) {
-    case 0: return 3;   // SIMPLE_PINHOLE f cx cy
-    case 1: return 4;   // PINHOLE fx fy cx cy
-    case 2: return 4;   // SIMPLE_RADIAL f cx cy k
-    case 3: return 5;   // RADIAL f cx cy k1 k2
-    case 4: return 8;   // OPENCV fx fy cx cy k1 k2 p1 p2
-    case 5: return 8;   // OPENCV_FISHEYE
-    case 6: return 12;  // FULL_OPENCV
-    case 7: return 5;   // FOV
-    case 8: return 4;   // SIMPLE_RADIAL_FISHEYE
-    case 9: return 5;   // RADIAL_FISHEYE
-    case 10: return 12; // THIN_PRISM_FISHEYE
-    default: return -1;
-  }
-}
-
-// COLMAP's name of a camera model id (colmap/sensor/models.h).
-std::string ModelName(int model_id) {
-  static const char* const kNames[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL",
-                                       "OPENCV", "OPENCV_FISHEYE", "FULL_OPENCV", "FOV",
-                                       "SIMPLE_RADIAL_FISHEYE", "RADIAL_FISHEYE", "THIN_PRISM_FISHEYE"};
-  return model_id >= 0 && model_id <= 10 ? kNames[model_id] : "id " + std::to_string(model_id);
-}
-
 scenes::Camera CameraFromParams(int model_id, int width, int height, const std::vector<double>& p,
                                 const std::string& where) {
-  scenes::Camera c = scenes::CameraFromColmap(ModelName(model_id), width, height, p, where);
+  const scenes::ColmapCameraModel* model = scenes::FindColmapCameraModel(model_id);
+  scenes::Camera c = scenes::CameraFromColmap(model ? model->name : "id " + std::to_string(model_id), width, height,
+                                              p, where);
   c.Check(where);
   return c;
 }
@@ -92,9 +68,9 @@ SparseModel ReadBinary(const fs::path& folder) {
       const int id = static_cast<int>(r.Read<std::uint32_t>());
       const int model_id = r.Read<std::int32_t>();
       const auto width = r.Read<std::uint64_t>(), height = r.Read<std::uint64_t>();
-      const int count = ParamCount(model_id);
-      if (count < 0) throw BadInputError(path + ": unknown camera model id " + std::to_string(model_id));
-      std::vector<double> params(count);
+      const scenes::ColmapCameraModel* known = scenes::FindColmapCameraModel(model_id);
+      if (!known) throw BadInputError(path + ": unknown camera model id " + std::to_string(model_id));
+      std::vector<double> params(known->param_count);
       for (double& v : params) v = r.Read<double>();
       model.cameras[id] = CameraFromParams(model_id, static_cast<int>(width), static_cast<int>(height),
                                            params, path + " camera " + std::to_string(id));

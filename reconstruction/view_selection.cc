@@ -4,22 +4,21 @@
 #include <cmath>
 #include <map>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::reconstruction {
 
 void ViewSelectionOptions::Check() const {
-  auto fail = [](const std::string& field, double v, const std::string& rule) {
-    throw BadInputError("ViewSelectionOptions::" + field + " = " + std::to_string(v) + ": " + rule);
-  };
-  if (min_sources < 1) fail("min_sources", min_sources, "must be >= 1");
-  if (max_sources < min_sources) fail("max_sources", max_sources, "must be >= min_sources");
-  if (min_shared_points < 1) fail("min_shared_points", min_shared_points, "must be >= 1");
-  if (!(min_angle_deg > 0 && min_angle_deg < 90)) fail("min_angle_deg", min_angle_deg, "must be in (0, 90)");
+  const OptionCheck check("ViewSelectionOptions");
+  if (min_sources < 1) check.Fail("min_sources", min_sources, "must be >= 1");
+  if (max_sources < min_sources) check.Fail("max_sources", max_sources, "must be >= min_sources");
+  if (min_shared_points < 1) check.Fail("min_shared_points", min_shared_points, "must be >= 1");
+  if (!(min_angle_deg > 0 && min_angle_deg < 90)) check.Fail("min_angle_deg", min_angle_deg, "must be in (0, 90)");
   if (!(max_angle_deg > min_angle_deg && max_angle_deg < 90))
-    fail("max_angle_deg", max_angle_deg, "must be in (min_angle_deg, 90)");
+    check.Fail("max_angle_deg", max_angle_deg, "must be in (min_angle_deg, 90)");
   if (!(best_angle_deg >= min_angle_deg && best_angle_deg <= max_angle_deg))
-    fail("best_angle_deg", best_angle_deg, "must lie within [min_angle_deg, max_angle_deg]");
+    check.Fail("best_angle_deg", best_angle_deg, "must lie within [min_angle_deg, max_angle_deg]");
 }
 
 std::vector<ViewSelection> SelectViews(const SparseModel& model, const ViewSelectionOptions& options) {

@@ -5,7 +5,8 @@
 #include <sstream>
 #include <utility>
 
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::scenes {
 namespace {
@@ -15,10 +16,9 @@ bool PositiveFinite(double v) { return std::isfinite(v) && v > 0; }
 }  // namespace
 
 void Camera::Check(const std::string& what) const {
+  // The option-check format, with the camera's own name before the field.
   auto fail = [&](const std::string& field, double value, const std::string& rule) {
-    std::ostringstream s;
-    s << what << "." << field << " = " << value << ": " << rule;
-    throw BadInputError(s.str());
+    throw BadInputError(fmt::format("{}.{} = {}: {}", what, field, FormatOptionValue(value), rule));
   };
   if (width <= 0) fail("width", width, "must be a positive pixel count");
   if (height <= 0) fail("height", height, "must be a positive pixel count");
@@ -133,6 +133,49 @@ Camera Camera::FromSensor(int width, int height, double sensor_width_mm,
   return c;
 }
 
+const std::vector<ColmapCameraModel>& ColmapCameraModels() {
+  static const std::vector<ColmapCameraModel> kModels = {
+      {0, "SIMPLE_PINHOLE", 3, true},  // f cx cy
+      {1, "PINHOLE", 4, true},         // fx fy cx cy
+      {2, "SIMPLE_RADIAL", 4, true},   // f cx cy k
+      {3, "RADIAL", 5, true},          // f cx cy k1 k2
+      {4, "OPENCV", 8, true},          // fx fy cx cy k1 k2 p1 p2
+      {5, "OPENCV_FISHEYE", 8, false},
+      {6, "FULL_OPENCV", 12, true},    // fx fy cx cy k1 k2 p1 p2 k3 k4 k5 k6
+      {7, "FOV", 5, false},
+      {8, "SIMPLE_RADIAL_FISHEYE", 4, false},
+      {9, "RADIAL_FISHEYE", 5, false},
+      {10, "THIN_PRISM_FISHEYE", 12, false},
+  };
+  return kModels;
+}
+
+const ColmapCameraModel* FindColmapCameraModel(const std::string& name) {
+  for (const ColmapCameraModel& m : ColmapCameraModels()) {
+    if (name == m.name) return &m;
+  }
+  return nullptr;
+}
+
+const ColmapCameraModel* FindColmapCameraModel(int id) {
+  for (const ColmapCameraModel& m : ColmapCameraModels()) {
+    if (m.id == id) return &m;
+  }
+  return nullptr;
+}
+
+std::string SupportedColmapModelList() {
+  std::vector<std::string> names;
+  for (const ColmapCameraModel& m : ColmapCameraModels()) {
+    if (m.supported) names.push_back(m.name);
+  }
+  std::string list;
+  for (size_t i = 0; i < names.size(); ++i) {
+    list += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  }
+  return list;
+}
+
 std::string ColmapModelName(const Camera& c) {
   if (!c.HasDistortion()) return "PINHOLE";
   if (c.k3 == 0 && c.k4 == 0 && c.k5 == 0 && c.k6 == 0) return "OPENCV";
@@ -147,35 +190,31 @@ std::vector<double> ColmapParams(const Camera& c, const std::string& model) {
   if (model == "RADIAL") return {f, c.cx, c.cy, c.k1, c.k2};
   if (model == "OPENCV") return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2};
   if (model == "FULL_OPENCV") return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.k3, c.k4, c.k5, c.k6};
-  throw BadInputError("COLMAP camera model " + model +
-                      ": use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
+  throw BadInputError("COLMAP camera model " + model + ": use " + SupportedColmapModelList());
 }
 
 Camera CameraFromColmap(const std::string& model, int width, int height, const std::vector<double>& p,
                         const std::string& where) {
-  auto need = [&](size_t n) {
-    if (p.size() != n) {
-      throw BadInputError(where + ": " + model + " takes " + std::to_string(n) + " parameters, found " +
-                          std::to_string(p.size()));
-    }
-  };
+  const ColmapCameraModel* known = FindColmapCameraModel(model);
+  if (!known || !known->supported) {
+    throw BadInputError(where + ": camera model " + model + " is not supported; use " + SupportedColmapModelList() +
+                        " (undistort fisheye photos first)");
+  }
+  if (p.size() != static_cast<size_t>(known->param_count)) {
+    throw BadInputError(where + ": " + model + " takes " + std::to_string(known->param_count) +
+                        " parameters, found " + std::to_string(p.size()));
+  }
   Camera c;
   c.width = width;
   c.height = height;
   if (model == "SIMPLE_PINHOLE" || model == "SIMPLE_RADIAL" || model == "RADIAL") {
-    need(model == "SIMPLE_PINHOLE" ? 3 : model == "SIMPLE_RADIAL" ? 4 : 5);
     c.fx = c.fy = p[0], c.cx = p[1], c.cy = p[2];
     if (p.size() > 3) c.k1 = p[3];
     if (p.size() > 4) c.k2 = p[4];
-  } else if (model == "PINHOLE" || model == "OPENCV" || model == "FULL_OPENCV") {
-    need(model == "PINHOLE" ? 4 : model == "OPENCV" ? 8 : 12);
+  } else {  // PINHOLE, OPENCV, FULL_OPENCV
     c.fx = p[0], c.fy = p[1], c.cx = p[2], c.cy = p[3];
     if (p.size() > 4) c.k1 = p[4], c.k2 = p[5], c.p1 = p[6], c.p2 = p[7];
     if (p.size() > 8) c.k3 = p[8], c.k4 = p[9], c.k5 = p[10], c.k6 = p[11];
-  } else {
-    throw BadInputError(where + ": camera model " + model +
-                        " is not supported; use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or "
-                        "FULL_OPENCV (undistort fisheye photos first)");
   }
   return c;
 }

@@ -73,6 +73,23 @@ struct Camera {
                            double sensor_height_mm, double focal_length_mm);
 };
 
+// COLMAP's camera models (its sensor/models.h): the id its binary models
+// store, the name its text models and options use, the parameter count, and
+// whether Camera projects with it (the fisheye and thin-prism ones it does
+// not). The one table every COLMAP reader, writer and option check uses.
+struct ColmapCameraModel {
+  int id;
+  const char* name;
+  int param_count;
+  bool supported;
+};
+const std::vector<ColmapCameraModel>& ColmapCameraModels();
+// nullptr for a name or id COLMAP does not have.
+const ColmapCameraModel* FindColmapCameraModel(const std::string& name);
+const ColmapCameraModel* FindColmapCameraModel(int id);
+// "SIMPLE_PINHOLE, PINHOLE, ... or FULL_OPENCV": the supported ones, for messages.
+std::string SupportedColmapModelList();
+
 // The camera as a COLMAP model: the simplest of PINHOLE, OPENCV (k1, k2,
 // p1, p2) and FULL_OPENCV that holds it, and its parameters in COLMAP's order.
 std::string ColmapModelName(const Camera& camera);

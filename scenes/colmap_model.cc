@@ -13,8 +13,8 @@
 #include <set>
 #include <sstream>
 
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 namespace {

@@ -7,8 +7,8 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 namespace {

@@ -13,8 +13,8 @@
 
 #include <octomap/OcTree.h>
 
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 

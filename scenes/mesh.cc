@@ -4,7 +4,7 @@
 
 #include <Eigen/Geometry>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 

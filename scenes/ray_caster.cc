@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 

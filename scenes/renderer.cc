@@ -8,7 +8,8 @@
 #include <sstream>
 
 #include "scenes/albedo.h"
-#include "scenes/error.h"
+#include "base/error.h"
+#include "base/option_check.h"
 
 namespace aeroscan::scenes {
 namespace {
@@ -57,22 +58,18 @@ inline float PixelNoise(std::uint64_t seed, std::uint64_t index, int channel) {
 }  // namespace
 
 void RenderOptions::Check() const {
-  auto fail = [](const std::string& field, double v, const std::string& rule) {
-    std::ostringstream s;
-    s << "RenderOptions::" << field << " = " << v << ": " << rule;
-    throw BadInputError(s.str());
-  };
+  const OptionCheck check("RenderOptions");
   if (samples_per_pixel != 1 && samples_per_pixel != 4 && samples_per_pixel != 9 &&
       samples_per_pixel != 16)
-    fail("samples_per_pixel", samples_per_pixel, "must be 1, 4, 9 or 16");
+    check.Fail("samples_per_pixel", samples_per_pixel, "must be 1, 4, 9 or 16");
   if (!(sun_elevation_deg > 0 && sun_elevation_deg <= 90))
-    fail("sun_elevation_deg", sun_elevation_deg, "must be in (0, 90]");
-  if (!std::isfinite(sun_azimuth_deg)) fail("sun_azimuth_deg", sun_azimuth_deg, "must be finite");
+    check.Fail("sun_elevation_deg", sun_elevation_deg, "must be in (0, 90]");
+  if (!std::isfinite(sun_azimuth_deg)) check.Fail("sun_azimuth_deg", sun_azimuth_deg, "must be finite");
   if (!(sun_intensity >= 0) || !std::isfinite(sun_intensity))
-    fail("sun_intensity", sun_intensity, "must be >= 0");
-  if (!(ambient >= 0 && ambient <= 2)) fail("ambient", ambient, "must be in [0, 2]");
-  if (!(exposure > 0) || !std::isfinite(exposure)) fail("exposure", exposure, "must be > 0");
-  if (!(noise_sigma >= 0 && noise_sigma <= 50)) fail("noise_sigma", noise_sigma, "must be in [0, 50]");
+    check.Fail("sun_intensity", sun_intensity, "must be >= 0");
+  if (!(ambient >= 0 && ambient <= 2)) check.Fail("ambient", ambient, "must be in [0, 2]");
+  if (!(exposure > 0) || !std::isfinite(exposure)) check.Fail("exposure", exposure, "must be > 0");
+  if (!(noise_sigma >= 0 && noise_sigma <= 50)) check.Fail("noise_sigma", noise_sigma, "must be in [0, 50]");
 }
 
 Renderer::Renderer(const Mesh& mesh) : mesh_(mesh), caster_(mesh) {

@@ -4,7 +4,7 @@
 #include <random>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::scenes {
 

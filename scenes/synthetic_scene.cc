@@ -10,8 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "scenes/albedo.h"
-#include "scenes/atomic_file.h"
-#include "scenes/error.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
+#include "base/option_check.h"
 #include "scenes/mesh_io.h"
 #include "scenes/pose.h"
 
@@ -504,16 +505,10 @@ Scene MakeTower(const SceneOptions& options) {
 
 void SceneOptions::Check() const {
   const auto names = ScenePresetNames();
-  if (std::find(names.begin(), names.end(), preset) == names.end()) {
-    std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-    throw BadInputError("unknown scene preset '" + preset + "'; choose one of " + list +
-                        " or give a mesh file");
-  }
-  if (!(ground_cell_m > 0.5 && ground_cell_m <= 50)) {
-    throw BadInputError("SceneOptions::ground_cell_m = " + std::to_string(ground_cell_m) +
-                        ": must be in (0.5, 50]");
-  }
+  const OptionCheck check("SceneOptions");
+  check.Require(std::find(names.begin(), names.end(), preset) != names.end(), "preset", preset,
+                fmt::format("choose one of {} or give a mesh file", fmt::join(names, ", ")));
+  check.Require(ground_cell_m > 0.5 && ground_cell_m <= 50, "ground_cell_m", ground_cell_m, "must be in (0.5, 50]");
 }
 
 std::vector<std::string> ScenePresetNames() { return {"block", "tower"}; }

@@ -12,7 +12,7 @@ packages=(
   libeigen3-dev libopencv-dev libembree-dev libcgal-dev libceres-dev
   coinor-libcbc-dev libgeographiclib-dev geographiclib-tools
   libproj-dev proj-data proj-bin libexiv2-dev exiv2 libzip-dev zipcmp zipmerge ziptool
-  libassimp-dev nlohmann-json3-dev libcli11-dev liboctomap-dev octomap-tools
+  libassimp-dev nlohmann-json3-dev libcli11-dev libfmt-dev liboctomap-dev octomap-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
   gdal-bin python3-jsonschema clang libclang-rt-14-dev libsqlite3-dev qemu-user

@@ -21,7 +21,7 @@ struct Image {
   std::vector<std::uint16_t> data16;
 
   bool empty() const { return width <= 0 || height <= 0; }
-  // Throws std::invalid_argument naming `what` when the fields disagree
+  // Throws BadInputError naming `what` when the fields disagree
   // (size, channel count, bit depth, buffer length).
   void Check(const std::string& what) const;
 

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+
+#include "base/error.h"
 
 namespace aeroscan::stereo {
 namespace {
@@ -67,13 +68,13 @@ DisparityEvaluation EvaluateDisparity(const FloatImage& disparity, const FloatIm
                                       const std::vector<std::uint8_t>& nonocc_mask) {
   if (disparity.width != ground_truth.width || disparity.height != ground_truth.height ||
       disparity.data.size() != ground_truth.data.size()) {
-    throw std::invalid_argument("disparity map is " + std::to_string(disparity.width) + "x" +
+    throw BadInputError("disparity map is " + std::to_string(disparity.width) + "x" +
                                 std::to_string(disparity.height) + " but ground truth is " +
                                 std::to_string(ground_truth.width) + "x" +
                                 std::to_string(ground_truth.height));
   }
   if (!nonocc_mask.empty() && nonocc_mask.size() != ground_truth.data.size()) {
-    throw std::invalid_argument("non-occlusion mask size differs from the ground truth");
+    throw BadInputError("non-occlusion mask size differs from the ground truth");
   }
   DisparityEvaluation ev;
   ev.all = Evaluate(disparity, ground_truth, nullptr);

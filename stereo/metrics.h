@@ -32,7 +32,7 @@ struct DisparityEvaluation {
 };
 
 // ground_truth: NaN or <= 0 marks unknown. nonocc_mask: empty, or one byte per
-// pixel, non-zero = non-occluded. Throws std::invalid_argument on size mismatch.
+// pixel, non-zero = non-occluded. Throws BadInputError on size mismatch.
 DisparityEvaluation EvaluateDisparity(const FloatImage& disparity, const FloatImage& ground_truth,
                                       const std::vector<std::uint8_t>& nonocc_mask = {});
 

@@ -6,8 +6,9 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <stdexcept>
 #include <vector>
+
+#include "base/error.h"
 
 namespace aeroscan::stereo {
 namespace {
@@ -30,7 +31,7 @@ float Swap(float v) {
 }  // namespace
 
 void WritePfm(const std::string& path, const FloatImage& image) {
-  if (image.empty()) throw std::invalid_argument("cannot write an empty disparity map to " + path);
+  if (image.empty()) throw BadInputError("cannot write an empty disparity map to " + path);
   const std::string temp = path + ".tmp" + std::to_string(std::rand());
   {
     std::ofstream out(temp, std::ios::binary);
@@ -60,13 +61,13 @@ void WritePfm(const std::string& path, const FloatImage& image) {
 
 FloatImage ReadPfm(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument("cannot read " + path);
+  if (!in) throw BadInputError("cannot read " + path);
   std::string magic;
   int w = 0, h = 0;
   double scale = 0;
   in >> magic >> w >> h >> scale;
   if (!in || (magic != "Pf" && magic != "PF") || w <= 0 || h <= 0 || scale == 0) {
-    throw std::invalid_argument(path + " is not a PFM file (bad header)");
+    throw BadInputError(path + " is not a PFM file (bad header)");
   }
   in.get();  // the single whitespace after the scale
   const int channels = magic == "PF" ? 3 : 1;
@@ -75,7 +76,7 @@ FloatImage ReadPfm(const std::string& path) {
   std::vector<float> row(static_cast<std::size_t>(w) * channels);
   for (int y = h - 1; y >= 0; --y) {
     in.read(reinterpret_cast<char*>(row.data()), sizeof(float) * row.size());
-    if (!in) throw std::invalid_argument(path + " is truncated");
+    if (!in) throw BadInputError(path + " is truncated");
     for (int x = 0; x < w; ++x) {
       float v = row[static_cast<std::size_t>(x) * channels];
       if (swap) v = Swap(v);

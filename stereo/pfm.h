@@ -12,7 +12,7 @@ namespace aeroscan::stereo {
 // Writes atomically (temporary file in the same folder, then rename);
 // invalid (NaN) pixels are written as +inf. Throws std::runtime_error.
 void WritePfm(const std::string& path, const FloatImage& image);
-// Reads a "Pf" or "PF" (first channel) map. Throws std::invalid_argument for
+// Reads a "Pf" or "PF" (first channel) map. Throws BadInputError for
 // a missing or malformed file.
 FloatImage ReadPfm(const std::string& path);
 

@@ -11,11 +11,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "base/error.h"
+#include "base/option_check.h"
 #include "stereo/internal/kernels.h"
 #include "stereo/internal/postprocess.h"
 
@@ -24,11 +25,6 @@ namespace {
 
 using internal::kInf;
 using internal::kPathPad;
-
-void Fail(const std::string& field, const std::string& value, const std::string& rule) {
-  throw std::invalid_argument("Invalid configuration. SgmOptions::" + field + " = " + value +
-                              ". Violated constraint: " + rule);
-}
 
 int CensusBits(CensusWindow w) {
   switch (w) {
@@ -90,12 +86,12 @@ const internal::KernelTable& ChooseKernels(KernelIsa isa) {
       return internal::ScalarKernels();
     case KernelIsa::kAvx2:
       if (!internal::CpuHasAvx2() || internal::Avx2Kernels() == nullptr) {
-        throw std::runtime_error("SgmOptions::isa = avx2 but this CPU or build has no AVX2");
+        throw BadInputError("SgmOptions::isa = avx2: this CPU or build has no AVX2; use auto or scalar");
       }
       return *internal::Avx2Kernels();
     case KernelIsa::kAvx512:
       if (!internal::CpuHasAvx512() || internal::Avx512Kernels() == nullptr) {
-        throw std::runtime_error("SgmOptions::isa = avx512 but this CPU or build has no AVX-512BW");
+        throw BadInputError("SgmOptions::isa = avx512: this CPU or build has no AVX-512BW; use auto, avx2 or scalar");
       }
       return *internal::Avx512Kernels();
     case KernelIsa::kAuto:
@@ -218,20 +214,20 @@ void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
   left.Check("left image");
   right.Check("right image");
   if (left.width != right.width || left.height != right.height) {
-    throw std::invalid_argument("image sizes differ: left " + std::to_string(left.width) + "x" +
+    throw BadInputError("image sizes differ: left " + std::to_string(left.width) + "x" +
                                 std::to_string(left.height) + ", right " +
                                 std::to_string(right.width) + "x" + std::to_string(right.height));
   }
   if (left.channels != right.channels || left.bit_depth != right.bit_depth) {
-    throw std::invalid_argument("left and right images differ in channels or bit depth");
+    throw BadInputError("left and right images differ in channels or bit depth");
   }
   if (o.num_disparities > left.width) {
-    throw std::invalid_argument("disparity range (" + std::to_string(o.num_disparities) +
+    throw BadInputError("disparity range (" + std::to_string(o.num_disparities) +
                                 " disparities) is wider than the image (" +
                                 std::to_string(left.width) + " px)");
   }
   if (std::abs(o.min_disparity) >= left.width) {
-    throw std::invalid_argument("min_disparity " + std::to_string(o.min_disparity) +
+    throw BadInputError("min_disparity " + std::to_string(o.min_disparity) +
                                 " is outside the image width " + std::to_string(left.width));
   }
 }
@@ -277,12 +273,12 @@ void CheckPrior(const Image& left, const DisparityGradientPrior* prior) {
     if (prior->width != left.width || prior->height != left.height ||
         prior->dx.size() != static_cast<std::size_t>(left.width) * left.height ||
         prior->dy.size() != prior->dx.size()) {
-      throw std::invalid_argument("disparity gradient prior must be " + std::to_string(left.width) +
+      throw BadInputError("disparity gradient prior must be " + std::to_string(left.width) +
                                   "x" + std::to_string(left.height) + " with dx and dy per pixel");
     }
     for (std::size_t i = 0; i < prior->dx.size(); ++i) {
       if (!std::isfinite(prior->dx[i]) || !std::isfinite(prior->dy[i])) {
-        throw std::invalid_argument("disparity gradient prior is not finite at pixel (" +
+        throw BadInputError("disparity gradient prior is not finite at pixel (" +
                                     std::to_string(i % left.width) + ", " +
                                     std::to_string(i / left.width) + ")");
       }
@@ -832,62 +828,61 @@ SgmResult Run(const Image& left, const Image& right, const SgmOptions& o,
 }  // namespace
 
 void SgmOptions::Check() const {
+  const OptionCheck check("SgmOptions");
   if (num_disparities < 1 || num_disparities > 512) {
-    Fail("num_disparities", std::to_string(num_disparities), "1 <= num_disparities <= 512");
+    check.Fail("num_disparities", num_disparities, "1 <= num_disparities <= 512");
   }
   if (std::abs(min_disparity) > 100000)
-    Fail("min_disparity", std::to_string(min_disparity), "|min_disparity| <= 100000");
+    check.Fail("min_disparity", min_disparity, "|min_disparity| <= 100000");
   if (!(pixel_cost_weight >= 0 && pixel_cost_weight <= 8)) {
-    Fail("pixel_cost_weight", std::to_string(pixel_cost_weight), "0 <= pixel_cost_weight <= 8");
+    check.Fail("pixel_cost_weight", pixel_cost_weight, "0 <= pixel_cost_weight <= 8");
   }
   if (pixel_cost_truncation < 1 || pixel_cost_truncation > 255) {
-    Fail("pixel_cost_truncation", std::to_string(pixel_cost_truncation),
+    check.Fail("pixel_cost_truncation", pixel_cost_truncation,
          "1 <= pixel_cost_truncation <= 255");
   }
-  if (p1 < 1) Fail("p1", std::to_string(p1), "p1 >= 1");
-  if (p2 < p1) Fail("p2", std::to_string(p2), "p2 >= p1 (" + std::to_string(p1) + ")");
+  if (p1 < 1) check.Fail("p1", p1, "p1 >= 1");
+  if (p2 < p1) check.Fail("p2", p2, fmt::format("must be >= p1 ({})", p1));
   if (!(p2_alpha >= 0 && p2_alpha <= 10))
-    Fail("p2_alpha", std::to_string(p2_alpha), "0 <= p2_alpha <= 10");
+    check.Fail("p2_alpha", p2_alpha, "0 <= p2_alpha <= 10");
   if (num_paths != 4 && num_paths != 8 && num_paths != 16) {
-    Fail("num_paths", std::to_string(num_paths), "num_paths is 4, 8 or 16");
+    check.Fail("num_paths", num_paths, "num_paths is 4, 8 or 16");
   }
   const long long worst = static_cast<long long>(num_paths) * (CostMax(*this) + p2 + 1);
   if (worst >= 0xFFFF) {
-    Fail("p2", std::to_string(p2),
-         "num_paths * (max matching cost " + std::to_string(CostMax(*this)) +
-             " + p2 + 1) < 65535 (16-bit sums)");
+    check.Fail("p2", p2,
+         fmt::format("num_paths * (max matching cost {} + p2 + 1) < 65535 (16-bit sums)", CostMax(*this)));
   }
   if (uniqueness_ratio < 0 || uniqueness_ratio >= 100) {
-    Fail("uniqueness_ratio", std::to_string(uniqueness_ratio), "0 <= uniqueness_ratio < 100");
+    check.Fail("uniqueness_ratio", uniqueness_ratio, "0 <= uniqueness_ratio < 100");
   }
-  if (lr_tolerance < -1) Fail("lr_tolerance", std::to_string(lr_tolerance), "lr_tolerance >= -1");
-  if (speckle_size < 0) Fail("speckle_size", std::to_string(speckle_size), "speckle_size >= 0");
+  if (lr_tolerance < -1) check.Fail("lr_tolerance", lr_tolerance, "lr_tolerance >= -1");
+  if (speckle_size < 0) check.Fail("speckle_size", speckle_size, "speckle_size >= 0");
   if (!(speckle_range >= 0))
-    Fail("speckle_range", std::to_string(speckle_range), "speckle_range >= 0");
-  if (threads > 1024) Fail("threads", std::to_string(threads), "threads <= 1024");
+    check.Fail("speckle_range", speckle_range, "speckle_range >= 0");
+  if (threads > 1024) check.Fail("threads", threads, "threads <= 1024");
   if (guided_median_radius < 0 || guided_median_radius > 15) {
-    Fail("guided_median_radius", std::to_string(guided_median_radius),
+    check.Fail("guided_median_radius", guided_median_radius,
          "0 <= guided_median_radius <= 15");
   }
   if (!(guided_median_sigma > 0 && guided_median_sigma <= 255)) {
-    Fail("guided_median_sigma", std::to_string(guided_median_sigma),
+    check.Fail("guided_median_sigma", guided_median_sigma,
          "0 < guided_median_sigma <= 255");
   }
   if (slant_hypotheses.size() > 8) {
-    Fail("slant_hypotheses", std::to_string(slant_hypotheses.size()) + " values",
-         "at most 8 slant hypotheses");
+    check.Fail("slant_hypotheses", fmt::format("{} values", slant_hypotheses.size()), "at most 8 slant hypotheses");
   }
   for (const float b : slant_hypotheses) {
     if (!(b >= -2.0f && b <= 2.0f)) {
-      Fail("slant_hypotheses", std::to_string(b), "every slant in [-2, 2] px per row");
+      check.Fail("slant_hypotheses", b, "every slant in [-2, 2] px per row");
     }
   }
   if (slant_selection_radius < 0 || slant_selection_radius > 50) {
-    Fail("slant_selection_radius", std::to_string(slant_selection_radius),
+    check.Fail("slant_selection_radius", slant_selection_radius,
          "0 <= slant_selection_radius <= 50");
   }
   if (!(slant_selection_margin >= 0 && slant_selection_margin <= 1)) {
-    Fail("slant_selection_margin", std::to_string(slant_selection_margin),
+    check.Fail("slant_selection_margin", slant_selection_margin,
          "0 <= slant_selection_margin <= 1");
   }
 }

@@ -37,7 +37,7 @@
 // winner taken from the same sums), so S is written once and read once.
 // More threads split each sweep's directions into groups.
 //
-// All functions throw std::invalid_argument for bad input.
+// All functions throw BadInputError for bad input.
 #pragma once
 
 #include <cstdint>
@@ -158,7 +158,7 @@ struct SgmOptions {
   int threads = 0;  // <= 0: all cores
   KernelIsa isa = KernelIsa::kAuto;
 
-  // Throws std::invalid_argument naming the field and the rule it broke.
+  // Throws BadInputError naming the field and the rule it broke.
   void Check() const;
 
   // The accuracy-oriented setting, one for all pairs (the defaults above are

@@ -1,3 +1,4 @@
+add_subdirectory(base)
 add_subdirectory(scenes)
 add_subdirectory(drone_io)
 add_subdirectory(planner)

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::testing {
 

@@ -14,7 +14,7 @@
 #include "drone_io/mission_internal.h"
 #include "drone_io/photo_metadata.h"
 #include "drone_io/xml_lite.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 #define AEROSCAN_STR2(x) #x
 #define AEROSCAN_STR(x) AEROSCAN_STR2(x)

@@ -10,7 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "apps/demo_report.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/apps/demo_report_inputs.h"
 #include "tests/test_support.h"

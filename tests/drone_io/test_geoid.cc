@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io {
 namespace {

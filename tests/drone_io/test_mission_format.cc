@@ -9,7 +9,7 @@
 
 #include "drone_io/mission_format.h"
 #include "drone_io/mission_internal.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {

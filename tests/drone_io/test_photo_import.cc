@@ -10,7 +10,7 @@
 #include "drone_io/geoid.h"
 #include "drone_io/photo_import.h"
 #include "drone_io/simulator.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {

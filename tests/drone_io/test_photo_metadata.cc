@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {

@@ -7,7 +7,7 @@
 #include "drone_io/geoid.h"
 #include "drone_io/photo_metadata.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::drone_io {
 namespace {

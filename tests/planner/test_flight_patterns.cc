@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "scenes/camera.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {

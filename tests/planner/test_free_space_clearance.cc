@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <memory>
 #include <random>
 
 #include "planner/free_space_clearance.h"
@@ -8,7 +9,7 @@
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
 #include "planner_test_meshes.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::planner {
 namespace {
@@ -37,14 +38,13 @@ scenes::FreeSpaceMap Room() {
 
 class RoomFixture : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { map_ = new scenes::FreeSpaceMap(Room()); }
-  static void TearDownTestSuite() { delete map_; }
+  static void SetUpTestSuite() { map_ = std::make_unique<scenes::FreeSpaceMap>(Room()); }
+  static void TearDownTestSuite() { map_.reset(); }
   FreeSpaceClearance Clearance() const {
     return FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 30.5, 5);  // the roof is the mesh top
   }
-  static scenes::FreeSpaceMap* map_;
+  static inline std::unique_ptr<scenes::FreeSpaceMap> map_;
 };
-scenes::FreeSpaceMap* RoomFixture::map_ = nullptr;
 
 TEST_F(RoomFixture, TheRoomIsFreeAndItsWallsAndTheOutsideAreObstacles) {
   const FreeSpaceClearance c = Clearance();
@@ -134,7 +134,7 @@ TEST_F(RoomFixture, APlannerRefusesATakeOffPointInUnknownSpaceAndSuggestsAFreeOn
   options.candidate_count = 50;
   options.home = Eigen::Vector3d(35, 0, 0);  // outside the room the first flight saw
   try {
-    Planner planner(mesh, options, nullptr, map_);
+    Planner planner(mesh, options, nullptr, map_.get());
     FAIL() << "took off from unknown space";
   } catch (const BadInputError& e) {
     const std::string m = e.what();
@@ -143,7 +143,7 @@ TEST_F(RoomFixture, APlannerRefusesATakeOffPointInUnknownSpaceAndSuggestsAFreeOn
   }
   // Inside the room the same mesh plans, and every plan keeps the map's margin.
   options.home = Eigen::Vector3d(20, 0, 0);
-  Planner planner(mesh, options, nullptr, map_);
+  Planner planner(mesh, options, nullptr, map_.get());
   ASSERT_NE(planner.free_space(), nullptr);
   PlannerSummary summary;
   const scenes::FlightPlan plan = planner.Plan("optimized", &summary);

@@ -5,7 +5,7 @@
 #include "planner/planner.h"
 #include "planner/report.h"
 #include "planner_test_meshes.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/synthetic_scene.h"
 #include "tests/test_support.h"
 
@@ -144,7 +144,7 @@ TEST(PlannerOptions, CheckNamesTheField) {
   PlannerOptions o;
   o.margin_m = -1;
   EXPECT_NE(
-      ErrorMessage([&] { o.Check(); }).find("PlannerOptions::margin_m = -1. Violated constraint"),
+      ErrorMessage([&] { o.Check(); }).find("PlannerOptions::margin_m = -1: "),
       std::string::npos);
   o = PlannerOptions();
   o.alt_max_m = 5;

@@ -9,7 +9,7 @@
 #include "planner/planner.h"
 #include "planner/reconstructability.h"
 #include "planner_test_meshes.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {

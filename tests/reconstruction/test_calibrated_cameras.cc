@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {

@@ -10,12 +10,13 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "reconstruction/evaluation.h"
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/synthetic_scene.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/test_support.h"
@@ -44,13 +45,13 @@ class ColmapOnSimulatedOrbit : public ::testing::Test {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     r = testing::RunAeroscan("simulate --scene block --plan plan.json --image-width 800 --no-depth -o flight", dir_);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    truth_ = new scenes::ColmapTextModel(scenes::ReadColmapTextModel((dir_ / "flight/true/sparse").string()));
+    truth_ = std::make_unique<scenes::ColmapTextModel>(scenes::ReadColmapTextModel((dir_ / "flight/true/sparse").string()));
     ColmapOptions options;
     options.threads = 2;
     options.known_camera = truth_->cameras.front().second;
     options.matcher = MatcherKind::kSequential;  // flight order; the fastest here
     options.sequential_overlap = 6;
-    driver_ = new ColmapDriver(options, (dir_ / "work").string());
+    driver_ = std::make_unique<ColmapDriver>(options, (dir_ / "work").string());
     images_ = (dir_ / "flight/images").string();
     database_ = (dir_ / "work/database.db").string();
     driver_->ExtractFeatures(images_, database_);
@@ -58,8 +59,8 @@ class ColmapOnSimulatedOrbit : public ::testing::Test {
     model_dir_ = driver_->Map(database_, images_, (dir_ / "work/sparse").string());
   }
   static void TearDownTestSuite() {
-    delete driver_;
-    delete truth_;
+    driver_.reset();
+    truth_.reset();
     if (!dir_.empty()) fs::remove_all(dir_);
   }
   void SetUp() override {
@@ -83,8 +84,8 @@ class ColmapOnSimulatedOrbit : public ::testing::Test {
 
   static inline std::string skip_;
   static inline fs::path dir_;
-  static inline scenes::ColmapTextModel* truth_ = nullptr;
-  static inline ColmapDriver* driver_ = nullptr;
+  static inline std::unique_ptr<scenes::ColmapTextModel> truth_;
+  static inline std::unique_ptr<ColmapDriver> driver_;
   static inline std::string images_, database_, model_dir_;
 };
 

@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/mesh_io.h"
 #include "scenes/surface_samples.h"
 #include "tests/apps/cli_runner.h"

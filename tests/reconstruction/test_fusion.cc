@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+
 #include "reconstruction/evaluation.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 
@@ -15,10 +17,10 @@ class FusionOfTrueDepth : public ::testing::Test {
   static void SetUpTestSuite() {
     scenes::SceneOptions options;
     options.preset = "tower";
-    scene_ = new scenes::Scene(scenes::GenerateScene(options));
+    scene_ = std::make_unique<scenes::Scene>(scenes::GenerateScene(options));
     const scenes::Renderer renderer(scene_->mesh);
     const scenes::Camera camera = scenes::Camera::FromFov(240, 160, scenes::DegToRad(60));
-    views_ = new std::vector<DepthView>();
+    views_ = std::make_unique<std::vector<DepthView>>();
     // Eight views on a ring around the tower, aimed at its middle.
     const Eigen::Vector2d tower(24.5, 24.5);
     for (int k = 0; k < 8; ++k) {
@@ -32,8 +34,8 @@ class FusionOfTrueDepth : public ::testing::Test {
     }
   }
   static void TearDownTestSuite() {
-    delete scene_;
-    delete views_;
+    scene_.reset();
+    views_.reset();
   }
   static double Precision(const scenes::Mesh& cloud, double tau) {
     EvaluationOptions options;
@@ -41,8 +43,8 @@ class FusionOfTrueDepth : public ::testing::Test {
     options.sample_spacing_m = 1.0;  // recall is not what these tests measure
     return Evaluate(scene_->mesh, cloud, {}, options).scores[0].precision;
   }
-  static inline scenes::Scene* scene_ = nullptr;
-  static inline std::vector<DepthView>* views_ = nullptr;
+  static inline std::unique_ptr<scenes::Scene> scene_;
+  static inline std::unique_ptr<std::vector<DepthView>> views_;
 };
 
 TEST_F(FusionOfTrueDepth, ExactDepthFusesOntoTheSurface) {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "reconstruction/evaluation.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/surface_samples.h"
 
 namespace aeroscan::reconstruction {

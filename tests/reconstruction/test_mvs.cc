@@ -4,6 +4,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <memory>
 #include <random>
 
 #include "reconstruction/dense_maps.h"
@@ -12,7 +13,7 @@
 #include "reconstruction/pipeline.h"
 #include "reconstruction/rectification.h"
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/ray_caster.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
@@ -27,12 +28,12 @@ namespace {
 class MvsOnRenderedRing : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new testing::TempDir();
+    dir_ = std::make_unique<testing::TempDir>();
     scenes::SceneOptions scene_options;
-    scene_ = new scenes::Scene(scenes::GenerateScene(scene_options));
+    scene_ = std::make_unique<scenes::Scene>(scenes::GenerateScene(scene_options));
     const scenes::Renderer renderer(scene_->mesh);
     const scenes::Camera camera = scenes::Camera::FromFov(320, 240, scenes::DegToRad(60));
-    model_ = new SparseModel();
+    model_ = std::make_unique<SparseModel>();
     model_->cameras[1] = camera;
     std::vector<std::vector<float>> depths;
     for (int k = 0; k < 8; ++k) {
@@ -77,13 +78,13 @@ class MvsOnRenderedRing : public ::testing::Test {
         ++next_id;
       }
     }
-    true_depths_ = new std::vector<std::vector<float>>(depths);
+    true_depths_ = std::make_unique<std::vector<std::vector<float>>>(depths);
   }
   static void TearDownTestSuite() {
-    delete model_;
-    delete scene_;
-    delete true_depths_;
-    delete dir_;
+    model_.reset();
+    scene_.reset();
+    true_depths_.reset();
+    dir_.reset();
   }
   // The depth map ComputeDepthMaps wrote under `dense` for `image`.
   static std::vector<float> WrittenDepth(const std::string& dense, const SparseImage& image) {
@@ -104,10 +105,10 @@ class MvsOnRenderedRing : public ::testing::Test {
     }
     return estimated ? static_cast<double>(good) / estimated : 0;
   }
-  static inline testing::TempDir* dir_ = nullptr;
-  static inline scenes::Scene* scene_ = nullptr;
-  static inline SparseModel* model_ = nullptr;
-  static inline std::vector<std::vector<float>>* true_depths_ = nullptr;
+  static inline std::unique_ptr<testing::TempDir> dir_;
+  static inline std::unique_ptr<scenes::Scene> scene_;
+  static inline std::unique_ptr<SparseModel> model_;
+  static inline std::unique_ptr<std::vector<std::vector<float>>> true_depths_;
 };
 
 TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {

@@ -14,7 +14,7 @@
 
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {

@@ -2,11 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
+#include "stereo/sgm.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -15,15 +20,15 @@ class RectificationOnBlock : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     scenes::SceneOptions options;
-    scene_ = new scenes::Scene(scenes::GenerateScene(options));
-    renderer_ = new scenes::Renderer(scene_->mesh);
+    scene_ = std::make_unique<scenes::Scene>(scenes::GenerateScene(options));
+    renderer_ = std::make_unique<scenes::Renderer>(scene_->mesh);
   }
   static void TearDownTestSuite() {
-    delete renderer_;
-    delete scene_;
+    renderer_.reset();
+    scene_.reset();
   }
-  static inline scenes::Scene* scene_ = nullptr;
-  static inline scenes::Renderer* renderer_ = nullptr;
+  static inline std::unique_ptr<scenes::Scene> scene_;
+  static inline std::unique_ptr<scenes::Renderer> renderer_;
 };
 
 // Two photos of an orbit 15 degrees apart: different orientations, a
@@ -97,6 +102,62 @@ TEST_F(RectificationOnBlock, TrueDisparityMapsBackToTheTrueDepth) {
     if (std::isfinite(depth[i]) && std::abs(depth[i] - truth.depth[i]) < 0.005 * truth.depth[i]) ++good;
   }
   EXPECT_GT(static_cast<double>(good) / known, 0.95);
+}
+
+// The whole chain multi-view stereo runs on one pair: two renders of the
+// block 3 m apart, turned 4 degrees and pitched 2 degrees against each other
+// (far from rectified), rectified, matched by SGM and mapped back to depth
+// in the left photo.
+TEST_F(RectificationOnBlock, SgmOnARenderedUnrectifiedPairGivesTrueDepthInTheLeftView) {
+  const scenes::Camera camera = scenes::Camera::FromFov(320, 240, scenes::DegToRad(60));
+  scenes::DroneAttitude a;
+  a.center = Eigen::Vector3d(-50, -50, 45);
+  a.heading_rad = scenes::DegToRad(45);
+  a.pitch_rad = scenes::DegToRad(-35);
+  const scenes::Pose left = scenes::PoseFromAttitude(a);
+  scenes::DroneAttitude b = a;
+  b.center += 3.0 * left.R.row(0).transpose() + 0.3 * left.R.row(1).transpose();
+  b.heading_rad += scenes::DegToRad(4);
+  b.pitch_rad += scenes::DegToRad(2);
+  const scenes::Pose right = scenes::PoseFromAttitude(b);
+  scenes::RenderOptions ro;
+  ro.samples_per_pixel = 4;
+  const scenes::RenderedImage left_image = renderer_->Render(camera, left, ro);
+  ro.seed = 1;
+  const scenes::RenderedImage right_image = renderer_->Render(camera, right, ro);
+  const RectifiedPair pair = RectifyPair(camera, left, camera, right);
+  const int w = pair.camera.width, h = pair.camera.height;
+  auto rectified = [&](const scenes::RenderedImage& image, const std::vector<float>& mx,
+                       const std::vector<float>& my) {
+    stereo::Image out;
+    out.width = w;
+    out.height = h;
+    out.channels = 3;
+    out.data8 = RemapImage(image.rgb, camera.width, camera.height, 3, mx, my, w, h);
+    return out;
+  };
+  stereo::SgmOptions sgm;
+  sgm.num_disparities = 64;
+  sgm.threads = 2;
+  const stereo::SgmResult result = stereo::ComputeDisparity(rectified(left_image, pair.left_map_x, pair.left_map_y),
+                                                            rectified(right_image, pair.right_map_x, pair.right_map_y), sgm);
+  std::vector<float> disparity = result.disparity.data;
+  for (size_t i = 0; i < disparity.size(); ++i) {
+    if (!std::isfinite(pair.left_map_x[i])) disparity[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  const std::vector<float> depth = DisparityToOriginalDepth(pair, disparity, camera, left);
+  std::vector<double> rel;
+  long known = 0;
+  for (size_t i = 0; i < depth.size(); ++i) {
+    const float truth = left_image.depth[i];
+    if (!std::isfinite(truth)) continue;
+    ++known;
+    if (std::isfinite(depth[i])) rel.push_back(std::abs(depth[i] - truth) / truth);
+  }
+  ASSERT_GT(rel.size(), 0.5 * known) << rel.size() << " of " << known << " pixels have a depth";
+  std::sort(rel.begin(), rel.end());
+  EXPECT_LT(rel[rel.size() / 2], 0.01) << "median relative depth error";
+  EXPECT_LT(rel[rel.size() * 9 / 10], 0.05) << "90th percentile";
 }
 
 TEST_F(RectificationOnBlock, DisparityOffsetShiftsTheRightViewAndComesBackInTheDepth) {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "scenes/camera.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::scenes {
@@ -283,6 +283,31 @@ TEST(Camera, CameraFromColmapNamesWhatIsWrong) {
   } catch (const BadInputError& e) {
     EXPECT_NE(std::string(e.what()).find("FULL_OPENCV takes 12 parameters, found 8"), std::string::npos) << e.what();
   }
+}
+
+TEST(Camera, OneTableOfColmapModelsServesNamesIdsAndParameterCounts) {
+  const auto& models = ColmapCameraModels();
+  ASSERT_EQ(models.size(), 11u);  // COLMAP's ids 0 to 10
+  for (size_t i = 0; i < models.size(); ++i) {
+    EXPECT_EQ(models[i].id, static_cast<int>(i));
+    EXPECT_EQ(FindColmapCameraModel(models[i].id), &models[i]);
+    EXPECT_EQ(FindColmapCameraModel(std::string(models[i].name)), &models[i]);
+    if (!models[i].supported) continue;
+    // Every supported model reads back the parameter count it declares.
+    std::vector<double> p(models[i].param_count, 0.0);
+    p[0] = 90;
+    if (models[i].param_count == 3 || models[i].name == std::string("SIMPLE_RADIAL") ||
+        models[i].name == std::string("RADIAL")) {
+      p[1] = 50, p[2] = 40;
+    } else {
+      p[1] = 90, p[2] = 50, p[3] = 40;
+    }
+    const Camera c = CameraFromColmap(models[i].name, 100, 80, p, "test");
+    EXPECT_EQ(ColmapParams(c, models[i].name).size(), static_cast<size_t>(models[i].param_count));
+  }
+  EXPECT_EQ(FindColmapCameraModel(11), nullptr);
+  EXPECT_EQ(FindColmapCameraModel(std::string("PINHOLE_X")), nullptr);
+  EXPECT_EQ(SupportedColmapModelList(), "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
 }
 
 TEST(Camera, ProjectThenUnprojectRecoversTheRay) {

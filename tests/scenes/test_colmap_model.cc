@@ -8,7 +8,7 @@
 #include <string>
 
 #include "scenes/colmap_model.h"
-#include "scenes/error.h"
+#include "base/error.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::scenes {

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/flight_plan.h"
 #include "tests/test_support.h"
 

@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/free_space.h"
 
 namespace aeroscan::scenes {

@@ -9,7 +9,7 @@
 #include <limits>
 #include <string>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/georeference.h"
 
 namespace aeroscan::scenes {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/mesh_io.h"
 #include "tests/test_support.h"
 

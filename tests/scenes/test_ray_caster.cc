@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/mesh.h"
 #include "scenes/ray_caster.h"
 

@@ -4,8 +4,9 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/synthetic_scene.h"
 
 namespace aeroscan::scenes {
@@ -67,12 +68,11 @@ class RendererOnBlock : public ::testing::Test {
   static void SetUpTestSuite() {
     SceneOptions options;
     options.preset = "block";
-    scene_ = new Scene(GenerateScene(options));
+    scene_ = std::make_unique<Scene>(GenerateScene(options));
   }
-  static void TearDownTestSuite() { delete scene_; }
-  static Scene* scene_;
+  static void TearDownTestSuite() { scene_.reset(); }
+  static inline std::unique_ptr<Scene> scene_;
 };
-Scene* RendererOnBlock::scene_ = nullptr;
 
 TEST_F(RendererOnBlock, DepthBackProjectsOntoTheMeshWithinOneMillimetre) {
   const Renderer renderer(scene_->mesh);

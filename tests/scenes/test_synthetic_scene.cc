@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <set>
 
-#include "scenes/error.h"
+#include "base/error.h"
 #include "scenes/mesh_io.h"
 #include "scenes/renderer.h"
 

@@ -4,7 +4,6 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 aeroscan_add_test(stereo kernels SOURCES test_kernels.cc LIBS aeroscan_stereo)
 aeroscan_add_test(stereo sgm SOURCES test_sgm.cc LIBS aeroscan_stereo)
 aeroscan_add_test(stereo metrics SOURCES test_metrics.cc LIBS aeroscan_stereo)
-aeroscan_add_test(stereo rectify SOURCES test_rectify.cc LIBS aeroscan_stereo aeroscan_scenes)
 aeroscan_add_test(stereo middlebury SOURCES test_middlebury.cc
   LIBS aeroscan_stereo opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
 aeroscan_add_test(stereo cli SOURCES test_stereo_cli.cc

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "base/error.h"
 #include "stereo/metrics.h"
 #include "stereo/pfm.h"
 
@@ -50,7 +51,7 @@ TEST(Metrics, MaskRestrictsNonOccludedFiguresAndKittiD1NeedsBothRules) {
 }
 
 TEST(Metrics, RejectsSizeMismatch) {
-  EXPECT_THROW(EvaluateDisparity(Row({1, 2}), Row({1})), std::invalid_argument);
+  EXPECT_THROW(EvaluateDisparity(Row({1, 2}), Row({1})), BadInputError);
 }
 
 TEST(Pfm, RoundTripsAndStoresRowsBottomToTopLittleEndian) {
@@ -82,7 +83,7 @@ TEST(Pfm, RoundTripsAndStoresRowsBottomToTopLittleEndian) {
     }
   }
   std::filesystem::remove(path);
-  EXPECT_THROW(ReadPfm(path), std::invalid_argument);
+  EXPECT_THROW(ReadPfm(path), BadInputError);
 }
 
 }  // namespace

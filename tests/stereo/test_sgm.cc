@@ -3,8 +3,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
-#include <stdexcept>
 
+#include "base/error.h"
 #include "stereo/metrics.h"
 #include "stereo/sgm.h"
 #include "tests/stereo/synthetic_pairs.h"
@@ -415,25 +415,25 @@ TEST(SgmPrior, RejectsNanAndWrongSize) {
   g.dx.assign(64 * 32, 0);
   g.dy.assign(64 * 32, 0);
   g.dy[100] = NAN;
-  EXPECT_THROW(ComputeDisparity(p.left, p.right, Basic(16), g), std::invalid_argument);
+  EXPECT_THROW(ComputeDisparity(p.left, p.right, Basic(16), g), BadInputError);
   g.dy[100] = 0;
   g.width = 63;
-  EXPECT_THROW(ComputeDisparity(p.left, p.right, Basic(16), g), std::invalid_argument);
+  EXPECT_THROW(ComputeDisparity(p.left, p.right, Basic(16), g), BadInputError);
 }
 
 TEST(Sgm, RejectsBadInput) {
   const Image a = Image::Grey8(64, 32), b = Image::Grey8(63, 32);
-  EXPECT_THROW(ComputeDisparity(a, b, Basic(16)), std::invalid_argument);  // size mismatch
-  EXPECT_THROW(ComputeDisparity(Image(), Image(), Basic(16)), std::invalid_argument);  // empty
-  EXPECT_THROW(ComputeDisparity(a, a, Basic(65)), std::invalid_argument);  // wider than image
+  EXPECT_THROW(ComputeDisparity(a, b, Basic(16)), BadInputError);  // size mismatch
+  EXPECT_THROW(ComputeDisparity(Image(), Image(), Basic(16)), BadInputError);  // empty
+  EXPECT_THROW(ComputeDisparity(a, a, Basic(65)), BadInputError);  // wider than image
   Image c = Image::Grey16(64, 32);
-  EXPECT_THROW(ComputeDisparity(a, c, Basic(16)), std::invalid_argument);  // depth mismatch
+  EXPECT_THROW(ComputeDisparity(a, c, Basic(16)), BadInputError);  // depth mismatch
   Image short_buffer = Image::Grey8(64, 32);
   short_buffer.data8.pop_back();
-  EXPECT_THROW(ComputeDisparity(short_buffer, a, Basic(16)), std::invalid_argument);
+  EXPECT_THROW(ComputeDisparity(short_buffer, a, Basic(16)), BadInputError);
   try {
     ComputeDisparity(a, b, Basic(16));
-  } catch (const std::invalid_argument& e) {
+  } catch (const BadInputError& e) {
     EXPECT_NE(std::string(e.what()).find("sizes differ"), std::string::npos) << e.what();
   }
 }
@@ -442,7 +442,7 @@ TEST(SgmOptions, CheckNamesTheBrokenField) {
   auto message = [](const SgmOptions& o) -> std::string {
     try {
       o.Check();
-    } catch (const std::invalid_argument& e) {
+    } catch (const BadInputError& e) {
       return e.what();
     }
     return "";
@@ -456,7 +456,8 @@ TEST(SgmOptions, CheckNamesTheBrokenField) {
   EXPECT_NE(message(o).find("num_paths"), std::string::npos);
   o = SgmOptions();
   o.p2 = o.p1 - 1;
-  EXPECT_NE(message(o).find("p2"), std::string::npos);
+  // The project's one option-check format: owner::field = value: rule.
+  EXPECT_EQ(message(o), "SgmOptions::p2 = " + std::to_string(o.p2) + ": must be >= p1 (" + std::to_string(o.p1) + ")");
   o = SgmOptions();
   o.num_paths = 16;
   o.p2 = 4050;
@@ -560,7 +561,7 @@ TEST(SgmMatcher, NewOptionsBetweenCallsGiveTheirOwnResults) {
   }
   SgmOptions bad = Basic(16);
   bad.p2 = 1;
-  EXPECT_THROW(m.set_options(bad), std::invalid_argument);
+  EXPECT_THROW(m.set_options(bad), BadInputError);
   EXPECT_EQ(m.options().num_disparities, 24);
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "stereo/internal/kernels.h"
 #include "stereo/pfm.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/stereo/synthetic_pairs.h"
@@ -62,6 +63,32 @@ TEST(StereoCli, BadInputIsOneLineExitTwoAndNoOutput) {
     EXPECT_EQ(r.exit_code, 2) << c << "\n" << r.err;
     EXPECT_EQ(aeroscan::testing::CountLines(r.err), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir.File("d.pfm"))) << c;
+  }
+}
+
+// Kernels this CPU lacks are the user's choice to change: exit 2 with one
+// line naming the option, like any other bad input. Where the CPU has them,
+// the same command runs.
+TEST(StereoCli, KernelsTheCpuLacksAreBadInput) {
+  TempDir dir;
+  WritePair(dir.path() / "a", 96, 48, 6);
+  const struct {
+    const char* isa;
+    bool available;
+  } cases[] = {{"avx512", internal::CpuHasAvx512() && internal::Avx512Kernels() != nullptr},
+               {"avx2", internal::CpuHasAvx2() && internal::Avx2Kernels() != nullptr}};
+  for (const auto& c : cases) {
+    const auto r = RunAeroscan(
+        std::string("stereo a/im0.png a/im1.png --num-disparities 16 --isa ") + c.isa + " -o d.pfm", dir.path());
+    if (c.available) {
+      EXPECT_EQ(r.exit_code, 0) << c.isa << "\n" << r.err;
+    } else {
+      EXPECT_EQ(r.exit_code, 2) << c.isa << "\n" << r.err;
+      EXPECT_EQ(aeroscan::testing::CountLines(r.err), 1) << r.err;
+      EXPECT_NE(r.err.find(std::string("SgmOptions::isa = ") + c.isa), std::string::npos) << r.err;
+      EXPECT_FALSE(std::filesystem::exists(dir.File("d.pfm")));
+    }
+    std::filesystem::remove(dir.File("d.pfm"));
   }
 }
 

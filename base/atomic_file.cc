@@ -1,4 +1,4 @@
-#include "scenes/atomic_file.h"
+#include "base/atomic_file.h"
 
 #include <unistd.h>
 
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <random>
 
-#include "scenes/error.h"
+#include "base/error.h"
 
 namespace aeroscan {
 namespace {

@@ -1,0 +1,5 @@
+# The bottom of the house: errors, progress, atomic writes and option checks,
+# which every other module uses. It includes nothing else of aeroscan's.
+aeroscan_add_module(base
+  SOURCES atomic_file.cc option_check.cc
+  PUBLIC_LIBS fmt::fmt)
