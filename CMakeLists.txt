@@ -11,6 +11,13 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(AEROSCAN_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(AEROSCAN_BUILD_BENCH "Build the benchmarks" ON)
+# scripts/build.sh (the README's commands and CI) turns it on: a warning in
+# aeroscan's own code fails the build there.
+option(AEROSCAN_WERROR "Treat warnings in aeroscan's own code as errors" OFF)
+set(AEROSCAN_WARNINGS -Wall -Wextra)
+if(AEROSCAN_WERROR)
+  list(APPEND AEROSCAN_WARNINGS -Werror)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(AeroscanHelpers)

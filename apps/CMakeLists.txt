@@ -3,14 +3,14 @@ add_library(aeroscan_model_pictures STATIC model_pictures.cc)
 target_include_directories(aeroscan_model_pictures PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(aeroscan_model_pictures PUBLIC aeroscan_scenes opencv_core
                       PRIVATE opencv_imgproc opencv_imgcodecs)
-target_compile_options(aeroscan_model_pictures PRIVATE -Wall -Wextra)
+target_compile_options(aeroscan_model_pictures PRIVATE ${AEROSCAN_WARNINGS})
 
 # The demo's report, a library of its own so tests can call it directly.
 add_library(aeroscan_demo_report STATIC demo_report.cc)
 target_include_directories(aeroscan_demo_report PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes aeroscan_drone_io aeroscan_model_pictures
                       PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
-target_compile_options(aeroscan_demo_report PRIVATE -Wall -Wextra)
+target_compile_options(aeroscan_demo_report PRIVATE ${AEROSCAN_WARNINGS})
 
 # The report's 3D viewer: web/src/viewer.js and three.js bundled by esbuild
 # into one classic script (pages opened from file:// may not load ES
@@ -47,4 +47,4 @@ target_link_libraries(aeroscan PRIVATE aeroscan_scenes aeroscan_drone_io aerosca
 if(TARGET aeroscan_stereo)
   target_link_libraries(aeroscan PRIVATE aeroscan_stereo)
 endif()
-target_compile_options(aeroscan PRIVATE -Wall -Wextra)
+target_compile_options(aeroscan PRIVATE ${AEROSCAN_WARNINGS})

@@ -21,8 +21,9 @@ ProgressCallback ProgressBar() {
     if (tty) {
       const int width = 30;
       const int filled = static_cast<int>(std::lround(fraction * width));
-      std::fprintf(stderr, "\r%-10s [%s%s] %ld/%ld", stage.c_str(), std::string(filled, '#').c_str(),
-                   std::string(width - filled, '.').c_str(), done, total);
+      std::fprintf(stderr, "\r%-10s [%s%s] %ld/%ld", stage.c_str(),
+                   std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done,
+                   total);
       if (done >= total) std::fprintf(stderr, "\n");
     } else {
       const long decile = static_cast<long>(fraction * 10);
@@ -43,7 +44,8 @@ std::string ReadText(const std::string& path) {
   return s.str();
 }
 
-std::vector<double> ParseNumberList(const std::string& text, size_t count, const std::string& option) {
+std::vector<double> ParseNumberList(const std::string& text, size_t count,
+                                    const std::string& option) {
   std::vector<double> values;
   std::stringstream in(text);
   std::string item;
@@ -61,7 +63,8 @@ std::vector<double> ParseNumberList(const std::string& text, size_t count, const
     throw BadInputError(option + " '" + text + "': expected " + std::to_string(count) +
                         " comma-separated numbers");
   }
-  if (values.empty()) throw BadInputError(option + " '" + text + "': expected comma-separated numbers");
+  if (values.empty())
+    throw BadInputError(option + " '" + text + "': expected comma-separated numbers");
   return values;
 }
 
@@ -70,7 +73,6 @@ std::vector<float> ParseSlants(const std::string& text, const std::string& optio
   const std::vector<double> values = ParseNumberList(text, 0, option);
   return std::vector<float>(values.begin(), values.end());
 }
-
 
 Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option) {
   const auto v = ParseNumberList(text, 2, option);

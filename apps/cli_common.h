@@ -2,17 +2,16 @@
 // parsing helpers and the table of commands.
 #pragma once
 
+#include <CLI/CLI.hpp>
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-#include <Eigen/Core>
-
+#include "base/progress.h"
 #include "reconstruction/pipeline.h"
 #include "scenes/camera.h"
 #include "scenes/georeference.h"
-#include "base/progress.h"
 
 namespace aeroscan::apps {
 
@@ -21,7 +20,8 @@ ProgressCallback ProgressBar();
 
 // `count` comma-separated numbers (0: any number, at least one); throws
 // BadInputError naming the option.
-std::vector<double> ParseNumberList(const std::string& text, size_t count, const std::string& option);
+std::vector<double> ParseNumberList(const std::string& text, size_t count,
+                                    const std::string& option);
 // SgmOptions::slant_hypotheses from "none" or comma-separated px per row.
 std::vector<float> ParseSlants(const std::string& text, const std::string& option);
 // "x,y" / "x,y,z" → vector; throws BadInputError naming the option.
@@ -46,11 +46,11 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
                            reconstruction::ReconstructOptions* options, bool rtk_priors = true);
 
 // Each file registers its commands on the app.
-void AddSceneCommands(CLI::App& app);      // scene_commands.cc
-void AddFlightCommands(CLI::App& app);     // flight_commands.cc
-void AddPlannerCommands(CLI::App& app);    // planner_commands.cc
-void AddMissionCommands(CLI::App& app);    // mission_commands.cc
-void AddStereoCommands(CLI::App& app);     // stereo_commands.cc
+void AddSceneCommands(CLI::App& app);           // scene_commands.cc
+void AddFlightCommands(CLI::App& app);          // flight_commands.cc
+void AddPlannerCommands(CLI::App& app);         // planner_commands.cc
+void AddMissionCommands(CLI::App& app);         // mission_commands.cc
+void AddStereoCommands(CLI::App& app);          // stereo_commands.cc
 void AddReconstructionCommands(CLI::App& app);  // reconstruction_commands.cc
 // `demo` shows the command line that ran in its report.
 void AddDemoCommand(CLI::App& app, const std::string& command_line);  // demo_command.cc

@@ -10,12 +10,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <optional>
-
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "apps/cli_common.h"
 #include "apps/demo_report.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 #include "drone_io/mission_format.h"
 #include "drone_io/simulator.h"
 #include "planner/flight_patterns.h"
@@ -26,8 +27,6 @@
 #include "planner/report.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/pipeline.h"
-#include "base/atomic_file.h"
-#include "base/error.h"
 #include "scenes/flight_plan.h"
 #include "scenes/free_space.h"
 #include "scenes/mesh_io.h"
@@ -53,7 +52,7 @@ struct DemoArgs {
   bool reuse_coarse = false;    // take OUT/coarse from an earlier run of the same scene and seed
   bool plans_only = false;      // stop after the plans and their check against the true scene
   std::string truth_obstacle;   // a mesh the first flight did not see, added to the truth check
-  std::string command;  // as typed, for the report
+  std::string command;          // as typed, for the report
 };
 
 // What changes between the default run and --quick: photo counts and sizes,
@@ -122,7 +121,8 @@ double MeanGsd(const scenes::FlightPlan& plan, int photo_width, const scenes::Ra
 
 // A preset, or a mesh file Assimp reads (with FILE.geo.json or the default
 // origin); faces without a material take the renderer's default one (the
-// vertex colour under multi-scale noise), so SIFT and stereo find texture. Refused like `plan` refuses it.
+// vertex colour under multi-scale noise), so SIFT and stereo find texture. Refused like `plan`
+// refuses it.
 scenes::Scene LoadDemoScene(const DemoArgs& args, bool preset) {
   if (preset) {
     scenes::SceneOptions scene_options;
@@ -147,8 +147,8 @@ void ApplySafetyGate(const std::vector<StrategyResult>& strategies, bool allow_u
   for (const StrategyResult& result : strategies) {
     if (result.truth_violations.empty()) continue;
     const std::string what = result.name + " plan breaks the margin against the true scene: " +
-                             result.truth_violations.front() + " (" + std::to_string(result.truth_violations.size()) +
-                             " violation(s))";
+                             result.truth_violations.front() + " (" +
+                             std::to_string(result.truth_violations.size()) + " violation(s))";
     if (!allow_unsafe) throw Error(what + "; --allow-unsafe reports without failing");
     std::printf("  warning: %s\n", what.c_str());
   }
@@ -161,16 +161,20 @@ reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_d
   try {
     j = nlohmann::json::parse(ReadText(path.string()));
   } catch (const nlohmann::json::exception& e) {
-    throw BadInputError(path.string() + ": not a reconstruction summary (" + e.what() + "); delete the folder to rebuild it");
+    throw BadInputError(path.string() + ": not a reconstruction summary (" + e.what() +
+                        "); delete the folder to rebuild it");
   }
-  if (j.contains("failed")) throw BadInputError(path.string() + ": that coarse run failed; delete the folder to rebuild it");
+  if (j.contains("failed"))
+    throw BadInputError(path.string() +
+                        ": that coarse run failed; delete the folder to rebuild it");
   reconstruction::ReconstructionSummary s;
   s.photos = j.value("photos", 0);
   s.registered = j.value("registered", 0);
   s.mesh_faces = j.value("mesh_faces", 0L);
   s.mesh_path = (coarse_dir / "mesh.ply").string();
   for (const auto& stage : j.value("stages", nlohmann::json::array()))
-    s.stages.push_back({stage.value("name", ""), stage.value("seconds", 0.0), stage.value("details", "")});
+    s.stages.push_back(
+        {stage.value("name", ""), stage.value("seconds", 0.0), stage.value("details", "")});
   if (j.contains("free_space") && fs::is_regular_file(coarse_dir / "free_space.bt")) {
     const auto& f = j["free_space"];
     reconstruction::FreeSpaceSummary fs_summary;
@@ -191,7 +195,8 @@ void RunDemo(const DemoArgs& args) {
   const std::vector<std::string> presets = scenes::ScenePresetNames();
   const bool preset = std::find(presets.begin(), presets.end(), args.scene) != presets.end();
   if (!preset && !fs::is_regular_file(args.scene)) {
-    throw BadInputError("--scene " + args.scene + ": neither a preset (block, tower) nor a mesh file");
+    throw BadInputError("--scene " + args.scene +
+                        ": neither a preset (block, tower) nor a mesh file");
   }
   if (args.budget_s < 0) throw BadInputError("--budget-s must be positive (0 = the default)");
   const std::vector<float> slants = ParseSlants(args.slants, "--slants");
@@ -227,8 +232,8 @@ void RunDemo(const DemoArgs& args) {
   planner::OrbitOptions orbit;
   const double radius = scene.ground_half_extent_m + 10;
   const double altitude = std::max(40.0, scene.max_height_m + 25);
-  orbit.rings = {planner::OrbitRing{radius, altitude,
-                                    -scenes::RadToDeg(std::atan2(altitude - scene.max_height_m / 3, radius))}};
+  orbit.rings = {planner::OrbitRing{
+      radius, altitude, -scenes::RadToDeg(std::atan2(altitude - scene.max_height_m / 3, radius))}};
   orbit.photo_every_deg = size.first_orbit_step_deg;
   const scenes::FlightPlan first_plan = planner::MakeOrbitPlan(orbit, first_base);
   const fs::path first_dir = dir / "first_flight";
@@ -250,8 +255,8 @@ void RunDemo(const DemoArgs& args) {
     scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
     const drone_io::SimulationSummary first =
         drone_io::SimulateFlight(scene, first_plan, sim, first_dir.string(), ProgressBar());
-    std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim.image_width, first.seconds,
-                first.images_dir.c_str());
+    std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim.image_width,
+                first.seconds, first.images_dir.c_str());
     report.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
 
     // 2. The coarse mesh: COLMAP poses georegistered to the photos' GPS, as
@@ -259,19 +264,23 @@ void RunDemo(const DemoArgs& args) {
     stages.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
     t = std::chrono::steady_clock::now();
     reconstruction::ReconstructOptions coarse_options;
-    std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference, &coarse_options).c_str());
+    std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference,
+                                         &coarse_options)
+                              .c_str());
     // Rendered photos have an exact pinhole: EXIF's intrinsics stay fixed.
     coarse_options.colmap.camera_model = "PINHOLE";
     coarse_options.colmap.refine_intrinsics = false;
     coarse_options.max_image_size = size.coarse_image_size;
     coarse_options.colmap.max_num_features = size.max_features;
-    coarse_options.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit
+    coarse_options.colmap.spatial_max_neighbors =
+        10;  // GPS neighbours: faster, as good on an orbit
     coarse_options.colmap.threads = args.threads;
     coarse_options.mvs.threads = args.threads;
     coarse_options.fusion.pixel_step = 2;
     coarse_options.meshing.target_faces = 100000;
     coarse_options.free_space_map = true;
-    coarse = reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options, ProgressBar());
+    coarse = reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options,
+                                         ProgressBar());
     report.shared_timings.push_back({"coarse mesh", Seconds(t)});
   }
   const std::string coarse_path = (coarse_dir / "coarse.ply").string();
@@ -304,18 +313,22 @@ void RunDemo(const DemoArgs& args) {
   plan_options.views_per_bin = 1;
   plan_options.hemisphere_bins = 32;
   if (!args.planner_config.empty())
-    plan_options = planner::PlannerOptionsFromJson(ReadText(args.planner_config), args.planner_config,
-                                                   plan_options);
+    plan_options = planner::PlannerOptionsFromJson(ReadText(args.planner_config),
+                                                   args.planner_config, plan_options);
   plan_options.Check();
   // The first flight's free space: the plans fly only where it saw empty air.
   std::optional<scenes::FreeSpaceMap> free_space;
   if (!args.no_free_space && !coarse.free_space_path.empty()) {
     free_space = scenes::FreeSpaceMap::Read(coarse.free_space_path);
     const auto& v = coarse.free_space->volumes;
-    std::printf("  free space %s (%.2f m voxels): %.0f m3 free, %.0f occupied, %.0f unknown in the site's box\n",
-                coarse.free_space_path.c_str(), coarse.free_space->resolution_m, v.free_m3, v.occupied_m3, v.unknown_m3);
+    std::printf(
+        "  free space %s (%.2f m voxels): %.0f m3 free, %.0f occupied, %.0f unknown in the site's "
+        "box\n",
+        coarse.free_space_path.c_str(), coarse.free_space->resolution_m, v.free_m3, v.occupied_m3,
+        v.unknown_m3);
   }
-  planner::Planner planner(coarse_mesh, plan_options, ProgressBar(), free_space ? &*free_space : nullptr);
+  planner::Planner planner(coarse_mesh, plan_options, ProgressBar(),
+                           free_space ? &*free_space : nullptr);
   const std::vector<std::string> strategies = {"optimized", "orbit", "grid"};
   std::vector<scenes::FlightPlan> plans;
   for (const std::string& strategy : strategies) {
@@ -326,7 +339,8 @@ void RunDemo(const DemoArgs& args) {
     const fs::path strategy_dir = dir / strategy;
     MakeDirectories(strategy_dir.string());
     const std::string plan_path = (strategy_dir / "plan.json").string();
-    if (!summary.verify.safe()) throw Error("the " + strategy + " plan failed verification; not written");
+    if (!summary.verify.safe())
+      throw Error("the " + strategy + " plan failed verification; not written");
     scenes::WriteFlightPlan(plan, plan_path);
     planner::WritePlanReport(planner, plan, summary, (strategy_dir / "plan_report").string());
     StrategyResult result;
@@ -343,8 +357,8 @@ void RunDemo(const DemoArgs& args) {
     result.margin_m = plan_options.margin_m;
     result.timings.push_back({"plan", Seconds(plan_start)});
     std::printf("  %-9s %3d photos, %5.0f s of %.0f s, coverage %.0f m2 (%.1f %% of reachable)\n",
-                strategy.c_str(), result.photos, result.flight_time_s, size.budget_s, result.coverage_m2,
-                100 * result.coverage_fraction);
+                strategy.c_str(), result.photos, result.flight_time_s, size.budget_s,
+                result.coverage_m2, 100 * result.coverage_fraction);
     report.strategies.push_back(result);
     plans.push_back(plan);
   }
@@ -386,11 +400,15 @@ void RunDemo(const DemoArgs& args) {
   for (size_t i = 0; i < plans.size(); ++i) {
     truth.push_back(planner::VerifyPlan(plans[i], true_distance, verifier));
     report.strategies[i].true_clearance_m = truth.back().min_clearance_m;
-    for (const auto& v : truth.back().violations) report.strategies[i].truth_violations.push_back(v.message);
+    for (const auto& v : truth.back().violations)
+      report.strategies[i].truth_violations.push_back(v.message);
   }
   if (args.plans_only) {
-    nlohmann::json j = {{"scene", args.scene}, {"seed", args.seed}, {"budget_s", size.budget_s},
-                        {"margin_m", plan_options.margin_m}, {"free_space", free_space.has_value()},
+    nlohmann::json j = {{"scene", args.scene},
+                        {"seed", args.seed},
+                        {"budget_s", size.budget_s},
+                        {"margin_m", plan_options.margin_m},
+                        {"free_space", free_space.has_value()},
                         {"coarse_reused", reuse}};
     double coarse_seconds = 0;
     for (const auto& stage : coarse.stages) coarse_seconds += stage.seconds;
@@ -399,16 +417,24 @@ void RunDemo(const DemoArgs& args) {
     j["strategies"] = nlohmann::json::array();
     for (size_t i = 0; i < plans.size(); ++i) {
       int unsafe_legs = 0;
-      for (const auto& v : truth[i].violations) unsafe_legs += v.kind == planner::Violation::Kind::kClearance;
+      for (const auto& v : truth[i].violations)
+        unsafe_legs += v.kind == planner::Violation::Kind::kClearance;
       const StrategyResult& r = report.strategies[i];
-      j["strategies"].push_back({{"name", r.name}, {"photos", r.photos}, {"flight_time_s", r.flight_time_s},
-                                 {"legs", truth[i].legs_checked}, {"unsafe_legs", unsafe_legs},
-                                 {"true_clearance_m", truth[i].min_clearance_m},
-                                 {"plan_seconds", r.timings.empty() ? 0.0 : r.timings.front().seconds},
-                                 {"predicted_recall", r.predicted_recall}, {"checked_against", r.checked_against}});
-      std::printf("  %-9s against the true scene: %s", r.name.c_str(), truth[i].BriefReport().c_str());
+      j["strategies"].push_back(
+          {{"name", r.name},
+           {"photos", r.photos},
+           {"flight_time_s", r.flight_time_s},
+           {"legs", truth[i].legs_checked},
+           {"unsafe_legs", unsafe_legs},
+           {"true_clearance_m", truth[i].min_clearance_m},
+           {"plan_seconds", r.timings.empty() ? 0.0 : r.timings.front().seconds},
+           {"predicted_recall", r.predicted_recall},
+           {"checked_against", r.checked_against}});
+      std::printf("  %-9s against the true scene: %s", r.name.c_str(),
+                  truth[i].BriefReport().c_str());
     }
-    WriteFileAtomically((dir / "plans_summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+    WriteFileAtomically((dir / "plans_summary.json").string(),
+                        [&](std::ostream& o) { o << j.dump(2) << "\n"; });
     std::printf("  %s\n", (dir / "plans_summary.json").c_str());
     ApplySafetyGate(report.strategies, args.allow_unsafe);
     return;
@@ -429,21 +455,25 @@ void RunDemo(const DemoArgs& args) {
   for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
     // Split parts (Litchi) are flown one after the other, each starting
     // where the last ended: they are checked joined, as flown.
-    const std::vector<std::string> files = drone_io::ExportMission(plans[0], format, mission_dir.string());
+    const std::vector<std::string> files =
+        drone_io::ExportMission(plans[0], format, mission_dir.string());
     scenes::FlightPlan flown;
     for (const std::string& file : files) {
       scenes::FlightPlan part = drone_io::ImportMission(file, read_back).plan;
       if (flown.waypoints.empty()) {
         flown = std::move(part);
       } else {
-        flown.waypoints.insert(flown.waypoints.end(), part.waypoints.begin() + 1, part.waypoints.end());
+        flown.waypoints.insert(flown.waypoints.end(), part.waypoints.begin() + 1,
+                               part.waypoints.end());
       }
     }
     flown.UpdateSummary();
-    const std::string what = files.size() == 1 ? files.front()
-                                               : files.front() + " to " + fs::path(files.back()).filename().string() +
-                                                     " joined";
-    const planner::VerifyReport check = planner::VerifyPlan(flown, planner.distance(), verifier, planner.free_space());
+    const std::string what =
+        files.size() == 1
+            ? files.front()
+            : files.front() + " to " + fs::path(files.back()).filename().string() + " joined";
+    const planner::VerifyReport check =
+        planner::VerifyPlan(flown, planner.distance(), verifier, planner.free_space());
     std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), what.c_str(),
                 check.BriefReport().c_str());
     if (!check.safe()) throw Error(what + " read back breaks the planner's limits; see above");
@@ -460,7 +490,8 @@ void RunDemo(const DemoArgs& args) {
   // and Tanks and Temples scale theirs; a finer and two coarser ones beside it.
   const double headline = std::round(3 * gsd * 100) / 100;
   report.headline_tau = headline;
-  const std::vector<double> taus = {std::max(0.01, headline / 2), headline, 2 * headline, 4 * headline};
+  const std::vector<double> taus = {std::max(0.01, headline / 2), headline, 2 * headline,
+                                    4 * headline};
 
   stages.Begin("the three plans flown over the true scene");
   std::vector<std::string> flight_dirs;
@@ -471,12 +502,14 @@ void RunDemo(const DemoArgs& args) {
     const drone_io::SimulationSummary flown =
         drone_io::SimulateFlight(scene, plans[i], sim, flight_dir.string(), ProgressBar());
     flight_dirs.push_back(flight_dir.string());
-    std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", strategies[i].c_str(), flown.photos,
-                flown.seconds, truth[i].BriefReport().c_str());
+    std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", strategies[i].c_str(),
+                flown.photos, flown.seconds, truth[i].BriefReport().c_str());
     report.strategies[i].timings.push_back({"simulate", Seconds(t)});
   }
 
-  stages.Begin("reconstruction of each photo set (COLMAP triangulation with known poses, SGM stereo, fusion, mesh)");
+  stages.Begin(
+      "reconstruction of each photo set (COLMAP triangulation with known poses, SGM stereo, "
+      "fusion, mesh)");
   std::vector<std::string> models(plans.size());
   for (size_t i = 0; i < plans.size(); ++i) {
     StrategyResult& result = report.strategies[i];
@@ -497,12 +530,12 @@ void RunDemo(const DemoArgs& args) {
     const fs::path out = dir / strategies[i] / "reconstruction";
     std::printf("  %s\n", strategies[i].c_str());
     try {
-      const reconstruction::ReconstructionSummary rs =
-          reconstruction::Reconstruct((fs::path(flight_dirs[i]) / "images").string(), out.string(), options,
-                                      ProgressBar());
+      const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
+          (fs::path(flight_dirs[i]) / "images").string(), out.string(), options, ProgressBar());
       for (const auto& stage : rs.stages) {
         result.timings.push_back({stage.name, stage.seconds});
-        std::printf("    %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
+        std::printf("    %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds,
+                    stage.details.c_str());
       }
       models[i] = rs.mesh_path;
       result.model_path = rs.mesh_path;
@@ -514,10 +547,12 @@ void RunDemo(const DemoArgs& args) {
 
   // Recall counts the true surface that some photo of any of the three
   // flights saw, so the strategies are scored over the same surface.
-  stages.Begin("evaluation against the true scene (tau " + std::to_string(headline) + " m = 3 x GSD)");
+  stages.Begin("evaluation against the true scene (tau " + std::to_string(headline) +
+               " m = 3 x GSD)");
   std::vector<reconstruction::EvaluationView> views;
   for (const std::string& flight : flight_dirs) {
-    const auto v = reconstruction::EvaluationViewsFromModel((fs::path(flight) / "true" / "sparse").string());
+    const auto v =
+        reconstruction::EvaluationViewsFromModel((fs::path(flight) / "true" / "sparse").string());
     views.insert(views.end(), v.begin(), v.end());
   }
   reconstruction::EvaluationOptions eval_options;
@@ -529,7 +564,8 @@ void RunDemo(const DemoArgs& args) {
     result.taus = taus;
     t = std::chrono::steady_clock::now();
     const scenes::Mesh model = scenes::ReadPointCloud(models[i]);
-    const reconstruction::EvaluationResult eval = reconstruction::Evaluate(scene.mesh, model, views, eval_options);
+    const reconstruction::EvaluationResult eval =
+        reconstruction::Evaluate(scene.mesh, model, views, eval_options);
     for (const auto& s : eval.scores) {
       result.precision.push_back(s.precision);
       result.recall.push_back(s.recall);
@@ -549,10 +585,12 @@ void RunDemo(const DemoArgs& args) {
   const DemoReportSummary written = WriteDemoReport(report, report_dir.string());
   for (const std::string& note : written.notes) std::printf("  note: %s\n", note.c_str());
   std::printf("  best F-score at %.2f m: %s\n  %s\n  %s\ndone in %.1f min\n", headline,
-              written.winner.empty() ? "a tie or none" : written.winner.c_str(), written.index_html.c_str(),
-              (report_dir / "summary.json").c_str(), Seconds(run_start) / 60);
+              written.winner.empty() ? "a tie or none" : written.winner.c_str(),
+              written.index_html.c_str(), (report_dir / "summary.json").c_str(),
+              Seconds(run_start) / 60);
   for (const StrategyResult& result : report.strategies) {
-    if (!result.failure.empty()) throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
+    if (!result.failure.empty())
+      throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
   }
   ApplySafetyGate(report.strategies, args.allow_unsafe);
 }
@@ -563,11 +601,17 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   auto demo = std::make_shared<DemoArgs>();
   demo->command = command_line;
   CLI::App* cmd = app.add_subcommand(
-      "demo", "The whole loop on a built-in scene: first flight, coarse mesh, optimized plan against orbit and "
-              "grid at the same budget, simulated flights, reconstructions, evaluation, report");
-  cmd->add_option("--scene", demo->scene, "block, tower, or a mesh file (metres, Z up; FILE.geo.json gives its origin)")->capture_default_str();
-  cmd->add_option("--seed", demo->seed, "scene, planner and sensor-noise seed")->capture_default_str();
-  cmd->add_option("--budget-s", demo->budget_s, "flight budget of each plan, seconds (default 300, quick 240)");
+      "demo",
+      "The whole loop on a built-in scene: first flight, coarse mesh, optimized plan against orbit "
+      "and "
+      "grid at the same budget, simulated flights, reconstructions, evaluation, report");
+  cmd->add_option("--scene", demo->scene,
+                  "block, tower, or a mesh file (metres, Z up; FILE.geo.json gives its origin)")
+      ->capture_default_str();
+  cmd->add_option("--seed", demo->seed, "scene, planner and sensor-noise seed")
+      ->capture_default_str();
+  cmd->add_option("--budget-s", demo->budget_s,
+                  "flight budget of each plan, seconds (default 300, quick 240)");
   cmd->add_flag("--quick", demo->quick, "fewer, smaller photos: about 5 minutes on 2 cores");
   cmd->add_option("--threads", demo->threads, "threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--slants", demo->slants,
@@ -576,14 +620,18 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--planner-config", demo->planner_config,
                   "planner.json: PlannerOptions fields over the demo's (as plan --config)");
   cmd->add_option("-o,--output", demo->output, "output folder")->capture_default_str();
-  cmd->add_flag("--allow-unsafe", demo->allow_unsafe,
-                "report plans that break the margin against the true scene instead of failing the run");
+  cmd->add_flag(
+      "--allow-unsafe", demo->allow_unsafe,
+      "report plans that break the margin against the true scene instead of failing the run");
   cmd->add_flag("--reuse-coarse", demo->reuse_coarse,
-                "reuse OUTPUT/coarse from an earlier run of the same scene and seed (skips the first flight)");
+                "reuse OUTPUT/coarse from an earlier run of the same scene and seed (skips the "
+                "first flight)");
   cmd->add_flag("--plans-only", demo->plans_only,
-                "stop after the three plans and their check against the true scene (OUTPUT/plans_summary.json)");
+                "stop after the three plans and their check against the true scene "
+                "(OUTPUT/plans_summary.json)");
   cmd->add_option("--truth-obstacle", demo->truth_obstacle,
-                  "a mesh the first flight did not see (an obstacle that arrived since), added to the true scene "
+                  "a mesh the first flight did not see (an obstacle that arrived since), added to "
+                  "the true scene "
                   "when the plans are checked against it (not rendered)");
   cmd->add_flag("--no-free-space", demo->no_free_space,
                 "plan against the coarse mesh only, without the first flight's free-space map");

@@ -19,10 +19,10 @@
 #include <unordered_map>
 
 #include "apps/model_pictures.h"
-#include "drone_io/xml_lite.h"
 #include "base/atomic_file.h"
-#include "scenes/camera.h"
 #include "base/error.h"
+#include "drone_io/xml_lite.h"
+#include "scenes/camera.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/pose.h"
@@ -430,10 +430,14 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
   row("clearance from the true scene (m)", [&](const StrategyResult& s) {
     if (s.true_clearance_m < 0) return num("—");
     const std::string v = Fixed(s.true_clearance_m, 2) + " of " + Fixed(s.margin_m, 1);
-    if (s.truth_violations.empty()) return num(v + (s.true_clearance_m >= s.margin_m ? " (≥ margin)" : ""));
-    return "<td class=\"num failed\">" + v + ": UNSAFE, " + std::to_string(s.truth_violations.size()) + " violation(s)</td>";
+    if (s.truth_violations.empty())
+      return num(v + (s.true_clearance_m >= s.margin_m ? " (≥ margin)" : ""));
+    return "<td class=\"num failed\">" + v + ": UNSAFE, " +
+           std::to_string(s.truth_violations.size()) + " violation(s)</td>";
   });
-  row("planned against", [&](const StrategyResult& s) { return num(s.checked_against.empty() ? "—" : Html(s.checked_against)); });
+  row("planned against", [&](const StrategyResult& s) {
+    return num(s.checked_against.empty() ? "—" : Html(s.checked_against));
+  });
   row("flight budget (s)", [&](const StrategyResult& s) { return num(Fixed(s.budget_s, 0)); });
   row("budget used (s)", [&](const StrategyResult& s) {
     std::string v = Fixed(s.flight_time_s, 0);
@@ -657,7 +661,8 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["coverage_fraction"] = s.coverage_fraction;
     e["predicted_recall"] = s.predicted_recall >= 0 ? Json(s.predicted_recall) : Json(nullptr);
     e["true_clearance_m"] = s.true_clearance_m >= 0 ? Json(s.true_clearance_m) : Json(nullptr);
-    e["safe_against_truth"] = s.true_clearance_m >= 0 ? Json(s.truth_violations.empty()) : Json(nullptr);
+    e["safe_against_truth"] =
+        s.true_clearance_m >= 0 ? Json(s.truth_violations.empty()) : Json(nullptr);
     e["truth_violations"] = s.truth_violations;
     e["checked_against"] = text_or_null(s.checked_against);
     Json metrics = Json::array();
@@ -683,27 +688,31 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
 
 std::string DemoMarkdownTable(const DemoReportInput& input) {
   std::ostringstream out;
-  out << "| strategy | budget used | photos | coverage f (coarse mesh) | predicted recall | precision | recall | "
+  out << "| strategy | budget used | photos | coverage f (coarse mesh) | predicted recall | "
+         "precision | recall | "
          "F-score at "
-      << Fixed(input.headline_tau, 2) << " m | total time |\n|---|---|---|---|---|---|---|---|---|\n";
+      << Fixed(input.headline_tau, 2)
+      << " m | total time |\n|---|---|---|---|---|---|---|---|---|\n";
   const std::vector<std::string> best_names = BestAt(input.strategies, input.headline_tau);
   for (const StrategyResult& s : input.strategies) {
-    out << "| " << s.name << " | " << Fixed(s.flight_time_s, 0) << " s of " << Fixed(s.budget_s, 0) << " s | "
-        << s.photos << " | " << Fixed(s.coverage_m2, 0) << " m² (" << Fixed(100 * s.coverage_fraction, 1)
-        << " % of reachable) | " << (s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—") << " | ";
+    out << "| " << s.name << " | " << Fixed(s.flight_time_s, 0) << " s of " << Fixed(s.budget_s, 0)
+        << " s | " << s.photos << " | " << Fixed(s.coverage_m2, 0) << " m² ("
+        << Fixed(100 * s.coverage_fraction, 1) << " % of reachable) | "
+        << (s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—") << " | ";
     const int k = NearestTau(s, input.headline_tau);
     if (!s.failure.empty() || k < 0 || k >= static_cast<int>(s.fscore.size())) {
       out << "— | — | " << (s.failure.empty() ? "not measured" : "failed: " + s.failure) << " | ";
     } else {
       const bool best = std::find(best_names.begin(), best_names.end(), s.name) != best_names.end();
-      out << Fixed(s.precision[k], 3) << " | " << Fixed(s.recall[k], 3) << " | " << (best ? "**" : "")
-          << Fixed(s.fscore[k], 3) << (best ? "**" : "") << " | ";
+      out << Fixed(s.precision[k], 3) << " | " << Fixed(s.recall[k], 3) << " | "
+          << (best ? "**" : "") << Fixed(s.fscore[k], 3) << (best ? "**" : "") << " | ";
     }
     out << Fixed(TotalSeconds(s.timings), 0) << " s |\n";
   }
   out << "\n" << input.machine << "; `" << input.command << "`; shared stages: ";
   for (size_t i = 0; i < input.shared_timings.size(); ++i) {
-    out << (i ? ", " : "") << input.shared_timings[i].name << " " << Fixed(input.shared_timings[i].seconds, 0) << " s";
+    out << (i ? ", " : "") << input.shared_timings[i].name << " "
+        << Fixed(input.shared_timings[i].seconds, 0) << " s";
   }
   out << ".\n";
   return out.str();

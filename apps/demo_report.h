@@ -37,9 +37,10 @@ struct StrategyResult {
   int photos = 0;                // photos taken
   double coverage_m2 = 0;        // planner coverage objective f on the coarse mesh, m²
   double coverage_fraction = 0;  // share of the reachable maximum, 0..1
-  // Predicted recall on the coarse mesh before flying (planner/reconstructability.h), 0..1; < 0 unknown.
+  // Predicted recall on the coarse mesh before flying (planner/reconstructability.h), 0..1; < 0
+  // unknown.
   double predicted_recall = -1;
-  std::vector<double> taus;      // tolerances τ, metres, ascending
+  std::vector<double> taus;                       // tolerances τ, metres, ascending
   std::vector<double> precision, recall, fscore;  // one per τ, 0..1
   // This strategy's stages (simulate, reconstruct, evaluate, ...).
   std::vector<StageTiming> timings;

@@ -5,10 +5,10 @@
 #include <memory>
 
 #include "apps/cli_common.h"
-#include "drone_io/simulator.h"
-#include "planner/flight_patterns.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "drone_io/simulator.h"
+#include "planner/flight_patterns.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/synthetic_scene.h"
@@ -28,7 +28,8 @@ struct PlanBaseArgs {
 };
 
 void AddPlanBaseOptions(CLI::App* cmd, PlanBaseArgs& args) {
-  cmd->add_option("--camera", args.camera, "camera preset: mavic3e, p4pro, p4m")->capture_default_str();
+  cmd->add_option("--camera", args.camera, "camera preset: mavic3e, p4pro, p4m")
+      ->capture_default_str();
   cmd->add_option("--scene", args.scene, "scene preset or mesh: its georeference is used");
   cmd->add_option("--seed", args.seed, "seed of a preset scene")->capture_default_str();
   cmd->add_option("--speed", args.cruise_speed_mps, "cruise speed, m/s")->capture_default_str();
@@ -45,7 +46,8 @@ scenes::FlightPlan PlanBase(const PlanBaseArgs& args, scenes::Scene* scene_out =
     if (scene_out) *scene_out = std::move(scene);
   }
   if (!(args.cruise_speed_mps > 0 && args.cruise_speed_mps <= 30)) {
-    throw BadInputError("--speed " + std::to_string(args.cruise_speed_mps) + ": must be in (0, 30] m/s");
+    throw BadInputError("--speed " + std::to_string(args.cruise_speed_mps) +
+                        ": must be in (0, 30] m/s");
   }
   if (!(args.hover_time_s >= 0 && args.hover_time_s <= 60)) {
     throw BadInputError("--hover " + std::to_string(args.hover_time_s) + ": must be in [0, 60] s");
@@ -56,10 +58,11 @@ scenes::FlightPlan PlanBase(const PlanBaseArgs& args, scenes::Scene* scene_out =
 }
 
 void PrintPlan(const scenes::FlightPlan& plan, const std::string& path) {
-  std::printf("%s plan: %d photos, %.0f m, %.0f s (%.1f min) at %.1f m/s with %.1f s per photo\n  %s\n",
-              plan.summary.strategy.c_str(), plan.summary.photo_count, plan.summary.length_m,
-              plan.summary.duration_s, plan.summary.duration_s / 60, plan.budget.cruise_speed_mps,
-              plan.budget.hover_time_s, path.c_str());
+  std::printf(
+      "%s plan: %d photos, %.0f m, %.0f s (%.1f min) at %.1f m/s with %.1f s per photo\n  %s\n",
+      plan.summary.strategy.c_str(), plan.summary.photo_count, plan.summary.length_m,
+      plan.summary.duration_s, plan.summary.duration_s / 60, plan.budget.cruise_speed_mps,
+      plan.budget.hover_time_s, path.c_str());
 }
 
 struct OrbitArgs {
@@ -82,8 +85,8 @@ planner::OrbitRing ParseRing(const std::string& text, double target_height) {
   planner::OrbitRing ring;
   ring.radius_m = v[0];
   ring.altitude_m = v[1];
-  ring.gimbal_pitch_deg = v.size() == 3 ? v[2]
-                                        : -scenes::RadToDeg(std::atan2(v[1] - target_height, v[0]));
+  ring.gimbal_pitch_deg =
+      v.size() == 3 ? v[2] : -scenes::RadToDeg(std::atan2(v[1] - target_height, v[0]));
   return ring;
 }
 
@@ -171,50 +174,73 @@ void RunSimulate(const SimulateArgs& args) {
   const drone_io::SimulationSummary summary =
       drone_io::SimulateFlight(scene, plan, options, args.output, ProgressBar());
   std::printf("simulated %d photos in %.1f s (%.2f s per photo) into %s\n", summary.photos,
-              summary.seconds, summary.seconds / std::max(1, summary.photos), summary.images_dir.c_str());
+              summary.seconds, summary.seconds / std::max(1, summary.photos),
+              summary.images_dir.c_str());
 }
 
 }  // namespace
 
 void AddFlightCommands(CLI::App& app) {
   auto orbit = std::make_shared<OrbitArgs>();
-  CLI::App* orbit_cmd = app.add_subcommand("orbit", "Circular mission: rings of photos around a target (plan.json)");
+  CLI::App* orbit_cmd =
+      app.add_subcommand("orbit", "Circular mission: rings of photos around a target (plan.json)");
   AddPlanBaseOptions(orbit_cmd, orbit->base);
-  orbit_cmd->add_option("--center", orbit->center, "target east,north in metres")->capture_default_str();
-  orbit_cmd->add_option("--ring", orbit->rings,
-                        "radius,altitude[,pitch] in metres/degrees; repeat for more rings (default 85,60)");
-  orbit_cmd->add_option("--target-height", orbit->target_height_m,
-                        "height the camera aims at when a ring gives no pitch, metres")->capture_default_str();
+  orbit_cmd->add_option("--center", orbit->center, "target east,north in metres")
+      ->capture_default_str();
+  orbit_cmd->add_option(
+      "--ring", orbit->rings,
+      "radius,altitude[,pitch] in metres/degrees; repeat for more rings (default 85,60)");
+  orbit_cmd
+      ->add_option("--target-height", orbit->target_height_m,
+                   "height the camera aims at when a ring gives no pitch, metres")
+      ->capture_default_str();
   orbit_cmd->add_option("--step", orbit->step_deg, "degrees between photos")->capture_default_str();
-  orbit_cmd->add_flag("--counter-clockwise", orbit->counter_clockwise, "fly counter-clockwise seen from above");
-  orbit_cmd->add_option("--start", orbit->start_deg, "bearing of the first photo from the target, degrees")->capture_default_str();
+  orbit_cmd->add_flag("--counter-clockwise", orbit->counter_clockwise,
+                      "fly counter-clockwise seen from above");
+  orbit_cmd
+      ->add_option("--start", orbit->start_deg,
+                   "bearing of the first photo from the target, degrees")
+      ->capture_default_str();
   orbit_cmd->callback([orbit] { RunOrbit(*orbit); });
 
   auto grid = std::make_shared<GridArgs>();
   CLI::App* grid_cmd = app.add_subcommand("grid", "Lawnmower mission over a rectangle (plan.json)");
   AddPlanBaseOptions(grid_cmd, grid->base);
-  grid_cmd->add_option("--min", grid->min_corner, "rectangle corner east,north (m)")->capture_default_str();
-  grid_cmd->add_option("--max", grid->max_corner, "opposite corner east,north (m)")->capture_default_str();
-  grid_cmd->add_option("--altitude", grid->altitude_m, "above take-off, metres")->capture_default_str();
+  grid_cmd->add_option("--min", grid->min_corner, "rectangle corner east,north (m)")
+      ->capture_default_str();
+  grid_cmd->add_option("--max", grid->max_corner, "opposite corner east,north (m)")
+      ->capture_default_str();
+  grid_cmd->add_option("--altitude", grid->altitude_m, "above take-off, metres")
+      ->capture_default_str();
   grid_cmd->add_option("--front-overlap", grid->front, "0..0.95")->capture_default_str();
   grid_cmd->add_option("--side-overlap", grid->side, "0..0.95")->capture_default_str();
-  grid_cmd->add_option("--pitch", grid->pitch_deg, "gimbal pitch, degrees (-90 nadir)")->capture_default_str();
-  grid_cmd->add_option("--heading", grid->heading_deg, "strip direction, degrees from north")->capture_default_str();
+  grid_cmd->add_option("--pitch", grid->pitch_deg, "gimbal pitch, degrees (-90 nadir)")
+      ->capture_default_str();
+  grid_cmd->add_option("--heading", grid->heading_deg, "strip direction, degrees from north")
+      ->capture_default_str();
   grid_cmd->add_flag("--crosshatch", grid->crosshatch, "second pass at 90 degrees");
   grid_cmd->callback([grid] { RunGrid(*grid); });
 
   auto sim = std::make_shared<SimulateArgs>();
-  CLI::App* sim_cmd = app.add_subcommand("simulate", "Fly a plan over a scene: photos with EXIF/XMP, true poses and depth");
+  CLI::App* sim_cmd = app.add_subcommand(
+      "simulate", "Fly a plan over a scene: photos with EXIF/XMP, true poses and depth");
   sim_cmd->add_option("--scene", sim->scene, "scene preset or mesh file")->capture_default_str();
-  sim_cmd->add_option("--seed", sim->seed, "seed of a preset scene and of sensor noise")->capture_default_str();
+  sim_cmd->add_option("--seed", sim->seed, "seed of a preset scene and of sensor noise")
+      ->capture_default_str();
   sim_cmd->add_option("--plan", sim->plan, "plan.json to fly")->required();
   sim_cmd->add_option("-o,--output", sim->output, "output folder")->required();
-  sim_cmd->add_option("--image-width", sim->image_width, "photo width in pixels (0 = camera's full size)")->capture_default_str();
+  sim_cmd
+      ->add_option("--image-width", sim->image_width,
+                   "photo width in pixels (0 = camera's full size)")
+      ->capture_default_str();
   sim_cmd->add_option("--spp", sim->spp, "samples per pixel: 1, 4, 9 or 16")->capture_default_str();
   sim_cmd->add_option("--quality", sim->quality, "JPEG quality 1..100")->capture_default_str();
-  sim_cmd->add_option("--noise", sim->noise, "sensor noise sigma, 8-bit levels")->capture_default_str();
-  sim_cmd->add_option("--sun-azimuth", sim->sun_azimuth, "degrees from north")->capture_default_str();
-  sim_cmd->add_option("--sun-elevation", sim->sun_elevation, "degrees above horizon")->capture_default_str();
+  sim_cmd->add_option("--noise", sim->noise, "sensor noise sigma, 8-bit levels")
+      ->capture_default_str();
+  sim_cmd->add_option("--sun-azimuth", sim->sun_azimuth, "degrees from north")
+      ->capture_default_str();
+  sim_cmd->add_option("--sun-elevation", sim->sun_elevation, "degrees above horizon")
+      ->capture_default_str();
   sim_cmd->add_flag("--no-depth", sim->no_depth, "skip the true depth maps");
   sim_cmd->add_option("--threads", sim->threads, "threads (0 = all cores)")->capture_default_str();
   sim_cmd->callback([sim] { RunSimulate(*sim); });

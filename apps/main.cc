@@ -1,12 +1,11 @@
 // aeroscan: one binary, one subcommand per step of the loop. Each command
 // parses its options into the library's option structs and calls the library;
 // errors become one line on stderr and exit 2 (bad input) or 1 (failure).
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
 #include <stdexcept>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 #include "apps/cli_common.h"
 #include "base/error.h"

@@ -4,10 +4,10 @@
 #include <memory>
 
 #include "apps/cli_common.h"
-#include "drone_io/mission_format.h"
-#include "drone_io/photo_import.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "drone_io/mission_format.h"
+#include "drone_io/photo_import.h"
 #include "scenes/flight_plan.h"
 
 namespace aeroscan::apps {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -14,7 +13,6 @@
 namespace aeroscan::apps {
 
 const cv::Scalar kBackgroundBgr(248, 246, 244);
-
 
 // Moves the camera (keeping its orientation) until the box's corners fill
 // `fill` of the image and are centred in it: a few steps of re-centring
@@ -140,7 +138,6 @@ cv::Mat RenderVertexColors(const scenes::Mesh& mesh, const View& view, int threa
   }
   return bgr;
 }
-
 
 cv::Mat SplatPoints(const scenes::Mesh& cloud, const View& view, const SurfaceBackdrop& backdrop) {
   const int w = view.camera.width, h = view.camera.height;

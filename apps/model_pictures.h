@@ -3,11 +3,10 @@
 // colours, point clouds splatted with a z-buffer, PNGs written atomically.
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <string>
+#include <vector>
 
 #include "scenes/camera.h"
 #include "scenes/mesh.h"

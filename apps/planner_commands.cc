@@ -11,15 +11,15 @@
 #include <sstream>
 
 #include "apps/cli_common.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 #include "drone_io/mission_format.h"
 #include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
-#include "planner/reconstructability.h"
 #include "planner/planner_options.h"
+#include "planner/reconstructability.h"
 #include "planner/report.h"
-#include "base/atomic_file.h"
-#include "base/error.h"
 #include "scenes/flight_plan.h"
 #include "scenes/free_space.h"
 #include "scenes/synthetic_scene.h"
@@ -102,7 +102,8 @@ void RunPlan(const PlanArgs& a) {
   if (!a.free_space.empty()) free_space = scenes::FreeSpaceMap::Read(a.free_space);
   std::unique_ptr<planner::Planner> planner_ptr;
   try {
-    planner_ptr = std::make_unique<planner::Planner>(scene.mesh, o, ProgressBar(), free_space ? &*free_space : nullptr);
+    planner_ptr = std::make_unique<planner::Planner>(scene.mesh, o, ProgressBar(),
+                                                     free_space ? &*free_space : nullptr);
   } catch (const BadInputError& e) {
     const std::string what = e.what();
     if (what.rfind("the free-space map", 0) == 0) throw BadInputError(a.free_space + ": " + what);
@@ -131,7 +132,8 @@ scenes::FlightPlan ReadAnyPlan(const std::string& path, const scenes::Scene& sce
   drone_io::ImportOptions options;
   options.georeference = scene.georeference;
   const drone_io::ImportedMission mission = drone_io::ImportMission(path, options);
-  for (const auto& note : mission.notes) std::fprintf(stderr, "note: %s: %s\n", path.c_str(), note.c_str());
+  for (const auto& note : mission.notes)
+    std::fprintf(stderr, "note: %s: %s\n", path.c_str(), note.c_str());
   return mission.plan;
 }
 
@@ -157,16 +159,17 @@ void RunVerify(const VerifyArgs& a) {
   if (!a.free_space.empty()) {
     // Where the plan flies and the mesh stands, from below the ground to
     // above the highest waypoint.
-    Eigen::Vector3d lo = scene.mesh.BoundsMin().cwiseMin(plan.home), hi = scene.mesh.BoundsMax().cwiseMax(plan.home);
+    Eigen::Vector3d lo = scene.mesh.BoundsMin().cwiseMin(plan.home),
+                    hi = scene.mesh.BoundsMax().cwiseMax(plan.home);
     for (const auto& w : plan.waypoints) {
       lo = lo.cwiseMin(w.position);
       hi = hi.cwiseMax(w.position);
     }
     const Eigen::Vector3d pad = Eigen::Vector3d::Constant(2 * o.margin_m);
     try {
-      clearance = std::make_unique<planner::FreeSpaceClearance>(scenes::FreeSpaceMap::Read(a.free_space), lo - pad,
-                                                                hi + pad, scene.mesh.BoundsMax().z(), o.margin_m,
-                                                                o.threads);
+      clearance = std::make_unique<planner::FreeSpaceClearance>(
+          scenes::FreeSpaceMap::Read(a.free_space), lo - pad, hi + pad, scene.mesh.BoundsMax().z(),
+          o.margin_m, o.threads);
     } catch (const BadInputError& e) {
       const std::string what = e.what();
       throw BadInputError(what.rfind(a.free_space, 0) == 0 ? what : a.free_space + ": " + what);
@@ -174,7 +177,9 @@ void RunVerify(const VerifyArgs& a) {
   }
   const planner::VerifyReport report = planner::VerifyPlan(plan, distance, v, clearance.get());
   std::printf("%s: %s", a.plan.c_str(), report.BriefReport().c_str());
-  if (!clearance) std::printf("  (checked against the mesh only: --free-space FILE.bt adds the first flight's map)\n");
+  if (!clearance)
+    std::printf(
+        "  (checked against the mesh only: --free-space FILE.bt adds the first flight's map)\n");
   std::fflush(stdout);
   if (!report.safe()) std::exit(3);
 }
@@ -247,14 +252,17 @@ void RunPredict(const PredictArgs& a) {
   o.sample_count = a.samples;
   o.Check();
   planner::Planner p(scene.mesh, o, ProgressBar());
-  const std::vector<planner::SamplePrediction> each = planner::PredictSampleSets(p.model(), sets, a.model);
+  const std::vector<planner::SamplePrediction> each =
+      planner::PredictSampleSets(p.model(), sets, a.model);
   const std::vector<double> recall = planner::RecallOverAnySeen(each);
   nlohmann::json j = nlohmann::json::array();
   for (size_t i = 0; i < a.plans.size(); ++i) {
-    std::printf("%s: predicted recall %.3f (%d photos)\n", a.plans[i].c_str(), recall[i], photos[i]);
+    std::printf("%s: predicted recall %.3f (%d photos)\n", a.plans[i].c_str(), recall[i],
+                photos[i]);
     j.push_back({{"plan", a.plans[i]}, {"predicted_recall", recall[i]}, {"photos", photos[i]}});
   }
-  if (!a.json.empty()) WriteFileAtomically(a.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+  if (!a.json.empty())
+    WriteFileAtomically(a.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
   if (!a.samples_csv.empty()) {
     // Where each flight is predicted to fail: one row per surface sample
     // (CloudCompare and GIS tools read it as a point cloud).
@@ -266,8 +274,8 @@ void RunPredict(const PredictArgs& a) {
       char line[64];
       for (size_t s = 0; s < samples.size(); ++s) {
         const auto& x = samples[s];
-        std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", x.position.x(), x.position.y(),
-                      x.position.z(), x.normal.x(), x.normal.y(), x.normal.z());
+        std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", x.position.x(),
+                      x.position.y(), x.position.z(), x.normal.x(), x.normal.y(), x.normal.z());
         out << line;
         for (const auto& e : each) {
           std::snprintf(line, sizeof line, ",%d,%.4f", e.seen[s] ? 1 : 0, e.probability[s]);
@@ -292,8 +300,9 @@ void AddPlannerCommands(CLI::App& app) {
   plan->budget_opt =
       plan_cmd->add_option("--budget-s", plan->budget_s, "flight time budget, seconds")
           ->capture_default_str();
-  plan->budget_m_opt =
-      plan_cmd->add_option("--budget-m", plan->budget_m, "path length budget, metres (0 = none; with --budget-s 0 the only budget)");
+  plan->budget_m_opt = plan_cmd->add_option(
+      "--budget-m", plan->budget_m,
+      "path length budget, metres (0 = none; with --budget-s 0 the only budget)");
   plan->speed_opt =
       plan_cmd->add_option("--speed", plan->speed, "cruise speed, m/s")->capture_default_str();
   plan->hover_opt = plan_cmd->add_option("--hover", plan->hover, "hover time per photo, s")
@@ -310,7 +319,8 @@ void AddPlannerCommands(CLI::App& app) {
   plan_cmd->add_option("--report", plan->report,
                        "folder for coverage.ply, top.png, oblique.png, summary.json");
   plan_cmd->add_option("--free-space", plan->free_space,
-                       "the first flight's free-space map (coarse's free_space.bt): fly only where it saw empty air");
+                       "the first flight's free-space map (coarse's free_space.bt): fly only where "
+                       "it saw empty air");
   plan_cmd->callback([plan] { RunPlan(*plan); });
 
   auto verify = std::make_shared<VerifyArgs>();
@@ -318,11 +328,14 @@ void AddPlannerCommands(CLI::App& app) {
       "verify",
       "Check a plan against a mesh: margin, altitude, geofence, budget (exit 0 safe, 3 unsafe)");
   AddCommon(verify_cmd, verify->common);
-  verify_cmd->add_option("--plan", verify->plan,
-                         "plan.json or a mission file (.plan, .waypoints, Litchi .csv, .kmz, .kml, .geojson)")
+  verify_cmd
+      ->add_option(
+          "--plan", verify->plan,
+          "plan.json or a mission file (.plan, .waypoints, Litchi .csv, .kmz, .kml, .geojson)")
       ->required();
-  verify_cmd->add_option("--free-space", verify->free_space,
-                         "free-space map (.bt): also keep the margin from its occupied and unknown voxels");
+  verify_cmd->add_option(
+      "--free-space", verify->free_space,
+      "free-space map (.bt): also keep the margin from its occupied and unknown voxels");
   verify_cmd->callback([verify] { RunVerify(*verify); });
 
   auto coverage = std::make_shared<CoverageArgs>();
@@ -338,31 +351,46 @@ void AddPlannerCommands(CLI::App& app) {
   CLI::App* predict_cmd = app.add_subcommand(
       "predict", "Predicted recall of plans before flying, over the mesh surface any of them sees");
   AddCommon(predict_cmd, predict->common);
-  predict_cmd->add_option("--plan", predict->plans, "plan.json or a mission file; repeat to compare")->required();
+  predict_cmd
+      ->add_option("--plan", predict->plans, "plan.json or a mission file; repeat to compare")
+      ->required();
   predict_cmd->add_option("--samples", predict->samples, "surface samples")->capture_default_str();
-  predict_cmd->add_option("--success", predict->model.success_frontal, "success of one photo at frontal incidence")
+  predict_cmd
+      ->add_option("--success", predict->model.success_frontal,
+                   "success of one photo at frontal incidence")
       ->capture_default_str();
-  predict_cmd->add_option("--incidence-full", predict->model.incidence_full_deg, "degrees")->capture_default_str();
-  predict_cmd->add_option("--incidence-zero", predict->model.incidence_zero_deg, "degrees")->capture_default_str();
-  predict_cmd->add_option("--distance-full", predict->model.distance_full_gsd_ratio,
-                          "GSD, in units of tau / 3, up to which a photo's success holds (zero at twice it)")
+  predict_cmd->add_option("--incidence-full", predict->model.incidence_full_deg, "degrees")
       ->capture_default_str();
-  predict_cmd->add_option("--tolerance", predict->model.tolerance_m,
-                          "tau, metres (0 = three times the plans' mean GSD)")
+  predict_cmd->add_option("--incidence-zero", predict->model.incidence_zero_deg, "degrees")
       ->capture_default_str();
-  predict_cmd->add_option("--min-views", predict->model.min_views, "depth maps fusion needs")->capture_default_str();
-  predict_cmd->add_option("--min-angle", predict->model.min_angle_deg, "partner angle window, degrees")
+  predict_cmd
+      ->add_option(
+          "--distance-full", predict->model.distance_full_gsd_ratio,
+          "GSD, in units of tau / 3, up to which a photo's success holds (zero at twice it)")
       ->capture_default_str();
-  predict_cmd->add_option("--max-angle", predict->model.max_angle_deg, "partner angle window, degrees")
+  predict_cmd
+      ->add_option("--tolerance", predict->model.tolerance_m,
+                   "tau, metres (0 = three times the plans' mean GSD)")
       ->capture_default_str();
-  predict_cmd->add_option("--min-partners", predict->model.min_partners, "partners a reference needs")
+  predict_cmd->add_option("--min-views", predict->model.min_views, "depth maps fusion needs")
       ->capture_default_str();
-  predict_cmd->add_option("--max-baseline-tilt", predict->model.max_baseline_tilt_deg,
-                          "degrees a partner's baseline may tilt from across the ray toward the sample")
+  predict_cmd
+      ->add_option("--min-angle", predict->model.min_angle_deg, "partner angle window, degrees")
+      ->capture_default_str();
+  predict_cmd
+      ->add_option("--max-angle", predict->model.max_angle_deg, "partner angle window, degrees")
+      ->capture_default_str();
+  predict_cmd
+      ->add_option("--min-partners", predict->model.min_partners, "partners a reference needs")
+      ->capture_default_str();
+  predict_cmd
+      ->add_option("--max-baseline-tilt", predict->model.max_baseline_tilt_deg,
+                   "degrees a partner's baseline may tilt from across the ray toward the sample")
       ->capture_default_str();
   predict_cmd->add_option("--json", predict->json, "write the figures as JSON");
-  predict_cmd->add_option("--samples-csv", predict->samples_csv,
-                          "write each surface sample with, per plan, whether it is seen and its probability");
+  predict_cmd->add_option(
+      "--samples-csv", predict->samples_csv,
+      "write each surface sample with, per plan, whether it is seen and its probability");
   predict_cmd->callback([predict] { RunPredict(*predict); });
 }
 

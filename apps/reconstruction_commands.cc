@@ -5,15 +5,16 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
-#include <optional>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "apps/cli_common.h"
 #include "apps/model_pictures.h"
+#include "base/atomic_file.h"
+#include "base/error.h"
 #include "drone_io/photo_import.h"
 #include "reconstruction/calibrated_cameras.h"
 #include "reconstruction/dense_maps.h"
@@ -22,8 +23,6 @@
 #include "reconstruction/meshing.h"
 #include "reconstruction/pipeline.h"
 #include "reconstruction/sparse_model.h"
-#include "base/atomic_file.h"
-#include "base/error.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/synthetic_scene.h"
@@ -53,31 +52,34 @@ void RunEvaluate(const EvaluateArgs& args) {
   const scenes::Mesh model = scenes::ReadPointCloud(args.model);
   std::vector<reconstruction::EvaluationView> views;
   if (!args.views.empty()) views = reconstruction::EvaluationViewsFromModel(args.views);
-  const reconstruction::EvaluationResult result = reconstruction::Evaluate(truth, model, views, options);
+  const reconstruction::EvaluationResult result =
+      reconstruction::Evaluate(truth, model, views, options);
   nlohmann::json scores = nlohmann::json::array();
   for (const auto& s : result.scores) {
-    scores.push_back({{"tau_m", s.tau_m}, {"precision", s.precision}, {"recall", s.recall},
+    scores.push_back({{"tau_m", s.tau_m},
+                      {"precision", s.precision},
+                      {"recall", s.recall},
                       {"f_score", s.f_score}});
   }
-  const nlohmann::json report = {
-      {"schema", "aeroscan.evaluation"},
-      {"version", 1},
-      {"truth", args.truth},
-      {"model", args.model},
-      {"model_kind", model.triangles.empty() ? "points" : "mesh"},
-      {"scores", scores},
-      {"model_points", result.model_points},
-      {"truth_samples", result.truth_samples},
-      {"truth_samples_seen", result.truth_samples_seen},
-      {"views", views.size()},
-      {"sample_spacing_m", result.sample_spacing_m},
-      {"accuracy_median_m", result.accuracy_median_m},
-      {"accuracy_p90_m", result.accuracy_p90_m},
-      {"completeness_median_m", result.completeness_median_m},
-      {"completeness_p90_m", result.completeness_p90_m}};
+  const nlohmann::json report = {{"schema", "aeroscan.evaluation"},
+                                 {"version", 1},
+                                 {"truth", args.truth},
+                                 {"model", args.model},
+                                 {"model_kind", model.triangles.empty() ? "points" : "mesh"},
+                                 {"scores", scores},
+                                 {"model_points", result.model_points},
+                                 {"truth_samples", result.truth_samples},
+                                 {"truth_samples_seen", result.truth_samples_seen},
+                                 {"views", views.size()},
+                                 {"sample_spacing_m", result.sample_spacing_m},
+                                 {"accuracy_median_m", result.accuracy_median_m},
+                                 {"accuracy_p90_m", result.accuracy_p90_m},
+                                 {"completeness_median_m", result.completeness_median_m},
+                                 {"completeness_p90_m", result.completeness_p90_m}};
   WriteFileAtomically(args.output, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
   if (!args.error_ply.empty()) {
-    scenes::WriteMesh(reconstruction::ErrorColoredPoints(result, options.taus_m.back()), args.error_ply);
+    scenes::WriteMesh(reconstruction::ErrorColoredPoints(result, options.taus_m.back()),
+                      args.error_ply);
   }
   std::printf("%ld model points, %ld of %ld true-surface samples seen (spacing %.3f m)\n",
               result.model_points, result.truth_samples_seen, result.truth_samples,
@@ -103,15 +105,17 @@ void RunFuse(const FuseArgs& args) {
   std::vector<std::string> missing;
   const auto views = reconstruction::LoadDepthViews(model, args.paths, nullptr, &missing);
   if (views.empty()) {
-    throw BadInputError("no depth maps for the images of " + args.sparse + " in " + args.paths.depth_dir +
-                        " (looked for NAME" + args.paths.depth_suffix + ")");
+    throw BadInputError("no depth maps for the images of " + args.sparse + " in " +
+                        args.paths.depth_dir + " (looked for NAME" + args.paths.depth_suffix + ")");
   }
   reconstruction::FusionSummary summary;
   const scenes::Mesh cloud = reconstruction::FuseDepthMaps(views, {}, args.options, &summary);
   scenes::WriteMesh(cloud, args.output);
-  std::printf("fused %zu depth maps (%zu images without one): %ld of %ld pixels became points in %.1f s\n  %s\n",
-              views.size(), missing.size(), summary.points, summary.candidate_pixels, summary.seconds,
-              args.output.c_str());
+  std::printf(
+      "fused %zu depth maps (%zu images without one): %ld of %ld pixels became points in %.1f s\n  "
+      "%s\n",
+      views.size(), missing.size(), summary.points, summary.candidate_pixels, summary.seconds,
+      args.output.c_str());
 }
 
 struct MeshArgs {
@@ -133,9 +137,10 @@ void RunMesh(MeshArgs args) {
   reconstruction::MeshingSummary summary;
   const scenes::Mesh mesh = reconstruction::MeshPointCloud(cloud, args.options, &summary);
   scenes::WriteMesh(mesh, args.output);
-  std::printf("meshed %ld of %ld points (spacing %.3f m): %ld faces (%ld removed) in %.1f s\n  %s\n",
-              summary.meshed_points, summary.input_points, summary.average_spacing_m, summary.faces,
-              summary.removed_faces, summary.seconds, args.output.c_str());
+  std::printf(
+      "meshed %ld of %ld points (spacing %.3f m): %ld faces (%ld removed) in %.1f s\n  %s\n",
+      summary.meshed_points, summary.input_points, summary.average_spacing_m, summary.faces,
+      summary.removed_faces, summary.seconds, args.output.c_str());
 }
 
 struct ReconstructArgs {
@@ -143,7 +148,7 @@ struct ReconstructArgs {
   std::string output;
   reconstruction::ReconstructOptions options;
   std::string mesh_method = "advancing-front";
-  std::string frame;  // plan.json whose georeference the model is expressed in
+  std::string frame;          // plan.json whose georeference the model is expressed in
   std::string camera_params;  // "fx,fy,cx,cy" for photos without EXIF
   std::string camera_model = "auto";
   std::string position_accuracy = "auto";  // "auto", "off" or "H,V" metres
@@ -154,7 +159,9 @@ struct ReconstructArgs {
 // The size of a folder's first photo (by name), which a set's one camera has.
 cv::Size FirstPhotoSize(const std::string& photos_dir) {
   const std::vector<std::string> photos = reconstruction::ListPhotos(photos_dir);
-  if (photos.empty()) throw BadInputError(photos_dir + " holds no photos (JPEG, PNG or TIFF) to take the image size from");
+  if (photos.empty())
+    throw BadInputError(photos_dir +
+                        " holds no photos (JPEG, PNG or TIFF) to take the image size from");
   const cv::Mat first = cv::imread(photos.front(), cv::IMREAD_UNCHANGED);
   if (first.empty()) throw BadInputError("cannot read photo " + photos.front());
   return first.size();
@@ -172,7 +179,8 @@ scenes::Camera CameraFromParams(const std::string& params, const std::string& ph
   camera.fy = v[1];
   camera.cx = v[2];
   camera.cy = v[3];
-  camera.Check("--camera-params at " + std::to_string(first.width) + "x" + std::to_string(first.height));
+  camera.Check("--camera-params at " + std::to_string(first.width) + "x" +
+               std::to_string(first.height));
   return camera;
 }
 
@@ -184,7 +192,8 @@ void RunReconstruct(ReconstructArgs args) {
   }
   if (!args.camera_params.empty()) {
     if (!args.options.known_poses_dir.empty())
-      throw BadInputError("--camera-params and --known-poses: the known model has its own camera; give one");
+      throw BadInputError(
+          "--camera-params and --known-poses: the known model has its own camera; give one");
     args.options.colmap.known_camera = CameraFromParams(args.camera_params, args.photos);
   }
   const bool camera_given = args.options.colmap.known_camera.has_value();
@@ -192,19 +201,21 @@ void RunReconstruct(ReconstructArgs args) {
   if (args.position_accuracy != "auto" && args.position_accuracy != "off") {
     const std::vector<double> v = ParseNumberList(args.position_accuracy, 2, "--position-accuracy");
     if (!(v[0] > 0) || !(v[1] > 0))
-      throw BadInputError("--position-accuracy " + args.position_accuracy + ": both standard deviations must be > 0 m");
+      throw BadInputError("--position-accuracy " + args.position_accuracy +
+                          ": both standard deviations must be > 0 m");
     args.options.position_sigma_m = Eigen::Vector3d(v[0], v[0], v[1]);
   }
   if (args.options.known_poses_dir.empty()) {
     std::optional<scenes::Georeference> frame;
     if (!args.frame.empty()) frame = scenes::ReadFlightPlan(args.frame).georeference;
-    const std::string note =
-        UsePhotoPriors(args.photos, args.output, frame, &args.options, args.position_accuracy != "off");
+    const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options,
+                                            args.position_accuracy != "off");
     if (!note.empty()) std::printf("%s\n", note.c_str());
   }
   if (args.camera_model != "auto") {
     args.options.colmap.camera_model = args.camera_model;
-  } else if (args.options.known_poses_dir.empty() && !camera_given && args.options.colmap.known_camera) {
+  } else if (args.options.known_poses_dir.empty() && !camera_given &&
+             args.options.colmap.known_camera) {
     const scenes::Camera& exif = *args.options.colmap.known_camera;
     if (exif.HasDistortion()) {
       // A factory lens calibration (DJI DewarpData) is held fixed: refining
@@ -219,10 +230,12 @@ void RunReconstruct(ReconstructArgs args) {
       args.options.colmap.camera_model = "RADIAL";
       args.options.colmap.refine_intrinsics = true;
       std::printf(
-          "camera: RADIAL, focal length and distortion refined by the mapper (--camera-model PINHOLE keeps EXIF's)\n");
+          "camera: RADIAL, focal length and distortion refined by the mapper (--camera-model "
+          "PINHOLE keeps EXIF's)\n");
     }
   }
-  const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
+  const auto summary =
+      reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
   for (const auto& stage : summary.stages) {
     std::printf("  %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
   }
@@ -234,9 +247,11 @@ void RunReconstruct(ReconstructArgs args) {
     if (summary.free_space) {
       const auto& v = summary.free_space->volumes;
       const double box = v.free_m3 + v.occupied_m3 + v.unknown_m3;
-      std::printf("free space (OctoMap, %.2f m voxels): %s\n  in the site's box: %.0f %% free, %.1f %% occupied, %.0f %% unknown\n",
-                  summary.free_space->resolution_m, summary.free_space_path.c_str(), 100 * v.free_m3 / box,
-                  100 * v.occupied_m3 / box, 100 * v.unknown_m3 / box);
+      std::printf(
+          "free space (OctoMap, %.2f m voxels): %s\n  in the site's box: %.0f %% free, %.1f %% "
+          "occupied, %.0f %% unknown\n",
+          summary.free_space->resolution_m, summary.free_space_path.c_str(), 100 * v.free_m3 / box,
+          100 * v.occupied_m3 / box, 100 * v.unknown_m3 / box);
     }
   } else {
     std::printf("model: %s\n       %s\n", summary.fused_path.c_str(), summary.mesh_path.c_str());
@@ -246,54 +261,74 @@ void RunReconstruct(ReconstructArgs args) {
 void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--photos", args.photos, "folder of photos")->required();
   cmd->add_option("-o,--output", args.output, "output folder")->required();
-  cmd->add_option("--known-poses", args.options.known_poses_dir,
-                  "COLMAP model of known poses (a simulated flight's true/sparse, RTK): triangulate with them");
+  cmd->add_option(
+      "--known-poses", args.options.known_poses_dir,
+      "COLMAP model of known poses (a simulated flight's true/sparse, RTK): triangulate with them");
   cmd->add_option("--reference", args.options.reference_positions,
                   "camera centres 'NAME E N U' (ENU metres) to georegister the mapper's model to");
   cmd->add_option("--frame", args.frame,
-                  "plan.json whose georeference (ENU origin) the model is expressed in; default: the take-off point");
+                  "plan.json whose georeference (ENU origin) the model is expressed in; default: "
+                  "the take-off point");
   cmd->add_option("--alignment-max-error", args.options.alignment_max_error_m,
-                  "georegistration: largest camera-centre error (reference units, metres) an inlier may have, and the "
+                  "georegistration: largest camera-centre error (reference units, metres) an "
+                  "inlier may have, and the "
                   "RMS above which the model is refused")
       ->capture_default_str();
-  cmd->add_option("--position-accuracy", args.position_accuracy,
-                  "H,V: standard deviations (metres) of the reference positions, held as priors in a bundle "
-                  "adjustment after the alignment; auto: the photos' RTK accuracy when every one has a fixed "
-                  "solution, else alignment only; off: alignment only")
+  cmd->add_option(
+         "--position-accuracy", args.position_accuracy,
+         "H,V: standard deviations (metres) of the reference positions, held as priors in a bundle "
+         "adjustment after the alignment; auto: the photos' RTK accuracy when every one has a "
+         "fixed "
+         "solution, else alignment only; off: alignment only")
       ->capture_default_str();
   cmd->add_option("--camera-params", args.camera_params,
-                  "fx,fy,cx,cy in pixels (PINHOLE, COLMAP's pixel convention) for photos without EXIF intrinsics");
+                  "fx,fy,cx,cy in pixels (PINHOLE, COLMAP's pixel convention) for photos without "
+                  "EXIF intrinsics");
   cmd->add_option("--prior-mesh", args.options.prior_mesh,
-                  "mesh of the scene in the model's frame (a first flight's coarse.ply): its slopes guide SGM (SGM-P)");
+                  "mesh of the scene in the model's frame (a first flight's coarse.ply): its "
+                  "slopes guide SGM (SGM-P)");
   cmd->add_option("--camera-model", args.camera_model,
-                  "auto, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV. auto: the photos' lens calibration "
-                  "(DJI DewarpData) held fixed; without one, RADIAL with the mapper refining focal length and "
-                  "distortion from EXIF's focal length (real lenses distort); PINHOLE held fixed for --camera-params")
+                  "auto, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV. auto: the photos' "
+                  "lens calibration "
+                  "(DJI DewarpData) held fixed; without one, RADIAL with the mapper refining focal "
+                  "length and "
+                  "distortion from EXIF's focal length (real lenses distort); PINHOLE held fixed "
+                  "for --camera-params")
       ->capture_default_str();
-  cmd->add_flag("--refine-intrinsics", args.options.colmap.refine_intrinsics,
-                "with an explicit --camera-model: let the mapper refine focal length and distortion");
-  cmd->add_option("--max-image-size", args.options.max_image_size, "downscale photos to this longer side (0 = full)")
+  cmd->add_flag(
+      "--refine-intrinsics", args.options.colmap.refine_intrinsics,
+      "with an explicit --camera-model: let the mapper refine focal length and distortion");
+  cmd->add_option("--max-image-size", args.options.max_image_size,
+                  "downscale photos to this longer side (0 = full)")
       ->capture_default_str();
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
       ->capture_default_str();
   cmd->add_option("--sift-first-octave", args.options.colmap.sift_first_octave,
-                  "-1: SIFT on each photo doubled first (finest features); 0: at its own size, about half the "
+                  "-1: SIFT on each photo doubled first (finest features); 0: at its own size, "
+                  "about half the "
                   "extraction time")
       ->capture_default_str();
-  cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")->capture_default_str();
+  cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")
+      ->capture_default_str();
   cmd->add_option("--slants", args.slants,
-                  "SGM slant hypotheses, disparity px per row, comma-separated, or none: one SGM run each per "
-                  "pair, for ground and walls seen obliquely; -0.9,-0.45,0,0.45,0.9 recovers more of the surface "
+                  "SGM slant hypotheses, disparity px per row, comma-separated, or none: one SGM "
+                  "run each per "
+                  "pair, for ground and walls seen obliquely; -0.9,-0.45,0,0.45,0.9 recovers more "
+                  "of the surface "
                   "at about 8x the SGM time")
       ->capture_default_str();
-  cmd->add_option("--min-views", args.options.fusion.min_views, "fusion: views that must agree")->capture_default_str();
-  cmd->add_option("--mesh-method", args.mesh_method, "advancing-front or poisson")->capture_default_str();
+  cmd->add_option("--min-views", args.options.fusion.min_views, "fusion: views that must agree")
+      ->capture_default_str();
+  cmd->add_option("--mesh-method", args.mesh_method, "advancing-front or poisson")
+      ->capture_default_str();
   cmd->add_option("--mesh-max-points", args.options.meshing.max_points,
                   "thin the fused cloud to at most this many points before meshing (0 = all)")
       ->capture_default_str();
-  cmd->add_option("--target-faces", args.options.meshing.target_faces, "simplify the mesh to at most this many faces (0 = no)")
+  cmd->add_option("--target-faces", args.options.meshing.target_faces,
+                  "simplify the mesh to at most this many faces (0 = no)")
       ->capture_default_str();
-  cmd->add_option("--threads", args.options.colmap.threads, "threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--threads", args.options.colmap.threads, "threads (0 = all cores)")
+      ->capture_default_str();
 }
 
 struct ImportCamerasArgs {
@@ -311,17 +346,19 @@ void RunImportCameras(const ImportCamerasArgs& args) {
       reconstruction::ReadMiddleburyCameras(args.camera_file, first.width, first.height);
   for (const scenes::ColmapImage& image : cameras.images) {
     if (!fs::exists(fs::path(photos_dir) / image.name))
-      throw BadInputError(args.camera_file + " lists " + image.name + " but " + photos_dir + " has no such photo");
+      throw BadInputError(args.camera_file + " lists " + image.name + " but " + photos_dir +
+                          " has no such photo");
   }
   scenes::WriteColmapTextModel(args.output, cameras.camera, cameras.images);
   const std::string references = (fs::path(args.output) / "reference_positions.txt").string();
   reconstruction::WriteReferencePositions(cameras.images, references);
   const scenes::Camera& c = cameras.camera;
-  std::printf("%zu calibrated photos, one PINHOLE camera %dx%d fx %.2f fy %.2f cx %.2f cy %.2f\n"
-              "  known poses (--known-poses): %s\n  camera centres (--reference): %s\n"
-              "  intrinsics (--camera-params): %.6g,%.6g,%.6g,%.6g\n",
-              cameras.images.size(), c.width, c.height, c.fx, c.fy, c.cx, c.cy, args.output.c_str(),
-              references.c_str(), c.fx, c.fy, c.cx, c.cy);
+  std::printf(
+      "%zu calibrated photos, one PINHOLE camera %dx%d fx %.2f fy %.2f cx %.2f cy %.2f\n"
+      "  known poses (--known-poses): %s\n  camera centres (--reference): %s\n"
+      "  intrinsics (--camera-params): %.6g,%.6g,%.6g,%.6g\n",
+      cameras.images.size(), c.width, c.height, c.fx, c.fy, c.cx, c.cy, args.output.c_str(),
+      references.c_str(), c.fx, c.fy, c.cx, c.cy);
 }
 
 struct SnapshotArgs {
@@ -337,15 +374,19 @@ struct SnapshotArgs {
 void RunSnapshot(const SnapshotArgs& args) {
   const scenes::Mesh model = scenes::ReadPointCloud(args.model);  // faces kept when it has them
   if (model.vertices.empty()) throw BadInputError(args.model + " holds no points");
-  if (args.width < 64 || args.width > 8192) throw BadInputError("--width " + std::to_string(args.width) + ": use 64 to 8192");
+  if (args.width < 64 || args.width > 8192)
+    throw BadInputError("--width " + std::to_string(args.width) + ": use 64 to 8192");
   View view;
   cv::Mat photo;
   if (args.view == "top" || args.view == "oblique") {
-    if (!args.sparse.empty()) throw BadInputError("--sparse is for --view PHOTO_NAME; top and oblique need no model");
+    if (!args.sparse.empty())
+      throw BadInputError("--sparse is for --view PHOTO_NAME; top and oblique need no model");
     const Views views = FrameViews(model.BoundsMin(), model.BoundsMax(), args.width);
     view = args.view == "top" ? views.top : views.oblique;
   } else {
-    if (args.sparse.empty()) throw BadInputError("--view " + args.view + ": give --sparse MODEL_DIR holding that photo, or use top or oblique");
+    if (args.sparse.empty())
+      throw BadInputError("--view " + args.view +
+                          ": give --sparse MODEL_DIR holding that photo, or use top or oblique");
     const reconstruction::SparseModel sparse = reconstruction::ReadSparseModel(args.sparse);
     const reconstruction::SparseImage* found = sparse.FindImage(args.view);
     if (!found) throw BadInputError(args.sparse + " has no photo named " + args.view + " (--view)");
@@ -356,7 +397,8 @@ void RunSnapshot(const SnapshotArgs& args) {
       photo = cv::imread(path, cv::IMREAD_COLOR);
       if (photo.empty()) throw BadInputError("cannot read photo " + path + " (--photos)");
       if (photo.cols != view.camera.width || photo.rows != view.camera.height)
-        cv::resize(photo, photo, cv::Size(view.camera.width, view.camera.height), 0, 0, cv::INTER_AREA);
+        cv::resize(photo, photo, cv::Size(view.camera.width, view.camera.height), 0, 0,
+                   cv::INTER_AREA);
     }
   }
   cv::Mat picture;
@@ -369,11 +411,13 @@ void RunSnapshot(const SnapshotArgs& args) {
                        std::numeric_limits<float>::infinity());
     picture = SplatPoints(model, view, empty);
   }
-  if (!photo.empty()) cv::hconcat(photo, picture, picture);  // the photo beside what the model shows from it
+  if (!photo.empty())
+    cv::hconcat(photo, picture, picture);  // the photo beside what the model shows from it
   WritePng(picture, args.output);
   std::printf("%s: %zu %s seen from %s, %dx%d\n", args.output.c_str(),
               model.triangles.empty() ? model.vertices.size() : model.triangles.size(),
-              model.triangles.empty() ? "points" : "faces", args.view.c_str(), picture.cols, picture.rows);
+              model.triangles.empty() ? "points" : "faces", args.view.c_str(), picture.cols,
+              picture.rows);
 }
 
 }  // namespace
@@ -395,25 +439,28 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
   if (!options->colmap.known_camera && set.camera.width > 0) {
     options->colmap.known_camera = set.camera;
     char line[200];
-    std::snprintf(line, sizeof line, "intrinsics from EXIF: fx %.1f px at %dx%d (%s)", set.camera.fx,
-                  set.camera.width, set.camera.height, set.camera_source.c_str());
+    std::snprintf(line, sizeof line, "intrinsics from EXIF: fx %.1f px at %dx%d (%s)",
+                  set.camera.fx, set.camera.width, set.camera.height, set.camera_source.c_str());
     note = line;
   }
   if (options->reference_positions.empty() && set.UsableCount() >= 3) {
     MakeDirectories(output_dir);
-    const std::string path = (std::filesystem::path(output_dir) / "reference_positions.txt").string();
+    const std::string path =
+        (std::filesystem::path(output_dir) / "reference_positions.txt").string();
     drone_io::WriteColmapReferencePositions(set, path);
     options->reference_positions = path;
     const scenes::GeodeticPoint& o = set.georeference.origin();
     char line[240];
-    std::snprintf(line, sizeof line, "%sgeoregistered to the GPS of %d photos, ENU origin %.7f, %.7f (%s)",
+    std::snprintf(line, sizeof line,
+                  "%sgeoregistered to the GPS of %d photos, ENU origin %.7f, %.7f (%s)",
                   note.empty() ? "" : "\n", set.UsableCount(), o.latitude_deg, o.longitude_deg,
                   set.origin_source.c_str());
     note += line;
     if (rtk_priors && set.rtk_sigma_m && !options->position_sigma_m) {
       options->position_sigma_m = set.rtk_sigma_m;
       std::snprintf(line, sizeof line,
-                    "\nRTK fixed on every photo: positions held in bundle adjustment to sigma %.3f, %.3f, %.3f m "
+                    "\nRTK fixed on every photo: positions held in bundle adjustment to sigma "
+                    "%.3f, %.3f, %.3f m "
                     "(E, N, U; --position-accuracy off aligns only)",
                     set.rtk_sigma_m->x(), set.rtk_sigma_m->y(), set.rtk_sigma_m->z());
       note += line;
@@ -425,90 +472,140 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
 void AddReconstructionCommands(CLI::App& app) {
   auto reconstruct = std::make_shared<ReconstructArgs>();
   CLI::App* reconstruct_cmd = app.add_subcommand(
-      "reconstruct", "Photos to a model: COLMAP poses, SGM multi-view stereo, fusion, mesh (OUT/summary.json)");
+      "reconstruct",
+      "Photos to a model: COLMAP poses, SGM multi-view stereo, fusion, mesh (OUT/summary.json)");
   AddReconstructOptions(reconstruct_cmd, *reconstruct);
   reconstruct_cmd->callback([reconstruct] { RunReconstruct(*reconstruct); });
 
   auto coarse = std::make_shared<ReconstructArgs>();
   coarse->coarse = true;
-  coarse->options.max_image_size = 1000;       // fast: the planner needs shape, not detail
+  coarse->options.max_image_size = 1000;  // fast: the planner needs shape, not detail
   coarse->options.fusion.pixel_step = 2;
   coarse->options.meshing.target_faces = 100000;
   coarse->options.free_space_map = true;  // OUT/free_space.bt: where the planner may fly
   CLI::App* coarse_cmd = app.add_subcommand(
-      "coarse", "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");
+      "coarse",
+      "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");
   AddReconstructOptions(coarse_cmd, *coarse);
-  coarse_cmd->add_option("--free-space-resolution", coarse->options.free_space.resolution_m,
-                         "voxel edge of OUT/free_space.bt, metres (0 = the site's longest side / 400, 0.25–1 m)")
+  coarse_cmd
+      ->add_option(
+          "--free-space-resolution", coarse->options.free_space.resolution_m,
+          "voxel edge of OUT/free_space.bt, metres (0 = the site's longest side / 400, 0.25–1 m)")
       ->capture_default_str();
   coarse_cmd->callback([coarse] { RunReconstruct(*coarse); });
 
   auto import_cameras = std::make_shared<ImportCamerasArgs>();
-  CLI::App* import_cameras_cmd = app.add_subcommand(
-      "import-cameras",
-      "Read a calibrated photo set's camera file (Middlebury multi-view _par.txt) into a COLMAP text model "
-      "and camera centres");
-  import_cameras_cmd->add_option("camera_file", import_cameras->camera_file, "the camera file (NAME K R t per line)")
+  CLI::App* import_cameras_cmd =
+      app.add_subcommand("import-cameras",
+                         "Read a calibrated photo set's camera file (Middlebury multi-view "
+                         "_par.txt) into a COLMAP text model "
+                         "and camera centres");
+  import_cameras_cmd
+      ->add_option("camera_file", import_cameras->camera_file,
+                   "the camera file (NAME K R t per line)")
       ->required();
-  import_cameras_cmd->add_option("--photos", import_cameras->photos,
-                                 "folder of the photos it lists (default: the camera file's folder)");
-  import_cameras_cmd->add_option("-o,--output", import_cameras->output, "output model folder")->required();
+  import_cameras_cmd->add_option(
+      "--photos", import_cameras->photos,
+      "folder of the photos it lists (default: the camera file's folder)");
+  import_cameras_cmd->add_option("-o,--output", import_cameras->output, "output model folder")
+      ->required();
   import_cameras_cmd->callback([import_cameras] { RunImportCameras(*import_cameras); });
 
   auto snapshot = std::make_shared<SnapshotArgs>();
-  CLI::App* snapshot_cmd = app.add_subcommand(
-      "snapshot", "A PNG of a mesh or point cloud: from above, obliquely, or from a registered photo beside it");
+  CLI::App* snapshot_cmd = app.add_subcommand("snapshot",
+                                              "A PNG of a mesh or point cloud: from above, "
+                                              "obliquely, or from a registered photo beside it");
   snapshot_cmd->add_option("model", snapshot->model, "mesh or point cloud (PLY, OBJ)")->required();
   snapshot_cmd->add_option("-o,--output", snapshot->output, "PNG to write")->required();
-  snapshot_cmd->add_option("--view", snapshot->view,
-                           "top, oblique (Z-up models), or the name of a photo in --sparse to look from")
+  snapshot_cmd
+      ->add_option("--view", snapshot->view,
+                   "top, oblique (Z-up models), or the name of a photo in --sparse to look from")
       ->capture_default_str();
-  snapshot_cmd->add_option("--sparse", snapshot->sparse, "COLMAP model holding the --view photo's camera and pose");
-  snapshot_cmd->add_option("--photos", snapshot->photos, "folder of that photo, to show it beside the model");
-  snapshot_cmd->add_option("--width", snapshot->width, "image width for top and oblique")->capture_default_str();
-  snapshot_cmd->add_option("--threads", snapshot->threads, "threads (0 = all cores)")->capture_default_str();
+  snapshot_cmd->add_option("--sparse", snapshot->sparse,
+                           "COLMAP model holding the --view photo's camera and pose");
+  snapshot_cmd->add_option("--photos", snapshot->photos,
+                           "folder of that photo, to show it beside the model");
+  snapshot_cmd->add_option("--width", snapshot->width, "image width for top and oblique")
+      ->capture_default_str();
+  snapshot_cmd->add_option("--threads", snapshot->threads, "threads (0 = all cores)")
+      ->capture_default_str();
   snapshot_cmd->callback([snapshot] { RunSnapshot(*snapshot); });
 
   auto fuse = std::make_shared<FuseArgs>();
-  CLI::App* fuse_cmd = app.add_subcommand("fuse", "Fuse depth maps (COLMAP dense layout) into a point cloud");
-  fuse_cmd->add_option("--sparse", fuse->sparse, "COLMAP model folder with the photos' poses")->required();
-  fuse_cmd->add_option("--depth-dir", fuse->paths.depth_dir, "folder of depth maps NAME<suffix>")->required();
-  fuse_cmd->add_option("--depth-suffix", fuse->paths.depth_suffix, "depth map file suffix")->capture_default_str();
+  CLI::App* fuse_cmd =
+      app.add_subcommand("fuse", "Fuse depth maps (COLMAP dense layout) into a point cloud");
+  fuse_cmd->add_option("--sparse", fuse->sparse, "COLMAP model folder with the photos' poses")
+      ->required();
+  fuse_cmd->add_option("--depth-dir", fuse->paths.depth_dir, "folder of depth maps NAME<suffix>")
+      ->required();
+  fuse_cmd->add_option("--depth-suffix", fuse->paths.depth_suffix, "depth map file suffix")
+      ->capture_default_str();
   fuse_cmd->add_option("--normal-dir", fuse->paths.normal_dir, "folder of normal maps (optional)");
   fuse_cmd->add_option("--images", fuse->paths.image_dir, "photos, for point colours (optional)");
-  fuse_cmd->add_option("--min-views", fuse->options.min_views, "views that must agree, reference included")->capture_default_str();
-  fuse_cmd->add_option("--max-depth-error", fuse->options.max_relative_depth_error, "relative depth tolerance")->capture_default_str();
-  fuse_cmd->add_option("--max-reprojection-error", fuse->options.max_reprojection_error_px, "pixels")->capture_default_str();
-  fuse_cmd->add_option("--max-normal-error", fuse->options.max_normal_error_deg, "degrees")->capture_default_str();
-  fuse_cmd->add_option("--step", fuse->options.pixel_step, "use every n-th pixel")->capture_default_str();
+  fuse_cmd
+      ->add_option("--min-views", fuse->options.min_views,
+                   "views that must agree, reference included")
+      ->capture_default_str();
+  fuse_cmd
+      ->add_option("--max-depth-error", fuse->options.max_relative_depth_error,
+                   "relative depth tolerance")
+      ->capture_default_str();
+  fuse_cmd
+      ->add_option("--max-reprojection-error", fuse->options.max_reprojection_error_px, "pixels")
+      ->capture_default_str();
+  fuse_cmd->add_option("--max-normal-error", fuse->options.max_normal_error_deg, "degrees")
+      ->capture_default_str();
+  fuse_cmd->add_option("--step", fuse->options.pixel_step, "use every n-th pixel")
+      ->capture_default_str();
   fuse_cmd->add_option("-o,--output", fuse->output, "fused.ply to write")->required();
   fuse_cmd->callback([fuse] { RunFuse(*fuse); });
 
   auto mesh = std::make_shared<MeshArgs>();
-  CLI::App* mesh_cmd = app.add_subcommand("mesh", "Mesh a point cloud (advancing front or trimmed Poisson)");
-  mesh_cmd->add_option("--cloud", mesh->cloud, "point cloud PLY (normals needed for Poisson)")->required();
-  mesh_cmd->add_option("--method", mesh->method, "advancing-front or poisson")->capture_default_str();
-  mesh_cmd->add_option("--max-points", mesh->options.max_points, "thin the cloud to at most this many points (0 = all)")->capture_default_str();
-  mesh_cmd->add_option("--max-edge", mesh->options.max_edge_spacings, "advancing front: drop edges longer than this many point spacings")->capture_default_str();
-  mesh_cmd->add_option("--trim", mesh->options.poisson_trim_spacings, "Poisson: drop faces farther than this many spacings from the points")->capture_default_str();
-  mesh_cmd->add_option("--target-faces", mesh->options.target_faces, "simplify to at most this many faces (0 = no)")->capture_default_str();
-  mesh_cmd->add_option("-o,--output", mesh->output, "mesh file to write (.ply or .obj)")->required();
+  CLI::App* mesh_cmd =
+      app.add_subcommand("mesh", "Mesh a point cloud (advancing front or trimmed Poisson)");
+  mesh_cmd->add_option("--cloud", mesh->cloud, "point cloud PLY (normals needed for Poisson)")
+      ->required();
+  mesh_cmd->add_option("--method", mesh->method, "advancing-front or poisson")
+      ->capture_default_str();
+  mesh_cmd
+      ->add_option("--max-points", mesh->options.max_points,
+                   "thin the cloud to at most this many points (0 = all)")
+      ->capture_default_str();
+  mesh_cmd
+      ->add_option("--max-edge", mesh->options.max_edge_spacings,
+                   "advancing front: drop edges longer than this many point spacings")
+      ->capture_default_str();
+  mesh_cmd
+      ->add_option("--trim", mesh->options.poisson_trim_spacings,
+                   "Poisson: drop faces farther than this many spacings from the points")
+      ->capture_default_str();
+  mesh_cmd
+      ->add_option("--target-faces", mesh->options.target_faces,
+                   "simplify to at most this many faces (0 = no)")
+      ->capture_default_str();
+  mesh_cmd->add_option("-o,--output", mesh->output, "mesh file to write (.ply or .obj)")
+      ->required();
   mesh_cmd->callback([mesh] { RunMesh(*mesh); });
 
   auto args = std::make_shared<EvaluateArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "evaluate", "Precision, recall and F-score of a point cloud or mesh against the true surface");
+      "evaluate",
+      "Precision, recall and F-score of a point cloud or mesh against the true surface");
   cmd->add_option("--gt", args->truth, "ground-truth mesh file or scene preset")->required();
   cmd->add_option("--seed", args->seed, "seed of a preset scene")->capture_default_str();
-  cmd->add_option("--model", args->model, "reconstructed point cloud or mesh (PLY, OBJ, ...)")->required();
-  cmd->add_option("--tau", args->taus, "tolerances in metres, comma-separated, ascending")->capture_default_str();
+  cmd->add_option("--model", args->model, "reconstructed point cloud or mesh (PLY, OBJ, ...)")
+      ->required();
+  cmd->add_option("--tau", args->taus, "tolerances in metres, comma-separated, ascending")
+      ->capture_default_str();
   cmd->add_option("--views", args->views,
                   "COLMAP text model of the photos: recall counts only surface they could see");
-  cmd->add_option("--spacing", args->spacing_m, "surface sample spacing, m (0 = a fifth of the smallest tau)")
+  cmd->add_option("--spacing", args->spacing_m,
+                  "surface sample spacing, m (0 = a fifth of the smallest tau)")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "threads (0 = all cores)")->capture_default_str();
   cmd->add_option("-o,--output", args->output, "eval.json to write")->required();
-  cmd->add_option("--error-ply", args->error_ply, "model points coloured by error (blue 0 .. red >= largest tau)");
+  cmd->add_option("--error-ply", args->error_ply,
+                  "model points coloured by error (blue 0 .. red >= largest tau)");
   cmd->callback([args] { RunEvaluate(*args); });
 }
 

@@ -56,9 +56,11 @@ struct SgmArgs {
 };
 
 void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
-  cmd->add_option("--preset", a->preset,
-                  "default (fast) or accurate (SgmOptions::Accurate: stronger smoothing, holes filled, colour-guided "
-                  "median, five slant hypotheses; 11-16x slower); options given beside it override it")
+  cmd->add_option(
+         "--preset", a->preset,
+         "default (fast) or accurate (SgmOptions::Accurate: stronger smoothing, holes filled, "
+         "colour-guided "
+         "median, five slant hypotheses; 11-16x slower); options given beside it override it")
       ->capture_default_str();
   cmd->add_option("--min-disparity", a->sgm.min_disparity, "smallest disparity searched, px")
       ->capture_default_str();
@@ -120,12 +122,17 @@ stereo::SgmOptions ToOptions(const SgmArgs& a) {
     if (o.p1 == defaults.p1) o.p1 = accurate.p1;
     if (o.p2 == defaults.p2) o.p2 = accurate.p2;
     if (o.p2_alpha == defaults.p2_alpha) o.p2_alpha = accurate.p2_alpha;
-    if (o.uniqueness_ratio == defaults.uniqueness_ratio) o.uniqueness_ratio = accurate.uniqueness_ratio;
+    if (o.uniqueness_ratio == defaults.uniqueness_ratio)
+      o.uniqueness_ratio = accurate.uniqueness_ratio;
     if (o.fill_holes == defaults.fill_holes) o.fill_holes = accurate.fill_holes;
-    if (o.guided_median_radius == defaults.guided_median_radius) o.guided_median_radius = accurate.guided_median_radius;
-    if (o.guided_median_sigma == defaults.guided_median_sigma) o.guided_median_sigma = accurate.guided_median_sigma;
-    if (o.slant_selection_radius == defaults.slant_selection_radius) o.slant_selection_radius = accurate.slant_selection_radius;
-    if (o.slant_selection_margin == defaults.slant_selection_margin) o.slant_selection_margin = accurate.slant_selection_margin;
+    if (o.guided_median_radius == defaults.guided_median_radius)
+      o.guided_median_radius = accurate.guided_median_radius;
+    if (o.guided_median_sigma == defaults.guided_median_sigma)
+      o.guided_median_sigma = accurate.guided_median_sigma;
+    if (o.slant_selection_radius == defaults.slant_selection_radius)
+      o.slant_selection_radius = accurate.slant_selection_radius;
+    if (o.slant_selection_margin == defaults.slant_selection_margin)
+      o.slant_selection_margin = accurate.slant_selection_margin;
     o.slant_hypotheses = accurate.slant_hypotheses;
   } else if (a.preset != "default") {
     throw BadInputError("--preset " + a.preset + ": expected default or accurate");

@@ -48,8 +48,7 @@ void MakeDirectories(const std::string& path) {
   }
 }
 
-void WriteFileAtomically(const std::string& path,
-                         const std::function<void(std::ostream&)>& write) {
+void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   WriteFileAtomicallyByName(path, [&](const std::string& temp) {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     if (!out) throw IoError("cannot write " + path + ": " + std::strerror(errno));

@@ -11,8 +11,7 @@ namespace aeroscan {
 
 // Calls write(stream) on a temporary file beside `path`, then renames it to
 // `path`. Throws IoError (and removes the temporary) on any failure.
-void WriteFileAtomically(const std::string& path,
-                         const std::function<void(std::ostream&)>& write);
+void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 // For writers that need a file name (OpenCV, exiv2): calls write(temp_path),
 // then renames temp_path to path. The temporary keeps path's extension.

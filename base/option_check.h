@@ -4,11 +4,11 @@
 // with numbers printed so that they read back exactly (1e-09, not 0.000000).
 #pragma once
 
+#include <fmt/format.h>
+
 #include <string>
 #include <string_view>
 #include <type_traits>
-
-#include <fmt/format.h>
 
 #include "base/error.h"
 
@@ -45,7 +45,8 @@ class OptionCheck {
   }
 
  private:
-  [[noreturn]] void Throw(std::string_view field, const std::string& value, std::string_view rule) const;
+  [[noreturn]] void Throw(std::string_view field, const std::string& value,
+                          std::string_view rule) const;
 
   std::string owner_;
 };

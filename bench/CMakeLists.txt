@@ -3,6 +3,7 @@ function(aeroscan_add_benchmark name)
   add_executable(${name} ${name}.cc)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark_main OpenMP::OpenMP_CXX)
+  target_compile_options(${name} PRIVATE ${AEROSCAN_WARNINGS})
 endfunction()
 
 aeroscan_add_benchmark(bench_ray_caster aeroscan_scenes)

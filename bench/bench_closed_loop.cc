@@ -53,8 +53,8 @@ std::string Quote(const std::string& s) {
 
 std::string RowName(const Row& r) {
   std::ostringstream name;
-  name << fs::path(r.scene).stem().string() << "_s" << r.seed << "_b" << static_cast<int>(r.budget_s)
-       << (r.quick ? "_quick" : "");
+  name << fs::path(r.scene).stem().string() << "_s" << r.seed << "_b"
+       << static_cast<int>(r.budget_s) << (r.quick ? "_quick" : "");
   return name.str();
 }
 
@@ -72,7 +72,8 @@ const nlohmann::json* Nearest(const nlohmann::json& metrics, double tau) {
   return best;
 }
 
-nlohmann::json RunRow(const Row& row, const std::string& aeroscan, const fs::path& work, const std::string& extra) {
+nlohmann::json RunRow(const Row& row, const std::string& aeroscan, const fs::path& work,
+                      const std::string& extra) {
   nlohmann::json out;
   out["row"] = RowName(row);
   out["scene"] = row.scene;
@@ -81,9 +82,10 @@ nlohmann::json RunRow(const Row& row, const std::string& aeroscan, const fs::pat
   out["size"] = row.quick ? "quick" : "default";
   const fs::path dir = work / RowName(row);
   std::ostringstream cmd;
-  cmd << Quote(aeroscan) << " demo --scene " << Quote(row.scene) << " --seed " << row.seed << " --budget-s "
-      << row.budget_s << (row.quick ? " --quick" : "") << " " << extra << " -o " << Quote(dir.string()) << " > "
-      << Quote((work / (RowName(row) + ".log")).string()) << " 2>&1";
+  cmd << Quote(aeroscan) << " demo --scene " << Quote(row.scene) << " --seed " << row.seed
+      << " --budget-s " << row.budget_s << (row.quick ? " --quick" : "") << " " << extra << " -o "
+      << Quote(dir.string()) << " > " << Quote((work / (RowName(row) + ".log")).string())
+      << " 2>&1";
   out["command"] = cmd.str();
   std::fprintf(stderr, "%s\n", cmd.str().c_str());
   const int status = std::system(cmd.str().c_str());
@@ -120,13 +122,18 @@ nlohmann::json RunRow(const Row& row, const std::string& aeroscan, const fs::pat
     e["seconds"] = s["total_seconds"];
     e["status"] = s["status"];
     if (s["status"] != "ok") e["failure"] = s["failure"];
-    for (const auto& [key, t] : {std::pair<const char*, double>{"at_3gsd", tau}, {"at_1.5gsd", tau / 2}}) {
+    for (const auto& [key, t] :
+         {std::pair<const char*, double>{"at_3gsd", tau}, {"at_1.5gsd", tau / 2}}) {
       const nlohmann::json* m = Nearest(s.at("metrics"), t);
-      if (m) e[key] = {{"precision", (*m)["precision"]}, {"recall", (*m)["recall"]}, {"fscore", (*m)["fscore"]}};
+      if (m)
+        e[key] = {{"precision", (*m)["precision"]},
+                  {"recall", (*m)["recall"]},
+                  {"fscore", (*m)["fscore"]}};
     }
     out["strategies"][s.at("name").get<std::string>()] = e;
   }
-  if (code != 0) out["failure"] = "demo exited " + std::to_string(code) + " (the report holds the rest)";
+  if (code != 0)
+    out["failure"] = "demo exited " + std::to_string(code) + " (the report holds the rest)";
   return out;
 }
 
@@ -139,7 +146,8 @@ std::string Fixed(const nlohmann::json& v, int digits) {
 
 void PrintTable(const std::vector<nlohmann::json>& rows) {
   std::printf(
-      "\n| row | strategy | photos | flight s | coverage f m² | predicted R | P@3GSD | R@3GSD | F@3GSD | F@1.5GSD | "
+      "\n| row | strategy | photos | flight s | coverage f m² | predicted R | P@3GSD | R@3GSD | "
+      "F@3GSD | F@1.5GSD | "
       "s |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
   double margin_sum = 0;
   int margins = 0, wins = 0;
@@ -155,13 +163,15 @@ void PrintTable(const std::vector<nlohmann::json>& rows) {
       const auto& s = r["strategies"][name];
       const auto& m3 = s.value("at_3gsd", nlohmann::json::object());
       const auto& m15 = s.value("at_1.5gsd", nlohmann::json::object());
-      std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", r["row"].get<std::string>().c_str(),
-                  name, Fixed(s["photos"], 0).c_str(), Fixed(s["flight_time_s"], 0).c_str(),
-                  Fixed(s["coverage_m2"], 0).c_str(), Fixed(s["predicted_recall"], 3).c_str(),
+      std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n",
+                  r["row"].get<std::string>().c_str(), name, Fixed(s["photos"], 0).c_str(),
+                  Fixed(s["flight_time_s"], 0).c_str(), Fixed(s["coverage_m2"], 0).c_str(),
+                  Fixed(s["predicted_recall"], 3).c_str(),
                   Fixed(m3.value("precision", nlohmann::json()), 3).c_str(),
                   Fixed(m3.value("recall", nlohmann::json()), 3).c_str(),
                   Fixed(m3.value("fscore", nlohmann::json()), 3).c_str(),
-                  Fixed(m15.value("fscore", nlohmann::json()), 3).c_str(), Fixed(s["seconds"], 0).c_str());
+                  Fixed(m15.value("fscore", nlohmann::json()), 3).c_str(),
+                  Fixed(s["seconds"], 0).c_str());
       if (s["predicted_recall"].is_number() && m3.contains("recall")) {
         predicted.push_back(s["predicted_recall"].get<double>());
         achieved.push_back(m3["recall"].get<double>());
@@ -177,8 +187,10 @@ void PrintTable(const std::vector<nlohmann::json>& rows) {
     wins += margin > 0;
   }
   if (margins > 0) {
-    std::printf("\nrows %d; optimized wins %d; mean margin of optimized F over the better baseline at 3 x GSD: %+.3f\n",
-                margins, wins, margin_sum / margins);
+    std::printf(
+        "\nrows %d; optimized wins %d; mean margin of optimized F over the better baseline at 3 x "
+        "GSD: %+.3f\n",
+        margins, wins, margin_sum / margins);
   }
   std::fflush(stdout);
   // Spearman rank correlation of predicted against achieved recall.
@@ -207,8 +219,10 @@ void PrintTable(const std::vector<nlohmann::json>& rows) {
       sbb += (b[i] - mb) * (b[i] - mb);
       worst = std::max(worst, std::abs(predicted[i] - achieved[i]));
     }
-    std::printf("predicted against achieved recall: rank correlation %.3f over %zu runs, largest error %.3f\n",
-                saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0, predicted.size(), worst);
+    std::printf(
+        "predicted against achieved recall: rank correlation %.3f over %zu runs, largest error "
+        "%.3f\n",
+        saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0, predicted.size(), worst);
   }
   std::fflush(stdout);
 }
@@ -230,17 +244,26 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (a == "--size") size = next();
-    else if (a == "--scene") scene = next();
-    else if (a == "--seed") seed = static_cast<unsigned>(std::stoul(next()));
-    else if (a == "--budget") budget = std::stod(next());
-    else if (a == "--results") results = next();
-    else if (a == "--work") work = next();
-    else if (a == "--aeroscan") aeroscan = next();
-    else if (a == "--extra") extra = next();
+    if (a == "--size")
+      size = next();
+    else if (a == "--scene")
+      scene = next();
+    else if (a == "--seed")
+      seed = static_cast<unsigned>(std::stoul(next()));
+    else if (a == "--budget")
+      budget = std::stod(next());
+    else if (a == "--results")
+      results = next();
+    else if (a == "--work")
+      work = next();
+    else if (a == "--aeroscan")
+      aeroscan = next();
+    else if (a == "--extra")
+      extra = next();
     else {
-      std::fprintf(stderr, "bench_closed_loop: unknown option %s (see the header of bench_closed_loop.cc)\n",
-                   a.c_str());
+      std::fprintf(
+          stderr, "bench_closed_loop: unknown option %s (see the header of bench_closed_loop.cc)\n",
+          a.c_str());
       return 2;
     }
   }
@@ -250,14 +273,16 @@ int main(int argc, char** argv) {
   }
   std::vector<Row> rows;
   if (!scene.empty()) {
-    rows.push_back({scene, seed, budget > 0 ? budget : (size == "quick" ? 240.0 : 300.0), size == "quick"});
+    rows.push_back(
+        {scene, seed, budget > 0 ? budget : (size == "quick" ? 240.0 : 300.0), size == "quick"});
   } else if (size == "full") {
     for (const char* s : {"block", "tower"})
       for (unsigned sd : {1u, 2u, 3u})
         for (double b : {300.0, 600.0}) rows.push_back({s, sd, b, false});
     const fs::path data(AEROSCAN_DEFAULT_DATA_DIR);
     rows.push_back({(data / "meshes" / "gazebo_school.ply").string(), 1, 300, false});
-    rows.push_back({(data / "meshes" / "delft_lod1_buildings_terrain.obj").string(), 1, 900, false});
+    rows.push_back(
+        {(data / "meshes" / "delft_lod1_buildings_terrain.obj").string(), 1, 900, false});
   } else {
     rows.push_back({"block", 1, 240, true});
     rows.push_back({"tower", 1, 240, true});

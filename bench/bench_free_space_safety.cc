@@ -43,7 +43,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 void VerifierPart() {
   aeroscan::scenes::SceneOptions so;
@@ -54,7 +56,8 @@ void VerifierPart() {
   const double margin = 5;
   std::mt19937 rng(7);
   const Eigen::Vector3d lo = scene.mesh.BoundsMin(), hi = scene.mesh.BoundsMax();
-  std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), uz(2, hi.z() + 10), len(2, 60);
+  std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), uz(2, hi.z() + 10),
+      len(2, 60);
   std::uniform_real_distribution<double> dir(-1, 1);
   // Legs near the mesh: start within 8 m of it, so about half come closer
   // than the margin somewhere.
@@ -69,7 +72,8 @@ void VerifierPart() {
   double worst_gap = 0;
   auto t = Clock::now();
   std::vector<double> exact(legs.size());
-  for (size_t i = 0; i < legs.size(); ++i) exact[i] = distance.SegmentDistanceUpTo(legs[i].first, legs[i].second, margin);
+  for (size_t i = 0; i < legs.size(); ++i)
+    exact[i] = distance.SegmentDistanceUpTo(legs[i].first, legs[i].second, margin);
   const double exact_s = Since(t);
   t = Clock::now();
   std::vector<double> sampled(legs.size());
@@ -88,9 +92,12 @@ void VerifierPart() {
   }
   const double dense_s = Since(t);
   std::printf("verifier on 1000 random legs near the block scene (margin %.0f m):\n", margin);
-  std::printf("  dense sampling every 1 cm: %d legs closer than the margin (%.2f s)\n", dense_violations, dense_s);
-  std::printf("  exact segment distance:    %d, missed %d, largest excess over the dense minimum %.2e m (%.3f s)\n",
-              exact_violations, missed, worst_gap, exact_s);
+  std::printf("  dense sampling every 1 cm: %d legs closer than the margin (%.2f s)\n",
+              dense_violations, dense_s);
+  std::printf(
+      "  exact segment distance:    %d, missed %d, largest excess over the dense minimum %.2e m "
+      "(%.3f s)\n",
+      exact_violations, missed, worst_gap, exact_s);
   std::printf("  sampling every margin/8:   missed %d (%.3f s)\n", sampled_missed, sampled_s);
   std::printf("  time exact / margin-8 sampling: %.2fx\n\n", exact_s / sampled_s);
   std::fflush(stdout);
@@ -109,7 +116,8 @@ std::vector<int> ParseInts(const std::string& s) {
   while (std::getline(in, part, ',')) {
     const auto dash = part.find('-');
     if (dash != std::string::npos) {
-      for (int v = std::stoi(part.substr(0, dash)); v <= std::stoi(part.substr(dash + 1)); ++v) out.push_back(v);
+      for (int v = std::stoi(part.substr(0, dash)); v <= std::stoi(part.substr(dash + 1)); ++v)
+        out.push_back(v);
     } else if (!part.empty()) {
       out.push_back(std::stoi(part));
     }
@@ -126,18 +134,23 @@ std::vector<std::string> ParseNames(const std::string& s) {
   return out;
 }
 
-nlohmann::json RunPlans(const std::string& aeroscan, const std::string& scene, int seed, int budget, bool map,
-                        bool quick, const fs::path& work) {
+nlohmann::json RunPlans(const std::string& aeroscan, const std::string& scene, int seed, int budget,
+                        bool map, bool quick, const fs::path& work) {
   const fs::path dir = work / (scene + "_s" + std::to_string(seed) + (quick ? "_quick" : ""));
-  const fs::path log = work / (scene + "_s" + std::to_string(seed) + "_b" + std::to_string(budget) + (map ? "_map" : "_nomap") + ".log");
+  const fs::path log = work / (scene + "_s" + std::to_string(seed) + "_b" + std::to_string(budget) +
+                               (map ? "_map" : "_nomap") + ".log");
   std::ostringstream cmd;
-  cmd << Quote(aeroscan) << " demo --plans-only --reuse-coarse --allow-unsafe --scene " << scene << " --seed " << seed
-      << " --budget-s " << budget << (quick ? " --quick" : "") << (map ? "" : " --no-free-space") << " -o "
-      << Quote(dir.string()) << " > " << Quote(log.string()) << " 2>&1";
+  cmd << Quote(aeroscan) << " demo --plans-only --reuse-coarse --allow-unsafe --scene " << scene
+      << " --seed " << seed << " --budget-s " << budget << (quick ? " --quick" : "")
+      << (map ? "" : " --no-free-space") << " -o " << Quote(dir.string()) << " > "
+      << Quote(log.string()) << " 2>&1";
   std::fprintf(stderr, "%s\n", cmd.str().c_str());
   const auto t = Clock::now();
   const int status = std::system(cmd.str().c_str());
-  nlohmann::json out = {{"scene", scene}, {"seed", seed}, {"budget_s", budget}, {"free_space", map},
+  nlohmann::json out = {{"scene", scene},
+                        {"seed", seed},
+                        {"budget_s", budget},
+                        {"free_space", map},
                         {"seconds", Since(t)}};
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   out["exit_code"] = code;
@@ -161,7 +174,8 @@ nlohmann::json RunPlans(const std::string& aeroscan, const std::string& scene, i
 int main(int argc, char** argv) {
   bool verifier_only = false, quick = false;
   std::string scenes = "block,tower", seeds = "1-10", budgets = "300,600";
-  std::string results = "free_space_safety.jsonl", work = "free_space_safety_work", aeroscan = AEROSCAN_CLI_PATH;
+  std::string results = "free_space_safety.jsonl", work = "free_space_safety_work",
+              aeroscan = AEROSCAN_CLI_PATH;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -171,23 +185,35 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (a == "--verifier-only") verifier_only = true;
-    else if (a == "--quick") quick = true;
-    else if (a == "--scenes") scenes = next();
-    else if (a == "--seeds") seeds = next();
-    else if (a == "--budgets") budgets = next();
-    else if (a == "--results") results = next();
-    else if (a == "--work") work = next();
-    else if (a == "--aeroscan") aeroscan = next();
+    if (a == "--verifier-only")
+      verifier_only = true;
+    else if (a == "--quick")
+      quick = true;
+    else if (a == "--scenes")
+      scenes = next();
+    else if (a == "--seeds")
+      seeds = next();
+    else if (a == "--budgets")
+      budgets = next();
+    else if (a == "--results")
+      results = next();
+    else if (a == "--work")
+      work = next();
+    else if (a == "--aeroscan")
+      aeroscan = next();
     else {
-      std::fprintf(stderr, "unknown option %s (see the header of bench/bench_free_space_safety.cc)\n", a.c_str());
+      std::fprintf(stderr,
+                   "unknown option %s (see the header of bench/bench_free_space_safety.cc)\n",
+                   a.c_str());
       return 2;
     }
   }
   VerifierPart();
   if (verifier_only) return 0;
   fs::create_directories(work);
-  std::printf("| scene | seed | budget s | map | unsafe legs opt / orbit / grid | min clearance opt / orbit / grid m | plan s | map s of coarse s |\n");
+  std::printf(
+      "| scene | seed | budget s | map | unsafe legs opt / orbit / grid | min clearance opt / "
+      "orbit / grid m | plan s | map s of coarse s |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   int unsafe[2] = {0, 0}, flights[2] = {0, 0};
@@ -199,8 +225,8 @@ int main(int argc, char** argv) {
           nlohmann::json row = RunPlans(aeroscan, scene, seed, budget, map, quick, work);
           std::ofstream(results, std::ios::app) << row.dump() << "\n";
           if (!row.contains("summary")) {
-            std::printf("| %s | %d | %d | %s | failed: %s |\n", scene.c_str(), seed, budget, map ? "yes" : "no",
-                        row.value("failure", std::string("?")).c_str());
+            std::printf("| %s | %d | %d | %s | failed: %s |\n", scene.c_str(), seed, budget,
+                        map ? "yes" : "no", row.value("failure", std::string("?")).c_str());
             std::fflush(stdout);
             continue;
           }
@@ -219,13 +245,15 @@ int main(int argc, char** argv) {
               plan_seconds[map] += st["plan_seconds"].get<double>();
             }
           }
-          std::printf("| %s | %d | %d | %s | %s | %s | %.0f | %.1f of %.0f |\n", scene.c_str(), seed, budget,
-                      map ? "yes" : "no", legs.c_str(), clear.c_str(), plan_s, s["free_space_seconds"].get<double>(),
-                      s["coarse_seconds"].get<double>());
+          std::printf("| %s | %d | %d | %s | %s | %s | %.0f | %.1f of %.0f |\n", scene.c_str(),
+                      seed, budget, map ? "yes" : "no", legs.c_str(), clear.c_str(), plan_s,
+                      s["free_space_seconds"].get<double>(), s["coarse_seconds"].get<double>());
           std::fflush(stdout);
         }
-  std::printf("\noptimized flights with a leg closer than the margin to the true scene: %d of %d with the map, %d of %d without\n",
-              unsafe[1], flights[1], unsafe[0], flights[0]);
+  std::printf(
+      "\noptimized flights with a leg closer than the margin to the true scene: %d of %d with the "
+      "map, %d of %d without\n",
+      unsafe[1], flights[1], unsafe[0], flights[0]);
   if (flights[0] > 0 && flights[1] > 0)
     std::printf("optimized planning time with the map / without: %.2fx\n",
                 (plan_seconds[1] / flights[1]) / (plan_seconds[0] / flights[0]));

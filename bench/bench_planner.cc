@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "planner/planner.h"
 #include "base/error.h"
+#include "planner/planner.h"
 #include "scenes/mesh_io.h"
 #include "scenes/ray_caster.h"
 #include "scenes/synthetic_scene.h"

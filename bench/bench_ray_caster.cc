@@ -23,7 +23,8 @@ const Mesh& Terrain() {
     for (int j = 0; j < n; ++j) {
       for (int i = 0; i < n; ++i) {
         const double x = -size / 2 + size * i / (n - 1), y = -size / 2 + size * j / (n - 1);
-        const double z = 15 * std::sin(x / 40) * std::cos(y / 55) + 2 * std::sin(x * 1.3) * std::sin(y * 1.7);
+        const double z =
+            15 * std::sin(x / 40) * std::cos(y / 55) + 2 * std::sin(x * 1.3) * std::sin(y * 1.7);
         m.vertices.emplace_back(x, y, z);
       }
     }
@@ -66,7 +67,8 @@ std::vector<Ray> RandomRays(size_t count) {
   for (Ray& r : rays) {
     r.origin = {xy(rng), xy(rng), 20 + z(rng)};
     Eigen::Vector3f d;
-    do d = {u(rng), u(rng), u(rng)}; while (d.squaredNorm() > 1 || d.squaredNorm() < 1e-4);
+    do d = {u(rng), u(rng), u(rng)};
+    while (d.squaredNorm() > 1 || d.squaredNorm() < 1e-4);
     r.direction = d.normalized();
   }
   return rays;

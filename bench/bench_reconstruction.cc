@@ -21,12 +21,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
@@ -52,12 +51,14 @@ std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
 // Runs one aeroscan command in `dir`, its output in dir/LOG.log; returns
 // the wall time, or -1 (and says so) when it failed.
-double Run(const Settings& settings, const fs::path& dir, const std::string& log, const std::string& args) {
-  const std::string command = "cd " + Quote(dir.string()) + " && " + Quote(settings.aeroscan) + " " + args +
-                              " >" + Quote(log + ".log") + " 2>&1";
+double Run(const Settings& settings, const fs::path& dir, const std::string& log,
+           const std::string& args) {
+  const std::string command = "cd " + Quote(dir.string()) + " && " + Quote(settings.aeroscan) +
+                              " " + args + " >" + Quote(log + ".log") + " 2>&1";
   const auto start = std::chrono::steady_clock::now();
   const int status = std::system(command.c_str());
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::printf("  FAILED (%s): aeroscan %s\n  see %s\n", log.c_str(), args.c_str(),
                 (dir / (log + ".log")).c_str());
@@ -78,16 +79,9 @@ std::string ThreadsArg(const Settings& s) { return " --threads " + std::to_strin
 void PrintStages(const nlohmann::json& summary) {
   if (!summary.contains("stages")) return;
   for (const auto& stage : summary["stages"]) {
-    std::printf("    %-8s %7.1f s  %s\n", stage["name"].get<std::string>().c_str(), stage["seconds"].get<double>(),
-                stage["details"].get<std::string>().c_str());
+    std::printf("    %-8s %7.1f s  %s\n", stage["name"].get<std::string>().c_str(),
+                stage["seconds"].get<double>(), stage["details"].get<std::string>().c_str());
   }
-}
-
-double TotalSeconds(const nlohmann::json& summary) {
-  double total = 0;
-  if (summary.contains("stages"))
-    for (const auto& stage : summary["stages"]) total += stage["seconds"].get<double>();
-  return total;
 }
 
 // F-score (and P, R) at the first tau of an evaluate JSON.
@@ -109,16 +103,19 @@ Score ScoreAt(const nlohmann::json& eval, size_t index) {
 void BenchBlock(const Settings& settings) {
   const fs::path dir = fs::absolute(fs::path(settings.work) / "block");
   fs::create_directories(dir);
-  std::printf("\n== block: simulated orbit (36) + grid (24) at %d px, COLMAP poses and known poses ==\n",
-              settings.image_width);
+  std::printf(
+      "\n== block: simulated orbit (36) + grid (24) at %d px, COLMAP poses and known poses ==\n",
+      settings.image_width);
   const std::string width = " --image-width " + std::to_string(settings.image_width);
   if (Run(settings, dir, "scene", "scene --preset block -o block.ply") < 0) return;
   if (Run(settings, dir, "orbit", "orbit --scene block --step 10 -o orbit.json") < 0) return;
-  if (Run(settings, dir, "grid", "grid --scene block --front-overlap 0.6 --side-overlap 0.5 -o grid.json") < 0) return;
+  if (Run(settings, dir, "grid",
+          "grid --scene block --front-overlap 0.6 --side-overlap 0.5 -o grid.json") < 0)
+    return;
   for (const std::string flight : {"orbit", "grid"}) {
     if (Run(settings, dir, "simulate_" + flight,
-            "simulate --scene block.ply --plan " + flight + ".json --no-depth" + width + ThreadsArg(settings) +
-                " -o flight_" + flight) < 0)
+            "simulate --scene block.ply --plan " + flight + ".json --no-depth" + width +
+                ThreadsArg(settings) + " -o flight_" + flight) < 0)
       return;
   }
   // One photo folder and one true model for both flights, names prefixed.
@@ -127,10 +124,12 @@ void BenchBlock(const Settings& settings) {
   std::vector<scenes::ColmapImage> true_images;
   scenes::Camera camera;
   for (const std::string flight : {"orbit", "grid"}) {
-    const auto model = scenes::ReadColmapTextModel((dir / ("flight_" + flight) / "true" / "sparse").string());
+    const auto model =
+        scenes::ReadColmapTextModel((dir / ("flight_" + flight) / "true" / "sparse").string());
     camera = model.cameras.front().second;
     for (scenes::ColmapImage image : model.images) {
-      fs::create_symlink(dir / ("flight_" + flight) / "images" / image.name, dir / "photos" / (flight + "_" + image.name));
+      fs::create_symlink(dir / ("flight_" + flight) / "images" / image.name,
+                         dir / "photos" / (flight + "_" + image.name));
       image.name = flight + "_" + image.name;
       image.image_id = static_cast<int>(true_images.size()) + 1;
       true_images.push_back(image);
@@ -159,19 +158,24 @@ void BenchBlock(const Settings& settings) {
   const double tau = 3 * gsd;
   char taus[64];
   std::snprintf(taus, sizeof taus, "%.4f,%.4f", tau, 2 * tau);
-  std::printf("  %zu photos, %dx%d, mean GSD %.3f m, tau = 3 x GSD = %.3f m\n", true_images.size(), camera.width,
-              camera.height, gsd, tau);
+  std::printf("  %zu photos, %dx%d, mean GSD %.3f m, tau = 3 x GSD = %.3f m\n", true_images.size(),
+              camera.width, camera.height, gsd, tau);
 
   // COLMAP poses: EXIF GPS georegistration in the scene's frame.
-  const double t_colmap = Run(settings, dir, "reconstruct_colmap",
-                              "reconstruct --photos photos --frame orbit.json -o colmap_poses" + ThreadsArg(settings));
+  const double t_colmap =
+      Run(settings, dir, "reconstruct_colmap",
+          "reconstruct --photos photos --frame orbit.json -o colmap_poses" + ThreadsArg(settings));
   // Known poses: the simulator's.
-  const double t_known = Run(settings, dir, "reconstruct_known",
-                             "reconstruct --photos photos --known-poses true_sparse -o known_poses" + ThreadsArg(settings));
-  const std::string eval_args = " --gt block.ply --views true_sparse --tau " + std::string(taus) + ThreadsArg(settings);
+  const double t_known =
+      Run(settings, dir, "reconstruct_known",
+          "reconstruct --photos photos --known-poses true_sparse -o known_poses" +
+              ThreadsArg(settings));
+  const std::string eval_args =
+      " --gt block.ply --views true_sparse --tau " + std::string(taus) + ThreadsArg(settings);
   for (const std::string run : {"colmap_poses", "known_poses"}) {
     if (fs::exists(dir / run / "fused.ply"))
-      Run(settings, dir, "evaluate_" + run, "evaluate --model " + run + "/fused.ply" + eval_args + " -o " + run + "/eval.json");
+      Run(settings, dir, "evaluate_" + run,
+          "evaluate --model " + run + "/fused.ply" + eval_args + " -o " + run + "/eval.json");
   }
   // COLMAP's own fusion of the same depth maps (known poses), as the
   // baseline for ours: a workspace in COLMAP's dense layout around them.
@@ -182,34 +186,43 @@ void BenchBlock(const Settings& settings) {
     fs::create_directories(ws / "stereo");
     fs::create_directory_symlink(dir / "known_poses" / "images", ws / "images");
     fs::create_directory_symlink(dir / "known_poses" / "sparse", ws / "sparse");
-    fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "depth_maps", ws / "stereo" / "depth_maps");
-    fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "normal_maps", ws / "stereo" / "normal_maps");
+    fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "depth_maps",
+                                 ws / "stereo" / "depth_maps");
+    fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "normal_maps",
+                                 ws / "stereo" / "normal_maps");
     {
       std::ofstream cfg(ws / "stereo" / "fusion.cfg");
-      for (const auto& e : fs::directory_iterator(dir / "known_poses" / "dense" / "stereo" / "depth_maps")) {
+      for (const auto& e :
+           fs::directory_iterator(dir / "known_poses" / "dense" / "stereo" / "depth_maps")) {
         const std::string name = e.path().filename().string();
         const std::string suffix = ".geometric.bin";
-        if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+        if (name.size() > suffix.size() &&
+            name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
           cfg << name.substr(0, name.size() - suffix.size()) << "\n";
       }
     }
-    const std::string command = "cd " + Quote(dir.string()) + " && colmap stereo_fusion --workspace_path " +
-                                Quote(ws.string()) + " --input_type geometric --output_path known_poses/stereo_fusion.ply" +
-                                " --StereoFusion.num_threads " + std::to_string(settings.threads > 0 ? settings.threads : -1) +
-                                " > stereo_fusion.log 2>&1";
+    const std::string command =
+        "cd " + Quote(dir.string()) + " && colmap stereo_fusion --workspace_path " +
+        Quote(ws.string()) + " --input_type geometric --output_path known_poses/stereo_fusion.ply" +
+        " --StereoFusion.num_threads " +
+        std::to_string(settings.threads > 0 ? settings.threads : -1) + " > stereo_fusion.log 2>&1";
     const auto start = std::chrono::steady_clock::now();
     const int status = std::system(command.c_str());
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-      t_stereo_fusion = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      t_stereo_fusion =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       Run(settings, dir, "evaluate_stereo_fusion",
-          "evaluate --model known_poses/stereo_fusion.ply" + eval_args + " -o known_poses/stereo_fusion_eval.json");
+          "evaluate --model known_poses/stereo_fusion.ply" + eval_args +
+              " -o known_poses/stereo_fusion_eval.json");
     } else {
       std::printf("  COLMAP stereo_fusion failed: see %s\n", (dir / "stereo_fusion.log").c_str());
     }
   }
 
-  std::printf("\n  | poses | registered | centres vs truth (RMS) | P | R | F at %.3f m | F at %.3f m | reconstruct |\n",
-              tau, 2 * tau);
+  std::printf(
+      "\n  | poses | registered | centres vs truth (RMS) | P | R | F at %.3f m | F at %.3f m | "
+      "reconstruct |\n",
+      tau, 2 * tau);
   std::printf("  |---|---|---|---|---|---|---|---|\n");
   for (const std::string run : {"colmap_poses", "known_poses"}) {
     const nlohmann::json summary = ReadJson(dir / run / "summary.json");
@@ -218,12 +231,12 @@ void BenchBlock(const Settings& settings) {
     int matched = 0;
     double rms = -1;
     if (fs::exists(dir / run / "sparse"))
-      rms = reconstruction::CentreRms(reconstruction::ReadSparseModel((dir / run / "sparse").string()), true_centres,
-                                      &matched);
+      rms = reconstruction::CentreRms(
+          reconstruction::ReadSparseModel((dir / run / "sparse").string()), true_centres, &matched);
     std::printf("  | %s | %d of %zu | %.3f m | %.3f | %.3f | %.3f | %.3f | %.0f s |\n",
-                run == "colmap_poses" ? "COLMAP (GPS-aligned)" : "known", summary.value("registered", 0),
-                true_images.size(), rms, s.precision, s.recall, s.f, s2.f,
-                run == "colmap_poses" ? t_colmap : t_known);
+                run == "colmap_poses" ? "COLMAP (GPS-aligned)" : "known",
+                summary.value("registered", 0), true_images.size(), rms, s.precision, s.recall, s.f,
+                s2.f, run == "colmap_poses" ? t_colmap : t_known);
   }
   for (const std::string run : {"colmap_poses", "known_poses"}) {
     std::printf("  stages, %s:\n", run.c_str());
@@ -239,11 +252,13 @@ void BenchBlock(const Settings& settings) {
   const Score theirs = ScoreAt(ReadJson(dir / "known_poses" / "stereo_fusion_eval.json"), 0);
   std::printf("\n  fusion of the known-pose depth maps at %.3f m:\n", tau);
   std::printf("  | fusion | P | R | F | time |\n  |---|---|---|---|---|\n");
-  std::printf("  | ours | %.3f | %.3f | %.3f | %.1f s |\n", ours.precision, ours.recall, ours.f, t_ours);
-  std::printf("  | COLMAP stereo_fusion | %.3f | %.3f | %.3f | %.1f s |\n", theirs.precision, theirs.recall, theirs.f,
-              t_stereo_fusion);
+  std::printf("  | ours | %.3f | %.3f | %.3f | %.1f s |\n", ours.precision, ours.recall, ours.f,
+              t_ours);
+  std::printf("  | COLMAP stereo_fusion | %.3f | %.3f | %.3f | %.1f s |\n", theirs.precision,
+              theirs.recall, theirs.f, t_stereo_fusion);
   if (ours.f > 0 && theirs.f > 0 && t_stereo_fusion > 0 && t_ours > 0)
-    std::printf("  ratios ours/COLMAP: F %.3f, time %.3f\n", ours.f / theirs.f, t_ours / t_stereo_fusion);
+    std::printf("  ratios ours/COLMAP: F %.3f, time %.3f\n", ours.f / theirs.f,
+                t_ours / t_stereo_fusion);
 }
 
 // ----------------------------------------------------------------- temple --
@@ -257,7 +272,8 @@ double ObjectSize(const fs::path& readme) {
   const std::regex triple(R"(\(\s*([-0-9.eE]+)\s+([-0-9.eE]+)\s+([-0-9.eE]+)\s*\))");
   std::vector<Eigen::Vector3d> corners;
   const std::string s = text.str();
-  for (auto it = std::sregex_iterator(s.begin(), s.end(), triple); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(s.begin(), s.end(), triple); it != std::sregex_iterator();
+       ++it) {
     corners.emplace_back(std::stod((*it)[1]), std::stod((*it)[2]), std::stod((*it)[3]));
   }
   return corners.size() >= 2 ? (corners[1] - corners[0]).norm() : -1;
@@ -265,14 +281,16 @@ double ObjectSize(const fs::path& readme) {
 
 void BenchTemple(const Settings& settings) {
   const fs::path photos = fs::absolute(fs::path(settings.data) / "mvs" / "temple_ring");
-  std::printf("\n== temple: templeRing, real photos with calibrated cameras (%s) ==\n", photos.c_str());
+  std::printf("\n== temple: templeRing, real photos with calibrated cameras (%s) ==\n",
+              photos.c_str());
   if (!fs::exists(photos / "templeR_par.txt")) {
     std::printf("  skipped: no %s\n", (photos / "templeR_par.txt").c_str());
     return;
   }
   const fs::path dir = fs::absolute(fs::path(settings.work) / "temple");
   fs::create_directories(dir);
-  if (Run(settings, dir, "import_cameras", "import-cameras " + Quote((photos / "templeR_par.txt").string()) + " -o cameras") < 0)
+  if (Run(settings, dir, "import_cameras",
+          "import-cameras " + Quote((photos / "templeR_par.txt").string()) + " -o cameras") < 0)
     return;
   const auto cameras = scenes::ReadColmapTextModel((dir / "cameras").string());
   const scenes::Camera& c = cameras.cameras.front().second;
@@ -282,24 +300,28 @@ void BenchTemple(const Settings& settings) {
   // Inliers of the alignment within 2 % of the object.
   char max_error[32];
   std::snprintf(max_error, sizeof max_error, "%.5f", 0.02 * size);
-  const double t = Run(settings, dir, "reconstruct",
-                       "reconstruct --photos " + Quote(photos.string()) + " --camera-params " + params +
-                           " --reference cameras/reference_positions.txt --alignment-max-error " + max_error +
-                           " -o colmap_poses" + ThreadsArg(settings));
+  const double t =
+      Run(settings, dir, "reconstruct",
+          "reconstruct --photos " + Quote(photos.string()) + " --camera-params " + params +
+              " --reference cameras/reference_positions.txt --alignment-max-error " + max_error +
+              " -o colmap_poses" + ThreadsArg(settings));
   const nlohmann::json summary = ReadJson(dir / "colmap_poses" / "summary.json");
   const double rms = summary.value("reference_rms_m", -1.0);
-  std::printf("  | registered | centres vs given cameras (RMS, similarity-aligned) | object size (bbox diagonal) | "
-              "share | fused points | mesh faces | reconstruct |\n  |---|---|---|---|---|---|---|\n");
-  std::printf("  | %d of %zu | %.5f | %.4f | %.2f %% | %ld | %ld | %.0f s |\n", summary.value("registered", 0),
-              cameras.images.size(), rms, size, 100 * rms / size, summary.value("fused_points", 0L),
-              summary.value("mesh_faces", 0L), t);
+  std::printf(
+      "  | registered | centres vs given cameras (RMS, similarity-aligned) | object size (bbox "
+      "diagonal) | "
+      "share | fused points | mesh faces | reconstruct |\n  |---|---|---|---|---|---|---|\n");
+  std::printf("  | %d of %zu | %.5f | %.4f | %.2f %% | %ld | %ld | %.0f s |\n",
+              summary.value("registered", 0), cameras.images.size(), rms, size, 100 * rms / size,
+              summary.value("fused_points", 0L), summary.value("mesh_faces", 0L), t);
   PrintStages(summary);
   // Pictures: each model seen from two photos, beside the photo.
   for (const std::string photo : {"templeR0013.png", "templeR0022.png"}) {
     for (const std::string model : {"fused", "mesh"}) {
-      Run(settings, dir, "snapshot", "snapshot colmap_poses/" + model + ".ply --view " + photo +
-                                         " --sparse colmap_poses/sparse --photos " + Quote(photos.string()) + " -o " +
-                                         model + "_" + photo);
+      Run(settings, dir, "snapshot",
+          "snapshot colmap_poses/" + model + ".ply --view " + photo +
+              " --sparse colmap_poses/sparse --photos " + Quote(photos.string()) + " -o " + model +
+              "_" + photo);
     }
   }
   std::printf("  pictures: %s/{fused,mesh}_templeR00{13,22}.png\n", dir.c_str());
@@ -313,7 +335,8 @@ void BenchTemple(const Settings& settings) {
 void TurinCheckPhotos(const fs::path& out) {
   const fs::path aligned = out / "colmap" / "aligned";
   if (!fs::exists(aligned)) {
-    std::printf("  check photos: no %s (the position-prior adjustment did not run)\n", aligned.c_str());
+    std::printf("  check photos: no %s (the position-prior adjustment did not run)\n",
+                aligned.c_str());
     return;
   }
   std::map<std::string, Eigen::Vector3d> rtk;
@@ -343,34 +366,44 @@ void TurinCheckPhotos(const fs::path& out) {
       ++n;
     }
   }
-  std::printf("  check photos (two folds, priors on the other half): %d photos, %.3f m RMS (horizontal %.3f, "
-              "vertical %.3f); RTK sigma %.3f, %.3f, %.3f m\n",
-              n, std::sqrt(sum / n), std::sqrt(sum_h / n), std::sqrt(sum_v / n), sigma.x(), sigma.y(), sigma.z());
+  std::printf(
+      "  check photos (two folds, priors on the other half): %d photos, %.3f m RMS (horizontal "
+      "%.3f, "
+      "vertical %.3f); RTK sigma %.3f, %.3f, %.3f m\n",
+      n, std::sqrt(sum / n), std::sqrt(sum_h / n), std::sqrt(sum_v / n), sigma.x(), sigma.y(),
+      sigma.z());
 }
 
 void BenchTurin(const Settings& settings) {
   const fs::path photos = fs::absolute(fs::path(settings.data) / "drone" / "turin_nadir");
-  std::printf("\n== turin: real DJI nadir flight (%s), EXIF intrinsics and GPS ==\n", photos.c_str());
+  std::printf("\n== turin: real DJI nadir flight (%s), EXIF intrinsics and GPS ==\n",
+              photos.c_str());
   if (!fs::exists(photos)) {
     std::printf("  skipped: no %s\n", photos.c_str());
     return;
   }
   const fs::path dir = fs::absolute(fs::path(settings.work) / "turin");
   fs::create_directories(dir);
-  const double t = Run(settings, dir, "reconstruct",
-                       "reconstruct --photos " + Quote(photos.string()) + " -o colmap_poses" + ThreadsArg(settings));
+  const double t = Run(
+      settings, dir, "reconstruct",
+      "reconstruct --photos " + Quote(photos.string()) + " -o colmap_poses" + ThreadsArg(settings));
   const nlohmann::json summary = ReadJson(dir / "colmap_poses" / "summary.json");
-  std::printf("  | registered | centres vs RTK, aligned only | after position priors | sparse points | fused points | "
-              "mesh faces | reconstruct |\n  |---|---|---|---|---|---|---|\n");
-  std::printf("  | %d of %d | %.3f m | %.3f m | %ld | %ld | %ld | %.0f s |\n", summary.value("registered", 0),
-              summary.value("photos", 0), summary.value("aligned_rms_m", -1.0), summary.value("reference_rms_m", -1.0),
-              summary.value("sparse_points", 0L), summary.value("fused_points", 0L), summary.value("mesh_faces", 0L),
-              t);
+  std::printf(
+      "  | registered | centres vs RTK, aligned only | after position priors | sparse points | "
+      "fused points | "
+      "mesh faces | reconstruct |\n  |---|---|---|---|---|---|---|\n");
+  std::printf("  | %d of %d | %.3f m | %.3f m | %ld | %ld | %ld | %.0f s |\n",
+              summary.value("registered", 0), summary.value("photos", 0),
+              summary.value("aligned_rms_m", -1.0), summary.value("reference_rms_m", -1.0),
+              summary.value("sparse_points", 0L), summary.value("fused_points", 0L),
+              summary.value("mesh_faces", 0L), t);
   PrintStages(summary);
   TurinCheckPhotos(dir / "colmap_poses");
   for (const std::string model : {"fused", "mesh"}) {
-    Run(settings, dir, "snapshot", "snapshot colmap_poses/" + model + ".ply --view top -o " + model + "_top.png");
-    Run(settings, dir, "snapshot", "snapshot colmap_poses/" + model + ".ply --view oblique -o " + model + "_oblique.png");
+    Run(settings, dir, "snapshot",
+        "snapshot colmap_poses/" + model + ".ply --view top -o " + model + "_top.png");
+    Run(settings, dir, "snapshot",
+        "snapshot colmap_poses/" + model + ".ply --view oblique -o " + model + "_oblique.png");
   }
   Run(settings, dir, "snapshot",
       "snapshot colmap_poses/fused.ply --view DJI_0170.JPG --sparse colmap_poses/sparse --photos " +
@@ -408,15 +441,18 @@ int main(int argc, char** argv) {
     } else if (arg == "--aeroscan") {
       settings.aeroscan = value();
     } else {
-      std::fprintf(stderr,
-                   "usage: bench_reconstruction [--sets block,temple,turin] [--data DIR] [--work DIR] "
-                   "[--image-width N] [--threads N] [--aeroscan BIN]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_reconstruction [--sets block,temple,turin] [--data DIR] [--work DIR] "
+          "[--image-width N] [--threads N] [--aeroscan BIN]\n");
       return arg == "--help" || arg == "-h" ? 0 : 2;
     }
   }
   for (const std::string& set : settings.sets) {
     if (set != "block" && set != "temple" && set != "turin") {
-      std::fprintf(stderr, "bench_reconstruction: --sets: unknown set '%s' (block, temple, turin)\n", set.c_str());
+      std::fprintf(stderr,
+                   "bench_reconstruction: --sets: unknown set '%s' (block, temple, turin)\n",
+                   set.c_str());
       return 2;
     }
   }
@@ -426,8 +462,8 @@ int main(int argc, char** argv) {
   }
   settings.aeroscan = fs::absolute(settings.aeroscan).string();
   settings.data = fs::absolute(settings.data).string();
-  std::printf("bench_reconstruction: %s, data %s, work %s\n", settings.aeroscan.c_str(), settings.data.c_str(),
-              settings.work.c_str());
+  std::printf("bench_reconstruction: %s, data %s, work %s\n", settings.aeroscan.c_str(),
+              settings.data.c_str(), settings.work.c_str());
   for (const std::string& set : settings.sets) {
     if (set == "block") BenchBlock(settings);
     if (set == "temple") BenchTemple(settings);

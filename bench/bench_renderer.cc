@@ -39,8 +39,14 @@ void BM_RenderPhoto(benchmark::State& state) {
 }
 
 // Args: samples per pixel, with depth.
-BENCHMARK(BM_RenderPhoto)->Args({4, 1})->Args({4, 0})->Args({1, 1})->Args({16, 0})
-    ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+BENCHMARK(BM_RenderPhoto)
+    ->Args({4, 1})
+    ->Args({4, 0})
+    ->Args({1, 1})
+    ->Args({16, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(3.0);
 
 }  // namespace
 }  // namespace aeroscan::scenes

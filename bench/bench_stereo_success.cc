@@ -16,6 +16,8 @@
 //
 // Defaults: the demo's photos (p4pro at 1000 px) and the default block demo's
 // tolerance (tau = 3 x GSD = 0.30 m, GSD at 67 m).
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -26,13 +28,12 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <sstream>
-#include <unistd.h>
 #include <string>
 #include <vector>
 
+#include "base/atomic_file.h"
 #include "reconstruction/mvs.h"
 #include "reconstruction/pipeline.h"
-#include "base/atomic_file.h"
 #include "scenes/camera.h"
 #include "scenes/colmap_model.h"
 #include "scenes/renderer.h"
@@ -86,9 +87,11 @@ struct Measured {
   long pixels = 0, with_depth = 0, correct = 0;
 };
 
-Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, int threads, const fs::path& work) {
+Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, int threads,
+                   const fs::path& work) {
   const scenes::Mesh plane = Plane(cfg.material, cfg.vertical);
-  const Eigen::Vector3d normal = cfg.vertical ? Eigen::Vector3d(0, -1, 0) : Eigen::Vector3d(0, 0, 1);
+  const Eigen::Vector3d normal =
+      cfg.vertical ? Eigen::Vector3d(0, -1, 0) : Eigen::Vector3d(0, 0, 1);
   // The reference sits at `incidence` from the normal, tilted in the vertical
   // plane for a facade (looking up or down at it) and toward south for the
   // ground; the sources swing +-theta about the axis normal to the look
@@ -103,7 +106,8 @@ Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, 
   baseline.normalize();
   const Eigen::Vector3d axis = to_ref.cross(baseline).normalized();
   const double th = cfg.theta_deg * M_PI / 180;
-  std::vector<Eigen::Vector3d> centres = {ref_centre, target + Rotate(ref_centre - target, axis, th),
+  std::vector<Eigen::Vector3d> centres = {ref_centre,
+                                          target + Rotate(ref_centre - target, axis, th),
                                           target + Rotate(ref_centre - target, axis, -th)};
   const bool one_attitude = cfg.sweep == "baseline";
   if (one_attitude) {
@@ -171,7 +175,8 @@ Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, 
     reconstruction::ComputeDepthMaps(model, work.string(), dense.string(), mvs);
   } catch (const std::exception& e) {
     // Counted as nothing reconstructed, and said.
-    std::fprintf(stderr, "bench_stereo_success: MVS failed at theta %.1f: %s\n", cfg.theta_deg, e.what());
+    std::fprintf(stderr, "bench_stereo_success: MVS failed at theta %.1f: %s\n", cfg.theta_deg,
+                 e.what());
   }
   // The reference's central half (what all three photos see at every angle
   // swept): the share of its pixels on the plane whose depth is within tau.
@@ -212,13 +217,19 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (a == "--out") out_path = next();
-    else if (a == "--width") width = std::stoi(next());
-    else if (a == "--tau") tau = std::stod(next());
-    else if (a == "--threads") threads = std::stoi(next());
-    else if (a == "--sweeps") sweeps = next();
+    if (a == "--out")
+      out_path = next();
+    else if (a == "--width")
+      width = std::stoi(next());
+    else if (a == "--tau")
+      tau = std::stod(next());
+    else if (a == "--threads")
+      threads = std::stoi(next());
+    else if (a == "--sweeps")
+      sweeps = next();
     else {
-      std::cerr << "bench_stereo_success: unknown option " << a << " (see the header of bench_stereo_success.cc)\n";
+      std::cerr << "bench_stereo_success: unknown option " << a
+                << " (see the header of bench_stereo_success.cc)\n";
       return 2;
     }
   }
@@ -228,13 +239,15 @@ int main(int argc, char** argv) {
   // One factor at a time around a strip's working point (5 degrees, 20
   // degrees incidence, the nominal distance), on two facade and two
   // horizontal materials of the scenes.
-  const std::vector<std::pair<scenes::Material, bool>> materials = {{scenes::Material::kPlaster, true},
-                                                                    {scenes::Material::kBrick, true},
-                                                                    {scenes::Material::kRoofGravel, false},
-                                                                    {scenes::Material::kPaving, false}};
+  const std::vector<std::pair<scenes::Material, bool>> materials = {
+      {scenes::Material::kPlaster, true},
+      {scenes::Material::kBrick, true},
+      {scenes::Material::kRoofGravel, false},
+      {scenes::Material::kPaving, false}};
   std::vector<Config> configs;
   for (const auto& [material, vertical] : materials) {
-    for (double theta : {1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0})
+    for (double theta :
+         {1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0})
       configs.push_back({material, vertical, theta, 20, nominal_m, "angle"});
     for (double inc : {0.0, 30.0, 45.0, 55.0, 65.0, 72.0, 78.0, 84.0})
       configs.push_back({material, vertical, 5, inc, nominal_m, "incidence"});
@@ -244,27 +257,31 @@ int main(int argc, char** argv) {
       configs.push_back({material, vertical, 10, 30, nominal_m, "baseline", psi});
   }
   if (!sweeps.empty())
-    configs.erase(std::remove_if(configs.begin(), configs.end(),
-                                 [&](const Config& c) { return sweeps.find(c.sweep) == std::string::npos; }),
-                  configs.end());
-  const fs::path work = fs::temp_directory_path() / ("bench_stereo_success_" + std::to_string(::getpid()));
+    configs.erase(
+        std::remove_if(configs.begin(), configs.end(),
+                       [&](const Config& c) { return sweeps.find(c.sweep) == std::string::npos; }),
+        configs.end());
+  const fs::path work =
+      fs::temp_directory_path() / ("bench_stereo_success_" + std::to_string(::getpid()));
   std::ostringstream csv;
-  csv << "material,surface,sweep,theta_deg,incidence_deg,distance_m,baseline_deg,gsd_m,tau_m,pixels,with_depth,correct,share\n";
-  std::printf("%-11s %-8s %-9s %6s %6s %7s %6s %8s %8s\n", "material", "surface", "sweep", "theta", "incid", "dist_m",
-              "base", "depth", "correct");
+  csv << "material,surface,sweep,theta_deg,incidence_deg,distance_m,baseline_deg,gsd_m,tau_m,"
+         "pixels,with_depth,correct,share\n";
+  std::printf("%-11s %-8s %-9s %6s %6s %7s %6s %8s %8s\n", "material", "surface", "sweep", "theta",
+              "incid", "dist_m", "base", "depth", "correct");
   for (const Config& c : configs) {
     const Measured m = RunConfig(c, camera, tau, threads, work);
     const double share = m.pixels ? static_cast<double>(m.correct) / m.pixels : 0;
     const double with = m.pixels ? static_cast<double>(m.with_depth) / m.pixels : 0;
     const char* surface = c.vertical ? "facade" : "ground";
-    std::printf("%-11s %-8s %-9s %6.1f %6.1f %7.1f %6.1f %8.3f %8.3f\n", scenes::MaterialName(c.material), surface,
-                c.sweep.c_str(), c.theta_deg, c.incidence_deg, c.distance_m, c.baseline_deg, with, share);
+    std::printf("%-11s %-8s %-9s %6.1f %6.1f %7.1f %6.1f %8.3f %8.3f\n",
+                scenes::MaterialName(c.material), surface, c.sweep.c_str(), c.theta_deg,
+                c.incidence_deg, c.distance_m, c.baseline_deg, with, share);
     std::fflush(stdout);
     char line[256];
     std::snprintf(line, sizeof line, "%s,%s,%s,%.1f,%.1f,%.2f,%.1f,%.4f,%.3f,%ld,%ld,%ld,%.4f\n",
-                  scenes::MaterialName(c.material), surface, c.sweep.c_str(), c.theta_deg, c.incidence_deg,
-                  c.distance_m, c.baseline_deg, c.distance_m / camera.fx, tau, m.pixels, m.with_depth, m.correct,
-                  share);
+                  scenes::MaterialName(c.material), surface, c.sweep.c_str(), c.theta_deg,
+                  c.incidence_deg, c.distance_m, c.baseline_deg, c.distance_m / camera.fx, tau,
+                  m.pixels, m.with_depth, m.correct, share);
     csv << line;
   }
   WriteFileAtomically(out_path, [&](std::ostream& o) { o << csv.str(); });

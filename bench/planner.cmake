@@ -23,3 +23,6 @@ target_include_directories(bench_free_space_safety PRIVATE ${PROJECT_SOURCE_DIR}
 target_compile_definitions(bench_free_space_safety PRIVATE AEROSCAN_CLI_PATH="$<TARGET_FILE:aeroscan>")
 target_link_libraries(bench_free_space_safety PRIVATE aeroscan_planner aeroscan_scenes nlohmann_json::nlohmann_json)
 add_dependencies(bench_free_space_safety aeroscan)
+target_compile_options(bench_planner PRIVATE ${AEROSCAN_WARNINGS})
+target_compile_options(bench_closed_loop PRIVATE ${AEROSCAN_WARNINGS})
+target_compile_options(bench_free_space_safety PRIVATE ${AEROSCAN_WARNINGS})

@@ -8,6 +8,7 @@ target_compile_definitions(bench_reconstruction PRIVATE AEROSCAN_DEFAULT_DATA_DI
                            AEROSCAN_BIN_PATH="$<TARGET_FILE:aeroscan>")
 target_link_libraries(bench_reconstruction PRIVATE aeroscan_reconstruction aeroscan_scenes nlohmann_json::nlohmann_json)
 add_dependencies(bench_reconstruction aeroscan)
+target_compile_options(bench_reconstruction PRIVATE ${AEROSCAN_WARNINGS})
 
 # Stereo success against view geometry (predicted recall's calibration).
 # Run: build/bench/bench_stereo_success --out docs/calibration/stereo_success.csv
@@ -16,4 +17,4 @@ add_executable(bench_stereo_success bench_stereo_success.cc)
 target_include_directories(bench_stereo_success PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_stereo_success PRIVATE aeroscan_reconstruction aeroscan_scenes opencv_core
                       opencv_imgproc opencv_imgcodecs OpenMP::OpenMP_CXX)
-target_compile_options(bench_stereo_success PRIVATE -Wall -Wextra)
+target_compile_options(bench_stereo_success PRIVATE ${AEROSCAN_WARNINGS})

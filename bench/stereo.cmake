@@ -7,4 +7,4 @@ add_executable(bench_stereo ${CMAKE_CURRENT_SOURCE_DIR}/bench_stereo.cc)
 target_include_directories(bench_stereo PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_stereo PRIVATE aeroscan_stereo aeroscan_scenes nlohmann_json::nlohmann_json
                       opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d OpenMP::OpenMP_CXX)
-target_compile_options(bench_stereo PRIVATE -Wall -Wextra)
+target_compile_options(bench_stereo PRIVATE ${AEROSCAN_WARNINGS})

@@ -8,7 +8,7 @@ function(aeroscan_add_module name)
   add_library(aeroscan_${name} STATIC ${ARG_SOURCES})
   target_include_directories(aeroscan_${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(aeroscan_${name} PUBLIC ${ARG_PUBLIC_LIBS} PRIVATE ${ARG_PRIVATE_LIBS})
-  target_compile_options(aeroscan_${name} PRIVATE -Wall -Wextra)
+  target_compile_options(aeroscan_${name} PRIVATE ${AEROSCAN_WARNINGS})
   set_target_properties(aeroscan_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
@@ -22,6 +22,7 @@ function(aeroscan_add_test module name)
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(${target} PRIVATE ${AEROSCAN_WARNINGS})
   # The binary under test is compiled in (an environment list would be split
   # by gtest_discover_tests); AEROSCAN_BIN in the environment overrides it.
   target_compile_definitions(${target} PRIVATE AEROSCAN_BIN_PATH="$<TARGET_FILE:aeroscan>")

@@ -25,8 +25,8 @@ constexpr char kPipeline[] =
 
 std::string MissingGridMessage(const std::string& why) {
   return std::string("Geoid: cannot use the EGM96 grid ") + kGrid + " (" + why +
-         "); install proj-data (Debian: apt-get install proj-data) or put " +
-         kGrid + " in a directory on PROJ_DATA.";
+         "); install proj-data (Debian: apt-get install proj-data) or put " + kGrid +
+         " in a directory on PROJ_DATA.";
 }
 
 // One PROJ context and operation per thread: PJ objects are not thread-safe,
@@ -54,16 +54,14 @@ class GeoidTransform {
 
   double Undulation(double latitude_deg, double longitude_deg) const {
     proj_errno_reset(pj_);
-    const PJ_COORD out =
-        proj_trans(pj_, PJ_FWD, proj_coord(longitude_deg, latitude_deg, 0.0, 0.0));
+    const PJ_COORD out = proj_trans(pj_, PJ_FWD, proj_coord(longitude_deg, latitude_deg, 0.0, 0.0));
     const double n = out.xyz.z;
     // EGM96 undulations lie within about [-107, 86] m; anything else means
     // the grid did not answer (out of coverage, unreadable file).
     if (proj_errno(pj_) != 0 || !std::isfinite(n) || std::abs(n) > 150.0) {
-      throw Error(MissingGridMessage(
-          "no undulation at latitude " + std::to_string(latitude_deg) +
-          ", longitude " + std::to_string(longitude_deg) + ": " +
-          proj_context_errno_string(ctx_, proj_errno(pj_))));
+      throw Error(MissingGridMessage("no undulation at latitude " + std::to_string(latitude_deg) +
+                                     ", longitude " + std::to_string(longitude_deg) + ": " +
+                                     proj_context_errno_string(ctx_, proj_errno(pj_))));
     }
     return n;
   }

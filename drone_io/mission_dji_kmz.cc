@@ -10,11 +10,11 @@
 #include <memory>
 #include <sstream>
 
+#include "base/atomic_file.h"
+#include "base/error.h"
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
 #include "drone_io/xml_lite.h"
-#include "base/atomic_file.h"
-#include "base/error.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

@@ -7,10 +7,10 @@
 #include <fstream>
 #include <iterator>
 
-#include "drone_io/mission_internal.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "drone_io/mission_internal.h"
 
 namespace aeroscan::drone_io {
 namespace internal {
@@ -329,11 +329,12 @@ void ExportOptions::Check() const {
   const OptionCheck check("ExportOptions");
   check.Require(!name.empty() && name.find('/') == std::string::npos, "name", name,
                 "must be a file name without folders");
-  check.Require(firmware == "px4" || firmware == "ardupilot", "firmware", firmware, "use px4 or ardupilot");
+  check.Require(firmware == "px4" || firmware == "ardupilot", "firmware", firmware,
+                "use px4 or ardupilot");
   check.Require(litchi_max_waypoints >= 5 && litchi_max_waypoints <= 99, "litchi_max_waypoints",
                 litchi_max_waypoints, "must be in [5, 99] (Litchi's limit is 99)");
-  check.Require(dji_height_mode == "relativeToStartPoint" || dji_height_mode == "WGS84", "dji_height_mode",
-                dji_height_mode, "use relativeToStartPoint or WGS84");
+  check.Require(dji_height_mode == "relativeToStartPoint" || dji_height_mode == "WGS84",
+                "dji_height_mode", dji_height_mode, "use relativeToStartPoint or WGS84");
 }
 
 void CheckExport(const scenes::FlightPlan& plan, MissionFormat format,

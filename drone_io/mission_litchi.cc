@@ -3,8 +3,8 @@
 // (altitudemode 0); the file carries no take-off position of its own.
 #include <sstream>
 
-#include "drone_io/mission_internal.h"
 #include "base/error.h"
+#include "drone_io/mission_internal.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

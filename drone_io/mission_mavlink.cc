@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "base/error.h"
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
-#include "base/error.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

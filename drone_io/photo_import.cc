@@ -7,10 +7,10 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "drone_io/geoid.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "drone_io/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -89,7 +89,8 @@ std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
       calibrated.Check("DewarpData");
       camera = calibrated;
       source = "DJI XMP DewarpData (" + d.date + "), principal point offset from " +
-               (has_centre ? std::string("CalibratedOpticalCenterX/Y") : std::string("the image centre"));
+               (has_centre ? std::string("CalibratedOpticalCenterX/Y")
+                           : std::string("the image centre"));
     } catch (const BadInputError& e) {
       source += "; DewarpData ignored: " + std::string(e.what());
     }
@@ -101,13 +102,16 @@ std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
 
 void PhotoImportOptions::Check() const {
   const OptionCheck check("PhotoImportOptions");
-  check.Require(min_altitude_amsl_m < max_altitude_amsl_m, "min_altitude_amsl_m", min_altitude_amsl_m,
-                fmt::format("must be below max_altitude_amsl_m ({})", FormatOptionValue(max_altitude_amsl_m)));
+  check.Require(min_altitude_amsl_m < max_altitude_amsl_m, "min_altitude_amsl_m",
+                min_altitude_amsl_m,
+                fmt::format("must be below max_altitude_amsl_m ({})",
+                            FormatOptionValue(max_altitude_amsl_m)));
   check.Require(min_relative_altitude_m < max_relative_altitude_m, "min_relative_altitude_m",
                 min_relative_altitude_m,
-                fmt::format("must be below max_relative_altitude_m ({})", FormatOptionValue(max_relative_altitude_m)));
-  check.Require(max_takeoff_disagreement_m > 0, "max_takeoff_disagreement_m", max_takeoff_disagreement_m,
-                "must be > 0 metres");
+                fmt::format("must be below max_relative_altitude_m ({})",
+                            FormatOptionValue(max_relative_altitude_m)));
+  check.Require(max_takeoff_disagreement_m > 0, "max_takeoff_disagreement_m",
+                max_takeoff_disagreement_m, "must be > 0 metres");
   check.Require(max_altitude_source_disagreement_m > 0, "max_altitude_source_disagreement_m",
                 max_altitude_source_disagreement_m, "must be > 0 metres");
 }
@@ -411,9 +415,10 @@ void WriteColmapCamera(const PhotoSet& set, const std::string& path) {
 std::string FeatureExtractorArguments(const PhotoSet& set) {
   const std::string model = scenes::ColmapModelName(set.camera);
   std::string params;
-  for (double p : scenes::ColmapParams(set.camera, model)) params += (params.empty() ? "" : ",") + Num(p, 7);
-  return "--ImageReader.camera_model " + model + "\n--ImageReader.single_camera 1\n--ImageReader.camera_params " +
-         params + "\n";
+  for (double p : scenes::ColmapParams(set.camera, model))
+    params += (params.empty() ? "" : ",") + Num(p, 7);
+  return "--ImageReader.camera_model " + model +
+         "\n--ImageReader.single_camera 1\n--ImageReader.camera_params " + params + "\n";
 }
 
 }  // namespace aeroscan::drone_io

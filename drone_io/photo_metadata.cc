@@ -1,11 +1,10 @@
 #include "drone_io/photo_metadata.h"
 
-#include <exiv2/exiv2.hpp>
-
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <mutex>
 #include <sstream>
@@ -44,8 +43,7 @@ void InitExiv2() {
 // an explicit '+' ("+44.47") for altitudes and angles.
 std::string Fixed(double value, int decimals, bool explicit_plus) {
   char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), value,
-                                 std::chars_format::fixed, decimals);
+  const auto res = std::to_chars(buf, buf + sizeof(buf), value, std::chars_format::fixed, decimals);
   std::string s(buf, res.ptr);
   if (explicit_plus && s[0] != '-') s.insert(s.begin(), '+');
   return s;
@@ -98,12 +96,11 @@ void SetByte(Exiv2::ExifData& exif, const char* key, const std::string& bytes) {
 
 // Reads an EXIF GPS coordinate: 3 rationals deg/min/sec and a ref letter
 // (S or W negates).
-std::optional<double> ReadDms(const Exiv2::ExifData& exif, const char* key,
-                              const char* ref_key, char negative_ref) {
+std::optional<double> ReadDms(const Exiv2::ExifData& exif, const char* key, const char* ref_key,
+                              char negative_ref) {
   const auto it = exif.findKey(Exiv2::ExifKey(key));
   if (it == exif.end() || it->count() < 3) return std::nullopt;
-  double deg = RationalToDouble(it->toRational(0)) +
-               RationalToDouble(it->toRational(1)) / 60.0 +
+  double deg = RationalToDouble(it->toRational(0)) + RationalToDouble(it->toRational(1)) / 60.0 +
                RationalToDouble(it->toRational(2)) / 3600.0;
   const auto ref = exif.findKey(Exiv2::ExifKey(ref_key));
   if (ref != exif.end() && !ref->toString().empty() &&
@@ -124,15 +121,17 @@ std::string XmpString(const Exiv2::XmpData& xmp, const std::string& key) {
 }
 
 // The exiv2 key of a drone-dji XMP property.
-std::string DjiKey(const std::string& name) { return std::string("Xmp.") + kDjiPrefix + "." + name; }
+std::string DjiKey(const std::string& name) {
+  return std::string("Xmp.") + kDjiPrefix + "." + name;
+}
 
 std::optional<double> DjiNumber(const Exiv2::XmpData& xmp, const std::string& name) {
   const std::string text = XmpString(xmp, DjiKey(name));
   return text.empty() ? std::nullopt : ParseNumber(text);
 }
 
-void SetDji(Exiv2::XmpData& xmp, const std::string& name,
-            const std::optional<double>& value, int decimals, bool explicit_plus) {
+void SetDji(Exiv2::XmpData& xmp, const std::string& name, const std::optional<double>& value,
+            int decimals, bool explicit_plus) {
   if (value) {
     xmp[DjiKey(name)] = Fixed(*value, decimals, explicit_plus);
   }
@@ -312,7 +311,8 @@ std::optional<DewarpData> ParseDewarpData(const std::string& text) {
   if (semicolon == std::string::npos) return std::nullopt;
   DewarpData d;
   d.date = text.substr(0, semicolon);
-  double* const fields[] = {&d.fx, &d.fy, &d.cx_offset, &d.cy_offset, &d.k1, &d.k2, &d.p1, &d.p2, &d.k3};
+  double* const fields[] = {&d.fx, &d.fy, &d.cx_offset, &d.cy_offset, &d.k1,
+                            &d.k2, &d.p1, &d.p2,        &d.k3};
   std::istringstream in(text.substr(semicolon + 1));
   std::string item;
   size_t n = 0;
@@ -329,7 +329,8 @@ std::optional<DewarpData> ParseDewarpData(const std::string& text) {
 std::string FormatDewarpData(const DewarpData& d) {
   std::ostringstream out;
   out << d.date << ";" << Fixed(d.fx, 7, false);
-  for (double v : {d.fy, d.cx_offset, d.cy_offset, d.k1, d.k2, d.p1, d.p2, d.k3}) out << "," << Fixed(v, 7, false);
+  for (double v : {d.fy, d.cx_offset, d.cy_offset, d.k1, d.k2, d.p1, d.p2, d.k3})
+    out << "," << Fixed(v, 7, false);
   return out.str();
 }
 

@@ -32,12 +32,12 @@ DewarpData DewarpDataOfCamera(const scenes::Camera& camera, double centre_x, dou
                               const std::string& date);
 
 struct PhotoMetadata {
-  std::string make;   // EXIF Make, e.g. "DJI"
-  std::string model;  // EXIF Model, e.g. "FC6360"
-  double focal_length_mm = 0;        // EXIF FocalLength
-  int focal_length_35mm = 0;         // EXIF FocalLengthIn35mmFilm
-  int width = 0, height = 0;         // EXIF PixelX/YDimension
-  std::string datetime;              // "YYYY:MM:DD HH:MM:SS"
+  std::string make;            // EXIF Make, e.g. "DJI"
+  std::string model;           // EXIF Model, e.g. "FC6360"
+  double focal_length_mm = 0;  // EXIF FocalLength
+  int focal_length_35mm = 0;   // EXIF FocalLengthIn35mmFilm
+  int width = 0, height = 0;   // EXIF PixelX/YDimension
+  std::string datetime;        // "YYYY:MM:DD HH:MM:SS"
 
   // EXIF GPS. gps_altitude_m is AMSL (GPSAltitudeRef 0) or, when negative,
   // below sea level (ref 1); reading returns the signed value.

@@ -6,18 +6,17 @@
 #include <ctime>
 #include <filesystem>
 #include <iomanip>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
-#include "drone_io/geoid.h"
-#include "drone_io/photo_metadata.h"
 #include "base/atomic_file.h"
-#include "scenes/colmap_model.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "drone_io/geoid.h"
+#include "drone_io/photo_metadata.h"
+#include "scenes/colmap_model.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -56,7 +55,8 @@ void SimulatorOptions::Check() const {
   const OptionCheck check("SimulatorOptions");
   check.Require(image_width == 0 || image_width >= 16, "image_width", image_width,
                 "must be 0 (full resolution) or at least 16 pixels");
-  check.Require(jpeg_quality >= 1 && jpeg_quality <= 100, "jpeg_quality", jpeg_quality, "must be in [1, 100]");
+  check.Require(jpeg_quality >= 1 && jpeg_quality <= 100, "jpeg_quality", jpeg_quality,
+                "must be in [1, 100]");
   ParseExifTime(start_datetime);
 }
 
@@ -106,8 +106,8 @@ SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::Fligh
     meta.height = camera.height;
     meta.datetime = FormatExifTime(t0 + static_cast<std::time_t>(std::lround(elapsed_s)));
     const scenes::GeodeticPoint geo = plan.georeference.ToGeodetic(wp.position);
-    const double amsl = EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg,
-                                          geo.ellipsoidal_height_m);
+    const double amsl =
+        EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
     meta.latitude_deg = geo.latitude_deg;
     meta.longitude_deg = geo.longitude_deg;
     meta.gps_altitude_m = amsl;  // EXIF GPSAltitude is above sea level, as DJI writes it
@@ -165,25 +165,24 @@ SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::Fligh
   }
   scenes::WriteColmapTextModel((fs::path(output_dir) / "true" / "sparse").string(), camera,
                                colmap_images);
-  nlohmann::json summary = {{"schema", "aeroscan.photos"},
-                            {"version", 1},
-                            {"camera",
-                             {{"width", camera.width},
-                              {"height", camera.height},
-                              {"fx", camera.fx},
-                              {"fy", camera.fy},
-                              {"cx", camera.cx},
-                              {"cy", camera.cy}}},
-                            {"altitude_references",
-                             "up_m: above take-off; amsl_m: EGM96; ellipsoidal_height_m: WGS84"},
-                            {"photos", photos}};
+  nlohmann::json summary = {
+      {"schema", "aeroscan.photos"},
+      {"version", 1},
+      {"camera",
+       {{"width", camera.width},
+        {"height", camera.height},
+        {"fx", camera.fx},
+        {"fy", camera.fy},
+        {"cx", camera.cx},
+        {"cy", camera.cy}}},
+      {"altitude_references", "up_m: above take-off; amsl_m: EGM96; ellipsoidal_height_m: WGS84"},
+      {"photos", photos}};
   WriteFileAtomically((fs::path(output_dir) / "photos.json").string(),
                       [&](std::ostream& out) { out << summary.dump(2) << "\n"; });
   SimulationSummary result;
   result.photos = index;
   result.images_dir = images_dir;
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

@@ -6,8 +6,8 @@
 
 #include <string>
 
-#include "scenes/flight_plan.h"
 #include "base/progress.h"
+#include "scenes/flight_plan.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 
@@ -18,7 +18,7 @@ struct SimulatorOptions {
   // Photos are rendered at this width (height keeps the aspect ratio); 0 =
   // the plan camera's full resolution. EXIF reports the rendered size.
   int image_width = 0;
-  int jpeg_quality = 92;  // 1..100
+  int jpeg_quality = 92;    // 1..100
   bool write_depth = true;  // true/depth/NAME.bin (COLMAP dense-map layout)
   // Time stamp of the first photo (EXIF DateTimeOriginal); later photos add
   // the plan's flight time.

@@ -22,7 +22,6 @@ constexpr double kEscapeMinZ = 0.1;
 // Offsets off the surface so a ray does not hit the face it starts on.
 constexpr double kNudge = 0.02;
 
-
 void TangentFrame(const Eigen::Vector3d& n, Eigen::Vector3d* u, Eigen::Vector3d* v) {
   const Eigen::Vector3d a =
       std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
@@ -158,7 +157,8 @@ bool CoverageModel::Sees(int s, const Eigen::Vector3d& center) const {
   return Sees(s, center, d_max_, cos_incidence_);
 }
 
-bool CoverageModel::Sees(int s, const Eigen::Vector3d& center, double max_distance, double cos_incidence) const {
+bool CoverageModel::Sees(int s, const Eigen::Vector3d& center, double max_distance,
+                         double cos_incidence) const {
   const SurfaceSample& sample = samples_[s];
   const Eigen::Vector3d d = center - sample.position;
   const double dist2 = d.squaredNorm();
@@ -170,7 +170,8 @@ bool CoverageModel::Sees(int s, const Eigen::Vector3d& center, double max_distan
 BinMask CoverageModel::BinsSeenFrom(int s, const Eigen::Vector3d& center) const {
   if (!Sees(s, center)) return 0;
   const Eigen::Vector3d dir = (center - samples_[s].position).normalized();
-  const Eigen::Vector3d local(dir.dot(tangent_u_[s]), dir.dot(tangent_v_[s]), dir.dot(samples_[s].normal));
+  const Eigen::Vector3d local(dir.dot(tangent_u_[s]), dir.dot(tangent_v_[s]),
+                              dir.dot(samples_[s].normal));
   BinMask mask = 0;
   for (int b = 0; b < bins_; ++b) {
     if (bin_dirs_[b].dot(local) >= cos_bin_radius_) mask |= BinMask(1) << b;
@@ -302,7 +303,8 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
       std::vector<double> dist;
       for (int s : c.seen_samples) dist.push_back((samples[s].position - c.position).norm());
       std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
-      const double step = dist[dist.size() / 2] * std::tan(scenes::DegToRad(options.strip_angle_deg));
+      const double step =
+          dist[dist.size() / 2] * std::tan(scenes::DegToRad(options.strip_angle_deg));
       c.strip_half_span_m = step * (photos - 1) / 2;
       std::vector<scenes::DroneAttitude> kept;
       for (const auto& a : c.orientations) {
@@ -334,8 +336,9 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
         const int s = c.seen_samples[e];
         int run = 0;
         for (size_t k = 0; k < poses.size() && run < window; ++k) {
-          const bool sees = model.InFrustum(poses[k], samples[s].position) &&
-                            ((centres[k] - c.position).squaredNorm() < 1e-12 || model.Sees(s, centres[k]));
+          const bool sees =
+              model.InFrustum(poses[k], samples[s].position) &&
+              ((centres[k] - c.position).squaredNorm() < 1e-12 || model.Sees(s, centres[k]));
           run = sees ? run + 1 : 0;
         }
         if (run >= window) bits[e / 64] |= 1ull << (e % 64);
@@ -347,7 +350,8 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
 }
 
 std::vector<Eigen::Vector3d> CandidatePosition::PhotoCentres(int o) const {
-  const Eigen::Vector3d step = o < static_cast<int>(strip_step.size()) ? strip_step[o] : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d step =
+      o < static_cast<int>(strip_step.size()) ? strip_step[o] : Eigen::Vector3d::Zero();
   if (step.squaredNorm() == 0) return {position};
   const int n = static_cast<int>(std::lround(2 * strip_half_span_m / step.norm())) + 1;
   std::vector<Eigen::Vector3d> centres;
@@ -355,8 +359,8 @@ std::vector<Eigen::Vector3d> CandidatePosition::PhotoCentres(int o) const {
   return centres;
 }
 
-long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered,
-              int cap) {
+long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin,
+              const std::vector<BinMask>& covered, int cap) {
   const auto& bits = c.in_frustum[orientation];
   long gain = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
@@ -365,15 +369,16 @@ long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, co
       const int e = static_cast<int>(w * 64 + __builtin_ctzll(word));
       word &= word - 1;
       const BinMask m = covered[c.seen_samples[e]];
-      gain += cap > 0 ? CountedBits(MergeBins(m, c.seen_bins[e], views_per_bin), cap) - CountedBits(m, cap)
+      gain += cap > 0 ? CountedBits(MergeBins(m, c.seen_bins[e], views_per_bin), cap) -
+                            CountedBits(m, cap)
                       : NewBits(m, c.seen_bins[e], views_per_bin);
     }
   }
   return gain;
 }
 
-long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered,
-               int cap) {
+long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin,
+               std::vector<BinMask>* covered, int cap) {
   const auto& bits = c.in_frustum[orientation];
   long gain = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
@@ -383,7 +388,8 @@ long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, s
       word &= word - 1;
       BinMask& m = (*covered)[c.seen_samples[e]];
       const BinMask merged = MergeBins(m, c.seen_bins[e], views_per_bin);
-      gain += cap > 0 ? CountedBits(merged, cap) - CountedBits(m, cap) : NewBits(m, c.seen_bins[e], views_per_bin);
+      gain += cap > 0 ? CountedBits(merged, cap) - CountedBits(m, cap)
+                      : NewBits(m, c.seen_bins[e], views_per_bin);
       m = merged;
     }
   }
@@ -420,7 +426,8 @@ GreedyResult LazyGreedy(const std::vector<CandidatePosition>& candidates,
   std::priority_queue<Entry> heap;
   GreedyResult result;
   for (int v = 0; v < static_cast<int>(views.size()); ++v) {
-    const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered, model.bin_cap());
+    const long g = ViewGain(candidates[views[v].position], views[v].orientation,
+                            model.views_per_bin(), covered, model.bin_cap());
     ++result.evaluations;
     if (g > 0) heap.push({g, -v});
   }
@@ -429,12 +436,14 @@ GreedyResult LazyGreedy(const std::vector<CandidatePosition>& candidates,
     heap.pop();
     const ViewId& view = views[-top.second];
     if (taken[view.position]) continue;
-    const long g = ViewGain(candidates[view.position], view.orientation, model.views_per_bin(), covered, model.bin_cap());
+    const long g = ViewGain(candidates[view.position], view.orientation, model.views_per_bin(),
+                            covered, model.bin_cap());
     ++result.evaluations;
     if (g <= 0) continue;
     const Entry fresh{g, top.second};
     if (heap.empty() || !(fresh < heap.top())) {
-      ApplyView(candidates[view.position], view.orientation, model.views_per_bin(), &covered, model.bin_cap());
+      ApplyView(candidates[view.position], view.orientation, model.views_per_bin(), &covered,
+                model.bin_cap());
       taken[view.position] = 1;
       result.chosen.push_back(view);
       result.gains_bits.push_back(g);
@@ -457,7 +466,8 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
     int best_v = -1;
     for (int v = 0; v < static_cast<int>(views.size()); ++v) {
       if (taken[views[v].position]) continue;
-      const long g = ViewGain(candidates[views[v].position], views[v].orientation, model.views_per_bin(), covered, model.bin_cap());
+      const long g = ViewGain(candidates[views[v].position], views[v].orientation,
+                              model.views_per_bin(), covered, model.bin_cap());
       ++result.evaluations;
       if (g > best) {
         best = g;
@@ -465,7 +475,8 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
       }
     }
     if (best_v < 0) break;
-    ApplyView(candidates[views[best_v].position], views[best_v].orientation, model.views_per_bin(), &covered, model.bin_cap());
+    ApplyView(candidates[views[best_v].position], views[best_v].orientation, model.views_per_bin(),
+              &covered, model.bin_cap());
     taken[views[best_v].position] = 1;
     result.chosen.push_back(views[best_v]);
     result.gains_bits.push_back(best);

@@ -63,8 +63,9 @@ inline BinMask MergeBins(BinMask covered, BinMask seen, int views_per_bin) {
 }
 inline int NewBits(BinMask covered, BinMask seen, int views_per_bin) {
   const int once = __builtin_popcountll(seen & ~covered);
-  return views_per_bin == 1 ? once
-                            : once + __builtin_popcountll(seen & covered & ~(covered >> 32) & 0xffffffffull);
+  return views_per_bin == 1
+             ? once
+             : once + __builtin_popcountll(seen & covered & ~(covered >> 32) & 0xffffffffull);
 }
 
 class CoverageModel {
@@ -183,10 +184,10 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
 
 // Adds the bins of view v to `covered`; returns the gain in bits.
 // `cap` > 0 counts at most `cap` covered bits per sample (CoverageModel::bin_cap).
-long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin, std::vector<BinMask>* covered,
-               int cap = 0);
-long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin, const std::vector<BinMask>& covered,
-              int cap = 0);
+long ApplyView(const CandidatePosition& c, int orientation, int views_per_bin,
+               std::vector<BinMask>* covered, int cap = 0);
+long ViewGain(const CandidatePosition& c, int orientation, int views_per_bin,
+              const std::vector<BinMask>& covered, int cap = 0);
 
 // The bits a sample's state counts, at most `cap` when cap > 0.
 inline int CountedBits(BinMask state, int cap) {

@@ -95,17 +95,17 @@ void OrbitOptions::Check() const {
     const std::string ring = fmt::format("rings[{}].", i);
     const OrbitRing& r = rings[i];
     check.Require(r.radius_m > 0 && std::isfinite(r.radius_m), ring + "radius_m", r.radius_m,
-            "must be > 0 and finite");
+                  "must be > 0 and finite");
     check.Require(std::isfinite(r.altitude_m), ring + "altitude_m", r.altitude_m, "must be finite");
     check.Require(r.gimbal_pitch_deg >= -90 && r.gimbal_pitch_deg <= 30, ring + "gimbal_pitch_deg",
-            r.gimbal_pitch_deg, "must be in [-90, 30]");
+                  r.gimbal_pitch_deg, "must be in [-90, 30]");
   }
-  check.Require(photo_every_deg > 0 && photo_every_deg <= 90, "photo_every_deg",
-          photo_every_deg, "must be in (0, 90]");
+  check.Require(photo_every_deg > 0 && photo_every_deg <= 90, "photo_every_deg", photo_every_deg,
+                "must be in (0, 90]");
   check.Require(std::isfinite(start_angle_deg), "start_angle_deg", start_angle_deg,
-          "must be finite");
+                "must be finite");
   check.Require(speed_mps > 0 && std::isfinite(speed_mps), "speed_mps", speed_mps,
-          "must be > 0 and finite");
+                "must be > 0 and finite");
 }
 
 void GridOptions::Check() const {
@@ -113,23 +113,23 @@ void GridOptions::Check() const {
   check.Require(min_corner.allFinite(), "min_corner.x", min_corner.x(), "must be finite");
   check.Require(max_corner.allFinite(), "max_corner.x", max_corner.x(), "must be finite");
   check.Require(max_corner.x() > min_corner.x(), "max_corner.x", max_corner.x(),
-          "must be > min_corner.x = " + FormatOptionValue(min_corner.x()));
+                "must be > min_corner.x = " + FormatOptionValue(min_corner.x()));
   check.Require(max_corner.y() > min_corner.y(), "max_corner.y", max_corner.y(),
-          "must be > min_corner.y = " + FormatOptionValue(min_corner.y()));
+                "must be > min_corner.y = " + FormatOptionValue(min_corner.y()));
   check.Require(std::isfinite(ground_height_m), "ground_height_m", ground_height_m,
-          "must be finite");
-  check.Require(altitude_m > ground_height_m && std::isfinite(altitude_m), "altitude_m",
-          altitude_m, "must be finite and > ground_height_m = " + FormatOptionValue(ground_height_m));
+                "must be finite");
+  check.Require(altitude_m > ground_height_m && std::isfinite(altitude_m), "altitude_m", altitude_m,
+                "must be finite and > ground_height_m = " + FormatOptionValue(ground_height_m));
   check.Require(front_overlap >= 0 && front_overlap <= 0.95, "front_overlap", front_overlap,
-          "must be in [0, 0.95]");
+                "must be in [0, 0.95]");
   check.Require(side_overlap >= 0 && side_overlap <= 0.95, "side_overlap", side_overlap,
-          "must be in [0, 0.95]");
+                "must be in [0, 0.95]");
   check.Require(gimbal_pitch_deg >= -90 && gimbal_pitch_deg < 0, "gimbal_pitch_deg",
-          gimbal_pitch_deg, "must be in [-90, 0)");
+                gimbal_pitch_deg, "must be in [-90, 0)");
   check.Require(std::isfinite(strip_heading_deg), "strip_heading_deg", strip_heading_deg,
-          "must be finite");
+                "must be finite");
   check.Require(speed_mps > 0 && std::isfinite(speed_mps), "speed_mps", speed_mps,
-          "must be > 0 and finite");
+                "must be > 0 and finite");
 }
 
 scenes::FlightPlan MakeOrbitPlan(const OrbitOptions& options, const scenes::FlightPlan& base) {

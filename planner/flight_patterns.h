@@ -3,17 +3,16 @@
 // lawnmower grids (strips over a rectangle, spacing from the camera footprint).
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "scenes/flight_plan.h"
 
 namespace aeroscan::planner {
 
 struct OrbitRing {
-  double radius_m = 40;      // horizontal distance from the target
-  double altitude_m = 30;    // above take-off
+  double radius_m = 40;           // horizontal distance from the target
+  double altitude_m = 30;         // above take-off
   double gimbal_pitch_deg = -45;  // at every photo of the ring
 };
 
@@ -25,7 +24,7 @@ struct OrbitOptions {
   // false, headings are tangent to the circle (forward along the flight).
   bool face_center = true;
   bool clockwise = true;
-  double start_angle_deg = 0;   // bearing from the centre of the first photo
+  double start_angle_deg = 0;  // bearing from the centre of the first photo
   double speed_mps = 5;
 
   void Check() const;
@@ -34,13 +33,13 @@ struct OrbitOptions {
 struct GridOptions {
   Eigen::Vector2d min_corner = Eigen::Vector2d(-50, -50);  // ENU rectangle
   Eigen::Vector2d max_corner = Eigen::Vector2d(50, 50);
-  double altitude_m = 60;          // above take-off
-  double ground_height_m = 0;      // ground level the overlaps refer to
-  double front_overlap = 0.80;     // [0, 0.95]
-  double side_overlap = 0.70;      // [0, 0.95]
-  double gimbal_pitch_deg = -90;   // -90 nadir; oblique e.g. -60
-  double strip_heading_deg = 0;    // direction of the first strips (0 = north)
-  bool crosshatch = false;         // second pass at 90 degrees
+  double altitude_m = 60;         // above take-off
+  double ground_height_m = 0;     // ground level the overlaps refer to
+  double front_overlap = 0.80;    // [0, 0.95]
+  double side_overlap = 0.70;     // [0, 0.95]
+  double gimbal_pitch_deg = -90;  // -90 nadir; oblique e.g. -60
+  double strip_heading_deg = 0;   // direction of the first strips (0 = north)
+  bool crosshatch = false;        // second pass at 90 degrees
   double speed_mps = 5;
 
   void Check() const;

@@ -68,8 +68,8 @@ void DistanceTransform1d(float* f, int n, long stride, std::vector<float>& d, st
 // Distance from a-b to the box [lo, hi] and its parameter: the distance to
 // a convex set is convex along a line, so golden-section search finds the
 // minimum to float precision.
-double SegmentBoxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& lo,
-                          const Eigen::Vector3d& hi, double* where) {
+double SegmentBoxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                          const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double* where) {
   auto f = [&](double t) {
     const Eigen::Vector3d p = a + t * (b - a);
     return (p.cwiseMax(lo).cwiseMin(hi) - p).norm();
@@ -105,7 +105,8 @@ double SegmentBoxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, co
   return best;
 }
 
-double PointSegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+double PointSegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                            const Eigen::Vector3d& b) {
   const Eigen::Vector3d ab = b - a;
   const double len2 = ab.squaredNorm();
   const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
@@ -114,19 +115,22 @@ double PointSegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, 
 
 }  // namespace
 
-FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Eigen::Vector3d& box_lo,
-                                       const Eigen::Vector3d& box_hi, double solid_top_z, double margin_m,
-                                       int threads) {
+FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map,
+                                       const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi,
+                                       double solid_top_z, double margin_m, int threads) {
   if (!(box_hi.array() > box_lo.array()).all() || !box_lo.allFinite() || !box_hi.allFinite())
     throw BadInputError("free-space clearance: the planning box is empty");
   Eigen::Vector3d known_lo, known_hi;
   if (!map.KnownBounds(&known_lo, &known_hi))
-    throw BadInputError("the free-space map is empty (no voxel known); rebuild it from the first flight");
+    throw BadInputError(
+        "the free-space map is empty (no voxel known); rebuild it from the first flight");
   if ((known_hi.array() < box_lo.array()).any() || (known_lo.array() > box_hi.array()).any())
-    throw BadInputError("the free-space map does not overlap the mesh (another site or frame?): its known voxels span (" +
-                        std::to_string(known_lo.x()) + ", " + std::to_string(known_lo.y()) + ") to (" +
-                        std::to_string(known_hi.x()) + ", " + std::to_string(known_hi.y()) +
-                        ") m; use the map `coarse` wrote beside this mesh");
+    throw BadInputError(
+        "the free-space map does not overlap the mesh (another site or frame?): its known voxels "
+        "span (" +
+        std::to_string(known_lo.x()) + ", " + std::to_string(known_lo.y()) + ") to (" +
+        std::to_string(known_hi.x()) + ", " + std::to_string(known_hi.y()) +
+        ") m; use the map `coarse` wrote beside this mesh");
   const double res = map.resolution();
   // The ceiling: the top of the mesh, plus one voxel. Occupied voxels above
   // it are single stray depths (a real structure reaches the mesh: fusion
@@ -134,9 +138,11 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
   // they stay obstacles, they only do not lift the ceiling.
   const double top = solid_top_z;
   double occupied_top = top;
-  map.ForEachLeaf(box_lo, box_hi, [&](const Eigen::Vector3d& corner, double size, scenes::SpaceState s) {
-    if (s == scenes::SpaceState::kOccupied) occupied_top = std::max(occupied_top, corner.z() + size);
-  });
+  map.ForEachLeaf(box_lo, box_hi,
+                  [&](const Eigen::Vector3d& corner, double size, scenes::SpaceState s) {
+                    if (s == scenes::SpaceState::kOccupied)
+                      occupied_top = std::max(occupied_top, corner.z() + size);
+                  });
   // Cells: the map's voxels, coarsened by 2 or 4 on very large boxes.
   int factor = 1;
   cell_ = res;
@@ -159,37 +165,40 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
   dims_ = n.cwiseMax(3);
   // On the cell lattice, so "above the ceiling" is whole cells.
   ceiling_z_ = origin_.z() + std::ceil((top + res - origin_.z()) / cell_) * cell_;
-  blocked_top_ = std::max(ceiling_z_, origin_.z() + std::ceil((occupied_top - origin_.z()) / cell_) * cell_);
+  blocked_top_ =
+      std::max(ceiling_z_, origin_.z() + std::ceil((occupied_top - origin_.z()) / cell_) * cell_);
   const long total = static_cast<long>(dims_.x()) * dims_.y() * dims_.z();
   state_.assign(total, kUnknown);
   // A cell is free when all its voxels are: count free voxels per cell.
   std::vector<std::uint8_t> free_count(factor > 1 ? total : 0, 0);
   const int per_cell = factor * factor * factor;
   auto border = [&](int x, int y, int z) {
-    return x == 0 || y == 0 || z == 0 || x == dims_.x() - 1 || y == dims_.y() - 1 || z == dims_.z() - 1;
+    return x == 0 || y == 0 || z == 0 || x == dims_.x() - 1 || y == dims_.y() - 1 ||
+           z == dims_.z() - 1;
   };
   const Eigen::Vector3d grid_hi = origin_ + dims_.cast<double>() * cell_;
-  map.ForEachLeaf(origin_, grid_hi, [&](const Eigen::Vector3d& corner, double size, scenes::SpaceState s) {
-    const int k = std::max(1, static_cast<int>(std::lround(size / res)));
-    const Eigen::Vector3d first = (corner - origin_) / res;  // in voxels
-    const Eigen::Vector3i v0 = first.array().round().cast<int>();
-    for (int dz = 0; dz < k; ++dz)
-      for (int dy = 0; dy < k; ++dy)
-        for (int dx = 0; dx < k; ++dx) {
-          const int vx = v0.x() + dx, vy = v0.y() + dy, vz = v0.z() + dz;
-          if (vx < 0 || vy < 0 || vz < 0) continue;
-          const int cx = vx / factor, cy = vy / factor, cz = vz / factor;
-          if (cx >= dims_.x() || cy >= dims_.y() || cz >= dims_.z()) continue;
-          const long i = Index(cx, cy, cz);
-          if (s == scenes::SpaceState::kOccupied) {
-            state_[i] = kOccupied;
-          } else if (factor == 1) {
-            if (state_[i] == kUnknown) state_[i] = kFree;
-          } else {
-            ++free_count[i];
-          }
-        }
-  });
+  map.ForEachLeaf(origin_, grid_hi,
+                  [&](const Eigen::Vector3d& corner, double size, scenes::SpaceState s) {
+                    const int k = std::max(1, static_cast<int>(std::lround(size / res)));
+                    const Eigen::Vector3d first = (corner - origin_) / res;  // in voxels
+                    const Eigen::Vector3i v0 = first.array().round().cast<int>();
+                    for (int dz = 0; dz < k; ++dz)
+                      for (int dy = 0; dy < k; ++dy)
+                        for (int dx = 0; dx < k; ++dx) {
+                          const int vx = v0.x() + dx, vy = v0.y() + dy, vz = v0.z() + dz;
+                          if (vx < 0 || vy < 0 || vz < 0) continue;
+                          const int cx = vx / factor, cy = vy / factor, cz = vz / factor;
+                          if (cx >= dims_.x() || cy >= dims_.y() || cz >= dims_.z()) continue;
+                          const long i = Index(cx, cy, cz);
+                          if (s == scenes::SpaceState::kOccupied) {
+                            state_[i] = kOccupied;
+                          } else if (factor == 1) {
+                            if (state_[i] == kUnknown) state_[i] = kFree;
+                          } else {
+                            ++free_count[i];
+                          }
+                        }
+                  });
   for (int z = 0; z < dims_.z(); ++z) {
     const bool above = origin_.z() + z * cell_ >= ceiling_z_ - 1e-9;
     for (int y = 0; y < dims_.y(); ++y)
@@ -226,7 +235,8 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Ei
     for (long line = 0; line < static_cast<long>(X) * Y; ++line)
       DistanceTransform1d(&distance_[line], Z, static_cast<long>(X) * Y, d, v, zb);
 #pragma omp for schedule(static)
-    for (long i = 0; i < total; ++i) distance_[i] = std::sqrt(distance_[i]) * static_cast<float>(cell_);
+    for (long i = 0; i < total; ++i)
+      distance_[i] = std::sqrt(distance_[i]) * static_cast<float>(cell_);
   }
 }
 
@@ -255,7 +265,8 @@ double FreeSpaceClearance::DistanceLowerBound(const Eigen::Vector3d& p) const {
 
 scenes::SpaceState FreeSpaceClearance::State(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
-  if (!CellOf(p, &c)) return p.z() >= ceiling_z_ ? scenes::SpaceState::kFree : scenes::SpaceState::kUnknown;
+  if (!CellOf(p, &c))
+    return p.z() >= ceiling_z_ ? scenes::SpaceState::kFree : scenes::SpaceState::kUnknown;
   switch (state_[Index(c.x(), c.y(), c.z())]) {
     case kFree:
       return scenes::SpaceState::kFree;
@@ -273,8 +284,8 @@ namespace {
 // and returns how far (metres) the walk may skip past t_enter (a clear
 // cell's bound minus the radius), or a negative value to stop.
 template <typename Bound, typename Visit>
-void WalkCells(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& origin, double cell,
-               Bound bound, Visit visit) {
+void WalkCells(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& origin,
+               double cell, Bound bound, Visit visit) {
   const Eigen::Vector3d d = b - a;
   const double length = d.norm();
   double t = 0;
@@ -298,7 +309,8 @@ void WalkCells(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::
 
 }  // namespace
 
-bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius) const {
+bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                      double radius) const {
   bool clear = true;
   auto bound = [&](const Eigen::Vector3i& c) { return CellBound(c); };
   WalkCells(a, b, origin_, cell_, bound, [&](double, double, double lb) {
@@ -311,8 +323,9 @@ bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vec
   return clear;
 }
 
-double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
-                                               double* where, scenes::SpaceState* near) const {
+double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                               double radius, double* where,
+                                               scenes::SpaceState* near) const {
   // Spans of the segment whose cells' bound falls below the radius: only
   // there can an obstacle come closer.
   std::vector<std::pair<double, double>> spans;
@@ -347,17 +360,21 @@ double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const E
           for (int x = c0.x(); x <= c1.x(); ++x) {
             const Eigen::Vector3i c(x, y, z);
             const bool inside = (c.array() >= 0).all() && (c.array() < dims_.array()).all();
-            const std::uint8_t s = inside ? state_[Index(x, y, z)] : bottom < ceiling_z_ - 1e-9 ? kUnknown : kFree;
+            const std::uint8_t s = inside                       ? state_[Index(x, y, z)]
+                                   : bottom < ceiling_z_ - 1e-9 ? kUnknown
+                                                                : kFree;
             if (s == kFree) continue;
             const Eigen::Vector3d box_lo = origin_ + c.cast<double>() * cell_;
             const Eigen::Vector3d centre = box_lo + Eigen::Vector3d::Constant(cell_ / 2);
             if (PointSegmentDistance(centre, p0, p1) - half_diagonal >= best) continue;
             double t_local = 0;
-            const double dist = SegmentBoxDistance(p0, p1, box_lo, box_lo + Eigen::Vector3d::Constant(cell_), &t_local);
+            const double dist = SegmentBoxDistance(
+                p0, p1, box_lo, box_lo + Eigen::Vector3d::Constant(cell_), &t_local);
             if (dist < best) {
               best = dist;
               best_t = s0 + (s1 - s0) * t_local;
-              best_state = s == kOccupied ? scenes::SpaceState::kOccupied : scenes::SpaceState::kUnknown;
+              best_state =
+                  s == kOccupied ? scenes::SpaceState::kOccupied : scenes::SpaceState::kUnknown;
             }
           }
       }

@@ -36,12 +36,15 @@ class FreeSpaceClearance {
   // clearance asked of it (sizes the grid above the ceiling). Throws
   // BadInputError when the map does not overlap the box (another frame or
   // site).
-  FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi,
-                     double solid_top_z, double margin_m, int threads = 0);
+  FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Eigen::Vector3d& box_lo,
+                     const Eigen::Vector3d& box_hi, double solid_top_z, double margin_m,
+                     int threads = 0);
 
   // A lower bound of the distance from p to the nearest obstacle voxel.
   double DistanceLowerBound(const Eigen::Vector3d& p) const;
-  bool Clear(const Eigen::Vector3d& p, double radius) const { return DistanceLowerBound(p) >= radius; }
+  bool Clear(const Eigen::Vector3d& p, double radius) const {
+    return DistanceLowerBound(p) >= radius;
+  }
   // True when every point of a-b keeps `radius` by the lower bound.
   bool SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius) const;
   // The exact smallest distance from a-b to an obstacle voxel when it is
@@ -57,7 +60,9 @@ class FreeSpaceClearance {
   Eigen::Vector3i dims() const { return dims_; }
 
  private:
-  long Index(int x, int y, int z) const { return (static_cast<long>(z) * dims_.y() + y) * dims_.x() + x; }
+  long Index(int x, int y, int z) const {
+    return (static_cast<long>(z) * dims_.y() + y) * dims_.x() + x;
+  }
   bool CellOf(const Eigen::Vector3d& p, Eigen::Vector3i* cell) const;
   // The lower bound that holds over the whole lattice cell c (inside the
   // grid or not).

@@ -45,7 +45,8 @@ namespace {
 // Ericson 5.1.9: closest points of segments p1-q1 and p2-q2; `s` is the
 // parameter on the first.
 double SegmentSegmentDistanceSquared(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1,
-                                     const Eigen::Vector3d& p2, const Eigen::Vector3d& q2, double* s_out) {
+                                     const Eigen::Vector3d& p2, const Eigen::Vector3d& q2,
+                                     double* s_out) {
   constexpr double kEps = 1e-18;
   const Eigen::Vector3d d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
   const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
@@ -76,8 +77,9 @@ double SegmentSegmentDistanceSquared(const Eigen::Vector3d& p1, const Eigen::Vec
 
 }  // namespace
 
-double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& a,
-                                      const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* where) {
+double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& q,
+                                      const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                      const Eigen::Vector3d& c, double* where) {
   // Two convex sets: either the segment crosses the triangle, or a closest
   // pair has an end of the segment or a point on an edge of the triangle.
   const Eigen::Vector3d e1 = b - a, e2 = c - a, d = q - p;
@@ -223,8 +225,8 @@ bool MeshDistance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d&
   return true;
 }
 
-double MeshDistance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
-                                         double* where) const {
+double MeshDistance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                         double radius, double* where) const {
   // Triangles in the cells within `radius` of the segment, gathered piece
   // by piece (short pieces keep the boxes tight on long diagonal legs).
   const double length = (b - a).norm();
@@ -245,11 +247,13 @@ double MeshDistance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::
     for (int z = l.z(); z <= h.z(); ++z)
       for (int y = l.y(); y <= h.y(); ++y)
         for (int x = l.x(); x <= h.x(); ++x) {
-          const Eigen::Vector3d centre = origin_ + (Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) * cell_;
+          const Eigen::Vector3d centre =
+              origin_ + (Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) * cell_;
           const double t = len2 > 0 ? std::clamp((centre - p0).dot(d) / len2, 0.0, 1.0) : 0.0;
           if ((p0 + t * d - centre).norm() > reach) continue;
           const size_t c = (static_cast<size_t>(z) * dims_.y() + y) * dims_.x() + x;
-          near.insert(near.end(), cell_items_.begin() + cell_start_[c], cell_items_.begin() + cell_start_[c + 1]);
+          near.insert(near.end(), cell_items_.begin() + cell_start_[c],
+                      cell_items_.begin() + cell_start_[c + 1]);
         }
   }
   std::sort(near.begin(), near.end());

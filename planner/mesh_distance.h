@@ -55,8 +55,9 @@ class MeshDistance {
 
 // Exact squared distance from segment p-q to triangle abc; `where` gets the
 // parameter on p-q of a closest point.
-double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& a,
-                                      const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* where = nullptr);
+double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& q,
+                                      const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                      const Eigen::Vector3d& c, double* where = nullptr);
 
 // Exact squared distance from p to triangle abc.
 double PointTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& a,

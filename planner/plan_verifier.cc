@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "planner/planner_options.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "planner/planner_options.h"
 
 namespace aeroscan::planner {
 namespace {
@@ -39,8 +39,8 @@ const char* ViolationKindName(Violation::Kind kind) {
 
 void VerifierOptions::Check() const {
   const OptionCheck check("VerifierOptions");
-  check.Require(limit_tolerance_m >= 0 && limit_tolerance_m <= 0.01, "limit_tolerance_m", limit_tolerance_m,
-                "must be in [0, 0.01]");
+  check.Require(limit_tolerance_m >= 0 && limit_tolerance_m <= 0.01, "limit_tolerance_m",
+                limit_tolerance_m, "must be in [0, 0.01]");
   check.Require(margin_m > 0 && margin_m <= 100, "margin_m", margin_m, "must be in (0, 100]");
   check.Require(alt_max_m > alt_min_m && std::isfinite(alt_min_m), "alt_max_m", alt_max_m,
                 fmt::format("must be > alt_min_m ({})", FormatOptionValue(alt_min_m)));
@@ -51,8 +51,8 @@ namespace {
 
 // The part [t0, t1] of a-b inside the take-off column (0.5 m around home,
 // below `height` above it); t0 > t1 when it does not enter it.
-std::pair<double, double> ColumnSpan(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& home,
-                                     double height) {
+std::pair<double, double> ColumnSpan(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                     const Eigen::Vector3d& home, double height) {
   double t0 = 0, t1 = 1;
   const Eigen::Vector2d A = a.head<2>() - home.head<2>(), D = (b - a).head<2>();
   const double r2 = 0.25;
@@ -96,7 +96,8 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
   const int n = static_cast<int>(plan.waypoints.size());
   for (int leg = 0; leg + 1 < static_cast<int>(points.size()); ++leg) {
     const Eigen::Vector3d a = points[leg], b = points[leg + 1];
-    const std::string leg_name = leg < n ? "leg into waypoint " + std::to_string(leg) : std::string("leg back home");
+    const std::string leg_name =
+        leg < n ? "leg into waypoint " + std::to_string(leg) : std::string("leg back home");
     // The exact distance over the leg, less its part in the take-off column.
     const auto [e0, e1] = ColumnSpan(a, b, home, column_height);
     std::vector<std::pair<double, double>> checked;
@@ -138,8 +139,8 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
       v.limit = options.margin_m;
       v.where = worst_at;
       v.near = near;
-      v.message = leg_name +
-                  Fmt(" passes %.2f m from the ", worst) + near + Fmt(" (margin %.2f m) at (%.1f, ", options.margin_m, worst_at.x()) +
+      v.message = leg_name + Fmt(" passes %.2f m from the ", worst) + near +
+                  Fmt(" (margin %.2f m) at (%.1f, ", options.margin_m, worst_at.x()) +
                   Fmt("%.1f, %.1f)", worst_at.y(), worst_at.z());
       report.violations.push_back(v);
     }
@@ -148,7 +149,8 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
     if (free_space && e0 <= e1) {
       const double floor = home.z() + std::max(0.5, 2 * free_space->cell_m());
       const double length = (b - a).norm();
-      const int samples = std::max(1, static_cast<int>(std::ceil((e1 - e0) * length / (free_space->cell_m() / 2))));
+      const int samples =
+          std::max(1, static_cast<int>(std::ceil((e1 - e0) * length / (free_space->cell_m() / 2))));
       for (int i = 0; i <= samples; ++i) {
         const Eigen::Vector3d p = a + (e0 + (e1 - e0) * i / samples) * (b - a);
         if (p.z() < floor) continue;
@@ -159,7 +161,8 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& dist
         v.waypoint = leg;
         v.where = p;
         v.near = std::string(scenes::SpaceStateName(state)) + " space";
-        v.message = leg_name + " climbs through " + v.near + Fmt(" above home at %.1f m", p.z() - home.z());
+        v.message =
+            leg_name + " climbs through " + v.near + Fmt(" above home at %.1f m", p.z() - home.z());
         report.violations.push_back(v);
         break;
       }

@@ -1,8 +1,8 @@
 // Safety check of a flight plan against a mesh (and the first flight's
 // free-space map, when there is one): every leg keeps the margin from every
 // triangle and every occupied or unknown voxel, every waypoint lies within
-// the altitude limits and the geofence, and the tour fits the budget. The planner runs it on every plan
-// it writes; `aeroscan verify` runs it on any plan.json.
+// the altitude limits and the geofence, and the tour fits the budget. The planner runs it on every
+// plan it writes; `aeroscan verify` runs it on any plan.json.
 //
 // Take-off and landing: the drone starts on the ground, so the vertical column
 // above home (within 0.5 m horizontally) is exempt from the margin up to
@@ -63,7 +63,8 @@ struct VerifyReport {
 // (segment–triangle) and, with `free_space`, to its occupied and unknown
 // voxels (segment–box); the take-off column must be free in the map.
 VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& distance,
-                        const VerifierOptions& options, const FreeSpaceClearance* free_space = nullptr);
+                        const VerifierOptions& options,
+                        const FreeSpaceClearance* free_space = nullptr);
 
 const char* ViolationKindName(Violation::Kind kind);
 

@@ -16,9 +16,9 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "base/error.h"
 #include "planner/flight_patterns.h"
 #include "planner/reconstructability.h"
-#include "base/error.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {
@@ -143,8 +143,8 @@ long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vec
 // contributes least per second it costs and refilling, kept only when f grows.
 // `orientation[i]` is the view of ILP node i (-1 = none).
 void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<int>& ilp_node,
-                        const std::vector<CandidatePosition>& cands, int samples, int views_per_bin, int cap,
-                        std::vector<int>* tour, std::vector<int>* orientation) {
+                        const std::vector<CandidatePosition>& cands, int samples, int views_per_bin,
+                        int cap, std::vector<int>* tour, std::vector<int>* orientation) {
   const int n = problem.size();
   auto cover = [&](const std::vector<int>& t, int skip) {
     std::vector<BinMask> covered(samples, 0);
@@ -297,11 +297,14 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
     // range and the margin around the mesh, from below the ground to the
     // altitude limit.
     const double reach = options_.ResolvedMaxDistance() + 2 * options_.margin_m;
-    const double top = (options_.home.allFinite() ? options_.home.z() : ground_z_) + options_.alt_max_m + options_.margin_m;
+    const double top = (options_.home.allFinite() ? options_.home.z() : ground_z_) +
+                       options_.alt_max_m + options_.margin_m;
     free_space_ = std::make_unique<FreeSpaceClearance>(
-        *free_space, Eigen::Vector3d(lo.x() - reach, lo.y() - reach, std::min(lo.z(), ground_z_) - options_.margin_m),
-        Eigen::Vector3d(hi.x() + reach, hi.y() + reach, std::max(top, hi.z() + options_.margin_m)), hi.z(),
-        options_.margin_m, options_.threads);
+        *free_space,
+        Eigen::Vector3d(lo.x() - reach, lo.y() - reach,
+                        std::min(lo.z(), ground_z_) - options_.margin_m),
+        Eigen::Vector3d(hi.x() + reach, hi.y() + reach, std::max(top, hi.z() + options_.margin_m)),
+        hi.z(), options_.margin_m, options_.threads);
   }
   auto ground_below = [&](const Eigen::Vector2d& xy) {
     scenes::Ray ray;
@@ -322,8 +325,10 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   auto free_column = [&](const Eigen::Vector3d& h) {
     if (!free_space_) return true;
     const double step = free_space_->cell_m() / 2;
-    for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= 1.5 * options_.margin_m; z += step)
-      if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree) return false;
+    for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= 1.5 * options_.margin_m;
+         z += step)
+      if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree)
+        return false;
     return true;
   };
   climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
@@ -346,22 +351,28 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
     }
     if (!free_column(home_)) {
       // The nearest ground point whose column the first flight saw empty.
-      std::string hint = "no free take-off point within 200 m: fly the first flight over the take-off area";
+      std::string hint =
+          "no free take-off point within 200 m: fly the first flight over the take-off area";
       bool found = false;
       for (double r = 2; r <= 200 && !found; r += 2) {
         const int n = std::max(8, static_cast<int>(2 * M_PI * r / 2));
         for (int k = 0; k < n && !found; ++k) {
-          const Eigen::Vector2d xy = home_.head<2>() + r * Eigen::Vector2d(std::cos(2 * M_PI * k / n), std::sin(2 * M_PI * k / n));
+          const Eigen::Vector2d xy =
+              home_.head<2>() +
+              r * Eigen::Vector2d(std::cos(2 * M_PI * k / n), std::sin(2 * M_PI * k / n));
           const Eigen::Vector3d h(xy.x(), xy.y(), ground_below(xy));
           if (h.z() > ground_z_ + 1 || !take_off_ok(h)) continue;
           hint = Fmt("the nearest free take-off point is (%.1f, %.1f, ", h.x(), h.y()) +
-                 Fmt("%.1f): pass --home ", h.z()) + Fmt("%.1f,%.1f,", h.x(), h.y()) + Fmt("%.1f", h.z());
+                 Fmt("%.1f): pass --home ", h.z()) + Fmt("%.1f,%.1f,", h.x(), h.y()) +
+                 Fmt("%.1f", h.z());
           found = true;
         }
       }
-      throw BadInputError(Fmt("home (%.1f, %.1f, ", home_.x(), home_.y()) +
-                          Fmt("%.1f) lies in space the first flight did not see empty (unknown or occupied in the ", home_.z()) +
-                          "free-space map); " + hint);
+      throw BadInputError(
+          Fmt("home (%.1f, %.1f, ", home_.x(), home_.y()) +
+          Fmt("%.1f) lies in space the first flight did not see empty (unknown or occupied in the ",
+              home_.z()) +
+          "free-space map); " + hint);
     }
   } else {
     // Ground at the corners of the bounds (inset), else outside them: never
@@ -393,9 +404,10 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
       }
     }
     if (!found)
-      throw BadInputError(free_space_ ? "no clear take-off point the first flight saw empty between the mesh's "
-                                        "corners and its centre: pass --home X,Y,Z"
-                                      : "no clear take-off point at the corners of the mesh: pass --home X,Y,Z");
+      throw BadInputError(
+          free_space_ ? "no clear take-off point the first flight saw empty between the mesh's "
+                        "corners and its centre: pass --home X,Y,Z"
+                      : "no clear take-off point at the corners of the mesh: pass --home X,Y,Z");
   }
   if (!InsideGeofence(options_.geofence, home_.head<2>())) {
     throw BadInputError("home lies outside the geofence");
@@ -444,8 +456,10 @@ bool Planner::ClearAt(const Eigen::Vector3d& p, double radius) const {
   return distance_->Clear(p, radius) && (!free_space_ || free_space_->Clear(p, radius));
 }
 
-bool Planner::ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, double step) const {
-  return distance_->SegmentClear(a, b, radius, step) && (!free_space_ || free_space_->SegmentClear(a, b, radius));
+bool Planner::ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
+                       double step) const {
+  return distance_->SegmentClear(a, b, radius, step) &&
+         (!free_space_ || free_space_->SegmentClear(a, b, radius));
 }
 
 scenes::FlightPlan Planner::BasePlan(const std::string& strategy) const {
@@ -629,15 +643,15 @@ std::vector<scenes::Waypoint> Planner::SafeConnect(const Eigen::Vector3d& a,
   if (free_space_) over = std::max(over, free_space_->ceiling_z() + m);
   const double z = std::min(top, std::max({a.z(), b.z(), over}));
   const Eigen::Vector3d a_up(a.x(), a.y(), z), b_up(b.x(), b.y(), z);
-  *ok = ClearLeg(a, a_up, m, step) && ClearLeg(a_up, b_up, m, step) &&
-        ClearLeg(b_up, b, m, step);
+  *ok = ClearLeg(a, a_up, m, step) && ClearLeg(a_up, b_up, m, step) && ClearLeg(b_up, b, m, step);
   if (!*ok && free_space_) return TransitThroughFreeSpace(a, b, ok);
   if ((a_up - a).norm() > 1e-6) out.push_back(point(a_up));
   if ((b_up - b).norm() > 1e-6) out.push_back(point(b_up));
   return out;
 }
 
-std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vector3d& a,
+                                                               const Eigen::Vector3d& b,
                                                                bool* ok) const {
   // A* over a lattice of 2 m cells (or the map's cells, when larger). A
   // cell is passable when its centre keeps the margin plus half a cell
@@ -650,8 +664,10 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   const double step = m * kEdgeStepFraction;
   const double c = std::max(2.0, free_space_->cell_m());
   const double need = m + 0.5 * std::sqrt(3.0) * c;  // a 26-neighbour move spans up to c·√3
-  const Eigen::Vector3d lo = mesh_.BoundsMin() - Eigen::Vector3d(options_.ResolvedMaxDistance(), options_.ResolvedMaxDistance(), 0);
-  const Eigen::Vector3d hi = mesh_.BoundsMax() + Eigen::Vector3d(options_.ResolvedMaxDistance(), options_.ResolvedMaxDistance(), 0);
+  const Eigen::Vector3d lo = mesh_.BoundsMin() - Eigen::Vector3d(options_.ResolvedMaxDistance(),
+                                                                 options_.ResolvedMaxDistance(), 0);
+  const Eigen::Vector3d hi = mesh_.BoundsMax() + Eigen::Vector3d(options_.ResolvedMaxDistance(),
+                                                                 options_.ResolvedMaxDistance(), 0);
   const double z0 = home_.z() + options_.alt_min_m;  // every waypoint keeps the altitude floor
   // Up to the ceiling's margin, and to both ends (a photo may hang above it).
   const double z1 = std::min(home_.z() + options_.alt_max_m,
@@ -660,7 +676,9 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
                              static_cast<int>(std::ceil((hi.y() - lo.y()) / c)) + 1,
                              std::max(1, static_cast<int>(std::ceil((z1 - z0) / c)) + 1));
   const Eigen::Vector3d origin(lo.x(), lo.y(), z0);
-  auto centre = [&](const Eigen::Vector3i& v) { return Eigen::Vector3d(origin + v.cast<double>() * c); };
+  auto centre = [&](const Eigen::Vector3i& v) {
+    return Eigen::Vector3d(origin + v.cast<double>() * c);
+  };
   auto index = [&](const Eigen::Vector3i& v) {
     return (static_cast<long>(v.z()) * dims.y() + v.y()) * dims.x() + v.x();
   };
@@ -671,7 +689,8 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
     std::int8_t& p = passable[index(v)];
     if (p < 0) {
       const Eigen::Vector3d q = centre(v);
-      p = InsideGeofence(options_.geofence, q.head<2>()) && free_space_->Clear(q, need) && distance_->Clear(q, need);
+      p = InsideGeofence(options_.geofence, q.head<2>()) && free_space_->Clear(q, need) &&
+          distance_->Clear(q, need);
     }
     return p == 1;
   };
@@ -705,7 +724,8 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   reached_cells[index(start)].g = 0;
   open.push({static_cast<float>((centre(start) - goal_centre).norm()), index(start)});
   auto cell_of = [&](long i) {
-    return Eigen::Vector3i(static_cast<int>(i % dims.x()), static_cast<int>((i / dims.x()) % dims.y()),
+    return Eigen::Vector3i(static_cast<int>(i % dims.x()),
+                           static_cast<int>((i / dims.x()) % dims.y()),
                            static_cast<int>(i / (static_cast<long>(dims.x()) * dims.y())));
   };
   bool reached = false;
@@ -726,7 +746,8 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
           const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
           if (!pass(w)) continue;
           const long j = index(w);
-          const float cost = gi + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
+          const float cost =
+              gi + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
           Reached& r = reached_cells[j];
           if (cost < r.g) {
             r.g = cost;
@@ -737,7 +758,8 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   }
   if (!reached) return {};
   std::vector<Eigen::Vector3d> path = {b};
-  for (long i = index(goal); i >= 0; i = reached_cells[i].parent) path.push_back(centre(cell_of(i)));
+  for (long i = index(goal); i >= 0; i = reached_cells[i].parent)
+    path.push_back(centre(cell_of(i)));
   path.push_back(a);
   std::reverse(path.begin(), path.end());
   // Line of sight: from each kept point, the furthest later point a clear
@@ -790,14 +812,16 @@ scenes::FlightPlan Planner::WithTransit(const scenes::FlightPlan& pattern, bool*
   return plan;
 }
 
-std::vector<scenes::Waypoint> Planner::ClearPhotos(const std::vector<scenes::Waypoint>& waypoints) const {
+std::vector<scenes::Waypoint> Planner::ClearPhotos(
+    const std::vector<scenes::Waypoint>& waypoints) const {
   std::vector<scenes::Waypoint> kept;
   for (const auto& w : waypoints)
     if (!w.capture || ClearAt(w.position, options_.margin_m)) kept.push_back(w);
   return kept;
 }
 
-scenes::FlightPlan Planner::OrbitAroundGaps(const scenes::FlightPlan& pattern, int photos_per_ring) const {
+scenes::FlightPlan Planner::OrbitAroundGaps(const scenes::FlightPlan& pattern,
+                                            int photos_per_ring) const {
   const double m = options_.margin_m;
   scenes::FlightPlan out = pattern;
   out.waypoints.clear();
@@ -816,7 +840,8 @@ scenes::FlightPlan Planner::OrbitAroundGaps(const scenes::FlightPlan& pattern, i
       const int k = (j + 1) % n;
       const int span = ((kept[k] - kept[j]) % photos_per_ring + photos_per_ring) % photos_per_ring;
       if (n > 1 && span > widest &&
-          !ClearLeg(all[first + kept[j]].position, all[first + kept[k]].position, m, m * kEdgeStepFraction)) {
+          !ClearLeg(all[first + kept[j]].position, all[first + kept[k]].position, m,
+                    m * kEdgeStepFraction)) {
         widest = span;
         cut = j;
       }
@@ -953,7 +978,8 @@ scenes::FlightPlan Planner::PlanOrbit(PlannerSummary* summary) {
             Fmt("%.1f m altitude, radius %.1f m, ", o.rings[0].altitude_m, o.rings[0].radius_m) +
             Fmt("photo every %.1f deg, pitch -45", 360.0 / fit) +
             (p.CaptureCount() < rings * fit
-                 ? Fmt(", %.0f photos left out within the margin of the mesh or unseen air", rings * fit - p.CaptureCount())
+                 ? Fmt(", %.0f photos left out within the margin of the mesh or unseen air",
+                       rings * fit - p.CaptureCount())
                  : std::string());
       }
     }
@@ -965,7 +991,8 @@ scenes::FlightPlan Planner::PlanOrbit(PlannerSummary* summary) {
 scenes::FlightPlan Planner::FinishBaseline(scenes::FlightPlan best, bool fitted,
                                            const std::string& kind, PlannerSummary* s) {
   if (!fitted) {
-    throw BadInputError("no " + kind + " fits the budget and the limits: raise the budget or alt_max_m");
+    throw BadInputError("no " + kind +
+                        " fits the budget and the limits: raise the budget or alt_max_m");
   }
   best.summary.strategy = kind;
   best.UpdateSummary();
@@ -1139,8 +1166,8 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
       // in to one end, across, and out from the other (see the expansion).
       const CandidatePosition& c = cands[ilp_node[i]];
       const double strip_m = 4 * c.strip_half_span_m;
-      problem.node_cost[i] = time_budget ? options_.strip_photos * options_.hover_time_s + strip_m / speed
-                                         : strip_m;
+      problem.node_cost[i] =
+          time_budget ? options_.strip_photos * options_.hover_time_s + strip_m / speed : strip_m;
     }
     for (int j = 0; j < n; ++j) {
       const double d = dist[i][ilp_node[j]];
@@ -1194,8 +1221,9 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
       std::vector<int> improved = final_tour;
       std::vector<int> improved_orientation = node_orientation;
       if (improved.size() >= 2) {
-        ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(), model_->views_per_bin(),
-                           model_->bin_cap(), &improved, &improved_orientation);
+        ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(),
+                           model_->views_per_bin(), model_->bin_cap(), &improved,
+                           &improved_orientation);
       }
       auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
         std::vector<BinMask> covered(model_->sample_count(), 0);
@@ -1220,10 +1248,12 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
     // Per-bin counts cannot see a per-sample cap: reorientation runs without one.
     if (model_->bin_cap() == 0) {
       std::vector<int> positions;
-      for (size_t i = 1; i + 1 < final_tour.size(); ++i) positions.push_back(ilp_node[final_tour[i]]);
-      s.local_search_gain += ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
-                                             model_->views_per_bin(), &orientation) *
-                             model_->bit_weight();
+      for (size_t i = 1; i + 1 < final_tour.size(); ++i)
+        positions.push_back(ilp_node[final_tour[i]]);
+      s.local_search_gain +=
+          ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
+                          model_->views_per_bin(), &orientation) *
+          model_->bit_weight();
     }
   };
   improve(problem);
@@ -1316,14 +1346,15 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
   // flight is shorter. Offer what it left over to the exact-gain fill, and
   // keep the longer tour only when the real flight still fits.
   for (int round = 0; round < 4 && options_.strip_photos > 1; ++round) {
-    const double slack = time_budget ? options_.budget_s - plan.Duration()
-                                     : options_.budget_m - plan.PathLength();
+    const double slack =
+        time_budget ? options_.budget_s - plan.Duration() : options_.budget_m - plan.PathLength();
     const double one_strip = time_budget ? options_.strip_photos * options_.hover_time_s : 0;
     if (slack <= one_strip + 1e-6) break;
     bool grown = false;
     for (double share : {1.0, 0.5, 0.25}) {
       OrienteeringProblem wider = problem;
-      wider.budget = TourCostOf(problem, final_tour) + share * slack;  // seconds, or metres without a time budget
+      wider.budget = TourCostOf(problem, final_tour) +
+                     share * slack;  // seconds, or metres without a time budget
       const std::vector<int> saved_tour = final_tour;
       const std::vector<int> saved_orientation = orientation;
       const double saved_gain = s.local_search_gain;
@@ -1368,7 +1399,8 @@ std::string PlannerSummary::BriefReport() const {
   out << "\n  seconds:";
   for (const auto& [k, v] : seconds) out << " " << k << Fmt(" %.2f", v);
   out << "\n  verifier (against the " << checked_against
-      << (checked_against == "mesh" ? " only; no free-space map" : "") << "): " << verify.BriefReport();
+      << (checked_against == "mesh" ? " only; no free-space map" : "")
+      << "): " << verify.BriefReport();
   for (const auto& w : warnings) out << "  warning: " << w << "\n";
   return out.str();
 }

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "base/progress.h"
 #include "planner/coverage.h"
 #include "planner/free_space_clearance.h"
 #include "planner/mesh_distance.h"
@@ -34,7 +35,6 @@
 #include "planner/planner_options.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh.h"
-#include "base/progress.h"
 #include "scenes/ray_caster.h"
 
 namespace aeroscan::planner {
@@ -107,7 +107,8 @@ class Planner {
   // The waypoints a baseline flies between two points that keep the margin:
   // none when the straight leg is clear, else a climb over the site, else
   // (with a map) a path through known-free space. `ok` false when none is clear.
-  std::vector<scenes::Waypoint> Connect(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool* ok) const {
+  std::vector<scenes::Waypoint> Connect(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                        bool* ok) const {
     return SafeConnect(a, b, ok);
   }
 
@@ -115,14 +116,15 @@ class Planner {
   void BuildCandidates();
   // Clearance from the mesh and, with a map, from its obstacle voxels.
   bool ClearAt(const Eigen::Vector3d& p, double radius) const;
-  bool ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, double step) const;
+  bool ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
+                double step) const;
   std::vector<scenes::Waypoint> SafeConnect(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                             bool* ok) const;
   // With a map, when neither the straight leg nor the climb over the site
   // is clear: a shortest path through known-free space (A*), shortened by
   // line of sight. `ok` false when there is none.
-  std::vector<scenes::Waypoint> TransitThroughFreeSpace(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                                        bool* ok) const;
+  std::vector<scenes::Waypoint> TransitThroughFreeSpace(const Eigen::Vector3d& a,
+                                                        const Eigen::Vector3d& b, bool* ok) const;
   scenes::FlightPlan WithTransit(const scenes::FlightPlan& pattern, bool* ok) const;
   // A baseline's photos that keep the margin from the mesh and the map's
   // obstacles; the others are left out, as interval shooting skips them.

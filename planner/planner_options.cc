@@ -15,68 +15,72 @@ void PlannerOptions::Check() const {
   else
     ResolvedCamera();  // throws for an unknown preset
   check.Require(budget_s >= 0 && budget_s <= 36000, "budget_s", budget_s, "0 <= budget_s <= 36000");
-  check.Require(budget_m >= 0 && std::isfinite(budget_m), "budget_m", budget_m, "budget_m >= 0, finite");
+  check.Require(budget_m >= 0 && std::isfinite(budget_m), "budget_m", budget_m,
+                "budget_m >= 0, finite");
   check.Require(budget_s > 0 || budget_m > 0, "budget_s", budget_s, "budget_s > 0 or budget_m > 0");
-  check.Require(cruise_speed_mps > 0 && cruise_speed_mps <= 30, "cruise_speed_mps", cruise_speed_mps,
-          "0 < cruise_speed_mps <= 30");
+  check.Require(cruise_speed_mps > 0 && cruise_speed_mps <= 30, "cruise_speed_mps",
+                cruise_speed_mps, "0 < cruise_speed_mps <= 30");
   check.Require(hover_time_s >= 0 && hover_time_s <= 60, "hover_time_s", hover_time_s,
-          "0 <= hover_time_s <= 60");
+                "0 <= hover_time_s <= 60");
   check.Require(!home.hasNaN() || home.array().isNaN().all(), "home.x", home.x(),
-          "all three coordinates finite, or all NaN (automatic)");
+                "all three coordinates finite, or all NaN (automatic)");
   check.Require(home.hasNaN() || home.allFinite(), "home.x", home.x(), "finite");
   check.Require(margin_m > 0 && margin_m <= 100, "margin_m", margin_m, "0 < margin_m <= 100");
-  check.Require(std::isfinite(alt_min_m) && alt_min_m >= 0, "alt_min_m", alt_min_m, "alt_min_m >= 0");
-  check.Require(alt_max_m > alt_min_m && alt_max_m <= 10000, "alt_max_m", alt_max_m,
-          "alt_min_m < alt_max_m <= 10000 (alt_min_m = " + FormatOptionValue(alt_min_m) + ")");
-  check.Require(geofence.empty() || geofence.size() >= 3, "geofence.size()", double(geofence.size()),
-          "empty or >= 3 corners");
+  check.Require(std::isfinite(alt_min_m) && alt_min_m >= 0, "alt_min_m", alt_min_m,
+                "alt_min_m >= 0");
+  check.Require(
+      alt_max_m > alt_min_m && alt_max_m <= 10000, "alt_max_m", alt_max_m,
+      "alt_min_m < alt_max_m <= 10000 (alt_min_m = " + FormatOptionValue(alt_min_m) + ")");
+  check.Require(geofence.empty() || geofence.size() >= 3, "geofence.size()",
+                double(geofence.size()), "empty or >= 3 corners");
   for (size_t i = 0; i < geofence.size(); ++i) {
     check.Require(geofence[i].allFinite(), "geofence[" + std::to_string(i) + "].x", geofence[i].x(),
-            "finite");
+                  "finite");
   }
   check.Require(gimbal_pitch_min_deg >= -90 && gimbal_pitch_min_deg < gimbal_pitch_max_deg,
-          "gimbal_pitch_min_deg", gimbal_pitch_min_deg, "-90 <= min < gimbal_pitch_max_deg");
+                "gimbal_pitch_min_deg", gimbal_pitch_min_deg, "-90 <= min < gimbal_pitch_max_deg");
   check.Require(gimbal_pitch_max_deg <= 30, "gimbal_pitch_max_deg", gimbal_pitch_max_deg, "<= 30");
-  check.Require(min_distance_m > 0 && std::isfinite(min_distance_m), "min_distance_m", min_distance_m,
-          "min_distance_m > 0");
+  check.Require(min_distance_m > 0 && std::isfinite(min_distance_m), "min_distance_m",
+                min_distance_m, "min_distance_m > 0");
   check.Require(target_gsd_m >= 0 && target_gsd_m < 1, "target_gsd_m", target_gsd_m,
-          "0 <= target_gsd_m < 1 (metres per pixel)");
+                "0 <= target_gsd_m < 1 (metres per pixel)");
   check.Require(ResolvedMaxDistance() > min_distance_m && ResolvedMaxDistance() <= 5000,
-          target_gsd_m > 0 ? "target_gsd_m" : "max_distance_m",
-          target_gsd_m > 0 ? target_gsd_m : max_distance_m,
-          "min_distance_m < max distance <= 5000 m");
-  check.Require(max_incidence_deg > 0 && max_incidence_deg < 90, "max_incidence_deg", max_incidence_deg,
-          "0 < max_incidence_deg < 90");
+                target_gsd_m > 0 ? "target_gsd_m" : "max_distance_m",
+                target_gsd_m > 0 ? target_gsd_m : max_distance_m,
+                "min_distance_m < max distance <= 5000 m");
+  check.Require(max_incidence_deg > 0 && max_incidence_deg < 90, "max_incidence_deg",
+                max_incidence_deg, "0 < max_incidence_deg < 90");
   check.Require(sample_count >= 100 && sample_count <= 500000, "sample_count", sample_count,
-          "100 <= sample_count <= 500000");
+                "100 <= sample_count <= 500000");
   check.Require(hemisphere_bins >= 8 && hemisphere_bins <= 64, "hemisphere_bins", hemisphere_bins,
-          "8 <= hemisphere_bins <= 64");
+                "8 <= hemisphere_bins <= 64");
   check.Require(views_per_bin == 1 || views_per_bin == 2, "views_per_bin", views_per_bin, "1 or 2");
   check.Require(views_per_bin == 1 || hemisphere_bins <= 32, "hemisphere_bins", hemisphere_bins,
-          "at most 32 when views_per_bin = 2 (the second view's bits use the upper half)");
+                "at most 32 when views_per_bin = 2 (the second view's bits use the upper half)");
   check.Require(bin_radius_deg > 0 && bin_radius_deg < 90, "bin_radius_deg", bin_radius_deg,
-          "0 < bin_radius_deg < 90");
-  check.Require(strip_photos == 1 || (strip_photos >= 3 && strip_photos <= 5), "strip_photos", strip_photos,
-          "1, 3, 4 or 5");
-  check.Require(sample_bin_cap >= 0 && sample_bin_cap <= 64, "sample_bin_cap", sample_bin_cap, "0 <= sample_bin_cap <= 64");
+                "0 < bin_radius_deg < 90");
+  check.Require(strip_photos == 1 || (strip_photos >= 3 && strip_photos <= 5), "strip_photos",
+                strip_photos, "1, 3, 4 or 5");
+  check.Require(sample_bin_cap >= 0 && sample_bin_cap <= 64, "sample_bin_cap", sample_bin_cap,
+                "0 <= sample_bin_cap <= 64");
   check.Require(strip_angle_deg >= 2 && strip_angle_deg <= 30, "strip_angle_deg", strip_angle_deg,
-          "2 <= strip_angle_deg <= 30");
+                "2 <= strip_angle_deg <= 30");
   check.Require(std::isnan(ground_z_m) || std::isfinite(ground_z_m), "ground_z_m", ground_z_m,
-          "finite or NaN");
-  check.Require(candidate_count >= 10 && candidate_count <= 100000, "candidate_count", candidate_count,
-          "10 <= candidate_count <= 100000");
+                "finite or NaN");
+  check.Require(candidate_count >= 10 && candidate_count <= 100000, "candidate_count",
+                candidate_count, "10 <= candidate_count <= 100000");
   check.Require(orientations_per_position >= 1 && orientations_per_position <= 14,
-          "orientations_per_position", orientations_per_position, "1 <= value <= 14");
-  check.Require(ilp_time_limit_s > 0 && ilp_time_limit_s <= 3600, "ilp_time_limit_s", ilp_time_limit_s,
-          "0 < ilp_time_limit_s <= 3600");
+                "orientations_per_position", orientations_per_position, "1 <= value <= 14");
+  check.Require(ilp_time_limit_s > 0 && ilp_time_limit_s <= 3600, "ilp_time_limit_s",
+                ilp_time_limit_s, "0 < ilp_time_limit_s <= 3600");
   check.Require(ilp_relative_gap >= 0 && ilp_relative_gap < 1, "ilp_relative_gap", ilp_relative_gap,
-          "0 <= ilp_relative_gap < 1");
+                "0 <= ilp_relative_gap < 1");
   check.Require(ilp_max_nodes >= 1 && ilp_max_nodes <= 5000, "ilp_max_nodes", ilp_max_nodes,
-          "1 <= ilp_max_nodes <= 5000");
+                "1 <= ilp_max_nodes <= 5000");
   check.Require(ilp_neighbors >= 2 && ilp_neighbors <= 200, "ilp_neighbors", ilp_neighbors,
-          "2 <= ilp_neighbors <= 200");
+                "2 <= ilp_neighbors <= 200");
   check.Require(roadmap_neighbors >= 4 && roadmap_neighbors <= 100, "roadmap_neighbors",
-          roadmap_neighbors, "4 <= roadmap_neighbors <= 100");
+                roadmap_neighbors, "4 <= roadmap_neighbors <= 100");
 }
 
 scenes::Camera PlannerOptions::ResolvedCamera() const {

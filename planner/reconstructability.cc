@@ -12,22 +12,29 @@ namespace aeroscan::planner {
 
 void ReconstructabilityOptions::Check() const {
   const OptionCheck check("ReconstructabilityOptions");
-  if (!(min_angle_deg > 0 && min_angle_deg < max_angle_deg)) check.Fail("min_angle_deg", min_angle_deg, "must be in (0, max_angle_deg)");
+  if (!(min_angle_deg > 0 && min_angle_deg < max_angle_deg))
+    check.Fail("min_angle_deg", min_angle_deg, "must be in (0, max_angle_deg)");
   if (!(max_angle_deg < 90)) check.Fail("max_angle_deg", max_angle_deg, "must be below 90");
   if (min_partners < 1) check.Fail("min_partners", min_partners, "must be >= 1");
   if (!(max_baseline_tilt_deg > 0 && max_baseline_tilt_deg <= 90))
     check.Fail("max_baseline_tilt_deg", max_baseline_tilt_deg, "must be in (0, 90]");
   if (min_views < 1 || min_views > 16) check.Fail("min_views", min_views, "must be in [1, 16]");
-  if (!(distance_full_gsd_ratio > 0)) check.Fail("distance_full_gsd_ratio", distance_full_gsd_ratio, "must be > 0");
-  if (!(tolerance_m >= 0)) check.Fail("tolerance_m", tolerance_m, "must be >= 0 (0 = three times the photos' mean GSD)");
-  if (!(success_frontal > 0 && success_frontal <= 1)) check.Fail("success_frontal", success_frontal, "must be in (0, 1]");
-  if (!(incidence_full_deg >= 0 && incidence_full_deg < incidence_zero_deg && incidence_zero_deg <= 90))
+  if (!(distance_full_gsd_ratio > 0))
+    check.Fail("distance_full_gsd_ratio", distance_full_gsd_ratio, "must be > 0");
+  if (!(tolerance_m >= 0))
+    check.Fail("tolerance_m", tolerance_m, "must be >= 0 (0 = three times the photos' mean GSD)");
+  if (!(success_frontal > 0 && success_frontal <= 1))
+    check.Fail("success_frontal", success_frontal, "must be in (0, 1]");
+  if (!(incidence_full_deg >= 0 && incidence_full_deg < incidence_zero_deg &&
+        incidence_zero_deg <= 90))
     check.Fail("incidence_full_deg", incidence_full_deg, "must satisfy 0 <= full < zero <= 90");
 }
 
 namespace {
 
-int Threads(const CoverageModel& model) { return model.threads() > 0 ? model.threads() : omp_get_max_threads(); }
+int Threads(const CoverageModel& model) {
+  return model.threads() > 0 ? model.threads() : omp_get_max_threads();
+}
 
 // The photos that see one sample: photo index, unit direction from the
 // sample to each, cosine of incidence, range.
@@ -39,7 +46,8 @@ struct SampleViews {
 
 // Visibility of every sample from `photos` (frustum, unoccluded, within
 // twice the planner's range and the incidence limit), in parallel.
-std::vector<SampleViews> SeeSamples(const CoverageModel& model, const std::vector<scenes::Pose>& photos,
+std::vector<SampleViews> SeeSamples(const CoverageModel& model,
+                                    const std::vector<scenes::Pose>& photos,
                                     const ReconstructabilityOptions& options) {
   const int n = model.sample_count();
   const auto& samples = model.samples();
@@ -51,7 +59,8 @@ std::vector<SampleViews> SeeSamples(const CoverageModel& model, const std::vecto
 #pragma omp parallel for schedule(dynamic, 64) num_threads(Threads(model))
   for (int s = 0; s < n; ++s) {
     for (size_t i = 0; i < photos.size(); ++i) {
-      if (!model.InFrustum(photos[i], samples[s].position) || !model.Sees(s, centres[i], range_m, cos_zero))
+      if (!model.InFrustum(photos[i], samples[s].position) ||
+          !model.Sees(s, centres[i], range_m, cos_zero))
         continue;
       const Eigen::Vector3d d = centres[i] - samples[s].position;
       out[s].photo.push_back(static_cast<int>(i));
@@ -84,9 +93,10 @@ double MeanGsd(const std::vector<SampleViews>& views, size_t photos, double fx) 
   return count ? sum / count : 0;
 }
 
-SamplePrediction Probabilities(const std::vector<SampleViews>& views, const std::vector<scenes::Pose>& photos,
-                               const ReconstructabilityOptions& options, double tolerance_m, double fx,
-                               int threads) {
+SamplePrediction Probabilities(const std::vector<SampleViews>& views,
+                               const std::vector<scenes::Pose>& photos,
+                               const ReconstructabilityOptions& options, double tolerance_m,
+                               double fx, int threads) {
   std::vector<Eigen::Vector3d> centres, axes;
   for (const auto& p : photos) {
     centres.push_back(p.Center());
@@ -123,11 +133,13 @@ SamplePrediction Probabilities(const std::vector<SampleViews>& views, const std:
         if (std::abs(baseline.dot(axes[v.photo[i]])) <= max_along) ++partners;
       }
       if (partners < options.min_partners) continue;
-      const double incidence = std::clamp((v.cos_inc[i] - cos_zero) / (cos_full - cos_zero), 0.0, 1.0);
+      const double incidence =
+          std::clamp((v.cos_inc[i] - cos_zero) / (cos_full - cos_zero), 0.0, 1.0);
       const double resolution = full_m > 0 ? std::clamp(2 - v.range[i] / full_m, 0.0, 1.0) : 1.0;
       const double q = options.success_frontal * incidence * resolution;
       for (int k = options.min_views; k >= 1; --k)
-        at_least[k] = (k == options.min_views ? at_least[k] : at_least[k] * (1 - q)) + at_least[k - 1] * q;
+        at_least[k] =
+            (k == options.min_views ? at_least[k] : at_least[k] * (1 - q)) + at_least[k - 1] * q;
       at_least[0] *= 1 - q;
     }
     out.probability[s] = static_cast<float>(at_least[options.min_views]);
@@ -150,9 +162,9 @@ double PredictRecallOverMesh(const CoverageModel& model, const std::vector<scene
   return p.probability.empty() ? 0 : sum / p.probability.size();
 }
 
-std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
-                                               const std::vector<std::vector<scenes::Pose>>& photo_sets,
-                                               const ReconstructabilityOptions& options) {
+std::vector<SamplePrediction> PredictSampleSets(
+    const CoverageModel& model, const std::vector<std::vector<scenes::Pose>>& photo_sets,
+    const ReconstructabilityOptions& options) {
   options.Check();
   // One tolerance for all sets, as the evaluation scores them all at one
   // tau: three times the mean over the sets of each one's mean GSD.
@@ -167,10 +179,12 @@ std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
       ++flights;
     }
   }
-  const double tau = options.tolerance_m > 0 ? options.tolerance_m : (flights ? 3 * gsd_sum / flights : 0);
+  const double tau =
+      options.tolerance_m > 0 ? options.tolerance_m : (flights ? 3 * gsd_sum / flights : 0);
   std::vector<SamplePrediction> each;
   for (size_t k = 0; k < views.size(); ++k)
-    each.push_back(Probabilities(views[k], photo_sets[k], options, tau, model.camera().fx, Threads(model)));
+    each.push_back(
+        Probabilities(views[k], photo_sets[k], options, tau, model.camera().fx, Threads(model)));
   return each;
 }
 

@@ -80,9 +80,9 @@ double PredictRecallOverMesh(const CoverageModel& model, const std::vector<scene
                              const ReconstructabilityOptions& options);
 
 // Per sample, each photo set's prediction at one tolerance for all sets.
-std::vector<SamplePrediction> PredictSampleSets(const CoverageModel& model,
-                                               const std::vector<std::vector<scenes::Pose>>& photo_sets,
-                                               const ReconstructabilityOptions& options);
+std::vector<SamplePrediction> PredictSampleSets(
+    const CoverageModel& model, const std::vector<std::vector<scenes::Pose>>& photo_sets,
+    const ReconstructabilityOptions& options);
 
 // Each prediction's mean probability over the samples that any of them
 // sees (0 when none does).

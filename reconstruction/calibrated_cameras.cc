@@ -1,11 +1,10 @@
 #include "reconstruction/calibrated_cameras.h"
 
+#include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-
-#include <Eigen/SVD>
 
 #include "base/atomic_file.h"
 #include "base/error.h"
@@ -59,7 +58,8 @@ CalibratedImages ReadMiddleburyCameras(const std::string& path, int width, int h
     } else {
       const scenes::Camera& first = result.camera;
       const double tolerance = 1e-6 * first.fx;
-      if (std::abs(camera.fx - first.fx) > tolerance || std::abs(camera.fy - first.fy) > tolerance ||
+      if (std::abs(camera.fx - first.fx) > tolerance ||
+          std::abs(camera.fy - first.fy) > tolerance ||
           std::abs(camera.cx - first.cx) > tolerance || std::abs(camera.cy - first.cy) > tolerance)
         fail(name + " has other intrinsics than " + result.images.front().name +
              "; one shared camera is supported");
@@ -80,12 +80,14 @@ CalibratedImages ReadMiddleburyCameras(const std::string& path, int width, int h
   return result;
 }
 
-void WriteReferencePositions(const std::vector<scenes::ColmapImage>& images, const std::string& path) {
+void WriteReferencePositions(const std::vector<scenes::ColmapImage>& images,
+                             const std::string& path) {
   WriteFileAtomically(path, [&](std::ostream& out) {
     char line[256];
     for (const scenes::ColmapImage& image : images) {
       const Eigen::Vector3d c = image.pose.Center();
-      std::snprintf(line, sizeof line, "%s %.9g %.9g %.9g\n", image.name.c_str(), c.x(), c.y(), c.z());
+      std::snprintf(line, sizeof line, "%s %.9g %.9g %.9g\n", image.name.c_str(), c.x(), c.y(),
+                    c.z());
       out << line;
     }
   });

@@ -28,6 +28,7 @@ CalibratedImages ReadMiddleburyCameras(const std::string& path, int width, int h
 
 // "NAME X Y Z" per image (camera centres), the reference-positions file that
 // ReconstructOptions::reference_positions takes. Written atomically.
-void WriteReferencePositions(const std::vector<scenes::ColmapImage>& images, const std::string& path);
+void WriteReferencePositions(const std::vector<scenes::ColmapImage>& images,
+                             const std::string& path);
 
 }  // namespace aeroscan::reconstruction

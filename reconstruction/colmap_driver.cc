@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -16,13 +17,12 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
-#include <algorithm>
 
-#include "reconstruction/sparse_model.h"
 #include "base/atomic_file.h"
-#include "scenes/colmap_model.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "reconstruction/sparse_model.h"
+#include "scenes/colmap_model.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -53,13 +53,15 @@ std::string LastLines(const std::string& path, int count) {
 // posix_spawn, not fork + exec: a forked child of a process whose OpenMP
 // threads are running may not allocate (a lock held by another thread stays
 // held in the child), and building argv or opening the log there would.
-int RunProcess(const std::vector<std::string>& argv, const std::string& log_path, double timeout_s) {
+int RunProcess(const std::vector<std::string>& argv, const std::string& log_path,
+               double timeout_s) {
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   // Opened here, so that a spawn failure can only mean the executable.
   const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (log < 0) throw IoError("cannot write the COLMAP log " + log_path + ": " + std::strerror(errno));
+  if (log < 0)
+    throw IoError("cannot write the COLMAP log " + log_path + ": " + std::strerror(errno));
   posix_spawn_file_actions_t actions;
   if (::posix_spawn_file_actions_init(&actions) != 0) {
     ::close(log);
@@ -68,17 +70,20 @@ int RunProcess(const std::vector<std::string>& argv, const std::string& log_path
   int spawned = ::posix_spawn_file_actions_adddup2(&actions, log, 1);
   if (spawned == 0) spawned = ::posix_spawn_file_actions_adddup2(&actions, log, 2);
   pid_t pid = 0;
-  if (spawned == 0) spawned = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  if (spawned == 0)
+    spawned = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
   ::posix_spawn_file_actions_destroy(&actions);
   ::close(log);
   if (spawned == ENOENT || spawned == EACCES) return 127;
-  if (spawned != 0) throw ExternalToolError("cannot start " + argv[0] + ": " + std::strerror(spawned));
+  if (spawned != 0)
+    throw ExternalToolError("cannot start " + argv[0] + ": " + std::strerror(spawned));
   const auto start = std::chrono::steady_clock::now();
   while (true) {
     int status = 0;
     const pid_t done = ::waitpid(pid, &status, WNOHANG);
     if (done == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed > timeout_s) {
       ::kill(pid, SIGTERM);
       std::this_thread::sleep_for(std::chrono::seconds(2));
@@ -109,30 +114,40 @@ std::string CameraParams(const scenes::Camera& c, const std::string& model) {
 
 const char* MatcherName(MatcherKind kind) {
   switch (kind) {
-    case MatcherKind::kAuto: return "auto";
-    case MatcherKind::kExhaustive: return "exhaustive";
-    case MatcherKind::kSequential: return "sequential";
-    case MatcherKind::kSpatial: return "spatial";
-    case MatcherKind::kListedPairs: return "listed-pairs";
+    case MatcherKind::kAuto:
+      return "auto";
+    case MatcherKind::kExhaustive:
+      return "exhaustive";
+    case MatcherKind::kSequential:
+      return "sequential";
+    case MatcherKind::kSpatial:
+      return "spatial";
+    case MatcherKind::kListedPairs:
+      return "listed-pairs";
   }
   return "?";
 }
 
 void ColmapOptions::Check() const {
   const OptionCheck check("ColmapOptions");
-  check.Require(known_pose_neighbors >= 1, "known_pose_neighbors", known_pose_neighbors, "must be at least 1");
+  check.Require(known_pose_neighbors >= 1, "known_pose_neighbors", known_pose_neighbors,
+                "must be at least 1");
   check.Require(!executable.empty(), "executable", executable, "name the colmap binary");
   if (!(timeout_s > 0)) check.Fail("timeout_s", timeout_s, "must be > 0 seconds");
   const scenes::ColmapCameraModel* model = scenes::FindColmapCameraModel(camera_model);
-  check.Require(model && model->supported, "camera_model", camera_model, "use " + scenes::SupportedColmapModelList());
+  check.Require(model && model->supported, "camera_model", camera_model,
+                "use " + scenes::SupportedColmapModelList());
   if (max_image_size < 100) check.Fail("max_image_size", max_image_size, "must be >= 100 pixels");
   if (max_num_features < 100) check.Fail("max_num_features", max_num_features, "must be >= 100");
   if (sift_first_octave != -1 && sift_first_octave != 0)
     check.Fail("sift_first_octave", sift_first_octave, "must be -1 (photos doubled first) or 0");
-  if (exhaustive_max_images < 2) check.Fail("exhaustive_max_images", exhaustive_max_images, "must be >= 2");
+  if (exhaustive_max_images < 2)
+    check.Fail("exhaustive_max_images", exhaustive_max_images, "must be >= 2");
   if (sequential_overlap < 1) check.Fail("sequential_overlap", sequential_overlap, "must be >= 1");
-  if (!(spatial_max_distance_m > 0)) check.Fail("spatial_max_distance_m", spatial_max_distance_m, "must be > 0");
-  if (spatial_max_neighbors < 1) check.Fail("spatial_max_neighbors", spatial_max_neighbors, "must be >= 1");
+  if (!(spatial_max_distance_m > 0))
+    check.Fail("spatial_max_distance_m", spatial_max_distance_m, "must be > 0");
+  if (spatial_max_neighbors < 1)
+    check.Fail("spatial_max_neighbors", spatial_max_neighbors, "must be >= 1");
   if (known_camera) known_camera->Check("ColmapOptions::known_camera");
 }
 
@@ -159,26 +174,39 @@ void ColmapDriver::Run(const std::string& stage, const std::vector<std::string>&
                             "'; install COLMAP (scripts/install_deps.sh). Log: " + call.log_path);
   }
   if (call.exit_code == 124) {
-    throw ExternalToolError("COLMAP " + stage + " ran past its " + std::to_string(options_.timeout_s) +
+    throw ExternalToolError("COLMAP " + stage + " ran past its " +
+                            std::to_string(options_.timeout_s) +
                             " s timeout. Log: " + call.log_path);
   }
   if (call.exit_code != 0) {
-    throw ExternalToolError("COLMAP " + stage + " failed with exit code " + std::to_string(call.exit_code) +
-                            ": " + LastLines(call.log_path, 3) + " (log: " + call.log_path + ")");
+    throw ExternalToolError("COLMAP " + stage + " failed with exit code " +
+                            std::to_string(call.exit_code) + ": " + LastLines(call.log_path, 3) +
+                            " (log: " + call.log_path + ")");
   }
 }
 
 void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::string& database) {
-  std::vector<std::string> args = {"--database_path", database, "--image_path", image_dir,
-                                   "--ImageReader.single_camera", "1",
-                                   "--ImageReader.camera_model", options_.camera_model,
-                                   "--SiftExtraction.use_gpu", "0",
-                                   "--SiftExtraction.num_threads", ThreadsArg(options_.threads),
-                                   "--SiftExtraction.max_image_size", std::to_string(options_.max_image_size),
-                                   "--SiftExtraction.max_num_features", std::to_string(options_.max_num_features),
-                                   "--SiftExtraction.first_octave", std::to_string(options_.sift_first_octave)};
+  std::vector<std::string> args = {"--database_path",
+                                   database,
+                                   "--image_path",
+                                   image_dir,
+                                   "--ImageReader.single_camera",
+                                   "1",
+                                   "--ImageReader.camera_model",
+                                   options_.camera_model,
+                                   "--SiftExtraction.use_gpu",
+                                   "0",
+                                   "--SiftExtraction.num_threads",
+                                   ThreadsArg(options_.threads),
+                                   "--SiftExtraction.max_image_size",
+                                   std::to_string(options_.max_image_size),
+                                   "--SiftExtraction.max_num_features",
+                                   std::to_string(options_.max_num_features),
+                                   "--SiftExtraction.first_octave",
+                                   std::to_string(options_.sift_first_octave)};
   if (options_.known_camera) {
-    args.insert(args.end(), {"--ImageReader.camera_params", CameraParams(*options_.known_camera, options_.camera_model)});
+    args.insert(args.end(), {"--ImageReader.camera_params",
+                             CameraParams(*options_.known_camera, options_.camera_model)});
   }
   Run("feature_extractor", args);
 }
@@ -187,28 +215,35 @@ MatcherKind ColmapDriver::Match(const std::string& database, int image_count, bo
   MatcherKind kind = options_.matcher;
   if (kind == MatcherKind::kAuto) {
     kind = image_count <= options_.exhaustive_max_images ? MatcherKind::kExhaustive
-           : have_gps                                     ? MatcherKind::kSpatial
-                                                          : MatcherKind::kSequential;
+           : have_gps                                    ? MatcherKind::kSpatial
+                                                         : MatcherKind::kSequential;
   }
-  std::vector<std::string> args = {"--database_path", database, "--SiftMatching.use_gpu", "0",
-                                   "--SiftMatching.num_threads", ThreadsArg(options_.threads)};
+  std::vector<std::string> args = {"--database_path",
+                                   database,
+                                   "--SiftMatching.use_gpu",
+                                   "0",
+                                   "--SiftMatching.num_threads",
+                                   ThreadsArg(options_.threads)};
   switch (kind) {
     case MatcherKind::kExhaustive:
       Run("exhaustive_matcher", args);
       break;
     case MatcherKind::kSequential:
       // No vocabulary tree ships with Debian's COLMAP, so no loop detection.
-      args.insert(args.end(), {"--SequentialMatching.overlap", std::to_string(options_.sequential_overlap),
-                               "--SequentialMatching.loop_detection", "0"});
+      args.insert(args.end(),
+                  {"--SequentialMatching.overlap", std::to_string(options_.sequential_overlap),
+                   "--SequentialMatching.loop_detection", "0"});
       Run("sequential_matcher", args);
       break;
     case MatcherKind::kListedPairs:
       throw BadInputError("ColmapOptions::matcher = listed pairs: the pairs come from MatchPairs");
     case MatcherKind::kSpatial:
     case MatcherKind::kAuto:
-      args.insert(args.end(), {"--SpatialMatching.is_gps", "1", "--SpatialMatching.ignore_z", "0",
-                               "--SpatialMatching.max_distance", std::to_string(options_.spatial_max_distance_m),
-                               "--SpatialMatching.max_num_neighbors", std::to_string(options_.spatial_max_neighbors)});
+      args.insert(
+          args.end(),
+          {"--SpatialMatching.is_gps", "1", "--SpatialMatching.ignore_z", "0",
+           "--SpatialMatching.max_distance", std::to_string(options_.spatial_max_distance_m),
+           "--SpatialMatching.max_num_neighbors", std::to_string(options_.spatial_max_neighbors)});
       Run("spatial_matcher", args);
       kind = MatcherKind::kSpatial;
       break;
@@ -222,20 +257,19 @@ void ColmapDriver::MatchPairs(const std::string& database,
   WriteFileAtomically(list, [&](std::ostream& out) {
     for (const auto& [a, b] : pairs) out << a << " " << b << "\n";
   });
-  Run("matches_importer", {"--database_path", database, "--match_list_path", list, "--match_type", "pairs",
-                           "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads",
-                           ThreadsArg(options_.threads)});
+  Run("matches_importer",
+      {"--database_path", database, "--match_list_path", list, "--match_type", "pairs",
+       "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads", ThreadsArg(options_.threads)});
 }
 
 std::string ColmapDriver::Map(const std::string& database, const std::string& image_dir,
                               const std::string& output_dir) {
   MakeDirectories(output_dir);
   const std::string refine = options_.refine_intrinsics ? "1" : "0";
-  Run("mapper", {"--database_path", database, "--image_path", image_dir, "--output_path", output_dir,
-                 "--Mapper.num_threads", ThreadsArg(options_.threads),
-                 "--Mapper.ba_refine_focal_length", refine,
-                 "--Mapper.ba_refine_principal_point", "0",
-                 "--Mapper.ba_refine_extra_params", refine});
+  Run("mapper", {"--database_path", database, "--image_path", image_dir, "--output_path",
+                 output_dir, "--Mapper.num_threads", ThreadsArg(options_.threads),
+                 "--Mapper.ba_refine_focal_length", refine, "--Mapper.ba_refine_principal_point",
+                 "0", "--Mapper.ba_refine_extra_params", refine});
   std::string best;
   size_t most = 0;
   for (const auto& entry : fs::directory_iterator(output_dir)) {
@@ -247,8 +281,9 @@ std::string ColmapDriver::Map(const std::string& database, const std::string& im
     }
   }
   if (best.empty()) {
-    throw ExternalToolError("COLMAP mapper registered no images (too little overlap or texture?); log: " +
-                            calls_.back().log_path);
+    throw ExternalToolError(
+        "COLMAP mapper registered no images (too little overlap or texture?); log: " +
+        calls_.back().log_path);
   }
   return best;
 }
@@ -256,10 +291,10 @@ std::string ColmapDriver::Map(const std::string& database, const std::string& im
 void ColmapDriver::AlignToReference(const std::string& model_dir, const std::string& reference_path,
                                     const std::string& output_dir, double max_error_m) {
   MakeDirectories(output_dir);
-  Run("model_aligner", {"--input_path", model_dir, "--output_path", output_dir,
-                        "--ref_images_path", reference_path, "--ref_is_gps", "0",
-                        "--alignment_type", "custom", "--robust_alignment", "1",
-                        "--robust_alignment_max_error", std::to_string(max_error_m)});
+  Run("model_aligner",
+      {"--input_path", model_dir, "--output_path", output_dir, "--ref_images_path", reference_path,
+       "--ref_is_gps", "0", "--alignment_type", "custom", "--robust_alignment", "1",
+       "--robust_alignment_max_error", std::to_string(max_error_m)});
 }
 
 void ColmapDriver::TriangulateKnownPoses(const std::string& database, const std::string& image_dir,
@@ -268,7 +303,8 @@ void ColmapDriver::TriangulateKnownPoses(const std::string& database, const std:
   const SparseModel known = ReadSparseModel(known_model_dir);
   const std::map<std::string, int> ids = ReadDatabaseImageIds(database);
   if (known.cameras.size() != 1) {
-    throw BadInputError(known_model_dir + ": triangulation with known poses expects one camera; found " +
+    throw BadInputError(known_model_dir +
+                        ": triangulation with known poses expects one camera; found " +
                         std::to_string(known.cameras.size()));
   }
   // The feature extractor ran with single_camera, so the database has camera 1.
@@ -284,11 +320,10 @@ void ColmapDriver::TriangulateKnownPoses(const std::string& database, const std:
   const std::string input = (fs::path(workspace_) / "known_poses").string();
   scenes::WriteColmapTextModel(input, known.cameras.begin()->second, images);
   MakeDirectories(output_dir);
-  Run("point_triangulator", {"--database_path", database, "--image_path", image_dir,
-                             "--input_path", input, "--output_path", output_dir,
-                             "--Mapper.ba_refine_focal_length", "0",
-                             "--Mapper.ba_refine_principal_point", "0",
-                             "--Mapper.ba_refine_extra_params", "0"});
+  Run("point_triangulator",
+      {"--database_path", database, "--image_path", image_dir, "--input_path", input,
+       "--output_path", output_dir, "--Mapper.ba_refine_focal_length", "0",
+       "--Mapper.ba_refine_principal_point", "0", "--Mapper.ba_refine_extra_params", "0"});
 }
 
 std::map<std::string, int> ReadDatabaseImageIds(const std::string& database) {
@@ -300,13 +335,15 @@ std::map<std::string, int> ReadDatabaseImageIds(const std::string& database) {
   }
   std::map<std::string, int> ids;
   sqlite3_stmt* statement = nullptr;
-  if (sqlite3_prepare_v2(db, "SELECT image_id, name FROM images", -1, &statement, nullptr) != SQLITE_OK) {
+  if (sqlite3_prepare_v2(db, "SELECT image_id, name FROM images", -1, &statement, nullptr) !=
+      SQLITE_OK) {
     const std::string message = sqlite3_errmsg(db);
     sqlite3_close(db);
     throw BadInputError(database + " is not a COLMAP database: " + message);
   }
   while (sqlite3_step(statement) == SQLITE_ROW) {
-    ids[reinterpret_cast<const char*>(sqlite3_column_text(statement, 1))] = sqlite3_column_int(statement, 0);
+    ids[reinterpret_cast<const char*>(sqlite3_column_text(statement, 1))] =
+        sqlite3_column_int(statement, 0);
   }
   sqlite3_finalize(statement);
   sqlite3_close(db);

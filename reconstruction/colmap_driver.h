@@ -24,15 +24,15 @@ enum class MatcherKind { kAuto, kExhaustive, kSequential, kSpatial, kListedPairs
 
 struct ColmapOptions {
   std::string executable = "colmap";
-  int threads = 0;              // <= 0: all cores
-  double timeout_s = 3600;      // per COLMAP call, > 0
+  int threads = 0;          // <= 0: all cores
+  double timeout_s = 3600;  // per COLMAP call, > 0
   // Camera model COLMAP estimates (SIMPLE_RADIAL, RADIAL, PINHOLE, OPENCV).
   std::string camera_model = "PINHOLE";
   // Known intrinsics at the photos' resolution (from photo import or a
   // simulated flight): passed as ImageReader.camera_params; else COLMAP
   // guesses from EXIF.
   std::optional<scenes::Camera> known_camera;
-  int max_image_size = 3200;    // SiftExtraction.max_image_size, pixels, >= 100
+  int max_image_size = 3200;  // SiftExtraction.max_image_size, pixels, >= 100
   // SiftExtraction.max_num_features, >= 100. CPU matching grows with its
   // square: on 60 photos of 1280 px, 4096 against 8192 took the sparse stage
   // from 570 s to 390 s and kept every photo registered (F 0.927 vs 0.921).
@@ -51,7 +51,7 @@ struct ColmapOptions {
   // minutes.
   MatcherKind matcher = MatcherKind::kAuto;
   int exhaustive_max_images = 60;
-  int sequential_overlap = 10;        // photos each one is matched with, >= 1
+  int sequential_overlap = 10;          // photos each one is matched with, >= 1
   double spatial_max_distance_m = 150;  // SpatialMatching.max_distance
   int spatial_max_neighbors = 15;
   // With known poses and kAuto, each photo is matched with this many of the
@@ -65,8 +65,8 @@ struct ColmapOptions {
 };
 
 struct ColmapCall {
-  std::string stage;     // "feature_extractor", ...
-  std::string command;   // as run
+  std::string stage;    // "feature_extractor", ...
+  std::string command;  // as run
   int exit_code = 0;
   double seconds = 0;
   std::string log_path;

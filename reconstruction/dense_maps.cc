@@ -1,12 +1,11 @@
 #include "reconstruction/dense_maps.h"
 
 #include <filesystem>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "scenes/colmap_model.h"
 #include "base/error.h"
+#include "scenes/colmap_model.h"
 
 namespace aeroscan::reconstruction {
 
@@ -30,8 +29,9 @@ std::vector<DepthView> LoadDepthViews(const SparseModel& model, const DenseMapPa
     int w = 0, h = 0, c = 0;
     view.depth = scenes::ReadColmapDenseMap(depth_path.string(), &w, &h, &c);
     if (w != view.camera.width || h != view.camera.height || c != 1) {
-      throw BadInputError(depth_path.string() + ": " + std::to_string(w) + "x" + std::to_string(h) + "x" +
-                          std::to_string(c) + " map for a " + std::to_string(view.camera.width) + "x" +
+      throw BadInputError(depth_path.string() + ": " + std::to_string(w) + "x" + std::to_string(h) +
+                          "x" + std::to_string(c) + " map for a " +
+                          std::to_string(view.camera.width) + "x" +
                           std::to_string(view.camera.height) + " camera (expected one channel)");
     }
     if (!paths.normal_dir.empty()) {
@@ -39,7 +39,8 @@ std::vector<DepthView> LoadDepthViews(const SparseModel& model, const DenseMapPa
       if (fs::exists(normal_path)) {
         const std::vector<float> n = scenes::ReadColmapDenseMap(normal_path.string(), &w, &h, &c);
         if (w != view.camera.width || h != view.camera.height || c != 3) {
-          throw BadInputError(normal_path.string() + ": normal map must be 3 channels of the camera's size");
+          throw BadInputError(normal_path.string() +
+                              ": normal map must be 3 channels of the camera's size");
         }
         // COLMAP normal maps are in the camera frame, channel-major.
         const size_t pixels = static_cast<size_t>(w) * h;

@@ -12,11 +12,11 @@
 namespace aeroscan::reconstruction {
 
 struct DenseMapPaths {
-  std::string depth_dir;                 // required
+  std::string depth_dir;                        // required
   std::string depth_suffix = ".geometric.bin";  // file = NAME + suffix
-  std::string normal_dir;                // optional: NAME + normal_suffix, 3 channels
+  std::string normal_dir;                       // optional: NAME + normal_suffix, 3 channels
   std::string normal_suffix = ".geometric.bin";
-  std::string image_dir;                 // optional: colours from NAME there
+  std::string image_dir;  // optional: colours from NAME there
 };
 
 // One DepthView per registered image that has a depth map (images without

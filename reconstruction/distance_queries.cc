@@ -6,10 +6,10 @@
 #include <CGAL/Orthogonal_k_neighbor_search.h>
 #include <CGAL/Search_traits_3.h>
 #include <CGAL/Search_traits_adapter.h>
-#include <boost/iterator/counting_iterator.hpp>
 #include <CGAL/Simple_cartesian.h>
 #include <omp.h>
 
+#include <boost/iterator/counting_iterator.hpp>
 #include <cmath>
 
 #include "base/error.h"
@@ -35,7 +35,8 @@ struct IndexedPointMap {
   const std::vector<Point>* points = nullptr;
   friend reference get(const IndexedPointMap& map, key_type i) { return (*map.points)[i]; }
 };
-using SearchTraits = CGAL::Search_traits_adapter<std::size_t, IndexedPointMap, CGAL::Search_traits_3<Kernel>>;
+using SearchTraits =
+    CGAL::Search_traits_adapter<std::size_t, IndexedPointMap, CGAL::Search_traits_3<Kernel>>;
 using Search = CGAL::Orthogonal_k_neighbor_search<SearchTraits>;
 
 Point ToCgal(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
@@ -57,7 +58,8 @@ MeshDistance::MeshDistance(const scenes::Mesh& mesh) : impl_(std::make_unique<Im
                      ToCgal(mesh.vertices[f[2]]));
     if (!t.is_degenerate()) impl_->triangles.push_back(t);
   }
-  if (impl_->triangles.empty()) throw BadInputError("distance to a mesh: every triangle is degenerate");
+  if (impl_->triangles.empty())
+    throw BadInputError("distance to a mesh: every triangle is degenerate");
   impl_->tree.insert(impl_->triangles.begin(), impl_->triangles.end());
   impl_->tree.accelerate_distance_queries();
 }
@@ -94,9 +96,9 @@ PointSetDistance::PointSetDistance(const std::vector<Eigen::Vector3d>& points)
   impl_->points.reserve(points.size());
   for (const auto& p : points) impl_->points.push_back(ToCgal(p));
   impl_->map.points = &impl_->points;
-  impl_->tree = std::make_unique<Search::Tree>(
-      boost::counting_iterator<std::size_t>(0), boost::counting_iterator<std::size_t>(points.size()),
-      Search::Tree::Splitter(), SearchTraits(impl_->map));
+  impl_->tree = std::make_unique<Search::Tree>(boost::counting_iterator<std::size_t>(0),
+                                               boost::counting_iterator<std::size_t>(points.size()),
+                                               Search::Tree::Splitter(), SearchTraits(impl_->map));
   impl_->tree->build();  // build once here; queries from threads only read it
 }
 

@@ -3,10 +3,9 @@
 // CGAL stays inside distance_queries.cc.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenes/mesh.h"
 
@@ -38,7 +37,8 @@ class PointSetDistance {
 
   std::vector<double> Distances(const std::vector<Eigen::Vector3d>& queries, int threads = 0) const;
   // Index (into the constructor's points) of each query's nearest point.
-  std::vector<int> NearestIndices(const std::vector<Eigen::Vector3d>& queries, int threads = 0) const;
+  std::vector<int> NearestIndices(const std::vector<Eigen::Vector3d>& queries,
+                                  int threads = 0) const;
 
  private:
   struct Impl;

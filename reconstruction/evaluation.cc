@@ -6,10 +6,10 @@
 #include <cmath>
 #include <sstream>
 
-#include "reconstruction/distance_queries.h"
-#include "scenes/colmap_model.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "reconstruction/distance_queries.h"
+#include "scenes/colmap_model.h"
 #include "scenes/ray_caster.h"
 #include "scenes/surface_samples.h"
 
@@ -46,7 +46,8 @@ std::vector<char> SeenByViews(const scenes::Mesh& truth, const scenes::SurfaceSa
       const Eigen::Vector3d c = v.pose.ToCamera(p);
       if (c.z() <= 0) continue;
       const Eigen::Vector2d px = v.camera.Project(c);
-      if (px.x() < 0 || px.y() < 0 || px.x() >= v.camera.width || px.y() >= v.camera.height) continue;
+      if (px.x() < 0 || px.y() < 0 || px.x() >= v.camera.width || px.y() >= v.camera.height)
+        continue;
       const Eigen::Vector3d centre = v.pose.Center();
       Eigen::Vector3d n_side = samples.normals[i].cast<double>();
       if (n_side.dot(centre - p) < 0) n_side = -n_side;
@@ -90,13 +91,16 @@ EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,
                           const std::vector<EvaluationView>& views,
                           const EvaluationOptions& options) {
   options.Check();
-  if (truth.triangles.empty()) throw BadInputError("the ground truth must be a mesh with triangles");
+  if (truth.triangles.empty())
+    throw BadInputError("the ground truth must be a mesh with triangles");
   if (model.vertices.empty()) throw BadInputError("the model to evaluate has no points");
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   EvaluationResult result;
-  double spacing = options.sample_spacing_m > 0 ? options.sample_spacing_m : options.taus_m.front() / 5;
+  double spacing =
+      options.sample_spacing_m > 0 ? options.sample_spacing_m : options.taus_m.front() / 5;
   spacing = std::max(spacing, scenes::SpacingForCount(truth, options.max_samples));
-  if (!model.triangles.empty()) spacing = std::max(spacing, scenes::SpacingForCount(model, options.max_samples));
+  if (!model.triangles.empty())
+    spacing = std::max(spacing, scenes::SpacingForCount(model, options.max_samples));
   result.sample_spacing_m = spacing;
 
   // Precision: reconstructed points (or samples of the reconstructed surface)
@@ -132,7 +136,8 @@ EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,
     s.tau_m = tau;
     s.precision = FractionWithin(result.model_errors_m, tau);
     s.recall = FractionWithin(completeness, tau);
-    s.f_score = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0;
+    s.f_score =
+        s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0;
     result.scores.push_back(s);
   }
   result.accuracy_median_m = Percentile(result.model_errors_m, 0.5);
@@ -149,7 +154,9 @@ scenes::Mesh ErrorColoredPoints(const EvaluationResult& result, double max_error
   for (double e : result.model_errors_m) {
     const float t = static_cast<float>(std::clamp(e / max_error_m, 0.0, 1.0));
     // The "jet" ramp: blue, cyan, green, yellow, red.
-    auto ramp = [t](float centre) { return std::clamp(1.5f - std::abs(4 * t - centre), 0.0f, 1.0f); };
+    auto ramp = [t](float centre) {
+      return std::clamp(1.5f - std::abs(4 * t - centre), 0.0f, 1.0f);
+    };
     cloud.vertex_colors.emplace_back(ramp(3), ramp(2), ramp(1));
   }
   return cloud;

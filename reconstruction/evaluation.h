@@ -49,9 +49,9 @@ struct ToleranceScore {
 
 struct EvaluationResult {
   std::vector<ToleranceScore> scores;  // one per τ, in order
-  long model_points = 0;        // reconstructed points evaluated
-  long truth_samples = 0;       // true-surface samples drawn
-  long truth_samples_seen = 0;  // of those, seen by some view (all without views)
+  long model_points = 0;               // reconstructed points evaluated
+  long truth_samples = 0;              // true-surface samples drawn
+  long truth_samples_seen = 0;         // of those, seen by some view (all without views)
   double sample_spacing_m = 0;
   // Distance percentiles: accuracy = model → truth, completeness = truth → model.
   double accuracy_median_m = 0, accuracy_p90_m = 0;

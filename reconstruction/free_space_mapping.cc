@@ -1,12 +1,12 @@
 #include "reconstruction/free_space_mapping.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-
-#include <omp.h>
 
 #include "base/error.h"
 #include "base/option_check.h"
@@ -15,10 +15,10 @@ namespace aeroscan::reconstruction {
 
 void FreeSpaceOptions::Check() const {
   const OptionCheck check("FreeSpaceOptions");
-  check.Require(resolution_m == 0 || (resolution_m >= 0.05 && resolution_m <= 10), "resolution_m", resolution_m,
-                "use 0 (from the scene) or 0.05–10 m");
-  check.Require(endpoint_spacing_voxels > 0 && endpoint_spacing_voxels <= 4, "endpoint_spacing_voxels",
-                endpoint_spacing_voxels, "use (0, 4]");
+  check.Require(resolution_m == 0 || (resolution_m >= 0.05 && resolution_m <= 10), "resolution_m",
+                resolution_m, "use 0 (from the scene) or 0.05–10 m");
+  check.Require(endpoint_spacing_voxels > 0 && endpoint_spacing_voxels <= 4,
+                "endpoint_spacing_voxels", endpoint_spacing_voxels, "use (0, 4]");
 }
 
 double FreeSpaceResolution(const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi) {
@@ -38,7 +38,9 @@ struct VoxelBox {
   long Index(const Eigen::Vector3i& v) const {
     return (static_cast<long>(v.z()) * dims.y() + v.y()) * dims.x() + v.x();
   }
-  bool Inside(const Eigen::Vector3i& v) const { return (v.array() >= 0).all() && (v.array() < dims.array()).all(); }
+  bool Inside(const Eigen::Vector3i& v) const {
+    return (v.array() >= 0).all() && (v.array() < dims.array()).all();
+  }
   Eigen::Vector3i Local(const Eigen::Vector3d& p) const {
     return (p / res).array().floor().cast<int>().matrix() - first;
   }
@@ -47,7 +49,8 @@ struct VoxelBox {
 // Voxels from the one holding `a` towards `b` (Amanatides and Woo), the one
 // holding `b` excluded, while inside the box and `visit(index)` returns true.
 template <typename Visit>
-void TraverseRay(const VoxelBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Visit visit) {
+void TraverseRay(const VoxelBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                 Visit visit) {
   Eigen::Vector3i v = box.Local(a);
   const Eigen::Vector3i end = box.Local(b);
   const Eigen::Vector3d d = b - a;
@@ -87,12 +90,13 @@ constexpr int kMarkedRunToStop = 12;
 
 }  // namespace
 
-scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, const Eigen::Vector3d& box_lo,
-                                       const Eigen::Vector3d& box_hi, const FreeSpaceOptions& options,
-                                       FreeSpaceSummary* summary) {
+scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views,
+                                       const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi,
+                                       const FreeSpaceOptions& options, FreeSpaceSummary* summary) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
-  const double res = options.resolution_m > 0 ? options.resolution_m : FreeSpaceResolution(box_lo, box_hi);
+  const double res =
+      options.resolution_m > 0 ? options.resolution_m : FreeSpaceResolution(box_lo, box_hi);
   FreeSpaceSummary s;
   s.resolution_m = res;
   s.box_lo = box_lo;
@@ -108,7 +112,8 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, cons
   box.dims = (((box_hi + pad) / res).array().ceil().cast<int>().matrix() - box.first).cwiseMax(1);
   const long total = static_cast<long>(box.dims.x()) * box.dims.y() * box.dims.z();
   if (total > 400l * 1000 * 1000)
-    throw BadInputError("free-space map: " + std::to_string(total) + " voxels of " + std::to_string(res) +
+    throw BadInputError("free-space map: " + std::to_string(total) + " voxels of " +
+                        std::to_string(res) +
                         " m over the site's box; pass a coarser --free-space-resolution");
   std::vector<std::uint32_t> hits(total, 0), misses(total, 0);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -124,7 +129,8 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, cons
       const DepthView& view = views[i];
       const scenes::Camera& cam = view.camera;
       const int w = cam.width, h = cam.height;
-      if (w <= 0 || h <= 0 || static_cast<long>(view.depth.size()) != static_cast<long>(w) * h) continue;
+      if (w <= 0 || h <= 0 || static_cast<long>(view.depth.size()) != static_cast<long>(w) * h)
+        continue;
       std::vector<float> valid;
       for (size_t k = 0; k < view.depth.size(); k += 7)
         if (std::isfinite(view.depth[k]) && view.depth[k] > 0) valid.push_back(view.depth[k]);
@@ -132,8 +138,8 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, cons
       std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
       const double median = valid[valid.size() / 2];
       // Pixel footprint at the median depth is median / fx metres.
-      const int step =
-          std::max(1, static_cast<int>(std::floor(options.endpoint_spacing_voxels * res * cam.fx / median)));
+      const int step = std::max(
+          1, static_cast<int>(std::floor(options.endpoint_spacing_voxels * res * cam.fx / median)));
       const Eigen::Vector3d origin = view.pose.Center();
       const std::int32_t occupied_mark = 2 * i, free_mark = 2 * i + 1;
       // Endpoints: one ray per distinct voxel, to its centre.
@@ -143,7 +149,8 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, cons
         for (int u = step / 2; u < w; u += step) {
           const float z = view.depth[static_cast<size_t>(v) * w + u];
           if (!(std::isfinite(z) && z > 0)) continue;
-          const Eigen::Vector3d p = view.pose.ToWorld(cam.Unproject(Eigen::Vector2d(u + 0.5, v + 0.5)) * z);
+          const Eigen::Vector3d p =
+              view.pose.ToWorld(cam.Unproject(Eigen::Vector2d(u + 0.5, v + 0.5)) * z);
           const Eigen::Vector3i local = box.Local(p);
           if (!box.Inside(local)) {
             outside.push_back(p);
@@ -207,7 +214,8 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, cons
       for (int x = 0; x < box.dims.x(); ++x) {
         const long index = box.Index({x, y, z});
         if (hits[index] == 0 && misses[index] == 0) continue;
-        map.SetLogOdds(box.first + Eigen::Vector3i(x, y, z), hits[index] * hit + misses[index] * miss);
+        map.SetLogOdds(box.first + Eigen::Vector3i(x, y, z),
+                       hits[index] * hit + misses[index] * miss);
       }
   map.FinishUpdates();
   s.volumes = map.Volumes(box_lo, box_hi);

@@ -44,8 +44,9 @@ double FreeSpaceResolution(const Eigen::Vector3d& box_lo, const Eigen::Vector3d&
 // photos into a dense count of hits and misses per voxel, each voxel counted
 // at most once per photo (occupied wins over free), then written into the
 // octree as log-odds with OctoMap's sensor model.
-scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views, const Eigen::Vector3d& box_lo,
-                                       const Eigen::Vector3d& box_hi, const FreeSpaceOptions& options,
+scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views,
+                                       const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi,
+                                       const FreeSpaceOptions& options,
                                        FreeSpaceSummary* summary = nullptr);
 
 }  // namespace aeroscan::reconstruction

@@ -2,12 +2,11 @@
 
 #include <omp.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
-
-#include <Eigen/Geometry>
 
 #include "base/error.h"
 #include "base/option_check.h"
@@ -27,7 +26,8 @@ Eigen::Vector3f NormalFromDepth(const DepthView& v, int x, int y) {
   if (x <= 0 || y <= 0 || x >= w - 1 || y >= h - 1) return Eigen::Vector3f::Zero();
   const auto at = [&](int px, int py) { return v.depth[static_cast<size_t>(py) * w + px]; };
   const float zl = at(x - 1, y), zr = at(x + 1, y), zu = at(x, y - 1), zd = at(x, y + 1);
-  if (!ValidDepth(zl) || !ValidDepth(zr) || !ValidDepth(zu) || !ValidDepth(zd)) return Eigen::Vector3f::Zero();
+  if (!ValidDepth(zl) || !ValidDepth(zr) || !ValidDepth(zu) || !ValidDepth(zd))
+    return Eigen::Vector3f::Zero();
   const Eigen::Vector3d dx = BackProject(v, x + 1, y, zr) - BackProject(v, x - 1, y, zl);
   const Eigen::Vector3d dy = BackProject(v, x, y + 1, zd) - BackProject(v, x, y - 1, zu);
   Eigen::Vector3d n = dy.cross(dx);
@@ -42,8 +42,10 @@ Eigen::Vector3f NormalFromDepth(const DepthView& v, int x, int y) {
 void FusionOptions::Check() const {
   const OptionCheck check("FusionOptions");
   if (min_views < 1) check.Fail("min_views", min_views, "must be >= 1");
-  if (!(max_relative_depth_error > 0)) check.Fail("max_relative_depth_error", max_relative_depth_error, "must be > 0");
-  if (!(max_reprojection_error_px > 0)) check.Fail("max_reprojection_error_px", max_reprojection_error_px, "must be > 0");
+  if (!(max_relative_depth_error > 0))
+    check.Fail("max_relative_depth_error", max_relative_depth_error, "must be > 0");
+  if (!(max_reprojection_error_px > 0))
+    check.Fail("max_reprojection_error_px", max_reprojection_error_px, "must be > 0");
   if (!(max_normal_error_deg > 0 && max_normal_error_deg <= 180))
     check.Fail("max_normal_error_deg", max_normal_error_deg, "must be in (0, 180]");
   if (pixel_step < 1) check.Fail("pixel_step", pixel_step, "must be >= 1");
@@ -60,19 +62,23 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
     v.camera.Check("depth view " + std::to_string(i));
     const size_t pixels = static_cast<size_t>(v.camera.width) * v.camera.height;
     if (v.depth.size() != pixels) {
-      throw BadInputError("depth view " + std::to_string(i) + ": " + std::to_string(v.depth.size()) +
-                          " depths for a " + std::to_string(v.camera.width) + "x" +
-                          std::to_string(v.camera.height) + " camera");
+      throw BadInputError("depth view " + std::to_string(i) + ": " +
+                          std::to_string(v.depth.size()) + " depths for a " +
+                          std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height) +
+                          " camera");
     }
     if (!v.normals.empty() && v.normals.size() != pixels)
-      throw BadInputError("depth view " + std::to_string(i) + ": normal map size differs from the depth map");
+      throw BadInputError("depth view " + std::to_string(i) +
+                          ": normal map size differs from the depth map");
     if (!v.rgb.empty() && v.rgb.size() != 3 * pixels)
-      throw BadInputError("depth view " + std::to_string(i) + ": colour image size differs from the depth map");
+      throw BadInputError("depth view " + std::to_string(i) +
+                          ": colour image size differs from the depth map");
   }
   if (!neighbours.empty() && neighbours.size() != views.size())
     throw BadInputError("fusion: " + std::to_string(neighbours.size()) + " neighbour lists for " +
                         std::to_string(views.size()) + " views");
-  const bool colored = std::all_of(views.begin(), views.end(), [](const DepthView& v) { return !v.rgb.empty(); });
+  const bool colored =
+      std::all_of(views.begin(), views.end(), [](const DepthView& v) { return !v.rgb.empty(); });
   const double cos_limit = std::cos(options.max_normal_error_deg * 3.14159265358979323846 / 180);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
 
@@ -101,7 +107,8 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
         Eigen::Vector3f n = ref.normals.empty() ? NormalFromDepth(ref, x, y) : ref.normals[i];
         Eigen::Vector3d sum = p;
         Eigen::Vector3f normal_sum = n, color_sum = Eigen::Vector3f::Zero();
-        if (colored) color_sum = Eigen::Vector3f(ref.rgb[3 * i], ref.rgb[3 * i + 1], ref.rgb[3 * i + 2]);
+        if (colored)
+          color_sum = Eigen::Vector3f(ref.rgb[3 * i], ref.rgb[3 * i + 1], ref.rgb[3 * i + 2]);
         int agree = 1;
         bool owned = true;
         for (int o : others) {
@@ -109,7 +116,8 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
           const Eigen::Vector3d c = v.pose.ToCamera(p);
           if (c.z() <= 0) continue;
           const Eigen::Vector2d px = v.camera.Project(c);
-          const int ox = static_cast<int>(std::floor(px.x())), oy = static_cast<int>(std::floor(px.y()));
+          const int ox = static_cast<int>(std::floor(px.x())),
+                    oy = static_cast<int>(std::floor(px.y()));
           if (ox < 0 || oy < 0 || ox >= v.camera.width || oy >= v.camera.height) continue;
           const size_t j = static_cast<size_t>(oy) * v.camera.width + ox;
           const float zo = v.depth[j];
@@ -117,7 +125,8 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
           if (std::abs(zo - c.z()) > options.max_relative_depth_error * c.z()) continue;
           const Eigen::Vector3d q = BackProject(v, ox, oy, zo);
           const Eigen::Vector2d back = ref.camera.Project(ref.pose.ToCamera(q));
-          if ((back - Eigen::Vector2d(x + 0.5, y + 0.5)).norm() > options.max_reprojection_error_px) continue;
+          if ((back - Eigen::Vector2d(x + 0.5, y + 0.5)).norm() > options.max_reprojection_error_px)
+            continue;
           Eigen::Vector3f no = v.normals.empty() ? NormalFromDepth(v, ox, oy) : v.normals[j];
           if (!n.isZero() && !no.isZero() && n.dot(no) < cos_limit) continue;
           if (o < r) {
@@ -127,11 +136,13 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
           ++agree;
           sum += q;
           normal_sum += no;
-          if (colored) color_sum += Eigen::Vector3f(v.rgb[3 * j], v.rgb[3 * j + 1], v.rgb[3 * j + 2]);
+          if (colored)
+            color_sum += Eigen::Vector3f(v.rgb[3 * j], v.rgb[3 * j + 1], v.rgb[3 * j + 2]);
         }
         if (!owned || agree < options.min_views) continue;
         out.vertices.push_back(sum / agree);
-        out.vertex_normals.push_back(normal_sum.isZero() ? Eigen::Vector3f(0, 0, 1) : normal_sum.normalized());
+        out.vertex_normals.push_back(normal_sum.isZero() ? Eigen::Vector3f(0, 0, 1)
+                                                         : normal_sum.normalized());
         if (colored) out.vertex_colors.push_back(color_sum / (255.0f * agree));
       }
     }

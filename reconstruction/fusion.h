@@ -19,9 +19,9 @@ namespace aeroscan::reconstruction {
 struct DepthView {
   scenes::Camera camera;
   scenes::Pose pose;
-  std::vector<float> depth;               // camera z per pixel; <= 0 or non-finite = none
-  std::vector<Eigen::Vector3f> normals;   // world unit normals, optional (empty)
-  std::vector<std::uint8_t> rgb;          // 3 bytes per pixel, optional (empty)
+  std::vector<float> depth;              // camera z per pixel; <= 0 or non-finite = none
+  std::vector<Eigen::Vector3f> normals;  // world unit normals, optional (empty)
+  std::vector<std::uint8_t> rgb;         // 3 bytes per pixel, optional (empty)
 };
 
 struct FusionOptions {

@@ -11,9 +11,9 @@
 
 #include <array>
 
+#include "base/error.h"
 #include "reconstruction/distance_queries.h"
 #include "reconstruction/meshing.h"
-#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -27,14 +27,17 @@ namespace SMS = CGAL::Surface_mesh_simplification;
 }  // namespace
 
 scenes::Mesh SimplifyMesh(const scenes::Mesh& mesh, long target_faces) {
-  if (target_faces <= 0) throw BadInputError("mesh simplification target = " + std::to_string(target_faces) + " faces: must be > 0");
+  if (target_faces <= 0)
+    throw BadInputError("mesh simplification target = " + std::to_string(target_faces) +
+                        " faces: must be > 0");
   if (static_cast<long>(mesh.triangles.size()) <= target_faces) return mesh;
   std::vector<Point> points;
   points.reserve(mesh.vertices.size());
   for (const auto& v : mesh.vertices) points.emplace_back(v.x(), v.y(), v.z());
   std::vector<std::array<std::size_t, 3>> polygons;
   polygons.reserve(mesh.triangles.size());
-  for (const auto& t : mesh.triangles) polygons.push_back({std::size_t(t[0]), std::size_t(t[1]), std::size_t(t[2])});
+  for (const auto& t : mesh.triangles)
+    polygons.push_back({std::size_t(t[0]), std::size_t(t[1]), std::size_t(t[2])});
   SurfaceMesh sm;
   try {
     PMP::repair_polygon_soup(points, polygons);

@@ -43,11 +43,11 @@ struct MeshingOptions {
 
 struct MeshingSummary {
   long input_points = 0;
-  long meshed_points = 0;      // after grid thinning
+  long meshed_points = 0;  // after grid thinning
   double average_spacing_m = 0;
-  long raw_faces = 0;          // as the method produced them
-  long removed_faces = 0;      // long-edge or trimming removals
-  long faces = 0;              // in the result
+  long raw_faces = 0;      // as the method produced them
+  long removed_faces = 0;  // long-edge or trimming removals
+  long faces = 0;          // in the result
   double seconds = 0;
 };
 

@@ -47,7 +47,8 @@ std::vector<int> GridThin(const std::vector<Eigen::Vector3d>& points, double cel
   const std::vector<Point> cgal = ToCgal(points);
   IndexPointMap map;
   map.points = &cgal;
-  const auto kept_end = CGAL::grid_simplify_point_set(indices, cell_m, CGAL::parameters::point_map(map));
+  const auto kept_end =
+      CGAL::grid_simplify_point_set(indices, cell_m, CGAL::parameters::point_map(map));
   indices.erase(kept_end, indices.end());
   return indices;
 }

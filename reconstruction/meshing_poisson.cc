@@ -16,8 +16,8 @@
 #include <string>
 #include <utility>
 
-#include "reconstruction/meshing.h"
 #include "base/error.h"
+#include "reconstruction/meshing.h"
 
 namespace aeroscan::reconstruction::internal {
 namespace {
@@ -60,7 +60,8 @@ scenes::Mesh PoissonSurface(const std::vector<Eigen::Vector3d>& points,
   Polyhedron output;
   std::string failure;
   try {
-    ImplicitFunction function(input.begin(), input.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),
+    ImplicitFunction function(input.begin(), input.end(),
+                              CGAL::First_of_pair_property_map<PointWithNormal>(),
                               CGAL::Second_of_pair_property_map<PointWithNormal>());
     if (function.compute_implicit_function()) {
       // The zero level set is contoured with Mesh_3 inside a sphere five

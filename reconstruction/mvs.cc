@@ -9,15 +9,14 @@
 #include <limits>
 #include <list>
 #include <memory>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "reconstruction/rectification.h"
 #include "base/atomic_file.h"
-#include "scenes/colmap_model.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "reconstruction/rectification.h"
+#include "scenes/colmap_model.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -89,10 +88,14 @@ std::vector<float> NormalsFromDepth(const scenes::Camera& camera, const std::vec
 #pragma omp parallel for schedule(static)
   for (int y = 1; y < h - 1; ++y) {
     for (int x = 1; x + 1 < w; ++x) {
-      const float zl = depth[static_cast<size_t>(y) * w + x - 1], zr = depth[static_cast<size_t>(y) * w + x + 1];
-      const float zu = depth[static_cast<size_t>(y - 1) * w + x], zd = depth[static_cast<size_t>(y + 1) * w + x];
-      if (!std::isfinite(zl) || !std::isfinite(zr) || !std::isfinite(zu) || !std::isfinite(zd)) continue;
-      Eigen::Vector3d n = (point(x, y + 1) - point(x, y - 1)).cross(point(x + 1, y) - point(x - 1, y));
+      const float zl = depth[static_cast<size_t>(y) * w + x - 1],
+                  zr = depth[static_cast<size_t>(y) * w + x + 1];
+      const float zu = depth[static_cast<size_t>(y - 1) * w + x],
+                  zd = depth[static_cast<size_t>(y + 1) * w + x];
+      if (!std::isfinite(zl) || !std::isfinite(zr) || !std::isfinite(zu) || !std::isfinite(zd))
+        continue;
+      Eigen::Vector3d n =
+          (point(x, y + 1) - point(x, y - 1)).cross(point(x + 1, y) - point(x - 1, y));
       if (n.norm() == 0) continue;
       n.normalize();
       if (n.z() > 0) n = -n;  // face the camera (which looks along +z)
@@ -121,9 +124,12 @@ void MvsOptions::Check() const {
   view_selection.Check();
   const OptionCheck check("MvsOptions");
   if (!(scale > 0 && scale <= 2)) check.Fail("scale", scale, "must be in (0, 2]");
-  if (max_disparities < 16 || max_disparities > 512) check.Fail("max_disparities", max_disparities, "must be in [16, 512]");
-  if (!(depth_margin >= 0 && depth_margin <= 1)) check.Fail("depth_margin", depth_margin, "must be in [0, 1]");
-  if (!(pair_consistency > 0 && pair_consistency <= 0.2)) check.Fail("pair_consistency", pair_consistency, "must be in (0, 0.2]");
+  if (max_disparities < 16 || max_disparities > 512)
+    check.Fail("max_disparities", max_disparities, "must be in [16, 512]");
+  if (!(depth_margin >= 0 && depth_margin <= 1))
+    check.Fail("depth_margin", depth_margin, "must be in [0, 1]");
+  if (!(pair_consistency > 0 && pair_consistency <= 0.2))
+    check.Fail("pair_consistency", pair_consistency, "must be in (0, 0.2]");
   if (min_agreeing_pairs < 1) check.Fail("min_agreeing_pairs", min_agreeing_pairs, "must be >= 1");
   try {
     sgm.Check();
@@ -132,8 +138,9 @@ void MvsOptions::Check() const {
   }
 }
 
-stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster, const RectifiedPair& pair,
-                                             int threads, double* covered, float max_jump) {
+stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster,
+                                             const RectifiedPair& pair, int threads,
+                                             double* covered, float max_jump) {
   const scenes::Camera& cam = pair.camera;
   const int w = cam.width, h = cam.height;
   std::vector<scenes::Ray> rays(static_cast<size_t>(w) * h);
@@ -180,8 +187,10 @@ stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster, co
     for (int x = 0; x < w; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
       if (!std::isfinite(disparity[i])) continue;
-      prior.dx[i] = gradient(x > 0 ? disparity[i - 1] : kNaN, disparity[i], x + 1 < w ? disparity[i + 1] : kNaN);
-      prior.dy[i] = gradient(y > 0 ? disparity[i - w] : kNaN, disparity[i], y + 1 < h ? disparity[i + w] : kNaN);
+      prior.dx[i] = gradient(x > 0 ? disparity[i - 1] : kNaN, disparity[i],
+                             x + 1 < w ? disparity[i + 1] : kNaN);
+      prior.dy[i] = gradient(y > 0 ? disparity[i - w] : kNaN, disparity[i],
+                             y + 1 < h ? disparity[i + w] : kNaN);
     }
   }
   return prior;
@@ -260,15 +269,16 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
       sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - offset + 1, 16,
                                        std::min(options.max_disparities, pair.camera.width - 1));
       const int w = pair.camera.width, h = pair.camera.height;
-      const auto left = RemapImage(ref_photo.rgb, ref_photo.width, ref_photo.height, 3, pair.left_map_x,
-                                   pair.left_map_y, w, h);
-      const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3, pair.right_map_x,
-                                    pair.right_map_y, w, h);
+      const auto left = RemapImage(ref_photo.rgb, ref_photo.width, ref_photo.height, 3,
+                                   pair.left_map_x, pair.left_map_y, w, h);
+      const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3,
+                                    pair.right_map_x, pair.right_map_y, w, h);
       matcher.set_options(sgm);
       stereo::SgmResult result;
       if (prior_caster) {
         double covered = 0;
-        const stereo::DisparityGradientPrior prior = PriorFromMesh(*prior_caster, pair, options.threads, &covered);
+        const stereo::DisparityGradientPrior prior =
+            PriorFromMesh(*prior_caster, pair, options.threads, &covered);
         prior_coverage_sum += covered;
         result = matcher.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h), prior);
       } else {
@@ -288,7 +298,8 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
     }
     // Consistency across pairs: the median of the pairs' depths, kept where
     // enough pairs agree with it; the agreeing depths are averaged.
-    const int needed = pair_depths.size() == 1 ? 1 : std::min<int>(options.min_agreeing_pairs, pair_depths.size());
+    const int needed =
+        pair_depths.size() == 1 ? 1 : std::min<int>(options.min_agreeing_pairs, pair_depths.size());
     const size_t pixels = static_cast<size_t>(ref_camera.width) * ref_camera.height;
     std::vector<float> depth(pixels, kNaN);
     long valid = 0;
@@ -319,10 +330,10 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
     for (float& z : depth) {
       if (!std::isfinite(z)) z = 0;  // COLMAP's mark for "no depth"
     }
-    scenes::WriteColmapDenseMap((depth_dir / (ref.name + ".geometric.bin")).string(), ref_camera.width,
-                                ref_camera.height, 1, depth);
-    scenes::WriteColmapDenseMap((normal_dir / (ref.name + ".geometric.bin")).string(), ref_camera.width,
-                                ref_camera.height, 3, normals);
+    scenes::WriteColmapDenseMap((depth_dir / (ref.name + ".geometric.bin")).string(),
+                                ref_camera.width, ref_camera.height, 1, depth);
+    scenes::WriteColmapDenseMap((normal_dir / (ref.name + ".geometric.bin")).string(),
+                                ref_camera.width, ref_camera.height, 3, normals);
     valid_sum += static_cast<double>(valid) / pixels;
     ++summary.images;
     if (progress) progress("stereo", ++done, static_cast<long>(selections.size()));

@@ -9,12 +9,12 @@
 
 #include <string>
 
+#include "base/progress.h"
 #include "reconstruction/rectification.h"
 #include "reconstruction/sparse_model.h"
 #include "reconstruction/view_selection.h"
 #include "scenes/mesh.h"
 #include "scenes/ray_caster.h"
-#include "base/progress.h"
 #include "stereo/sgm.h"
 
 namespace aeroscan::reconstruction {
@@ -61,13 +61,15 @@ struct MvsSummary {
 // absent or jumps.
 MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_dir,
                             const std::string& dense_dir, const MvsOptions& options,
-                            const ProgressCallback& progress = {}, const scenes::Mesh* prior_mesh = nullptr);
+                            const ProgressCallback& progress = {},
+                            const scenes::Mesh* prior_mesh = nullptr);
 
 // The disparity gradient a mesh implies in the rectified left view of a pair
 // (central differences of f·B/z, one-sided next to holes, zero across
 // jumps of more than `max_jump` disparities); `covered` (optional) gets the
 // share of pixels that see the mesh.
-stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster, const RectifiedPair& pair,
-                                             int threads, double* covered = nullptr, float max_jump = 1.0f);
+stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster,
+                                             const RectifiedPair& pair, int threads,
+                                             double* covered = nullptr, float max_jump = 1.0f);
 
 }  // namespace aeroscan::reconstruction

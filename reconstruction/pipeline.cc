@@ -2,22 +2,21 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
-#include <optional>
-#include <set>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
+#include <set>
 
-#include "reconstruction/dense_maps.h"
-#include "reconstruction/sparse_model.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "reconstruction/dense_maps.h"
+#include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_io.h"
 
@@ -32,11 +31,12 @@ bool IsPhoto(const fs::path& p) {
   return ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".tif" || ext == ".tiff";
 }
 
-void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std::string& failed_stage,
-                  const std::string& error) {
+void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
+                  const std::string& failed_stage, const std::string& error) {
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& stage : s.stages) {
-    stages.push_back({{"name", stage.name}, {"seconds", stage.seconds}, {"details", stage.details}});
+    stages.push_back(
+        {{"name", stage.name}, {"seconds", stage.seconds}, {"details", stage.details}});
   }
   nlohmann::json j = {{"schema", "aeroscan.reconstruction"},
                       {"version", 1},
@@ -63,9 +63,12 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s, const std
                        {"unknown_m3", f.volumes.unknown_m3},
                        {"seconds", f.seconds}};
   }
-  if (s.position_sigma_m) j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(), s.position_sigma_m->z()};
+  if (s.position_sigma_m)
+    j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(),
+                             s.position_sigma_m->z()};
   if (!failed_stage.empty()) j["failed"] = {{"stage", failed_stage}, {"error", error}};
-  WriteFileAtomically((out / "summary.json").string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+  WriteFileAtomically((out / "summary.json").string(),
+                      [&](std::ostream& o) { o << j.dump(2) << "\n"; });
 }
 
 // Pairs of photo names to match: each photo with its `neighbors` nearest
@@ -76,15 +79,16 @@ struct PhotoPosition {
   Eigen::Vector3d centre;
   std::optional<Eigen::Vector3d> axis;
 };
-std::vector<std::pair<std::string, std::string>> NearbyPairs(const std::vector<PhotoPosition>& photos,
-                                                            int neighbors) {
+std::vector<std::pair<std::string, std::string>> NearbyPairs(
+    const std::vector<PhotoPosition>& photos, int neighbors) {
   const double min_cos = std::cos(75.0 * M_PI / 180.0);
   std::set<std::pair<std::string, std::string>> pairs;
   for (size_t i = 0; i < photos.size(); ++i) {
     std::vector<std::pair<double, size_t>> near;
     for (size_t j = 0; j < photos.size(); ++j) {
       if (j == i) continue;
-      if (photos[i].axis && photos[j].axis && photos[i].axis->dot(*photos[j].axis) < min_cos) continue;
+      if (photos[i].axis && photos[j].axis && photos[i].axis->dot(*photos[j].axis) < min_cos)
+        continue;
       near.push_back({(photos[i].centre - photos[j].centre).norm(), j});
     }
     const size_t keep = std::min(near.size(), static_cast<size_t>(neighbors));
@@ -101,7 +105,8 @@ std::vector<std::pair<std::string, std::string>> NearbyPairs(const std::vector<P
 std::vector<PhotoPosition> PositionsFromPoses(const SparseModel& model) {
   std::vector<PhotoPosition> photos;
   for (const auto& [id, image] : model.images) {
-    photos.push_back({image.name, image.pose.Center(), Eigen::Vector3d(image.pose.R.row(2).transpose())});
+    photos.push_back(
+        {image.name, image.pose.Center(), Eigen::Vector3d(image.pose.R.row(2).transpose())});
   }
   return photos;
 }
@@ -112,7 +117,8 @@ std::vector<PhotoPosition> PositionsFromReferences(const std::string& path) {
   std::vector<PhotoPosition> photos;
   std::string name;
   double e, n, u;
-  while (in >> name >> e >> n >> u) photos.push_back({name, Eigen::Vector3d(e, n, u), std::nullopt});
+  while (in >> name >> e >> n >> u)
+    photos.push_back({name, Eigen::Vector3d(e, n, u), std::nullopt});
   return photos;
 }
 
@@ -135,37 +141,49 @@ void ReconstructOptions::Check() const {
   check.Require(max_image_size == 0 || max_image_size >= 100, "max_image_size", max_image_size,
                 "must be 0 (full size) or at least 100 pixels");
   if (!known_poses_dir.empty() && !reference_positions.empty()) {
-    throw BadInputError("give known poses or reference positions, not both: known poses are already in the scene frame");
+    throw BadInputError(
+        "give known poses or reference positions, not both: known poses are already in the scene "
+        "frame");
   }
-  check.Require(alignment_max_error_m > 0, "alignment_max_error_m", alignment_max_error_m, "must be > 0");
+  check.Require(alignment_max_error_m > 0, "alignment_max_error_m", alignment_max_error_m,
+                "must be > 0");
   if (position_sigma_m) {
-    check.Require(position_sigma_m->minCoeff() > 0 && position_sigma_m->allFinite(), "position_sigma_m",
-                  fmt::format("({}, {}, {})", (*position_sigma_m)[0], (*position_sigma_m)[1], (*position_sigma_m)[2]),
+    check.Require(position_sigma_m->minCoeff() > 0 && position_sigma_m->allFinite(),
+                  "position_sigma_m",
+                  fmt::format("({}, {}, {})", (*position_sigma_m)[0], (*position_sigma_m)[1],
+                              (*position_sigma_m)[2]),
                   "every standard deviation must be > 0 metres");
     if (reference_positions.empty())
-      throw BadInputError("a position accuracy needs reference positions (--reference, or photos with GPS) to apply to");
+      throw BadInputError(
+          "a position accuracy needs reference positions (--reference, or photos with GPS) to "
+          "apply to");
     position_prior_ba.Check();
   }
 }
 
-void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model, const std::string& path) {
+void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model,
+                         const std::string& path) {
   const Eigen::Vector3d lo = mesh.BoundsMin(), hi = mesh.BoundsMax();
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(0.05 * (hi - lo).norm());
   long inside = 0;
   for (const auto& [id, point] : model.points) {
-    inside += (point.xyz.array() >= (lo - pad).array()).all() && (point.xyz.array() <= (hi + pad).array()).all();
+    inside += (point.xyz.array() >= (lo - pad).array()).all() &&
+              (point.xyz.array() <= (hi + pad).array()).all();
   }
   const double share = model.points.empty() ? 0 : static_cast<double>(inside) / model.points.size();
   if (share < 0.5) {
     char line[160];
-    std::snprintf(line, sizeof line, "only %.0f %% of the sparse points lie within its bounds", 100 * share);
-    throw BadInputError("prior mesh " + path + ": " + line +
-                        "; give a mesh in the model's frame (ENU metres of --frame, as `coarse` writes)");
+    std::snprintf(line, sizeof line, "only %.0f %% of the sparse points lie within its bounds",
+                  100 * share);
+    throw BadInputError(
+        "prior mesh " + path + ": " + line +
+        "; give a mesh in the model's frame (ENU metres of --frame, as `coarse` writes)");
   }
 }
 
 std::vector<std::string> ListPhotos(const std::string& photos_dir) {
-  if (!fs::is_directory(photos_dir)) throw BadInputError("photo folder " + photos_dir + " does not exist");
+  if (!fs::is_directory(photos_dir))
+    throw BadInputError("photo folder " + photos_dir + " does not exist");
   std::vector<std::string> photos;
   for (const auto& e : fs::directory_iterator(photos_dir)) {
     if (e.is_regular_file() && IsPhoto(e.path())) photos.push_back(e.path().string());
@@ -175,7 +193,8 @@ std::vector<std::string> ListPhotos(const std::string& photos_dir) {
 }
 
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
-                                  const ReconstructOptions& options, const ProgressCallback& progress) {
+                                  const ReconstructOptions& options,
+                                  const ProgressCallback& progress) {
   options.Check();
   const fs::path out(output_dir);
   std::vector<fs::path> photos;
@@ -208,15 +227,17 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     cv::Size first_size;
     for (const fs::path& p : photos) {
       const cv::Mat probe = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
-      if (probe.empty()) throw BadInputError("photo " + p.string() + " cannot be read (corrupt, or not an image)");
+      if (probe.empty())
+        throw BadInputError("photo " + p.string() + " cannot be read (corrupt, or not an image)");
       if (p == photos.front()) {
         first_size = probe.size();
       } else if (probe.size() != first_size) {
         const cv::Mat a = cv::imread(photos.front().string(), cv::IMREAD_GRAYSCALE);
         const cv::Mat b = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
-        throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" + std::to_string(b.rows) +
-                            " but " + photos.front().filename().string() + " is " + std::to_string(a.cols) + "x" +
-                            std::to_string(a.rows) + "; one camera per set: put each size in its own folder");
+        throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" +
+                            std::to_string(b.rows) + " but " + photos.front().filename().string() +
+                            " is " + std::to_string(a.cols) + "x" + std::to_string(a.rows) +
+                            "; one camera per set: put each size in its own folder");
       }
     }
     for (const fs::path& p : photos) {
@@ -228,7 +249,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
           downscale = static_cast<double>(options.max_image_size) / longer;
           cv::resize(image, image, cv::Size(), downscale, downscale, cv::INTER_AREA);
         }
-        if (!cv::imwrite((images / p.filename()).string(), image)) throw IoError("cannot write " + (images / p.filename()).string());
+        if (!cv::imwrite((images / p.filename()).string(), image))
+          throw IoError("cannot write " + (images / p.filename()).string());
       } else {
         fs::create_symlink(fs::absolute(p), images / p.filename());
       }
@@ -241,9 +263,11 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     ColmapOptions colmap = options.colmap;
     if (!options.known_poses_dir.empty()) {
       const SparseModel known = ReadSparseModel(options.known_poses_dir);
-      if (known.cameras.size() != 1) throw BadInputError(options.known_poses_dir + ": known poses must share one camera");
+      if (known.cameras.size() != 1)
+        throw BadInputError(options.known_poses_dir + ": known poses must share one camera");
       scenes::Camera camera = known.cameras.begin()->second;
-      if (downscale < 1) camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
+      if (downscale < 1)
+        camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
       colmap.known_camera = camera;
     } else if (colmap.known_camera && downscale < 1) {
       // Intrinsics given at the photos' size follow them into OUT/images.
@@ -257,8 +281,9 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     MatcherKind matcher;
     if (!options.known_poses_dir.empty() && colmap.matcher == MatcherKind::kAuto) {
       // Known poses say which photos can overlap: match only those pairs.
-      driver.MatchPairs(database, NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
-                                              colmap.known_pose_neighbors));
+      driver.MatchPairs(database,
+                        NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
+                                    colmap.known_pose_neighbors));
       matcher = MatcherKind::kListedPairs;
     } else if (!options.reference_positions.empty() && colmap.matcher == MatcherKind::kAuto &&
                summary.photos > colmap.spatial_max_neighbors + 1) {
@@ -283,15 +308,18 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       if (downscale < 1) {
         const SparseModel known = ReadSparseModel(options.known_poses_dir);
         std::vector<scenes::ColmapImage> list;
-        for (const auto& [id, image] : known.images) list.push_back({id, 1, image.name, image.pose});
+        for (const auto& [id, image] : known.images)
+          list.push_back({id, 1, image.name, image.pose});
         known_dir = (out / "colmap" / "known_scaled").string();
         scenes::WriteColmapTextModel(known_dir, *colmap.known_camera, list);
       }
       driver.TriangulateKnownPoses(database, images.string(), known_dir, sparse.string());
     } else {
-      const std::string mapped = driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
+      const std::string mapped =
+          driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
       if (!options.reference_positions.empty()) {
-        driver.AlignToReference(mapped, options.reference_positions, aligned.string(), options.alignment_max_error_m);
+        driver.AlignToReference(mapped, options.reference_positions, aligned.string(),
+                                options.alignment_max_error_m);
       } else {
         fs::copy(mapped, sparse, fs::copy_options::recursive);
       }
@@ -301,9 +329,11 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     summary.sparse_points = static_cast<long>(model.points.size());
     summary.sparse_dir = sparse.string();
     std::string alignment;
-    const bool georegistered = options.known_poses_dir.empty() && !options.reference_positions.empty();
+    const bool georegistered =
+        options.known_poses_dir.empty() && !options.reference_positions.empty();
     const std::vector<PhotoPosition> references =
-        georegistered ? PositionsFromReferences(options.reference_positions) : std::vector<PhotoPosition>();
+        georegistered ? PositionsFromReferences(options.reference_positions)
+                      : std::vector<PhotoPosition>();
     if (georegistered) {
       // model_aligner reports success on a model that its references do not
       // fit (a mapper gone wrong on too little overlap); the residual tells.
@@ -324,15 +354,18 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     if (adjust) {
       // The alignment fixed a similarity; the priors now correct the shape.
       std::map<std::string, PositionPrior> priors;
-      for (const PhotoPosition& p : references) priors[p.name] = {p.centre, *options.position_sigma_m};
-      const PositionPriorBaReport report = AdjustWithPositionPriors(model, priors, options.position_prior_ba);
+      for (const PhotoPosition& p : references)
+        priors[p.name] = {p.centre, *options.position_sigma_m};
+      const PositionPriorBaReport report =
+          AdjustWithPositionPriors(model, priors, options.position_prior_ba);
       WriteSparseModelText(model, sparse.string());
       summary.reference_rms_m = report.final_centre_rms_m;
       summary.position_sigma_m = options.position_sigma_m;
       alignment += "; " + report.Summary();
     }
-    finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) + " registered, " +
-           std::to_string(summary.sparse_points) + " points, " + MatcherName(matcher) + " matching" + alignment);
+    finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) +
+           " registered, " + std::to_string(summary.sparse_points) + " points, " +
+           MatcherName(matcher) + " matching" + alignment);
 
     // Dense: SGM depth maps.
     stage = "stereo";
@@ -341,18 +374,20 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       prior = scenes::ReadMesh(options.prior_mesh);
       CheckPriorMeshFrame(*prior, model, options.prior_mesh);
     }
-    const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(), options.mvs, progress,
-                                            prior ? &*prior : nullptr);
+    const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(),
+                                            options.mvs, progress, prior ? &*prior : nullptr);
     summary.depth_maps = mvs.images;
-    if (mvs.images == 0) throw Error("no depth map could be computed (too few source views or sparse points)");
-    finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) + " SGM pairs (" +
-           std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
-           (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) + " at a lower resolution to fit their depth range"
+    if (mvs.images == 0)
+      throw Error("no depth map could be computed (too few source views or sparse points)");
+    finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) +
+           " SGM pairs (" + std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
+           (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) +
+                                    " at a lower resolution to fit their depth range"
                               : std::string()) +
-           "), " +
-           std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid" +
-           (prior ? ", SGM-P priors from the prior mesh on " + std::to_string(static_cast<int>(100 * mvs.prior_coverage)) +
-                        " % of pixels"
+           "), " + std::to_string(static_cast<int>(100 * mvs.valid_fraction)) +
+           " % of pixels valid" +
+           (prior ? ", SGM-P priors from the prior mesh on " +
+                        std::to_string(static_cast<int>(100 * mvs.prior_coverage)) + " % of pixels"
                   : std::string()));
 
     // Fusion.
@@ -364,11 +399,13 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     FusionSummary fusion;
     const std::vector<DepthView> depth_views = LoadDepthViews(model, paths);
     const scenes::Mesh cloud = FuseDepthMaps(depth_views, {}, options.fusion, &fusion);
-    if (cloud.vertices.size() < 3) throw Error("fusion kept " + std::to_string(cloud.vertices.size()) + " points");
+    if (cloud.vertices.size() < 3)
+      throw Error("fusion kept " + std::to_string(cloud.vertices.size()) + " points");
     summary.fused_path = (out / "fused.ply").string();
     scenes::WriteMesh(cloud, summary.fused_path);
     summary.fused_points = fusion.points;
-    finish(std::to_string(fusion.points) + " points from " + std::to_string(fusion.candidate_pixels) + " pixels");
+    finish(std::to_string(fusion.points) + " points from " +
+           std::to_string(fusion.candidate_pixels) + " pixels");
 
     if (options.free_space_map) {
       // The site's box: the fused surface and the cameras that saw it.
@@ -379,15 +416,18 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
         hi = hi.cwiseMax(v.pose.Center());
       }
       FreeSpaceSummary fs_summary;
-      const scenes::FreeSpaceMap map = BuildFreeSpaceMap(depth_views, lo, hi, options.free_space, &fs_summary);
+      const scenes::FreeSpaceMap map =
+          BuildFreeSpaceMap(depth_views, lo, hi, options.free_space, &fs_summary);
       summary.free_space_path = (out / "free_space.bt").string();
       map.Write(summary.free_space_path);
       summary.free_space = fs_summary;
       char line[256];
       std::snprintf(line, sizeof(line),
-                    "%.2f m voxels from %ld rays of %d views; in the site's box %.0f m3 free, %.0f occupied, %.0f unknown",
-                    fs_summary.resolution_m, fs_summary.rays, fs_summary.views, fs_summary.volumes.free_m3,
-                    fs_summary.volumes.occupied_m3, fs_summary.volumes.unknown_m3);
+                    "%.2f m voxels from %ld rays of %d views; in the site's box %.0f m3 free, %.0f "
+                    "occupied, %.0f unknown",
+                    fs_summary.resolution_m, fs_summary.rays, fs_summary.views,
+                    fs_summary.volumes.free_m3, fs_summary.volumes.occupied_m3,
+                    fs_summary.volumes.unknown_m3);
       finish(line);
     }
 
@@ -398,7 +438,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     summary.mesh_path = (out / "mesh.ply").string();
     scenes::WriteMesh(mesh, summary.mesh_path);
     summary.mesh_faces = meshing.faces;
-    finish(std::to_string(meshing.faces) + " faces from " + std::to_string(meshing.meshed_points) + " points");
+    finish(std::to_string(meshing.faces) + " faces from " + std::to_string(meshing.meshed_points) +
+           " points");
   } catch (const std::exception& e) {
     WriteSummary(out, summary, stage, e.what());
     const std::string message = "reconstruction stopped at stage '" + stage + "': " + e.what();

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "base/progress.h"
 #include "reconstruction/colmap_driver.h"
 #include "reconstruction/free_space_mapping.h"
 #include "reconstruction/fusion.h"
@@ -23,7 +24,6 @@
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/mesh.h"
-#include "base/progress.h"
 
 namespace aeroscan::reconstruction {
 
@@ -91,12 +91,14 @@ std::vector<std::string> ListPhotos(const std::string& photos_dir);
 // elsewhere: throws BadInputError naming `path` when fewer than half the
 // model's sparse points lie within the mesh's bounds (padded by 5 % of
 // their diagonal).
-void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model, const std::string& path);
+void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model,
+                         const std::string& path);
 
 // Throws BadInputError (fewer than 3 photos, unreadable photos, bad
 // options) or ExternalToolError (COLMAP), naming the stage; the summary of
 // finished stages is in OUT/summary.json either way.
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
-                                  const ReconstructOptions& options, const ProgressCallback& progress = {});
+                                  const ReconstructOptions& options,
+                                  const ProgressCallback& progress = {});
 
 }  // namespace aeroscan::reconstruction

@@ -10,14 +10,12 @@
 #include <cstdio>
 #include <vector>
 
-#include "scenes/camera.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "scenes/camera.h"
 
 namespace aeroscan::reconstruction {
 namespace {
-
-
 
 // Intrinsics as one block: fx, fy, cx, cy, then the distortion in the order
 // scenes::DistortNormalised takes it (k1, k2, p1, p2, k3, k4, k5, k6).
@@ -38,10 +36,12 @@ void FromIntrinsics(const Intrinsics& p, scenes::Camera* c) {
 // camera (quaternion w, x, y, z) and the camera centre in the world, so that
 // a position prior acts on a parameter block of its own.
 struct ReprojectionResidual {
-  explicit ReprojectionResidual(const Eigen::Vector2d& observed) : u(observed.x()), v(observed.y()) {}
+  explicit ReprojectionResidual(const Eigen::Vector2d& observed)
+      : u(observed.x()), v(observed.y()) {}
 
   template <typename T>
-  bool operator()(const T* rotation, const T* centre, const T* point, const T* intrinsics, T* residual) const {
+  bool operator()(const T* rotation, const T* centre, const T* point, const T* intrinsics,
+                  T* residual) const {
     const T offset[3] = {point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]};
     T p[3];
     ceres::QuaternionRotatePoint(rotation, offset, p);
@@ -60,7 +60,8 @@ struct PositionResidual {
 
   template <typename T>
   bool operator()(const T* centre, T* residual) const {
-    for (int a = 0; a < 3; ++a) residual[a] = (centre[a] - T(prior.position[a])) / T(prior.sigma_m[a]);
+    for (int a = 0; a < 3; ++a)
+      residual[a] = (centre[a] - T(prior.position[a])) / T(prior.sigma_m[a]);
     return true;
   }
 
@@ -76,26 +77,32 @@ struct ImageBlock {
 
 void PositionPriorBaOptions::Check() const {
   const OptionCheck check("PositionPriorBaOptions");
-  check.Require(huber_px > 0 && std::isfinite(huber_px), "huber_px", huber_px, "must be > 0 pixels");
+  check.Require(huber_px > 0 && std::isfinite(huber_px), "huber_px", huber_px,
+                "must be > 0 pixels");
   check.Require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
 }
 
 std::string PositionPriorBaReport::Summary() const {
   char line[256];
   std::snprintf(line, sizeof line,
-                "position-prior adjustment of %d images (%d with priors), %d points: reprojection %.3f -> %.3f px "
+                "position-prior adjustment of %d images (%d with priors), %d points: reprojection "
+                "%.3f -> %.3f px "
                 "RMS, centres %.3f -> %.3f m RMS from the priors, %d iterations%s",
-                images, priors, points, initial_reprojection_rms_px, final_reprojection_rms_px, initial_centre_rms_m,
-                final_centre_rms_m, iterations, converged ? "" : " (not converged)");
+                images, priors, points, initial_reprojection_rms_px, final_reprojection_rms_px,
+                initial_centre_rms_m, final_centre_rms_m, iterations,
+                converged ? "" : " (not converged)");
   return line;
 }
 
-PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model, const std::map<std::string, PositionPrior>& priors,
+PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model,
+                                               const std::map<std::string, PositionPrior>& priors,
                                                const PositionPriorBaOptions& options) {
   options.Check();
   for (const auto& [name, prior] : priors) {
-    if (!prior.position.allFinite() || !(prior.sigma_m.minCoeff() > 0) || !prior.sigma_m.allFinite())
-      throw BadInputError("position prior of " + name + ": position must be finite and every sigma > 0 metres");
+    if (!prior.position.allFinite() || !(prior.sigma_m.minCoeff() > 0) ||
+        !prior.sigma_m.allFinite())
+      throw BadInputError("position prior of " + name +
+                          ": position must be finite and every sigma > 0 metres");
   }
 
   std::map<int, ImageBlock> poses;
@@ -126,7 +133,9 @@ PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model, const std::ma
     auto& xyz = points[point_id] = {point.xyz.x(), point.xyz.y(), point.xyz.z()};
     for (const auto& [image_id, index] : point.track) {
       const auto image = model.images.find(image_id);
-      if (image == model.images.end() || index < 0 || index >= static_cast<int>(image->second.points2d.size())) continue;
+      if (image == model.images.end() || index < 0 ||
+          index >= static_cast<int>(image->second.points2d.size()))
+        continue;
       // A point behind a camera has no pixel to be pulled towards.
       if (image->second.pose.ToCamera(point.xyz).z() <= 0) continue;
       observations.push_back({ReprojectionResidual(image->second.points2d[index]), image_id,
@@ -148,7 +157,8 @@ PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model, const std::ma
     for (const auto& [id, image] : model.images) {
       const auto prior = priors.find(image.name);
       if (prior == priors.end()) continue;
-      sum += (Eigen::Map<const Eigen::Vector3d>(poses[id].centre.data()) - prior->second.position).squaredNorm();
+      sum += (Eigen::Map<const Eigen::Vector3d>(poses[id].centre.data()) - prior->second.position)
+                 .squaredNorm();
     }
     return std::sqrt(sum / report.priors);
   };
@@ -156,10 +166,11 @@ PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model, const std::ma
   report.initial_centre_rms_m = centre_rms();
 
   for (const Observation& o : observations) {
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 4, 3, 3, 12>(new ReprojectionResidual(o.residual)),
-        new ceres::HuberLoss(options.huber_px), poses[o.image_id].rotation.data(), poses[o.image_id].centre.data(),
-        o.point, intrinsics[o.camera_id].data());
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 4, 3, 3, 12>(
+                                 new ReprojectionResidual(o.residual)),
+                             new ceres::HuberLoss(options.huber_px),
+                             poses[o.image_id].rotation.data(), poses[o.image_id].centre.data(),
+                             o.point, intrinsics[o.camera_id].data());
   }
   for (auto& [id, block] : poses) {
     if (!problem.HasParameterBlock(block.rotation.data())) continue;

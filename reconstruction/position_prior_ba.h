@@ -6,10 +6,9 @@
 // imperfect lens model) from the terrain; RTK positions can.
 #pragma once
 
+#include <Eigen/Core>
 #include <map>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "reconstruction/sparse_model.h"
 

@@ -1,10 +1,9 @@
 #include "reconstruction/rectification.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
@@ -43,7 +42,8 @@ void BuildMap(const scenes::Camera& rect, const Eigen::Matrix3d& rect_rotation,
 
 }  // namespace
 
-bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose, double max_axis_angle_deg) {
+bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose,
+                double max_axis_angle_deg) {
   const Eigen::Vector3d baseline = right_pose.Center() - left_pose.Center();
   if (baseline.norm() < 1e-9) return false;
   const Eigen::Vector3d a = left_pose.Forward(), b = right_pose.Forward();
@@ -62,13 +62,15 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
   const Eigen::Vector3d baseline = c2 - c1;
   RectifiedPair pair;
   pair.baseline_m = baseline.norm();
-  if (pair.baseline_m < 1e-9) throw BadInputError("rectification: the two cameras share one centre");
+  if (pair.baseline_m < 1e-9)
+    throw BadInputError("rectification: the two cameras share one centre");
   // Common rotation: x along the baseline, z as close as possible to the
   // mean viewing direction, y completing a right-handed frame.
   const Eigen::Vector3d x_axis = baseline / pair.baseline_m;
   const Eigen::Vector3d mean_forward = (left_pose.Forward() + right_pose.Forward()).normalized();
   Eigen::Vector3d z_axis = mean_forward - mean_forward.dot(x_axis) * x_axis;
-  if (z_axis.norm() < 1e-6) throw BadInputError("rectification: the cameras look along their baseline");
+  if (z_axis.norm() < 1e-6)
+    throw BadInputError("rectification: the cameras look along their baseline");
   z_axis.normalize();
   const Eigen::Vector3d y_axis = z_axis.cross(x_axis);
   Eigen::Matrix3d rotation;  // world → rectified camera
@@ -83,8 +85,14 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
   for (int k = 0; k <= steps; ++k) {
     for (int side = 0; side < 4; ++side) {
       const double t = static_cast<double>(k) / steps;
-      const double px = side == 0 ? t * left_camera.width : side == 1 ? left_camera.width : side == 2 ? (1 - t) * left_camera.width : 0;
-      const double py = side == 0 ? 0 : side == 1 ? t * left_camera.height : side == 2 ? left_camera.height : (1 - t) * left_camera.height;
+      const double px = side == 0   ? t * left_camera.width
+                        : side == 1 ? left_camera.width
+                        : side == 2 ? (1 - t) * left_camera.width
+                                    : 0;
+      const double py = side == 0   ? 0
+                        : side == 1 ? t * left_camera.height
+                        : side == 2 ? left_camera.height
+                                    : (1 - t) * left_camera.height;
       const Eigen::Vector3d r = camera_to_rect * left_camera.Unproject({px, py});
       if (r.z() <= 1e-3) continue;
       min_x = std::min(min_x, f * r.x() / r.z());
@@ -96,7 +104,8 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
   // A pair whose rectified view would spread the left image far wider (a
   // baseline near the viewing direction) gets a shorter focal length, so
   // the matching cost stays near that of the photo itself.
-  const double photo_area = scale * scale * left_camera.width * static_cast<double>(left_camera.height);
+  const double photo_area =
+      scale * scale * left_camera.width * static_cast<double>(left_camera.height);
   const double area = (max_x - min_x) * (max_y - min_y);
   if (area > kMaxAreaRatio * photo_area) {
     const double shrink = std::sqrt(kMaxAreaRatio * photo_area / area);
@@ -130,16 +139,19 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
 
 void SetDisparityOffset(RectifiedPair* pair, int offset, const scenes::Camera& right_camera,
                         const scenes::Pose& right_pose) {
-  if (offset < 0) throw BadInputError("rectification: disparity offset " + std::to_string(offset) + " < 0");
+  if (offset < 0)
+    throw BadInputError("rectification: disparity offset " + std::to_string(offset) + " < 0");
   scenes::Camera shifted = pair->camera;
   shifted.cx += offset;  // may leave the image: the map only needs the ray
   pair->disparity_offset = offset;
-  BuildMap(shifted, pair->right_pose.R, right_camera, right_pose, &pair->right_map_x, &pair->right_map_y);
+  BuildMap(shifted, pair->right_pose.R, right_camera, right_pose, &pair->right_map_x,
+           &pair->right_map_y);
 }
 
 std::vector<std::uint8_t> RemapImage(const std::vector<std::uint8_t>& image, int width, int height,
                                      int channels, const std::vector<float>& map_x,
-                                     const std::vector<float>& map_y, int out_width, int out_height) {
+                                     const std::vector<float>& map_y, int out_width,
+                                     int out_height) {
   const cv::Mat src(height, width, CV_8UC(channels), const_cast<std::uint8_t*>(image.data()));
   // OpenCV puts the first pixel's centre at (0, 0), COLMAP at (0.5, 0.5).
   cv::Mat mx(out_height, out_width, CV_32FC1), my(out_height, out_width, CV_32FC1);
@@ -153,7 +165,8 @@ std::vector<std::uint8_t> RemapImage(const std::vector<std::uint8_t>& image, int
   return std::vector<std::uint8_t>(dst.data, dst.data + dst.total() * channels);
 }
 
-std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair, const std::vector<float>& disparity,
+std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair,
+                                            const std::vector<float>& disparity,
                                             const scenes::Camera& left_camera,
                                             const scenes::Pose& left_pose) {
   const scenes::Camera& rect = pair.camera;
@@ -169,11 +182,13 @@ std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair, const std
     const float d10 = disparity[static_cast<size_t>(y0) * rect.width + x0 + 1];
     const float d01 = disparity[static_cast<size_t>(y0 + 1) * rect.width + x0];
     const float d11 = disparity[static_cast<size_t>(y0 + 1) * rect.width + x0 + 1];
-    if (!std::isfinite(d00) || !std::isfinite(d10) || !std::isfinite(d01) || !std::isfinite(d11)) return kNaN;
+    if (!std::isfinite(d00) || !std::isfinite(d10) || !std::isfinite(d01) || !std::isfinite(d11))
+      return kNaN;
     const float lo = std::min({d00, d10, d01, d11}), hi = std::max({d00, d10, d01, d11});
     if (hi - lo > 1.0f) return kNaN;
     const double tx = gx - x0, ty = gy - y0;
-    return static_cast<float>((d00 * (1 - tx) + d10 * tx) * (1 - ty) + (d01 * (1 - tx) + d11 * tx) * ty);
+    return static_cast<float>((d00 * (1 - tx) + d10 * tx) * (1 - ty) +
+                              (d01 * (1 - tx) + d11 * tx) * ty);
   };
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < left_camera.height; ++y) {

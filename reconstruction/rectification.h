@@ -14,9 +14,9 @@
 namespace aeroscan::reconstruction {
 
 struct RectifiedPair {
-  scenes::Camera camera;       // shared rectified pinhole (no distortion)
-  scenes::Pose left_pose;      // rectified left: left centre, common rotation
-  scenes::Pose right_pose;     // rectified right: right centre, same rotation
+  scenes::Camera camera;    // shared rectified pinhole (no distortion)
+  scenes::Pose left_pose;   // rectified left: left centre, common rotation
+  scenes::Pose right_pose;  // rectified right: right centre, same rotation
   double baseline_m = 0;
   // The right view's principal point sits this many pixels right of the
   // left's, so a true disparity f·B/z shows as f·B/z − offset: close-range
@@ -34,7 +34,8 @@ struct RectifiedPair {
 // axes within `max_axis_angle_deg` of each other, and a baseline at least
 // 15 degrees away from their mean viewing direction (else the rectified
 // images degenerate).
-bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose, double max_axis_angle_deg = 60);
+bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose,
+                double max_axis_angle_deg = 60);
 
 RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
                           const scenes::Camera& right_camera, const scenes::Pose& right_pose,
@@ -48,13 +49,16 @@ void SetDisparityOffset(RectifiedPair* pair, int offset, const scenes::Camera& r
 // Resamples an 8-bit image (channels interleaved) through a rectification map.
 std::vector<std::uint8_t> RemapImage(const std::vector<std::uint8_t>& image, int width, int height,
                                      int channels, const std::vector<float>& map_x,
-                                     const std::vector<float>& map_y, int out_width, int out_height);
+                                     const std::vector<float>& map_y, int out_width,
+                                     int out_height);
 
 // Depth (camera z) in the original left view from a disparity map of the
 // rectified left view: each original pixel's ray is followed into the
 // rectified frame, the disparity there (bilinear, NaN-aware) plus the
-// pair's disparity offset gives the point, and its z in the original camera is the depth. NaN where unknown.
-std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair, const std::vector<float>& disparity,
+// pair's disparity offset gives the point, and its z in the original camera is the depth. NaN where
+// unknown.
+std::vector<float> DisparityToOriginalDepth(const RectifiedPair& pair,
+                                            const std::vector<float>& disparity,
                                             const scenes::Camera& left_camera,
                                             const scenes::Pose& left_pose);
 

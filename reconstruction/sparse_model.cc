@@ -1,5 +1,6 @@
 #include "reconstruction/sparse_model.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -7,11 +8,9 @@
 #include <fstream>
 #include <sstream>
 
-#include <Eigen/Geometry>
-
 #include "base/atomic_file.h"
-#include "scenes/colmap_model.h"
 #include "base/error.h"
+#include "scenes/colmap_model.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -27,7 +26,8 @@ class BinaryReader {
   T Read() {
     T value;
     in_.read(reinterpret_cast<char*>(&value), sizeof(T));
-    if (!in_) throw BadInputError(path_ + ": file ends early; the model is truncated or not binary");
+    if (!in_)
+      throw BadInputError(path_ + ": file ends early; the model is truncated or not binary");
     return value;
   }
   std::string ReadString() {
@@ -40,7 +40,8 @@ class BinaryReader {
   // Guards counts read from the file against absurd values before reserving.
   std::uint64_t ReadCount(std::uint64_t limit, const char* what) {
     const auto n = Read<std::uint64_t>();
-    if (n > limit) throw BadInputError(path_ + ": " + what + " count " + std::to_string(n) + " is implausible");
+    if (n > limit)
+      throw BadInputError(path_ + ": " + what + " count " + std::to_string(n) + " is implausible");
     return n;
   }
 
@@ -52,8 +53,8 @@ class BinaryReader {
 scenes::Camera CameraFromParams(int model_id, int width, int height, const std::vector<double>& p,
                                 const std::string& where) {
   const scenes::ColmapCameraModel* model = scenes::FindColmapCameraModel(model_id);
-  scenes::Camera c = scenes::CameraFromColmap(model ? model->name : "id " + std::to_string(model_id), width, height,
-                                              p, where);
+  scenes::Camera c = scenes::CameraFromColmap(
+      model ? model->name : "id " + std::to_string(model_id), width, height, p, where);
   c.Check(where);
   return c;
 }
@@ -69,11 +70,13 @@ SparseModel ReadBinary(const fs::path& folder) {
       const int model_id = r.Read<std::int32_t>();
       const auto width = r.Read<std::uint64_t>(), height = r.Read<std::uint64_t>();
       const scenes::ColmapCameraModel* known = scenes::FindColmapCameraModel(model_id);
-      if (!known) throw BadInputError(path + ": unknown camera model id " + std::to_string(model_id));
+      if (!known)
+        throw BadInputError(path + ": unknown camera model id " + std::to_string(model_id));
       std::vector<double> params(known->param_count);
       for (double& v : params) v = r.Read<double>();
-      model.cameras[id] = CameraFromParams(model_id, static_cast<int>(width), static_cast<int>(height),
-                                           params, path + " camera " + std::to_string(id));
+      model.cameras[id] =
+          CameraFromParams(model_id, static_cast<int>(width), static_cast<int>(height), params,
+                           path + " camera " + std::to_string(id));
     }
   }
   {
@@ -177,7 +180,8 @@ SparseModel ReadText(const fs::path& folder) {
     std::int64_t id;
     SparsePoint p;
     int rgb[3];
-    if (!(words >> id >> p.xyz.x() >> p.xyz.y() >> p.xyz.z() >> rgb[0] >> rgb[1] >> rgb[2] >> p.error_px)) {
+    if (!(words >> id >> p.xyz.x() >> p.xyz.y() >> p.xyz.z() >> rgb[0] >> rgb[1] >> rgb[2] >>
+          p.error_px)) {
       throw BadInputError((folder / "points3D.txt").string() + " line " + std::to_string(number) +
                           ": expected POINT3D_ID X Y Z R G B ERROR TRACK[]");
     }
@@ -198,7 +202,8 @@ const SparseImage* SparseModel::FindImage(const std::string& name) const {
   return nullptr;
 }
 
-double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres, int* matched) {
+double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres,
+                 int* matched) {
   double sum = 0;
   *matched = 0;
   for (const auto& [id, image] : model.images) {
@@ -212,7 +217,8 @@ double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Ve
 
 SparseModel ReadSparseModel(const std::string& folder) {
   const fs::path dir(folder);
-  if (fs::exists(dir / "cameras.bin") && fs::exists(dir / "images.bin") && fs::exists(dir / "points3D.bin")) {
+  if (fs::exists(dir / "cameras.bin") && fs::exists(dir / "images.bin") &&
+      fs::exists(dir / "points3D.bin")) {
     return ReadBinary(dir);
   }
   if (fs::exists(dir / "cameras.txt") && fs::exists(dir / "images.txt")) return ReadText(dir);
@@ -225,7 +231,8 @@ void WriteSparseModelText(const SparseModel& model, const std::string& folder) {
   const fs::path dir(folder);
   WriteFileAtomically((dir / "cameras.txt").string(), [&](std::ostream& out) {
     scenes::UseExactNumbers(out);
-    out << "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n";
+    out << "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, "
+           "PARAMS[]\n";
     for (const auto& [id, camera] : model.cameras) {
       scenes::WriteColmapCameraLine(out, id, camera);
       out << "\n";
@@ -234,11 +241,13 @@ void WriteSparseModelText(const SparseModel& model, const std::string& folder) {
   WriteFileAtomically((dir / "images.txt").string(), [&](std::ostream& out) {
     scenes::UseExactNumbers(out);
     out << "# Image list with two lines of data per image:\n"
-           "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n";
+           "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, "
+           "POINT3D_ID)\n";
     for (const auto& [id, image] : model.images) {
       const Eigen::Quaterniond q(image.pose.R);
-      out << id << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << " " << image.pose.t.x() << " "
-          << image.pose.t.y() << " " << image.pose.t.z() << " " << image.camera_id << " " << image.name << "\n";
+      out << id << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << " "
+          << image.pose.t.x() << " " << image.pose.t.y() << " " << image.pose.t.z() << " "
+          << image.camera_id << " " << image.name << "\n";
       for (size_t i = 0; i < image.points2d.size(); ++i) {
         out << (i ? " " : "") << image.points2d[i].x() << " " << image.points2d[i].y() << " "
             << (i < image.point3d_ids.size() ? image.point3d_ids[i] : -1);
@@ -252,7 +261,8 @@ void WriteSparseModelText(const SparseModel& model, const std::string& folder) {
            "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n";
     for (const auto& [id, p] : model.points) {
       out << id << " " << p.xyz.x() << " " << p.xyz.y() << " " << p.xyz.z();
-      for (int a = 0; a < 3; ++a) out << " " << std::lround(std::clamp(p.color[a], 0.0f, 1.0f) * 255);
+      for (int a = 0; a < 3; ++a)
+        out << " " << std::lround(std::clamp(p.color[a], 0.0f, 1.0f) * 255);
       out << " " << p.error_px;
       for (const auto& [image_id, index] : p.track) out << " " << image_id << " " << index;
       out << "\n";

@@ -4,12 +4,11 @@
 // points3D.bin) or text layout, whichever the folder holds.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenes/camera.h"
 #include "scenes/pose.h"
@@ -21,8 +20,8 @@ struct SparseImage {
   int camera_id = 0;
   std::string name;
   scenes::Pose pose;
-  std::vector<Eigen::Vector2d> points2d;   // COLMAP pixel convention
-  std::vector<std::int64_t> point3d_ids;   // -1 = not triangulated
+  std::vector<Eigen::Vector2d> points2d;  // COLMAP pixel convention
+  std::vector<std::int64_t> point3d_ids;  // -1 = not triangulated
 };
 
 struct SparsePoint {
@@ -43,7 +42,8 @@ struct SparseModel {
 // Root mean square distance of the model's camera centres from `centres`
 // (by photo name) over the photos both hold; `matched` gets their number.
 // -1 when none match.
-double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres, int* matched);
+double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres,
+                 int* matched);
 
 // Reads a model folder (binary preferred when both layouts are present).
 // The pinhole, radial and OpenCV camera models are supported; fisheye ones

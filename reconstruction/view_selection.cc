@@ -14,14 +14,16 @@ void ViewSelectionOptions::Check() const {
   if (min_sources < 1) check.Fail("min_sources", min_sources, "must be >= 1");
   if (max_sources < min_sources) check.Fail("max_sources", max_sources, "must be >= min_sources");
   if (min_shared_points < 1) check.Fail("min_shared_points", min_shared_points, "must be >= 1");
-  if (!(min_angle_deg > 0 && min_angle_deg < 90)) check.Fail("min_angle_deg", min_angle_deg, "must be in (0, 90)");
+  if (!(min_angle_deg > 0 && min_angle_deg < 90))
+    check.Fail("min_angle_deg", min_angle_deg, "must be in (0, 90)");
   if (!(max_angle_deg > min_angle_deg && max_angle_deg < 90))
     check.Fail("max_angle_deg", max_angle_deg, "must be in (min_angle_deg, 90)");
   if (!(best_angle_deg >= min_angle_deg && best_angle_deg <= max_angle_deg))
     check.Fail("best_angle_deg", best_angle_deg, "must lie within [min_angle_deg, max_angle_deg]");
 }
 
-std::vector<ViewSelection> SelectViews(const SparseModel& model, const ViewSelectionOptions& options) {
+std::vector<ViewSelection> SelectViews(const SparseModel& model,
+                                       const ViewSelectionOptions& options) {
   options.Check();
   std::map<int, Eigen::Vector3d> centres;
   for (const auto& [id, image] : model.images) centres[id] = image.pose.Center();
@@ -38,7 +40,8 @@ std::vector<ViewSelection> SelectViews(const SparseModel& model, const ViewSelec
       const Eigen::Vector3d ra = (centres[seen[a]] - point.xyz).normalized();
       for (size_t b = a + 1; b < seen.size(); ++b) {
         const Eigen::Vector3d rb = (centres[seen[b]] - point.xyz).normalized();
-        const double angle = std::acos(std::clamp(ra.dot(rb), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+        const double angle =
+            std::acos(std::clamp(ra.dot(rb), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
         angles[{seen[a], seen[b]}].push_back(angle);
       }
     }
@@ -53,8 +56,10 @@ std::vector<ViewSelection> SelectViews(const SparseModel& model, const ViewSelec
     // a third of the admissible range), so a wide, well-seen baseline wins.
     const double sigma = (options.max_angle_deg - options.min_angle_deg) / 3;
     const double weight = std::exp(-0.5 * std::pow((median - options.best_angle_deg) / sigma, 2));
-    const SourceView forward{pair.second, static_cast<int>(list.size()), median, list.size() * weight};
-    const SourceView backward{pair.first, static_cast<int>(list.size()), median, list.size() * weight};
+    const SourceView forward{pair.second, static_cast<int>(list.size()), median,
+                             list.size() * weight};
+    const SourceView backward{pair.first, static_cast<int>(list.size()), median,
+                              list.size() * weight};
     candidates[pair.first].push_back(forward);
     candidates[pair.second].push_back(backward);
   }

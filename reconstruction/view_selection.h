@@ -11,12 +11,12 @@
 namespace aeroscan::reconstruction {
 
 struct ViewSelectionOptions {
-  int min_sources = 2;            // fewer candidates: the image is skipped, >= 1
-  int max_sources = 4;            // >= min_sources
-  int min_shared_points = 30;     // 3D points both images observe, >= 1
-  double min_angle_deg = 3.0;     // median triangulation angle of a pair, (0, 90)
-  double max_angle_deg = 45.0;    // (min_angle_deg, 90)
-  double best_angle_deg = 15.0;   // the angle a pair is rewarded most for
+  int min_sources = 2;           // fewer candidates: the image is skipped, >= 1
+  int max_sources = 4;           // >= min_sources
+  int min_shared_points = 30;    // 3D points both images observe, >= 1
+  double min_angle_deg = 3.0;    // median triangulation angle of a pair, (0, 90)
+  double max_angle_deg = 45.0;   // (min_angle_deg, 90)
+  double best_angle_deg = 15.0;  // the angle a pair is rewarded most for
   void Check() const;
 };
 
@@ -33,6 +33,7 @@ struct ViewSelection {
 };
 
 // One entry per registered image that has at least min_sources candidates.
-std::vector<ViewSelection> SelectViews(const SparseModel& model, const ViewSelectionOptions& options);
+std::vector<ViewSelection> SelectViews(const SparseModel& model,
+                                       const ViewSelectionOptions& options);
 
 }  // namespace aeroscan::reconstruction

@@ -115,7 +115,8 @@ float Window(const Vector2f& uv, float footprint, Vector3f* color) {
   if (lv > blind_line) {
     glass_color = Vector3f(0.55f, 0.52f, 0.45f) * (0.8f + 0.4f * ((id & 0xFF) / 255.0f));
   } else {
-    glass_color = Vector3f(0.07f, 0.09f, 0.12f) + Vector3f::Constant(0.08f * Noise2(lu * 3, lv * 3, id));
+    glass_color =
+        Vector3f(0.07f, 0.09f, 0.12f) + Vector3f::Constant(0.08f * Noise2(lu * 3, lv * 3, id));
   }
   *color = Mix(Vector3f(0.85f, 0.85f, 0.82f), glass_color, glass);
   return inside;
@@ -146,12 +147,14 @@ Vector3f Plaster(const Vector2f& uv, float fp, const Vector3f& base) {
 
 Vector3f Panels(const Vector2f& uv, float fp) {
   const float pw = 1.5f, ph = 3.0f;
-  const int cu = static_cast<int>(std::floor(uv.x() / pw)), cv = static_cast<int>(std::floor(uv.y() / ph));
+  const int cu = static_cast<int>(std::floor(uv.x() / pw)),
+            cv = static_cast<int>(std::floor(uv.y() / ph));
   const float tint = Hash01(cu, cv, 21);
   Vector3f glass = Vector3f(0.10f, 0.16f, 0.22f) * (0.6f + 0.9f * tint);
   // Reflections of the surroundings: smooth noise at panel scale.
   glass += Vector3f::Constant(0.12f * Fbm(uv, 4.0f, 0.1f, fp, 23));
-  if (Hash01(cu, cv, 22) > 0.8f) glass = Vector3f(0.55f, 0.56f, 0.58f) * (0.8f + 0.3f * tint);  // spandrel
+  if (Hash01(cu, cv, 22) > 0.8f)
+    glass = Vector3f(0.55f, 0.56f, 0.58f) * (0.8f + 0.3f * tint);  // spandrel
   const float mullion = std::max(Lines(uv.x(), pw, 0.04f, fp), Lines(uv.y(), ph, 0.06f, fp));
   return Mix(glass, Vector3f(0.70f, 0.72f, 0.74f), mullion);
 }
@@ -161,9 +164,11 @@ Vector3f Concrete(const Vector2f& uv, float fp) {
   const float joint = std::max(Lines(uv.x(), 2.4f, 0.008f, fp), Lines(uv.y(), 1.2f, 0.008f, fp));
   c = Mix(c, Vector3f(0.35f, 0.34f, 0.32f), joint);
   // Tie holes: dots in a 0.6 x 0.6 m lattice inside each panel.
-  const float du = uv.x() - 0.6f * std::round(uv.x() / 0.6f), dv = uv.y() - 0.6f * std::round(uv.y() / 0.6f);
+  const float du = uv.x() - 0.6f * std::round(uv.x() / 0.6f),
+              dv = uv.y() - 0.6f * std::round(uv.y() / 0.6f);
   const float r = std::sqrt(du * du + dv * dv);
-  const float hole = std::clamp((0.015f - r) / std::max(fp, 1e-3f) + 0.5f, 0.0f, 1.0f) * Resolved(0.6f, fp);
+  const float hole =
+      std::clamp((0.015f - r) / std::max(fp, 1e-3f) + 0.5f, 0.0f, 1.0f) * Resolved(0.6f, fp);
   return Mix(c, Vector3f(0.2f, 0.2f, 0.2f), hole);
 }
 
@@ -183,7 +188,8 @@ Vector3f RoofTiles(const Vector2f& uv, float fp, const Vector3f& base) {
 Vector3f RoofGravel(const Vector2f& uv, float fp) {
   Vector3f c = Vector3f(0.52f, 0.50f, 0.47f) * (0.55f + 0.8f * Fbm(uv, 8.0f, 0.005f, fp, 51));
   // Equipment and hatches: light boxes in 7 m cells.
-  const int cu = static_cast<int>(std::floor(uv.x() / 7.0f)), cv = static_cast<int>(std::floor(uv.y() / 7.0f));
+  const int cu = static_cast<int>(std::floor(uv.x() / 7.0f)),
+            cv = static_cast<int>(std::floor(uv.y() / 7.0f));
   if (Hash01(cu, cv, 52) > 0.55f) {
     const float lu = uv.x() - (cu + 0.5f) * 7.0f, lv = uv.y() - (cv + 0.5f) * 7.0f;
     const float s = 0.6f + 1.2f * Hash01(cu, cv, 53);
@@ -201,14 +207,17 @@ Vector3f Asphalt(const Vector2f& uv, float fp) {
   const float patch = Fbm(uv, 12.0f, 1.5f, fp, 62);
   c *= patch > 0.6f ? 0.75f : (patch < 0.35f ? 1.3f : 1.0f);
   // Manhole covers: dark discs in a sparse lattice.
-  const float du = uv.x() - 23.0f * std::round(uv.x() / 23.0f), dv = uv.y() - 17.0f * std::round(uv.y() / 17.0f);
-  if (du * du + dv * dv < 0.36f) c = Vector3f(0.12f, 0.12f, 0.13f) * (0.8f + 0.4f * Noise2(du * 20, dv * 20, 63));
+  const float du = uv.x() - 23.0f * std::round(uv.x() / 23.0f),
+              dv = uv.y() - 17.0f * std::round(uv.y() / 17.0f);
+  if (du * du + dv * dv < 0.36f)
+    c = Vector3f(0.12f, 0.12f, 0.13f) * (0.8f + 0.4f * Noise2(du * 20, dv * 20, 63));
   return c * Grain(uv, fp, 64, 0.4f);
 }
 
 Vector3f Paving(const Vector2f& uv, float fp) {
   const float s = 0.6f;
-  const int cu = static_cast<int>(std::floor(uv.x() / s)), cv = static_cast<int>(std::floor(uv.y() / s));
+  const int cu = static_cast<int>(std::floor(uv.x() / s)),
+            cv = static_cast<int>(std::floor(uv.y() / s));
   Vector3f slab = Vector3f(0.62f, 0.58f, 0.52f) * (0.8f + 0.35f * Hash01(cu, cv, 71));
   slab *= 0.75f + 0.5f * Fbm(uv, 9.0f, 0.01f, fp, 72);
   slab *= Grain(uv, fp, 73, 0.3f);
@@ -249,16 +258,36 @@ Vector3f EvaluateAlbedo(Material material, const Vector3f& p, const Vector3f& n,
   const Vector2f uv = SurfaceUv(p, n, &vertical);
   Vector3f c;
   switch (material) {
-    case Material::kGrass: c = Grass(uv, footprint); break;
-    case Material::kAsphalt: c = Asphalt(uv, footprint); break;
-    case Material::kPaving: c = Paving(uv, footprint); break;
-    case Material::kBrick: c = Brick(uv, footprint, base); break;
-    case Material::kPlaster: c = Plaster(uv, footprint, base); break;
-    case Material::kPanels: c = Panels(uv, footprint); break;
-    case Material::kConcrete: c = Concrete(uv, footprint); break;
-    case Material::kRoofTiles: c = RoofTiles(uv, footprint, base); break;
-    case Material::kRoofGravel: c = RoofGravel(uv, footprint); break;
-    case Material::kMarking: c = Marking(uv, footprint); break;
+    case Material::kGrass:
+      c = Grass(uv, footprint);
+      break;
+    case Material::kAsphalt:
+      c = Asphalt(uv, footprint);
+      break;
+    case Material::kPaving:
+      c = Paving(uv, footprint);
+      break;
+    case Material::kBrick:
+      c = Brick(uv, footprint, base);
+      break;
+    case Material::kPlaster:
+      c = Plaster(uv, footprint, base);
+      break;
+    case Material::kPanels:
+      c = Panels(uv, footprint);
+      break;
+    case Material::kConcrete:
+      c = Concrete(uv, footprint);
+      break;
+    case Material::kRoofTiles:
+      c = RoofTiles(uv, footprint, base);
+      break;
+    case Material::kRoofGravel:
+      c = RoofGravel(uv, footprint);
+      break;
+    case Material::kMarking:
+      c = Marking(uv, footprint);
+      break;
     case Material::kDefault:
     case Material::kCount:
     default: {
@@ -281,17 +310,28 @@ Vector3f EvaluateAlbedo(Material material, const Vector3f& p, const Vector3f& n,
 
 Vector3f MeanAlbedo(Material material) {
   switch (material) {
-    case Material::kGrass: return {0.26f, 0.34f, 0.12f};
-    case Material::kAsphalt: return {0.20f, 0.20f, 0.21f};
-    case Material::kPaving: return {0.60f, 0.56f, 0.50f};
-    case Material::kBrick: return {0.50f, 0.28f, 0.20f};
-    case Material::kPlaster: return {0.78f, 0.72f, 0.60f};
-    case Material::kPanels: return {0.22f, 0.28f, 0.34f};
-    case Material::kConcrete: return {0.58f, 0.57f, 0.54f};
-    case Material::kRoofTiles: return {0.50f, 0.25f, 0.16f};
-    case Material::kRoofGravel: return {0.52f, 0.50f, 0.47f};
-    case Material::kMarking: return {0.82f, 0.82f, 0.78f};
-    default: return {0.6f, 0.6f, 0.58f};
+    case Material::kGrass:
+      return {0.26f, 0.34f, 0.12f};
+    case Material::kAsphalt:
+      return {0.20f, 0.20f, 0.21f};
+    case Material::kPaving:
+      return {0.60f, 0.56f, 0.50f};
+    case Material::kBrick:
+      return {0.50f, 0.28f, 0.20f};
+    case Material::kPlaster:
+      return {0.78f, 0.72f, 0.60f};
+    case Material::kPanels:
+      return {0.22f, 0.28f, 0.34f};
+    case Material::kConcrete:
+      return {0.58f, 0.57f, 0.54f};
+    case Material::kRoofTiles:
+      return {0.50f, 0.25f, 0.16f};
+    case Material::kRoofGravel:
+      return {0.52f, 0.50f, 0.47f};
+    case Material::kMarking:
+      return {0.82f, 0.82f, 0.78f};
+    default:
+      return {0.6f, 0.6f, 0.58f};
   }
 }
 

@@ -29,7 +29,8 @@ void Camera::Check(const std::string& what) const {
   const std::pair<const char*, double> terms[] = {{"k1", k1}, {"k2", k2}, {"k3", k3}, {"k4", k4},
                                                   {"k5", k5}, {"k6", k6}, {"p1", p1}, {"p2", p2}};
   for (const auto& [name, value] : terms) {
-    if (!std::isfinite(value) || std::abs(value) > 2) fail(name, value, "must be finite and within [-2, 2]");
+    if (!std::isfinite(value) || std::abs(value) > 2)
+      fail(name, value, "must be finite and within [-2, 2]");
   }
   if (!std::isfinite(sensor_width_mm) || sensor_width_mm < 0)
     fail("sensor_width_mm", sensor_width_mm, "must be zero (unknown) or positive");
@@ -64,7 +65,8 @@ Eigen::Vector3d Camera::Unproject(const Eigen::Vector2d& pixel) const {
       const Eigen::Vector2d residual = Distort({x, y}) - Eigen::Vector2d(u, v);
       // The Jacobian of Distort (see the formula in camera.h).
       const double r2 = x * x + y * y;
-      const double num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3)), den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
+      const double num = 1 + r2 * (k1 + r2 * (k2 + r2 * k3)),
+                   den = 1 + r2 * (k4 + r2 * (k5 + r2 * k6));
       const double radial = num / den;
       const double dnum = k1 + r2 * (2 * k2 + 3 * r2 * k3), dden = k4 + r2 * (2 * k5 + 3 * r2 * k6);
       const double dradial = (dnum * den - num * dden) / (den * den);  // d radial / d r²
@@ -119,8 +121,8 @@ Camera Camera::FromFov(int width, int height, double horizontal_fov_rad) {
   return c;
 }
 
-Camera Camera::FromSensor(int width, int height, double sensor_width_mm,
-                          double sensor_height_mm, double focal_length_mm) {
+Camera Camera::FromSensor(int width, int height, double sensor_width_mm, double sensor_height_mm,
+                          double focal_length_mm) {
   Camera c;
   c.width = width;
   c.height = height;
@@ -141,7 +143,7 @@ const std::vector<ColmapCameraModel>& ColmapCameraModels() {
       {3, "RADIAL", 5, true},          // f cx cy k1 k2
       {4, "OPENCV", 8, true},          // fx fy cx cy k1 k2 p1 p2
       {5, "OPENCV_FISHEYE", 8, false},
-      {6, "FULL_OPENCV", 12, true},    // fx fy cx cy k1 k2 p1 p2 k3 k4 k5 k6
+      {6, "FULL_OPENCV", 12, true},  // fx fy cx cy k1 k2 p1 p2 k3 k4 k5 k6
       {7, "FOV", 5, false},
       {8, "SIMPLE_RADIAL_FISHEYE", 4, false},
       {9, "RADIAL_FISHEYE", 5, false},
@@ -189,16 +191,17 @@ std::vector<double> ColmapParams(const Camera& c, const std::string& model) {
   if (model == "SIMPLE_RADIAL") return {f, c.cx, c.cy, c.k1};
   if (model == "RADIAL") return {f, c.cx, c.cy, c.k1, c.k2};
   if (model == "OPENCV") return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2};
-  if (model == "FULL_OPENCV") return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.k3, c.k4, c.k5, c.k6};
+  if (model == "FULL_OPENCV")
+    return {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.k3, c.k4, c.k5, c.k6};
   throw BadInputError("COLMAP camera model " + model + ": use " + SupportedColmapModelList());
 }
 
-Camera CameraFromColmap(const std::string& model, int width, int height, const std::vector<double>& p,
-                        const std::string& where) {
+Camera CameraFromColmap(const std::string& model, int width, int height,
+                        const std::vector<double>& p, const std::string& where) {
   const ColmapCameraModel* known = FindColmapCameraModel(model);
   if (!known || !known->supported) {
-    throw BadInputError(where + ": camera model " + model + " is not supported; use " + SupportedColmapModelList() +
-                        " (undistort fisheye photos first)");
+    throw BadInputError(where + ": camera model " + model + " is not supported; use " +
+                        SupportedColmapModelList() + " (undistort fisheye photos first)");
   }
   if (p.size() != static_cast<size_t>(known->param_count)) {
     throw BadInputError(where + ": " + model + " takes " + std::to_string(known->param_count) +

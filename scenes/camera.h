@@ -4,11 +4,10 @@
 // (0.5, 0.5).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace aeroscan::scenes {
 
@@ -18,14 +17,15 @@ namespace aeroscan::scenes {
 template <typename T, typename K>
 void DistortNormalised(const K* k, const T& x, const T& y, T* xd, T* yd) {
   const T r2 = x * x + y * y;
-  const T radial = (T(1) + r2 * (k[0] + r2 * (k[1] + r2 * k[4]))) / (T(1) + r2 * (k[5] + r2 * (k[6] + r2 * k[7])));
+  const T radial = (T(1) + r2 * (k[0] + r2 * (k[1] + r2 * k[4]))) /
+                   (T(1) + r2 * (k[5] + r2 * (k[6] + r2 * k[7])));
   *xd = x * radial + T(2) * k[2] * x * y + k[3] * (r2 + T(2) * x * x);
   *yd = y * radial + k[2] * (r2 + T(2) * y * y) + T(2) * k[3] * x * y;
 }
 
 struct Camera {
-  int width = 0;   // pixels
-  int height = 0;  // pixels
+  int width = 0;                          // pixels
+  int height = 0;                         // pixels
   double fx = 0, fy = 0, cx = 0, cy = 0;  // pixels
   // Distortion of normalised coordinates (x, y), r² = x² + y²:
   //   radial = (1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶)
@@ -57,7 +57,7 @@ struct Camera {
   // distortion is inverted by Newton's method.
   Eigen::Vector3d Unproject(const Eigen::Vector2d& pixel) const;
 
-  double FocalLengthMm() const;           // 0 without a sensor size
+  double FocalLengthMm() const;              // 0 without a sensor size
   double FocalLength35mmEquivalent() const;  // from the sensor diagonal
   double HorizontalFovRad() const;
   double VerticalFovRad() const;
@@ -69,8 +69,8 @@ struct Camera {
   // principal point at the image centre.
   static Camera FromFov(int width, int height, double horizontal_fov_rad);
   // Camera from a physical sensor and lens.
-  static Camera FromSensor(int width, int height, double sensor_width_mm,
-                           double sensor_height_mm, double focal_length_mm);
+  static Camera FromSensor(int width, int height, double sensor_width_mm, double sensor_height_mm,
+                           double focal_length_mm);
 };
 
 // COLMAP's camera models (its sensor/models.h): the id its binary models

@@ -2,11 +2,10 @@
 // georeference they belong to. Stored as plan.json (schema in README.md).
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenes/camera.h"
 #include "scenes/georeference.h"
@@ -16,10 +15,10 @@ namespace aeroscan::scenes {
 
 struct Waypoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // ENU metres, z above take-off
-  double heading_rad = 0;      // clockwise from north
-  double gimbal_pitch_rad = 0; // 0 horizontal, −π/2 straight down
-  double speed_mps = 0;        // speed on the leg arriving here; 0 = plan default
-  bool capture = false;        // take one photo here (hovering)
+  double heading_rad = 0;                              // clockwise from north
+  double gimbal_pitch_rad = 0;                         // 0 horizontal, −π/2 straight down
+  double speed_mps = 0;  // speed on the leg arriving here; 0 = plan default
+  bool capture = false;  // take one photo here (hovering)
 
   DroneAttitude Attitude() const { return {position, heading_rad, gimbal_pitch_rad}; }
   Pose CameraPose() const { return PoseFromAttitude(Attitude()); }
@@ -35,9 +34,9 @@ struct FlightBudget {
 };
 
 struct PlanSummary {
-  std::string strategy;       // "orbit", "grid", "optimized", "imported", ...
-  double length_m = 0;        // path from home through every waypoint and back
-  double duration_s = 0;      // length / speeds + hover per photo
+  std::string strategy;   // "orbit", "grid", "optimized", "imported", ...
+  double length_m = 0;    // path from home through every waypoint and back
+  double duration_s = 0;  // length / speeds + hover per photo
   int photo_count = 0;
   std::optional<double> coverage;  // coverage objective, when computed
 };

@@ -1,6 +1,7 @@
 #include "scenes/free_space.h"
 
 #include <fcntl.h>
+#include <octomap/OcTree.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,8 +11,6 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
-
-#include <octomap/OcTree.h>
 
 #include "base/atomic_file.h"
 #include "base/error.h"
@@ -80,7 +79,8 @@ struct FreeSpaceMap::Impl {
 
 FreeSpaceMap::FreeSpaceMap(double resolution_m) {
   if (!(resolution_m > 0 && resolution_m <= 10))
-    throw BadInputError("free-space map resolution " + std::to_string(resolution_m) + " m: use (0, 10] m");
+    throw BadInputError("free-space map resolution " + std::to_string(resolution_m) +
+                        " m: use (0, 10] m");
   impl_ = std::make_unique<Impl>(resolution_m);
 }
 FreeSpaceMap::FreeSpaceMap(FreeSpaceMap&&) noexcept = default;
@@ -91,7 +91,8 @@ double FreeSpaceMap::resolution() const { return impl_->tree.getResolution(); }
 
 FreeSpaceMap FreeSpaceMap::Read(const std::string& path) {
   if (!std::filesystem::is_regular_file(path))
-    throw BadInputError(path + ": no such free-space map (an OctoMap .bt file, as `coarse` writes)");
+    throw BadInputError(path +
+                        ": no such free-space map (an OctoMap .bt file, as `coarse` writes)");
   std::ifstream in(path, std::ios::binary);
   // OctoMap's reader prints to stderr and returns false on a bad header;
   // a truncated body is caught by the stream state.
@@ -102,9 +103,11 @@ FreeSpaceMap FreeSpaceMap::Read(const std::string& path) {
     parsed = in && probe.readBinary(in);
   }
   if (!parsed)
-    throw BadInputError(path + ": not an OctoMap binary (.bt) file; write one with `aeroscan coarse`");
+    throw BadInputError(path +
+                        ": not an OctoMap binary (.bt) file; write one with `aeroscan coarse`");
   if (probe.size() == 0 || probe.getNumLeafNodes() == 0)
-    throw BadInputError(path + ": the free-space map is empty (no voxel known); rebuild it from the first flight");
+    throw BadInputError(
+        path + ": the free-space map is empty (no voxel known); rebuild it from the first flight");
   FreeSpaceMap map(probe.getResolution());
   map.impl_->tree.swapContent(probe);
   map.impl_->tree.setResolution(probe.getResolution());
@@ -122,15 +125,18 @@ void FreeSpaceMap::Write(const std::string& path) const {
   });
 }
 
-void FreeSpaceMap::InsertScan(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3d>& endpoints,
-                              double max_range_m) {
+void FreeSpaceMap::InsertScan(const Eigen::Vector3d& origin,
+                              const std::vector<Eigen::Vector3d>& endpoints, double max_range_m) {
   octomap::Pointcloud cloud;
   cloud.reserve(endpoints.size());
   for (const Eigen::Vector3d& p : endpoints)
-    if (p.allFinite()) cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    if (p.allFinite())
+      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                      static_cast<float>(p.z()));
   // discretize: endpoints in one voxel cast one ray (a dense depth map has
   // many per voxel), as OctoMap recommends for dense scans.
-  impl_->tree.insertPointCloud(cloud, octomap::point3d(origin.x(), origin.y(), origin.z()), max_range_m,
+  impl_->tree.insertPointCloud(cloud, octomap::point3d(origin.x(), origin.y(), origin.z()),
+                               max_range_m,
                                /*lazy_eval=*/false, /*discretize=*/true);
 }
 
@@ -140,7 +146,8 @@ void FreeSpaceMap::SetLogOdds(const Eigen::Vector3i& index, float log_odds) {
   const octomap::OcTreeKey key(static_cast<octomap::key_type>(index.x() + 32768),
                                static_cast<octomap::key_type>(index.y() + 32768),
                                static_cast<octomap::key_type>(index.z() + 32768));
-  impl_->tree.setNodeValue(key, std::clamp(log_odds, MinLogOdds(), MaxLogOdds()), /*lazy_eval=*/true);
+  impl_->tree.setNodeValue(key, std::clamp(log_odds, MinLogOdds(), MaxLogOdds()),
+                           /*lazy_eval=*/true);
 }
 
 void FreeSpaceMap::FinishUpdates() {
@@ -170,9 +177,9 @@ bool FreeSpaceMap::KnownBounds(Eigen::Vector3d* lo, Eigen::Vector3d* hi) const {
   return true;
 }
 
-void FreeSpaceMap::ForEachLeaf(
-    const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
-    const std::function<void(const Eigen::Vector3d& corner, double size, SpaceState)>& visit) const {
+void FreeSpaceMap::ForEachLeaf(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                               const std::function<void(const Eigen::Vector3d& corner, double size,
+                                                        SpaceState)>& visit) const {
   const octomap::OcTree& tree = impl_->tree;
   if (tree.size() == 0) return;
   // OctoMap's key space covers ±32768 voxels; clamp the box into it.

@@ -67,7 +67,8 @@ class FreeSpaceMap {
   // Every known leaf that meets the box: its lower corner, edge length and
   // state (a pruned leaf spans several voxels).
   void ForEachLeaf(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
-                   const std::function<void(const Eigen::Vector3d& corner, double size, SpaceState)>& visit) const;
+                   const std::function<void(const Eigen::Vector3d& corner, double size,
+                                            SpaceState)>& visit) const;
   long leaf_count() const;
 
  private:

@@ -1,7 +1,6 @@
 #include "scenes/georeference.h"
 
 #include <GeographicLib/LocalCartesian.hpp>
-
 #include <cmath>
 #include <sstream>
 
@@ -14,8 +13,7 @@ Georeference::Georeference(const GeodeticPoint& origin) : origin_(origin) {
   if (!std::isfinite(origin.latitude_deg) || std::abs(origin.latitude_deg) > 90) {
     s << "georeference latitude_deg = " << origin.latitude_deg << ": must be within [-90, 90]";
   } else if (!std::isfinite(origin.longitude_deg) || std::abs(origin.longitude_deg) > 180) {
-    s << "georeference longitude_deg = " << origin.longitude_deg
-      << ": must be within [-180, 180]";
+    s << "georeference longitude_deg = " << origin.longitude_deg << ": must be within [-180, 180]";
   } else if (!std::isfinite(origin.ellipsoidal_height_m) ||
              std::abs(origin.ellipsoidal_height_m) > 20000) {
     s << "georeference ellipsoidal_height_m = " << origin.ellipsoidal_height_m
@@ -28,8 +26,7 @@ GeodeticPoint Georeference::ToGeodetic(const Eigen::Vector3d& enu) const {
   const GeographicLib::LocalCartesian frame(origin_.latitude_deg, origin_.longitude_deg,
                                             origin_.ellipsoidal_height_m);
   GeodeticPoint p;
-  frame.Reverse(enu.x(), enu.y(), enu.z(), p.latitude_deg, p.longitude_deg,
-                p.ellipsoidal_height_m);
+  frame.Reverse(enu.x(), enu.y(), enu.z(), p.latitude_deg, p.longitude_deg, p.ellipsoidal_height_m);
   return p;
 }
 

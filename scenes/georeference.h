@@ -3,10 +3,9 @@
 // needs a geoid model and lives with the formats that need it (drone_io).
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace aeroscan::scenes {
 

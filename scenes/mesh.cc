@@ -1,8 +1,7 @@
 #include "scenes/mesh.h"
 
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "base/error.h"
 
@@ -10,18 +9,30 @@ namespace aeroscan::scenes {
 
 const char* MaterialName(Material material) {
   switch (material) {
-    case Material::kDefault: return "default";
-    case Material::kGrass: return "grass";
-    case Material::kAsphalt: return "asphalt";
-    case Material::kPaving: return "paving";
-    case Material::kBrick: return "brick";
-    case Material::kPlaster: return "plaster";
-    case Material::kPanels: return "panels";
-    case Material::kConcrete: return "concrete";
-    case Material::kRoofTiles: return "roof_tiles";
-    case Material::kRoofGravel: return "roof_gravel";
-    case Material::kMarking: return "marking";
-    case Material::kCount: break;
+    case Material::kDefault:
+      return "default";
+    case Material::kGrass:
+      return "grass";
+    case Material::kAsphalt:
+      return "asphalt";
+    case Material::kPaving:
+      return "paving";
+    case Material::kBrick:
+      return "brick";
+    case Material::kPlaster:
+      return "plaster";
+    case Material::kPanels:
+      return "panels";
+    case Material::kConcrete:
+      return "concrete";
+    case Material::kRoofTiles:
+      return "roof_tiles";
+    case Material::kRoofGravel:
+      return "roof_gravel";
+    case Material::kMarking:
+      return "marking";
+    case Material::kCount:
+      break;
   }
   return "unknown";
 }
@@ -34,14 +45,17 @@ void Mesh::Append(const Mesh& other) {
   const bool keep_materials = (was_empty || HasMaterials()) && other.HasMaterials();
   const bool keep_normals = (was_empty || HasNormals()) && other.HasNormals();
   vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
-  for (const auto& tri : other.triangles) triangles.push_back(tri + Eigen::Vector3i::Constant(offset));
+  for (const auto& tri : other.triangles)
+    triangles.push_back(tri + Eigen::Vector3i::Constant(offset));
   if (keep_colors) {
-    vertex_colors.insert(vertex_colors.end(), other.vertex_colors.begin(), other.vertex_colors.end());
+    vertex_colors.insert(vertex_colors.end(), other.vertex_colors.begin(),
+                         other.vertex_colors.end());
   } else {
     vertex_colors.clear();
   }
   if (keep_normals) {
-    vertex_normals.insert(vertex_normals.end(), other.vertex_normals.begin(), other.vertex_normals.end());
+    vertex_normals.insert(vertex_normals.end(), other.vertex_normals.begin(),
+                          other.vertex_normals.end());
   } else {
     vertex_normals.clear();
   }
@@ -92,11 +106,13 @@ int ValidateMesh(Mesh& mesh, const std::string& source) {
   }
   if (mesh.HasColors() && mesh.vertex_colors.size() != mesh.vertices.size()) {
     throw BadInputError(source + ": " + std::to_string(mesh.vertex_colors.size()) +
-                        " vertex colours for " + std::to_string(mesh.vertices.size()) + " vertices");
+                        " vertex colours for " + std::to_string(mesh.vertices.size()) +
+                        " vertices");
   }
   if (mesh.HasNormals() && mesh.vertex_normals.size() != mesh.vertices.size()) {
     throw BadInputError(source + ": " + std::to_string(mesh.vertex_normals.size()) +
-                        " vertex normals for " + std::to_string(mesh.vertices.size()) + " vertices");
+                        " vertex normals for " + std::to_string(mesh.vertices.size()) +
+                        " vertices");
   }
   if (mesh.HasMaterials() && mesh.face_materials.size() != mesh.triangles.size()) {
     throw BadInputError(source + ": " + std::to_string(mesh.face_materials.size()) +

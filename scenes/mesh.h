@@ -3,11 +3,10 @@
 // Mesh without triangles (usually with normals and colours).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace aeroscan::scenes {
 
@@ -17,15 +16,15 @@ namespace aeroscan::scenes {
 enum class Material : std::uint8_t {
   kDefault = 0,  // vertex colour modulated by multi-scale noise
   kGrass,
-  kAsphalt,      // with lane markings and kerbs
-  kPaving,       // square slabs
+  kAsphalt,  // with lane markings and kerbs
+  kPaving,   // square slabs
   kBrick,
-  kPlaster,      // stained render with noise at several scales
-  kPanels,       // curtain wall: glass panels and mullions
-  kConcrete,     // formwork panels with tie holes
+  kPlaster,   // stained render with noise at several scales
+  kPanels,    // curtain wall: glass panels and mullions
+  kConcrete,  // formwork panels with tie holes
   kRoofTiles,
-  kRoofGravel,   // flat roof: gravel with stains and equipment marks
-  kMarking,      // road paint (lane dashes, zebra crossings), worn
+  kRoofGravel,  // flat roof: gravel with stains and equipment marks
+  kMarking,     // road paint (lane dashes, zebra crossings), worn
   kCount
 };
 

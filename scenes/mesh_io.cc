@@ -483,7 +483,8 @@ Mesh ReadMesh(const std::string& path) {
 
 Mesh ReadPointCloud(const std::string& path) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw BadInputError("cannot read point cloud " + path + ": no such file");
+  if (!fs::exists(path, ec))
+    throw BadInputError("cannot read point cloud " + path + ": no such file");
   Mesh cloud = LowerExtension(path) == ".ply" ? ReadPly(path) : ReadWithAssimp(path);
   if (cloud.vertices.empty()) {
     throw BadInputError("cannot read point cloud " + path + ": it has no points");

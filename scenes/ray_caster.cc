@@ -60,21 +60,22 @@ RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
     throw BadInputError("ray casting needs a mesh with at least one triangle");
   }
   impl_->device = rtcNewDevice("threads=0");
-  if (!impl_->device) throw Error("Embree could not create a device (error " +
-                                  std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  if (!impl_->device)
+    throw Error("Embree could not create a device (error " +
+                std::to_string(rtcGetDeviceError(nullptr)) + ")");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
   RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-      mesh.vertices.size()));
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                               mesh.vertices.size()));
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     for (int k = 0; k < 3; ++k) vertices[3 * i + k] = static_cast<float>(mesh.vertices[i][k]);
   }
-  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-      mesh.triangles.size()));
+  auto* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh.triangles.size()));
   for (size_t i = 0; i < mesh.triangles.size(); ++i) {
     for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
   }
@@ -111,8 +112,7 @@ bool RayCaster::Occluded(const Ray& ray) const {
   return r.tfar < 0;  // Embree sets tfar to -inf on occlusion
 }
 
-bool RayCaster::Occluded(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                         double epsilon) const {
+bool RayCaster::Occluded(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double epsilon) const {
   const Eigen::Vector3d d = b - a;
   const double length = d.norm();
   if (length <= 2 * epsilon) return false;

@@ -2,11 +2,10 @@
 // batches spread over threads. Embree stays inside ray_caster.cc.
 #pragma once
 
+#include <Eigen/Core>
 #include <limits>
 #include <memory>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenes/mesh.h"
 
@@ -42,8 +41,7 @@ class RayCaster {
   bool Occluded(const Ray& ray) const;
   // True when the open segment between a and b is blocked. The ends are
   // shrunk by `epsilon` metres so surfaces the points lie on do not count.
-  bool Occluded(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                double epsilon = 1e-3) const;
+  bool Occluded(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double epsilon = 1e-3) const;
 
   // Batches, parallel over rays with OpenMP (threads <= 0: all cores).
   // Coherent batches (image tiles) go through Embree's stream API.

@@ -7,9 +7,9 @@
 #include <limits>
 #include <sstream>
 
-#include "scenes/albedo.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "scenes/albedo.h"
 
 namespace aeroscan::scenes {
 namespace {
@@ -64,12 +64,14 @@ void RenderOptions::Check() const {
     check.Fail("samples_per_pixel", samples_per_pixel, "must be 1, 4, 9 or 16");
   if (!(sun_elevation_deg > 0 && sun_elevation_deg <= 90))
     check.Fail("sun_elevation_deg", sun_elevation_deg, "must be in (0, 90]");
-  if (!std::isfinite(sun_azimuth_deg)) check.Fail("sun_azimuth_deg", sun_azimuth_deg, "must be finite");
+  if (!std::isfinite(sun_azimuth_deg))
+    check.Fail("sun_azimuth_deg", sun_azimuth_deg, "must be finite");
   if (!(sun_intensity >= 0) || !std::isfinite(sun_intensity))
     check.Fail("sun_intensity", sun_intensity, "must be >= 0");
   if (!(ambient >= 0 && ambient <= 2)) check.Fail("ambient", ambient, "must be in [0, 2]");
   if (!(exposure > 0) || !std::isfinite(exposure)) check.Fail("exposure", exposure, "must be > 0");
-  if (!(noise_sigma >= 0 && noise_sigma <= 50)) check.Fail("noise_sigma", noise_sigma, "must be in [0, 50]");
+  if (!(noise_sigma >= 0 && noise_sigma <= 50))
+    check.Fail("noise_sigma", noise_sigma, "must be in [0, 50]");
 }
 
 Renderer::Renderer(const Mesh& mesh) : mesh_(mesh), caster_(mesh) {
@@ -194,9 +196,9 @@ RenderedImage Renderer::Render(const Camera& camera, const Pose& pose,
           continue;
         }
         const Shade& sh = shades[lane];
-        const float light = static_cast<float>(options.sun_intensity) * sh.direct *
-                                (occluded[lane] ? 0.0f : 1.0f) +
-                            static_cast<float>(options.ambient) * sh.sky;
+        const float light =
+            static_cast<float>(options.sun_intensity) * sh.direct * (occluded[lane] ? 0.0f : 1.0f) +
+            static_cast<float>(options.ambient) * sh.sky;
         accum[lane] += sh.albedo * light;
       }
     }
@@ -235,14 +237,14 @@ RenderedImage Renderer::Render(const Camera& camera, const Pose& pose,
   return image;
 }
 
-StereoPair RenderStereoPair(const Renderer& renderer, const Camera& camera,
-                            const Pose& left_pose, double baseline_m,
-                            const RenderOptions& options) {
+StereoPair RenderStereoPair(const Renderer& renderer, const Camera& camera, const Pose& left_pose,
+                            double baseline_m, const RenderOptions& options) {
   if (!(baseline_m > 0) || !std::isfinite(baseline_m)) {
     throw BadInputError("stereo baseline_m = " + std::to_string(baseline_m) + ": must be > 0");
   }
   if (camera.HasDistortion()) {
-    throw BadInputError("a rectified stereo pair needs a camera without distortion (every k and p zero)");
+    throw BadInputError(
+        "a rectified stereo pair needs a camera without distortion (every k and p zero)");
   }
   StereoPair pair;
   pair.camera = camera;

@@ -3,10 +3,9 @@
 // z-depth and world normal at every pixel centre.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenes/camera.h"
 #include "scenes/mesh.h"
@@ -21,15 +20,15 @@ struct RenderOptions {
   // Sun direction: azimuth clockwise from north, elevation above horizon.
   double sun_azimuth_deg = 135.0;
   double sun_elevation_deg = 50.0;
-  double sun_intensity = 1.0;   // direct irradiance factor
-  double ambient = 0.35;        // sky light, fraction of sun
-  double exposure = 1.0;        // scales radiance before tone mapping
+  double sun_intensity = 1.0;  // direct irradiance factor
+  double ambient = 0.35;       // sky light, fraction of sun
+  double exposure = 1.0;       // scales radiance before tone mapping
   // Sensor noise standard deviation in 8-bit levels (0 = none); seeded.
   double noise_sigma = 1.0;
   std::uint64_t seed = 0;
-  bool render_depth = true;     // z-depth and normals at pixel centres
+  bool render_depth = true;  // z-depth and normals at pixel centres
   bool cast_shadows = true;
-  int threads = 0;              // <= 0: all cores
+  int threads = 0;  // <= 0: all cores
   Eigen::Vector3f sky_color = Eigen::Vector3f(0.62f, 0.74f, 0.90f);
 
   void Check() const;
@@ -49,8 +48,7 @@ class Renderer {
   // which must outlive the renderer.
   explicit Renderer(const Mesh& mesh);
 
-  RenderedImage Render(const Camera& camera, const Pose& pose,
-                       const RenderOptions& options) const;
+  RenderedImage Render(const Camera& camera, const Pose& pose, const RenderOptions& options) const;
 
   const RayCaster& ray_caster() const { return caster_; }
 
@@ -69,8 +67,7 @@ struct StereoPair {
   Pose left_pose, right_pose;
   double baseline_m = 0;
 };
-StereoPair RenderStereoPair(const Renderer& renderer, const Camera& camera,
-                            const Pose& left_pose, double baseline_m,
-                            const RenderOptions& options);
+StereoPair RenderStereoPair(const Renderer& renderer, const Camera& camera, const Pose& left_pose,
+                            double baseline_m, const RenderOptions& options);
 
 }  // namespace aeroscan::scenes

@@ -10,7 +10,8 @@ namespace aeroscan::scenes {
 
 SurfaceSamples SampleSurface(const Mesh& mesh, double spacing_m, std::uint64_t seed) {
   if (!(spacing_m > 0) || !std::isfinite(spacing_m)) {
-    throw BadInputError("surface sample spacing = " + std::to_string(spacing_m) + " m: must be > 0");
+    throw BadInputError("surface sample spacing = " + std::to_string(spacing_m) +
+                        " m: must be > 0");
   }
   const double per_area = 1.0 / (spacing_m * spacing_m);
   SurfaceSamples samples;
@@ -24,7 +25,8 @@ SurfaceSamples SampleSurface(const Mesh& mesh, double spacing_m, std::uint64_t s
     long count = static_cast<long>(std::floor(expected));
     if (u01(rng) < expected - count) ++count;
     const Eigen::Vector3i& f = mesh.triangles[t];
-    const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]], &c = mesh.vertices[f[2]];
+    const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]],
+                          &c = mesh.vertices[f[2]];
     const Eigen::Vector3f normal = (n / (2 * area)).cast<float>();
     for (long k = 0; k < count; ++k) {
       // Uniform on the triangle: fold the unit square onto it.
@@ -42,7 +44,8 @@ SurfaceSamples SampleSurface(const Mesh& mesh, double spacing_m, std::uint64_t s
 }
 
 double SpacingForCount(const Mesh& mesh, long count) {
-  if (count <= 0) throw BadInputError("surface sample count = " + std::to_string(count) + ": must be > 0");
+  if (count <= 0)
+    throw BadInputError("surface sample count = " + std::to_string(count) + ": must be > 0");
   return std::sqrt(mesh.SurfaceArea() / static_cast<double>(count));
 }
 

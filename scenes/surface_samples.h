@@ -3,10 +3,9 @@
 // the surface by.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenes/mesh.h"
 
@@ -15,7 +14,7 @@ namespace aeroscan::scenes {
 struct SurfaceSamples {
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector3f> normals;  // unit face normals (mesh winding)
-  std::vector<int> triangles;           // source triangle of each sample
+  std::vector<int> triangles;            // source triangle of each sample
 };
 
 // About one sample per spacing² of area: each triangle gets

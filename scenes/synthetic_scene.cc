@@ -4,15 +4,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
-#include <nlohmann/json.hpp>
-
-#include "scenes/albedo.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "scenes/albedo.h"
 #include "scenes/mesh_io.h"
 #include "scenes/pose.h"
 
@@ -80,7 +79,8 @@ std::vector<Eigen::Vector3i> Triangulate(const Polygon& poly) {
   while (idx.size() > 3) {
     bool clipped = false;
     for (size_t k = 0; k < idx.size(); ++k) {
-      const int a = idx[(k + idx.size() - 1) % idx.size()], b = idx[k], c = idx[(k + 1) % idx.size()];
+      const int a = idx[(k + idx.size() - 1) % idx.size()], b = idx[k],
+                c = idx[(k + 1) % idx.size()];
       if (Cross2(poly[b] - poly[a], poly[c] - poly[b]) <= 1e-12) continue;  // reflex
       bool empty = true;
       for (int o : idx) {
@@ -187,8 +187,10 @@ void PitchedBuilding(MeshBuilder& b, const Vector2d& center, double half_w, doub
     b.Quad(P(ax, half_d + o, eave_z), P(-ax, half_d + o, eave_z), P(-ax, 0, ridge_z),
            P(ax, 0, ridge_z), roof);
     // Gable triangles on the end walls.
-    b.Triangle(P(half_w, -half_d, eave), P(half_w, half_d, eave), P(half_w, 0, eave + wall_rise), wall);
-    b.Triangle(P(-half_w, half_d, eave), P(-half_w, -half_d, eave), P(-half_w, 0, eave + wall_rise), wall);
+    b.Triangle(P(half_w, -half_d, eave), P(half_w, half_d, eave), P(half_w, 0, eave + wall_rise),
+               wall);
+    b.Triangle(P(-half_w, half_d, eave), P(-half_w, -half_d, eave), P(-half_w, 0, eave + wall_rise),
+               wall);
   } else {
     const double ax = half_w + o, ad = half_d + o;
     const double ridge_half = std::max(0.0, ax - ad);
@@ -229,7 +231,7 @@ double Uniform(std::mt19937& rng, double a, double b) {
 }
 
 Material WallMaterial(std::mt19937& rng) {
-  const Material options[] = {Material::kBrick, Material::kPlaster, Material::kPanels,
+  const Material options[] = {Material::kBrick,    Material::kPlaster, Material::kPanels,
                               Material::kConcrete, Material::kPlaster, Material::kBrick};
   return options[std::uniform_int_distribution<int>(0, 5)(rng)];
 }
@@ -300,14 +302,15 @@ void RoadMarkings(MeshBuilder& b, double half) {
         Q(a0, a0 + 4, c, c + 0.5);
       }
       const double stop = sign > 0 ? kRoadHalfWidth + 7 : -kRoadHalfWidth - 7.3;
-      Q(stop, stop + 0.3, sign > 0 ? -kRoadHalfWidth + 0.3 : 0.0, sign > 0 ? 0.0 : kRoadHalfWidth - 0.3);
+      Q(stop, stop + 0.3, sign > 0 ? -kRoadHalfWidth + 0.3 : 0.0,
+        sign > 0 ? 0.0 : kRoadHalfWidth - 0.3);
     }
   }
 }
 
 // Parked cars: coloured boxes along the kerbs.
 void Cars(MeshBuilder& b, std::mt19937& rng, double half) {
-  const Eigen::Vector3f colors[] = {{0.7f, 0.1f, 0.1f}, {0.1f, 0.2f, 0.6f}, {0.8f, 0.8f, 0.8f},
+  const Eigen::Vector3f colors[] = {{0.7f, 0.1f, 0.1f}, {0.1f, 0.2f, 0.6f},  {0.8f, 0.8f, 0.8f},
                                     {0.1f, 0.1f, 0.1f}, {0.5f, 0.5f, 0.55f}, {0.8f, 0.6f, 0.1f}};
   for (int axis = 0; axis < 2; ++axis) {
     for (double side : {-1.0, 1.0}) {
@@ -322,7 +325,8 @@ void Cars(MeshBuilder& b, std::mt19937& rng, double half) {
         const int first_vertex = static_cast<int>(b.mesh().vertices.size());
         Walls(b, body, 0.15, 1.45, Material::kDefault);
         Cap(b, body, 1.45, Material::kDefault);
-        for (size_t v = first_vertex; v < b.mesh().vertices.size(); ++v) b.mesh().vertex_colors[v] = color;
+        for (size_t v = first_vertex; v < b.mesh().vertices.size(); ++v)
+          b.mesh().vertex_colors[v] = color;
       }
     }
   }
@@ -433,7 +437,7 @@ Scene MakeBlock(const SceneOptions& options) {
       case kEll: {
         // L-shaped footprint: the rectangle minus one corner quarter.
         const double cw = half_w * Uniform(rng, 0.9, 1.1), cd = half_d * Uniform(rng, 0.9, 1.1);
-        f.outline = {c + Vector2d(-half_w, -half_d), c + Vector2d(half_w, -half_d),
+        f.outline = {c + Vector2d(-half_w, -half_d),     c + Vector2d(half_w, -half_d),
                      c + Vector2d(half_w, -half_d + cd), c + Vector2d(-half_w + cw, -half_d + cd),
                      c + Vector2d(-half_w + cw, half_d), c + Vector2d(-half_w, half_d)};
         f.height = Uniform(rng, 10, 24);
@@ -508,7 +512,8 @@ void SceneOptions::Check() const {
   const OptionCheck check("SceneOptions");
   check.Require(std::find(names.begin(), names.end(), preset) != names.end(), "preset", preset,
                 fmt::format("choose one of {} or give a mesh file", fmt::join(names, ", ")));
-  check.Require(ground_cell_m > 0.5 && ground_cell_m <= 50, "ground_cell_m", ground_cell_m, "must be in (0.5, 50]");
+  check.Require(ground_cell_m > 0.5 && ground_cell_m <= 50, "ground_cell_m", ground_cell_m,
+                "must be in (0.5, 50]");
 }
 
 std::vector<std::string> ScenePresetNames() { return {"block", "tower"}; }
@@ -555,9 +560,9 @@ Scene LoadScene(const std::string& mesh_path) {
     try {
       in >> j;
       const auto& g = j.at("georeference");
-      scene.georeference = Georeference({g.at("latitude_deg").get<double>(),
-                                         g.at("longitude_deg").get<double>(),
-                                         g.at("ellipsoidal_height_m").get<double>()});
+      scene.georeference =
+          Georeference({g.at("latitude_deg").get<double>(), g.at("longitude_deg").get<double>(),
+                        g.at("ellipsoidal_height_m").get<double>()});
       scene.name = j.value("name", scene.name);
       scene.ground_half_extent_m = j.value("ground_half_extent_m", 0.0);
       scene.max_height_m = j.value("max_height_m", 0.0);

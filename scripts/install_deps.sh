@@ -15,7 +15,7 @@ packages=(
   libassimp-dev nlohmann-json3-dev libcli11-dev libfmt-dev liboctomap-dev octomap-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
-  gdal-bin python3-jsonschema clang libclang-rt-14-dev libsqlite3-dev qemu-user
+  gdal-bin python3-jsonschema clang clang-format libclang-rt-14-dev libsqlite3-dev qemu-user
   chromium
 )
 # npm (with Debian's nodejs) only where no npm is installed at all: a node

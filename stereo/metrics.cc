@@ -69,9 +69,9 @@ DisparityEvaluation EvaluateDisparity(const FloatImage& disparity, const FloatIm
   if (disparity.width != ground_truth.width || disparity.height != ground_truth.height ||
       disparity.data.size() != ground_truth.data.size()) {
     throw BadInputError("disparity map is " + std::to_string(disparity.width) + "x" +
-                                std::to_string(disparity.height) + " but ground truth is " +
-                                std::to_string(ground_truth.width) + "x" +
-                                std::to_string(ground_truth.height));
+                        std::to_string(disparity.height) + " but ground truth is " +
+                        std::to_string(ground_truth.width) + "x" +
+                        std::to_string(ground_truth.height));
   }
   if (!nonocc_mask.empty() && nonocc_mask.size() != ground_truth.data.size()) {
     throw BadInputError("non-occlusion mask size differs from the ground truth");

@@ -86,12 +86,15 @@ const internal::KernelTable& ChooseKernels(KernelIsa isa) {
       return internal::ScalarKernels();
     case KernelIsa::kAvx2:
       if (!internal::CpuHasAvx2() || internal::Avx2Kernels() == nullptr) {
-        throw BadInputError("SgmOptions::isa = avx2: this CPU or build has no AVX2; use auto or scalar");
+        throw BadInputError(
+            "SgmOptions::isa = avx2: this CPU or build has no AVX2; use auto or scalar");
       }
       return *internal::Avx2Kernels();
     case KernelIsa::kAvx512:
       if (!internal::CpuHasAvx512() || internal::Avx512Kernels() == nullptr) {
-        throw BadInputError("SgmOptions::isa = avx512: this CPU or build has no AVX-512BW; use auto, avx2 or scalar");
+        throw BadInputError(
+            "SgmOptions::isa = avx512: this CPU or build has no AVX-512BW; use auto, avx2 or "
+            "scalar");
       }
       return *internal::Avx512Kernels();
     case KernelIsa::kAuto:
@@ -215,20 +218,20 @@ void CheckInputs(const Image& left, const Image& right, const SgmOptions& o) {
   right.Check("right image");
   if (left.width != right.width || left.height != right.height) {
     throw BadInputError("image sizes differ: left " + std::to_string(left.width) + "x" +
-                                std::to_string(left.height) + ", right " +
-                                std::to_string(right.width) + "x" + std::to_string(right.height));
+                        std::to_string(left.height) + ", right " + std::to_string(right.width) +
+                        "x" + std::to_string(right.height));
   }
   if (left.channels != right.channels || left.bit_depth != right.bit_depth) {
     throw BadInputError("left and right images differ in channels or bit depth");
   }
   if (o.num_disparities > left.width) {
     throw BadInputError("disparity range (" + std::to_string(o.num_disparities) +
-                                " disparities) is wider than the image (" +
-                                std::to_string(left.width) + " px)");
+                        " disparities) is wider than the image (" + std::to_string(left.width) +
+                        " px)");
   }
   if (std::abs(o.min_disparity) >= left.width) {
     throw BadInputError("min_disparity " + std::to_string(o.min_disparity) +
-                                " is outside the image width " + std::to_string(left.width));
+                        " is outside the image width " + std::to_string(left.width));
   }
 }
 
@@ -273,14 +276,14 @@ void CheckPrior(const Image& left, const DisparityGradientPrior* prior) {
     if (prior->width != left.width || prior->height != left.height ||
         prior->dx.size() != static_cast<std::size_t>(left.width) * left.height ||
         prior->dy.size() != prior->dx.size()) {
-      throw BadInputError("disparity gradient prior must be " + std::to_string(left.width) +
-                                  "x" + std::to_string(left.height) + " with dx and dy per pixel");
+      throw BadInputError("disparity gradient prior must be " + std::to_string(left.width) + "x" +
+                          std::to_string(left.height) + " with dx and dy per pixel");
     }
     for (std::size_t i = 0; i < prior->dx.size(); ++i) {
       if (!std::isfinite(prior->dx[i]) || !std::isfinite(prior->dy[i])) {
         throw BadInputError("disparity gradient prior is not finite at pixel (" +
-                                    std::to_string(i % left.width) + ", " +
-                                    std::to_string(i / left.width) + ")");
+                            std::to_string(i % left.width) + ", " + std::to_string(i / left.width) +
+                            ")");
       }
     }
   }
@@ -443,8 +446,8 @@ SgmResult RunOnce(const Image& left, const Image& right, const SgmOptions& o,
   const int ngroups = 2 * per_pass;
   // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
   const bool narrow = pad_cost <= 255 && k.narrow_fast(stride);
-  const std::vector<int> key = {w,           stride,        narrow ? 1 : 0,         ngroups,
-                                o.num_paths, has_prior ? 1 : 0, o.median_filter ? 1 : 0};
+  const std::vector<int> key = {
+      w, stride, narrow ? 1 : 0, ngroups, o.num_paths, has_prior ? 1 : 0, o.median_filter ? 1 : 0};
   std::vector<internal::SweepGroup>& groups = ws->groups;
   if (ws->groups_key != key) {
     groups.clear();
@@ -753,7 +756,9 @@ std::vector<float> BoxMean(const FloatImage& v, int r) {
     const int y0 = std::max(0, y - r), y1 = std::min(h, y + r + 1);
     for (int x = 0; x < w; ++x) {
       const int x0 = std::max(0, x - r), x1 = std::min(w, x + r + 1);
-      const auto at = [&](int xx, int yy) { return sat[static_cast<std::size_t>(yy) * (w + 1) + xx]; };
+      const auto at = [&](int xx, int yy) {
+        return sat[static_cast<std::size_t>(yy) * (w + 1) + xx];
+      };
       const double s = at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
       mean[static_cast<std::size_t>(y) * w + x] =
           static_cast<float>(s / ((x1 - x0) * static_cast<double>(y1 - y0)));
@@ -838,39 +843,36 @@ void SgmOptions::Check() const {
     check.Fail("pixel_cost_weight", pixel_cost_weight, "0 <= pixel_cost_weight <= 8");
   }
   if (pixel_cost_truncation < 1 || pixel_cost_truncation > 255) {
-    check.Fail("pixel_cost_truncation", pixel_cost_truncation,
-         "1 <= pixel_cost_truncation <= 255");
+    check.Fail("pixel_cost_truncation", pixel_cost_truncation, "1 <= pixel_cost_truncation <= 255");
   }
   if (p1 < 1) check.Fail("p1", p1, "p1 >= 1");
   if (p2 < p1) check.Fail("p2", p2, fmt::format("must be >= p1 ({})", p1));
-  if (!(p2_alpha >= 0 && p2_alpha <= 10))
-    check.Fail("p2_alpha", p2_alpha, "0 <= p2_alpha <= 10");
+  if (!(p2_alpha >= 0 && p2_alpha <= 10)) check.Fail("p2_alpha", p2_alpha, "0 <= p2_alpha <= 10");
   if (num_paths != 4 && num_paths != 8 && num_paths != 16) {
     check.Fail("num_paths", num_paths, "num_paths is 4, 8 or 16");
   }
   const long long worst = static_cast<long long>(num_paths) * (CostMax(*this) + p2 + 1);
   if (worst >= 0xFFFF) {
     check.Fail("p2", p2,
-         fmt::format("num_paths * (max matching cost {} + p2 + 1) < 65535 (16-bit sums)", CostMax(*this)));
+               fmt::format("num_paths * (max matching cost {} + p2 + 1) < 65535 (16-bit sums)",
+                           CostMax(*this)));
   }
   if (uniqueness_ratio < 0 || uniqueness_ratio >= 100) {
     check.Fail("uniqueness_ratio", uniqueness_ratio, "0 <= uniqueness_ratio < 100");
   }
   if (lr_tolerance < -1) check.Fail("lr_tolerance", lr_tolerance, "lr_tolerance >= -1");
   if (speckle_size < 0) check.Fail("speckle_size", speckle_size, "speckle_size >= 0");
-  if (!(speckle_range >= 0))
-    check.Fail("speckle_range", speckle_range, "speckle_range >= 0");
+  if (!(speckle_range >= 0)) check.Fail("speckle_range", speckle_range, "speckle_range >= 0");
   if (threads > 1024) check.Fail("threads", threads, "threads <= 1024");
   if (guided_median_radius < 0 || guided_median_radius > 15) {
-    check.Fail("guided_median_radius", guided_median_radius,
-         "0 <= guided_median_radius <= 15");
+    check.Fail("guided_median_radius", guided_median_radius, "0 <= guided_median_radius <= 15");
   }
   if (!(guided_median_sigma > 0 && guided_median_sigma <= 255)) {
-    check.Fail("guided_median_sigma", guided_median_sigma,
-         "0 < guided_median_sigma <= 255");
+    check.Fail("guided_median_sigma", guided_median_sigma, "0 < guided_median_sigma <= 255");
   }
   if (slant_hypotheses.size() > 8) {
-    check.Fail("slant_hypotheses", fmt::format("{} values", slant_hypotheses.size()), "at most 8 slant hypotheses");
+    check.Fail("slant_hypotheses", fmt::format("{} values", slant_hypotheses.size()),
+               "at most 8 slant hypotheses");
   }
   for (const float b : slant_hypotheses) {
     if (!(b >= -2.0f && b <= 2.0f)) {
@@ -879,11 +881,11 @@ void SgmOptions::Check() const {
   }
   if (slant_selection_radius < 0 || slant_selection_radius > 50) {
     check.Fail("slant_selection_radius", slant_selection_radius,
-         "0 <= slant_selection_radius <= 50");
+               "0 <= slant_selection_radius <= 50");
   }
   if (!(slant_selection_margin >= 0 && slant_selection_margin <= 1)) {
     check.Fail("slant_selection_margin", slant_selection_margin,
-         "0 <= slant_selection_margin <= 1");
+               "0 <= slant_selection_margin <= 1");
   }
 }
 

@@ -14,6 +14,13 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_includes.py --root ${PROJECT_SOURCE_DIR})
   add_test(NAME architecture/IncludeRulesFindPlantedViolations
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_includes.py --self-test)
+  # Every source as clang-format writes it (.clang-format), and the check
+  # itself seen to fail on a planted misformatted file.
+  add_test(NAME architecture/ClangFormat
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_format.py --root ${PROJECT_SOURCE_DIR})
+  add_test(NAME architecture/ClangFormatFindsAPlantedMisformat
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_format.py --self-test)
   set_tests_properties(architecture/IncludeRules architecture/IncludeRulesFindPlantedViolations
+                       architecture/ClangFormat architecture/ClangFormatFindsAPlantedMisformat
                        PROPERTIES LABELS architecture)
 endif()

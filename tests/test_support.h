@@ -22,8 +22,9 @@ class TempDir {
     const auto* unit = ::testing::UnitTest::GetInstance();
     const auto* info = unit->current_test_info();
     const auto* suite = unit->current_test_suite();
-    const std::string name = info ? std::string(info->test_suite_name()) + "_" + info->name()
-                                  : suite ? std::string(suite->name()) : std::string("suite");
+    const std::string name = info    ? std::string(info->test_suite_name()) + "_" + info->name()
+                             : suite ? std::string(suite->name())
+                                     : std::string("suite");
     path_ = std::filesystem::temp_directory_path() /
             ("aeroscan_" + name + "_" + std::to_string(::getpid()));
     std::filesystem::remove_all(path_);

@@ -10,11 +10,11 @@
 #include <fstream>
 #include <string>
 
+#include "base/error.h"
 #include "drone_io/mission_format.h"
 #include "drone_io/mission_internal.h"
 #include "drone_io/photo_metadata.h"
 #include "drone_io/xml_lite.h"
-#include "base/error.h"
 
 #define AEROSCAN_STR2(x) #x
 #define AEROSCAN_STR(x) AEROSCAN_STR2(x)

@@ -32,8 +32,8 @@ inline std::string ReadAll(const std::filesystem::path& path) {
 // `args` is appended to the binary path as shell words.
 inline CommandResult RunAeroscan(const std::string& args, const std::filesystem::path& workdir) {
   const auto out = workdir / "stdout.txt", err = workdir / "stderr.txt";
-  const std::string command = "cd '" + workdir.string() + "' && '" + AeroscanBinary() + "' " + args +
-                              " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const std::string command = "cd '" + workdir.string() + "' && '" + AeroscanBinary() + "' " +
+                              args + " >'" + out.string() + "' 2>'" + err.string() + "'";
   const int status = std::system(command.c_str());
   CommandResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

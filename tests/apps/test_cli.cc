@@ -48,7 +48,8 @@ class Cli : public ::testing::Test {
 TEST_F(Cli, HelpListsEveryCommand) {
   const auto r = RunAeroscan("--help", dir_);
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* command : {"scene", "render", "render-pair", "orbit", "grid", "simulate", "demo"}) {
+  for (const char* command :
+       {"scene", "render", "render-pair", "orbit", "grid", "simulate", "demo"}) {
     EXPECT_NE(r.out.find(command), std::string::npos) << command;
   }
   for (const char* command : {"scene", "orbit", "grid", "simulate", "demo"}) {
@@ -102,7 +103,8 @@ TEST_F(Cli, ZeroFocalLengthInAPlanIsBadInput) {
 TEST_F(Cli, BadNumbersAreBadInput) {
   ExpectBadInput(RunAeroscan("orbit --ring 50,abc -o p.json", dir_), "abc");
   ExpectBadInput(RunAeroscan("orbit --ring 50x,40 -o p.json", dir_), "50x");
-  ExpectBadInput(RunAeroscan("evaluate --gt a.ply --model b.ply --tau 0.3m -o e.json", dir_), "0.3m");
+  ExpectBadInput(RunAeroscan("evaluate --gt a.ply --model b.ply --tau 0.3m -o e.json", dir_),
+                 "0.3m");
   ExpectBadInput(RunAeroscan("orbit --step 0 -o p.json", dir_), "photo_every_deg");
   ExpectBadInput(RunAeroscan("grid --front-overlap 1.5 -o p.json", dir_), "front_overlap");
   ExpectBadInput(RunAeroscan("orbit --camera nikon -o p.json", dir_), "nikon");
@@ -112,13 +114,18 @@ TEST_F(Cli, BadNumbersAreBadInput) {
 }
 
 TEST_F(Cli, OrbitAndGridWritePlansWithTheRequestedShape) {
-  ASSERT_EQ(RunAeroscan("orbit --ring 60,40 --ring 40,70,-60 --step 15 -o orbit.json", dir_).exit_code, 0);
+  ASSERT_EQ(
+      RunAeroscan("orbit --ring 60,40 --ring 40,70,-60 --step 15 -o orbit.json", dir_).exit_code,
+      0);
   const scenes::FlightPlan orbit = scenes::ReadFlightPlan((dir_ / "orbit.json").string());
   EXPECT_EQ(orbit.CaptureCount(), 48);
   EXPECT_NEAR(orbit.waypoints.back().gimbal_pitch_rad, scenes::DegToRad(-60), 1e-9);
   // Without a pitch the camera aims at the target: atan(40 / 60).
   EXPECT_NEAR(orbit.waypoints.front().gimbal_pitch_rad, -std::atan2(40.0, 60.0), 1e-6);
-  ASSERT_EQ(RunAeroscan("grid --min -30,-30 --max 30,30 --altitude 50 --crosshatch -o grid.json", dir_).exit_code, 0);
+  ASSERT_EQ(
+      RunAeroscan("grid --min -30,-30 --max 30,30 --altitude 50 --crosshatch -o grid.json", dir_)
+          .exit_code,
+      0);
   const scenes::FlightPlan grid = scenes::ReadFlightPlan((dir_ / "grid.json").string());
   EXPECT_GT(grid.CaptureCount(), 10);
   EXPECT_EQ(grid.summary.strategy, "grid");
@@ -126,7 +133,8 @@ TEST_F(Cli, OrbitAndGridWritePlansWithTheRequestedShape) {
 
 TEST_F(Cli, SimulateWritesPhotosWithExifAndTruePoses) {
   ASSERT_EQ(RunAeroscan("orbit --ring 80,50 --step 90 -o plan.json", dir_).exit_code, 0);
-  const auto r = RunAeroscan("simulate --scene block --plan plan.json --image-width 120 -o flight", dir_);
+  const auto r =
+      RunAeroscan("simulate --scene block --plan plan.json --image-width 120 -o flight", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (int i = 1; i <= 4; ++i) {
     char name[32];

@@ -24,13 +24,14 @@ TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
   TempDir dir;
   const CommandResult result = RunAeroscan("demo --quick -o out", dir.path());
   const fs::path out = dir.path() / "out";
-  ASSERT_EQ(result.exit_code, 0) << result.err.substr(result.err.size() > 3000 ? result.err.size() - 3000 : 0);
+  ASSERT_EQ(result.exit_code, 0) << result.err.substr(
+      result.err.size() > 3000 ? result.err.size() - 3000 : 0);
   for (int k = 1; k <= 8; ++k) {
     EXPECT_NE(result.out.find("[" + std::to_string(k) + "/8]"), std::string::npos) << "stage " << k;
   }
   EXPECT_TRUE(fs::exists(out / "coarse" / "coarse.ply"));
-  for (const char* file : {"mission.plan", "mission.waypoints", "mission.csv", "mission.kmz", "mission.kml",
-                           "mission.geojson"}) {
+  for (const char* file : {"mission.plan", "mission.waypoints", "mission.csv", "mission.kmz",
+                           "mission.kml", "mission.geojson"}) {
     EXPECT_TRUE(fs::exists(out / "optimized" / "missions" / file)) << file;
   }
   for (const char* strategy : {"optimized", "orbit", "grid"}) {
@@ -53,7 +54,8 @@ TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
     EXPECT_GT(s["coverage_m2"].get<double>(), 0);
     ASSERT_FALSE(s["metrics"].empty());
     for (const auto& m : s["metrics"]) {
-      for (const char* key : {"tau_m", "precision", "recall", "fscore"}) ASSERT_TRUE(m.contains(key)) << key;
+      for (const char* key : {"tau_m", "precision", "recall", "fscore"})
+        ASSERT_TRUE(m.contains(key)) << key;
       EXPECT_GE(m["fscore"].get<double>(), 0);
       EXPECT_LE(m["fscore"].get<double>(), 1);
     }
@@ -68,7 +70,8 @@ TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
 TEST(DemoCli, BadSlantsAreRefusedBeforeAnyWork) {
   TempDir dir;
   for (const char* value : {"0,x", "0,3"}) {
-    const CommandResult r = RunAeroscan(std::string("demo --quick --slants ") + value + " -o out", dir.path());
+    const CommandResult r =
+        RunAeroscan(std::string("demo --quick --slants ") + value + " -o out", dir.path());
     EXPECT_EQ(r.exit_code, 2) << value;
     EXPECT_EQ(CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("slant"), std::string::npos) << r.err;
@@ -102,7 +105,8 @@ TEST(DemoCli, BadSceneFilesAreRefusedBeforeAnyWork) {
   scenes::WriteMesh(GroundAndBox(1000), dir.File("millimetres.ply"));
   std::ofstream(dir.File("empty.obj")) << "# nothing\n";
   for (const char* file : {"missing.ply", "empty.obj", "millimetres.ply"}) {
-    const CommandResult r = RunAeroscan(std::string("demo --quick --scene ") + file + " -o out", dir.path());
+    const CommandResult r =
+        RunAeroscan(std::string("demo --quick --scene ") + file + " -o out", dir.path());
     EXPECT_EQ(r.exit_code, 2) << file << ": " << r.err;
     EXPECT_EQ(CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
@@ -136,13 +140,15 @@ TEST(DemoFile, TheSafetyGateFailsAPlanUnsafeAgainstTheTrueScene) {
   scenes::Mesh wall;  // a 2 m thick wall along x = 0 from the box to the edge, 150 m high
   for (int k = 0; k < 8; ++k)
     wall.vertices.emplace_back((k & 1) ? 1.0 : -1.0, (k & 2) ? 40.0 : 7.0, (k & 4) ? 150.0 : 0.0);
-  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& f : faces) {
     wall.triangles.emplace_back(f[0], f[1], f[2]);
     wall.triangles.emplace_back(f[0], f[2], f[3]);
   }
   scenes::WriteMesh(wall, dir.File("wall.ply"));
-  const CommandResult safe = RunAeroscan("demo --quick --plans-only --scene site.ply -o out", dir.path());
+  const CommandResult safe =
+      RunAeroscan("demo --quick --plans-only --scene site.ply -o out", dir.path());
   ASSERT_EQ(safe.exit_code, 0) << safe.out << safe.err;
   nlohmann::json plans;
   std::ifstream(dir.path() / "out" / "plans_summary.json") >> plans;
@@ -152,12 +158,15 @@ TEST(DemoFile, TheSafetyGateFailsAPlanUnsafeAgainstTheTrueScene) {
     EXPECT_EQ(s["checked_against"], "mesh and free-space map") << s["name"];
   }
   const CommandResult unsafe = RunAeroscan(
-      "demo --quick --plans-only --reuse-coarse --scene site.ply --truth-obstacle wall.ply -o out", dir.path());
+      "demo --quick --plans-only --reuse-coarse --scene site.ply --truth-obstacle wall.ply -o out",
+      dir.path());
   EXPECT_EQ(unsafe.exit_code, 1) << unsafe.out << unsafe.err;
-  EXPECT_NE(unsafe.err.find("breaks the margin against the true scene"), std::string::npos) << unsafe.err;
+  EXPECT_NE(unsafe.err.find("breaks the margin against the true scene"), std::string::npos)
+      << unsafe.err;
   EXPECT_NE(unsafe.err.find("--allow-unsafe"), std::string::npos) << unsafe.err;
   const CommandResult allowed = RunAeroscan(
-      "demo --quick --plans-only --reuse-coarse --allow-unsafe --scene site.ply --truth-obstacle wall.ply -o out",
+      "demo --quick --plans-only --reuse-coarse --allow-unsafe --scene site.ply --truth-obstacle "
+      "wall.ply -o out",
       dir.path());
   EXPECT_EQ(allowed.exit_code, 0) << allowed.err;
   std::ifstream(dir.path() / "out" / "plans_summary.json") >> plans;

@@ -1,5 +1,3 @@
-#include "base/atomic_file.h"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -8,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "base/atomic_file.h"
 #include "base/error.h"
 
 namespace aeroscan {
@@ -25,8 +24,9 @@ std::string Read(const fs::path& path) {
 class AtomicFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("aeroscan_atomic_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("aeroscan_atomic_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -69,7 +69,8 @@ TEST_F(AtomicFile, AWriterByNameKeepsTheExtensionAndMustWriteSomething) {
   });
   EXPECT_EQ(fs::path(seen).extension(), ".jpg");
   EXPECT_EQ(Read(path), "jpeg");
-  EXPECT_THROW(WriteFileAtomicallyByName((dir_ / "none.png").string(), [](const std::string&) {}), IoError);
+  EXPECT_THROW(WriteFileAtomicallyByName((dir_ / "none.png").string(), [](const std::string&) {}),
+               IoError);
   EXPECT_FALSE(fs::exists(dir_ / "none.png"));
 }
 

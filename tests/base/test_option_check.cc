@@ -1,9 +1,9 @@
-#include "base/option_check.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <functional>
+
+#include "base/option_check.h"
 
 namespace aeroscan {
 namespace {

@@ -1,5 +1,3 @@
-#include "drone_io/geoid.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +9,7 @@
 #include <vector>
 
 #include "base/error.h"
+#include "drone_io/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -74,7 +73,10 @@ TEST(Geoid, RefusesToRunWithoutTheGrid) {
     }
   }).join();
   for (const auto& [name, value] : saved) {
-    if (value) setenv(name, value->c_str(), 1); else unsetenv(name);
+    if (value)
+      setenv(name, value->c_str(), 1);
+    else
+      unsetenv(name);
   }
   if (message.empty()) GTEST_SKIP() << "the EGM96 grid was still found elsewhere (user PROJ dir?)";
   EXPECT_NE(message.find("proj-data"), std::string::npos) << message;

@@ -92,7 +92,8 @@ TEST(MissionCli, ImportsRealDjiPhotosIntoColmapInputs) {
   EXPECT_EQ(CountLines(refs), 33);
   EXPECT_EQ(refs.rfind("DJI_0010.JPG ", 0), 0u);
   EXPECT_NE(testing::ReadAll(dir.path() / "colmap/colmap_cameras.txt")
-                .find("1 FULL_OPENCV 1600 1300 1973.0899658 1955.6500244 780.9580078 638.5750122 -0.4227500"),
+                .find("1 FULL_OPENCV 1600 1300 1973.0899658 1955.6500244 780.9580078 638.5750122 "
+                      "-0.4227500"),
             std::string::npos);
   EXPECT_TRUE(fs::exists(dir.path() / "colmap/feature_extractor_args.txt"));
 }

@@ -7,9 +7,9 @@
 #include <regex>
 #include <sstream>
 
+#include "base/error.h"
 #include "drone_io/mission_format.h"
 #include "drone_io/mission_internal.h"
-#include "base/error.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {
@@ -180,12 +180,14 @@ TEST(MissionFormat, LitchiSplitsLongMissionsIntoPartsFlownOneAfterTheOther) {
       EXPECT_LT((part.waypoints.front().position - flown.back()).norm(), 0.05) << files[f];
       EXPECT_FALSE(part.waypoints.front().capture) << files[f];
     }
-    for (size_t k = f > 0 ? 1 : 0; k < part.waypoints.size(); ++k) flown.push_back(part.waypoints[k].position);
+    for (size_t k = f > 0 ? 1 : 0; k < part.waypoints.size(); ++k)
+      flown.push_back(part.waypoints[k].position);
     captures += part.CaptureCount();
   }
   // Joined, the parts are the plan: the same waypoints, no leg added.
   ASSERT_EQ(flown.size(), plan.waypoints.size());
-  for (size_t k = 0; k < flown.size(); ++k) EXPECT_LT((flown[k] - plan.waypoints[k].position).norm(), 0.05) << k;
+  for (size_t k = 0; k < flown.size(); ++k)
+    EXPECT_LT((flown[k] - plan.waypoints[k].position).norm(), 0.05) << k;
   EXPECT_EQ(captures, 250);
 }
 

@@ -7,10 +7,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "base/error.h"
 #include "drone_io/geoid.h"
 #include "drone_io/photo_import.h"
 #include "drone_io/simulator.h"
-#include "base/error.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {
@@ -144,7 +144,8 @@ TEST(PhotoImport, SimulatedLensCalibrationComesBackAsTheCamera) {
   }
   const PhotoSet undistorted = ImportPhotos(dir.File("images"));
   EXPECT_FALSE(undistorted.camera.HasDistortion());
-  EXPECT_EQ(undistorted.camera_source.find("DewarpData"), std::string::npos) << undistorted.camera_source;
+  EXPECT_EQ(undistorted.camera_source.find("DewarpData"), std::string::npos)
+      << undistorted.camera_source;
   EXPECT_NEAR(undistorted.camera.cx, 100, 1e-4);
 }
 

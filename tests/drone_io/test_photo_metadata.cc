@@ -1,20 +1,18 @@
-#include "drone_io/photo_metadata.h"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <exiv2/exiv2.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <cstdio>
 #include <cstdlib>
+#include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "base/error.h"
+#include "drone_io/photo_metadata.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {
@@ -91,7 +89,9 @@ void ExpectEqual(const PhotoMetadata& a, const PhotoMetadata& b) {
   auto near = [](const std::optional<double>& x, const std::optional<double>& y, double tol,
                  const char* name) {
     ASSERT_EQ(x.has_value(), y.has_value()) << name;
-    if (x) EXPECT_NEAR(*x, *y, tol) << name;
+    if (x) {
+      EXPECT_NEAR(*x, *y, tol) << name;
+    }
   };
   near(a.latitude_deg, b.latitude_deg, 1e-7, "latitude");
   near(a.longitude_deg, b.longitude_deg, 1e-7, "longitude");
@@ -145,7 +145,8 @@ class PhotoMetadataTest : public ::testing::Test {
     const std::string path = (dir_ / name).string();
     cv::Mat image(48, 64, CV_8UC3);
     for (int y = 0; y < image.rows; ++y) {
-      for (int x = 0; x < image.cols; ++x) image.at<cv::Vec3b>(y, x) = cv::Vec3b(x * 4, y * 5, (x + y) * 2);
+      for (int x = 0; x < image.cols; ++x)
+        image.at<cv::Vec3b>(y, x) = cv::Vec3b(x * 4, y * 5, (x + y) * 2);
     }
     EXPECT_TRUE(cv::imwrite(path, image));
     return path;
@@ -154,9 +155,9 @@ class PhotoMetadataTest : public ::testing::Test {
   fs::path dir_;
 };
 
-#define SKIP_WITHOUT_DJI_PHOTO()                                                       \
-  if (!fs::exists(DjiPhoto()))                                                         \
-  GTEST_SKIP() << "no DJI photo at " << DjiPhoto()                                     \
+#define SKIP_WITHOUT_DJI_PHOTO()                   \
+  if (!fs::exists(DjiPhoto()))                     \
+  GTEST_SKIP() << "no DJI photo at " << DjiPhoto() \
                << "; set AEROSCAN_DATA_DIR to the shared data folder"
 
 TEST_F(PhotoMetadataTest, ReadsRealDjiPhoto) {
@@ -202,7 +203,8 @@ TEST_F(PhotoMetadataTest, ReadsRealDjiPhoto) {
 }
 
 TEST(DewarpData, ParsesDjisLayoutAndRefusesAnythingElse) {
-  const auto d = ParseDewarpData("2022-03-02;1973.0899658,1955.65,-19.04,-11.42,-0.42275,0.369101,0.004,0.005,-0.264306");
+  const auto d = ParseDewarpData(
+      "2022-03-02;1973.0899658,1955.65,-19.04,-11.42,-0.42275,0.369101,0.004,0.005,-0.264306");
   ASSERT_TRUE(d.has_value());
   EXPECT_EQ(d->date, "2022-03-02");
   EXPECT_DOUBLE_EQ(d->fx, 1973.0899658);
@@ -216,11 +218,11 @@ TEST(DewarpData, ParsesDjisLayoutAndRefusesAnythingElse) {
   EXPECT_DOUBLE_EQ(d->k3, -0.264306);
   EXPECT_EQ(ParseDewarpData(FormatDewarpData(*d))->fx, d->fx);
   EXPECT_FALSE(ParseDewarpData(""));
-  EXPECT_FALSE(ParseDewarpData("1973,1955,0,0,0,0,0,0,0"));                 // no date
-  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,0,0,0,0"));        // eight numbers
-  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,0,0,0,0,0,0"));    // ten
-  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,x,0,0,0,0"));      // not a number
-  EXPECT_FALSE(ParseDewarpData("2022-03-02;0,1955,0,0,0,0,0,0,0"));         // no focal length
+  EXPECT_FALSE(ParseDewarpData("1973,1955,0,0,0,0,0,0,0"));               // no date
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,0,0,0,0"));      // eight numbers
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,0,0,0,0,0,0"));  // ten
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;1973,1955,0,0,x,0,0,0,0"));    // not a number
+  EXPECT_FALSE(ParseDewarpData("2022-03-02;0,1955,0,0,0,0,0,0,0"));       // no focal length
 }
 
 TEST_F(PhotoMetadataTest, BareJpegReadsAsEmpty) {
@@ -337,7 +339,8 @@ TEST_F(PhotoMetadataTest, ExternalToolsSeeWrittenFields) {
   // exiftool decodes the signed composite position independently of exiv2.
   const std::string exiftool = Capture(
       "exiftool -n -s3 -Composite:GPSLatitude -Composite:GPSLongitude "
-      "-XMP-drone-dji:RelativeAltitude '" + path + "' 2>/dev/null");
+      "-XMP-drone-dji:RelativeAltitude '" +
+      path + "' 2>/dev/null");
   if (!exiftool.empty()) {
     double lat = 0, lon = 0, rel = 0;
     ASSERT_EQ(std::sscanf(exiftool.c_str(), "%lf %lf %lf", &lat, &lon, &rel), 3) << exiftool;

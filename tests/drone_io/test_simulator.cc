@@ -1,13 +1,12 @@
-#include "drone_io/simulator.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
+#include "base/error.h"
 #include "drone_io/geoid.h"
 #include "drone_io/photo_metadata.h"
+#include "drone_io/simulator.h"
 #include "scenes/colmap_model.h"
-#include "base/error.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -27,7 +26,7 @@ class SimulatorTest : public ::testing::Test {
     for (int i = 0; i < 6; ++i) {
       scenes::Waypoint wp;
       const double bearing = scenes::DegToRad(60.0 * i);
-      wp.position = {80 * std::sin(bearing), 80 * std::cos(bearing), 50 + i};
+      wp.position = {80 * std::sin(bearing), 80 * std::cos(bearing), 50.0 + i};
       wp.heading_rad = scenes::WrapTwoPi(bearing + scenes::kPi);
       wp.gimbal_pitch_rad = scenes::DegToRad(-30 - i);
       wp.capture = true;
@@ -63,7 +62,8 @@ TEST_F(SimulatorTest, WritesOnePhotoPerCaptureWithTrueMetadata) {
     ASSERT_TRUE(fs::exists(photo)) << photo;
     const PhotoMetadata meta = ReadPhotoMetadata(photo.string());
     const scenes::GeodeticPoint geo = plan_.georeference.ToGeodetic(wp.position);
-    const double amsl = EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
+    const double amsl =
+        EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
     EXPECT_NEAR(*meta.latitude_deg, geo.latitude_deg, 1e-7);
     EXPECT_NEAR(*meta.longitude_deg, geo.longitude_deg, 1e-7);
     EXPECT_NEAR(*meta.gps_altitude_m, amsl, 0.01);
@@ -85,7 +85,8 @@ TEST_F(SimulatorTest, WritesOnePhotoPerCaptureWithTrueMetadata) {
 
 TEST_F(SimulatorTest, TruePosesAndDepthMatchThePlan) {
   SimulateFlight(scene_, plan_, options_, dir_.string());
-  const scenes::ColmapTextModel model = scenes::ReadColmapTextModel((dir_ / "true" / "sparse").string());
+  const scenes::ColmapTextModel model =
+      scenes::ReadColmapTextModel((dir_ / "true" / "sparse").string());
   ASSERT_EQ(model.images.size(), 6u);
   ASSERT_EQ(model.cameras.size(), 1u);
   const scenes::Camera& camera = model.cameras[0].second;

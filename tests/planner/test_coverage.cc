@@ -42,8 +42,9 @@ TEST(SampleSurface, KeepsOnlySidesACameraCanSee) {
     // No sample faces down (ground underside, box floor, inner roof).
     EXPECT_GT(s.normal.z(), -0.5) << p.transpose();
     // Box walls: the normal points outward.
-    if (std::abs(std::abs(p.x()) - 8) < 1e-6 && std::abs(p.y()) < 6)
+    if (std::abs(std::abs(p.x()) - 8) < 1e-6 && std::abs(p.y()) < 6) {
       EXPECT_GT(s.normal.x() * p.x(), 0);
+    }
     if (p.z() < 1e-6) ++up_ground;
   }
   EXPECT_GT(up_ground, 0);
@@ -78,7 +79,8 @@ long SetValue(const std::vector<CandidatePosition>& c, const CoverageModel& mode
   std::vector<BinMask> covered(model.sample_count(), 0);
   long bits = 0;
   for (const auto& v : views)
-    bits += ApplyView(c[v.position], v.orientation, model.views_per_bin(), &covered, model.bin_cap());
+    bits +=
+        ApplyView(c[v.position], v.orientation, model.views_per_bin(), &covered, model.bin_cap());
   return bits;
 }
 
@@ -184,7 +186,8 @@ TEST_P(CoverageFixture, StripViewsCoverWhatThreePhotosSee) {
       for (size_t e = 0; e < cand.seen_samples.size(); ++e) {
         if (!(cand.in_frustum[o][e / 64] >> (e % 64) & 1)) continue;
         int inside = 0;
-        for (const auto& pose : poses) inside += model.InFrustum(pose, model.samples()[cand.seen_samples[e]].position);
+        for (const auto& pose : poses)
+          inside += model.InFrustum(pose, model.samples()[cand.seen_samples[e]].position);
         EXPECT_GE(inside, std::min(3, photos));
         ++checked;
       }
@@ -200,11 +203,12 @@ TEST(SampleBinCap, CountsAtMostTheCapPerSample) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, CoverageFixture,
-                         ::testing::Values(Model{1, 0, 1}, Model{2, 0, 1}, Model{1, 6, 1}, Model{1, 6, 3},
-                                           Model{1, 0, 5}),
+                         ::testing::Values(Model{1, 0, 1}, Model{2, 0, 1}, Model{1, 6, 1},
+                                           Model{1, 6, 3}, Model{1, 0, 5}),
                          [](const ::testing::TestParamInfo<Model>& info) {
                            return "views" + std::to_string(info.param.views_per_bin) + "_cap" +
-                                  std::to_string(info.param.cap) + "_strip" + std::to_string(info.param.strip_photos);
+                                  std::to_string(info.param.cap) + "_strip" +
+                                  std::to_string(info.param.strip_photos);
                          });
 
 }  // namespace

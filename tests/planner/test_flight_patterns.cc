@@ -1,14 +1,13 @@
-#include "planner/flight_patterns.h"
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
-#include "scenes/camera.h"
 #include "base/error.h"
+#include "planner/flight_patterns.h"
+#include "scenes/camera.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {
@@ -67,8 +66,7 @@ bool SeenBySomePhoto(const scenes::FlightPlan& plan, const Eigen::Vector3d& poin
     const Eigen::Vector3d pc = w.CameraPose().ToCamera(point);
     if (pc.z() <= 0) continue;
     const Eigen::Vector2d px = plan.camera.Project(pc);
-    if (px.x() >= 0 && px.x() <= plan.camera.width && px.y() >= 0 &&
-        px.y() <= plan.camera.height) {
+    if (px.x() >= 0 && px.x() <= plan.camera.width && px.y() >= 0 && px.y() <= plan.camera.height) {
       return true;
     }
   }
@@ -137,8 +135,8 @@ TEST(OrbitPlan, TangentHeadingPointsAlongTravel) {
       const Eigen::Vector3d d = plan.waypoints[i + 1].position - plan.waypoints[i].position;
       const double chord = RadToDeg(std::atan2(d.x(), d.y()));
       // The chord turns half a step past the tangent at its start.
-      EXPECT_NEAR(AngleDiffDeg(chord, RadToDeg(plan.waypoints[i].heading_rad)),
-                  clockwise ? 5 : -5, 1e-9);
+      EXPECT_NEAR(AngleDiffDeg(chord, RadToDeg(plan.waypoints[i].heading_rad)), clockwise ? 5 : -5,
+                  1e-9);
     }
   }
 }
@@ -187,8 +185,7 @@ TEST(OrbitPlan, RejectsBadOptionsNamingTheField) {
   };
   ExpectBadInput(with([](OrbitOptions& o) { o.rings.clear(); }), "OrbitOptions::rings");
   ExpectBadInput(with([](OrbitOptions& o) { o.rings[0].radius_m = 0; }), "rings[0].radius_m");
-  ExpectBadInput(with([](OrbitOptions& o) { o.rings[0].altitude_m = NAN; }),
-                 "rings[0].altitude_m");
+  ExpectBadInput(with([](OrbitOptions& o) { o.rings[0].altitude_m = NAN; }), "rings[0].altitude_m");
   ExpectBadInput(with([](OrbitOptions& o) { o.rings[0].gimbal_pitch_deg = 45; }),
                  "rings[0].gimbal_pitch_deg");
   ExpectBadInput(with([](OrbitOptions& o) { o.photo_every_deg = 0; }),

@@ -4,12 +4,12 @@
 #include <memory>
 #include <random>
 
+#include "base/error.h"
 #include "planner/free_space_clearance.h"
 #include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
 #include "planner_test_meshes.h"
-#include "base/error.h"
 
 namespace aeroscan::planner {
 namespace {
@@ -41,7 +41,8 @@ class RoomFixture : public ::testing::Test {
   static void SetUpTestSuite() { map_ = std::make_unique<scenes::FreeSpaceMap>(Room()); }
   static void TearDownTestSuite() { map_.reset(); }
   FreeSpaceClearance Clearance() const {
-    return FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 30.5, 5);  // the roof is the mesh top
+    return FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 30.5,
+                              5);  // the roof is the mesh top
   }
   static inline std::unique_ptr<scenes::FreeSpaceMap> map_;
 };
@@ -53,10 +54,12 @@ TEST_F(RoomFixture, TheRoomIsFreeAndItsWallsAndTheOutsideAreObstacles) {
   EXPECT_EQ(c.State({35, 0, 10}), scenes::SpaceState::kUnknown);
   // The ceiling: the mesh top (the roof, 30.5) plus a voxel.
   EXPECT_NEAR(c.ceiling_z(), 31.0, 1e-9);
-  EXPECT_EQ(c.State({35, 0, 32}), scenes::SpaceState::kFree);  // above the ceiling, outside the room
+  EXPECT_EQ(c.State({35, 0, 32}),
+            scenes::SpaceState::kFree);  // above the ceiling, outside the room
   EXPECT_EQ(c.State({35, 0, 29}), scenes::SpaceState::kUnknown);
   // The lower bound never exceeds the true distance (here: to the faces).
-  for (const Eigen::Vector3d p : {Eigen::Vector3d(0, 0, 10), Eigen::Vector3d(20, 5, 15), Eigen::Vector3d(-25, 25, 5)}) {
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0, 0, 10), Eigen::Vector3d(20, 5, 15), Eigen::Vector3d(-25, 25, 5)}) {
     const double truth = std::min({30 - std::abs(p.x()), 30 - std::abs(p.y()), p.z(), 30 - p.z()});
     EXPECT_LE(c.DistanceLowerBound(p), truth + 1e-9) << p.transpose();
     EXPECT_GE(c.DistanceLowerBound(p), truth - std::sqrt(3.0) * 0.5 - 0.5 - 1e-9) << p.transpose();
@@ -73,8 +76,8 @@ TEST_F(RoomFixture, SegmentsInsideAreClearAndOnesLeavingTheRoomAreNot) {
 scenes::FlightPlan Loop(double x) {
   scenes::FlightPlan plan;
   plan.home = Eigen::Vector3d(0, 0, 0);
-  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 15), Eigen::Vector3d(x, -10, 15), Eigen::Vector3d(x, 10, 15),
-                                   Eigen::Vector3d(0, 0, 15)}) {
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 15), Eigen::Vector3d(x, -10, 15),
+                                   Eigen::Vector3d(x, 10, 15), Eigen::Vector3d(0, 0, 15)}) {
     scenes::Waypoint w;
     w.position = p;
     plan.waypoints.push_back(w);
@@ -90,7 +93,8 @@ TEST_F(RoomFixture, TheExactVerifierCatchesALegOneCentimetreTooCloseAndPassesOne
   options.margin_m = 5;
   options.alt_min_m = 5;
   // The wall's face is x = 30.
-  const VerifyReport inside = VerifyPlan(Loop(30 - 5 - 0.01), far, options, &c);  // 5.01 m from the face
+  const VerifyReport inside =
+      VerifyPlan(Loop(30 - 5 - 0.01), far, options, &c);  // 5.01 m from the face
   EXPECT_TRUE(inside.safe()) << inside.BriefReport();
   EXPECT_NEAR(inside.min_clearance_m, 5, 1e-9);
   const VerifyReport outside = VerifyPlan(Loop(30 - 5 + 0.01), far, options, &c);  // 4.99 m
@@ -149,9 +153,9 @@ TEST_F(RoomFixture, APlannerRefusesATakeOffPointInUnknownSpaceAndSuggestsAFreeOn
   const scenes::FlightPlan plan = planner.Plan("optimized", &summary);
   EXPECT_TRUE(summary.verify.safe()) << summary.verify.BriefReport();
   EXPECT_EQ(summary.checked_against, "mesh and free-space map");
-  for (const auto& w : plan.waypoints) EXPECT_TRUE(planner.free_space()->Clear(w.position, 0.1)) << w.position.transpose();
+  for (const auto& w : plan.waypoints)
+    EXPECT_TRUE(planner.free_space()->Clear(w.position, 0.1)) << w.position.transpose();
 }
-
 
 // A map at 1 m voxels, known free over [-60, 60]² × [0, 60] above an
 // occupied ground layer, except where `unknown` (left unseen) or `occupied`

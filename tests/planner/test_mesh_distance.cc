@@ -72,7 +72,8 @@ TEST(MeshDistance, ExactSegmentDistanceNeverMissesWhatDenseSamplingFinds) {
     const Eigen::Vector3d b = a + len(rng) * dir;
     double sampled = r;
     const int n = static_cast<int>(std::ceil((b - a).norm() / 0.01));
-    for (int i = 0; i <= n; ++i) sampled = std::min(sampled, distance.DistanceUpTo(a + (b - a) * (double(i) / n), r));
+    for (int i = 0; i <= n; ++i)
+      sampled = std::min(sampled, distance.DistanceUpTo(a + (b - a) * (double(i) / n), r));
     double where = -1;
     const double exact = distance.SegmentDistanceUpTo(a, b, r, &where);
     // Never above any sample; samples 1 cm apart are within 5 mm of the minimum.
@@ -88,11 +89,13 @@ TEST(MeshDistance, ExactSegmentDistanceNeverMissesWhatDenseSamplingFinds) {
 
 TEST(MeshDistance, ExactSegmentDistanceSeparatesACentimetreEitherSideOfTheMargin) {
   // A wall face at x = 10 (the box's side), a leg parallel to it.
-  const MeshDistance distance(testing::Box(Eigen::Vector3d(10, -20, 0), Eigen::Vector3d(20, 20, 30)));
+  const MeshDistance distance(
+      testing::Box(Eigen::Vector3d(10, -20, 0), Eigen::Vector3d(20, 20, 30)));
   const double margin = 5;
   for (double off : {-0.01, 0.01}) {
     const double x = 10 - margin - off;
-    const double d = distance.SegmentDistanceUpTo(Eigen::Vector3d(x, -15, 12), Eigen::Vector3d(x, 15, 18), margin);
+    const double d = distance.SegmentDistanceUpTo(Eigen::Vector3d(x, -15, 12),
+                                                  Eigen::Vector3d(x, 15, 18), margin);
     if (off > 0) {
       EXPECT_EQ(d, margin) << "at " << x;  // 5.01 m away: the query stops at the margin
     } else {
@@ -100,7 +103,9 @@ TEST(MeshDistance, ExactSegmentDistanceSeparatesACentimetreEitherSideOfTheMargin
     }
   }
   // A leg crossing a face: distance zero.
-  EXPECT_EQ(distance.SegmentDistanceUpTo(Eigen::Vector3d(0, 0, 5), Eigen::Vector3d(15, 0, 5), margin), 0.0);
+  EXPECT_EQ(
+      distance.SegmentDistanceUpTo(Eigen::Vector3d(0, 0, 5), Eigen::Vector3d(15, 0, 5), margin),
+      0.0);
 }
 
 }  // namespace

@@ -114,8 +114,8 @@ void TwoOptOnly(const OrienteeringProblem& p, std::vector<int>* tour) {
     improved = false;
     for (size_t i = 0; i + 2 < t.size(); ++i)
       for (size_t j = i + 2; j + 1 < t.size(); ++j) {
-        const double d =
-            p.Cost(t[i], t[j]) + p.Cost(t[i + 1], t[j + 1]) - p.Cost(t[i], t[i + 1]) - p.Cost(t[j], t[j + 1]);
+        const double d = p.Cost(t[i], t[j]) + p.Cost(t[i + 1], t[j + 1]) - p.Cost(t[i], t[i + 1]) -
+                         p.Cost(t[j], t[j + 1]);
         if (d < -1e-9) {
           std::reverse(t.begin() + i + 1, t.begin() + j + 1);
           improved = true;
@@ -138,7 +138,8 @@ TEST(Orienteering, ShortenTourNeverLengthensAndKeepsTheNodes) {
     EXPECT_LE(TourCostOf(p, shortened), TourCostOf(p, tour) + 1e-9) << seed;
     EXPECT_EQ(shortened.front(), 0);
     EXPECT_EQ(shortened.back(), 0);
-    std::vector<int> a(tour.begin() + 1, tour.end() - 1), b(shortened.begin() + 1, shortened.end() - 1);
+    std::vector<int> a(tour.begin() + 1, tour.end() - 1),
+        b(shortened.begin() + 1, shortened.end() - 1);
     std::sort(a.begin(), a.end());
     std::sort(b.begin(), b.end());
     EXPECT_EQ(a, b) << seed;

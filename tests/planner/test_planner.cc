@@ -2,10 +2,10 @@
 
 #include <cmath>
 
+#include "base/error.h"
 #include "planner/planner.h"
 #include "planner/report.h"
 #include "planner_test_meshes.h"
-#include "base/error.h"
 #include "scenes/synthetic_scene.h"
 #include "tests/test_support.h"
 
@@ -143,9 +143,8 @@ TEST(Planner, StripsComeAsThreeEvenlySpacedPhotosWithOneAttitude) {
 TEST(PlannerOptions, CheckNamesTheField) {
   PlannerOptions o;
   o.margin_m = -1;
-  EXPECT_NE(
-      ErrorMessage([&] { o.Check(); }).find("PlannerOptions::margin_m = -1: "),
-      std::string::npos);
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("PlannerOptions::margin_m = -1: "),
+            std::string::npos);
   o = PlannerOptions();
   o.alt_max_m = 5;
   EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("alt_max_m"), std::string::npos);

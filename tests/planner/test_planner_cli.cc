@@ -3,12 +3,10 @@
 
 #include <algorithm>
 #include <filesystem>
-
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "scenes/flight_plan.h"
 #include "tests/apps/cli_runner.h"
@@ -30,9 +28,11 @@ TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
   const auto verify = RunAeroscan("verify --mesh block --plan opt.json", dir.path());
   EXPECT_EQ(verify.exit_code, 0) << verify.out << verify.err;
   // The exported missions, read back, pass the verifier too.
-  ASSERT_EQ(RunAeroscan("export --plan opt.json --format all -o missions", dir.path()).exit_code, 0);
+  ASSERT_EQ(RunAeroscan("export --plan opt.json --format all -o missions", dir.path()).exit_code,
+            0);
   for (const char* file : {"mission.plan", "mission.waypoints", "mission.kmz", "mission.kml"}) {
-    const auto r = RunAeroscan(std::string("verify --mesh block --plan missions/") + file, dir.path());
+    const auto r =
+        RunAeroscan(std::string("verify --mesh block --plan missions/") + file, dir.path());
     EXPECT_EQ(r.exit_code, 0) << file << "\n" << r.out << r.err;
   }
   // `coverage` takes its sample counts from a config.
@@ -45,9 +45,13 @@ TEST(PlannerCli, PlanVerifyCoverageRoundTrip) {
   EXPECT_TRUE(j.at("coverage").is_number());
   EXPECT_GT(j.at("coverage").get<double>(), 0);
   // `predict` scores the plan against an orbit over the surface either sees.
-  ASSERT_EQ(RunAeroscan("orbit --scene block --ring 85,62 --target-height 12 -o orbit.json", dir.path()).exit_code, 0);
+  ASSERT_EQ(
+      RunAeroscan("orbit --scene block --ring 85,62 --target-height 12 -o orbit.json", dir.path())
+          .exit_code,
+      0);
   const auto pr = RunAeroscan(
-      "predict --mesh block --plan opt.json --plan orbit.json --samples 1500 --json p.json --samples-csv s.csv",
+      "predict --mesh block --plan opt.json --plan orbit.json --samples 1500 --json p.json "
+      "--samples-csv s.csv",
       dir.path());
   ASSERT_EQ(pr.exit_code, 0) << pr.err;
   const auto pj = nlohmann::json::parse(aeroscan::testing::ReadAll(dir.path() / "p.json"));
@@ -108,14 +112,16 @@ TEST(PlannerCli, VerifyExitsThreeOnUnsafePlanAndTwoOnBadInput) {
 TEST(PlannerCli, PlanRefusesABadFreeSpaceMap) {
   aeroscan::testing::TempDir dir;
   aeroscan::testing::WriteText(dir.File("garbage.bt"), "not an octree\n");
-  const auto bad = RunAeroscan(std::string("plan --mesh block --budget-s 200 --free-space garbage.bt -o p.json ") + kSmall,
-                               dir.path());
+  const auto bad = RunAeroscan(
+      std::string("plan --mesh block --budget-s 200 --free-space garbage.bt -o p.json ") + kSmall,
+      dir.path());
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
   EXPECT_NE(bad.err.find("garbage.bt"), std::string::npos) << bad.err;
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "p.json"));
-  const auto missing = RunAeroscan(std::string("plan --mesh block --budget-s 200 --free-space none.bt -o p.json ") + kSmall,
-                                   dir.path());
+  const auto missing = RunAeroscan(
+      std::string("plan --mesh block --budget-s 200 --free-space none.bt -o p.json ") + kSmall,
+      dir.path());
   EXPECT_EQ(missing.exit_code, 2) << missing.err;
   EXPECT_NE(missing.err.find("none.bt"), std::string::npos) << missing.err;
 }

@@ -6,10 +6,10 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "base/error.h"
 #include "planner/planner.h"
 #include "planner/reconstructability.h"
 #include "planner_test_meshes.h"
-#include "base/error.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::planner {
@@ -40,7 +40,8 @@ class Prediction : public ::testing::Test {
     return row;
   }
   double Mean(const std::vector<scenes::Pose>& photos) const {
-    const SamplePrediction p = PredictSamples(planner_->model(), photos, ReconstructabilityOptions());
+    const SamplePrediction p =
+        PredictSamples(planner_->model(), photos, ReconstructabilityOptions());
     double sum = 0;
     for (float v : p.probability) sum += v;
     return sum / p.probability.size();
@@ -139,12 +140,14 @@ TEST_F(Prediction, ForwardMotionPairsDoNotCount) {
 }
 
 TEST_F(Prediction, RecallSharesOneDenominator) {
-  const std::vector<double> r = PredictRecall(planner_->model(), {Row(3, 6), {Nadir(0)}}, ReconstructabilityOptions());
+  const std::vector<double> r =
+      PredictRecall(planner_->model(), {Row(3, 6), {Nadir(0)}}, ReconstructabilityOptions());
   ASSERT_EQ(r.size(), 2u);
   EXPECT_GT(r[0], 0);
   EXPECT_EQ(r[1], 0);
   // A set that sees nothing more leaves the other's share unchanged.
-  const std::vector<double> alone = PredictRecall(planner_->model(), {Row(3, 6)}, ReconstructabilityOptions());
+  const std::vector<double> alone =
+      PredictRecall(planner_->model(), {Row(3, 6)}, ReconstructabilityOptions());
   EXPECT_NEAR(alone[0], r[0], 1e-12);
 }
 
@@ -162,7 +165,8 @@ TEST(ReconstructabilityOptions, CheckNamesTheField) {
 // The defaults are the fit scripts/fit_reconstructability.py made of the
 // committed stereo measurements (its own test checks that it reproduces it).
 TEST(ReconstructabilityOptions, DefaultsAreTheCommittedFitToMeasuredStereo) {
-  std::ifstream in(std::string(AEROSCAN_SOURCE_DIR) + "/docs/calibration/reconstructability_fit.json");
+  std::ifstream in(std::string(AEROSCAN_SOURCE_DIR) +
+                   "/docs/calibration/reconstructability_fit.json");
   ASSERT_TRUE(in.good());
   const nlohmann::json fit = nlohmann::json::parse(in);
   const ReconstructabilityOptions o;

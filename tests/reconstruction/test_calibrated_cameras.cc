@@ -1,11 +1,10 @@
-#include "reconstruction/calibrated_cameras.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "base/error.h"
+#include "reconstruction/calibrated_cameras.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -16,7 +15,8 @@ class MiddleburyCameras : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("aeroscan_cameras_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("aeroscan_cameras_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -70,12 +70,15 @@ TEST_F(MiddleburyCameras, RefusesMalformedFilesNamingTheLine) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message("3\n" + std::string(kTwoCameras).substr(2)).find("says 3 images but lists 2"), std::string::npos);
+  EXPECT_NE(message("3\n" + std::string(kTwoCameras).substr(2)).find("says 3 images but lists 2"),
+            std::string::npos);
   EXPECT_NE(message("2\na.png 1000 0 319.5\n").find("line 2"), std::string::npos);
-  EXPECT_NE(message("1\na.png 1000 0 319.5 0 1010 239.5 0 0 1 2 0 0 0 1 0 0 0 1 0 0 0\n").find("not a rotation"),
+  EXPECT_NE(message("1\na.png 1000 0 319.5 0 1010 239.5 0 0 1 2 0 0 0 1 0 0 0 1 0 0 0\n")
+                .find("not a rotation"),
             std::string::npos);
-  EXPECT_NE(message("1\na.png 1000 5 319.5 0 1010 239.5 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n").find("skewed"),
-            std::string::npos);
+  EXPECT_NE(
+      message("1\na.png 1000 5 319.5 0 1010 239.5 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n").find("skewed"),
+      std::string::npos);
   EXPECT_NE(message("2\na.png 1000 0 319.5 0 1010 239.5 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n"
                     "b.png 900 0 319.5 0 1010 239.5 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n")
                 .find("other intrinsics"),

@@ -2,8 +2,6 @@
 // renderer's photos look real enough for SIFT and incremental mapping, and
 // that georegistration and triangulation with known poses land in the
 // scene's ENU metres.
-#include "reconstruction/colmap_driver.h"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,11 +10,12 @@
 #include <fstream>
 #include <memory>
 
+#include "base/error.h"
+#include "reconstruction/colmap_driver.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
-#include "base/error.h"
 #include "scenes/synthetic_scene.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/test_support.h"
@@ -41,11 +40,14 @@ class ColmapOnSimulatedOrbit : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     // 24 photos, 800 px wide, one ring around the block.
-    auto r = testing::RunAeroscan("orbit --scene block --ring 85,62 --target-height 12 --step 15 -o plan.json", dir_);
+    auto r = testing::RunAeroscan(
+        "orbit --scene block --ring 85,62 --target-height 12 --step 15 -o plan.json", dir_);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = testing::RunAeroscan("simulate --scene block --plan plan.json --image-width 800 --no-depth -o flight", dir_);
+    r = testing::RunAeroscan(
+        "simulate --scene block --plan plan.json --image-width 800 --no-depth -o flight", dir_);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    truth_ = std::make_unique<scenes::ColmapTextModel>(scenes::ReadColmapTextModel((dir_ / "flight/true/sparse").string()));
+    truth_ = std::make_unique<scenes::ColmapTextModel>(
+        scenes::ReadColmapTextModel((dir_ / "flight/true/sparse").string()));
     ColmapOptions options;
     options.threads = 2;
     options.known_camera = truth_->cameras.front().second;
@@ -78,7 +80,8 @@ class ColmapOnSimulatedOrbit : public ::testing::Test {
     }
     const Eigen::Matrix4d t = align ? Eigen::umeyama(src, dst, true) : Eigen::Matrix4d::Identity();
     double sum2 = 0;
-    for (int i = 0; i < src.cols(); ++i) sum2 += ((t * src.col(i).homogeneous()).head<3>() - dst.col(i)).squaredNorm();
+    for (int i = 0; i < src.cols(); ++i)
+      sum2 += ((t * src.col(i).homogeneous()).head<3>() - dst.col(i)).squaredNorm();
     return std::sqrt(sum2 / src.cols());
   }
 
@@ -124,7 +127,8 @@ TEST_F(ColmapOnSimulatedOrbit, RegistersAlignsAndTriangulatesInTheSceneFrame) {
   SCOPED_TRACE("position priors");
   SparseModel adjusted = ReadSparseModel(aligned);
   std::map<std::string, PositionPrior> priors;
-  for (const auto& image : truth_->images) priors[image.name] = {image.pose.Center(), Eigen::Vector3d(0.02, 0.02, 0.02)};
+  for (const auto& image : truth_->images)
+    priors[image.name] = {image.pose.Center(), Eigen::Vector3d(0.02, 0.02, 0.02)};
   PositionPriorBaOptions ba;
   ba.refine_distortion = false;  // the simulator's camera is a pinhole
   const PositionPriorBaReport report = AdjustWithPositionPriors(adjusted, priors, ba);
@@ -147,9 +151,10 @@ TEST_F(ColmapOnSimulatedOrbit, RegistersAlignsAndTriangulatesInTheSceneFrame) {
   options.taus_m = {0.1, 0.2, 0.4};
   options.sample_spacing_m = 0.5;
   const EvaluationResult r = Evaluate(scene.mesh, cloud, {}, options);
-  std::printf("%zu triangulated points: median error %.3f m, precision at 0.2 / 0.4 m: %.3f / %.3f\n",
-              known.points.size(), r.accuracy_median_m, r.scores[1].precision, r.scores[2].precision);
-  EXPECT_LT(r.accuracy_median_m, 0.1);   // half a pixel
+  std::printf(
+      "%zu triangulated points: median error %.3f m, precision at 0.2 / 0.4 m: %.3f / %.3f\n",
+      known.points.size(), r.accuracy_median_m, r.scores[1].precision, r.scores[2].precision);
+  EXPECT_LT(r.accuracy_median_m, 0.1);    // half a pixel
   EXPECT_GT(r.scores[2].precision, 0.9);  // two pixels
 }
 

@@ -1,10 +1,9 @@
-#include "reconstruction/evaluation.h"
-
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
 #include "base/error.h"
+#include "reconstruction/evaluation.h"
 #include "scenes/mesh_io.h"
 #include "scenes/surface_samples.h"
 #include "tests/apps/cli_runner.h"
@@ -110,7 +109,8 @@ TEST(Evaluation, RefusesBadOptionsAndEmptyInputs) {
   o.taus_m = {};
   EXPECT_THROW(Evaluate(Square(), CloudOn(Square(), 0.1), {}, o), BadInputError);
   EXPECT_THROW(Evaluate(Square(), scenes::Mesh{}, {}, Options()), BadInputError);
-  EXPECT_THROW(Evaluate(CloudOn(Square(), 0.1), CloudOn(Square(), 0.1), {}, Options()), BadInputError);
+  EXPECT_THROW(Evaluate(CloudOn(Square(), 0.1), CloudOn(Square(), 0.1), {}, Options()),
+               BadInputError);
 }
 
 TEST(Evaluation, CommandWritesScoresAndErrorCloud) {
@@ -118,14 +118,16 @@ TEST(Evaluation, CommandWritesScoresAndErrorCloud) {
   scenes::WriteMesh(Square(), dir.File("truth.ply"));
   scenes::WriteMesh(CloudOn(Square(0, 5), 0.02, 0.01), dir.File("cloud.ply"));
   const auto r = testing::RunAeroscan(
-      "evaluate --gt truth.ply --model cloud.ply --tau 0.005,0.05 -o eval.json --error-ply err.ply", dir.path());
+      "evaluate --gt truth.ply --model cloud.ply --tau 0.005,0.05 -o eval.json --error-ply err.ply",
+      dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
   EXPECT_DOUBLE_EQ(j["scores"][0]["precision"].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j["scores"][1]["precision"].get<double>(), 1.0);
   EXPECT_NEAR(j["scores"][1]["recall"].get<double>(), 0.5, 0.03);
   EXPECT_TRUE(scenes::ReadPointCloud(dir.File("err.ply")).HasColors());
-  const auto bad = testing::RunAeroscan("evaluate --gt truth.ply --model none.ply -o e.json", dir.path());
+  const auto bad =
+      testing::RunAeroscan("evaluate --gt truth.ply --model none.ply -o e.json", dir.path());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("none.ply"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "e.json"));

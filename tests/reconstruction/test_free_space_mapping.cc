@@ -30,15 +30,17 @@ TEST(FreeSpaceMapping, DepthsCarveFreeSpaceUpToTheWallAndLeaveSkyAndBehindUnknow
   FreeSpaceOptions options;
   options.resolution_m = 0.5;
   FreeSpaceSummary summary;
-  const scenes::FreeSpaceMap map =
-      BuildFreeSpaceMap({view}, Eigen::Vector3d(-30, -2, 0), Eigen::Vector3d(30, 40, 20), options, &summary);
+  const scenes::FreeSpaceMap map = BuildFreeSpaceMap(
+      {view}, Eigen::Vector3d(-30, -2, 0), Eigen::Vector3d(30, 40, 20), options, &summary);
   EXPECT_EQ(summary.views, 1);
   EXPECT_GT(summary.rays, 100);
-  EXPECT_EQ(map.State({0, 15, 8}), scenes::SpaceState::kFree);       // below the axis, in front of the wall
+  EXPECT_EQ(map.State({0, 15, 8}),
+            scenes::SpaceState::kFree);  // below the axis, in front of the wall
   EXPECT_EQ(map.State({0, 30.1, 5}), scenes::SpaceState::kOccupied);  // the wall
   EXPECT_EQ(map.State({0, 35, 5}), scenes::SpaceState::kUnknown);     // behind it
-  EXPECT_EQ(map.State({0, 15, 14}), scenes::SpaceState::kUnknown);    // seen only as sky: no depth, no knowledge
-  EXPECT_EQ(map.State({-25, 15, 5}), scenes::SpaceState::kUnknown);   // outside the field of view
+  EXPECT_EQ(map.State({0, 15, 14}),
+            scenes::SpaceState::kUnknown);  // seen only as sky: no depth, no knowledge
+  EXPECT_EQ(map.State({-25, 15, 5}), scenes::SpaceState::kUnknown);  // outside the field of view
   const auto& v = summary.volumes;
   EXPECT_NEAR(v.free_m3 + v.occupied_m3 + v.unknown_m3, 60.0 * 42 * 20, 1e-6);
   EXPECT_GT(v.free_m3, 1000);

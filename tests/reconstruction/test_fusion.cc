@@ -1,11 +1,10 @@
-#include "reconstruction/fusion.h"
-
 #include <gtest/gtest.h>
 
 #include <memory>
 
-#include "reconstruction/evaluation.h"
 #include "base/error.h"
+#include "reconstruction/evaluation.h"
+#include "reconstruction/fusion.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 
@@ -25,8 +24,10 @@ class FusionOfTrueDepth : public ::testing::Test {
     const Eigen::Vector2d tower(24.5, 24.5);
     for (int k = 0; k < 8; ++k) {
       const double bearing = scenes::DegToRad(45.0 * k);
-      const Eigen::Vector3d c(tower.x() + 70 * std::sin(bearing), tower.y() + 70 * std::cos(bearing), 50);
-      const scenes::Pose pose = scenes::PoseFromAttitude({c, scenes::WrapTwoPi(bearing + scenes::kPi), scenes::DegToRad(-20)});
+      const Eigen::Vector3d c(tower.x() + 70 * std::sin(bearing),
+                              tower.y() + 70 * std::cos(bearing), 50);
+      const scenes::Pose pose = scenes::PoseFromAttitude(
+          {c, scenes::WrapTwoPi(bearing + scenes::kPi), scenes::DegToRad(-20)});
       scenes::RenderOptions render;
       render.samples_per_pixel = 1;
       const scenes::RenderedImage image = renderer.Render(camera, pose, render);

@@ -1,9 +1,8 @@
-#include "reconstruction/meshing.h"
-
 #include <gtest/gtest.h>
 
-#include "reconstruction/evaluation.h"
 #include "base/error.h"
+#include "reconstruction/evaluation.h"
+#include "reconstruction/meshing.h"
 #include "scenes/surface_samples.h"
 
 namespace aeroscan::reconstruction {
@@ -68,7 +67,8 @@ TEST(Meshing, AdvancingFrontDoesNotBridgeAGap) {
   a.Append(b);
   const scenes::Mesh mesh = MeshPointCloud(Cloud(a, 0.25), MeshingOptions{});
   for (const auto& t : mesh.triangles) {
-    const double xs[3] = {mesh.vertices[t[0]].x(), mesh.vertices[t[1]].x(), mesh.vertices[t[2]].x()};
+    const double xs[3] = {mesh.vertices[t[0]].x(), mesh.vertices[t[1]].x(),
+                          mesh.vertices[t[2]].x()};
     const bool left = xs[0] <= 10.01 && xs[1] <= 10.01 && xs[2] <= 10.01;
     const bool right = xs[0] >= 14.99 && xs[1] >= 14.99 && xs[2] >= 14.99;
     EXPECT_TRUE(left || right);
@@ -89,7 +89,8 @@ TEST(Meshing, TrimmedPoissonKeepsOnlyFacesNearThePointsTheSameOnEveryRun) {
   const scenes::Mesh again = MeshPointCloud(cloud, options);
   ASSERT_EQ(again.vertices.size(), mesh.vertices.size());
   ASSERT_EQ(again.triangles.size(), mesh.triangles.size());
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) ASSERT_EQ(again.vertices[i], mesh.vertices[i]) << "vertex " << i;
+  for (size_t i = 0; i < mesh.vertices.size(); ++i)
+    ASSERT_EQ(again.vertices[i], mesh.vertices[i]) << "vertex " << i;
 }
 
 TEST(Meshing, ThinsToThePointBudgetAndSimplifiesToTheFaceTarget) {

@@ -1,19 +1,18 @@
-#include "reconstruction/mvs.h"
-
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <memory>
 #include <random>
 
+#include "base/error.h"
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/fusion.h"
+#include "reconstruction/mvs.h"
 #include "reconstruction/pipeline.h"
 #include "reconstruction/rectification.h"
 #include "scenes/colmap_model.h"
-#include "base/error.h"
 #include "scenes/ray_caster.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
@@ -43,7 +42,8 @@ class MvsOnRenderedRing : public ::testing::Test {
       image.image_id = k + 1;
       image.camera_id = 1;
       image.name = "photo" + std::to_string(k) + ".png";
-      image.pose = scenes::PoseFromAttitude({c, scenes::WrapTwoPi(-bearing), scenes::DegToRad(-30)});
+      image.pose =
+          scenes::PoseFromAttitude({c, scenes::WrapTwoPi(-bearing), scenes::DegToRad(-30)});
       const scenes::RenderedImage r = renderer.Render(camera, image.pose, scenes::RenderOptions{});
       cv::Mat rgb(r.height, r.width, CV_8UC3, const_cast<std::uint8_t*>(r.rgb.data())), bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
@@ -67,8 +67,10 @@ class MvsOnRenderedRing : public ::testing::Test {
           const Eigen::Vector3d c = other.pose.ToCamera(point.xyz);
           if (c.z() <= 0) continue;
           const Eigen::Vector2d px = camera.Project(c);
-          if (px.x() < 0 || px.y() < 0 || px.x() >= camera.width || px.y() >= camera.height) continue;
-          const float zo = depths[other_id - 1][static_cast<size_t>(px.y()) * camera.width + static_cast<size_t>(px.x())];
+          if (px.x() < 0 || px.y() < 0 || px.x() >= camera.width || px.y() >= camera.height)
+            continue;
+          const float zo = depths[other_id - 1][static_cast<size_t>(px.y()) * camera.width +
+                                                static_cast<size_t>(px.x())];
           if (std::abs(zo - c.z()) > 0.01 * c.z()) continue;
           point.track.emplace_back(other_id, static_cast<int>(other.points2d.size()));
           other.points2d.push_back(px);
@@ -89,7 +91,8 @@ class MvsOnRenderedRing : public ::testing::Test {
   // The depth map ComputeDepthMaps wrote under `dense` for `image`.
   static std::vector<float> WrittenDepth(const std::string& dense, const SparseImage& image) {
     int w, h, c;
-    return scenes::ReadColmapDenseMap(dense + "/stereo/depth_maps/" + image.name + ".geometric.bin", &w, &h, &c);
+    return scenes::ReadColmapDenseMap(dense + "/stereo/depth_maps/" + image.name + ".geometric.bin",
+                                      &w, &h, &c);
   }
   // Of the depths written under `dense`, the share within 1 % of the truth.
   static double ShareWithinOnePercent(const std::string& dense) {
@@ -119,8 +122,10 @@ TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
   EXPECT_GT(summary.pairs, 8);
   EXPECT_GT(summary.valid_fraction, 0.4);
   const double share = ShareWithinOnePercent(dense);
-  std::printf("MVS: %d maps, %d SGM pairs, %.1f %% of pixels with a depth, %.1f %% of those within 1 %% of the truth\n",
-              summary.images, summary.pairs, 100 * summary.valid_fraction, 100 * share);
+  std::printf(
+      "MVS: %d maps, %d SGM pairs, %.1f %% of pixels with a depth, %.1f %% of those within 1 %% of "
+      "the truth\n",
+      summary.images, summary.pairs, 100 * summary.valid_fraction, 100 * share);
   EXPECT_GT(share, 0.8);
 
   // Fused, the maps land on the true surface.
@@ -191,17 +196,22 @@ TEST_F(MvsOnRenderedRing, PriorFromMeshIsTheSlopeOfTheSurfacesDisparity) {
   EXPECT_GT(covered, 0.5);
   scenes::RenderOptions options;
   options.samples_per_pixel = 1;
-  const scenes::RenderedImage rect = scenes::Renderer(scene_->mesh).Render(pair.camera, pair.left_pose, options);
+  const scenes::RenderedImage rect =
+      scenes::Renderer(scene_->mesh).Render(pair.camera, pair.left_pose, options);
   const int w = pair.camera.width;
-  auto disparity = [&](int x, int y) { return pair.camera.fx * pair.baseline_m / rect.depth[static_cast<size_t>(y) * w + x]; };
+  auto disparity = [&](int x, int y) {
+    return pair.camera.fx * pair.baseline_m / rect.depth[static_cast<size_t>(y) * w + x];
+  };
   long agree = 0, checked = 0;
   for (int y = 1; y + 1 < pair.camera.height; y += 3) {
     for (int x = 1; x + 1 < w; x += 3) {
-      const double l = disparity(x - 1, y), r = disparity(x + 1, y), u = disparity(x, y - 1), d = disparity(x, y + 1);
+      const double l = disparity(x - 1, y), r = disparity(x + 1, y), u = disparity(x, y - 1),
+                   d = disparity(x, y + 1);
       if (!std::isfinite(l + r + u + d) || std::abs(r - l) > 1 || std::abs(d - u) > 1) continue;
       const size_t i = static_cast<size_t>(y) * w + x;
       ++checked;
-      agree += std::abs(prior.dx[i] - (r - l) / 2) < 0.02 && std::abs(prior.dy[i] - (d - u) / 2) < 0.02;
+      agree +=
+          std::abs(prior.dx[i] - (r - l) / 2) < 0.02 && std::abs(prior.dy[i] - (d - u) / 2) < 0.02;
     }
   }
   ASSERT_GT(checked, 1000);
@@ -215,13 +225,16 @@ TEST_F(MvsOnRenderedRing, PriorFromMeshIsTheSlopeOfTheSurfacesDisparity) {
 TEST_F(MvsOnRenderedRing, TruePriorMeshKeepsTheDepthsRight) {
   MvsOptions options;
   const std::string dense = dir_->File("dense_prior");
-  const MvsSummary summary = ComputeDepthMaps(*model_, dir_->path().string(), dense, options, {}, &scene_->mesh);
+  const MvsSummary summary =
+      ComputeDepthMaps(*model_, dir_->path().string(), dense, options, {}, &scene_->mesh);
   EXPECT_EQ(summary.images, 8);
   EXPECT_GT(summary.prior_coverage, 0.5);
   EXPECT_GT(summary.valid_fraction, 0.4);
   const double share = ShareWithinOnePercent(dense);
-  std::printf("MVS with the true mesh as SGM-P prior: %.1f %% of pixels with a depth, %.1f %% within 1 %%\n",
-              100 * summary.valid_fraction, 100 * share);
+  std::printf(
+      "MVS with the true mesh as SGM-P prior: %.1f %% of pixels with a depth, %.1f %% within 1 "
+      "%%\n",
+      100 * summary.valid_fraction, 100 * share);
   EXPECT_GT(share, 0.8);
 }
 
@@ -233,7 +246,9 @@ TEST_F(MvsOnRenderedRing, PriorMeshInAnotherFrameIsRefused) {
     CheckPriorMeshFrame(elsewhere, *model_, "elsewhere.ply");
     ADD_FAILURE() << "no error";
   } catch (const BadInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("elsewhere.ply: only 0 % of the sparse points"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("elsewhere.ply: only 0 % of the sparse points"),
+              std::string::npos)
+        << e.what();
   }
 }
 

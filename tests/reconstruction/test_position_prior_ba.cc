@@ -3,6 +3,7 @@
 // ground), adjusted with position priors at the true camera centres; and
 // WriteSparseModelText, which carries the adjusted model to the next stage.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -10,11 +11,10 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <unistd.h>
 
+#include "base/error.h"
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
-#include "base/error.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -49,7 +49,8 @@ Block MakeBlock() {
   b.truth.cameras[1] = camera;
   // Nadir: camera x east, y south, z down; the return strip turned 180°.
   const Eigen::Matrix3d down = (Eigen::Matrix3d() << 1, 0, 0, 0, -1, 0, 0, 0, -1).finished();
-  const Eigen::Matrix3d turned = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down;
+  const Eigen::Matrix3d turned =
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down;
   int id = 1;
   for (int strip = 0; strip < 2; ++strip) {
     for (int i = 0; i < 8; ++i, ++id) {
@@ -67,11 +68,14 @@ Block MakeBlock() {
   std::int64_t point_id = 1;
   for (int n = 0; n < 1500; ++n) {
     SparsePoint p;
-    p.xyz = {-12 + 52 * uniform(rng), -16 + 44 * uniform(rng), 3 * std::sin(0.3 * n) * uniform(rng)};
+    p.xyz = {-12 + 52 * uniform(rng), -16 + 44 * uniform(rng),
+             3 * std::sin(0.3 * n) * uniform(rng)};
     for (auto& [image_id, image] : b.truth.images) {
       const Eigen::Vector3d pc = image.pose.ToCamera(p.xyz);
       const Eigen::Vector2d px = camera.Project(pc);
-      if (pc.z() <= 0 || px.x() < 0 || px.y() < 0 || px.x() > camera.width || px.y() > camera.height) continue;
+      if (pc.z() <= 0 || px.x() < 0 || px.y() < 0 || px.x() > camera.width ||
+          px.y() > camera.height)
+        continue;
       p.track.emplace_back(image_id, static_cast<int>(image.points2d.size()));
       image.points2d.push_back(px + Eigen::Vector2d(pixel_noise(rng), pixel_noise(rng)));
       image.point3d_ids.push_back(point_id);
@@ -87,7 +91,8 @@ Block MakeBlock() {
     const double r2 = (c.head<2>() - Eigen::Vector2d(14, 6)).squaredNorm() / (16.0 * 16.0);
     c.z() += 0.6 * (1 - r2);
     c.x() += 0.2 * (uniform(rng) - 0.5);
-    image.pose.R = Eigen::AngleAxisd(0.004 * (uniform(rng) - 0.5), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+    image.pose.R = Eigen::AngleAxisd(0.004 * (uniform(rng) - 0.5), Eigen::Vector3d::UnitX())
+                       .toRotationMatrix() *
                    image.pose.R;
     image.pose.t = -image.pose.R * c;
   }
@@ -108,8 +113,8 @@ TEST(PositionPriorBa, PriorsStraightenABentBlock) {
   PositionPriorBaOptions options;
   options.refine_distortion = false;
   const PositionPriorBaReport report = AdjustWithPositionPriors(b.mapped, b.priors, options);
-  std::printf("[ position priors ] %s; points %.3f m RMS from the truth before\n", report.Summary().c_str(),
-              points_before);
+  std::printf("[ position priors ] %s; points %.3f m RMS from the truth before\n",
+              report.Summary().c_str(), points_before);
   EXPECT_EQ(report.images, 16);
   EXPECT_EQ(report.priors, 16);
   EXPECT_GT(report.initial_centre_rms_m, 0.3);
@@ -158,7 +163,8 @@ TEST(SparseModelText, WritesWhatReadsBack) {
   SparseModel model = b.truth;
   model.cameras[1].p1 = 0.001;
   model.cameras[1].k3 = -0.01;  // FULL_OPENCV
-  const fs::path dir = fs::temp_directory_path() / ("aeroscan_sparse_text_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("aeroscan_sparse_text_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "cameras.bin") << "stale";  // a binary model would be read first
@@ -167,7 +173,8 @@ TEST(SparseModelText, WritesWhatReadsBack) {
   const SparseModel back = ReadSparseModel(dir.string());
   ASSERT_EQ(back.images.size(), model.images.size());
   ASSERT_EQ(back.points.size(), model.points.size());
-  EXPECT_EQ(back.cameras.at(1).DistortionCoefficients(), model.cameras.at(1).DistortionCoefficients());
+  EXPECT_EQ(back.cameras.at(1).DistortionCoefficients(),
+            model.cameras.at(1).DistortionCoefficients());
   for (const auto& [id, image] : model.images) {
     const SparseImage& other = back.images.at(id);
     EXPECT_EQ(other.name, image.name);

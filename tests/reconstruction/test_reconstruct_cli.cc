@@ -5,7 +5,6 @@
 
 #include <filesystem>
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "tests/apps/cli_runner.h"
@@ -28,15 +27,19 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   testing::TempDir dir;
   auto run = [&](const std::string& args) { return RunOk(dir, args); };
   run("scene --preset tower -o tower.ply");
-  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 -o plan.json");
+  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
+      "-o plan.json");
   run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
   const auto r = run("reconstruct --photos flight/images --known-poses flight/true/sparse -o rec");
   std::printf("%s", r.out.c_str());
-  run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o eval.json");
+  run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o "
+      "eval.json");
   const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
   const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
-  std::printf("mesh vs truth at 0.3 m: precision %.3f recall %.3f F %.3f\n", eval["scores"][1]["precision"].get<double>(),
-              eval["scores"][1]["recall"].get<double>(), eval["scores"][1]["f_score"].get<double>());
+  std::printf("mesh vs truth at 0.3 m: precision %.3f recall %.3f F %.3f\n",
+              eval["scores"][1]["precision"].get<double>(),
+              eval["scores"][1]["recall"].get<double>(),
+              eval["scores"][1]["f_score"].get<double>());
   EXPECT_EQ(summary["registered"].get<int>(), 24);
   EXPECT_GT(summary["fused_points"].get<long>(), 10000);
   EXPECT_GT(eval["scores"][1]["f_score"].get<double>(), 0.6);
@@ -50,17 +53,20 @@ TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
   auto run = [&](const std::string& args) { return RunOk(dir, args); };
   run("orbit --scene block --ring 85,62 --target-height 12 --step 24 -o plan.json");
   run("simulate --scene block --plan plan.json --image-width 480 --no-depth -o flight");
-  const auto r = run("coarse --photos flight/images -o rec --max-image-size 480 --position-accuracy 0.03,0.05");
+  const auto r = run(
+      "coarse --photos flight/images -o rec --max-image-size 480 --position-accuracy 0.03,0.05");
   std::printf("%s", r.out.c_str());
   const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
   EXPECT_EQ(summary["registered"].get<int>(), 15);
   ASSERT_TRUE(summary.contains("position_sigma_m"));
   EXPECT_EQ(summary["position_sigma_m"][2].get<double>(), 0.05);
-  const double aligned = summary["aligned_rms_m"].get<double>(), adjusted = summary["reference_rms_m"].get<double>();
+  const double aligned = summary["aligned_rms_m"].get<double>(),
+               adjusted = summary["reference_rms_m"].get<double>();
   EXPECT_GT(aligned, 0);
   EXPECT_LE(adjusted, aligned + 1e-6);
   EXPECT_LT(adjusted, 0.1);  // the simulator's GPS is exact
-  EXPECT_NE(summary["stages"][1]["details"].get<std::string>().find("position-prior adjustment"), std::string::npos);
+  EXPECT_NE(summary["stages"][1]["details"].get<std::string>().find("position-prior adjustment"),
+            std::string::npos);
   // The aligned model is kept; the adjusted one, in text, is what the later
   // stages used.
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec/colmap/aligned"));
@@ -81,15 +87,16 @@ TEST(ReconstructCli, BadPositionAccuracyIsBadInputNamingTheOption) {
   testing::TempDir dir;
   std::filesystem::create_directories(dir.path() / "photos");
   for (const char* value : {"0,0.02", "0.01", "a,b"}) {
-    const auto r = testing::RunAeroscan(std::string("reconstruct --photos photos -o rec --position-accuracy ") + value,
-                                        dir.path());
+    const auto r = testing::RunAeroscan(
+        std::string("reconstruct --photos photos -o rec --position-accuracy ") + value, dir.path());
     EXPECT_EQ(r.exit_code, 2) << value;
     EXPECT_NE(r.err.find("--position-accuracy"), std::string::npos) << r.err;
   }
   // Priors need positions to hold the cameras to; known poses have none.
   std::filesystem::create_directories(dir.path() / "known");
-  const auto r = testing::RunAeroscan("reconstruct --photos photos -o rec --known-poses known --position-accuracy 0.02,0.03",
-                                      dir.path());
+  const auto r = testing::RunAeroscan(
+      "reconstruct --photos photos -o rec --known-poses known --position-accuracy 0.02,0.03",
+      dir.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("reference positions"), std::string::npos) << r.err;
 }
@@ -98,8 +105,8 @@ TEST(ReconstructCli, BadSlantsAreBadInputNamingTheOptionAndWriteNothing) {
   testing::TempDir dir;
   std::filesystem::create_directories(dir.path() / "photos");
   for (const char* value : {"0,x", "0,,1", "0,3"}) {
-    const auto r =
-        testing::RunAeroscan(std::string("reconstruct --photos photos -o rec --slants ") + value, dir.path());
+    const auto r = testing::RunAeroscan(
+        std::string("reconstruct --photos photos -o rec --slants ") + value, dir.path());
     EXPECT_EQ(r.exit_code, 2) << value;
     EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("slant"), std::string::npos) << r.err;
@@ -110,11 +117,18 @@ TEST(ReconstructCli, BadSlantsAreBadInputNamingTheOptionAndWriteNothing) {
 TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunAeroscan("orbit --step 90 -o plan.json", dir.path()).exit_code, 0);
-  ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 96 --no-depth -o flight", dir.path()).exit_code, 0);
+  ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 96 --no-depth -o flight",
+                                 dir.path())
+                .exit_code,
+            0);
   const auto photos = dir.path() / "flight" / "images";
   // A photo of another size.
-  ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 128 --no-depth -o other", dir.path()).exit_code, 0);
-  std::filesystem::copy_file(dir.path() / "other" / "images" / "IMG_0002.JPG", photos / "IMG_0009.JPG");
+  ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 128 --no-depth -o other",
+                                 dir.path())
+                .exit_code,
+            0);
+  std::filesystem::copy_file(dir.path() / "other" / "images" / "IMG_0002.JPG",
+                             photos / "IMG_0009.JPG");
   auto r = testing::RunAeroscan("reconstruct --photos flight/images -o rec", dir.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("IMG_0009.JPG is 128x"), std::string::npos) << r.err;
@@ -129,7 +143,8 @@ TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
   EXPECT_NE(r.err.find("IMG_0005.JPG cannot be read"), std::string::npos) << r.err;
   // A prior mesh that is not there is named before any work starts.
   std::filesystem::remove(photos / "IMG_0005.JPG");
-  r = testing::RunAeroscan("reconstruct --photos flight/images --prior-mesh nowhere.ply -o rec3", dir.path());
+  r = testing::RunAeroscan("reconstruct --photos flight/images --prior-mesh nowhere.ply -o rec3",
+                           dir.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("nowhere.ply"), std::string::npos) << r.err;
 }

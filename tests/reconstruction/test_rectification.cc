@@ -1,5 +1,3 @@
-#include "reconstruction/rectification.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +7,7 @@
 #include <vector>
 
 #include "base/error.h"
+#include "reconstruction/rectification.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 #include "stereo/sgm.h"
@@ -38,7 +37,8 @@ struct Views {
   scenes::Pose left = scenes::PoseFromAttitude({{0, -85, 60}, 0, scenes::DegToRad(-33)});
   scenes::Pose right = scenes::PoseFromAttitude(
       {{85 * std::sin(scenes::DegToRad(15)), -85 * std::cos(scenes::DegToRad(15)), 58},
-       scenes::DegToRad(-15), scenes::DegToRad(-32)});
+       scenes::DegToRad(-15),
+       scenes::DegToRad(-32)});
 };
 
 TEST_F(RectificationOnBlock, PutsEveryPointOnOneRowWithDisparityFBOverZ) {
@@ -87,11 +87,13 @@ TEST_F(RectificationOnBlock, RemappedPhotoMatchesARenderOfTheRectifiedCamera) {
 TEST_F(RectificationOnBlock, TrueDisparityMapsBackToTheTrueDepth) {
   const Views v;
   const RectifiedPair pair = RectifyPair(v.camera, v.left, v.camera, v.right);
-  const scenes::RenderedImage rect = renderer_->Render(pair.camera, pair.left_pose, scenes::RenderOptions{});
+  const scenes::RenderedImage rect =
+      renderer_->Render(pair.camera, pair.left_pose, scenes::RenderOptions{});
   std::vector<float> disparity(rect.depth.size());
   for (size_t i = 0; i < disparity.size(); ++i) {
-    disparity[i] = std::isfinite(rect.depth[i]) ? static_cast<float>(pair.camera.fx * pair.baseline_m / rect.depth[i])
-                                                : std::numeric_limits<float>::quiet_NaN();
+    disparity[i] = std::isfinite(rect.depth[i])
+                       ? static_cast<float>(pair.camera.fx * pair.baseline_m / rect.depth[i])
+                       : std::numeric_limits<float>::quiet_NaN();
   }
   const std::vector<float> depth = DisparityToOriginalDepth(pair, disparity, v.camera, v.left);
   const scenes::RenderedImage truth = renderer_->Render(v.camera, v.left, scenes::RenderOptions{});
@@ -99,7 +101,8 @@ TEST_F(RectificationOnBlock, TrueDisparityMapsBackToTheTrueDepth) {
   for (size_t i = 0; i < depth.size(); ++i) {
     if (!std::isfinite(truth.depth[i])) continue;
     ++known;
-    if (std::isfinite(depth[i]) && std::abs(depth[i] - truth.depth[i]) < 0.005 * truth.depth[i]) ++good;
+    if (std::isfinite(depth[i]) && std::abs(depth[i] - truth.depth[i]) < 0.005 * truth.depth[i])
+      ++good;
   }
   EXPECT_GT(static_cast<double>(good) / known, 0.95);
 }
@@ -139,8 +142,9 @@ TEST_F(RectificationOnBlock, SgmOnARenderedUnrectifiedPairGivesTrueDepthInTheLef
   stereo::SgmOptions sgm;
   sgm.num_disparities = 64;
   sgm.threads = 2;
-  const stereo::SgmResult result = stereo::ComputeDisparity(rectified(left_image, pair.left_map_x, pair.left_map_y),
-                                                            rectified(right_image, pair.right_map_x, pair.right_map_y), sgm);
+  const stereo::SgmResult result =
+      stereo::ComputeDisparity(rectified(left_image, pair.left_map_x, pair.left_map_y),
+                               rectified(right_image, pair.right_map_x, pair.right_map_y), sgm);
   std::vector<float> disparity = result.disparity.data;
   for (size_t i = 0; i < disparity.size(); ++i) {
     if (!std::isfinite(pair.left_map_x[i])) disparity[i] = std::numeric_limits<float>::quiet_NaN();
@@ -176,7 +180,8 @@ TEST_F(RectificationOnBlock, DisparityOffsetShiftsTheRightViewAndComesBackInTheD
       if (!std::isfinite(z)) continue;
       const Eigen::Vector3d p = v.left.ToWorld(z * v.camera.Unproject({x + 0.5, y + 0.5}));
       const Eigen::Vector2d pr = pair.camera.Project(pair.right_pose.ToCamera(p));
-      const int rx = static_cast<int>(std::floor(pr.x() + offset)), ry = static_cast<int>(std::floor(pr.y()));
+      const int rx = static_cast<int>(std::floor(pr.x() + offset)),
+                ry = static_cast<int>(std::floor(pr.y()));
       if (rx < 0 || ry < 0 || rx >= pair.camera.width || ry >= pair.camera.height) continue;
       const size_t i = static_cast<size_t>(ry) * pair.camera.width + rx;
       if (!std::isfinite(pair.right_map_x[i])) continue;
@@ -188,19 +193,22 @@ TEST_F(RectificationOnBlock, DisparityOffsetShiftsTheRightViewAndComesBackInTheD
   }
   EXPECT_GT(checked, 200);
   // Disparities measured against the shifted view give the true depth.
-  const scenes::RenderedImage rect = renderer_->Render(pair.camera, pair.left_pose, scenes::RenderOptions{});
+  const scenes::RenderedImage rect =
+      renderer_->Render(pair.camera, pair.left_pose, scenes::RenderOptions{});
   std::vector<float> disparity(rect.depth.size());
   for (size_t i = 0; i < disparity.size(); ++i) {
-    disparity[i] = std::isfinite(rect.depth[i])
-                       ? static_cast<float>(pair.camera.fx * pair.baseline_m / rect.depth[i] - offset)
-                       : std::numeric_limits<float>::quiet_NaN();
+    disparity[i] =
+        std::isfinite(rect.depth[i])
+            ? static_cast<float>(pair.camera.fx * pair.baseline_m / rect.depth[i] - offset)
+            : std::numeric_limits<float>::quiet_NaN();
   }
   const std::vector<float> depth = DisparityToOriginalDepth(pair, disparity, v.camera, v.left);
   long good = 0, known = 0;
   for (size_t i = 0; i < depth.size(); ++i) {
     if (!std::isfinite(image.depth[i])) continue;
     ++known;
-    if (std::isfinite(depth[i]) && std::abs(depth[i] - image.depth[i]) < 0.005 * image.depth[i]) ++good;
+    if (std::isfinite(depth[i]) && std::abs(depth[i] - image.depth[i]) < 0.005 * image.depth[i])
+      ++good;
   }
   EXPECT_GT(static_cast<double>(good) / known, 0.95);
   EXPECT_THROW(SetDisparityOffset(&pair, -1, v.camera, v.right), BadInputError);

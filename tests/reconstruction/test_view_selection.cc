@@ -1,8 +1,7 @@
-#include "reconstruction/view_selection.h"
-
 #include <gtest/gtest.h>
 
 #include "base/error.h"
+#include "reconstruction/view_selection.h"
 
 namespace aeroscan::reconstruction {
 namespace {
@@ -47,8 +46,8 @@ TEST(ViewSelection, PrefersPairsNearTheBestAngle) {
 
 TEST(ViewSelection, DropsPairsOutsideTheAngleRangeAndImagesWithTooFewSources) {
   ViewSelectionOptions options;
-  options.min_angle_deg = 4;   // the neighbour 1 m away (5.7 deg) qualifies...
-  options.max_angle_deg = 7;   // ...and nothing further
+  options.min_angle_deg = 4;  // the neighbour 1 m away (5.7 deg) qualifies...
+  options.max_angle_deg = 7;  // ...and nothing further
   options.best_angle_deg = 5;
   options.min_sources = 2;
   const auto selections = SelectViews(LineOfCameras(5), options);

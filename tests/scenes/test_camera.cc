@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "scenes/camera.h"
 #include "base/error.h"
+#include "scenes/camera.h"
 #include "scenes/pose.h"
 
 namespace aeroscan::scenes {
@@ -232,9 +232,9 @@ TEST(Camera, DistortFollowsOpenCvsFormula) {
 }
 
 TEST(Camera, CheckRejectsNonFiniteOrHugeDistortionTerms) {
-  const std::pair<const char*, double Camera::*> terms[] = {{"k3", &Camera::k3}, {"k4", &Camera::k4},
-                                                            {"k5", &Camera::k5}, {"k6", &Camera::k6},
-                                                            {"p1", &Camera::p1}, {"p2", &Camera::p2}};
+  const std::pair<const char*, double Camera::*> terms[] = {
+      {"k3", &Camera::k3}, {"k4", &Camera::k4}, {"k5", &Camera::k5},
+      {"k6", &Camera::k6}, {"p1", &Camera::p1}, {"p2", &Camera::p2}};
   for (const auto& [name, member] : terms) {
     for (double bad : {kNaN, 3.0}) {
       Camera c = ValidCamera();
@@ -275,13 +275,17 @@ TEST(Camera, CameraFromColmapNamesWhatIsWrong) {
     CameraFromColmap("OPENCV_FISHEYE", 100, 80, {90, 90, 50, 40, 0, 0, 0, 0}, "cameras.txt:4");
     ADD_FAILURE() << "a fisheye model was accepted";
   } catch (const BadInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("cameras.txt:4: camera model OPENCV_FISHEYE"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cameras.txt:4: camera model OPENCV_FISHEYE"),
+              std::string::npos)
+        << e.what();
   }
   try {
     CameraFromColmap("FULL_OPENCV", 100, 80, {90, 90, 50, 40, 0, 0, 0, 0}, "cameras.txt:4");
     ADD_FAILURE() << "a short parameter list was accepted";
   } catch (const BadInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("FULL_OPENCV takes 12 parameters, found 8"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("FULL_OPENCV takes 12 parameters, found 8"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -307,7 +311,8 @@ TEST(Camera, OneTableOfColmapModelsServesNamesIdsAndParameterCounts) {
   }
   EXPECT_EQ(FindColmapCameraModel(11), nullptr);
   EXPECT_EQ(FindColmapCameraModel(std::string("PINHOLE_X")), nullptr);
-  EXPECT_EQ(SupportedColmapModelList(), "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
+  EXPECT_EQ(SupportedColmapModelList(),
+            "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or FULL_OPENCV");
 }
 
 TEST(Camera, ProjectThenUnprojectRecoversTheRay) {

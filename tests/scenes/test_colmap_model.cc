@@ -7,8 +7,8 @@
 #include <random>
 #include <string>
 
-#include "scenes/colmap_model.h"
 #include "base/error.h"
+#include "scenes/colmap_model.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::scenes {

@@ -25,8 +25,8 @@ TEST(FreeSpaceMap, ARayMarksFreeThenOccupiedAndLeavesTheRestUnknown) {
   EXPECT_EQ(map.State({5, 0, 10}), SpaceState::kFree);
   EXPECT_EQ(map.State({19.75, 0, 10}), SpaceState::kFree);
   EXPECT_EQ(map.State({20.25, 0, 10}), SpaceState::kOccupied);
-  EXPECT_EQ(map.State({22, 0, 10}), SpaceState::kUnknown);   // behind the wall
-  EXPECT_EQ(map.State({5, 10, 10}), SpaceState::kUnknown);   // no ray went there
+  EXPECT_EQ(map.State({22, 0, 10}), SpaceState::kUnknown);  // behind the wall
+  EXPECT_EQ(map.State({5, 10, 10}), SpaceState::kUnknown);  // no ray went there
   EXPECT_EQ(map.State({5, 0, 20}), SpaceState::kUnknown);
 }
 
@@ -38,18 +38,21 @@ TEST(FreeSpaceMap, VolumesAddUpToTheBox) {
   EXPECT_GT(v.occupied_m3, 0);
   EXPECT_GT(v.unknown_m3, v.free_m3);
   EXPECT_NEAR(v.free_m3 + v.occupied_m3 + v.unknown_m3, (hi - lo).prod(), 1e-6);
-  // The wall's voxels: a 4.5 m x 4.5 m face (endpoints -2..2 fill the voxels -2..2.5), one voxel thick.
+  // The wall's voxels: a 4.5 m x 4.5 m face (endpoints -2..2 fill the voxels -2..2.5), one voxel
+  // thick.
   EXPECT_NEAR(v.occupied_m3, 4.5 * 4.5 * 0.5, 1.0);
 }
 
 TEST(FreeSpaceMap, WritesAndReadsBackTheSameMap) {
   const FreeSpaceMap map = WallScan();
-  const std::string path = (std::filesystem::temp_directory_path() / "aeroscan_free_space_test.bt").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "aeroscan_free_space_test.bt").string();
   map.Write(path);
   const FreeSpaceMap back = FreeSpaceMap::Read(path);
   EXPECT_DOUBLE_EQ(back.resolution(), 0.5);
   EXPECT_EQ(back.leaf_count(), map.leaf_count());
-  for (const Eigen::Vector3d p : {Eigen::Vector3d(5, 0, 10), Eigen::Vector3d(20.25, 0, 10), Eigen::Vector3d(5, 10, 10)})
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(5, 0, 10), Eigen::Vector3d(20.25, 0, 10), Eigen::Vector3d(5, 10, 10)})
     EXPECT_EQ(back.State(p), map.State(p));
   std::filesystem::remove(path);
 }

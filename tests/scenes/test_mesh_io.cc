@@ -310,7 +310,8 @@ TEST(MeshIo, RoundTripsPointCloudWithNormalsAndColours) {
   EXPECT_EQ(back.vertex_colors, cloud.vertex_colors);
   EXPECT_EQ(back.vertices[1], cloud.vertices[1]);
   // A cloud is not a mesh: ReadMesh refuses it by name.
-  EXPECT_NE(ErrorMessage([&] { ReadMesh(dir.File("cloud.ply")); }).find("cloud.ply"), std::string::npos);
+  EXPECT_NE(ErrorMessage([&] { ReadMesh(dir.File("cloud.ply")); }).find("cloud.ply"),
+            std::string::npos);
   EXPECT_THROW(ReadPointCloud(dir.File("none.ply")), BadInputError);
 }
 

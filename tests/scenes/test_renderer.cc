@@ -1,5 +1,3 @@
-#include "scenes/renderer.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +5,7 @@
 #include <memory>
 
 #include "base/error.h"
+#include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
 
 namespace aeroscan::scenes {
@@ -15,7 +14,8 @@ namespace {
 using Eigen::Vector3d;
 
 // Distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
-double PointTriangleDistance(const Vector3d& p, const Vector3d& a, const Vector3d& b, const Vector3d& c) {
+double PointTriangleDistance(const Vector3d& p, const Vector3d& a, const Vector3d& b,
+                             const Vector3d& c) {
   const Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return (p - a).norm();
@@ -39,7 +39,8 @@ double PointTriangleDistance(const Vector3d& p, const Vector3d& a, const Vector3
 double DistanceToMesh(const Mesh& mesh, const Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& f : mesh.triangles) {
-    best = std::min(best, PointTriangleDistance(p, mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]));
+    best = std::min(best, PointTriangleDistance(p, mesh.vertices[f[0]], mesh.vertices[f[1]],
+                                                mesh.vertices[f[2]]));
   }
   return best;
 }
@@ -54,8 +55,10 @@ Mesh GroundWithBox() {
   m.triangles = {{0, 1, 2}, {0, 2, 3}};
   // A 4 m cube at the origin.
   const int o = 4;
-  for (int i = 0; i < 8; ++i) m.vertices.emplace_back((i & 1) ? 2 : -2, (i & 2) ? 2 : -2, (i & 4) ? 4 : 0);
-  const int faces[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+  for (int i = 0; i < 8; ++i)
+    m.vertices.emplace_back((i & 1) ? 2 : -2, (i & 2) ? 2 : -2, (i & 4) ? 4 : 0);
+  const int faces[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
+                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
   for (const auto& f : faces) {
     m.triangles.emplace_back(o + f[0], o + f[1], o + f[2]);
     m.triangles.emplace_back(o + f[0], o + f[2], o + f[3]);
@@ -107,7 +110,8 @@ TEST_F(RendererOnBlock, DepthIsCorrectWithLensDistortion) {
     for (int x = 0; x < camera.width; x += 4) {
       const float z = image.depth[y * camera.width + x];
       if (!std::isfinite(z)) continue;
-      worst = std::max(worst, DistanceToMesh(scene_->mesh, BackProject(camera, pose, x + 0.5, y + 0.5, z)));
+      worst = std::max(
+          worst, DistanceToMesh(scene_->mesh, BackProject(camera, pose, x + 0.5, y + 0.5, z)));
     }
   }
   EXPECT_LT(worst, 1e-3);
@@ -122,7 +126,8 @@ TEST_F(RendererOnBlock, StereoDisparityMatchesGeometry) {
   const StereoPair pair = RenderStereoPair(renderer, camera, left, 2.0, options);
   // The right camera sits 2 m along the left camera's x axis, same rotation.
   EXPECT_NEAR((pair.right_pose.Center() - pair.left_pose.Center()).norm(), 2.0, 1e-9);
-  EXPECT_NEAR((pair.right_pose.Center() - pair.left_pose.Center()).dot(left.R.row(0).transpose()), 2.0, 1e-9);
+  EXPECT_NEAR((pair.right_pose.Center() - pair.left_pose.Center()).dot(left.R.row(0).transpose()),
+              2.0, 1e-9);
   int checked = 0, consistent = 0;
   double photometric = 0;
   for (int y = 0; y < camera.height; ++y) {
@@ -142,12 +147,14 @@ TEST_F(RendererOnBlock, StereoDisparityMatchesGeometry) {
       const size_t j = static_cast<size_t>(y) * camera.width + xr;
       if (std::abs(pair.right.depth[j] - pair.left.depth[i]) > 0.05f * pair.left.depth[i]) continue;
       ++consistent;
-      for (int c = 0; c < 3; ++c) photometric += std::abs(pair.left.rgb[3 * i + c] - pair.right.rgb[3 * j + c]);
+      for (int c = 0; c < 3; ++c)
+        photometric += std::abs(pair.left.rgb[3 * i + c] - pair.right.rgb[3 * j + c]);
     }
   }
   EXPECT_GT(checked, 20000);
   ASSERT_GT(consistent, 15000);
-  EXPECT_LT(photometric / (3.0 * consistent), 12.0) << "mean absolute colour difference, 8-bit levels";
+  EXPECT_LT(photometric / (3.0 * consistent), 12.0)
+      << "mean absolute colour difference, 8-bit levels";
 }
 
 TEST_F(RendererOnBlock, IsDeterministicAndIndependentOfThreadCount) {
@@ -195,7 +202,8 @@ TEST(Renderer, CastShadowDarkensTheGroundBehindABox) {
   const RenderedImage unshadowed = renderer.Render(camera, pose, options);
   const Eigen::Vector2d px = camera.Project(pose.ToCamera(Vector3d(-5, 0, 0)));
   const size_t i = static_cast<size_t>(px.y()) * camera.width + static_cast<size_t>(px.x());
-  EXPECT_GT(unshadowed.rgb[3 * i] + unshadowed.rgb[3 * i + 1] + unshadowed.rgb[3 * i + 2], shadowed * 1.3);
+  EXPECT_GT(unshadowed.rgb[3 * i] + unshadowed.rgb[3 * i + 1] + unshadowed.rgb[3 * i + 2],
+            shadowed * 1.3);
 }
 
 TEST(Renderer, MissedRaysAreSkyWithInfiniteDepth) {

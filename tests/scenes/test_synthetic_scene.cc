@@ -1,5 +1,3 @@
-#include "scenes/synthetic_scene.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +7,7 @@
 #include "base/error.h"
 #include "scenes/mesh_io.h"
 #include "scenes/renderer.h"
+#include "scenes/synthetic_scene.h"
 
 namespace aeroscan::scenes {
 namespace {
@@ -27,7 +26,8 @@ double AreaWithNormalZ(const Mesh& mesh, double lo, double hi, double min_z = -1
     const Eigen::Vector3d n = mesh.FaceNormal(i);
     const double nz = n.z() / n.norm();
     const Eigen::Vector3i& f = mesh.triangles[i];
-    const double z = (mesh.vertices[f[0]].z() + mesh.vertices[f[1]].z() + mesh.vertices[f[2]].z()) / 3;
+    const double z =
+        (mesh.vertices[f[0]].z() + mesh.vertices[f[1]].z() + mesh.vertices[f[2]].z()) / 3;
     if (nz >= lo && nz <= hi && z > min_z) area += 0.5 * n.norm();
   }
   return area;
@@ -37,8 +37,10 @@ TEST(SyntheticScene, SameSeedGivesTheSameMeshBitForBit) {
   const Scene a = Make("block", 7), b = Make("block", 7);
   ASSERT_EQ(a.mesh.vertices.size(), b.mesh.vertices.size());
   ASSERT_EQ(a.mesh.triangles.size(), b.mesh.triangles.size());
-  for (size_t i = 0; i < a.mesh.vertices.size(); ++i) EXPECT_EQ(a.mesh.vertices[i], b.mesh.vertices[i]);
-  for (size_t i = 0; i < a.mesh.triangles.size(); ++i) EXPECT_EQ(a.mesh.triangles[i], b.mesh.triangles[i]);
+  for (size_t i = 0; i < a.mesh.vertices.size(); ++i)
+    EXPECT_EQ(a.mesh.vertices[i], b.mesh.vertices[i]);
+  for (size_t i = 0; i < a.mesh.triangles.size(); ++i)
+    EXPECT_EQ(a.mesh.triangles[i], b.mesh.triangles[i]);
   const Scene c = Make("block", 8);
   EXPECT_NE(a.mesh.vertices.size() == c.mesh.vertices.size() &&
                 std::equal(a.mesh.vertices.begin(), a.mesh.vertices.end(), c.mesh.vertices.begin()),
@@ -104,7 +106,8 @@ double TexturedBlockFraction(const RenderedImage& image) {
         for (int x = bx; x < bx + 16; ++x) {
           const size_t i = static_cast<size_t>(y) * image.width + x;
           if (!std::isfinite(image.depth[i])) sky = true;
-          const double g = 0.299 * image.rgb[3 * i] + 0.587 * image.rgb[3 * i + 1] + 0.114 * image.rgb[3 * i + 2];
+          const double g = 0.299 * image.rgb[3 * i] + 0.587 * image.rgb[3 * i + 1] +
+                           0.114 * image.rgb[3 * i + 2];
           sum += g;
           sum2 += g * g;
         }
@@ -124,11 +127,14 @@ TEST(SyntheticScene, PhotosHaveNoLargeUniformAreas) {
   RenderOptions options;
   options.noise_sigma = 0;  // judge the texture, not the sensor noise
   const Camera camera = Camera::FromFov(640, 480, DegToRad(70));
-  struct View { Eigen::Vector3d c; double heading, pitch; };
-  for (const View& v : {View{{0, 0, 60}, 0, -90}, View{{-80, -80, 50}, 45, -30},
-                        View{{30, -70, 30}, 0, -15}}) {
-    const RenderedImage image =
-        renderer.Render(camera, PoseFromAttitude({v.c, DegToRad(v.heading), DegToRad(v.pitch)}), options);
+  struct View {
+    Eigen::Vector3d c;
+    double heading, pitch;
+  };
+  for (const View& v :
+       {View{{0, 0, 60}, 0, -90}, View{{-80, -80, 50}, 45, -30}, View{{30, -70, 30}, 0, -15}}) {
+    const RenderedImage image = renderer.Render(
+        camera, PoseFromAttitude({v.c, DegToRad(v.heading), DegToRad(v.pitch)}), options);
     EXPECT_GT(TexturedBlockFraction(image), 0.95) << "view from " << v.c.transpose();
   }
 }
@@ -155,7 +161,8 @@ TEST(SyntheticScene, WrittenSceneLoadsBackWithGeoreferenceAndMaterials) {
   const Scene loaded = LoadOrGenerateScene(path, 0);
   EXPECT_EQ(loaded.mesh.triangles.size(), s.mesh.triangles.size());
   EXPECT_EQ(loaded.mesh.face_materials, s.mesh.face_materials);
-  EXPECT_NEAR(loaded.georeference.origin().latitude_deg, s.georeference.origin().latitude_deg, 1e-12);
+  EXPECT_NEAR(loaded.georeference.origin().latitude_deg, s.georeference.origin().latitude_deg,
+              1e-12);
   EXPECT_NEAR(loaded.max_height_m, s.max_height_m, 1e-9);
   std::filesystem::remove_all(dir);
 }

@@ -243,7 +243,9 @@ TEST(Sgm, SpeckleFilterRemovesSmallRegionsOnly) {
   EXPECT_LT(CountValid(filtered.disparity), CountValid(none.disparity));
   for (std::size_t i = 0; i < none.disparity.data.size(); ++i) {
     const float f = filtered.disparity.data[i];
-    if (std::isfinite(f)) ASSERT_EQ(f, none.disparity.data[i]);  // only removes
+    if (std::isfinite(f)) {
+      ASSERT_EQ(f, none.disparity.data[i]);  // only removes
+    }
   }
 }
 
@@ -266,7 +268,9 @@ TEST(Sgm, MedianFilterChangesValuesAndFillHolesMakesMapDense) {
   EXPECT_EQ(CountValid(dense.disparity), 160 * 80);
   EXPECT_DOUBLE_EQ(dense.stats.valid_fraction, 1.0);
   for (std::size_t i = 0; i < dense.disparity.data.size(); ++i) {
-    if (std::isnan(med.disparity.data[i])) ASSERT_EQ(dense.confidence.data[i], 0.0f);
+    if (std::isnan(med.disparity.data[i])) {
+      ASSERT_EQ(dense.confidence.data[i], 0.0f);
+    }
   }
 }
 
@@ -311,7 +315,9 @@ TEST(Sgm, SubpixelOffTurnsOutputIntoIntegers) {
   o.subpixel = false;
   o.median_filter = false;
   for (float v : ComputeDisparity(p.left, p.right, o).disparity.data) {
-    if (std::isfinite(v)) ASSERT_EQ(v, std::round(v));
+    if (std::isfinite(v)) {
+      ASSERT_EQ(v, std::round(v));
+    }
   }
 }
 
@@ -423,9 +429,9 @@ TEST(SgmPrior, RejectsNanAndWrongSize) {
 
 TEST(Sgm, RejectsBadInput) {
   const Image a = Image::Grey8(64, 32), b = Image::Grey8(63, 32);
-  EXPECT_THROW(ComputeDisparity(a, b, Basic(16)), BadInputError);  // size mismatch
+  EXPECT_THROW(ComputeDisparity(a, b, Basic(16)), BadInputError);              // size mismatch
   EXPECT_THROW(ComputeDisparity(Image(), Image(), Basic(16)), BadInputError);  // empty
-  EXPECT_THROW(ComputeDisparity(a, a, Basic(65)), BadInputError);  // wider than image
+  EXPECT_THROW(ComputeDisparity(a, a, Basic(65)), BadInputError);              // wider than image
   Image c = Image::Grey16(64, 32);
   EXPECT_THROW(ComputeDisparity(a, c, Basic(16)), BadInputError);  // depth mismatch
   Image short_buffer = Image::Grey8(64, 32);
@@ -457,7 +463,8 @@ TEST(SgmOptions, CheckNamesTheBrokenField) {
   o = SgmOptions();
   o.p2 = o.p1 - 1;
   // The project's one option-check format: owner::field = value: rule.
-  EXPECT_EQ(message(o), "SgmOptions::p2 = " + std::to_string(o.p2) + ": must be >= p1 (" + std::to_string(o.p1) + ")");
+  EXPECT_EQ(message(o), "SgmOptions::p2 = " + std::to_string(o.p2) + ": must be >= p1 (" +
+                            std::to_string(o.p1) + ")");
   o = SgmOptions();
   o.num_paths = 16;
   o.p2 = 4050;

@@ -55,8 +55,8 @@ TEST(StereoCli, BadInputIsOneLineExitTwoAndNoOutput) {
       "stereo a/im0.png missing.png --num-disparities 16 -o d.pfm",  // unreadable
       "stereo a/im0.png a/meta.json --num-disparities 16 -o d.pfm",  // not an image
       "stereo a/im0.png a/im1.png --num-disparities 16 --preset best -o d.pfm",  // unknown preset
-      "stereo a/im0.png a/im1.png --num-disparities 16 --slants 0,x -o d.pfm",    // not a number
-      "stereo a/im0.png a/im1.png --num-disparities 16 --slants 0,3 -o d.pfm",    // out of range
+      "stereo a/im0.png a/im1.png --num-disparities 16 --slants 0,x -o d.pfm",   // not a number
+      "stereo a/im0.png a/im1.png --num-disparities 16 --slants 0,3 -o d.pfm",   // out of range
   };
   for (const char* c : cases) {
     const auto r = RunAeroscan(c, dir.path());
@@ -79,7 +79,8 @@ TEST(StereoCli, KernelsTheCpuLacksAreBadInput) {
                {"avx2", internal::CpuHasAvx2() && internal::Avx2Kernels() != nullptr}};
   for (const auto& c : cases) {
     const auto r = RunAeroscan(
-        std::string("stereo a/im0.png a/im1.png --num-disparities 16 --isa ") + c.isa + " -o d.pfm", dir.path());
+        std::string("stereo a/im0.png a/im1.png --num-disparities 16 --isa ") + c.isa + " -o d.pfm",
+        dir.path());
     if (c.available) {
       EXPECT_EQ(r.exit_code, 0) << c.isa << "\n" << r.err;
     } else {
@@ -97,9 +98,13 @@ TEST(StereoCli, KernelsTheCpuLacksAreBadInput) {
 TEST(StereoCli, AccuratePresetGivesADenseMap) {
   TempDir dir;
   WritePair(dir.path() / "pair", 96, 48, 6);
-  ASSERT_EQ(RunAeroscan("stereo pair/im0.png pair/im1.png --num-disparities 16 -o fast.pfm", dir.path()).exit_code, 0);
-  const auto r = RunAeroscan("stereo pair/im0.png pair/im1.png --num-disparities 16 --preset accurate -o acc.pfm",
-                             dir.path());
+  ASSERT_EQ(
+      RunAeroscan("stereo pair/im0.png pair/im1.png --num-disparities 16 -o fast.pfm", dir.path())
+          .exit_code,
+      0);
+  const auto r = RunAeroscan(
+      "stereo pair/im0.png pair/im1.png --num-disparities 16 --preset accurate -o acc.pfm",
+      dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto invalid = [](const FloatImage& d) {
     long n = 0;
