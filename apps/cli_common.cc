@@ -6,9 +6,12 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
+#include <string_view>
 
 #include "base/error.h"
+#include "base/number_parsing.h"
 
 namespace aeroscan::apps {
 
@@ -50,14 +53,15 @@ std::vector<double> ParseNumberList(const std::string& text, size_t count,
   std::stringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) {
-    try {
-      size_t used = 0;
-      values.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw BadInputError(option + " '" + text + "': '" + item + "' is not a number");
-    }
-    if (!std::isfinite(values.back())) throw BadInputError(option + " '" + text + "': not finite");
+    // Blanks around an item are allowed ("--ring 50, 40"); "50x" and "nan" are not.
+    const size_t first = item.find_first_not_of(" \t"), last = item.find_last_not_of(" \t");
+    const std::optional<double> value =
+        first == std::string::npos
+            ? std::nullopt
+            : ParseNumber(std::string_view(item).substr(first, last - first + 1));
+    if (!value)
+      throw BadInputError(option + " '" + text + "': '" + item + "' is not a finite number");
+    values.push_back(*value);
   }
   if (count != 0 && values.size() != count) {
     throw BadInputError(option + " '" + text + "': expected " + std::to_string(count) +

@@ -12,6 +12,7 @@
 
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "base/number_parsing.h"
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
 #include "drone_io/xml_lite.h"
@@ -165,12 +166,12 @@ double Number(const xml::Element* parent, const char* local, const std::string& 
     }
     return fallback;
   }
-  double v = 0;
-  if (!ParseDouble(e->Trimmed(), v)) {
+  const std::optional<double> v = ParseNumber(e->Trimmed());
+  if (!v) {
     throw BadInputError(source + ": line " + std::to_string(e->line) + ": <" + e->name + "> \"" +
                         e->Trimmed().substr(0, 20) + "\" is not a number");
   }
-  return v;
+  return *v;
 }
 
 std::string Text(const xml::Element* parent, const char* local) {
@@ -184,14 +185,16 @@ std::vector<double> NumberList(const std::string& text, const xml::Element* e,
   std::istringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) {
-    double v = 0;
     const size_t a = item.find_first_not_of(" \t\r\n");
     const size_t b = item.find_last_not_of(" \t\r\n");
-    if (a == std::string::npos || !ParseDouble(item.substr(a, b - a + 1), v)) {
+    const std::optional<double> v = a == std::string::npos
+                                        ? std::nullopt
+                                        : ParseNumber(std::string_view(item).substr(a, b - a + 1));
+    if (!v) {
       throw BadInputError(source + ": line " + std::to_string(e->line) + ": <" + e->name + "> \"" +
                           text.substr(0, 40) + "\" is not a comma-separated number list");
     }
-    out.push_back(v);
+    out.push_back(*v);
   }
   return out;
 }

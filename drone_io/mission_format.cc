@@ -38,15 +38,6 @@ double WrapDeg180(double deg) {
   return d > 180.0 ? d - 360.0 : d;
 }
 
-bool ParseDouble(const std::string& text, double& out) {
-  if (text.empty()) return false;
-  const char* begin = text.data();
-  const char* end = begin + text.size();
-  if (*begin == '+') ++begin;
-  const auto result = std::from_chars(begin, end, out);
-  return result.ec == std::errc() && result.ptr == end && std::isfinite(out);
-}
-
 }  // namespace internal
 
 namespace {

@@ -38,8 +38,6 @@ std::string Fixed(double value, int decimals);
 double WrapDeg360(double deg);
 // Heading in (-180, 180].
 double WrapDeg180(double deg);
-// Parses a whole field as a finite number; false on anything else.
-bool ParseDouble(const std::string& text, double& out);
 
 std::string WriteQgcPlan(const GeoMission& m, const ExportOptions& options);
 GeoMission ReadQgcPlan(const std::string& text, const std::string& source);

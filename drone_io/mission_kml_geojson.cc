@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "base/error.h"
+#include "base/number_parsing.h"
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
 #include "drone_io/xml_lite.h"
@@ -135,10 +136,9 @@ GeoMission ReadKml(const std::string& text, const std::string& source) {
       std::istringstream parts(tuple);
       std::string item;
       while (std::getline(parts, item, ',')) {
-        double d = 0;
-        if (!ParseDouble(item, d))
-          fail(c, "coordinate \"" + tuple.substr(0, 40) + "\" is not lon,lat[,alt]");
-        v.push_back(d);
+        const std::optional<double> d = ParseNumber(item);
+        if (!d) fail(c, "coordinate \"" + tuple.substr(0, 40) + "\" is not lon,lat[,alt]");
+        v.push_back(*d);
       }
       if (v.size() < 2 || v.size() > 3 || std::abs(v[1]) > 90 || std::abs(v[0]) > 180) {
         fail(c, "coordinate \"" + tuple.substr(0, 40) + "\" is not lon,lat[,alt] in degrees");
@@ -169,10 +169,10 @@ GeoMission ReadKml(const std::string& text, const std::string& source) {
     auto number = [&](const std::string& key, double fallback) {
       const auto it = data.find(key);
       if (it == data.end()) return fallback;
-      double v = 0;
-      if (!ParseDouble(it->second, v))
+      const std::optional<double> v = ParseNumber(it->second);
+      if (!v)
         fail(pm, "ExtendedData " + key + " \"" + it->second.substr(0, 20) + "\" is not a number");
-      return v;
+      return *v;
     };
     std::vector<const xml::Element*> points, lines;
     pm->Find("Point", points);

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "base/error.h"
+#include "base/number_parsing.h"
 #include "drone_io/mission_internal.h"
 
 namespace aeroscan::drone_io::internal {
@@ -108,11 +109,9 @@ GeoMission ReadLitchiCsv(const std::string& text, const std::string& source) {
            std::to_string(header.size()));
     }
     auto number = [&](int c) {
-      double v = 0;
-      if (!ParseDouble(Strip(cols[c]), v)) {
-        fail(Strip(header[c]) + " \"" + cols[c].substr(0, 20) + "\" is not a number");
-      }
-      return v;
+      const std::optional<double> v = ParseNumber(Strip(cols[c]));
+      if (!v) fail(Strip(header[c]) + " \"" + cols[c].substr(0, 20) + "\" is not a number");
+      return *v;
     };
     GeoWaypoint w;
     w.point.latitude_deg = number(c_lat);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "base/error.h"
+#include "base/number_parsing.h"
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
 
@@ -380,9 +381,11 @@ GeoMission ReadWpl(const std::string& text, const std::string& source) {
         v[k] = std::nan("");
         continue;
       }
-      if (!ParseDouble(cols[k], v[k]))
+      const std::optional<double> parsed = ParseNumber(cols[k]);
+      if (!parsed)
         fail("column " + std::to_string(k + 1) + " \"" + cols[k].substr(0, 20) +
              "\" is not a number");
+      v[k] = *parsed;
     }
     for (int k : {0, 1, 2, 3, 11}) {
       if (v[k] != std::floor(v[k]) || std::abs(v[k]) > 1e6)

@@ -13,6 +13,7 @@
 #include <system_error>
 
 #include "base/error.h"
+#include "base/number_parsing.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -49,22 +50,13 @@ std::string Fixed(double value, int decimals, bool explicit_plus) {
   return s;
 }
 
-// Parses DJI's number strings ("+44.47", "-90.00", "45.03159568");
-// empty when the text is not a number.
-std::optional<double> ParseNumber(std::string text) {
-  const auto first = text.find_first_not_of(" \t");
-  if (first == std::string::npos) return std::nullopt;
-  text.erase(0, first);
-  if (text[0] == '+') text.erase(0, 1);
-  double value = 0;
-  const auto res = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (res.ec != std::errc() || !std::isfinite(value)) return std::nullopt;
-  return value;
-}
-
+// A metadata string without the blanks and NULs cameras pad it with, so
+// DJI's number strings ("+44.47", "-90.00", "45.03159568") parse whole.
 std::string Trim(std::string s) {
-  const auto last = s.find_last_not_of(std::string(" \0", 2));
+  const std::string pad(" \t\0", 3);
+  const auto last = s.find_last_not_of(pad);
   s.erase(last == std::string::npos ? 0 : last + 1);
+  s.erase(0, s.find_first_not_of(pad) == std::string::npos ? s.size() : s.find_first_not_of(pad));
   return s;
 }
 
@@ -318,7 +310,7 @@ std::optional<DewarpData> ParseDewarpData(const std::string& text) {
   size_t n = 0;
   while (std::getline(in, item, ',')) {
     if (n == 9) return std::nullopt;
-    const std::optional<double> value = ParseNumber(item);
+    const std::optional<double> value = ParseNumber(Trim(item));
     if (!value || !std::isfinite(*value)) return std::nullopt;
     *fields[n++] = *value;
   }
