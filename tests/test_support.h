@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "base/error.h"
@@ -45,6 +46,11 @@ class TempDir {
 inline std::filesystem::path DataDir() {
   const char* env = std::getenv("AEROSCAN_DATA_DIR");
   return env ? std::filesystem::path(env) : std::filesystem::path("../shared/data");
+}
+
+inline std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 inline void WriteText(const std::string& path, const std::string& text) {

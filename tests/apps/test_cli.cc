@@ -5,6 +5,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "drone_io/photo_metadata.h"
 #include "scenes/flight_plan.h"
@@ -46,14 +49,31 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, HelpListsEveryCommand) {
+  // Every command a user can run, in the order --help shows them. A command
+  // added without a line here, or one that stops being registered, fails.
+  const std::vector<std::string> commands = {
+      "scene",         "render", "render-pair", "orbit",       "grid",   "simulate",
+      "plan",          "verify", "coverage",    "predict",     "export", "import-mission",
+      "import-photos", "stereo", "stereo-eval", "reconstruct", "coarse", "import-cameras",
+      "snapshot",      "fuse",   "mesh",        "evaluate",    "demo"};
   const auto r = RunAeroscan("--help", dir_);
-  EXPECT_EQ(r.exit_code, 0);
-  for (const char* command :
-       {"scene", "render", "render-pair", "orbit", "grid", "simulate", "demo"}) {
-    EXPECT_NE(r.out.find(command), std::string::npos) << command;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const size_t start = r.out.find("Subcommands:");
+  ASSERT_NE(start, std::string::npos) << r.out;
+  std::vector<std::string> listed;
+  std::istringstream lines(r.out.substr(start));
+  std::string line;
+  std::getline(lines, line);  // "Subcommands:"
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string name;
+    if (words >> name) listed.push_back(name);
   }
-  for (const char* command : {"scene", "orbit", "grid", "simulate", "demo"}) {
-    EXPECT_EQ(RunAeroscan(std::string(command) + " --help", dir_).exit_code, 0) << command;
+  EXPECT_EQ(listed, commands);
+  for (const std::string& command : commands) {
+    const auto help = RunAeroscan(command + " --help", dir_);
+    EXPECT_EQ(help.exit_code, 0) << command << "\n" << help.err;
+    EXPECT_NE(help.out.find("Usage:"), std::string::npos) << command;
   }
 }
 

@@ -336,13 +336,64 @@ TEST(Sgm, LargerP2SmoothsWeakTexture) {
   EXPECT_GT(strong, weak);
 }
 
-TEST(Sgm, AdaptiveP2ChangesTheResult) {
-  const SyntheticPair p = HardPair();
-  SgmOptions o = Basic(32);
-  const SgmResult a = ComputeDisparity(p.left, p.right, o);
-  o.p2_alpha = 2.0;
-  const SgmResult b = ComputeDisparity(p.left, p.right, o);
-  EXPECT_NE(a.disparity.data, b.disparity.data);
+// A brighter square in front of a weakly textured background: the depth
+// edge is an intensity edge, where adaptive P2 lets the disparity jump.
+SyntheticPair BrightSquarePair(int w, int h, int x0, int x1, int y0, int y1, int d_back,
+                               int d_front) {
+  const Texture back(31, 6.0, 4), front(32, 6.0, 4);
+  auto in_square = [&](int x, int y) { return x >= x0 && x < x1 && y >= y0 && y < y1; };
+  SyntheticPair p;
+  p.left = Image::Grey8(w, h);
+  p.right = Image::Grey8(w, h);
+  p.disparity = FloatImage(w, h, 0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const bool f = in_square(x, y);
+      p.left.data8[y * w + x] = testing::ToByte(f ? front(x, y) + 60 : back(x, y) - 30);
+      p.disparity.at(x, y) = static_cast<float>(f ? d_front : d_back);
+      // The right view sees the square where it has moved to, the
+      // background elsewhere.
+      const bool fr = in_square(x + d_front, y);
+      p.right.data8[y * w + x] =
+          testing::ToByte(fr ? front(x + d_front, y) + 60 : back(x + d_back, y) - 30);
+    }
+  }
+  return p;
+}
+
+TEST(Sgm, AdaptiveP2KeepsDepthEdgesAtIntensityEdges) {
+  const int w = 180, h = 90, x0 = 70, x1 = 130, y0 = 25, y1 = 65, d_back = 4, d_front = 16;
+  const SyntheticPair p = BrightSquarePair(w, h, x0, x1, y0, y1, d_back, d_front);
+  // Pixels within 4 px of the square's edge, left out where the background
+  // is hidden from the right view (the strip left of the square).
+  auto bad_near_edge = [&](double alpha) {
+    SgmOptions o = Basic(32);
+    o.p1 = 2;
+    o.p2 = 240;
+    o.p2_alpha = alpha;
+    const SgmResult r = ComputeDisparity(p.left, p.right, o);
+    int bad = 0, n = 0;
+    for (int y = y0 - 4; y < y1 + 4; ++y) {
+      for (int x = x0 - 4; x < x1 + 4; ++x) {
+        const bool inside = x >= x0 && x < x1 && y >= y0 && y < y1;
+        const bool near = !(x >= x0 + 4 && x < x1 - 4 && y >= y0 + 4 && y < y1 - 4);
+        const bool occluded =
+            !inside && y >= y0 && y < y1 && x >= x0 - (d_front - d_back) && x < x0;
+        if (!near || occluded) continue;
+        ++n;
+        const float d = r.disparity.at(x, y);
+        if (!std::isfinite(d) || std::abs(d - p.disparity.at(x, y)) > 1) ++bad;
+      }
+    }
+    return static_cast<double>(bad) / n;
+  };
+  const double fixed = bad_near_edge(0), adaptive = bad_near_edge(0.1);
+  std::printf("bad-1 within 4 px of the depth edge: P2 fixed %.3f, adaptive %.3f\n", fixed,
+              adaptive);
+  // Strong smoothing over weak texture: a fixed P2 smears the edge (about
+  // half the band wrong), the adaptive one keeps it.
+  EXPECT_GT(fixed, 0.2);
+  EXPECT_LT(adaptive, 0.25 * fixed);
 }
 
 // SGM-P: a weakly textured, strongly slanted plane; the true gradient as a
