@@ -1,5 +1,6 @@
 #include "drone_io/photo_metadata.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -56,7 +57,7 @@ std::string Trim(std::string s) {
   const std::string pad(" \t\0", 3);
   const auto last = s.find_last_not_of(pad);
   s.erase(last == std::string::npos ? 0 : last + 1);
-  s.erase(0, s.find_first_not_of(pad) == std::string::npos ? s.size() : s.find_first_not_of(pad));
+  s.erase(0, std::min(s.size(), s.find_first_not_of(pad)));
   return s;
 }
 
