@@ -573,6 +573,8 @@ void RunDemo(const DemoArgs& args) {
     }
     result.error_ply = (dir / strategies[i] / "error.ply").string();
     scenes::WriteMesh(reconstruction::ErrorColoredPoints(eval, taus.back()), result.error_ply);
+    scenes::WriteMesh(reconstruction::CompletenessColoredPoints(eval, taus.back()),
+                      (dir / strategies[i] / "missing.ply").string());
     result.timings.push_back({"evaluate", Seconds(t)});
     const size_t h = 1;  // the headline tau's index
     std::printf("  %-9s precision %.3f  recall %.3f  F %.3f at %.2f m\n", strategies[i].c_str(),

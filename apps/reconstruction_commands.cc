@@ -39,6 +39,7 @@ struct EvaluateArgs {
   double spacing_m = 0;
   std::string output;
   std::string error_ply;
+  std::string completeness_ply;
   int threads = 0;
 };
 
@@ -80,6 +81,10 @@ void RunEvaluate(const EvaluateArgs& args) {
   if (!args.error_ply.empty()) {
     scenes::WriteMesh(reconstruction::ErrorColoredPoints(result, options.taus_m.back()),
                       args.error_ply);
+  }
+  if (!args.completeness_ply.empty()) {
+    scenes::WriteMesh(reconstruction::CompletenessColoredPoints(result, options.taus_m.back()),
+                      args.completeness_ply);
   }
   std::printf("%ld model points, %ld of %ld true-surface samples seen (spacing %.3f m)\n",
               result.model_points, result.truth_samples_seen, result.truth_samples,
@@ -606,6 +611,8 @@ void AddReconstructionCommands(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "eval.json to write")->required();
   cmd->add_option("--error-ply", args->error_ply,
                   "model points coloured by error (blue 0 .. red >= largest tau)");
+  cmd->add_option("--completeness-ply", args->completeness_ply,
+                  "seen true-surface samples coloured by distance to the model (red: missing)");
   cmd->callback([args] { RunEvaluate(*args); });
 }
 

@@ -60,6 +60,22 @@ std::vector<char> SeenByViews(const scenes::Mesh& truth, const scenes::SurfaceSa
   return seen;
 }
 
+scenes::Mesh ColoredByDistance(const std::vector<Eigen::Vector3d>& points,
+                               const std::vector<double>& distances_m, double max_error_m) {
+  scenes::Mesh cloud;
+  cloud.vertices = points;
+  cloud.vertex_colors.reserve(cloud.vertices.size());
+  for (double e : distances_m) {
+    const float t = static_cast<float>(std::clamp(e / max_error_m, 0.0, 1.0));
+    // The "jet" ramp: blue, cyan, green, yellow, red.
+    auto ramp = [t](float centre) {
+      return std::clamp(1.5f - std::abs(4 * t - centre), 0.0f, 1.0f);
+    };
+    cloud.vertex_colors.emplace_back(ramp(3), ramp(2), ramp(1));
+  }
+  return cloud;
+}
+
 }  // namespace
 
 void EvaluationOptions::Check() const {
@@ -144,22 +160,17 @@ EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,
   result.accuracy_p90_m = Percentile(result.model_errors_m, 0.9);
   result.completeness_median_m = Percentile(completeness, 0.5);
   result.completeness_p90_m = Percentile(completeness, 0.9);
+  result.truth_positions = std::move(seen_points);
+  result.truth_distances_m = std::move(completeness);
   return result;
 }
 
 scenes::Mesh ErrorColoredPoints(const EvaluationResult& result, double max_error_m) {
-  scenes::Mesh cloud;
-  cloud.vertices = result.model_positions;
-  cloud.vertex_colors.reserve(cloud.vertices.size());
-  for (double e : result.model_errors_m) {
-    const float t = static_cast<float>(std::clamp(e / max_error_m, 0.0, 1.0));
-    // The "jet" ramp: blue, cyan, green, yellow, red.
-    auto ramp = [t](float centre) {
-      return std::clamp(1.5f - std::abs(4 * t - centre), 0.0f, 1.0f);
-    };
-    cloud.vertex_colors.emplace_back(ramp(3), ramp(2), ramp(1));
-  }
-  return cloud;
+  return ColoredByDistance(result.model_positions, result.model_errors_m, max_error_m);
+}
+
+scenes::Mesh CompletenessColoredPoints(const EvaluationResult& result, double max_error_m) {
+  return ColoredByDistance(result.truth_positions, result.truth_distances_m, max_error_m);
 }
 
 }  // namespace aeroscan::reconstruction

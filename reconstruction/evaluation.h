@@ -60,6 +60,10 @@ struct EvaluationResult {
   // the error-coloured PLY).
   std::vector<Eigen::Vector3d> model_positions;
   std::vector<double> model_errors_m;
+  // Per seen true-surface sample: its position and distance to the model
+  // (where the model is missing: the completeness PLY).
+  std::vector<Eigen::Vector3d> truth_positions;
+  std::vector<double> truth_distances_m;
 };
 
 // `model` is a point cloud (no triangles) or a mesh (sampled on its surface).
@@ -68,8 +72,11 @@ EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,
                           const std::vector<EvaluationView>& views,
                           const EvaluationOptions& options);
 
-// Points coloured by error: blue at 0 through green and yellow to red at
-// `max_error_m` and beyond.
+// Points coloured by distance: blue at 0 through green and yellow to red at
+// `max_error_m` and beyond. ErrorColoredPoints: the model's points by their
+// distance to the truth; CompletenessColoredPoints: the seen true-surface
+// samples by their distance to the model (red where it is missing).
 scenes::Mesh ErrorColoredPoints(const EvaluationResult& result, double max_error_m);
+scenes::Mesh CompletenessColoredPoints(const EvaluationResult& result, double max_error_m);
 
 }  // namespace aeroscan::reconstruction

@@ -38,6 +38,7 @@ TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
     EXPECT_TRUE(fs::exists(out / strategy / "plan.json")) << strategy;
     EXPECT_TRUE(fs::exists(out / strategy / "reconstruction" / "mesh.ply")) << strategy;
     EXPECT_TRUE(fs::exists(out / strategy / "error.ply")) << strategy;
+    EXPECT_TRUE(fs::exists(out / strategy / "missing.ply")) << strategy;
   }
   EXPECT_TRUE(fs::exists(out / "report" / "index.html"));
 

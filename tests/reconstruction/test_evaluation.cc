@@ -113,12 +113,13 @@ TEST(Evaluation, RefusesBadOptionsAndEmptyInputs) {
                BadInputError);
 }
 
-TEST(Evaluation, CommandWritesScoresAndErrorCloud) {
+TEST(Evaluation, CommandWritesScoresErrorCloudAndCompleteness) {
   testing::TempDir dir;
   scenes::WriteMesh(Square(), dir.File("truth.ply"));
   scenes::WriteMesh(CloudOn(Square(0, 5), 0.02, 0.01), dir.File("cloud.ply"));
   const auto r = testing::RunAeroscan(
-      "evaluate --gt truth.ply --model cloud.ply --tau 0.005,0.05 -o eval.json --error-ply err.ply",
+      "evaluate --gt truth.ply --model cloud.ply --tau 0.005,0.05 -o eval.json --error-ply err.ply "
+      "--completeness-ply missing.ply",
       dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
@@ -126,6 +127,28 @@ TEST(Evaluation, CommandWritesScoresAndErrorCloud) {
   EXPECT_DOUBLE_EQ(j["scores"][1]["precision"].get<double>(), 1.0);
   EXPECT_NEAR(j["scores"][1]["recall"].get<double>(), 0.5, 0.03);
   EXPECT_TRUE(scenes::ReadPointCloud(dir.File("err.ply")).HasColors());
+  // The truth's samples, coloured by distance to the cloud: dark red (at or
+  // beyond the largest tau) where the cloud is missing (x > 5), another
+  // colour where it lies (the cloud's random samples leave the odd wider gap).
+  const scenes::Mesh missing = scenes::ReadPointCloud(dir.File("missing.ply"));
+  ASSERT_TRUE(missing.HasColors());
+  EXPECT_EQ(static_cast<long>(missing.vertices.size()), j["truth_samples_seen"].get<long>());
+  int covered = 0, covered_found = 0, uncovered = 0, uncovered_found = 0;
+  for (size_t i = 0; i < missing.vertices.size(); ++i) {
+    const Eigen::Vector3f& c = missing.vertex_colors[i];
+    const bool beyond = std::abs(c.x() - 0.5f) < 0.01f && c.y() == 0 && c.z() == 0;
+    if (missing.vertices[i].x() < 4.9) {
+      ++covered;
+      covered_found += !beyond;
+    } else if (missing.vertices[i].x() > 5.1) {
+      ++uncovered;
+      uncovered_found += !beyond;
+    }
+  }
+  EXPECT_GT(covered, 1000);
+  EXPECT_GT(covered_found, 0.99 * covered);
+  EXPECT_GT(uncovered, 1000);
+  EXPECT_EQ(uncovered_found, 0);
   const auto bad =
       testing::RunAeroscan("evaluate --gt truth.ply --model none.ply -o e.json", dir.path());
   EXPECT_EQ(bad.exit_code, 2);
