@@ -9,7 +9,11 @@ largest and mean error and the rank correlation. The model's defaults are
 fitted to rendered stereo (scripts/fit_reconstructability.py); this checks
 them against the closed loop.
 
-    scripts/check_prediction.py [--aeroscan build/apps/aeroscan] [--set success=0.8 ...] DEMO_DIR...
+With --truth it also predicts over the true scene (scene.ply): the planner
+only has the coarse mesh, so the difference between the two columns is the
+coarse mesh's share of the error and what is left is the model's.
+
+    scripts/check_prediction.py [--aeroscan build/apps/aeroscan] [--set success=0.8 ...] [--truth] DEMO_DIR...
 """
 import argparse
 import json
@@ -32,9 +36,9 @@ def achieved(run):
     return out, tau
 
 
-def predict(aeroscan, run, names, setting, samples, tau):
+def predict(aeroscan, run, names, setting, samples, tau, mesh=os.path.join("coarse", "coarse.ply")):
     with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
-        cmd = [aeroscan, "predict", "--mesh", os.path.join(run, "coarse", "coarse.ply"), "--samples", str(samples),
+        cmd = [aeroscan, "predict", "--mesh", os.path.join(run, mesh), "--samples", str(samples),
                "--json", tmp.name]
         if tau:
             cmd += ["--tolerance", str(tau)]
@@ -78,21 +82,34 @@ def main():
     parser.add_argument("--set", action="append", default=[], help="predict option=value, e.g. success=0.8")
     parser.add_argument("--headline-tau", action="store_true",
                         help="pass each run's headline tau (else the model's own: 3 x the plans' mean GSD)")
+    parser.add_argument("--truth", action="store_true",
+                        help="also predict over the true scene (scene.ply), to separate the coarse mesh's error")
     parser.add_argument("runs", nargs="+")
     args = parser.parse_args()
     setting = dict(s.split("=", 1) for s in args.set)
-    predicted, measured = [], []
+    predicted, measured, on_truth = [], [], []
     for run in args.runs:
         got, tau = achieved(run)
         names = sorted(got)
-        for name, p in zip(names, predict(args.aeroscan, run, names, setting, args.samples,
-                                          tau if args.headline_tau else 0)):
+        run_tau = tau if args.headline_tau else 0
+        coarse = predict(args.aeroscan, run, names, setting, args.samples, run_tau)
+        truth = (predict(args.aeroscan, run, names, setting, args.samples, run_tau, "scene.ply")
+                 if args.truth else [None] * len(names))
+        for name, p, t in zip(names, coarse, truth):
             predicted.append(p)
             measured.append(got[name])
-            print(f"{run} {name}: predicted {p:.3f}, achieved {got[name]:.3f}, error {p - got[name]:+.3f}")
+            line = f"{run} {name}: predicted {p:.3f}, achieved {got[name]:.3f}, error {p - got[name]:+.3f}"
+            if t is not None:
+                on_truth.append(t)
+                line += f"; over the true scene {t:.3f}, error {t - got[name]:+.3f}"
+            print(line)
     errors = [abs(p - m) for p, m in zip(predicted, measured)]
     print(f"{len(errors)} plans: largest error {max(errors):.3f}, mean {sum(errors) / len(errors):.3f}, "
           f"rank correlation {spearman(predicted, measured):.3f}")
+    if on_truth:
+        errors = [abs(p - m) for p, m in zip(on_truth, measured)]
+        print(f"over the true scene: largest error {max(errors):.3f}, mean {sum(errors) / len(errors):.3f}, "
+              f"rank correlation {spearman(on_truth, measured):.3f}")
     return 0
 
 

@@ -1,7 +1,7 @@
 // The README's first command at its quick size: the whole loop runs, every
 // stage leaves its files, and the report names the three strategies with
-// their scores. The scores themselves are measured, not asserted: which
-// strategy wins is the demo's finding, not a property of the code.
+// their scores. Which strategy wins is the demo's finding, measured, not
+// asserted; the scores must only be those of a loop that works.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -60,8 +60,13 @@ TEST(DemoQuick, RunsTheLoopAndScoresEachStrategyAtTheSameBudget) {
       EXPECT_GE(m["fscore"].get<double>(), 0);
       EXPECT_LE(m["fscore"].get<double>(), 1);
     }
-    // A reconstruction that works at all is mostly right where it has points.
-    EXPECT_GT(s["metrics"].back()["precision"].get<double>(), 0.5) << s["name"];
+    // Bounds below what measured runs gave at 3 x GSD (precision 0.96-1.00
+    // for all three strategies; the weakest recall, the quick grid's, about
+    // 0.33) and far above what a broken stage leaves (misplaced depths, a
+    // lost photo set).
+    const auto& headline = s["metrics"][1];
+    EXPECT_GT(headline["precision"].get<double>(), 0.9) << s["name"];
+    EXPECT_GT(headline["recall"].get<double>(), 0.2) << s["name"];
   }
   EXPECT_EQ(names, (std::set<std::string>{"optimized", "orbit", "grid"}));
 }

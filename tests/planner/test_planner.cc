@@ -125,10 +125,12 @@ TEST(Planner, RefusesBadInputWithAHint) {
   EXPECT_NE(ErrorMessage([&] { Planner p(km, o); }).find("kilometres"), std::string::npos);
   EXPECT_NE(ErrorMessage([&] { Planner p(mm, o); }).find("--allow-units"), std::string::npos);
   // Empty and NaN meshes.
-  EXPECT_FALSE(ErrorMessage([&] { Planner p(scenes::Mesh(), o); }).empty());
+  const std::string empty = ErrorMessage([&] { Planner p(scenes::Mesh(), o); });
+  EXPECT_NE(empty.find("0 vertices and 0 triangles"), std::string::npos) << empty;
   scenes::Mesh nan_mesh = mesh;
   nan_mesh.vertices[3].x() = NAN;
-  EXPECT_FALSE(ErrorMessage([&] { Planner p(nan_mesh, o); }).empty());
+  const std::string nan = ErrorMessage([&] { Planner p(nan_mesh, o); });
+  EXPECT_NE(nan.find("vertex 3 has a NaN"), std::string::npos) << nan;
   // Home inside the building.
   PlannerOptions inside = o;
   inside.home = Eigen::Vector3d(0, 0, 1);
