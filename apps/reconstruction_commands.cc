@@ -310,8 +310,11 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
       ->capture_default_str();
   cmd->add_option("--sift-first-octave", args.options.colmap.sift_first_octave,
                   "-1: SIFT on each photo doubled first (finest features); 0: at its own size, "
-                  "about half the "
-                  "extraction time")
+                  "about half the extraction time")
+      ->capture_default_str();
+  cmd->add_option("--known-pose-neighbors", args.options.colmap.known_pose_neighbors,
+                  "with --known-poses: match each photo with this many of the nearest photos "
+                  "that look the same way")
       ->capture_default_str();
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")
       ->capture_default_str();

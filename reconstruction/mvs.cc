@@ -27,6 +27,10 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 // deeper than the disparity search is matched; deeper still, its nearest
 // part is cut off.
 constexpr double kMinRangeScale = 0.25;
+// A deep pair's full-resolution depth replaces its coarse one when the two
+// differ by at most this many coarse disparities (the coarse match's
+// subpixel error is well under one).
+constexpr double kCoarseAgreement = 2.0;
 
 struct Photo {
   int width = 0, height = 0;
@@ -118,6 +122,138 @@ stereo::Image ToStereoImage(const std::vector<std::uint8_t>& rgb, int width, int
   return image;
 }
 
+// The first disparity of the window of `length` disparities that holds the
+// most of `disparities`, centred on the ones it holds.
+double DensestWindowStart(std::vector<double> disparities, double length) {
+  std::sort(disparities.begin(), disparities.end());
+  size_t best = 0, best_count = 0;
+  for (size_t i = 0, j = 0; i < disparities.size(); ++i) {
+    while (j < disparities.size() && disparities[j] <= disparities[i] + length) ++j;
+    if (j - i > best_count) {
+      best_count = j - i;
+      best = i;
+    }
+  }
+  const double held = disparities[best + best_count - 1] - disparities[best];
+  return std::max(0.0, disparities[best] - (length - held) / 2);
+}
+
+// A deep pair's two matches, per reference pixel: the full-resolution depth
+// where the coarse match (the whole range at a lower resolution) has none or
+// agrees with it within `agreement` of its disparities, else the coarse one
+// (a part of the scene outside the fine match's range). `coarse_fb`: the
+// coarse pair's focal length times baseline, so f·B/z is its disparity.
+std::vector<float> MergeCoarseAndFine(const std::vector<float>& coarse,
+                                      const std::vector<float>& fine, double coarse_fb,
+                                      double agreement) {
+  std::vector<float> depth(coarse.size(), kNaN);
+  for (size_t i = 0; i < coarse.size(); ++i) {
+    const bool has_coarse = std::isfinite(coarse[i]), has_fine = std::isfinite(fine[i]);
+    if (has_fine &&
+        (!has_coarse || std::abs(coarse_fb / fine[i] - coarse_fb / coarse[i]) <= agreement)) {
+      depth[i] = fine[i];
+    } else if (has_coarse) {
+      depth[i] = coarse[i];
+    }
+  }
+  return depth;
+}
+
+// Consistency across one reference's pairs: the median of the pairs'
+// depths, kept where enough pairs agree with it (min_agreeing_pairs, or the
+// one pair there is); the agreeing depths are averaged.
+std::vector<float> AgreedDepth(const std::vector<std::vector<float>>& pair_depths,
+                               const MvsOptions& options, long* valid) {
+  const int needed =
+      pair_depths.size() == 1 ? 1 : std::min<int>(options.min_agreeing_pairs, pair_depths.size());
+  const size_t pixels = pair_depths.front().size();
+  std::vector<float> depth(pixels, kNaN);
+  *valid = 0;
+  std::vector<float> values;
+  values.reserve(pair_depths.size());
+  for (size_t i = 0; i < pixels; ++i) {
+    values.clear();
+    for (const auto& d : pair_depths) {
+      if (std::isfinite(d[i])) values.push_back(d[i]);
+    }
+    const int n = static_cast<int>(values.size());
+    if (n < needed) continue;
+    std::sort(values.begin(), values.end());
+    const float median = values[n / 2];
+    float sum = 0;
+    int agree = 0;
+    for (int k = 0; k < n; ++k) {
+      if (std::abs(values[k] - median) <= options.pair_consistency * median) {
+        sum += values[k];
+        ++agree;
+      }
+    }
+    if (agree < needed) continue;
+    depth[i] = sum / agree;
+    ++*valid;
+  }
+  return depth;
+}
+
+// SGM on rectified pairs of one reference photo, each as depth per pixel of
+// the reference. One matcher for every pair (its options are set per pair):
+// its volume is reused, not faulted in anew.
+class PairMatcher {
+ public:
+  PairMatcher(const MvsOptions& options, const scenes::RayCaster* prior_caster, MvsSummary* summary)
+      : options_(options), prior_caster_(prior_caster), summary_(summary), matcher_(options.sgm) {}
+
+  // Disparities [d_lo, d_hi] of `pair` (in its own pixels).
+  std::vector<float> Depth(RectifiedPair pair, double d_lo, double d_hi, const Photo& ref_photo,
+                           const scenes::Camera& ref_camera, const scenes::Pose& ref_pose,
+                           const Photo& src_photo, const scenes::Camera& src_camera,
+                           const scenes::Pose& src_pose) {
+    stereo::SgmOptions sgm = options_.sgm;
+    sgm.threads = options_.threads;
+    // The right view is shifted by the nearest-scene disparity, so the
+    // search starts at 0 and every left column can find its match.
+    const int offset = std::max(0, static_cast<int>(std::floor(d_lo)));
+    if (offset > 0) SetDisparityOffset(&pair, offset, src_camera, src_pose);
+    sgm.min_disparity = 0;
+    sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - offset + 1, 16,
+                                     std::min(options_.max_disparities, pair.camera.width - 1));
+    const int w = pair.camera.width, h = pair.camera.height;
+    const auto left = RemapImage(ref_photo.rgb, ref_photo.width, ref_photo.height, 3,
+                                 pair.left_map_x, pair.left_map_y, w, h);
+    const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3,
+                                  pair.right_map_x, pair.right_map_y, w, h);
+    matcher_.set_options(sgm);
+    stereo::SgmResult result;
+    if (prior_caster_) {
+      double covered = 0;
+      const stereo::DisparityGradientPrior prior =
+          PriorFromMesh(*prior_caster_, pair, options_.threads, &covered);
+      prior_coverage_sum_ += covered;
+      ++prior_runs_;
+      result = matcher_.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h), prior);
+    } else {
+      result = matcher_.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h));
+    }
+    summary_->sgm_seconds += result.stats.seconds;
+    std::vector<float> disparity = result.disparity.data;
+    for (size_t i = 0; i < disparity.size(); ++i) {
+      if (!std::isfinite(pair.left_map_x[i])) disparity[i] = kNaN;  // outside the photo
+    }
+    return DisparityToOriginalDepth(pair, disparity, ref_camera, ref_pose);
+  }
+
+  // Mean share of rectified pixels the prior mesh covered, over SGM runs.
+  double prior_coverage() const { return prior_runs_ ? prior_coverage_sum_ / prior_runs_ : 0; }
+
+ private:
+  const MvsOptions& options_;
+  const scenes::RayCaster* prior_caster_;
+  MvsSummary* summary_;
+  stereo::SgmMatcher matcher_;
+  double prior_coverage_sum_ = 0;
+  long prior_runs_ = 0;
+};
+
 }  // namespace
 
 void MvsOptions::Check() const {
@@ -202,7 +338,6 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
   options.Check();
   std::unique_ptr<scenes::RayCaster> prior_caster;
   if (prior_mesh) prior_caster = std::make_unique<scenes::RayCaster>(*prior_mesh);
-  double prior_coverage_sum = 0;
   const auto start = std::chrono::steady_clock::now();
   const fs::path depth_dir = fs::path(dense_dir) / "stereo" / "depth_maps";
   const fs::path normal_dir = fs::path(dense_dir) / "stereo" / "normal_maps";
@@ -213,9 +348,7 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
   summary.skipped_images = static_cast<int>(model.images.size() - selections.size());
   double valid_sum = 0;
   int done = 0;
-  // One matcher for every pair (its options are set per pair): its volume
-  // is reused, not faulted in anew.
-  stereo::SgmMatcher matcher(options.sgm);
+  PairMatcher matcher(options, prior_caster.get(), &summary);
   PhotoCache photos(16);
   for (const ViewSelection& selection : selections) {
     const SparseImage& ref = model.images.at(selection.reference_id);
@@ -239,93 +372,49 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
       const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
       if (!CanRectify(ref.pose, src.pose)) continue;
       const Photo& src_photo = photos.Get(fs::path(image_dir) / src.name, src_camera);
-      RectifiedPair pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
+      const RectifiedPair pair =
+          RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
       std::vector<double> disparities;
       for (const auto& p : sparse_points) {
         const double z = pair.left_pose.ToCamera(p).z();
         if (z > 0) disparities.push_back(pair.camera.fx * pair.baseline_m / z);
       }
       if (disparities.size() < 10) continue;
-      double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
-      double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
-      // A scene deeper than the search (a roof a few metres under the
-      // camera and the ground far beyond it) would lose its nearest part:
-      // match such a pair at the resolution where its whole range fits.
-      const double needed = std::ceil(d_hi) - std::floor(d_lo) + 1;
-      if (needed > options.max_disparities) {
-        const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
-        pair = RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
-        d_lo *= shrink;
-        d_hi *= shrink;
-        ++summary.reduced_pairs;
-      }
-      stereo::SgmOptions sgm = options.sgm;
-      sgm.threads = options.threads;
-      // The right view is shifted by the nearest-scene disparity, so the
-      // search starts at 0 and every left column can find its match.
-      const int offset = std::max(0, static_cast<int>(std::floor(d_lo)));
-      if (offset > 0) SetDisparityOffset(&pair, offset, src_camera, src.pose);
-      sgm.min_disparity = 0;
-      sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - offset + 1, 16,
-                                       std::min(options.max_disparities, pair.camera.width - 1));
-      const int w = pair.camera.width, h = pair.camera.height;
-      const auto left = RemapImage(ref_photo.rgb, ref_photo.width, ref_photo.height, 3,
-                                   pair.left_map_x, pair.left_map_y, w, h);
-      const auto right = RemapImage(src_photo.rgb, src_photo.width, src_photo.height, 3,
-                                    pair.right_map_x, pair.right_map_y, w, h);
-      matcher.set_options(sgm);
-      stereo::SgmResult result;
-      if (prior_caster) {
-        double covered = 0;
-        const stereo::DisparityGradientPrior prior =
-            PriorFromMesh(*prior_caster, pair, options.threads, &covered);
-        prior_coverage_sum += covered;
-        result = matcher.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h), prior);
-      } else {
-        result = matcher.Compute(ToStereoImage(left, w, h), ToStereoImage(right, w, h));
-      }
-      summary.sgm_seconds += result.stats.seconds;
+      const double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
+      const double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
       ++summary.pairs;
-      std::vector<float> disparity = result.disparity.data;
-      for (size_t i = 0; i < disparity.size(); ++i) {
-        if (!std::isfinite(pair.left_map_x[i])) disparity[i] = kNaN;  // outside the photo
+      const double needed = std::ceil(d_hi) - std::floor(d_lo) + 1;
+      if (needed <= options.max_disparities) {
+        pair_depths.push_back(matcher.Depth(pair, d_lo, d_hi, ref_photo, ref_camera, ref.pose,
+                                            src_photo, src_camera, src.pose));
+        continue;
       }
-      pair_depths.push_back(DisparityToOriginalDepth(pair, disparity, ref_camera, ref.pose));
+      // A scene deeper than the search (a roof a few metres under the
+      // camera and the ground far beyond it): the whole range at the
+      // resolution where it fits says where each pixel lies; the window of
+      // the search that holds most sparse points is matched again at full
+      // resolution, and its depths replace the coarse ones they agree with.
+      const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
+      const RectifiedPair coarse_pair =
+          RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
+      const std::vector<float> coarse =
+          matcher.Depth(coarse_pair, d_lo * shrink, d_hi * shrink, ref_photo, ref_camera, ref.pose,
+                        src_photo, src_camera, src.pose);
+      ++summary.reduced_pairs;
+      const double length = options.max_disparities - 2;
+      const double w_lo = DensestWindowStart(disparities, length);
+      const std::vector<float> fine =
+          matcher.Depth(pair, w_lo, w_lo + length, ref_photo, ref_camera, ref.pose, src_photo,
+                        src_camera, src.pose);
+      pair_depths.push_back(MergeCoarseAndFine(
+          coarse, fine, coarse_pair.camera.fx * coarse_pair.baseline_m, kCoarseAgreement));
     }
     if (pair_depths.empty()) {
       ++summary.skipped_images;
       continue;
     }
-    // Consistency across pairs: the median of the pairs' depths, kept where
-    // enough pairs agree with it; the agreeing depths are averaged.
-    const int needed =
-        pair_depths.size() == 1 ? 1 : std::min<int>(options.min_agreeing_pairs, pair_depths.size());
-    const size_t pixels = static_cast<size_t>(ref_camera.width) * ref_camera.height;
-    std::vector<float> depth(pixels, kNaN);
     long valid = 0;
-    std::vector<float> values;
-    values.reserve(pair_depths.size());
-    for (size_t i = 0; i < pixels; ++i) {
-      values.clear();
-      for (const auto& d : pair_depths) {
-        if (std::isfinite(d[i])) values.push_back(d[i]);
-      }
-      const int n = static_cast<int>(values.size());
-      if (n < needed) continue;
-      std::sort(values.begin(), values.end());
-      const float median = values[n / 2];
-      float sum = 0;
-      int agree = 0;
-      for (int k = 0; k < n; ++k) {
-        if (std::abs(values[k] - median) <= options.pair_consistency * median) {
-          sum += values[k];
-          ++agree;
-        }
-      }
-      if (agree < needed) continue;
-      depth[i] = sum / agree;
-      ++valid;
-    }
+    std::vector<float> depth = AgreedDepth(pair_depths, options, &valid);
     const std::vector<float> normals = NormalsFromDepth(ref_camera, depth);
     for (float& z : depth) {
       if (!std::isfinite(z)) z = 0;  // COLMAP's mark for "no depth"
@@ -334,12 +423,12 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
                                 ref_camera.width, ref_camera.height, 1, depth);
     scenes::WriteColmapDenseMap((normal_dir / (ref.name + ".geometric.bin")).string(),
                                 ref_camera.width, ref_camera.height, 3, normals);
-    valid_sum += static_cast<double>(valid) / pixels;
+    valid_sum += static_cast<double>(valid) / depth.size();
     ++summary.images;
     if (progress) progress("stereo", ++done, static_cast<long>(selections.size()));
   }
   summary.valid_fraction = summary.images ? valid_sum / summary.images : 0;
-  summary.prior_coverage = summary.pairs ? prior_coverage_sum / summary.pairs : 0;
+  summary.prior_coverage = matcher.prior_coverage();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
