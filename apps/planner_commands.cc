@@ -238,10 +238,10 @@ void RunPredict(const PredictArgs& a) {
   std::vector<int> photos;
   for (const std::string& path : a.plans) {
     const scenes::FlightPlan plan = ReadAnyPlan(path, scene);
-    if (sets.empty()) {
-      o.home = plan.home;
-      if (plan.camera.width > 0) o.camera = plan.camera;
-    }
+    // The planner's own take-off point, not the plan's: the prediction does
+    // not depend on it, and a plan's home need not suit another mesh of the
+    // site (the true scene's ground may lie above the coarse mesh's).
+    if (sets.empty() && plan.camera.width > 0) o.camera = plan.camera;
     sets.emplace_back();
     for (const auto& w : plan.waypoints)
       if (w.capture) sets.back().push_back(w.CameraPose());
