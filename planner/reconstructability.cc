@@ -97,12 +97,12 @@ SamplePrediction Probabilities(const std::vector<SampleViews>& views,
                                const std::vector<scenes::Pose>& photos,
                                const ReconstructabilityOptions& options, double tolerance_m,
                                double fx, int threads) {
-  std::vector<Eigen::Vector3d> centres, axes;
+  std::vector<Eigen::Vector3d> centres;
   for (const auto& p : photos) {
     centres.push_back(p.Center());
-    axes.push_back(p.Forward());
   }
-  // |cos| of the angle between baseline and optical axis at the largest tilt allowed.
+  // |cos| of the angle between the baseline and the photo's ray to the sample
+  // at the largest tilt allowed.
   const double max_along = std::sin(options.max_baseline_tilt_deg * M_PI / 180);
   const int n = static_cast<int>(views.size());
   SamplePrediction out;
@@ -130,7 +130,7 @@ SamplePrediction Probabilities(const std::vector<SampleViews>& views,
         const double c = v.dir[i].dot(v.dir[j]);
         if (c > cos_lo || c < cos_hi) continue;
         const Eigen::Vector3d baseline = (centres[v.photo[j]] - centres[v.photo[i]]).normalized();
-        if (std::abs(baseline.dot(axes[v.photo[i]])) <= max_along) ++partners;
+        if (std::abs(baseline.dot(v.dir[i])) <= max_along) ++partners;
       }
       if (partners < options.min_partners) continue;
       const double incidence =

@@ -42,8 +42,10 @@ struct ReconstructabilityOptions {
   double max_angle_deg = 40;
   // A partner also needs a baseline across the reference's look: the pair's
   // rectification degenerates, and stereo fails, when the baseline tilts
-  // more than this from perpendicular to the reference's optical axis
-  // toward it (forward motion, as photos along a grid line that look ahead).
+  // more than this from perpendicular to the reference's ray to the sample
+  // toward it (forward motion, as photos along a grid line that look ahead,
+  // and worst at the top of their view). Measured at the image centre, where
+  // the ray is the optical axis.
   double max_baseline_tilt_deg = 50;
   // Matches MvsOptions::min_agreeing_pairs.
   int min_partners = 2;

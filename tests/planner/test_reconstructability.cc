@@ -139,6 +139,48 @@ TEST_F(Prediction, ForwardMotionPairsDoNotCount) {
   EXPECT_GT(mean(options), 0.01);
 }
 
+// The tilt is the baseline's from across each photo's ray to the sample, not
+// from across its optical axis: three photos 15 m apart along a line,
+// looking ahead 45 degrees down (the axis 45 degrees of tilt from every
+// baseline, inside the 50 allowed), reconstruct nothing far ahead, where
+// every ray runs within 35 degrees of the line (more than 55 of tilt) and a
+// forward pair's rectification degenerates; allowing any tilt, they do.
+TEST_F(Prediction, TiltIsMeasuredAlongTheRayToTheSample) {
+  std::vector<scenes::Pose> line;
+  for (int i = 0; i < 3; ++i) {
+    scenes::DroneAttitude a;
+    a.center = Eigen::Vector3d(-40 + 15.0 * i, 0, 30);
+    a.heading_rad = scenes::kPi / 2;  // east, along the line
+    a.pitch_rad = -scenes::kPi / 4;
+    line.push_back(scenes::PoseFromAttitude(a));
+  }
+  const auto& samples = planner_->model().samples();
+  std::vector<char> ahead(samples.size(), 0);  // every ray tilted more than 55 degrees
+  for (size_t s = 0; s < samples.size(); ++s) {
+    ahead[s] = 1;
+    for (const auto& pose : line) {
+      const double t = std::abs((pose.Center() - samples[s].position).normalized().x());
+      if (t < std::sin(55 * scenes::kPi / 180)) ahead[s] = 0;
+    }
+  }
+  const auto mean_ahead = [&](const ReconstructabilityOptions& o) {
+    const SamplePrediction p = PredictSamples(planner_->model(), line, o);
+    double sum = 0;
+    int count = 0;
+    for (size_t s = 0; s < samples.size(); ++s) {
+      if (!ahead[s] || !p.seen[s]) continue;
+      sum += p.probability[s];
+      ++count;
+    }
+    EXPECT_GT(count, 5);
+    return sum / std::max(1, count);
+  };
+  ReconstructabilityOptions options;
+  EXPECT_EQ(mean_ahead(options), 0);
+  options.max_baseline_tilt_deg = 90;
+  EXPECT_GT(mean_ahead(options), 0.3);
+}
+
 TEST_F(Prediction, RecallSharesOneDenominator) {
   const std::vector<double> r =
       PredictRecall(planner_->model(), {Row(3, 6), {Nadir(0)}}, ReconstructabilityOptions());
