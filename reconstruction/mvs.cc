@@ -27,10 +27,6 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 // deeper than the disparity search is matched; deeper still, its nearest
 // part is cut off.
 constexpr double kMinRangeScale = 0.25;
-// A deep pair's full-resolution depth replaces its coarse one when the two
-// differ by at most this many coarse disparities (the coarse match's
-// subpixel error is well under one).
-constexpr double kCoarseAgreement = 2.0;
 
 struct Photo {
   int width = 0, height = 0;
@@ -120,43 +116,6 @@ stereo::Image ToStereoImage(const std::vector<std::uint8_t>& rgb, int width, int
   image.bit_depth = 8;
   image.data8 = rgb;
   return image;
-}
-
-// The first disparity of the window of `length` disparities that holds the
-// most of `disparities`, centred on the ones it holds.
-double DensestWindowStart(std::vector<double> disparities, double length) {
-  std::sort(disparities.begin(), disparities.end());
-  size_t best = 0, best_count = 0;
-  for (size_t i = 0, j = 0; i < disparities.size(); ++i) {
-    while (j < disparities.size() && disparities[j] <= disparities[i] + length) ++j;
-    if (j - i > best_count) {
-      best_count = j - i;
-      best = i;
-    }
-  }
-  const double held = disparities[best + best_count - 1] - disparities[best];
-  return std::max(0.0, disparities[best] - (length - held) / 2);
-}
-
-// A deep pair's two matches, per reference pixel: the full-resolution depth
-// where the coarse match (the whole range at a lower resolution) has none or
-// agrees with it within `agreement` of its disparities, else the coarse one
-// (a part of the scene outside the fine match's range). `coarse_fb`: the
-// coarse pair's focal length times baseline, so f·B/z is its disparity.
-std::vector<float> MergeCoarseAndFine(const std::vector<float>& coarse,
-                                      const std::vector<float>& fine, double coarse_fb,
-                                      double agreement) {
-  std::vector<float> depth(coarse.size(), kNaN);
-  for (size_t i = 0; i < coarse.size(); ++i) {
-    const bool has_coarse = std::isfinite(coarse[i]), has_fine = std::isfinite(fine[i]);
-    if (has_fine &&
-        (!has_coarse || std::abs(coarse_fb / fine[i] - coarse_fb / coarse[i]) <= agreement)) {
-      depth[i] = fine[i];
-    } else if (has_coarse) {
-      depth[i] = coarse[i];
-    }
-  }
-  return depth;
 }
 
 // Consistency across one reference's pairs: the median of the pairs'
@@ -390,24 +349,18 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
         continue;
       }
       // A scene deeper than the search (a roof a few metres under the
-      // camera and the ground far beyond it): the whole range at the
-      // resolution where it fits says where each pixel lies; the window of
-      // the search that holds most sparse points is matched again at full
-      // resolution, and its depths replace the coarse ones they agree with.
+      // camera and the ground far beyond it) would lose its nearest part:
+      // match such a pair at the resolution where its whole range fits.
+      // (Matching it again at full resolution over the window that holds
+      // most sparse points, where the two agree, moved F by 0.003 at 3 x
+      // GSD on the default block run, at a second full SGM run for a third
+      // of its pairs: not kept.)
       const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
       const RectifiedPair coarse_pair =
           RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
-      const std::vector<float> coarse =
-          matcher.Depth(coarse_pair, d_lo * shrink, d_hi * shrink, ref_photo, ref_camera, ref.pose,
-                        src_photo, src_camera, src.pose);
+      pair_depths.push_back(matcher.Depth(coarse_pair, d_lo * shrink, d_hi * shrink, ref_photo,
+                                          ref_camera, ref.pose, src_photo, src_camera, src.pose));
       ++summary.reduced_pairs;
-      const double length = options.max_disparities - 2;
-      const double w_lo = DensestWindowStart(disparities, length);
-      const std::vector<float> fine =
-          matcher.Depth(pair, w_lo, w_lo + length, ref_photo, ref_camera, ref.pose, src_photo,
-                        src_camera, src.pose);
-      pair_depths.push_back(MergeCoarseAndFine(
-          coarse, fine, coarse_pair.camera.fx * coarse_pair.baseline_m, kCoarseAgreement));
     }
     if (pair_depths.empty()) {
       ++summary.skipped_images;

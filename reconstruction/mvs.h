@@ -25,10 +25,7 @@ struct MvsOptions {
   // Rectified resolution relative to the photos, (0, 2]; 0.5 halves it.
   double scale = 1.0;
   // Per pair, [16, 512]. A pair whose depth range needs more is matched at
-  // a lower resolution where it fits (down to a quarter of `scale`), and
-  // again at `scale` over the part of the range that holds most of its
-  // sparse points; the full-resolution depths replace the coarse ones they
-  // agree with.
+  // a lower resolution where it fits (down to a quarter of `scale`).
   int max_disparities = 256;
   // Sparse depths of the reference image, 2nd to 98th percentile, widened
   // by this fraction on both sides, give the disparity range. [0, 1].
@@ -44,10 +41,10 @@ struct MvsOptions {
 };
 
 struct MvsSummary {
-  int images = 0;             // depth maps written
-  int skipped_images = 0;     // without enough source views or sparse points
-  int pairs = 0;              // pairs matched
-  int reduced_pairs = 0;      // of those, deeper than the search: matched twice (coarse, then fine)
+  int images = 0;          // depth maps written
+  int skipped_images = 0;  // without enough source views or sparse points
+  int pairs = 0;           // SGM runs
+  int reduced_pairs = 0;   // of those, matched below `scale` so their depth range fits the search
   double prior_coverage = 0;  // with a prior mesh: mean share of rectified pixels it covers
   double valid_fraction = 0;  // mean share of pixels with a depth
   double sgm_seconds = 0;

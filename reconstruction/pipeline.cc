@@ -382,7 +382,7 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) +
            " SGM pairs (" + std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
            (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) +
-                                    " deeper than the search, matched coarse and fine"
+                                    " at a lower resolution to fit their depth range"
                               : std::string()) +
            "), " + std::to_string(static_cast<int>(100 * mvs.valid_fraction)) +
            " % of pixels valid" +

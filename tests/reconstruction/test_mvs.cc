@@ -142,15 +142,14 @@ TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
   EXPECT_GT(r.scores[1].precision, 0.9);
 }
 
-// A scene deeper than the disparity search keeps its nearest part and its
-// far part's resolution: the pair is matched at the lower resolution where
-// its whole range fits, and again at full resolution over the window of the
-// search that holds most of its sparse points.
-TEST_F(MvsOnRenderedRing, SceneDeeperThanTheSearchKeepsItsNearestPartAndItsDetail) {
-  // Of the pixels nearer (or farther) than each view's median true depth,
-  // the share with a depth within `tolerance` of the truth.
-  auto share = [](const std::string& dense, bool near, double tolerance) {
-    long pixels = 0, good = 0;
+// A scene deeper than the disparity search keeps its nearest part: the pair
+// is matched at the lower resolution where its whole range fits, not cut
+// off at the search's end.
+TEST_F(MvsOnRenderedRing, SceneDeeperThanTheSearchKeepsItsNearestPart) {
+  // Of the pixels nearer than each view's median true depth, the share with
+  // a depth within 2 % of the truth.
+  auto near_share = [](const std::string& dense) {
+    long near = 0, good = 0;
     for (const auto& [id, image] : model_->images) {
       const std::vector<float> depth = WrittenDepth(dense, image);
       const std::vector<float>& truth = (*true_depths_)[id - 1];
@@ -160,12 +159,12 @@ TEST_F(MvsOnRenderedRing, SceneDeeperThanTheSearchKeepsItsNearestPartAndItsDetai
       std::nth_element(finite.begin(), finite.begin() + finite.size() / 2, finite.end());
       const float median = finite[finite.size() / 2];
       for (size_t i = 0; i < depth.size(); ++i) {
-        if (!std::isfinite(truth[i]) || (truth[i] < median) != near) continue;
-        ++pixels;
-        good += depth[i] > 0 && std::abs(depth[i] - truth[i]) < tolerance * truth[i];
+        if (!(truth[i] < median)) continue;
+        ++near;
+        good += depth[i] > 0 && std::abs(depth[i] - truth[i]) < 0.02 * truth[i];
       }
     }
-    return static_cast<double>(good) / pixels;
+    return static_cast<double>(good) / near;
   };
   MvsOptions options;
   const std::string full = dir_->File("dense_full_range");
@@ -175,17 +174,11 @@ TEST_F(MvsOnRenderedRing, SceneDeeperThanTheSearchKeepsItsNearestPartAndItsDetai
   const std::string short_search = dir_->File("dense_short_search");
   const MvsSummary narrow = ComputeDepthMaps(*model_, dir_->path().string(), short_search, options);
   EXPECT_GT(narrow.reduced_pairs, narrow.pairs / 2);
-  const double near_full = share(full, true, 0.02), near_short = share(short_search, true, 0.02);
-  // The far half within 0.5 %: a quarter of a disparity step at full
-  // resolution there, which matching at a lower resolution alone misses.
-  const double far_full = share(full, false, 0.005), far_short = share(short_search, false, 0.005);
-  std::printf(
-      "near half within 2 %%: %.1f %% with the whole search, %.1f %% with 64 disparities; "
-      "far half within 0.5 %%: %.1f %% and %.1f %%\n",
-      100 * near_full, 100 * near_short, 100 * far_full, 100 * far_short);
-  EXPECT_GT(near_full, 0.4);
-  EXPECT_GT(near_short, 0.6 * near_full);
-  EXPECT_GT(far_short, 0.9 * far_full);
+  const double full_share = near_share(full), short_share = near_share(short_search);
+  std::printf("near half within 2 %%: %.1f %% with the whole search, %.1f %% with 64 disparities\n",
+              100 * full_share, 100 * short_share);
+  EXPECT_GT(full_share, 0.4);
+  EXPECT_GT(short_share, 0.6 * full_share);
 }
 
 // The prior's slopes are those of the true disparity: the renderer's depth
