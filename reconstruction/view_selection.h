@@ -1,10 +1,7 @@
 // Source views for multi-view stereo, chosen per reference image from the
 // sparse model: images that see many of the same 3D points from a useful
 // triangulation angle (too small gives no depth resolution, too large no
-// matching), as COLMAP's and openMVS's view selection do, and that between
-// them see every part of the reference (a photo along a grid line shares
-// most points with the photos ahead of it, which miss the near part of its
-// view).
+// matching), as COLMAP's and openMVS's view selection do.
 #pragma once
 
 #include <vector>
@@ -20,10 +17,6 @@ struct ViewSelectionOptions {
   double min_angle_deg = 3.0;    // median triangulation angle of a pair, (0, 90)
   double max_angle_deg = 45.0;   // (min_angle_deg, 90)
   double best_angle_deg = 15.0;  // the angle a pair is rewarded most for
-  // Sources are chosen so that every part of the reference is seen by this
-  // many of them before a part gets more (matches MvsOptions::
-  // min_agreeing_pairs: a pixel needs that many agreeing pairs), >= 1.
-  int sources_per_region = 2;
   void Check() const;
 };
 
@@ -36,7 +29,7 @@ struct SourceView {
 
 struct ViewSelection {
   int reference_id = 0;
-  std::vector<SourceView> sources;  // in the order chosen
+  std::vector<SourceView> sources;  // best first
 };
 
 // One entry per registered image that has at least min_sources candidates.

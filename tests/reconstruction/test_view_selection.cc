@@ -1,7 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 #include "base/error.h"
 #include "reconstruction/view_selection.h"
 
@@ -58,47 +56,6 @@ TEST(ViewSelection, DropsPairsOutsideTheAngleRangeAndImagesWithTooFewSources) {
   for (const auto& s : selections) {
     for (const auto& source : s.sources) EXPECT_EQ(std::abs(source.image_id - s.reference_id), 1);
   }
-}
-
-// A reference whose upper half three sources share (150 points each) and
-// whose lower half only two others do (50 each), as a photo along a grid
-// line shares most with the photos ahead of it: by shared points alone the
-// four sources would be the three of the upper half and one of the lower,
-// leaving the lower half one pair where a depth needs two.
-TEST(ViewSelection, EveryPartOfTheReferenceGetsTwoSources) {
-  SparseModel model;
-  model.cameras[1] = scenes::Camera::FromFov(100, 100, 1.0);
-  const std::vector<double> xs = {0, 2.0, 2.5, -2.0, -2.5, 3.0};  // reference, A1-A3, B1-B2
-  for (size_t i = 0; i < xs.size(); ++i) {
-    SparseImage image;
-    image.image_id = static_cast<int>(i) + 1;
-    image.camera_id = 1;
-    image.name = "img" + std::to_string(i);
-    image.pose = scenes::PoseFromAttitude({{xs[i], -10, 0}, 0, 0});
-    image.points2d.assign(200, Eigen::Vector2d(50, 50));
-    model.images[image.image_id] = image;
-  }
-  for (int k = 0; k < 200; ++k) {
-    const bool upper = k < 150;
-    model.images[1].points2d[k] = Eigen::Vector2d(50, upper ? 25 : 75);
-    SparsePoint p;
-    p.xyz = {0.05 * (k % 20), 0, upper ? 1.0 : -1.0};
-    p.track.emplace_back(1, k);
-    for (int source : upper ? std::vector<int>{2, 3, 4} : std::vector<int>{5, 6})
-      p.track.emplace_back(source, k);
-    model.points[k] = p;
-  }
-  ViewSelectionOptions options;
-  options.max_sources = 4;
-  const auto selections = SelectViews(model, options);
-  const auto reference = std::find_if(selections.begin(), selections.end(),
-                                      [](const ViewSelection& v) { return v.reference_id == 1; });
-  ASSERT_NE(reference, selections.end());
-  std::vector<int> ids;
-  for (const auto& source : reference->sources) ids.push_back(source.image_id);
-  ASSERT_EQ(ids.size(), 4u);
-  EXPECT_EQ(std::count(ids.begin(), ids.end(), 5) + std::count(ids.begin(), ids.end(), 6), 2)
-      << "sources " << ids[0] << " " << ids[1] << " " << ids[2] << " " << ids[3];
 }
 
 TEST(ViewSelection, NeedsSharedPoints) {
