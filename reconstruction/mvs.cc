@@ -154,9 +154,9 @@ std::vector<float> AgreedDepth(const std::vector<std::vector<float>>& pair_depth
   return depth;
 }
 
-// SGM on rectified pairs of one reference photo, each as depth per pixel of
-// the reference. One matcher for every pair (its options are set per pair):
-// its volume is reused, not faulted in anew.
+// SGM on rectified pairs, each as depth per pixel of its reference photo.
+// One matcher for every pair (its options are set per pair): its volume is
+// reused, not faulted in anew.
 class PairMatcher {
  public:
   PairMatcher(const MvsOptions& options, const scenes::RayCaster* prior_caster, MvsSummary* summary)
@@ -352,9 +352,9 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
       // camera and the ground far beyond it) would lose its nearest part:
       // match such a pair at the resolution where its whole range fits.
       // (Matching it again at full resolution over the window that holds
-      // most sparse points, where the two agree, moved F by 0.003 at 3 x
-      // GSD on the default block run, at a second full SGM run for a third
-      // of its pairs: not kept.)
+      // most sparse points, where the two agree, moved F by at most 0.003 at
+      // 3 x GSD on the default block run, at a second full SGM run for a
+      // third of its pairs: not kept.)
       const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
       const RectifiedPair coarse_pair =
           RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
