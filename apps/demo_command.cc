@@ -20,7 +20,6 @@
 #include "drone_io/mission_format.h"
 #include "drone_io/simulator.h"
 #include "planner/flight_patterns.h"
-#include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
 #include "planner/reconstructability.h"
@@ -29,6 +28,7 @@
 #include "reconstruction/pipeline.h"
 #include "scenes/flight_plan.h"
 #include "scenes/free_space.h"
+#include "scenes/mesh_distance.h"
 #include "scenes/mesh_io.h"
 #include "scenes/ray_caster.h"
 #include "scenes/synthetic_scene.h"
@@ -395,7 +395,7 @@ void RunDemo(const DemoArgs& args) {
     std::printf("  the true scene is checked with %s added (%zu triangles, not rendered)\n",
                 args.truth_obstacle.c_str(), obstacle.triangles.size());
   }
-  const planner::MeshDistance true_distance(truth_mesh);
+  const scenes::MeshDistance true_distance(truth_mesh);
   std::vector<planner::VerifyReport> truth;
   for (size_t i = 0; i < plans.size(); ++i) {
     truth.push_back(planner::VerifyPlan(plans[i], true_distance, verifier));

@@ -14,7 +14,6 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "drone_io/mission_format.h"
-#include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
 #include "planner/planner_options.h"
@@ -22,6 +21,7 @@
 #include "planner/report.h"
 #include "scenes/flight_plan.h"
 #include "scenes/free_space.h"
+#include "scenes/mesh_distance.h"
 #include "scenes/synthetic_scene.h"
 
 namespace aeroscan::apps {
@@ -149,7 +149,7 @@ void RunVerify(const VerifyArgs& a) {
   const scenes::FlightPlan plan = ReadAnyPlan(a.plan, scene);
   scenes::ValidateMesh(scene.mesh, a.common.mesh);
   planner::CheckMeshUnits(scene.mesh, o.allow_units);
-  const planner::MeshDistance distance(scene.mesh);
+  const scenes::MeshDistance distance(scene.mesh);
   planner::VerifierOptions v;
   v.margin_m = o.margin_m;
   v.alt_min_m = o.alt_min_m;

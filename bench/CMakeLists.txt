@@ -15,3 +15,11 @@ foreach(module stereo planner drone_io reconstruction)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${module}.cmake)
   endif()
 endforeach()
+
+# Point and segment distance to a mesh: ours (Embree) against CGAL's AABB tree.
+# Run: build/bench/bench_mesh_distance [--scene block|tower|FILE] [--points N]
+find_package(CGAL REQUIRED)
+add_executable(bench_mesh_distance bench_mesh_distance.cc)
+target_include_directories(bench_mesh_distance PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_mesh_distance PRIVATE aeroscan_scenes CGAL::CGAL OpenMP::OpenMP_CXX)
+target_compile_options(bench_mesh_distance PRIVATE ${AEROSCAN_WARNINGS})

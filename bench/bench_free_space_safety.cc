@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
+#include "scenes/mesh_distance.h"
 #include "scenes/synthetic_scene.h"
 
 #ifndef AEROSCAN_CLI_PATH
@@ -52,7 +52,7 @@ void VerifierPart() {
   so.preset = "block";
   so.seed = 1;
   const aeroscan::scenes::Scene scene = aeroscan::scenes::GenerateScene(so);
-  const aeroscan::planner::MeshDistance distance(scene.mesh);
+  const aeroscan::scenes::MeshDistance distance(scene.mesh);
   const double margin = 5;
   std::mt19937 rng(7);
   const Eigen::Vector3d lo = scene.mesh.BoundsMin(), hi = scene.mesh.BoundsMax();

@@ -79,7 +79,7 @@ std::pair<double, double> ColumnSpan(const Eigen::Vector3d& a, const Eigen::Vect
 
 }  // namespace
 
-VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& distance,
+VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const scenes::MeshDistance& distance,
                         const VerifierOptions& options, const FreeSpaceClearance* free_space) {
   options.Check();
   VerifyReport report;

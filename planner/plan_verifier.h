@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "planner/free_space_clearance.h"
-#include "planner/mesh_distance.h"
 #include "scenes/flight_plan.h"
+#include "scenes/mesh_distance.h"
 
 namespace aeroscan::planner {
 
@@ -62,7 +62,7 @@ struct VerifyReport {
 // Clearance is exact: each leg's true smallest distance to the mesh
 // (segment–triangle) and, with `free_space`, to its occupied and unknown
 // voxels (segment–box); the take-off column must be free in the map.
-VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const MeshDistance& distance,
+VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const scenes::MeshDistance& distance,
                         const VerifierOptions& options,
                         const FreeSpaceClearance* free_space = nullptr);
 

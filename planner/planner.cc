@@ -289,7 +289,7 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   CheckMeshUnits(mesh_, options_.allow_units);
   camera_ = options_.ResolvedCamera();
   caster_ = std::make_unique<scenes::RayCaster>(mesh_);
-  distance_ = std::make_unique<MeshDistance>(mesh_);
+  distance_ = std::make_unique<scenes::MeshDistance>(mesh_);
   const Eigen::Vector3d lo = mesh_.BoundsMin(), hi = mesh_.BoundsMax();
   ground_z_ = std::isfinite(options_.ground_z_m) ? options_.ground_z_m : lo.z();
   if (free_space) {

@@ -29,12 +29,12 @@
 #include "base/progress.h"
 #include "planner/coverage.h"
 #include "planner/free_space_clearance.h"
-#include "planner/mesh_distance.h"
 #include "planner/orienteering.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner_options.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh.h"
+#include "scenes/mesh_distance.h"
 #include "scenes/ray_caster.h"
 
 namespace aeroscan::planner {
@@ -97,7 +97,7 @@ class Planner {
   const scenes::Mesh& mesh() const { return mesh_; }
   const Eigen::Vector3d& home() const { return home_; }
   const PlannerOptions& options() const { return options_; }
-  const MeshDistance& distance() const { return *distance_; }
+  const scenes::MeshDistance& distance() const { return *distance_; }
   // The free-space clearance, or null when planning against the mesh only.
   const FreeSpaceClearance* free_space() const { return free_space_.get(); }
   // Candidate views (built on first use).
@@ -145,7 +145,7 @@ class Planner {
   scenes::Camera camera_;
   ProgressCallback progress_;
   std::unique_ptr<scenes::RayCaster> caster_;
-  std::unique_ptr<MeshDistance> distance_;
+  std::unique_ptr<scenes::MeshDistance> distance_;
   std::unique_ptr<FreeSpaceClearance> free_space_;
   std::unique_ptr<CoverageModel> model_;
   Eigen::Vector3d home_;

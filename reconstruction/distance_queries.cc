@@ -1,8 +1,5 @@
 #include "reconstruction/distance_queries.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Orthogonal_k_neighbor_search.h>
 #include <CGAL/Search_traits_3.h>
 #include <CGAL/Search_traits_adapter.h>
@@ -21,10 +18,6 @@ namespace {
 // kernel is the fast and sufficient choice.
 using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_3;
-using Triangle = Kernel::Triangle_3;
-using TriangleIterator = std::vector<Triangle>::const_iterator;
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, TriangleIterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 // The k-d tree stores indices into a point array, so a search returns the
 // nearest point's index as well as its distance.
 struct IndexedPointMap {
@@ -44,38 +37,6 @@ Point ToCgal(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
 int Threads(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
 
 }  // namespace
-
-struct MeshDistance::Impl {
-  std::vector<Triangle> triangles;
-  Tree tree;
-};
-
-MeshDistance::MeshDistance(const scenes::Mesh& mesh) : impl_(std::make_unique<Impl>()) {
-  if (mesh.triangles.empty()) throw BadInputError("distance to a mesh needs triangles; got none");
-  impl_->triangles.reserve(mesh.triangles.size());
-  for (const Eigen::Vector3i& f : mesh.triangles) {
-    const Triangle t(ToCgal(mesh.vertices[f[0]]), ToCgal(mesh.vertices[f[1]]),
-                     ToCgal(mesh.vertices[f[2]]));
-    if (!t.is_degenerate()) impl_->triangles.push_back(t);
-  }
-  if (impl_->triangles.empty())
-    throw BadInputError("distance to a mesh: every triangle is degenerate");
-  impl_->tree.insert(impl_->triangles.begin(), impl_->triangles.end());
-  impl_->tree.accelerate_distance_queries();
-}
-
-MeshDistance::~MeshDistance() = default;
-
-std::vector<double> MeshDistance::Distances(const std::vector<Eigen::Vector3d>& points,
-                                            int threads) const {
-  std::vector<double> out(points.size());
-  const long n = static_cast<long>(points.size());
-#pragma omp parallel for schedule(dynamic, 1024) num_threads(Threads(threads))
-  for (long i = 0; i < n; ++i) {
-    out[i] = std::sqrt(impl_->tree.squared_distance(ToCgal(points[i])));
-  }
-  return out;
-}
 
 struct PointSetDistance::Impl {
   std::vector<Point> points;

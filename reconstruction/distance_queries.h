@@ -1,31 +1,14 @@
-// Exact nearest-distance queries, the geometry under evaluation: point to
-// triangle mesh (CGAL AABB tree) and point to point set (CGAL k-d tree).
-// CGAL stays inside distance_queries.cc.
+// Nearest-point queries over a point set (CGAL k-d tree): meshing's trims
+// and colour transfer, and evaluation against a model without triangles.
+// Point-to-mesh distance is scenes::MeshDistance. CGAL stays inside
+// distance_queries.cc.
 #pragma once
 
 #include <Eigen/Core>
 #include <memory>
 #include <vector>
 
-#include "scenes/mesh.h"
-
 namespace aeroscan::reconstruction {
-
-class MeshDistance {
- public:
-  // Throws BadInputError for a mesh without triangles.
-  explicit MeshDistance(const scenes::Mesh& mesh);
-  ~MeshDistance();
-  MeshDistance(const MeshDistance&) = delete;
-  MeshDistance& operator=(const MeshDistance&) = delete;
-
-  // Distances of many points, parallel over points (threads <= 0: all cores).
-  std::vector<double> Distances(const std::vector<Eigen::Vector3d>& points, int threads = 0) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
 
 class PointSetDistance {
  public:

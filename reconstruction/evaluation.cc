@@ -10,6 +10,7 @@
 #include "base/option_check.h"
 #include "reconstruction/distance_queries.h"
 #include "scenes/colmap_model.h"
+#include "scenes/mesh_distance.h"
 #include "scenes/ray_caster.h"
 #include "scenes/surface_samples.h"
 
@@ -126,7 +127,7 @@ EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,
   } else {
     result.model_positions = scenes::SampleSurface(model, spacing, options.seed + 1).points;
   }
-  const MeshDistance to_truth(truth);
+  const scenes::MeshDistance to_truth(truth);
   result.model_errors_m = to_truth.Distances(result.model_positions, threads);
   result.model_points = static_cast<long>(result.model_positions.size());
 
@@ -144,7 +145,7 @@ EvaluationResult Evaluate(const scenes::Mesh& truth, const scenes::Mesh& model,
     if (model.triangles.empty()) {
       completeness = PointSetDistance(model.vertices).Distances(seen_points, threads);
     } else {
-      completeness = MeshDistance(model).Distances(seen_points, threads);
+      completeness = scenes::MeshDistance(model).Distances(seen_points, threads);
     }
   }
   for (double tau : options.taus_m) {

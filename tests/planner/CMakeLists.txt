@@ -1,5 +1,4 @@
 aeroscan_add_test(planner flight_patterns SOURCES test_flight_patterns.cc LIBS aeroscan_planner)
-aeroscan_add_test(planner mesh_distance SOURCES test_mesh_distance.cc LIBS aeroscan_planner)
 aeroscan_add_test(planner coverage SOURCES test_coverage.cc LIBS aeroscan_planner)
 aeroscan_add_test(planner orienteering SOURCES test_orienteering.cc LIBS aeroscan_planner)
 aeroscan_add_test(planner plan_verifier SOURCES test_plan_verifier.cc LIBS aeroscan_planner)

@@ -6,10 +6,10 @@
 
 #include "base/error.h"
 #include "planner/free_space_clearance.h"
-#include "planner/mesh_distance.h"
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
 #include "planner_test_meshes.h"
+#include "scenes/mesh_distance.h"
 
 namespace aeroscan::planner {
 namespace {
@@ -88,7 +88,7 @@ scenes::FlightPlan Loop(double x) {
 TEST_F(RoomFixture, TheExactVerifierCatchesALegOneCentimetreTooCloseAndPassesOneCentimetreClear) {
   const FreeSpaceClearance c = Clearance();
   // A mesh far away: only the map matters here.
-  const MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
+  const scenes::MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
   VerifierOptions options;
   options.margin_m = 5;
   options.alt_min_m = 5;
@@ -109,7 +109,7 @@ TEST_F(RoomFixture, TheExactVerifierCatchesALegOneCentimetreTooCloseAndPassesOne
 
 TEST_F(RoomFixture, TheVerifierNamesUnknownSpace) {
   const FreeSpaceClearance c = Clearance();
-  const MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
+  const scenes::MeshDistance far(testing::Box({500, 500, 0}, {510, 510, 10}));
   VerifierOptions options;
   options.alt_min_m = 5;
   // Out through the wall (occupied), then along the unknown outside the

@@ -21,7 +21,7 @@ scenes::FlightPlan PlanThrough(const std::vector<Eigen::Vector3d>& points) {
 class VerifierFixture : public ::testing::Test {
  protected:
   VerifierFixture() : distance_(testing::GroundWithBox()) {}
-  MeshDistance distance_;
+  scenes::MeshDistance distance_;
   VerifierOptions options_;
 };
 

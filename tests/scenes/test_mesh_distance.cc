@@ -3,11 +3,15 @@
 #include <cmath>
 #include <random>
 
-#include "planner/mesh_distance.h"
-#include "planner_test_meshes.h"
+#include "base/error.h"
+#include "scenes/mesh_distance.h"
+#include "tests/planner/planner_test_meshes.h"
 
-namespace aeroscan::planner {
+namespace aeroscan::scenes {
 namespace {
+
+using planner::testing::Box;
+using planner::testing::GroundWithBox;
 
 TEST(MeshDistance, PointTriangleDistanceMatchesDenseSampling) {
   std::mt19937 rng(3);
@@ -29,27 +33,43 @@ TEST(MeshDistance, PointTriangleDistanceMatchesDenseSampling) {
   }
 }
 
-TEST(MeshDistance, GridQueryEqualsBruteForce) {
-  scenes::Mesh mesh = testing::GroundWithBox();
-  mesh.Append(testing::Box(Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(25, 30, 40)));
-  const MeshDistance distance(mesh, 3.0);
+TEST(MeshDistance, QueriesEqualBruteForce) {
+  scenes::Mesh mesh = GroundWithBox();
+  mesh.Append(Box(Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(25, 30, 40)));
+  const MeshDistance distance(mesh);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-50, 50), z(-5, 50);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<double> brute;
   for (int trial = 0; trial < 500; ++trial) {
     const Eigen::Vector3d p(u(rng), u(rng), z(rng));
-    double brute = INFINITY;
+    double best = INFINITY;
     for (const auto& t : mesh.triangles) {
-      brute =
-          std::min(brute, std::sqrt(PointTriangleDistanceSquared(
-                              p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]])));
+      best = std::min(best, std::sqrt(PointTriangleDistanceSquared(
+                                p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]])));
     }
     const double r = 8;
-    EXPECT_NEAR(distance.DistanceUpTo(p, r), std::min(brute, r), 1e-9) << p.transpose();
+    EXPECT_EQ(distance.DistanceUpTo(p, r), std::min(best, r)) << p.transpose();
+    EXPECT_EQ(distance.Distance(p), best) << p.transpose();
+    points.push_back(p);
+    brute.push_back(best);
   }
+  // Far outside the mesh's box, and the parallel batch.
+  EXPECT_NEAR(distance.Distance(Eigen::Vector3d(22, 25, 1000)), 960, 1e-9);  // over the tall box
+  EXPECT_EQ(distance.Distances(points, 2), brute);
+}
+
+TEST(MeshDistance, RefusesAMeshWithoutTriangles) {
+  scenes::Mesh empty;
+  EXPECT_THROW(MeshDistance{empty}, BadInputError);
+  scenes::Mesh flat;  // one triangle with three corners on a line
+  flat.vertices = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  flat.triangles = {{0, 1, 2}};
+  EXPECT_THROW(MeshDistance{flat}, BadInputError);
 }
 
 TEST(MeshDistance, SegmentThroughBoxIsNotClear) {
-  const MeshDistance distance(testing::GroundWithBox());
+  const MeshDistance distance(GroundWithBox());
   EXPECT_FALSE(distance.SegmentClear(Eigen::Vector3d(-30, 0, 8), Eigen::Vector3d(30, 0, 8), 2, 1));
   EXPECT_TRUE(distance.SegmentClear(Eigen::Vector3d(-30, 0, 25), Eigen::Vector3d(30, 0, 25), 5, 1));
   // 6 m above the roof: clear at 5 m, not at 7 m.
@@ -59,8 +79,8 @@ TEST(MeshDistance, SegmentThroughBoxIsNotClear) {
 }
 
 TEST(MeshDistance, ExactSegmentDistanceNeverMissesWhatDenseSamplingFinds) {
-  scenes::Mesh mesh = testing::GroundWithBox();
-  mesh.Append(testing::Box(Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(25, 30, 40)));
+  scenes::Mesh mesh = GroundWithBox();
+  mesh.Append(Box(Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(25, 30, 40)));
   const MeshDistance distance(mesh);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-40, 40), z(1, 45), len(1, 40);
@@ -89,8 +109,7 @@ TEST(MeshDistance, ExactSegmentDistanceNeverMissesWhatDenseSamplingFinds) {
 
 TEST(MeshDistance, ExactSegmentDistanceSeparatesACentimetreEitherSideOfTheMargin) {
   // A wall face at x = 10 (the box's side), a leg parallel to it.
-  const MeshDistance distance(
-      testing::Box(Eigen::Vector3d(10, -20, 0), Eigen::Vector3d(20, 20, 30)));
+  const MeshDistance distance(Box(Eigen::Vector3d(10, -20, 0), Eigen::Vector3d(20, 20, 30)));
   const double margin = 5;
   for (double off : {-0.01, 0.01}) {
     const double x = 10 - margin - off;
@@ -109,4 +128,4 @@ TEST(MeshDistance, ExactSegmentDistanceSeparatesACentimetreEitherSideOfTheMargin
 }
 
 }  // namespace
-}  // namespace aeroscan::planner
+}  // namespace aeroscan::scenes
