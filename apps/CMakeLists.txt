@@ -5,6 +5,14 @@ target_link_libraries(aeroscan_model_pictures PUBLIC aeroscan_scenes opencv_core
                       PRIVATE opencv_imgproc opencv_imgcodecs)
 target_compile_options(aeroscan_model_pictures PRIVATE ${AEROSCAN_WARNINGS})
 
+# The planner's report folder (`plan --report`, each demo plan), a library so
+# tests can call it directly.
+add_library(aeroscan_plan_report STATIC plan_report.cc)
+target_include_directories(aeroscan_plan_report PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(aeroscan_plan_report PUBLIC aeroscan_planner aeroscan_scenes
+                      PRIVATE aeroscan_model_pictures opencv_core)
+target_compile_options(aeroscan_plan_report PRIVATE ${AEROSCAN_WARNINGS})
+
 # The demo's report, a library of its own so tests can call it directly.
 add_library(aeroscan_demo_report STATIC demo_report.cc)
 target_include_directories(aeroscan_demo_report PUBLIC ${PROJECT_SOURCE_DIR})
@@ -41,7 +49,7 @@ add_executable(aeroscan
   planner_commands.cc mission_commands.cc stereo_commands.cc reconstruction_commands.cc)
 target_include_directories(aeroscan PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(aeroscan PRIVATE aeroscan_scenes aeroscan_drone_io aeroscan_planner
-                      aeroscan_reconstruction aeroscan_demo_report aeroscan_model_pictures
+                      aeroscan_reconstruction aeroscan_demo_report aeroscan_plan_report aeroscan_model_pictures
                       CLI11::CLI11 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 # Modules that exist once their issue lands link here too.
 if(TARGET aeroscan_stereo)

@@ -15,6 +15,7 @@
 
 #include "apps/cli_common.h"
 #include "apps/demo_report.h"
+#include "apps/plan_report.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "drone_io/mission_format.h"
@@ -23,7 +24,6 @@
 #include "planner/plan_verifier.h"
 #include "planner/planner.h"
 #include "planner/reconstructability.h"
-#include "planner/report.h"
 #include "reconstruction/evaluation.h"
 #include "reconstruction/pipeline.h"
 #include "scenes/flight_plan.h"
@@ -342,7 +342,7 @@ void RunDemo(const DemoArgs& args) {
     if (!summary.verify.safe())
       throw Error("the " + strategy + " plan failed verification; not written");
     scenes::WriteFlightPlan(plan, plan_path);
-    planner::WritePlanReport(planner, plan, summary, (strategy_dir / "plan_report").string());
+    WritePlanReport(planner, plan, summary, (strategy_dir / "plan_report").string());
     StrategyResult result;
     result.name = strategy;
     result.budget_s = size.budget_s;

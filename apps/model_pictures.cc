@@ -168,4 +168,53 @@ cv::Mat SplatPoints(const scenes::Mesh& cloud, const View& view, const SurfaceBa
   return bgr;
 }
 
+std::vector<Eigen::Vector3d> FrustumCorners(const scenes::Camera& camera, const scenes::Pose& pose,
+                                            double depth) {
+  std::vector<Eigen::Vector3d> corners;
+  for (const Eigen::Vector2d& px :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(camera.width, 0),
+        Eigen::Vector2d(camera.width, camera.height), Eigen::Vector2d(0, camera.height)}) {
+    corners.push_back(pose.ToWorld(camera.Unproject(px) * depth));
+  }
+  return corners;
+}
+
+std::vector<Eigen::Vector3d> TourPoints(const scenes::FlightPlan& plan) {
+  std::vector<Eigen::Vector3d> points = {plan.home};
+  for (const auto& w : plan.waypoints) points.push_back(w.position);
+  points.push_back(plan.home);
+  return points;
+}
+
+void DrawTour(cv::Mat& bgr, const View& view, const scenes::FlightPlan& plan,
+              const cv::Scalar& path_bgr, const cv::Scalar& photo_bgr, double frustum_depth) {
+  const auto points = TourPoints(plan);
+  for (size_t i = 0; i + 1 < points.size(); ++i) {
+    cv::Point2f a, b;
+    if (ProjectTo(view, points[i], &a) && ProjectTo(view, points[i + 1], &b)) {
+      cv::line(bgr, a, b, path_bgr, 2, cv::LINE_AA);
+    }
+  }
+  for (const auto& w : plan.waypoints) {
+    if (!w.capture) continue;
+    cv::Point2f c;
+    if (!ProjectTo(view, w.position, &c)) continue;
+    std::vector<cv::Point2f> q;
+    for (const auto& corner : FrustumCorners(plan.camera, w.CameraPose(), frustum_depth)) {
+      cv::Point2f p;
+      if (ProjectTo(view, corner, &p)) q.push_back(p);
+    }
+    if (q.size() == 4) {
+      for (int k = 0; k < 4; ++k) {
+        cv::line(bgr, c, q[k], photo_bgr, 1, cv::LINE_AA);
+        cv::line(bgr, q[k], q[(k + 1) % 4], photo_bgr, 1, cv::LINE_AA);
+      }
+    }
+    cv::circle(bgr, c, 2, photo_bgr, -1, cv::LINE_AA);
+  }
+  cv::Point2f h;
+  if (ProjectTo(view, plan.home, &h))
+    cv::circle(bgr, h, 6, cv::Scalar(255, 80, 0), -1, cv::LINE_AA);
+}
+
 }  // namespace aeroscan::apps

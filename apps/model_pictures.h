@@ -1,6 +1,7 @@
-// Pictures of meshes and point clouds for reports and checks: a camera
-// framing a box from above or obliquely, meshes shaded in their vertex
-// colours, point clouds splatted with a z-buffer, PNGs written atomically.
+// Pictures of meshes, point clouds and flight plans for reports and checks:
+// a camera framing a box from above or obliquely, meshes shaded in their
+// vertex colours, point clouds splatted with a z-buffer, tours drawn with a
+// frustum per photo, PNGs written atomically.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "scenes/camera.h"
+#include "scenes/flight_plan.h"
 #include "scenes/mesh.h"
 #include "scenes/pose.h"
 #include "scenes/renderer.h"
@@ -62,5 +64,17 @@ struct SurfaceBackdrop {
 // over the backdrop; a point farther than a small tolerance behind the
 // backdrop's surface is hidden by it.
 cv::Mat SplatPoints(const scenes::Mesh& cloud, const View& view, const SurfaceBackdrop& backdrop);
+
+// The four far corners of a photo's frustum at `depth` metres.
+std::vector<Eigen::Vector3d> FrustumCorners(const scenes::Camera& camera, const scenes::Pose& pose,
+                                            double depth);
+
+// Home, every waypoint, home again: the path a plan flies.
+std::vector<Eigen::Vector3d> TourPoints(const scenes::FlightPlan& plan);
+
+// The plan's path in `path_bgr`, and for each photo its position and its
+// frustum to `frustum_depth` metres in `photo_bgr`; home as a blue dot.
+void DrawTour(cv::Mat& bgr, const View& view, const scenes::FlightPlan& plan,
+              const cv::Scalar& path_bgr, const cv::Scalar& photo_bgr, double frustum_depth);
 
 }  // namespace aeroscan::apps

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "apps/cli_common.h"
+#include "apps/plan_report.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "drone_io/mission_format.h"
@@ -18,7 +19,6 @@
 #include "planner/planner.h"
 #include "planner/planner_options.h"
 #include "planner/reconstructability.h"
-#include "planner/report.h"
 #include "scenes/flight_plan.h"
 #include "scenes/free_space.h"
 #include "scenes/mesh_distance.h"
@@ -118,7 +118,7 @@ void RunPlan(const PlanArgs& a) {
     throw Error("the " + a.strategy + " plan failed verification; not written");
   }
   scenes::WriteFlightPlan(plan, a.output);
-  if (!a.report.empty()) planner::WritePlanReport(p, plan, summary, a.report);
+  if (!a.report.empty()) WritePlanReport(p, plan, summary, a.report);
   std::printf("wrote %s%s%s\n", a.output.c_str(), a.report.empty() ? "" : ", report in ",
               a.report.c_str());
 }

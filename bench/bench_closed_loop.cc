@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.h"
+
 #ifndef AEROSCAN_DEFAULT_DATA_DIR
 #define AEROSCAN_DEFAULT_DATA_DIR "../shared/data"
 #endif
@@ -235,42 +237,21 @@ int main(int argc, char** argv) {
   std::string aeroscan = AEROSCAN_CLI_PATH;
   unsigned seed = 1;
   double budget = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "bench_closed_loop: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--size")
-      size = next();
-    else if (a == "--scene")
-      scene = next();
-    else if (a == "--seed")
-      seed = static_cast<unsigned>(std::stoul(next()));
-    else if (a == "--budget")
-      budget = std::stod(next());
-    else if (a == "--results")
-      results = next();
-    else if (a == "--work")
-      work = next();
-    else if (a == "--aeroscan")
-      aeroscan = next();
-    else if (a == "--extra")
-      extra = next();
-    else {
-      std::fprintf(
-          stderr, "bench_closed_loop: unknown option %s (see the header of bench_closed_loop.cc)\n",
-          a.c_str());
-      return 2;
-    }
-  }
-  if (!size.empty() && size != "quick" && size != "full") {
-    std::fprintf(stderr, "bench_closed_loop: --size %s: expected quick or full\n", size.c_str());
-    return 2;
-  }
+  CLI::App app{
+      "The closed loop per scene x seed x budget: aeroscan demo, one table, one JSON line per row",
+      "bench_closed_loop"};
+  app.add_option("--size", size, "quick: block and tower at --quick size; full: the whole matrix")
+      ->check(CLI::IsMember({"quick", "full"}));
+  app.add_option("--scene", scene, "one row: block, tower or a mesh file");
+  app.add_option("--seed", seed, "the row's seed")->capture_default_str();
+  app.add_option("--budget", budget, "the row's budget, s (0: 240 at quick size, else 300)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--results", results, "JSON-lines file each row is appended to")
+      ->capture_default_str();
+  app.add_option("--work", work, "folder of the runs")->capture_default_str();
+  app.add_option("--aeroscan", aeroscan, "the aeroscan binary")->capture_default_str();
+  app.add_option("--extra", extra, "options passed on to aeroscan demo");
+  aeroscan::bench::ParseOrExit(app, argc, argv);
   std::vector<Row> rows;
   if (!scene.empty()) {
     rows.push_back(

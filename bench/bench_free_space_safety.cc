@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "planner/plan_verifier.h"
 #include "scenes/mesh_distance.h"
 #include "scenes/synthetic_scene.h"
@@ -176,38 +177,20 @@ int main(int argc, char** argv) {
   std::string scenes = "block,tower", seeds = "1-10", budgets = "300,600";
   std::string results = "free_space_safety.jsonl", work = "free_space_safety_work",
               aeroscan = AEROSCAN_CLI_PATH;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--verifier-only")
-      verifier_only = true;
-    else if (a == "--quick")
-      quick = true;
-    else if (a == "--scenes")
-      scenes = next();
-    else if (a == "--seeds")
-      seeds = next();
-    else if (a == "--budgets")
-      budgets = next();
-    else if (a == "--results")
-      results = next();
-    else if (a == "--work")
-      work = next();
-    else if (a == "--aeroscan")
-      aeroscan = next();
-    else {
-      std::fprintf(stderr,
-                   "unknown option %s (see the header of bench/bench_free_space_safety.cc)\n",
-                   a.c_str());
-      return 2;
-    }
-  }
+  CLI::App app{
+      "Flying only through the first flight's free space: the exact verifier, then plans with and "
+      "without the map",
+      "bench_free_space_safety"};
+  app.add_flag("--verifier-only", verifier_only, "only the verifier part (seconds)");
+  app.add_flag("--quick", quick, "demo --quick size");
+  app.add_option("--scenes", scenes, "comma-separated presets")->capture_default_str();
+  app.add_option("--seeds", seeds, "seeds, a range or a list")->capture_default_str();
+  app.add_option("--budgets", budgets, "comma-separated budgets, s")->capture_default_str();
+  app.add_option("--results", results, "JSON-lines file each run is appended to")
+      ->capture_default_str();
+  app.add_option("--work", work, "folder of the runs")->capture_default_str();
+  app.add_option("--aeroscan", aeroscan, "the aeroscan binary")->capture_default_str();
+  aeroscan::bench::ParseOrExit(app, argc, argv);
   VerifierPart();
   if (verifier_only) return 0;
   fs::create_directories(work);

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "scenes/mesh_distance.h"
 #include "scenes/surface_samples.h"
 #include "scenes/synthetic_scene.h"
@@ -66,35 +67,22 @@ class CgalDistance {
   Tree tree_;
 };
 
-void Usage(const char* message) {
-  std::fprintf(stderr,
-               "bench_mesh_distance: %s\nusage: bench_mesh_distance [--scene block|tower|FILE] "
-               "[--points N] [--threads T]\n",
-               message);
-  std::exit(2);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string scene_name = "block";
   long points = 400000;
   int threads = omp_get_max_threads();
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (i + 1 >= argc) Usage(("missing value after " + arg).c_str());
-    if (arg == "--scene") {
-      scene_name = argv[++i];
-    } else if (arg == "--points") {
-      points = std::atol(argv[++i]);
-      if (points < 1000) Usage("--points must be at least 1000");
-    } else if (arg == "--threads") {
-      threads = std::atoi(argv[++i]);
-      if (threads < 1) Usage("--threads must be at least 1");
-    } else {
-      Usage(("unknown option " + arg).c_str());
-    }
-  }
+  CLI::App app{"Distance to a mesh: ours (Embree BVH) against CGAL's AABB tree",
+               "bench_mesh_distance"};
+  app.add_option("--scene", scene_name, "block, tower or a mesh file")->capture_default_str();
+  app.add_option("--points", points, "points of the evaluation row")
+      ->check(CLI::Range(1000L, 100000000L))
+      ->capture_default_str();
+  app.add_option("--threads", threads, "threads of the parallel rows")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  aeroscan::bench::ParseOrExit(app, argc, argv);
   const aeroscan::scenes::Scene scene = aeroscan::scenes::LoadOrGenerateScene(scene_name, 1);
   const aeroscan::scenes::Mesh& mesh = scene.mesh;
   std::printf("mesh: %s, %zu triangles; %d threads for the parallel rows\n", scene_name.c_str(),

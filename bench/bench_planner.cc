@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "base/error.h"
+#include "bench/bench_args.h"
 #include "planner/planner.h"
 #include "scenes/mesh_io.h"
 #include "scenes/ray_caster.h"
@@ -54,24 +55,19 @@ int main(int argc, char** argv) {
   bool quick = false, sweep = true, table = true;
   int ilp_nodes = 0;
   std::string only;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--quick"))
-      quick = true;
-    else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
-      only = argv[++i];
-    else if (!std::strcmp(argv[i], "--ilp-nodes") && i + 1 < argc)
-      ilp_nodes = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--no-sweep"))
-      sweep = false;
-    else if (!std::strcmp(argv[i], "--sweep-only"))
-      table = false;
-    else {
-      std::fprintf(stderr,
-                   "usage: bench_planner [--quick] [--no-sweep] [--sweep-only] [--ilp-nodes N] "
-                   "[--only MESH]\n");
-      return 2;
-    }
-  }
+  CLI::App app{
+      "Optimized against orbit and grid at the same budget on four meshes, then the verifier sweep",
+      "bench_planner"};
+  app.add_flag("--quick", quick, "fewer samples and candidates");
+  app.add_option("--only", only, "one mesh of the table");
+  app.add_option("--ilp-nodes", ilp_nodes, "ILP node limit (0: the planner's default)")
+      ->check(CLI::NonNegativeNumber);
+  bool no_sweep = false, sweep_only = false;
+  app.add_flag("--no-sweep", no_sweep, "the table only");
+  app.add_flag("--sweep-only", sweep_only, "the verifier sweep only");
+  aeroscan::bench::ParseOrExit(app, argc, argv);
+  sweep = !no_sweep;
+  table = !sweep_only;
   const std::string meshes = DataDir() + "/meshes/";
   // Two budgets on the presets: the advantage of choosing views shrinks as
   // the budget approaches what covering everything takes.

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
@@ -416,50 +417,20 @@ void BenchTurin(const Settings& settings) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // tables appear as each set finishes, also into a file
   Settings settings;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "bench_reconstruction: %s needs a value\n", arg.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (arg == "--sets") {
-      settings.sets.clear();
-      std::stringstream list(value());
-      std::string item;
-      while (std::getline(list, item, ',')) settings.sets.push_back(item);
-    } else if (arg == "--data") {
-      settings.data = value();
-    } else if (arg == "--work") {
-      settings.work = value();
-    } else if (arg == "--image-width") {
-      settings.image_width = std::atoi(value().c_str());
-    } else if (arg == "--threads") {
-      settings.threads = std::atoi(value().c_str());
-    } else if (arg == "--aeroscan") {
-      settings.aeroscan = value();
-    } else {
-      std::fprintf(
-          stderr,
-          "usage: bench_reconstruction [--sets block,temple,turin] [--data DIR] [--work DIR] "
-          "[--image-width N] [--threads N] [--aeroscan BIN]\n");
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    }
-  }
-  for (const std::string& set : settings.sets) {
-    if (set != "block" && set != "temple" && set != "turin") {
-      std::fprintf(stderr,
-                   "bench_reconstruction: --sets: unknown set '%s' (block, temple, turin)\n",
-                   set.c_str());
-      return 2;
-    }
-  }
-  if (settings.image_width < 64) {
-    std::fprintf(stderr, "bench_reconstruction: --image-width must be >= 64\n");
-    return 2;
-  }
+  CLI::App app{"aeroscan reconstruct on a simulated block flight and the shared real photo sets",
+               "bench_reconstruction"};
+  app.add_option("--sets", settings.sets, "sets to run")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"block", "temple", "turin"}))
+      ->capture_default_str();
+  app.add_option("--data", settings.data, "the shared data folder")->capture_default_str();
+  app.add_option("--work", settings.work, "folder of the runs")->capture_default_str();
+  app.add_option("--image-width", settings.image_width, "photo width, px")
+      ->check(CLI::Range(64, 100000))
+      ->capture_default_str();
+  app.add_option("--threads", settings.threads, "threads (0: all cores)")->capture_default_str();
+  app.add_option("--aeroscan", settings.aeroscan, "the aeroscan binary")->capture_default_str();
+  aeroscan::bench::ParseOrExit(app, argc, argv);
   settings.aeroscan = fs::absolute(settings.aeroscan).string();
   settings.data = fs::absolute(settings.data).string();
   std::printf("bench_reconstruction: %s, data %s, work %s\n", settings.aeroscan.c_str(),

@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "scenes/camera.h"
 #include "scenes/pose.h"
 #include "scenes/renderer.h"
@@ -299,74 +300,62 @@ int main(int argc, char** argv) {
   std::string only;
   SgmOptions ours;
   ours.fill_holes = true;  // dense output, scored dense
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--data")
-      data = next();
-    else if (a == "--threads")
-      threads = std::stoi(next());
-    else if (a == "--reps")
-      reps = std::stoi(next());
-    else if (a == "--pairs")
-      only = "," + next() + ",";
-    else if (a == "--big")
-      big = true;
-    else if (a == "--skip-hh")
-      skip_hh = true;
-    else if (a == "--no-accurate")
-      accurate = false;
-    else if (a == "--prior")
-      with_prior = true;
-    else if (a == "--help" || a == "-h") {
-      std::printf(
-          "bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b,rendered1280] [--big]\n"
-          "             [--skip-hh] [--no-accurate] [--no-fill] [--p1 N] [--p2 N] [--alpha X]\n"
-          "             [--paths 4|8|16] [--uniqueness N] [--census 5x5|7x7|9x7]\n"
-          "             [--pixel none|ad|bt] [--pixel-weight X] [--isa auto|scalar|avx2|avx512]\n"
-          "ours: the default SgmOptions (dense: fill_holes), changed by the options;\n"
-          "ours-acc: SgmOptions::Accurate() as it is. --skip-hh: no OpenCV MODE_HH run.\n"
-          "--prior: also ours-gtp, ours with the ground truth's disparity gradient as SGM-P\n"
-          "prior, and acc-gtp, Accurate() with it in place of its slant hypotheses.\n");
-      return 0;
-    } else if (a == "--p1")
-      ours.p1 = std::stoi(next());
-    else if (a == "--p2")
-      ours.p2 = std::stoi(next());
-    else if (a == "--alpha")
-      ours.p2_alpha = std::stod(next());
-    else if (a == "--paths")
-      ours.num_paths = std::stoi(next());
-    else if (a == "--uniqueness")
-      ours.uniqueness_ratio = std::stoi(next());
-    else if (a == "--pixel-weight")
-      ours.pixel_cost_weight = std::stod(next());
-    else if (a == "--no-fill")
-      ours.fill_holes = false;
-    else if (a == "--census") {
-      const std::string c = next();
-      ours.census_window = c == "5x5"   ? aeroscan::stereo::CensusWindow::k5x5
-                           : c == "7x7" ? aeroscan::stereo::CensusWindow::k7x7
-                                        : aeroscan::stereo::CensusWindow::k9x7;
-    } else if (a == "--pixel") {
-      const std::string c = next();
-      ours.pixel_cost = c == "ad"   ? aeroscan::stereo::PixelCost::kAbsoluteDifference
-                        : c == "bt" ? aeroscan::stereo::PixelCost::kBirchfieldTomasi
-                                    : aeroscan::stereo::PixelCost::kNone;
-    } else if (a == "--isa") {
-      const std::string c = next();
-      ours.isa = c == "scalar"   ? aeroscan::stereo::KernelIsa::kScalar
-                 : c == "avx2"   ? aeroscan::stereo::KernelIsa::kAvx2
-                 : c == "avx512" ? aeroscan::stereo::KernelIsa::kAvx512
-                                 : aeroscan::stereo::KernelIsa::kAuto;
-    } else {
-      std::fprintf(stderr, "unknown argument %s\n", a.c_str());
-      return 2;
-    }
-  }
+  CLI::App app{
+      "SGM against OpenCV on the Middlebury pairs and a rendered one. ours: the default\n"
+      "SgmOptions (dense: fill_holes), changed by the options; ours-acc: SgmOptions::Accurate()\n"
+      "as it is. --prior: also ours-gtp, ours with the ground truth's disparity gradient as\n"
+      "SGM-P prior, and acc-gtp, Accurate() with it in place of its slant hypotheses.",
+      "bench_stereo"};
+  app.add_option("--data", data, "the shared data folder")->capture_default_str();
+  app.add_option("--threads", threads, "threads")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--reps", reps, "repetitions per timing")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  std::vector<std::string> pair_names;
+  app.add_option("--pairs", pair_names,
+                 "pairs to run (tsukuba, venus, teddy, cones, cloth3, rendered1280)")
+      ->delimiter(',');
+  app.add_flag("--big", big, "also the 4000 x 3000 rendered pair");
+  app.add_flag("--skip-hh", skip_hh, "no OpenCV MODE_HH run");
+  bool no_accurate = false, no_fill = false;
+  app.add_flag("--no-accurate", no_accurate, "no ours-acc run");
+  app.add_flag("--prior", with_prior, "also the SGM-P prior runs");
+  app.add_flag("--no-fill", no_fill, "ours without hole filling");
+  app.add_option("--p1", ours.p1, "SgmOptions::p1");
+  app.add_option("--p2", ours.p2, "SgmOptions::p2");
+  app.add_option("--alpha", ours.p2_alpha, "SgmOptions::p2_alpha");
+  app.add_option("--paths", ours.num_paths, "SgmOptions::num_paths")
+      ->check(CLI::IsMember({4, 8, 16}));
+  app.add_option("--uniqueness", ours.uniqueness_ratio, "SgmOptions::uniqueness_ratio");
+  app.add_option("--pixel-weight", ours.pixel_cost_weight, "SgmOptions::pixel_cost_weight");
+  using aeroscan::stereo::CensusWindow;
+  using aeroscan::stereo::KernelIsa;
+  using aeroscan::stereo::PixelCost;
+  app.add_option("--census", ours.census_window, "census window")
+      ->transform(
+          CLI::CheckedTransformer(std::map<std::string, CensusWindow>{{"5x5", CensusWindow::k5x5},
+                                                                      {"7x7", CensusWindow::k7x7},
+                                                                      {"9x7", CensusWindow::k9x7}},
+                                  CLI::ignore_case));
+  app.add_option("--pixel", ours.pixel_cost, "pixel cost beside the census")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, PixelCost>{{"none", PixelCost::kNone},
+                                           {"ad", PixelCost::kAbsoluteDifference},
+                                           {"bt", PixelCost::kBirchfieldTomasi}},
+          CLI::ignore_case));
+  app.add_option("--isa", ours.isa, "kernels")
+      ->transform(
+          CLI::CheckedTransformer(std::map<std::string, KernelIsa>{{"auto", KernelIsa::kAuto},
+                                                                   {"scalar", KernelIsa::kScalar},
+                                                                   {"avx2", KernelIsa::kAvx2},
+                                                                   {"avx512", KernelIsa::kAvx512}},
+                                  CLI::ignore_case));
+  aeroscan::bench::ParseOrExit(app, argc, argv);
+  accurate = !no_accurate;
+  if (no_fill) ours.fill_holes = false;
+  for (const std::string& name : pair_names) only += "," + name + ",";
   ours.threads = threads;
   std::vector<Pair> pairs;
   const fs::path stereo_dir = fs::path(data) / "stereo";

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "base/atomic_file.h"
+#include "bench/bench_args.h"
 #include "reconstruction/mvs.h"
 #include "reconstruction/pipeline.h"
 #include "scenes/camera.h"
@@ -208,31 +209,16 @@ int main(int argc, char** argv) {
   int width = 1000, threads = 0;
   double tau = 0.30;
   std::string sweeps;  // empty = all
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << "bench_stereo_success: " << a << " needs a value\n";
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--out")
-      out_path = next();
-    else if (a == "--width")
-      width = std::stoi(next());
-    else if (a == "--tau")
-      tau = std::stod(next());
-    else if (a == "--threads")
-      threads = std::stoi(next());
-    else if (a == "--sweeps")
-      sweeps = next();
-    else {
-      std::cerr << "bench_stereo_success: unknown option " << a
-                << " (see the header of bench_stereo_success.cc)\n";
-      return 2;
-    }
-  }
+  CLI::App app{"Stereo success against view geometry: predicted recall's calibration table",
+               "bench_stereo_success"};
+  app.add_option("--out", out_path, "CSV to write")->capture_default_str();
+  app.add_option("--width", width, "photo width, px")
+      ->check(CLI::Range(64, 100000))
+      ->capture_default_str();
+  app.add_option("--tau", tau, "tolerance, m")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--threads", threads, "threads (0: all cores)")->capture_default_str();
+  app.add_option("--sweeps", sweeps, "comma-separated sweeps (empty: all)");
+  aeroscan::bench::ParseOrExit(app, argc, argv);
   const scenes::Camera camera = scenes::CameraPreset("p4pro").Scaled(width);
   const double nominal_m = tau / 3 * camera.fx;  // where GSD = tau / 3
 

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "base/error.h"
+#include "scenes/surface_samples.h"
 
 namespace aeroscan::planner {
 namespace {
@@ -38,6 +39,12 @@ Eigen::Vector3d HemisphereDirection(const Eigen::Vector3d& n, const Eigen::Vecto
   return r * std::cos(phi) * u + r * std::sin(phi) * v + z * n;
 }
 
+// Red (0) through yellow (0.5) to green (1).
+Eigen::Vector3f Ramp(double v) {
+  v = std::clamp(v, 0.0, 1.0);
+  return v < 0.5 ? Eigen::Vector3f(1, float(2 * v), 0) : Eigen::Vector3f(float(2 - 2 * v), 1, 0);
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> HemisphereBins(int count) {
@@ -50,55 +57,49 @@ std::vector<Eigen::Vector3d> HemisphereBins(int count) {
   return bins;
 }
 
-std::vector<SurfaceSample> SampleSurface(const scenes::Mesh& mesh, const scenes::RayCaster& caster,
-                                         int count, double ground_z, std::uint32_t seed,
-                                         int threads, double* visible_area_m2) {
-  const int nt = static_cast<int>(mesh.triangles.size());
-  std::vector<double> cdf(nt);
-  double area = 0;
-  for (int t = 0; t < nt; ++t) {
-    area += 0.5 * mesh.FaceNormal(t).norm();
-    cdf[t] = area;
-  }
+std::vector<SurfaceSample> SampleVisibleSurface(const scenes::Mesh& mesh,
+                                                const scenes::RayCaster& caster, int count,
+                                                double ground_z, std::uint32_t seed, int threads,
+                                                double* visible_area_m2) {
+  const double area = mesh.SurfaceArea();
   if (!(area > 0)) throw BadInputError("the mesh has no area to sample");
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(0, 1);
   std::vector<SurfaceSample> kept;
   long raw_total = 0;
   long sides_kept = 0;
   int batch = count;
   for (int round = 0; round < 8 && static_cast<int>(kept.size()) < count; ++round) {
-    std::vector<SurfaceSample> raw(batch);
-    std::vector<double> phases(batch);
-    for (int i = 0; i < batch; ++i) {
-      const double a = uni(rng) * area;
-      const int t =
-          std::min<int>(nt - 1, std::lower_bound(cdf.begin(), cdf.end(), a) - cdf.begin());
-      double r1 = uni(rng), r2 = uni(rng);
-      if (r1 + r2 > 1) {
-        r1 = 1 - r1;
-        r2 = 1 - r2;
-      }
-      const Eigen::Vector3i& f = mesh.triangles[t];
-      const Eigen::Vector3d& A = mesh.vertices[f[0]];
-      raw[i].position = A + r1 * (mesh.vertices[f[1]] - A) + r2 * (mesh.vertices[f[2]] - A);
-      raw[i].normal = mesh.FaceNormal(t).normalized();
-      raw[i].triangle = t;
+    // Area-uniform positions from the shared sampler, a new stream each
+    // round, in random order so that stopping at `count` favours no part.
+    scenes::SurfaceSamples drawn = scenes::SampleSurface(mesh, scenes::SpacingForCount(mesh, batch),
+                                                         std::uint64_t{seed} * 8 + round);
+    std::vector<int> order(drawn.points.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), rng);
+    std::uniform_real_distribution<double> uni(0, 1);
+    const int n = static_cast<int>(order.size());
+    std::vector<SurfaceSample> raw(n);
+    std::vector<double> phases(n);
+    for (int i = 0; i < n; ++i) {
+      const int j = order[i];
+      raw[i].position = drawn.points[j];
+      raw[i].triangle = drawn.triangles[j];
+      raw[i].normal = mesh.FaceNormal(drawn.triangles[j]).normalized();
       phases[i] = uni(rng) * 2 * scenes::kPi;
     }
-    raw_total += batch;
-    std::vector<char> keep(2 * batch, 0);
+    raw_total += n;
+    std::vector<char> keep(2 * n, 0);
 #pragma omp parallel for schedule(dynamic, 64) \
     num_threads(threads > 0 ? threads : omp_get_max_threads())
-    for (int i = 0; i < batch; ++i) {
+    for (int i = 0; i < n; ++i) {
       if (raw[i].position.z() < ground_z - 0.5) continue;
       for (int side = 0; side < 2; ++side) {
-        const Eigen::Vector3d n = side == 0 ? raw[i].normal : Eigen::Vector3d(-raw[i].normal);
+        const Eigen::Vector3d normal = side == 0 ? raw[i].normal : Eigen::Vector3d(-raw[i].normal);
         Eigen::Vector3d u, v;
-        TangentFrame(n, &u, &v);
-        const Eigen::Vector3d origin = raw[i].position + kNudge * n;
+        TangentFrame(normal, &u, &v);
+        const Eigen::Vector3d origin = raw[i].position + kNudge * normal;
         for (int k = 0; k < kEscapeRays; ++k) {
-          const Eigen::Vector3d d = HemisphereDirection(n, u, v, k, kEscapeRays, phases[i]);
+          const Eigen::Vector3d d = HemisphereDirection(normal, u, v, k, kEscapeRays, phases[i]);
           if (d.z() < kEscapeMinZ) continue;
           scenes::Ray ray;
           ray.origin = origin.cast<float>();
@@ -110,25 +111,24 @@ std::vector<SurfaceSample> SampleSurface(const scenes::Mesh& mesh, const scenes:
         }
       }
     }
-    for (int i = 0; i < batch && static_cast<int>(kept.size()) < count; ++i) {
+    for (int i = 0; i < n; ++i) {
       for (int side = 0; side < 2; ++side) {
         if (!keep[2 * i + side]) continue;
-        ++sides_kept;
+        ++sides_kept;  // every visible side drawn counts toward the area, kept or not
         SurfaceSample s = raw[i];
         if (side == 1) s.normal = -s.normal;
         if (static_cast<int>(kept.size()) < count) kept.push_back(s);
       }
     }
-    const double ratio = double(std::max<long>(1, sides_kept)) / raw_total;
+    const double ratio = double(std::max<long>(1, sides_kept)) / std::max<long>(1, raw_total);
     batch = std::max(64, static_cast<int>(1.2 * (count - static_cast<int>(kept.size())) / ratio));
   }
   if (kept.empty()) {
     throw BadInputError("no part of the mesh can be seen from above the horizon: nothing to scan");
   }
-  // Each raw sample stands for area / raw_total of one side.
-  if (visible_area_m2)
-    *visible_area_m2 =
-        area * double(sides_kept) / raw_total * double(kept.size()) / std::max<long>(1, sides_kept);
+  // Each raw sample stands for area / raw_total of the surface, and each
+  // visible side of it for that much visible surface.
+  if (visible_area_m2) *visible_area_m2 = area * double(sides_kept) / raw_total;
   return kept;
 }
 
@@ -483,6 +483,36 @@ GreedyResult PlainGreedy(const std::vector<CandidatePosition>& candidates,
     result.total_bits += best;
   }
   return result;
+}
+
+scenes::Mesh CoverageMesh(const scenes::Mesh& mesh, const CoverageModel& model,
+                          const std::vector<BinMask>& covered) {
+  std::vector<double> face_sum(mesh.triangles.size(), 0);
+  std::vector<int> face_count(mesh.triangles.size(), 0);
+  const auto& samples = model.samples();
+  for (size_t s = 0; s < samples.size(); ++s) {
+    face_sum[samples[s].triangle] +=
+        double(__builtin_popcountll(covered[s])) / (model.bin_count() * model.views_per_bin());
+    ++face_count[samples[s].triangle];
+  }
+  std::vector<double> vsum(mesh.vertices.size(), 0);
+  std::vector<int> vcount(mesh.vertices.size(), 0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!face_count[t]) continue;
+    for (int k = 0; k < 3; ++k) {
+      vsum[mesh.triangles[t][k]] += face_sum[t] / face_count[t];
+      ++vcount[mesh.triangles[t][k]];
+    }
+  }
+  scenes::Mesh out;
+  out.vertices = mesh.vertices;
+  out.triangles = mesh.triangles;
+  out.vertex_colors.resize(mesh.vertices.size());
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    out.vertex_colors[v] =
+        vcount[v] ? Ramp(2 * vsum[v] / vcount[v]) : Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+  }
+  return out;
 }
 
 }  // namespace aeroscan::planner

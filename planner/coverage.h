@@ -38,15 +38,18 @@ struct SurfaceSample {
   int triangle = -1;
 };
 
-// Samples over the mesh, area-uniform, seeded. Both sides of every face are
-// candidates; a side is kept when a ray from it escapes the mesh in some
-// direction at least 6 degrees above the horizon (a drone above ground can
-// then see it), which drops the insides of closed volumes, faces buried in
-// the ground and the undersides of terrain. Samples below ground - 0.5 m are
-// dropped. `visible_area_m2` receives the area the kept samples represent.
-std::vector<SurfaceSample> SampleSurface(const scenes::Mesh& mesh, const scenes::RayCaster& caster,
-                                         int count, double ground_z, std::uint32_t seed,
-                                         int threads, double* visible_area_m2);
+// Samples of the surface a drone can see: area-uniform positions from
+// scenes::SampleSurface (drawn in rounds until `count` are kept, seeded), each
+// with both sides of its face as candidates; a side is kept when a ray from
+// it escapes the mesh in some direction at least 6 degrees above the horizon
+// (a drone above ground can then see it), which drops the insides of closed
+// volumes, faces buried in the ground and the undersides of terrain. Samples
+// below ground - 0.5 m are dropped. `visible_area_m2` receives the area the
+// kept samples represent.
+std::vector<SurfaceSample> SampleVisibleSurface(const scenes::Mesh& mesh,
+                                                const scenes::RayCaster& caster, int count,
+                                                double ground_z, std::uint32_t seed, int threads,
+                                                double* visible_area_m2);
 
 // Bin directions in the sample's local frame (z = normal).
 std::vector<Eigen::Vector3d> HemisphereBins(int count);
@@ -194,5 +197,11 @@ inline int CountedBits(BinMask state, int cap) {
   const int bits = __builtin_popcountll(state);
   return cap > 0 && bits > cap ? cap : bits;
 }
+
+// Per-vertex colours of sample coverage: red (no bin covered) through yellow
+// to green (half of the hemisphere's bins or more); grey where no sample lies.
+// The planner report's coverage.ply.
+scenes::Mesh CoverageMesh(const scenes::Mesh& mesh, const CoverageModel& model,
+                          const std::vector<BinMask>& covered);
 
 }  // namespace aeroscan::planner

@@ -190,41 +190,44 @@ OrienteeringResult SolveOrienteeringHeuristic(const OrienteeringProblem& p) {
   return best;
 }
 
-OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
-  const auto start = std::chrono::steady_clock::now();
-  const int n = p.size();
-  if (n <= 1) {
-    OrienteeringResult r = MakeResult(p, {0, 0});
-    r.status = "empty";
-    return r;
-  }
-  OrienteeringResult incumbent = SolveOrienteeringHeuristic(p);
-  // The ILP's edges: the sparse graph plus the incumbent's, so the warm start is feasible.
+namespace {
+
+// A row of the ILP, kept across rounds: coefficients and bounds.
+struct IlpRow {
+  CoinPackedVector v;
+  double lo, hi;
+};
+
+// The ILP's edges, sorted by (a, b): the sparse graph plus the incumbent's,
+// so that the warm start is feasible.
+std::vector<OrienteeringEdge> IlpEdges(const OrienteeringProblem& p,
+                                       const std::vector<int>& incumbent) {
   std::map<std::pair<int, int>, double> edge_map;
   for (const auto& e : p.edges) edge_map[{std::min(e.a, e.b), std::max(e.a, e.b)}] = e.cost;
-  for (size_t i = 0; i + 1 < incumbent.tour.size(); ++i) {
-    const int a = incumbent.tour[i], b = incumbent.tour[i + 1];
+  for (size_t i = 0; i + 1 < incumbent.size(); ++i) {
+    const int a = incumbent[i], b = incumbent[i + 1];
     if (a == b) continue;
     edge_map[{std::min(a, b), std::max(a, b)}] = p.Cost(a, b);
   }
   std::vector<OrienteeringEdge> edges;
   for (const auto& [ab, c] : edge_map) edges.push_back({ab.first, ab.second, c});
-  const int ne = static_cast<int>(edges.size());
-  const int ncols = ne + n;  // x_e then y_i
+  return edges;
+}
+
+// Columns x_e (edge e used 0-1 times, 0-2 from home) then y_i (node i
+// visited). Rows: degree 2 y_i at every node; an edge only between visited
+// nodes; nothing visited unless home is; the budget.
+std::vector<IlpRow> InitialRows(const OrienteeringProblem& p,
+                                const std::vector<OrienteeringEdge>& edges) {
+  const int n = p.size(), ne = static_cast<int>(edges.size());
   std::vector<std::vector<int>> incident(n);
   for (int e = 0; e < ne; ++e) {
     incident[edges[e].a].push_back(e);
     incident[edges[e].b].push_back(e);
   }
-
-  // Rows kept across rounds: (coefficients, lower, upper).
-  struct Row {
-    CoinPackedVector v;
-    double lo, hi;
-  };
-  std::vector<Row> rows;
+  std::vector<IlpRow> rows;
   for (int i = 0; i < n; ++i) {
-    Row r;
+    IlpRow r;
     for (int e : incident[i]) r.v.insert(e, 1.0);
     r.v.insert(ne + i, -2.0);
     r.lo = r.hi = 0;
@@ -232,7 +235,7 @@ OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
   }
   for (int e = 0; e < ne; ++e) {
     for (int end : {edges[e].a, edges[e].b}) {
-      Row r;
+      IlpRow r;
       const bool home_edge = edges[e].a == 0;
       r.v.insert(e, 1.0);
       r.v.insert(ne + end, home_edge ? -2.0 : -1.0);
@@ -242,43 +245,153 @@ OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
     }
   }
   for (int i = 1; i < n; ++i) {  // y_i <= y_home
-    Row r;
+    IlpRow r;
     r.v.insert(ne + i, 1.0);
     r.v.insert(ne, -1.0);
     r.lo = -COIN_DBL_MAX;
     r.hi = 0;
     rows.push_back(r);
   }
-  {
-    Row r;
-    for (int e = 0; e < ne; ++e) r.v.insert(e, edges[e].cost);
-    for (int i = 1; i < n; ++i)
-      if (p.node_cost[i] != 0) r.v.insert(ne + i, p.node_cost[i]);
-    r.lo = -COIN_DBL_MAX;
-    r.hi = p.budget;
-    rows.push_back(r);
+  IlpRow budget;
+  for (int e = 0; e < ne; ++e) budget.v.insert(e, edges[e].cost);
+  for (int i = 1; i < n; ++i)
+    if (p.node_cost[i] != 0) budget.v.insert(ne + i, p.node_cost[i]);
+  budget.lo = -COIN_DBL_MAX;
+  budget.hi = p.budget;
+  rows.push_back(budget);
+  return rows;
+}
+
+// The ILP's solution vector of a tour (the warm start).
+std::vector<double> SolutionOf(const std::vector<OrienteeringEdge>& edges, int n,
+                               const std::vector<int>& tour) {
+  const int ne = static_cast<int>(edges.size());
+  std::vector<double> x(ne + n, 0);
+  if (tour.size() <= 2) return x;
+  x[ne] = 1;
+  for (size_t i = 0; i + 1 < tour.size(); ++i) {
+    const int a = std::min(tour[i], tour[i + 1]), b = std::max(tour[i], tour[i + 1]);
+    const auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(a, b),
+                                     [](const OrienteeringEdge& e, const std::pair<int, int>& k) {
+                                       return std::make_pair(e.a, e.b) < k;
+                                     });
+    x[it - edges.begin()] += 1;
+    if (i > 0) x[ne + tour[i]] = 1;
   }
+  return x;
+}
+
+// The chosen edges of a solution as a multigraph, and its connected
+// components: `comp` per node (-1 without edges) and each one's nodes.
+struct ChosenEdges {
+  std::vector<std::vector<int>> adj;
+  std::vector<int> comp;
+  std::vector<std::vector<int>> comps;
+};
+
+ChosenEdges ComponentsOf(const std::vector<OrienteeringEdge>& edges, int n, const double* x) {
+  ChosenEdges g;
+  g.adj.resize(n);
+  for (size_t e = 0; e < edges.size(); ++e) {
+    const int times = static_cast<int>(std::lround(x[e]));
+    for (int t = 0; t < times; ++t) {
+      g.adj[edges[e].a].push_back(edges[e].b);
+      g.adj[edges[e].b].push_back(edges[e].a);
+    }
+  }
+  g.comp.assign(n, -1);
+  for (int s = 0; s < n; ++s) {
+    if (g.comp[s] >= 0 || g.adj[s].empty()) continue;
+    g.comps.emplace_back();
+    std::vector<int> stack = {s};
+    g.comp[s] = static_cast<int>(g.comps.size()) - 1;
+    while (!stack.empty()) {
+      const int u = stack.back();
+      stack.pop_back();
+      g.comps.back().push_back(u);
+      for (int w : g.adj[u])
+        if (g.comp[w] < 0) {
+          g.comp[w] = g.comp[s];
+          stack.push_back(w);
+        }
+    }
+  }
+  return g;
+}
+
+// The home component walked as a tour from home; empty when it is not one
+// closed walk.
+std::vector<int> HomeTour(const ChosenEdges& g, int n) {
+  if (g.adj[0].empty()) return {};
+  std::vector<int> tour = {0};
+  int prev = -1, at = 0;
+  do {
+    int next = -1;
+    for (int w : g.adj[at]) {
+      if (w != prev || (g.adj[at].size() == 2 && g.adj[at][0] == g.adj[at][1])) {
+        next = w;
+        break;
+      }
+    }
+    if (next < 0) break;
+    prev = at;
+    at = next;
+    tour.push_back(at);
+  } while (at != 0 && tour.size() <= static_cast<size_t>(n + 1));
+  if (tour.back() != 0) return {};
+  return tour;
+}
+
+// Subtour elimination: for every component without home and each node k in
+// it, the edges leaving the component carry at least 2 y_k. Returns the
+// rows added.
+int AddSubtourCuts(const ChosenEdges& g, const std::vector<OrienteeringEdge>& edges, int n,
+                   std::vector<IlpRow>* rows) {
+  const int ne = static_cast<int>(edges.size());
+  int added = 0;
+  for (const auto& c : g.comps) {
+    if (g.comp[0] >= 0 && g.comp[c[0]] == g.comp[0]) continue;
+    std::vector<char> inside(n, 0);
+    for (int u : c) inside[u] = 1;
+    CoinPackedVector cut_edges;
+    for (int e = 0; e < ne; ++e) {
+      if (inside[edges[e].a] != inside[edges[e].b]) cut_edges.insert(e, 1.0);
+    }
+    for (int k : c) {
+      IlpRow r;
+      r.v = cut_edges;
+      r.v.insert(ne + k, -2.0);
+      r.lo = 0;
+      r.hi = COIN_DBL_MAX;
+      rows->push_back(r);
+      ++added;
+    }
+  }
+  return added;
+}
+
+}  // namespace
+
+OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
+  const auto start = std::chrono::steady_clock::now();
+  const int n = p.size();
+  if (n <= 1) {
+    OrienteeringResult r = MakeResult(p, {0, 0});
+    r.status = "empty";
+    return r;
+  }
+  const OrienteeringResult incumbent = SolveOrienteeringHeuristic(p);
+  const std::vector<OrienteeringEdge> edges = IlpEdges(p, incumbent.tour);
+  const int ne = static_cast<int>(edges.size());
+  const int ncols = ne + n;  // x_e then y_i
+  std::vector<IlpRow> rows = InitialRows(p, edges);
   std::vector<double> collb(ncols, 0), colub(ncols, 1), obj(ncols, 0);
   for (int e = 0; e < ne; ++e)
     if (edges[e].a == 0) colub[e] = 2;
   for (int i = 1; i < n; ++i) obj[ne + i] = -p.reward[i];  // CBC minimises
 
-  auto solution_of = [&](const std::vector<int>& tour) {
-    std::vector<double> x(ncols, 0);
-    if (tour.size() <= 2) return x;
-    x[ne] = 1;
-    for (size_t i = 0; i + 1 < tour.size(); ++i) {
-      const int a = std::min(tour[i], tour[i + 1]), b = std::max(tour[i], tour[i + 1]);
-      const auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(a, b),
-                                       [](const OrienteeringEdge& e, const std::pair<int, int>& k) {
-                                         return std::make_pair(e.a, e.b) < k;
-                                       });
-      x[it - edges.begin()] += 1;
-      if (i > 0) x[ne + tour[i]] = 1;
-    }
-    return x;
-  };
-
+  // Rounds of branch and bound, each adding the cuts its solution's
+  // subtours violate, until the solution is one tour or time runs out.
   OrienteeringResult result = incumbent;
   result.ilp_nodes = n;
   result.ilp_edges = ne;
@@ -291,7 +404,7 @@ OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
     CoinPackedMatrix matrix(false, 0, 0);
     matrix.setDimensions(0, ncols);
     std::vector<double> rowlb, rowub;
-    for (const Row& r : rows) {
+    for (const IlpRow& r : rows) {
       matrix.appendRow(r.v);
       rowlb.push_back(r.lo);
       rowub.push_back(r.hi);
@@ -307,7 +420,7 @@ OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
     model.setMaximumSeconds(remaining);
     model.setAllowableFractionGap(p.relative_gap);
     if (result.tour.size() > 2) {
-      std::vector<double> warm = solution_of(result.tour);
+      std::vector<double> warm = SolutionOf(edges, n, result.tour);
       model.setBestSolution(warm.data(), ncols, -result.reward, true);
     }
     try {
@@ -326,80 +439,20 @@ OrienteeringResult SolveOrienteering(const OrienteeringProblem& p) {
     const bool finished = model.isProvenOptimal();
     if (std::isfinite(round_bound)) bound = std::min(bound, round_bound);
     if (!x) break;
-    // Components of the chosen edges.
-    std::vector<std::vector<int>> adj(n);
-    for (int e = 0; e < ne; ++e) {
-      const int times = static_cast<int>(std::lround(x[e]));
-      for (int t = 0; t < times; ++t) {
-        adj[edges[e].a].push_back(edges[e].b);
-        adj[edges[e].b].push_back(edges[e].a);
-      }
-    }
-    std::vector<int> comp(n, -1);
-    std::vector<std::vector<int>> comps;
-    for (int s = 0; s < n; ++s) {
-      if (comp[s] >= 0 || adj[s].empty()) continue;
-      comps.emplace_back();
-      std::vector<int> stack = {s};
-      comp[s] = static_cast<int>(comps.size()) - 1;
-      while (!stack.empty()) {
-        const int u = stack.back();
-        stack.pop_back();
-        comps.back().push_back(u);
-        for (int w : adj[u])
-          if (comp[w] < 0) {
-            comp[w] = comp[s];
-            stack.push_back(w);
-          }
-      }
-    }
+    const ChosenEdges chosen = ComponentsOf(edges, n, x);
     // The home component is a tour of its own: a candidate incumbent.
-    if (!adj[0].empty()) {
-      std::vector<int> tour = {0};
-      int prev = -1, at = 0;
-      do {
-        int next = -1;
-        for (int w : adj[at]) {
-          if (w != prev || (adj[at].size() == 2 && adj[at][0] == adj[at][1])) {
-            next = w;
-            break;
-          }
-        }
-        if (next < 0) break;
-        prev = at;
-        at = next;
-        tour.push_back(at);
-      } while (at != 0 && tour.size() <= static_cast<size_t>(n + 1));
-      if (tour.back() == 0) {
-        OrienteeringResult cand = MakeResult(p, tour);
-        if (cand.reward > result.reward + 1e-9 && cand.cost <= p.budget + 1e-6) {
-          cand.rounds = result.rounds;
-          cand.cuts = result.cuts;
-          cand.ilp_nodes = n;
-          cand.ilp_edges = ne;
-          result = cand;
-        }
+    const std::vector<int> tour = HomeTour(chosen, n);
+    if (!tour.empty()) {
+      OrienteeringResult cand = MakeResult(p, tour);
+      if (cand.reward > result.reward + 1e-9 && cand.cost <= p.budget + 1e-6) {
+        cand.rounds = result.rounds;
+        cand.cuts = result.cuts;
+        cand.ilp_nodes = n;
+        cand.ilp_edges = ne;
+        result = cand;
       }
     }
-    int added = 0;
-    for (const auto& c : comps) {
-      if (comp[0] >= 0 && comp[c[0]] == comp[0]) continue;
-      std::vector<char> inside(n, 0);
-      for (int u : c) inside[u] = 1;
-      CoinPackedVector cut_edges;
-      for (int e = 0; e < ne; ++e) {
-        if (inside[edges[e].a] != inside[edges[e].b]) cut_edges.insert(e, 1.0);
-      }
-      for (int k : c) {
-        Row r;
-        r.v = cut_edges;
-        r.v.insert(ne + k, -2.0);
-        r.lo = 0;
-        r.hi = COIN_DBL_MAX;
-        rows.push_back(r);
-        ++added;
-      }
-    }
+    const int added = AddSubtourCuts(chosen, edges, n, &rows);
     result.cuts += added;
     if (added == 0) {
       single_tour = true;

@@ -39,6 +39,10 @@ std::string Fmt(const char* format, double a, double b = 0, double c = 0) {
 // margin / 2, each keeping margin + step / 2: continuous clearance >= margin.
 constexpr double kEdgeStepFraction = 0.5;
 
+int ThreadCount(const PlannerOptions& options) {
+  return options.threads > 0 ? options.threads : omp_get_max_threads();
+}
+
 struct Graph {
   std::vector<std::vector<std::pair<int, double>>> adj;
   int edges = 0;
@@ -444,7 +448,7 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   const auto t1 = Clock::now();
   if (progress_) progress_("samples", 0, 1);
   double area = 0;
-  std::vector<SurfaceSample> samples = SampleSurface(
+  std::vector<SurfaceSample> samples = SampleVisibleSurface(
       mesh_, *caster_, options_.sample_count, ground_z_, options_.seed, options_.threads, &area);
   model_ = std::make_unique<CoverageModel>(std::move(samples), area, options_, camera_, *caster_);
   setup_seconds_["samples"] = Since(t1);
@@ -1071,106 +1075,103 @@ scenes::FlightPlan Planner::PlanGrid(PlannerSummary* summary) {
   return FinishBaseline(std::move(best), best_f >= 0, "grid", &s);
 }
 
-scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
-  PlannerSummary local;
-  PlannerSummary& s = summary ? *summary : local;
-  s = PlannerSummary();
-  s.strategy = "optimized";
-  const auto& cands = Candidates();
-  const int nc = static_cast<int>(cands.size());
-  if (nc == 0)
-    throw BadInputError(
-        "no candidate position keeps the margin within the altitude limits and geofence");
-  const double m = options_.margin_m;
-  const double step = m * kEdgeStepFraction;
-  const double speed = options_.cruise_speed_mps;
+// The optimized tour's working state from stage to stage.
+struct Planner::Roadmap {
+  std::vector<Eigen::Vector3d> nodes;  // candidate positions, then the take-off column
+  int column0 = 0;                     // the column's first node (index nc)
+  Graph graph;                         // clear legs between near nodes
+  std::vector<double> from_home;       // roadmap distance from column0
+};
 
-  // Greedy over every position: rewards.
-  auto t = Clock::now();
-  if (progress_) progress_("greedy", 0, 1);
-  const GreedyResult all = LazyGreedy(cands, *model_);
-  s.greedy_bound_m2 = all.total_bits * model_->bit_weight();
-  std::vector<double> reward(nc, 0);
+struct Planner::TourProblem {
+  std::vector<int> ilp_node;           // ILP node -> roadmap node (0: the column)
+  std::vector<std::vector<int>> pred;  // shortest-path tree of each ILP node
+  OrienteeringProblem problem;
+};
+
+std::vector<double> Planner::GreedyRewards(PlannerSummary* s) const {
+  const GreedyResult all = LazyGreedy(candidates_, *model_);
+  s->greedy_bound_m2 = all.total_bits * model_->bit_weight();
+  std::vector<double> reward(candidates_.size(), 0);
   for (size_t i = 0; i < all.chosen.size(); ++i)
     reward[all.chosen[i].position] = all.gains_bits[i] * model_->bit_weight();
-  s.seconds["greedy"] = Since(t);
+  return reward;
+}
 
-  // Roadmap: candidates + take-off column nodes.
-  t = Clock::now();
-  if (progress_) progress_("roadmap", 0, 1);
-  std::vector<Eigen::Vector3d> nodes;
-  for (const auto& c : cands) nodes.push_back(c.position);
-  const int column0 = nc;
+Planner::Roadmap Planner::BuildRoadmap() const {
+  const double m = options_.margin_m, step = m * kEdgeStepFraction;
+  Roadmap r;
+  for (const auto& c : candidates_) r.nodes.push_back(c.position);
+  r.column0 = static_cast<int>(candidates_.size());
   for (double h = climb_m_; h <= options_.alt_max_m + 1e-9; h += 10)
-    nodes.push_back(home_ + Eigen::Vector3d(0, 0, h));
-  const int nn = static_cast<int>(nodes.size());
+    r.nodes.push_back(home_ + Eigen::Vector3d(0, 0, h));
+  // Each node proposes clear legs to its k nearest (the column's 3k).
+  const int nn = static_cast<int>(r.nodes.size());
   const int k = options_.roadmap_neighbors;
   std::vector<std::vector<std::pair<int, double>>> proposals(nn);
-  const int threads = options_.threads > 0 ? options_.threads : omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
+#pragma omp parallel for schedule(dynamic, 8) num_threads(ThreadCount(options_))
   for (int i = 0; i < nn; ++i) {
     std::vector<std::pair<double, int>> near;
     near.reserve(nn);
     for (int j = 0; j < nn; ++j)
-      if (j != i) near.push_back({(nodes[i] - nodes[j]).squaredNorm(), j});
-    const int kk = std::min<int>(i >= column0 ? 3 * k : k, near.size());
+      if (j != i) near.push_back({(r.nodes[i] - r.nodes[j]).squaredNorm(), j});
+    const int kk = std::min<int>(i >= r.column0 ? 3 * k : k, near.size());
     std::partial_sort(near.begin(), near.begin() + kk, near.end());
     for (int q = 0; q < kk; ++q) {
       const int j = near[q].second;
-      if (ClearLeg(nodes[i], nodes[j], m, step))
+      if (ClearLeg(r.nodes[i], r.nodes[j], m, step))
         proposals[i].push_back({j, std::sqrt(near[q].first)});
     }
   }
-  Graph g;
-  g.adj.resize(nn);
-  {
-    std::map<std::pair<int, int>, double> edges;
-    for (int i = 0; i < nn; ++i)
-      for (const auto& [j, d] : proposals[i]) edges[{std::min(i, j), std::max(i, j)}] = d;
-    for (const auto& [ij, d] : edges) {
-      g.adj[ij.first].push_back({ij.second, d});
-      g.adj[ij.second].push_back({ij.first, d});
-    }
-    g.edges = static_cast<int>(edges.size());
+  r.graph.adj.resize(nn);
+  std::map<std::pair<int, int>, double> edges;
+  for (int i = 0; i < nn; ++i)
+    for (const auto& [j, d] : proposals[i]) edges[{std::min(i, j), std::max(i, j)}] = d;
+  for (const auto& [ij, d] : edges) {
+    r.graph.adj[ij.first].push_back({ij.second, d});
+    r.graph.adj[ij.second].push_back({ij.first, d});
   }
-  s.roadmap_edges = g.edges;
-  std::vector<double> from_home;
+  r.graph.edges = static_cast<int>(edges.size());
   std::vector<int> pred_home;
-  Dijkstra(g, column0, &from_home, &pred_home);
-  s.seconds["roadmap"] = Since(t);
+  Dijkstra(r.graph, r.column0, &r.from_home, &pred_home);
+  return r;
+}
 
-  // ILP nodes: the best-rewarded reachable positions.
-  t = Clock::now();
+Planner::TourProblem Planner::MakeTourProblem(const Roadmap& roadmap,
+                                              const std::vector<double>& reward) const {
+  // ILP nodes: the best-rewarded reachable positions, in index order.
+  const int nc = static_cast<int>(candidates_.size());
   std::vector<int> order;
   for (int i = 0; i < nc; ++i)
-    if (reward[i] > 0 && std::isfinite(from_home[i])) order.push_back(i);
+    if (reward[i] > 0 && std::isfinite(roadmap.from_home[i])) order.push_back(i);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return reward[a] > reward[b]; });
   if (static_cast<int>(order.size()) > options_.ilp_max_nodes) order.resize(options_.ilp_max_nodes);
   std::sort(order.begin(), order.end());
-  std::vector<int> ilp_node = {column0};
-  ilp_node.insert(ilp_node.end(), order.begin(), order.end());
-  const int n = static_cast<int>(ilp_node.size());
+  TourProblem tp;
+  tp.ilp_node = {roadmap.column0};
+  tp.ilp_node.insert(tp.ilp_node.end(), order.begin(), order.end());
+  const int n = static_cast<int>(tp.ilp_node.size());
   std::vector<std::vector<double>> dist(n);
-  std::vector<std::vector<int>> pred(n);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (int i = 0; i < n; ++i) Dijkstra(g, ilp_node[i], &dist[i], &pred[i]);
-  OrienteeringProblem problem;
+  tp.pred.resize(n);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(ThreadCount(options_))
+  for (int i = 0; i < n; ++i) Dijkstra(roadmap.graph, tp.ilp_node[i], &dist[i], &tp.pred[i]);
+  OrienteeringProblem& problem = tp.problem;
   problem.reward.assign(n, 0);
   problem.node_cost.assign(n, 0);
   problem.closure.assign(static_cast<size_t>(n) * n, 0);
   const bool time_budget = options_.budget_s > 0;
+  const double speed = options_.cruise_speed_mps;
   for (int i = 0; i < n; ++i) {
     if (i > 0) {
-      problem.reward[i] = reward[ilp_node[i]];
+      problem.reward[i] = reward[tp.ilp_node[i]];
       // A strip costs its hovers and at most four half spans of flight:
-      // in to one end, across, and out from the other (see the expansion).
-      const CandidatePosition& c = cands[ilp_node[i]];
-      const double strip_m = 4 * c.strip_half_span_m;
+      // in to one end, across, and out from the other (see ExpandTour).
+      const double strip_m = 4 * candidates_[tp.ilp_node[i]].strip_half_span_m;
       problem.node_cost[i] =
           time_budget ? options_.strip_photos * options_.hover_time_s + strip_m / speed : strip_m;
     }
     for (int j = 0; j < n; ++j) {
-      const double d = dist[i][ilp_node[j]];
+      const double d = dist[i][tp.ilp_node[j]];
       problem.closure[static_cast<size_t>(i) * n + j] = time_budget ? d / speed : d;
     }
   }
@@ -1185,166 +1186,163 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
   problem.time_limit_s = options_.ilp_time_limit_s;
   problem.relative_gap = options_.ilp_relative_gap;
   problem.edges = SparseEdges(problem, options_.ilp_neighbors);
-  s.seconds["closure"] = Since(t);
-  t = Clock::now();
-  if (progress_) progress_("ilp", 0, 1);
-  const OrienteeringResult tour = SolveOrienteering(problem);
-  s.seconds["ilp"] = Since(t);
-  s.ilp_status = tour.status;
-  s.ilp_gap = tour.gap;
-  s.ilp_bound = tour.bound;
-  s.ilp_reward = tour.reward;
-  s.ilp_nodes = tour.ilp_nodes;
-  s.ilp_edges = tour.ilp_edges;
-  s.ilp_rounds = tour.rounds;
-  s.ilp_cuts = tour.cuts;
-  if (tour.status == "infeasible") s.warnings.push_back("the ILP is infeasible: the plan is empty");
+  return tp;
+}
 
-  // Orientations again, greedily over the chosen positions.
-  t = Clock::now();
+std::vector<int> Planner::ReselectOrientations(const TourProblem& tp,
+                                               const std::vector<int>& tour) const {
   std::vector<int> chosen;
-  for (size_t i = 1; i + 1 < tour.tour.size(); ++i) chosen.push_back(ilp_node[tour.tour[i]]);
-  std::vector<int> orientation(nc, -1);
+  for (size_t i = 1; i + 1 < tour.size(); ++i) chosen.push_back(tp.ilp_node[tour[i]]);
+  std::vector<int> orientation(candidates_.size(), -1);
   if (!chosen.empty()) {
-    const GreedyResult again = LazyGreedy(cands, *model_, chosen);
+    const GreedyResult again = LazyGreedy(candidates_, *model_, chosen);
     for (const auto& v : again.chosen) orientation[v.position] = v.orientation;
   }
-  s.seconds["reselect"] = Since(t);
+  return orientation;
+}
+
+void Planner::ImproveTour(const TourProblem& tp, const OrienteeringProblem& problem,
+                          std::vector<int>* tour, std::vector<int>* orientation,
+                          PlannerSummary* s) const {
+  const std::vector<int>& ilp_node = tp.ilp_node;
+  const int n = static_cast<int>(ilp_node.size());
   // Exact-gain local search on the tour, kept when it raises f.
-  t = Clock::now();
-  std::vector<int> final_tour = tour.tour;
-  auto improve = [&](const OrienteeringProblem& problem) {
-    {
-      std::vector<int> node_orientation(n, -1);
-      for (size_t i = 1; i + 1 < final_tour.size(); ++i)
-        node_orientation[final_tour[i]] = orientation[ilp_node[final_tour[i]]];
-      std::vector<int> improved = final_tour;
-      std::vector<int> improved_orientation = node_orientation;
-      if (improved.size() >= 2) {
-        ImproveTourExactly(problem, ilp_node, cands, model_->sample_count(),
-                           model_->views_per_bin(), model_->bin_cap(), &improved,
-                           &improved_orientation);
-      }
-      auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
-        std::vector<BinMask> covered(model_->sample_count(), 0);
-        long bits = 0;
-        for (size_t i = 1; i + 1 < tr.size(); ++i) {
-          if (ori[tr[i]] >= 0)
-            bits += ApplyView(cands[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(), &covered,
-                              model_->bin_cap());
-        }
-        return bits;
-      };
-      const long before = bits_of(final_tour, node_orientation);
-      const long after = bits_of(improved, improved_orientation);
-      if (after > before && TourCostOf(problem, improved) <= problem.budget + 1e-9) {
-        final_tour = improved;
-        std::fill(orientation.begin(), orientation.end(), -1);
-        for (size_t i = 1; i + 1 < final_tour.size(); ++i)
-          orientation[ilp_node[final_tour[i]]] = improved_orientation[final_tour[i]];
-      }
-      s.local_search_gain += (std::max(after, before) - before) * model_->bit_weight();
+  std::vector<int> node_orientation(n, -1);
+  for (size_t i = 1; i + 1 < tour->size(); ++i)
+    node_orientation[(*tour)[i]] = (*orientation)[ilp_node[(*tour)[i]]];
+  std::vector<int> improved = *tour;
+  std::vector<int> improved_orientation = node_orientation;
+  if (improved.size() >= 2) {
+    ImproveTourExactly(problem, ilp_node, candidates_, model_->sample_count(),
+                       model_->views_per_bin(), model_->bin_cap(), &improved,
+                       &improved_orientation);
+  }
+  auto bits_of = [&](const std::vector<int>& tr, const std::vector<int>& ori) {
+    std::vector<BinMask> covered(model_->sample_count(), 0);
+    long bits = 0;
+    for (size_t i = 1; i + 1 < tr.size(); ++i) {
+      if (ori[tr[i]] >= 0)
+        bits += ApplyView(candidates_[ilp_node[tr[i]]], ori[tr[i]], model_->views_per_bin(),
+                          &covered, model_->bin_cap());
     }
-    // Per-bin counts cannot see a per-sample cap: reorientation runs without one.
-    if (model_->bin_cap() == 0) {
-      std::vector<int> positions;
-      for (size_t i = 1; i + 1 < final_tour.size(); ++i)
-        positions.push_back(ilp_node[final_tour[i]]);
-      s.local_search_gain +=
-          ReorientExactly(cands, positions, model_->sample_count(), model_->bin_count(),
-                          model_->views_per_bin(), &orientation) *
-          model_->bit_weight();
-    }
+    return bits;
   };
-  improve(problem);
-  s.seconds["local_search"] = Since(t);
-  t = Clock::now();
-  auto expand = [&](const std::vector<int>& final_tour, const std::vector<int>& orientation) {
-    // Expand into waypoints along the roadmap.
-    scenes::FlightPlan plan = BasePlan("optimized");
-    auto add_point = [&](int node) {
+  const long before = bits_of(*tour, node_orientation);
+  const long after = bits_of(improved, improved_orientation);
+  if (after > before && TourCostOf(problem, improved) <= problem.budget + 1e-9) {
+    *tour = improved;
+    std::fill(orientation->begin(), orientation->end(), -1);
+    for (size_t i = 1; i + 1 < tour->size(); ++i)
+      (*orientation)[ilp_node[(*tour)[i]]] = improved_orientation[(*tour)[i]];
+  }
+  s->local_search_gain += (std::max(after, before) - before) * model_->bit_weight();
+  // Per-bin counts cannot see a per-sample cap: reorientation runs without one.
+  if (model_->bin_cap() == 0) {
+    std::vector<int> positions;
+    for (size_t i = 1; i + 1 < tour->size(); ++i) positions.push_back(ilp_node[(*tour)[i]]);
+    s->local_search_gain +=
+        ReorientExactly(candidates_, positions, model_->sample_count(), model_->bin_count(),
+                        model_->views_per_bin(), orientation) *
+        model_->bit_weight();
+  }
+}
+
+scenes::FlightPlan Planner::ExpandTour(const Roadmap& roadmap, const TourProblem& tp,
+                                       const std::vector<int>& tour,
+                                       const std::vector<int>& orientation) const {
+  const double m = options_.margin_m, step = m * kEdgeStepFraction;
+  const int nc = static_cast<int>(candidates_.size());
+  // Waypoints along the roadmap's shortest paths between the tour's nodes.
+  scenes::FlightPlan plan = BasePlan("optimized");
+  auto add_point = [&](int node) {
+    scenes::Waypoint w;
+    w.position = roadmap.nodes[node];
+    if (!plan.waypoints.empty() && (plan.waypoints.back().position - w.position).norm() < 1e-9)
+      return;
+    plan.waypoints.push_back(w);
+  };
+  // After a strip the drone is at its far end; the next roadmap point is
+  // flown to straight when that leg is clear, else through the strip's
+  // centre (a roadmap node). The same rule enters a strip at its near end.
+  Eigen::Vector3d strip_centre = Eigen::Vector3d::Constant(NAN);
+  auto leave_strip = [&](const Eigen::Vector3d& next) {
+    if (strip_centre.allFinite() && !ClearLeg(plan.waypoints.back().position, next, m, step)) {
       scenes::Waypoint w;
-      w.position = nodes[node];
-      if (!plan.waypoints.empty() && (plan.waypoints.back().position - w.position).norm() < 1e-9)
-        return;
+      w.position = strip_centre;
       plan.waypoints.push_back(w);
-    };
-    // After a strip the drone is at its far end; the next roadmap point is
-    // flown to straight when that leg is clear, else through the strip's
-    // centre (a roadmap node). The same rule enters a strip at its near end.
-    Eigen::Vector3d strip_centre = Eigen::Vector3d::Constant(NAN);
-    auto leave_strip = [&](const Eigen::Vector3d& next) {
-      if (strip_centre.allFinite() && !ClearLeg(plan.waypoints.back().position, next, m, step)) {
-        scenes::Waypoint w;
-        w.position = strip_centre;
-        plan.waypoints.push_back(w);
-      }
-      strip_centre = Eigen::Vector3d::Constant(NAN);
-    };
-    auto add_capture = [&](int v, int o) {
-      const CandidatePosition& c = cands[v];
-      std::vector<Eigen::Vector3d> centres = c.PhotoCentres(o);
-      const Eigen::Vector3d from = plan.waypoints.back().position;
-      if ((centres.back() - from).squaredNorm() < (centres.front() - from).squaredNorm())
-        std::reverse(centres.begin(), centres.end());
-      if (centres.size() > 1 && !ClearLeg(from, centres.front(), m, step)) {
-        scenes::Waypoint w;
-        w.position = c.position;
-        plan.waypoints.push_back(w);
-      }
-      for (const Eigen::Vector3d& centre : centres) {
-        scenes::Waypoint w;
-        w.position = centre;
-        w.capture = true;
-        w.heading_rad = c.orientations[o].heading_rad;
-        w.gimbal_pitch_rad = c.orientations[o].pitch_rad;
-        plan.waypoints.push_back(w);
-      }
-      if (centres.size() > 1) strip_centre = c.position;
-    };
-    add_point(column0);
-    for (size_t i = 0; i + 1 < final_tour.size(); ++i) {
-      const int a = final_tour[i], b = final_tour[i + 1];
-      std::vector<int> path;
-      for (int v = ilp_node[b]; v != ilp_node[a] && v >= 0; v = pred[a][v]) path.push_back(v);
-      std::reverse(path.begin(), path.end());
-      for (int v : path) {
-        const bool target = v == ilp_node[b] && v < nc && orientation[v] >= 0;
-        leave_strip(nodes[v]);
-        if (target && cands[v].strip_half_span_m > 0) {
-          add_capture(v, orientation[v]);
-          continue;
-        }
-        add_point(v);
-        if (target) {
-          scenes::Waypoint& w = plan.waypoints.back();
-          const int o = orientation[v];
-          w.capture = true;
-          w.heading_rad = cands[v].orientations[o].heading_rad;
-          w.gimbal_pitch_rad = cands[v].orientations[o].pitch_rad;
-        }
-      }
     }
-    if (plan.waypoints.size() == 1) plan.waypoints.clear();
-    // Pass-through waypoints look along the flight.
-    for (size_t i = 0; i < plan.waypoints.size(); ++i) {
-      scenes::Waypoint& w = plan.waypoints[i];
-      if (w.capture) continue;
-      if (i + 1 < plan.waypoints.size()) {
-        const Eigen::Vector3d d = plan.waypoints[i + 1].position - w.position;
-        if (d.head<2>().norm() > 1e-6) w.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
-      }
-      w.gimbal_pitch_rad =
-          std::clamp(scenes::DegToRad(-45.0), scenes::DegToRad(options_.gimbal_pitch_min_deg),
-                     scenes::DegToRad(options_.gimbal_pitch_max_deg));
-    }
-    plan.UpdateSummary();
-    return plan;
+    strip_centre = Eigen::Vector3d::Constant(NAN);
   };
-  scenes::FlightPlan plan = expand(final_tour, orientation);
+  auto add_capture = [&](int v, int o) {
+    const CandidatePosition& c = candidates_[v];
+    std::vector<Eigen::Vector3d> centres = c.PhotoCentres(o);
+    const Eigen::Vector3d from = plan.waypoints.back().position;
+    if ((centres.back() - from).squaredNorm() < (centres.front() - from).squaredNorm())
+      std::reverse(centres.begin(), centres.end());
+    if (centres.size() > 1 && !ClearLeg(from, centres.front(), m, step)) {
+      scenes::Waypoint w;
+      w.position = c.position;
+      plan.waypoints.push_back(w);
+    }
+    for (const Eigen::Vector3d& centre : centres) {
+      scenes::Waypoint w;
+      w.position = centre;
+      w.capture = true;
+      w.heading_rad = c.orientations[o].heading_rad;
+      w.gimbal_pitch_rad = c.orientations[o].pitch_rad;
+      plan.waypoints.push_back(w);
+    }
+    if (centres.size() > 1) strip_centre = c.position;
+  };
+  add_point(roadmap.column0);
+  for (size_t i = 0; i + 1 < tour.size(); ++i) {
+    const int a = tour[i], b = tour[i + 1];
+    std::vector<int> path;
+    for (int v = tp.ilp_node[b]; v != tp.ilp_node[a] && v >= 0; v = tp.pred[a][v])
+      path.push_back(v);
+    std::reverse(path.begin(), path.end());
+    for (int v : path) {
+      const bool target = v == tp.ilp_node[b] && v < nc && orientation[v] >= 0;
+      leave_strip(roadmap.nodes[v]);
+      if (target && candidates_[v].strip_half_span_m > 0) {
+        add_capture(v, orientation[v]);
+        continue;
+      }
+      add_point(v);
+      if (target) {
+        scenes::Waypoint& w = plan.waypoints.back();
+        const int o = orientation[v];
+        w.capture = true;
+        w.heading_rad = candidates_[v].orientations[o].heading_rad;
+        w.gimbal_pitch_rad = candidates_[v].orientations[o].pitch_rad;
+      }
+    }
+  }
+  if (plan.waypoints.size() == 1) plan.waypoints.clear();
+  // Pass-through waypoints look along the flight.
+  for (size_t i = 0; i < plan.waypoints.size(); ++i) {
+    scenes::Waypoint& w = plan.waypoints[i];
+    if (w.capture) continue;
+    if (i + 1 < plan.waypoints.size()) {
+      const Eigen::Vector3d d = plan.waypoints[i + 1].position - w.position;
+      if (d.head<2>().norm() > 1e-6) w.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
+    }
+    w.gimbal_pitch_rad =
+        std::clamp(scenes::DegToRad(-45.0), scenes::DegToRad(options_.gimbal_pitch_min_deg),
+                   scenes::DegToRad(options_.gimbal_pitch_max_deg));
+  }
+  plan.UpdateSummary();
+  return plan;
+}
+
+scenes::FlightPlan Planner::SpendLeftoverBudget(const Roadmap& roadmap, const TourProblem& tp,
+                                                scenes::FlightPlan plan, std::vector<int>* tour,
+                                                std::vector<int>* orientation,
+                                                PlannerSummary* s) const {
   // The ILP charged every strip its worst case (four half spans); the real
   // flight is shorter. Offer what it left over to the exact-gain fill, and
   // keep the longer tour only when the real flight still fits.
+  const bool time_budget = options_.budget_s > 0;
   for (int round = 0; round < 4 && options_.strip_photos > 1; ++round) {
     const double slack =
         time_budget ? options_.budget_s - plan.Duration() : options_.budget_m - plan.PathLength();
@@ -1352,25 +1350,73 @@ scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
     if (slack <= one_strip + 1e-6) break;
     bool grown = false;
     for (double share : {1.0, 0.5, 0.25}) {
-      OrienteeringProblem wider = problem;
-      wider.budget = TourCostOf(problem, final_tour) +
+      OrienteeringProblem wider = tp.problem;
+      wider.budget = TourCostOf(tp.problem, *tour) +
                      share * slack;  // seconds, or metres without a time budget
-      const std::vector<int> saved_tour = final_tour;
-      const std::vector<int> saved_orientation = orientation;
-      const double saved_gain = s.local_search_gain;
-      improve(wider);
-      const scenes::FlightPlan longer = expand(final_tour, orientation);
-      if (final_tour != saved_tour && WithinBudget(longer)) {
+      const std::vector<int> saved_tour = *tour;
+      const std::vector<int> saved_orientation = *orientation;
+      const double saved_gain = s->local_search_gain;
+      ImproveTour(tp, wider, tour, orientation, s);
+      const scenes::FlightPlan longer = ExpandTour(roadmap, tp, *tour, *orientation);
+      if (*tour != saved_tour && WithinBudget(longer)) {
         plan = longer;
         grown = true;
         break;
       }
-      final_tour = saved_tour;
-      orientation = saved_orientation;
-      s.local_search_gain = saved_gain;
+      *tour = saved_tour;
+      *orientation = saved_orientation;
+      s->local_search_gain = saved_gain;
     }
     if (!grown) break;
   }
+  return plan;
+}
+
+scenes::FlightPlan Planner::PlanOptimized(PlannerSummary* summary) {
+  PlannerSummary local;
+  PlannerSummary& s = summary ? *summary : local;
+  s = PlannerSummary();
+  s.strategy = "optimized";
+  if (Candidates().empty())
+    throw BadInputError(
+        "no candidate position keeps the margin within the altitude limits and geofence");
+  // Greedy over every position: each one's reward.
+  auto t = Clock::now();
+  if (progress_) progress_("greedy", 0, 1);
+  const std::vector<double> reward = GreedyRewards(&s);
+  s.seconds["greedy"] = Since(t);
+  t = Clock::now();
+  if (progress_) progress_("roadmap", 0, 1);
+  const Roadmap roadmap = BuildRoadmap();
+  s.roadmap_edges = roadmap.graph.edges;
+  s.seconds["roadmap"] = Since(t);
+  t = Clock::now();
+  const TourProblem tp = MakeTourProblem(roadmap, reward);
+  s.seconds["closure"] = Since(t);
+  t = Clock::now();
+  if (progress_) progress_("ilp", 0, 1);
+  const OrienteeringResult ilp = SolveOrienteering(tp.problem);
+  s.seconds["ilp"] = Since(t);
+  s.ilp_status = ilp.status;
+  s.ilp_gap = ilp.gap;
+  s.ilp_bound = ilp.bound;
+  s.ilp_reward = ilp.reward;
+  s.ilp_nodes = ilp.ilp_nodes;
+  s.ilp_edges = ilp.ilp_edges;
+  s.ilp_rounds = ilp.rounds;
+  s.ilp_cuts = ilp.cuts;
+  if (ilp.status == "infeasible") s.warnings.push_back("the ILP is infeasible: the plan is empty");
+  // Orientations again, greedily over the chosen positions.
+  t = Clock::now();
+  std::vector<int> orientation = ReselectOrientations(tp, ilp.tour);
+  s.seconds["reselect"] = Since(t);
+  t = Clock::now();
+  std::vector<int> tour = ilp.tour;
+  ImproveTour(tp, tp.problem, &tour, &orientation, &s);
+  s.seconds["local_search"] = Since(t);
+  t = Clock::now();
+  scenes::FlightPlan plan = SpendLeftoverBudget(
+      roadmap, tp, ExpandTour(roadmap, tp, tour, orientation), &tour, &orientation, &s);
   s.seconds["tour"] = Since(t);
   FinishSummary(plan, &s);
   plan.summary.coverage = s.coverage_m2;

@@ -134,6 +134,25 @@ class Planner {
   // broken leg (so a careful pilot's "C" round air the first flight never
   // saw, not a detour), and each ring from the end nearer the last one's.
   scenes::FlightPlan OrbitAroundGaps(const scenes::FlightPlan& pattern, int photos_per_ring) const;
+  // PlanOptimized's stages, in order: each position's greedy reward; the
+  // roadmap of clear legs; the orienteering problem over the best-rewarded
+  // reachable positions; after the ILP, orientations chosen again over its
+  // tour, the exact-gain local search, the tour expanded into waypoints, and
+  // the budget the ILP's worst-case strip costs left over spent by the fill.
+  struct Roadmap;
+  struct TourProblem;
+  std::vector<double> GreedyRewards(PlannerSummary* s) const;
+  Roadmap BuildRoadmap() const;
+  TourProblem MakeTourProblem(const Roadmap& roadmap, const std::vector<double>& reward) const;
+  std::vector<int> ReselectOrientations(const TourProblem& tp, const std::vector<int>& tour) const;
+  void ImproveTour(const TourProblem& tp, const OrienteeringProblem& problem,
+                   std::vector<int>* tour, std::vector<int>* orientation, PlannerSummary* s) const;
+  scenes::FlightPlan ExpandTour(const Roadmap& roadmap, const TourProblem& tp,
+                                const std::vector<int>& tour,
+                                const std::vector<int>& orientation) const;
+  scenes::FlightPlan SpendLeftoverBudget(const Roadmap& roadmap, const TourProblem& tp,
+                                         scenes::FlightPlan plan, std::vector<int>* tour,
+                                         std::vector<int>* orientation, PlannerSummary* s) const;
   void FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* summary);
   // The common end of a fitted baseline: refuse when nothing fitted, else
   // summarise and verify it.

@@ -16,3 +16,8 @@ add_dependencies(test_apps_report_browser aeroscan)
 # The whole loop at --quick size (COLMAP, planner, MVS): several minutes.
 aeroscan_add_test(apps demo SOURCES test_demo.cc LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1200 LABELS demo)
 add_dependencies(test_apps_demo aeroscan)
+
+# The planner's report folder: coverage mesh, pictures of the tour, summary.
+aeroscan_add_test(apps plan_report SOURCES test_plan_report.cc
+                  LIBS aeroscan_plan_report aeroscan_planner aeroscan_scenes opencv_core opencv_imgcodecs
+                       opencv_imgproc)

@@ -27,11 +27,11 @@ TEST(HemisphereBins, AreUnitAndInTheUpperHemisphere) {
   }
 }
 
-TEST(SampleSurface, KeepsOnlySidesACameraCanSee) {
+TEST(SampleVisibleSurface, KeepsOnlySidesACameraCanSee) {
   const scenes::Mesh mesh = testing::GroundWithBox();
   const scenes::RayCaster caster(mesh);
   double area = 0;
-  const auto samples = SampleSurface(mesh, caster, 3000, 0, 1, 2, &area);
+  const auto samples = SampleVisibleSurface(mesh, caster, 3000, 0, 1, 2, &area);
   ASSERT_EQ(samples.size(), 3000u);
   int up_ground = 0;
   for (const auto& s : samples) {
@@ -47,10 +47,30 @@ TEST(SampleSurface, KeepsOnlySidesACameraCanSee) {
     }
     if (p.z() < 1e-6) ++up_ground;
   }
-  EXPECT_GT(up_ground, 0);
   // Visible area: ground (80^2) minus the footprint (16 x 12) plus roof and walls.
   const double expected = 80.0 * 80 - 16 * 12 + 16 * 12 + 2 * (16 + 12) * 15;
   EXPECT_NEAR(area, expected, 0.08 * expected);
+  // Area-uniform over what is kept: the open ground's share of the samples is
+  // its share of the visible area, though the last round is cut at 3000.
+  EXPECT_NEAR(up_ground / 3000.0, (80.0 * 80 - 16 * 12) / expected, 0.03);
+}
+
+TEST(SampleVisibleSurface, StoppingAtTheCountFavoursNoPartOfTheMesh) {
+  // A large box buried under the ground: its samples are all dropped, so
+  // several rounds are drawn and the last is cut short. The building's share
+  // of the kept samples must still be its share of the visible area.
+  scenes::Mesh mesh = testing::GroundWithBox();
+  mesh.Append(testing::Box(Eigen::Vector3d(-30, -30, -30), Eigen::Vector3d(30, 30, -10)));
+  const scenes::RayCaster caster(mesh);
+  double area = 0;
+  const auto samples = SampleVisibleSurface(mesh, caster, 3000, 0, 4, 2, &area);
+  ASSERT_EQ(samples.size(), 3000u);
+  int on_building = 0;
+  for (const auto& s : samples) on_building += s.position.z() > 1e-6;
+  const double building = 16 * 12 + 2 * (16 + 12) * 15;  // roof and walls
+  const double visible = 80.0 * 80 - 16 * 12 + building;
+  EXPECT_NEAR(on_building / 3000.0, building / visible, 0.03);
+  EXPECT_NEAR(area, visible, 0.08 * visible);
 }
 
 // Every property holds for each coverage model: one view per bin, two (a

@@ -10,7 +10,6 @@
 
 #include "base/error.h"
 #include "planner/planner.h"
-#include "planner/report.h"
 #include "planner_test_meshes.h"
 #include "scenes/mesh_io.h"
 #include "scenes/synthetic_scene.h"
@@ -65,54 +64,6 @@ TEST(Planner, OptimizedBeatsBaselinesAtTheSameBudgetAndIsSafe) {
   EXPECT_GE(opt.ilp_bound + 1e-9, opt.ilp_reward);
   // Orbit baselines use the budget: within 25 % of it.
   EXPECT_GT(orbit.duration_s, 0.75 * 240);
-}
-
-// The width and height a PNG's header declares (0, 0 if it is not a PNG).
-std::pair<int, int> PngSize(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  unsigned char h[24] = {};
-  in.read(reinterpret_cast<char*>(h), sizeof(h));
-  const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (!in || !std::equal(signature, signature + 8, h)) return {0, 0};
-  auto be32 = [&](int at) {
-    return (h[at] << 24) | (h[at + 1] << 16) | (h[at + 2] << 8) | h[at + 3];
-  };
-  return {be32(16), be32(20)};
-}
-
-TEST(Planner, WritesReport) {
-  aeroscan::testing::TempDir dir;
-  PlannerOptions o = SmallOptions();
-  o.sample_count = 1000;
-  o.candidate_count = 100;
-  Planner planner(testing::GroundWithBox(), o);
-  PlannerSummary s;
-  const scenes::FlightPlan plan = planner.PlanOptimized(&s);
-  ASSERT_FALSE(plan.waypoints.empty());
-  WritePlanReport(planner, plan, s, dir.File("report"));
-  // The coverage mesh is the planner's mesh, coloured: some of it covered
-  // (not the grey of surface without samples, nor all one colour).
-  const scenes::Mesh coverage = scenes::ReadMesh(dir.File("report/coverage.ply"));
-  EXPECT_EQ(coverage.vertices.size(), planner.mesh().vertices.size());
-  EXPECT_EQ(coverage.triangles.size(), planner.mesh().triangles.size());
-  ASSERT_EQ(coverage.vertex_colors.size(), coverage.vertices.size());
-  std::set<std::tuple<int, int, int>> colours;
-  for (const Eigen::Vector3f& c : coverage.vertex_colors) {
-    colours.insert({static_cast<int>(255 * c.x()), static_cast<int>(255 * c.y()),
-                    static_cast<int>(255 * c.z())});
-  }
-  EXPECT_GE(colours.size(), 3u);
-  // Both pictures are whole PNGs at the report's size.
-  for (const char* f : {"top.png", "oblique.png"}) {
-    EXPECT_EQ(PngSize(dir.path() / "report" / f), std::make_pair(1200, 900)) << f;
-  }
-  // The summary is the plan's: its photos, coverage and verdict.
-  const std::string json = aeroscan::testing::ReadText(dir.File("report/summary.json"));
-  EXPECT_NE(json.find("\"photo_count\": " + std::to_string(plan.CaptureCount())), std::string::npos)
-      << json;
-  EXPECT_NE(json.find("\"strategy\": \"optimized\""), std::string::npos) << json;
-  EXPECT_NEAR(planner.Coverage(plan), s.coverage_m2, 1e-9);
-  EXPECT_NE(json.find("\"safe\": true"), std::string::npos) << json;
 }
 
 TEST(Planner, RefusesBadInputWithAHint) {
