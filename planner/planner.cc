@@ -294,7 +294,9 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   camera_ = options_.ResolvedCamera();
   caster_ = std::make_unique<scenes::RayCaster>(mesh_);
   distance_ = std::make_unique<scenes::MeshDistance>(mesh_);
-  const Eigen::Vector3d lo = mesh_.BoundsMin(), hi = mesh_.BoundsMax();
+  bounds_lo_ = mesh_.BoundsMin();
+  bounds_hi_ = mesh_.BoundsMax();
+  const Eigen::Vector3d &lo = bounds_lo_, &hi = bounds_hi_;
   ground_z_ = std::isfinite(options_.ground_z_m) ? options_.ground_z_m : lo.z();
   if (free_space) {
     // Everywhere a candidate, a baseline or a transit leg may go: the capture
@@ -310,50 +312,64 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
         Eigen::Vector3d(hi.x() + reach, hi.y() + reach, std::max(top, hi.z() + options_.margin_m)),
         hi.z(), options_.margin_m, options_.threads);
   }
-  auto ground_below = [&](const Eigen::Vector2d& xy) {
-    scenes::Ray ray;
-    ray.origin = Eigen::Vector3f(xy.x(), xy.y(), hi.z() + 10);
-    ray.direction = -Eigen::Vector3f::UnitZ();
-    const scenes::Hit hit = caster_->Intersect(ray);
-    return hit.hit() ? hi.z() + 10 - hit.t : ground_z_;
-  };
-  auto column_clear = [&](const Eigen::Vector3d& h) {
-    scenes::Ray ray;
-    ray.origin = (h + Eigen::Vector3d(0, 0, 0.05)).cast<float>();
-    ray.direction = Eigen::Vector3f::UnitZ();
-    ray.t_far = static_cast<float>(options_.alt_max_m);
-    return !caster_->Occluded(ray);
-  };
-  // With a free-space map the take-off column, exempt from the margin up to
-  // 1.5 margins, must still be air the first flight saw empty.
-  auto free_column = [&](const Eigen::Vector3d& h) {
-    if (!free_space_) return true;
-    const double step = free_space_->cell_m() / 2;
-    for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= 1.5 * options_.margin_m;
-         z += step)
-      if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree)
-        return false;
-    return true;
-  };
   climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
   if (climb_m_ > options_.alt_max_m) {
     throw BadInputError("alt_max_m is below 1.5 margins: no room to fly above the take-off point");
   }
-  auto take_off_ok = [&](const Eigen::Vector3d& h) {
-    const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb_m_);
-    return column_clear(h) && free_column(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
-           ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
-                    0.5 * options_.margin_m) &&
-           ClearAt(top, 1.25 * options_.margin_m);
-  };
+  ChooseHome();
+  CheckClimbAndBudget();
+  setup_seconds_["mesh"] = Since(t0);
+  const auto t1 = Clock::now();
+  if (progress_) progress_("samples", 0, 1);
+  double area = 0;
+  std::vector<SurfaceSample> samples = SampleVisibleSurface(
+      mesh_, *caster_, options_.sample_count, ground_z_, options_.seed, options_.threads, &area);
+  model_ = std::make_unique<CoverageModel>(std::move(samples), area, options_, camera_, *caster_);
+  setup_seconds_["samples"] = Since(t1);
+}
+
+double Planner::GroundBelow(const Eigen::Vector2d& xy) const {
+  scenes::Ray ray;
+  ray.origin = Eigen::Vector3f(xy.x(), xy.y(), bounds_hi_.z() + 10);
+  ray.direction = -Eigen::Vector3f::UnitZ();
+  const scenes::Hit hit = caster_->Intersect(ray);
+  return hit.hit() ? bounds_hi_.z() + 10 - hit.t : ground_z_;
+}
+
+bool Planner::ColumnClear(const Eigen::Vector3d& h) const {
+  scenes::Ray ray;
+  ray.origin = (h + Eigen::Vector3d(0, 0, 0.05)).cast<float>();
+  ray.direction = Eigen::Vector3f::UnitZ();
+  ray.t_far = static_cast<float>(options_.alt_max_m);
+  return !caster_->Occluded(ray);
+}
+
+bool Planner::FreeColumn(const Eigen::Vector3d& h) const {
+  if (!free_space_) return true;
+  const double step = free_space_->cell_m() / 2;
+  for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= 1.5 * options_.margin_m; z += step)
+    if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree) return false;
+  return true;
+}
+
+bool Planner::TakeOffOk(const Eigen::Vector3d& h) const {
+  const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb_m_);
+  return ColumnClear(h) && FreeColumn(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
+         ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
+                  0.5 * options_.margin_m) &&
+         ClearAt(top, 1.25 * options_.margin_m);
+}
+
+void Planner::ChooseHome() {
+  const Eigen::Vector3d &lo = bounds_lo_, &hi = bounds_hi_;
   if (options_.home.allFinite()) {
     home_ = options_.home;
-    if (!column_clear(home_)) {
+    if (!ColumnClear(home_)) {
       throw BadInputError(Fmt("home (%.1f, %.1f, ", home_.x(), home_.y()) +
                           Fmt("%.1f) is inside or under a structure: ", home_.z()) +
                           "the column above it is blocked; choose a take-off point in the open");
     }
-    if (!free_column(home_)) {
+    if (!FreeColumn(home_)) {
       // The nearest ground point whose column the first flight saw empty.
       std::string hint =
           "no free take-off point within 200 m: fly the first flight over the take-off area";
@@ -364,8 +380,8 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
           const Eigen::Vector2d xy =
               home_.head<2>() +
               r * Eigen::Vector2d(std::cos(2 * M_PI * k / n), std::sin(2 * M_PI * k / n));
-          const Eigen::Vector3d h(xy.x(), xy.y(), ground_below(xy));
-          if (h.z() > ground_z_ + 1 || !take_off_ok(h)) continue;
+          const Eigen::Vector3d h(xy.x(), xy.y(), GroundBelow(xy));
+          if (h.z() > ground_z_ + 1 || !TakeOffOk(h)) continue;
           hint = Fmt("the nearest free take-off point is (%.1f, %.1f, ", h.x(), h.y()) +
                  Fmt("%.1f): pass --home ", h.z()) + Fmt("%.1f,%.1f,", h.x(), h.y()) +
                  Fmt("%.1f", h.z());
@@ -388,9 +404,9 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
       for (int corner = 0; corner < 4 && !found; ++corner) {
         const Eigen::Vector2d xy((corner & 1) ? hi.x() - d : lo.x() + d,
                                  (corner & 2) ? hi.y() - d : lo.y() + d);
-        home_ = Eigen::Vector3d(xy.x(), xy.y(), ground_below(xy));
+        home_ = Eigen::Vector3d(xy.x(), xy.y(), GroundBelow(xy));
         if (pass == 0 && home_.z() > ground_z_ + 1) continue;  // a roof, not the ground
-        found = take_off_ok(home_);
+        found = TakeOffOk(home_);
       }
     }
     // With a map the corners may lie beyond what the first flight saw: walk
@@ -402,9 +418,9 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
       const double length = (centre - from).norm();
       for (double d = inset; d < length && !found; d += 2) {
         const Eigen::Vector2d xy = from + (centre - from) * (d / length);
-        home_ = Eigen::Vector3d(xy.x(), xy.y(), ground_below(xy));
+        home_ = Eigen::Vector3d(xy.x(), xy.y(), GroundBelow(xy));
         if (home_.z() > ground_z_ + 1) continue;
-        found = take_off_ok(home_);
+        found = TakeOffOk(home_);
       }
     }
     if (!found)
@@ -416,6 +432,9 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   if (!InsideGeofence(options_.geofence, home_.head<2>())) {
     throw BadInputError("home lies outside the geofence");
   }
+}
+
+void Planner::CheckClimbAndBudget() const {
   const Eigen::Vector3d first = home_ + Eigen::Vector3d(0, 0, climb_m_);
   // The verifier exempts the column only up to 1.5 margins: above that the
   // climb must keep the margin like any leg.
@@ -444,14 +463,6 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
     throw BadInputError(
         Fmt("budget %.1f m is too short to climb %.1f m and return", options_.budget_m, climb_m_));
   }
-  setup_seconds_["mesh"] = Since(t0);
-  const auto t1 = Clock::now();
-  if (progress_) progress_("samples", 0, 1);
-  double area = 0;
-  std::vector<SurfaceSample> samples = SampleVisibleSurface(
-      mesh_, *caster_, options_.sample_count, ground_z_, options_.seed, options_.threads, &area);
-  model_ = std::make_unique<CoverageModel>(std::move(samples), area, options_, camera_, *caster_);
-  setup_seconds_["samples"] = Since(t1);
 }
 
 Planner::~Planner() = default;

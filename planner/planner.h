@@ -114,6 +114,17 @@ class Planner {
 
  private:
   void BuildCandidates();
+  // The take-off point: the options' home, checked, or the first ground point
+  // at the mesh's corners (with a map, walked in towards the centre) whose
+  // column is clear and seen empty. Throws with a hint when there is none.
+  void ChooseHome();
+  // The climb above the exempt column keeps the margin; the budget affords
+  // one photo and the way back.
+  void CheckClimbAndBudget() const;
+  double GroundBelow(const Eigen::Vector2d& xy) const;  // ground height under xy
+  bool ColumnClear(const Eigen::Vector3d& h) const;     // nothing of the mesh above h
+  bool FreeColumn(const Eigen::Vector3d& h) const;      // the map's column above h free
+  bool TakeOffOk(const Eigen::Vector3d& h) const;
   // Clearance from the mesh and, with a map, from its obstacle voxels.
   bool ClearAt(const Eigen::Vector3d& p, double radius) const;
   bool ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
@@ -168,6 +179,7 @@ class Planner {
   std::unique_ptr<FreeSpaceClearance> free_space_;
   std::unique_ptr<CoverageModel> model_;
   Eigen::Vector3d home_;
+  Eigen::Vector3d bounds_lo_, bounds_hi_;  // the mesh's
   double ground_z_ = 0;
   double climb_m_ = 0;  // height of the first take-off column node above home
   std::vector<CandidatePosition> candidates_;
