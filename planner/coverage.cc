@@ -220,6 +220,97 @@ double CoverageModel::Value(const std::vector<BinMask>& covered) const {
   return bits * bit_weight_;
 }
 
+namespace {
+
+// A position's looks: toward the centroid of all it sees and of its most
+// populated heading sectors, then the fixed looks, up to the options' count.
+void ChooseOrientations(const std::vector<SurfaceSample>& samples, const PlannerOptions& options,
+                        double pmin, double pmax, CandidatePosition* candidate) {
+  CandidatePosition& c = *candidate;
+  // Orientation candidates: overall centroid and 8 heading sectors.
+  std::vector<Eigen::Vector3d> sums(9, Eigen::Vector3d::Zero());
+  std::vector<int> counts(9, 0);
+  for (int s : c.seen_samples) {
+    const Eigen::Vector3d d = samples[s].position - c.position;
+    const double heading = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
+    const int sector = 1 + std::min(7, static_cast<int>(heading / (scenes::kPi / 4)));
+    sums[0] += d.normalized();
+    ++counts[0];
+    sums[sector] += d.normalized();
+    ++counts[sector];
+  }
+  std::vector<int> order(9);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin() + 1, order.end(),
+                   [&](int a, int b) { return counts[a] > counts[b]; });
+  const int aimed = std::max(1, options.orientations_per_position - 5);
+  for (int k : order) {
+    if (static_cast<int>(c.orientations.size()) >= aimed) break;
+    if (counts[k] == 0) continue;
+    const Eigen::Vector3d d = sums[k].normalized();
+    scenes::DroneAttitude a;
+    a.center = c.position;
+    a.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
+    a.pitch_rad = std::clamp(std::atan2(d.z(), d.head<2>().norm()), pmin, pmax);
+    bool duplicate = false;
+    for (const auto& o : c.orientations) {
+      double dh = std::abs(o.heading_rad - a.heading_rad);
+      dh = std::min(dh, 2 * scenes::kPi - dh);
+      if (dh < 0.05 && std::abs(o.pitch_rad - a.pitch_rad) < 0.05) duplicate = true;
+    }
+    if (!duplicate) c.orientations.push_back(a);
+  }
+  // Fixed looks as well: nadir and the four oblique looks of a double grid
+  // (-60 degrees north, east, south, west), when the budget of
+  // orientations allows.
+  if (!c.seen_samples.empty()) {
+    const int extra = options.orientations_per_position - static_cast<int>(c.orientations.size());
+    const double fixed[5][2] = {{0, -90}, {0, -60}, {90, -60}, {180, -60}, {270, -60}};
+    for (int f = 0; f < 5 && f < extra; ++f) {
+      scenes::DroneAttitude a;
+      a.center = c.position;
+      a.heading_rad = scenes::DegToRad(fixed[f][0]);
+      a.pitch_rad = std::clamp(scenes::DegToRad(fixed[f][1]), pmin, pmax);
+      c.orientations.push_back(a);
+    }
+  }
+}
+
+// Per orientation, the samples that three neighbouring photos of its strip
+// all see (one photo: that photo), as bits over the position's seen samples.
+void StripVisibility(const CoverageModel& model, CandidatePosition* candidate) {
+  CandidatePosition& c = *candidate;
+  const auto& samples = model.samples();
+  const size_t words = (c.seen_samples.size() + 63) / 64;
+  for (size_t o = 0; o < c.orientations.size(); ++o) {
+    const std::vector<Eigen::Vector3d> centres = c.PhotoCentres(static_cast<int>(o));
+    std::vector<scenes::Pose> poses;
+    for (const Eigen::Vector3d& centre : centres) {
+      scenes::DroneAttitude a = c.orientations[o];
+      a.center = centre;
+      poses.push_back(scenes::PoseFromAttitude(a));
+    }
+    std::vector<std::uint64_t> bits(words, 0);
+    // Three neighbouring photos that all see the sample: a reference and
+    // its two sources (a single photo needs only itself).
+    const int window = std::min<int>(3, static_cast<int>(poses.size()));
+    for (size_t e = 0; e < c.seen_samples.size(); ++e) {
+      const int s = c.seen_samples[e];
+      int run = 0;
+      for (size_t k = 0; k < poses.size() && run < window; ++k) {
+        const bool sees =
+            model.InFrustum(poses[k], samples[s].position) &&
+            ((centres[k] - c.position).squaredNorm() < 1e-12 || model.Sees(s, centres[k]));
+        run = sees ? run + 1 : 0;
+      }
+      if (run >= window) bits[e / 64] |= 1ull << (e % 64);
+    }
+    c.in_frustum.push_back(std::move(bits));
+  }
+}
+
+}  // namespace
+
 std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vector3d>& positions,
                                                    const CoverageModel& model,
                                                    const PlannerOptions& options,
@@ -249,53 +340,7 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
       c.seen_samples.push_back(s);
       c.seen_bins.push_back(m);
     }
-    // Orientation candidates: overall centroid and 8 heading sectors.
-    std::vector<Eigen::Vector3d> sums(9, Eigen::Vector3d::Zero());
-    std::vector<int> counts(9, 0);
-    for (int s : c.seen_samples) {
-      const Eigen::Vector3d d = samples[s].position - c.position;
-      const double heading = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
-      const int sector = 1 + std::min(7, static_cast<int>(heading / (scenes::kPi / 4)));
-      sums[0] += d.normalized();
-      ++counts[0];
-      sums[sector] += d.normalized();
-      ++counts[sector];
-    }
-    std::vector<int> order(9);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin() + 1, order.end(),
-                     [&](int a, int b) { return counts[a] > counts[b]; });
-    const int aimed = std::max(1, options.orientations_per_position - 5);
-    for (int k : order) {
-      if (static_cast<int>(c.orientations.size()) >= aimed) break;
-      if (counts[k] == 0) continue;
-      const Eigen::Vector3d d = sums[k].normalized();
-      scenes::DroneAttitude a;
-      a.center = c.position;
-      a.heading_rad = scenes::WrapTwoPi(std::atan2(d.x(), d.y()));
-      a.pitch_rad = std::clamp(std::atan2(d.z(), d.head<2>().norm()), pmin, pmax);
-      bool duplicate = false;
-      for (const auto& o : c.orientations) {
-        double dh = std::abs(o.heading_rad - a.heading_rad);
-        dh = std::min(dh, 2 * scenes::kPi - dh);
-        if (dh < 0.05 && std::abs(o.pitch_rad - a.pitch_rad) < 0.05) duplicate = true;
-      }
-      if (!duplicate) c.orientations.push_back(a);
-    }
-    // Fixed looks as well: nadir and the four oblique looks of a double grid
-    // (-60 degrees north, east, south, west), when the budget of
-    // orientations allows.
-    if (!c.seen_samples.empty()) {
-      const int extra = options.orientations_per_position - static_cast<int>(c.orientations.size());
-      const double fixed[5][2] = {{0, -90}, {0, -60}, {90, -60}, {180, -60}, {270, -60}};
-      for (int f = 0; f < 5 && f < extra; ++f) {
-        scenes::DroneAttitude a;
-        a.center = c.position;
-        a.heading_rad = scenes::DegToRad(fixed[f][0]);
-        a.pitch_rad = std::clamp(scenes::DegToRad(fixed[f][1]), pmin, pmax);
-        c.orientations.push_back(a);
-      }
-    }
+    ChooseOrientations(samples, options, pmin, pmax, &c);
     const int photos = options.strip_photos;
     if (photos > 1 && !c.seen_samples.empty()) {
       // The step that gives strip_angle_deg between neighbours at the median
@@ -319,32 +364,7 @@ std::vector<CandidatePosition> BuildCandidateViews(const std::vector<Eigen::Vect
     } else {
       c.strip_step.assign(c.orientations.size(), Eigen::Vector3d::Zero());
     }
-    const size_t words = (c.seen_samples.size() + 63) / 64;
-    for (size_t o = 0; o < c.orientations.size(); ++o) {
-      const std::vector<Eigen::Vector3d> centres = c.PhotoCentres(static_cast<int>(o));
-      std::vector<scenes::Pose> poses;
-      for (const Eigen::Vector3d& centre : centres) {
-        scenes::DroneAttitude a = c.orientations[o];
-        a.center = centre;
-        poses.push_back(scenes::PoseFromAttitude(a));
-      }
-      std::vector<std::uint64_t> bits(words, 0);
-      // Three neighbouring photos that all see the sample: a reference and
-      // its two sources (a single photo needs only itself).
-      const int window = std::min<int>(3, static_cast<int>(poses.size()));
-      for (size_t e = 0; e < c.seen_samples.size(); ++e) {
-        const int s = c.seen_samples[e];
-        int run = 0;
-        for (size_t k = 0; k < poses.size() && run < window; ++k) {
-          const bool sees =
-              model.InFrustum(poses[k], samples[s].position) &&
-              ((centres[k] - c.position).squaredNorm() < 1e-12 || model.Sees(s, centres[k]));
-          run = sees ? run + 1 : 0;
-        }
-        if (run >= window) bits[e / 64] |= 1ull << (e % 64);
-      }
-      c.in_frustum.push_back(std::move(bits));
-    }
+    StripVisibility(model, &c);
   }
   return out;
 }

@@ -213,7 +213,13 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map,
         }
       }
   }
-  // Squared distance (in cells) from each centre to the nearest blocked one.
+  ComputeDistances(threads);
+}
+
+void FreeSpaceClearance::ComputeDistances(int threads) {
+  // Squared distance (in cells) from each centre to the nearest blocked one,
+  // one dimension at a time (Felzenszwalb and Huttenlocher), then metres.
+  const long total = static_cast<long>(dims_.x()) * dims_.y() * dims_.z();
   const float inf = std::numeric_limits<float>::infinity();
   distance_.resize(total);
   for (long i = 0; i < total; ++i) distance_[i] = state_[i] == kFree ? inf : 0.0f;

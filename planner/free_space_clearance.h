@@ -60,6 +60,9 @@ class FreeSpaceClearance {
   Eigen::Vector3i dims() const { return dims_; }
 
  private:
+  // distance_ from state_: the exact Euclidean distance transform of the
+  // blocked cells.
+  void ComputeDistances(int threads);
   long Index(int x, int y, int z) const {
     return (static_cast<long>(z) * dims_.y() + y) * dims_.x() + x;
   }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -141,6 +142,23 @@ long ReorientExactly(const std::vector<CandidatePosition>& cands, const std::vec
   return total_gain;
 }
 
+// The cheapest place to insert node v into the tour (after tour[*pos]) and
+// what it adds: the detour plus v's own cost; +inf when nothing connects.
+double CheapestInsertion(const OrienteeringProblem& problem, const std::vector<int>& tour, int v,
+                         int* pos) {
+  double d = std::numeric_limits<double>::infinity();
+  *pos = -1;
+  for (size_t j = 0; j + 1 < tour.size(); ++j) {
+    const double dj = problem.Cost(tour[j], v) + problem.Cost(v, tour[j + 1]) -
+                      problem.Cost(tour[j], tour[j + 1]);
+    if (dj < d) {
+      d = dj;
+      *pos = static_cast<int>(j);
+    }
+  }
+  return d + problem.node_cost[v];
+}
+
 // Local search on the ILP's tour with exact gains (the ILP optimised the
 // additive approximation): insert the node with the best exact marginal gain
 // per added second while the budget allows; then try removing the node that
@@ -172,17 +190,8 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
           order;  // (bound score, node, position, delta)
       for (int v = 1; v < n; ++v) {
         if (in[v] || bound[v] <= 0 || cands[ilp_node[v]].orientations.empty()) continue;
-        double d = std::numeric_limits<double>::infinity();
         int pos = -1;
-        for (size_t j = 0; j + 1 < t->size(); ++j) {
-          const double dj = problem.Cost((*t)[j], v) + problem.Cost(v, (*t)[j + 1]) -
-                            problem.Cost((*t)[j], (*t)[j + 1]);
-          if (dj < d) {
-            d = dj;
-            pos = static_cast<int>(j);
-          }
-        }
-        d += problem.node_cost[v];
+        const double d = CheapestInsertion(problem, *t, v, &pos);
         if (!std::isfinite(d) || cost + d > problem.budget) continue;
         order.emplace_back(double(bound[v]) / std::max(d, 1e-6), v, pos, d);
       }
@@ -665,6 +674,108 @@ std::vector<scenes::Waypoint> Planner::SafeConnect(const Eigen::Vector3d& a,
   return out;
 }
 
+namespace {
+
+// The lattice a transit searches: cells of edge `cell` from `origin`, each
+// passable when its centre passes `clear_centre` (tested on first use).
+class TransitLattice {
+ public:
+  TransitLattice(const Eigen::Vector3d& origin, double cell, const Eigen::Vector3i& dims,
+                 std::function<bool(const Eigen::Vector3d&)> clear_centre)
+      : origin_(origin),
+        cell_(cell),
+        dims_(dims),
+        clear_centre_(std::move(clear_centre)),
+        passable_(static_cast<long>(dims.x()) * dims.y() * dims.z(), -1) {}
+
+  double cell() const { return cell_; }
+  Eigen::Vector3d Centre(const Eigen::Vector3i& v) const {
+    return Eigen::Vector3d(origin_ + v.cast<double>() * cell_);
+  }
+  // The cell nearest p (it may lie outside the lattice).
+  Eigen::Vector3i Nearest(const Eigen::Vector3d& p) const {
+    return ((p - origin_) / cell_).array().round().cast<int>();
+  }
+  long Index(const Eigen::Vector3i& v) const {
+    return (static_cast<long>(v.z()) * dims_.y() + v.y()) * dims_.x() + v.x();
+  }
+  Eigen::Vector3i CellOf(long i) const {
+    return Eigen::Vector3i(static_cast<int>(i % dims_.x()),
+                           static_cast<int>((i / dims_.x()) % dims_.y()),
+                           static_cast<int>(i / (static_cast<long>(dims_.x()) * dims_.y())));
+  }
+  bool Passable(const Eigen::Vector3i& v) {
+    if ((v.array() < 0).any() || (v.array() >= dims_.array()).any()) return false;
+    std::int8_t& p = passable_[Index(v)];
+    if (p < 0) p = clear_centre_(Centre(v));
+    return p == 1;
+  }
+
+ private:
+  Eigen::Vector3d origin_;
+  double cell_;
+  Eigen::Vector3i dims_;
+  std::function<bool(const Eigen::Vector3d&)> clear_centre_;
+  std::vector<std::int8_t> passable_;  // -1 not yet known
+};
+
+// A* over the lattice's 26-neighbour moves, with the straight distance to
+// the goal as heuristic: the cells from start to goal, or none when the goal
+// is not reached within two million expansions.
+std::vector<Eigen::Vector3i> AStarPath(TransitLattice& lattice, const Eigen::Vector3i& start,
+                                       const Eigen::Vector3i& goal) {
+  // Cost and parent of the cells reached so far (few, against the lattice).
+  struct Reached {
+    float g = std::numeric_limits<float>::infinity();
+    long parent = -1;
+  };
+  std::unordered_map<long, Reached> reached_cells;
+  using Item = std::pair<float, long>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  const Eigen::Vector3d goal_centre = lattice.Centre(goal);
+  const double c = lattice.cell();
+  reached_cells[lattice.Index(start)].g = 0;
+  open.push(
+      {static_cast<float>((lattice.Centre(start) - goal_centre).norm()), lattice.Index(start)});
+  bool reached = false;
+  for (long expanded = 0; !open.empty() && expanded < 2000000; ++expanded) {
+    const auto [f, i] = open.top();
+    open.pop();
+    const Eigen::Vector3i v = lattice.CellOf(i);
+    const float gi = reached_cells[i].g;
+    if (f - static_cast<float>((lattice.Centre(v) - goal_centre).norm()) > gi + 1e-3f)
+      continue;  // stale
+    if (v == goal) {
+      reached = true;
+      break;
+    }
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy && !dz) continue;
+          const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
+          if (!lattice.Passable(w)) continue;
+          const long j = lattice.Index(w);
+          const float cost =
+              gi + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
+          Reached& r = reached_cells[j];
+          if (cost < r.g) {
+            r.g = cost;
+            r.parent = i;
+            open.push({cost + static_cast<float>((lattice.Centre(w) - goal_centre).norm()), j});
+          }
+        }
+  }
+  if (!reached) return {};
+  std::vector<Eigen::Vector3i> cells;
+  for (long i = lattice.Index(goal); i >= 0; i = reached_cells[i].parent)
+    cells.push_back(lattice.CellOf(i));
+  std::reverse(cells.begin(), cells.end());
+  return cells;
+}
+
+}  // namespace
+
 std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vector3d& a,
                                                                const Eigen::Vector3d& b,
                                                                bool* ok) const {
@@ -690,35 +801,21 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   const Eigen::Vector3i dims(static_cast<int>(std::ceil((hi.x() - lo.x()) / c)) + 1,
                              static_cast<int>(std::ceil((hi.y() - lo.y()) / c)) + 1,
                              std::max(1, static_cast<int>(std::ceil((z1 - z0) / c)) + 1));
-  const Eigen::Vector3d origin(lo.x(), lo.y(), z0);
-  auto centre = [&](const Eigen::Vector3i& v) {
-    return Eigen::Vector3d(origin + v.cast<double>() * c);
-  };
-  auto index = [&](const Eigen::Vector3i& v) {
-    return (static_cast<long>(v.z()) * dims.y() + v.y()) * dims.x() + v.x();
-  };
-  const long total = static_cast<long>(dims.x()) * dims.y() * dims.z();
-  std::vector<std::int8_t> passable(total, -1);  // -1 not yet known
-  auto pass = [&](const Eigen::Vector3i& v) {
-    if ((v.array() < 0).any() || (v.array() >= dims.array()).any()) return false;
-    std::int8_t& p = passable[index(v)];
-    if (p < 0) {
-      const Eigen::Vector3d q = centre(v);
-      p = InsideGeofence(options_.geofence, q.head<2>()) && free_space_->Clear(q, need) &&
-          distance_->Clear(q, need);
-    }
-    return p == 1;
-  };
+  TransitLattice lattice(Eigen::Vector3d(lo.x(), lo.y(), z0), c, dims,
+                         [&](const Eigen::Vector3d& q) {
+                           return InsideGeofence(options_.geofence, q.head<2>()) &&
+                                  free_space_->Clear(q, need) && distance_->Clear(q, need);
+                         });
   // The passable cells nearest a and b that a straight leg reaches.
   auto attach = [&](const Eigen::Vector3d& p, Eigen::Vector3i* cell) {
-    const Eigen::Vector3i v0 = ((p - origin) / c).array().round().cast<int>();
+    const Eigen::Vector3i v0 = lattice.Nearest(p);
     for (int r = 0; r <= 3; ++r)
       for (int dz = -r; dz <= r; ++dz)
         for (int dy = -r; dy <= r; ++dy)
           for (int dx = -r; dx <= r; ++dx) {
             if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
             const Eigen::Vector3i v = v0 + Eigen::Vector3i(dx, dy, dz);
-            if (pass(v) && ClearLeg(p, centre(v), m, step)) {
+            if (lattice.Passable(v) && ClearLeg(p, lattice.Centre(v), m, step)) {
               *cell = v;
               return true;
             }
@@ -727,56 +824,11 @@ std::vector<scenes::Waypoint> Planner::TransitThroughFreeSpace(const Eigen::Vect
   };
   Eigen::Vector3i start, goal;
   if (!attach(a, &start) || !attach(b, &goal)) return {};
-  // Cost and parent of the cells reached so far (few, against the lattice).
-  struct Reached {
-    float g = std::numeric_limits<float>::infinity();
-    long parent = -1;
-  };
-  std::unordered_map<long, Reached> reached_cells;
-  using Item = std::pair<float, long>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
-  const Eigen::Vector3d goal_centre = centre(goal);
-  reached_cells[index(start)].g = 0;
-  open.push({static_cast<float>((centre(start) - goal_centre).norm()), index(start)});
-  auto cell_of = [&](long i) {
-    return Eigen::Vector3i(static_cast<int>(i % dims.x()),
-                           static_cast<int>((i / dims.x()) % dims.y()),
-                           static_cast<int>(i / (static_cast<long>(dims.x()) * dims.y())));
-  };
-  bool reached = false;
-  for (long expanded = 0; !open.empty() && expanded < 2000000; ++expanded) {
-    const auto [f, i] = open.top();
-    open.pop();
-    const Eigen::Vector3i v = cell_of(i);
-    const float gi = reached_cells[i].g;
-    if (f - static_cast<float>((centre(v) - goal_centre).norm()) > gi + 1e-3f) continue;  // stale
-    if (v == goal) {
-      reached = true;
-      break;
-    }
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (!dx && !dy && !dz) continue;
-          const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
-          if (!pass(w)) continue;
-          const long j = index(w);
-          const float cost =
-              gi + static_cast<float>(c * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
-          Reached& r = reached_cells[j];
-          if (cost < r.g) {
-            r.g = cost;
-            r.parent = i;
-            open.push({cost + static_cast<float>((centre(w) - goal_centre).norm()), j});
-          }
-        }
-  }
-  if (!reached) return {};
-  std::vector<Eigen::Vector3d> path = {b};
-  for (long i = index(goal); i >= 0; i = reached_cells[i].parent)
-    path.push_back(centre(cell_of(i)));
-  path.push_back(a);
-  std::reverse(path.begin(), path.end());
+  const std::vector<Eigen::Vector3i> cells = AStarPath(lattice, start, goal);
+  if (cells.empty()) return {};
+  std::vector<Eigen::Vector3d> path = {a};
+  for (const Eigen::Vector3i& v : cells) path.push_back(lattice.Centre(v));
+  path.push_back(b);
   // Line of sight: from each kept point, the furthest later point a clear
   // leg reaches.
   std::vector<scenes::Waypoint> out;
