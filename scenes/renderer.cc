@@ -81,6 +81,160 @@ Renderer::Renderer(const Mesh& mesh) : mesh_(mesh), caster_(mesh) {
   }
 }
 
+namespace {
+
+// Radiance of a surface hit (linear RGB), shadow visibility applied later.
+struct Shade {
+  Vector3f albedo = Vector3f::Zero();
+  float direct = 0;  // n·sun, 0 when facing away
+  float sky = 0;     // ambient term from the sky dome
+  Vector3f point = Vector3f::Zero();
+  Vector3f normal = Vector3f::Zero();
+};
+
+// What every pixel of one photo shares: the scene, the camera and its pose,
+// the sun and the sampling pattern.
+struct Frame {
+  Frame(const Mesh& mesh, const std::vector<Vector3f>& face_normals, const Camera& camera,
+        const Pose& pose, const RenderOptions& options)
+      : mesh(mesh),
+        face_normals(face_normals),
+        camera(camera),
+        options(options),
+        offsets(SampleOffsets(options.samples_per_pixel)),
+        spp(static_cast<int>(offsets.size())),
+        cam_to_world(pose.R.transpose().cast<float>()),
+        origin(pose.Center().cast<float>()),
+        sample_spacing(1.0f / std::sqrt(static_cast<float>(spp))),
+        inv_f(static_cast<float>(1.0 / std::sqrt(camera.fx * camera.fy))),
+        distorted(camera.HasDistortion()) {
+    const double az = DegToRad(options.sun_azimuth_deg), el = DegToRad(options.sun_elevation_deg);
+    sun =
+        Vector3f(static_cast<float>(std::cos(el) * std::sin(az)),
+                 static_cast<float>(std::cos(el) * std::cos(az)), static_cast<float>(std::sin(el)));
+  }
+
+  // Camera-frame ray (x, y, 1) through a pixel position; with this
+  // unnormalised direction the hit parameter t is the camera z-depth itself.
+  Vector3f CameraRay(float px, float py) const {
+    if (distorted) return camera.Unproject(Vector2d(px, py)).cast<float>();
+    return Vector3f(static_cast<float>((px - camera.cx) / camera.fx),
+                    static_cast<float>((py - camera.cy) / camera.fy), 1.0f);
+  }
+
+  Shade ShadeHit(const Hit& hit, const Vector3f& dir) const {
+    Shade s;
+    const Eigen::Vector3i& f = mesh.triangles[hit.triangle];
+    s.point = origin + hit.t * dir;
+    Vector3f n = face_normals[hit.triangle];
+    if (n.dot(dir) > 0) n = -n;  // two-sided: shade the side the camera sees
+    s.normal = n;
+    const float w0 = 1 - hit.u - hit.v;
+    Vector3f base = Vector3f::Zero();
+    if (mesh.HasColors()) {
+      base = w0 * mesh.vertex_colors[f[0]] + hit.u * mesh.vertex_colors[f[1]] +
+             hit.v * mesh.vertex_colors[f[2]];
+    }
+    const Material material =
+        mesh.HasMaterials() ? mesh.face_materials[hit.triangle] : Material::kDefault;
+    const float cos_view = std::max(0.2f, std::abs(n.dot(dir)) / dir.norm());
+    const float footprint = hit.t * inv_f * sample_spacing / cos_view;
+    s.albedo = EvaluateAlbedo(material, s.point, n, base, footprint);
+    s.direct = std::max(0.0f, n.dot(sun));
+    s.sky = 0.6f + 0.4f * n.z();
+    return s;
+  }
+
+  const Mesh& mesh;
+  const std::vector<Vector3f>& face_normals;
+  const Camera& camera;
+  const RenderOptions& options;
+  std::vector<Eigen::Vector2f> offsets;
+  int spp;
+  Eigen::Matrix3f cam_to_world;
+  Vector3f origin, sun;
+  float sample_spacing, inv_f;
+  bool distorted;
+};
+
+// Light gathered by the 16 pixels of the tile at (x0, y0), summed over the
+// frame's samples: one packet of primary rays and one of shadow rays each.
+void GatherTile(const Frame& frame, const RayCaster& caster, int x0, int y0, const bool* valid,
+                Vector3f* accum) {
+  const RenderOptions& options = frame.options;
+  Ray rays[16], shadow_rays[16];
+  bool shadow_valid[16], occluded[16];
+  Hit hits[16];
+  Shade shades[16];
+  for (int s = 0; s < frame.spp; ++s) {
+    for (int lane = 0; lane < 16; ++lane) {
+      const int x = x0 + lane % kTile, y = y0 + lane / kTile;
+      rays[lane].origin = frame.origin;
+      rays[lane].direction =
+          frame.cam_to_world * frame.CameraRay(x + frame.offsets[s].x(), y + frame.offsets[s].y());
+      rays[lane].t_near = 0;
+      rays[lane].t_far = std::numeric_limits<float>::infinity();
+    }
+    caster.Intersect16(rays, valid, hits);
+    for (int lane = 0; lane < 16; ++lane) {
+      shadow_valid[lane] = false;
+      if (!valid[lane] || !hits[lane].hit()) continue;
+      shades[lane] = frame.ShadeHit(hits[lane], rays[lane].direction);
+      if (options.cast_shadows && shades[lane].direct > 0) {
+        const float eps = 2e-3f + 1e-5f * hits[lane].t;
+        shadow_rays[lane].origin = shades[lane].point + eps * shades[lane].normal;
+        shadow_rays[lane].direction = frame.sun;
+        shadow_rays[lane].t_near = 0;
+        shadow_rays[lane].t_far = std::numeric_limits<float>::infinity();
+        shadow_valid[lane] = true;
+      }
+    }
+    if (options.cast_shadows) {
+      caster.Occluded16(shadow_rays, shadow_valid, occluded);
+    } else {
+      std::fill(occluded, occluded + 16, false);
+    }
+    for (int lane = 0; lane < 16; ++lane) {
+      if (!valid[lane]) continue;
+      if (!hits[lane].hit()) {
+        const float up = std::max(0.0f, rays[lane].direction.normalized().z());
+        accum[lane] += options.sky_color * (0.9f + 0.3f * up);
+        continue;
+      }
+      const Shade& sh = shades[lane];
+      const float light =
+          static_cast<float>(options.sun_intensity) * sh.direct * (occluded[lane] ? 0.0f : 1.0f) +
+          static_cast<float>(options.ambient) * sh.sky;
+      accum[lane] += sh.albedo * light;
+    }
+  }
+}
+
+// Depth and normal at the exact pixel centres of the tile (the ground truth).
+void TileDepth(const Frame& frame, const RayCaster& caster, int x0, int y0, const bool* valid,
+               RenderedImage* image) {
+  Ray rays[16];
+  Hit hits[16];
+  for (int lane = 0; lane < 16; ++lane) {
+    const int x = x0 + lane % kTile, y = y0 + lane / kTile;
+    rays[lane].origin = frame.origin;
+    rays[lane].direction = frame.cam_to_world * frame.CameraRay(x + 0.5f, y + 0.5f);
+    rays[lane].t_near = 0;
+    rays[lane].t_far = std::numeric_limits<float>::infinity();
+  }
+  caster.Intersect16(rays, valid, hits);
+  for (int lane = 0; lane < 16; ++lane) {
+    if (!valid[lane] || !hits[lane].hit()) continue;
+    const size_t index = static_cast<size_t>(y0 + lane / kTile) * image->width + x0 + lane % kTile;
+    image->depth[index] = hits[lane].t;
+    Vector3f n = frame.face_normals[hits[lane].triangle];
+    if (n.dot(rays[lane].direction) > 0) n = -n;
+    image->normals[index] = n;
+  }
+}
+
+}  // namespace
+
 RenderedImage Renderer::Render(const Camera& camera, const Pose& pose,
                                const RenderOptions& options) const {
   camera.Check();
@@ -94,134 +248,22 @@ RenderedImage Renderer::Render(const Camera& camera, const Pose& pose,
     image.depth.assign(static_cast<size_t>(width) * height, std::numeric_limits<float>::infinity());
     image.normals.assign(static_cast<size_t>(width) * height, Vector3f::Zero());
   }
-
-  const std::vector<Eigen::Vector2f> offsets = SampleOffsets(options.samples_per_pixel);
-  const int spp = static_cast<int>(offsets.size());
-  const Eigen::Matrix3f cam_to_world = pose.R.transpose().cast<float>();
-  const Vector3f origin = pose.Center().cast<float>();
-  const double az = DegToRad(options.sun_azimuth_deg), el = DegToRad(options.sun_elevation_deg);
-  const Vector3f sun(static_cast<float>(std::cos(el) * std::sin(az)),
-                     static_cast<float>(std::cos(el) * std::cos(az)),
-                     static_cast<float>(std::sin(el)));
-  const float sample_spacing = 1.0f / std::sqrt(static_cast<float>(spp));
-  const float inv_f = static_cast<float>(1.0 / std::sqrt(camera.fx * camera.fy));
-  const bool distorted = camera.HasDistortion();
+  const Frame frame(mesh_, face_normals_, camera, pose, options);
   const int tiles_x = (width + kTile - 1) / kTile, tiles_y = (height + kTile - 1) / kTile;
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
-
-  // Camera-frame ray (x, y, 1) through a pixel position; with this unnormalised
-  // direction the hit parameter t is the camera z-depth itself.
-  auto camera_ray = [&](float px, float py) -> Vector3f {
-    if (distorted) return camera.Unproject(Vector2d(px, py)).cast<float>();
-    return Vector3f(static_cast<float>((px - camera.cx) / camera.fx),
-                    static_cast<float>((py - camera.cy) / camera.fy), 1.0f);
-  };
-
-  // Radiance of a surface hit (linear RGB), shadow visibility applied later.
-  struct Shade {
-    Vector3f albedo = Vector3f::Zero();
-    float direct = 0;  // n·sun, 0 when facing away
-    float sky = 0;     // ambient term from the sky dome
-    Vector3f point = Vector3f::Zero();
-    Vector3f normal = Vector3f::Zero();
-  };
-  auto shade = [&](const Hit& hit, const Vector3f& dir) -> Shade {
-    Shade s;
-    const Eigen::Vector3i& f = mesh_.triangles[hit.triangle];
-    s.point = origin + hit.t * dir;
-    Vector3f n = face_normals_[hit.triangle];
-    if (n.dot(dir) > 0) n = -n;  // two-sided: shade the side the camera sees
-    s.normal = n;
-    const float w0 = 1 - hit.u - hit.v;
-    Vector3f base = Vector3f::Zero();
-    if (mesh_.HasColors()) {
-      base = w0 * mesh_.vertex_colors[f[0]] + hit.u * mesh_.vertex_colors[f[1]] +
-             hit.v * mesh_.vertex_colors[f[2]];
-    }
-    const Material material =
-        mesh_.HasMaterials() ? mesh_.face_materials[hit.triangle] : Material::kDefault;
-    const float cos_view = std::max(0.2f, std::abs(n.dot(dir)) / dir.norm());
-    const float footprint = hit.t * inv_f * sample_spacing / cos_view;
-    s.albedo = EvaluateAlbedo(material, s.point, n, base, footprint);
-    s.direct = std::max(0.0f, n.dot(sun));
-    s.sky = 0.6f + 0.4f * n.z();
-    return s;
-  };
-
 #pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
   for (int tile = 0; tile < tiles_x * tiles_y; ++tile) {
     const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
-    Vector3f accum[16];
-    for (auto& a : accum) a.setZero();
-    Ray rays[16], shadow_rays[16];
-    bool valid[16], shadow_valid[16], occluded[16];
-    Hit hits[16];
-    Shade shades[16];
+    bool valid[16];
     for (int lane = 0; lane < 16; ++lane) {
       const int x = x0 + lane % kTile, y = y0 + lane / kTile;
       valid[lane] = x < width && y < height;
     }
-    for (int s = 0; s < spp; ++s) {
-      for (int lane = 0; lane < 16; ++lane) {
-        const int x = x0 + lane % kTile, y = y0 + lane / kTile;
-        rays[lane].origin = origin;
-        rays[lane].direction = cam_to_world * camera_ray(x + offsets[s].x(), y + offsets[s].y());
-        rays[lane].t_near = 0;
-        rays[lane].t_far = std::numeric_limits<float>::infinity();
-      }
-      caster_.Intersect16(rays, valid, hits);
-      for (int lane = 0; lane < 16; ++lane) {
-        shadow_valid[lane] = false;
-        if (!valid[lane] || !hits[lane].hit()) continue;
-        shades[lane] = shade(hits[lane], rays[lane].direction);
-        if (options.cast_shadows && shades[lane].direct > 0) {
-          const float eps = 2e-3f + 1e-5f * hits[lane].t;
-          shadow_rays[lane].origin = shades[lane].point + eps * shades[lane].normal;
-          shadow_rays[lane].direction = sun;
-          shadow_rays[lane].t_near = 0;
-          shadow_rays[lane].t_far = std::numeric_limits<float>::infinity();
-          shadow_valid[lane] = true;
-        }
-      }
-      if (options.cast_shadows) {
-        caster_.Occluded16(shadow_rays, shadow_valid, occluded);
-      } else {
-        std::fill(occluded, occluded + 16, false);
-      }
-      for (int lane = 0; lane < 16; ++lane) {
-        if (!valid[lane]) continue;
-        if (!hits[lane].hit()) {
-          const float up = std::max(0.0f, rays[lane].direction.normalized().z());
-          accum[lane] += options.sky_color * (0.9f + 0.3f * up);
-          continue;
-        }
-        const Shade& sh = shades[lane];
-        const float light =
-            static_cast<float>(options.sun_intensity) * sh.direct * (occluded[lane] ? 0.0f : 1.0f) +
-            static_cast<float>(options.ambient) * sh.sky;
-        accum[lane] += sh.albedo * light;
-      }
-    }
-    // Depth and normal at the exact pixel centre (the ground truth).
-    if (options.render_depth) {
-      for (int lane = 0; lane < 16; ++lane) {
-        const int x = x0 + lane % kTile, y = y0 + lane / kTile;
-        rays[lane].origin = origin;
-        rays[lane].direction = cam_to_world * camera_ray(x + 0.5f, y + 0.5f);
-        rays[lane].t_near = 0;
-        rays[lane].t_far = std::numeric_limits<float>::infinity();
-      }
-      caster_.Intersect16(rays, valid, hits);
-      for (int lane = 0; lane < 16; ++lane) {
-        if (!valid[lane] || !hits[lane].hit()) continue;
-        const size_t index = static_cast<size_t>(y0 + lane / kTile) * width + x0 + lane % kTile;
-        image.depth[index] = hits[lane].t;
-        Vector3f n = face_normals_[hits[lane].triangle];
-        if (n.dot(rays[lane].direction) > 0) n = -n;
-        image.normals[index] = n;
-      }
-    }
-    const float scale = static_cast<float>(options.exposure) / spp;
+    Vector3f accum[16];
+    for (auto& a : accum) a.setZero();
+    GatherTile(frame, caster_, x0, y0, valid, accum);
+    if (options.render_depth) TileDepth(frame, caster_, x0, y0, valid, &image);
+    const float scale = static_cast<float>(options.exposure) / frame.spp;
     for (int lane = 0; lane < 16; ++lane) {
       if (!valid[lane]) continue;
       const size_t index = static_cast<size_t>(y0 + lane / kTile) * width + x0 + lane % kTile;
