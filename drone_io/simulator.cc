@@ -60,6 +60,65 @@ void SimulatorOptions::Check() const {
   ParseExifTime(start_datetime);
 }
 
+namespace {
+
+// The EXIF and DJI XMP of a photo taken at waypoint `wp` at `datetime`, at
+// geodetic position `geo` (`amsl` metres above sea level).
+PhotoMetadata MetadataOf(const scenes::Camera& camera, const scenes::FlightPlan& plan,
+                         const scenes::Waypoint& wp, const std::string& datetime,
+                         const scenes::GeodeticPoint& geo, double amsl) {
+  PhotoMetadata meta;
+  meta.make = camera.make;
+  meta.model = camera.model;
+  meta.focal_length_mm = camera.FocalLengthMm();
+  meta.focal_length_35mm = static_cast<int>(std::lround(camera.FocalLength35mmEquivalent()));
+  meta.width = camera.width;
+  meta.height = camera.height;
+  meta.datetime = datetime;
+  meta.latitude_deg = geo.latitude_deg;
+  meta.longitude_deg = geo.longitude_deg;
+  meta.gps_altitude_m = amsl;  // EXIF GPSAltitude is above sea level, as DJI writes it
+  meta.absolute_altitude_m = amsl;
+  meta.relative_altitude_m = wp.position.z() - plan.home.z();
+  const double heading_deg = scenes::RadToDeg(wp.heading_rad);
+  meta.gimbal_yaw_deg = HeadingToDjiYawDeg(heading_deg);
+  meta.flight_yaw_deg = HeadingToDjiYawDeg(heading_deg);
+  meta.gimbal_pitch_deg = scenes::RadToDeg(wp.gimbal_pitch_rad);
+  meta.gimbal_roll_deg = 0;
+  meta.flight_pitch_deg = 0;
+  meta.flight_roll_deg = 0;
+  meta.calibrated_focal_length_px = camera.fx;
+  meta.calibrated_optical_center_x_px = camera.cx;
+  meta.calibrated_optical_center_y_px = camera.cy;
+  if (camera.HasDistortion() && camera.k4 == 0 && camera.k5 == 0 && camera.k6 == 0) {
+    // A distorting lens is described as DJI does: the image centre as the
+    // nominal optical centre, the calibration in DewarpData.
+    meta.calibrated_optical_center_x_px = 0.5 * camera.width;
+    meta.calibrated_optical_center_y_px = 0.5 * camera.height;
+    meta.dewarp_data =
+        DewarpDataOfCamera(camera, 0.5 * camera.width, 0.5 * camera.height, "simulated");
+    meta.dewarp_flag = 0;
+  }
+  return meta;
+}
+
+// The photo as a JPEG with its metadata, written atomically.
+void WritePhoto(const std::string& path, const scenes::RenderedImage& image,
+                const PhotoMetadata& meta, int jpeg_quality) {
+  WriteFileAtomicallyByName(path, [&](const std::string& temp) {
+    // OpenCV wants BGR; the renderer writes RGB.
+    cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.rgb.data()));
+    cv::Mat bgr;
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    if (!cv::imwrite(temp, bgr, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality})) {
+      throw IoError("cannot write photo " + path);
+    }
+    WritePhotoMetadata(temp, meta);
+  });
+}
+
+}  // namespace
+
 SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::FlightPlan& plan,
                                  const SimulatorOptions& options, const std::string& output_dir,
                                  const ProgressCallback& progress) {
@@ -97,53 +156,15 @@ SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::Fligh
     render.render_depth = options.write_depth;
     const scenes::RenderedImage image = renderer.Render(camera, pose, render);
 
-    PhotoMetadata meta;
-    meta.make = camera.make;
-    meta.model = camera.model;
-    meta.focal_length_mm = camera.FocalLengthMm();
-    meta.focal_length_35mm = static_cast<int>(std::lround(camera.FocalLength35mmEquivalent()));
-    meta.width = camera.width;
-    meta.height = camera.height;
-    meta.datetime = FormatExifTime(t0 + static_cast<std::time_t>(std::lround(elapsed_s)));
     const scenes::GeodeticPoint geo = plan.georeference.ToGeodetic(wp.position);
     const double amsl =
         EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
-    meta.latitude_deg = geo.latitude_deg;
-    meta.longitude_deg = geo.longitude_deg;
-    meta.gps_altitude_m = amsl;  // EXIF GPSAltitude is above sea level, as DJI writes it
-    meta.absolute_altitude_m = amsl;
-    meta.relative_altitude_m = wp.position.z() - plan.home.z();
     const double heading_deg = scenes::RadToDeg(wp.heading_rad);
-    meta.gimbal_yaw_deg = HeadingToDjiYawDeg(heading_deg);
-    meta.flight_yaw_deg = HeadingToDjiYawDeg(heading_deg);
-    meta.gimbal_pitch_deg = scenes::RadToDeg(wp.gimbal_pitch_rad);
-    meta.gimbal_roll_deg = 0;
-    meta.flight_pitch_deg = 0;
-    meta.flight_roll_deg = 0;
-    meta.calibrated_focal_length_px = camera.fx;
-    meta.calibrated_optical_center_x_px = camera.cx;
-    meta.calibrated_optical_center_y_px = camera.cy;
-    if (camera.HasDistortion() && camera.k4 == 0 && camera.k5 == 0 && camera.k6 == 0) {
-      // A distorting lens is described as DJI does: the image centre as the
-      // nominal optical centre, the calibration in DewarpData.
-      meta.calibrated_optical_center_x_px = 0.5 * camera.width;
-      meta.calibrated_optical_center_y_px = 0.5 * camera.height;
-      meta.dewarp_data =
-          DewarpDataOfCamera(camera, 0.5 * camera.width, 0.5 * camera.height, "simulated");
-      meta.dewarp_flag = 0;
-    }
-
+    const PhotoMetadata meta = MetadataOf(
+        camera, plan, wp, FormatExifTime(t0 + static_cast<std::time_t>(std::lround(elapsed_s))),
+        geo, amsl);
     const std::string path = (fs::path(images_dir) / name).string();
-    WriteFileAtomicallyByName(path, [&](const std::string& temp) {
-      // OpenCV wants BGR; the renderer writes RGB.
-      cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.rgb.data()));
-      cv::Mat bgr;
-      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      if (!cv::imwrite(temp, bgr, {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality})) {
-        throw IoError("cannot write photo " + path);
-      }
-      WritePhotoMetadata(temp, meta);
-    });
+    WritePhoto(path, image, meta, options.jpeg_quality);
     if (options.write_depth) {
       scenes::WriteColmapDenseMap((fs::path(depth_dir) / (name + ".bin")).string(), image.width,
                                   image.height, 1, image.depth);
