@@ -10,6 +10,7 @@
 #include <string>
 
 #include "base/error.h"
+#include "scenes/internal/embree_scene.h"
 
 namespace aeroscan::scenes {
 
@@ -120,19 +121,14 @@ double SegmentTriangleDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vec
   return best;
 }
 
-struct MeshDistance::Impl {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
+struct MeshDistance::Impl : internal::EmbreeScene {
+  // The default build quality: point queries gain little from a better BVH.
+  explicit Impl(const Mesh& mesh) : EmbreeScene(mesh, RTC_BUILD_QUALITY_MEDIUM, /*robust=*/false) {}
   std::vector<Eigen::Vector3d> a, b, c;  // triangle corners in double, by Embree's primID
   // Added to every query radius: the BVH's boxes come from float vertices
   // and the query point is rounded to float, each off by half an ulp of the
   // largest coordinate per axis; this covers both with room to spare.
   double slack = 0;
-
-  ~Impl() {
-    if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
-  }
 };
 
 namespace {
@@ -189,9 +185,16 @@ RTCPointQuery MakeQuery(const Eigen::Vector3d& centre, double radius) {
 
 }  // namespace
 
-MeshDistance::MeshDistance(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+MeshDistance::MeshDistance(const Mesh& mesh) {
   if (mesh.vertices.empty() || mesh.triangles.empty())
     throw BadInputError("distance to a mesh needs triangles; got none");
+  const bool any_area =
+      std::any_of(mesh.triangles.begin(), mesh.triangles.end(), [&](const Eigen::Vector3i& t) {
+        const Eigen::Vector3d& a = mesh.vertices[t[0]];
+        return (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a).squaredNorm() > 0;
+      });
+  if (!any_area) throw BadInputError("distance to a mesh: every triangle is degenerate");
+  impl_ = std::make_unique<Impl>(mesh);
   double largest = 0;
   for (const Eigen::Vector3d& v : mesh.vertices)
     largest = std::max(largest, v.cwiseAbs().maxCoeff());
@@ -199,40 +202,11 @@ MeshDistance::MeshDistance(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   impl_->a.reserve(mesh.triangles.size());
   impl_->b.reserve(mesh.triangles.size());
   impl_->c.reserve(mesh.triangles.size());
-  bool any_area = false;
   for (const Eigen::Vector3i& t : mesh.triangles) {
     impl_->a.push_back(mesh.vertices[t[0]]);
     impl_->b.push_back(mesh.vertices[t[1]]);
     impl_->c.push_back(mesh.vertices[t[2]]);
-    any_area =
-        any_area ||
-        (impl_->b.back() - impl_->a.back()).cross(impl_->c.back() - impl_->a.back()).squaredNorm() >
-            0;
   }
-  if (!any_area) throw BadInputError("distance to a mesh: every triangle is degenerate");
-  impl_->device = rtcNewDevice("threads=0");
-  if (!impl_->device)
-    throw Error("Embree could not create a device (error " +
-                std::to_string(rtcGetDeviceError(nullptr)) + ")");
-  impl_->scene = rtcNewScene(impl_->device);
-  RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                               mesh.vertices.size()));
-  for (size_t i = 0; i < mesh.vertices.size(); ++i)
-    for (int k = 0; k < 3; ++k) vertices[3 * i + k] = static_cast<float>(mesh.vertices[i][k]);
-  auto* indices = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                              3 * sizeof(unsigned), mesh.triangles.size()));
-  for (size_t i = 0; i < mesh.triangles.size(); ++i)
-    for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
-  rtcCommitGeometry(geometry);
-  rtcAttachGeometry(impl_->scene, geometry);
-  rtcReleaseGeometry(geometry);
-  rtcCommitScene(impl_->scene);
-  if (rtcGetDeviceError(impl_->device) != RTC_ERROR_NONE)
-    throw Error("Embree failed to build the distance BVH over " +
-                std::to_string(mesh.triangles.size()) + " triangles");
 }
 
 MeshDistance::~MeshDistance() = default;

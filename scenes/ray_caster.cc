@@ -7,16 +7,12 @@
 #include <string>
 
 #include "base/error.h"
+#include "scenes/internal/embree_scene.h"
 
 namespace aeroscan::scenes {
 
-struct RayCaster::Impl {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
-  ~Impl() {
-    if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
-  }
+struct RayCaster::Impl : internal::EmbreeScene {
+  explicit Impl(const Mesh& mesh) : EmbreeScene(mesh, RTC_BUILD_QUALITY_HIGH, /*robust=*/true) {}
 };
 
 namespace {
@@ -55,38 +51,11 @@ constexpr int kChunk = 256;
 
 }  // namespace
 
-RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+RayCaster::RayCaster(const Mesh& mesh) {
   if (mesh.vertices.empty() || mesh.triangles.empty()) {
     throw BadInputError("ray casting needs a mesh with at least one triangle");
   }
-  impl_->device = rtcNewDevice("threads=0");
-  if (!impl_->device)
-    throw Error("Embree could not create a device (error " +
-                std::to_string(rtcGetDeviceError(nullptr)) + ")");
-  impl_->scene = rtcNewScene(impl_->device);
-  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
-  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
-  RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                               mesh.vertices.size()));
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    for (int k = 0; k < 3; ++k) vertices[3 * i + k] = static_cast<float>(mesh.vertices[i][k]);
-  }
-  auto* indices = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                              3 * sizeof(unsigned), mesh.triangles.size()));
-  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
-  }
-  rtcCommitGeometry(geometry);
-  rtcAttachGeometry(impl_->scene, geometry);
-  rtcReleaseGeometry(geometry);
-  rtcCommitScene(impl_->scene);
-  if (rtcGetDeviceError(impl_->device) != RTC_ERROR_NONE) {
-    throw Error("Embree failed to build the acceleration structure over " +
-                std::to_string(mesh.triangles.size()) + " triangles");
-  }
+  impl_ = std::make_unique<Impl>(mesh);
   triangle_count_ = static_cast<int>(mesh.triangles.size());
 }
 
