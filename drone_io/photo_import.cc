@@ -122,8 +122,11 @@ int PhotoSet::UsableCount() const {
   return n;
 }
 
-PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& options) {
-  options.Check();
+namespace {
+
+// The folder's photos, sorted by name, each with its metadata; other files
+// are listed as skipped.
+PhotoSet ReadPhotoFolder(const std::string& folder) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
     throw BadInputError("cannot import photos from " + folder + ": not a folder");
@@ -154,92 +157,100 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
   if (set.photos.empty()) {
     throw BadInputError(folder + ": no photos (JPEG, TIFF, PNG or DNG) in the folder");
   }
+  return set;
+}
 
-  // Pass 1: positions in AMSL, plausibility of each photo alone.
-  std::vector<double> takeoff_amsl;
-  for (ImportedPhoto& p : set.photos) {
-    const PhotoMetadata& m = p.metadata;
-    auto flag = [&](const std::string& why) {
-      p.usable = false;
-      p.reason = why;
-    };
-    p.usable = true;
-    if (m.gimbal_pitch_deg) {
-      p.has_attitude = true;
-      p.pitch_deg = *m.gimbal_pitch_deg;
-      const std::optional<double>& yaw = m.gimbal_yaw_deg ? m.gimbal_yaw_deg : m.flight_yaw_deg;
-      if (yaw) {
-        p.heading_deg = Wrap360(*yaw);
-      } else {
-        p.has_attitude = false;
-        p.warnings.push_back("no GimbalYawDegree or FlightYawDegree: no attitude prior");
-      }
-      if (p.pitch_deg < -90.5 || p.pitch_deg > 30.5) {
-        p.warnings.push_back("gimbal pitch " + Num(p.pitch_deg, 1) +
-                             " is outside [-90, 30]: no attitude prior");
-        p.has_attitude = false;
-      }
-    } else {
-      p.warnings.push_back("no DJI GimbalPitchDegree: no attitude prior");
-    }
-    if (!m.latitude_deg || !m.longitude_deg) {
-      flag("no GPS position (EXIF GPSLatitude/GPSLongitude absent)");
-      continue;
-    }
-    if (std::abs(*m.latitude_deg) > 90 || std::abs(*m.longitude_deg) > 180) {
-      flag("GPS position " + Num(*m.latitude_deg, 6) + ", " + Num(*m.longitude_deg, 6) +
-           " is not a WGS84 position");
-      continue;
-    }
-    if (*m.latitude_deg == 0 && *m.longitude_deg == 0) {
-      flag("GPS position 0, 0 (the receiver had no fix)");
-      continue;
-    }
-    if (m.gps_altitude_m) {
-      p.altitude_amsl_m = *m.gps_altitude_m;  // signed: GPSAltitudeRef 1 is below sea level
-      p.altitude_source = "EXIF GPSAltitude (AMSL)";
-      if (m.absolute_altitude_m && std::abs(*m.absolute_altitude_m - *m.gps_altitude_m) >
-                                       options.max_altitude_source_disagreement_m) {
-        p.warnings.push_back("EXIF GPSAltitude " + Num(*m.gps_altitude_m, 2) +
-                             " m and XMP AbsoluteAltitude " + Num(*m.absolute_altitude_m, 2) +
-                             " m disagree; GPSAltitude used");
-      }
-    } else if (m.absolute_altitude_m) {
-      p.altitude_amsl_m = *m.absolute_altitude_m;
-      p.altitude_source = "DJI XMP AbsoluteAltitude (AMSL)";
-    } else if (m.relative_altitude_m && options.georeference) {
-      const scenes::GeodeticPoint& o = options.georeference->origin();
-      p.altitude_amsl_m =
-          EllipsoidalToAmsl(o.latitude_deg, o.longitude_deg, o.ellipsoidal_height_m) +
-          *m.relative_altitude_m;
-      p.altitude_source = "DJI XMP RelativeAltitude above the georeference origin";
-    } else {
-      flag("no altitude (neither EXIF GPSAltitude nor DJI AbsoluteAltitude)");
-      continue;
-    }
-    if (p.altitude_amsl_m < options.min_altitude_amsl_m ||
-        p.altitude_amsl_m > options.max_altitude_amsl_m) {
-      flag("implausible altitude " + Num(p.altitude_amsl_m, 1) + " m AMSL (outside " +
-           Num(options.min_altitude_amsl_m, 0) + " to " + Num(options.max_altitude_amsl_m, 0) +
-           " m)");
-      continue;
-    }
-    if (m.relative_altitude_m) {
-      if (*m.relative_altitude_m < options.min_relative_altitude_m ||
-          *m.relative_altitude_m > options.max_relative_altitude_m) {
-        flag("implausible RelativeAltitude " + Num(*m.relative_altitude_m, 1) +
-             " m above take-off");
-        continue;
-      }
-      takeoff_amsl.push_back(p.altitude_amsl_m - *m.relative_altitude_m);
-    }
-    p.geodetic = {*m.latitude_deg, *m.longitude_deg,
-                  AmslToEllipsoidal(*m.latitude_deg, *m.longitude_deg, p.altitude_amsl_m)};
+// The gimbal's attitude as a prior, when DJI's XMP gives a plausible one.
+void ReadAttitude(ImportedPhoto& p) {
+  const PhotoMetadata& m = p.metadata;
+  if (!m.gimbal_pitch_deg) {
+    p.warnings.push_back("no DJI GimbalPitchDegree: no attitude prior");
+    return;
   }
+  p.has_attitude = true;
+  p.pitch_deg = *m.gimbal_pitch_deg;
+  const std::optional<double>& yaw = m.gimbal_yaw_deg ? m.gimbal_yaw_deg : m.flight_yaw_deg;
+  if (yaw) {
+    p.heading_deg = Wrap360(*yaw);
+  } else {
+    p.has_attitude = false;
+    p.warnings.push_back("no GimbalYawDegree or FlightYawDegree: no attitude prior");
+  }
+  if (p.pitch_deg < -90.5 || p.pitch_deg > 30.5) {
+    p.warnings.push_back("gimbal pitch " + Num(p.pitch_deg, 1) +
+                         " is outside [-90, 30]: no attitude prior");
+    p.has_attitude = false;
+  }
+}
 
-  // Pass 2: the flight's take-off height; photos that disagree are flagged.
-  std::optional<double> takeoff;
-  if (!takeoff_amsl.empty()) takeoff = Median(takeoff_amsl);
+// The photo's altitude above mean sea level from the best source it has;
+// false (with the reason) when it has none.
+bool ReadAltitudeAmsl(ImportedPhoto& p, const PhotoImportOptions& options) {
+  const PhotoMetadata& m = p.metadata;
+  if (m.gps_altitude_m) {
+    p.altitude_amsl_m = *m.gps_altitude_m;  // signed: GPSAltitudeRef 1 is below sea level
+    p.altitude_source = "EXIF GPSAltitude (AMSL)";
+    if (m.absolute_altitude_m && std::abs(*m.absolute_altitude_m - *m.gps_altitude_m) >
+                                     options.max_altitude_source_disagreement_m) {
+      p.warnings.push_back("EXIF GPSAltitude " + Num(*m.gps_altitude_m, 2) +
+                           " m and XMP AbsoluteAltitude " + Num(*m.absolute_altitude_m, 2) +
+                           " m disagree; GPSAltitude used");
+    }
+  } else if (m.absolute_altitude_m) {
+    p.altitude_amsl_m = *m.absolute_altitude_m;
+    p.altitude_source = "DJI XMP AbsoluteAltitude (AMSL)";
+  } else if (m.relative_altitude_m && options.georeference) {
+    const scenes::GeodeticPoint& o = options.georeference->origin();
+    p.altitude_amsl_m = EllipsoidalToAmsl(o.latitude_deg, o.longitude_deg, o.ellipsoidal_height_m) +
+                        *m.relative_altitude_m;
+    p.altitude_source = "DJI XMP RelativeAltitude above the georeference origin";
+  } else {
+    p.usable = false;
+    p.reason = "no altitude (neither EXIF GPSAltitude nor DJI AbsoluteAltitude)";
+    return false;
+  }
+  return true;
+}
+
+// Pass 1: the photo's position in AMSL and its plausibility alone. A usable
+// photo with a RelativeAltitude adds its take-off height to `takeoff_amsl`.
+void LocatePhoto(ImportedPhoto& p, const PhotoImportOptions& options,
+                 std::vector<double>* takeoff_amsl) {
+  const PhotoMetadata& m = p.metadata;
+  auto flag = [&](const std::string& why) {
+    p.usable = false;
+    p.reason = why;
+  };
+  if (!m.latitude_deg || !m.longitude_deg)
+    return flag("no GPS position (EXIF GPSLatitude/GPSLongitude absent)");
+  if (std::abs(*m.latitude_deg) > 90 || std::abs(*m.longitude_deg) > 180) {
+    return flag("GPS position " + Num(*m.latitude_deg, 6) + ", " + Num(*m.longitude_deg, 6) +
+                " is not a WGS84 position");
+  }
+  if (*m.latitude_deg == 0 && *m.longitude_deg == 0)
+    return flag("GPS position 0, 0 (the receiver had no fix)");
+  if (!ReadAltitudeAmsl(p, options)) return;
+  if (p.altitude_amsl_m < options.min_altitude_amsl_m ||
+      p.altitude_amsl_m > options.max_altitude_amsl_m) {
+    return flag("implausible altitude " + Num(p.altitude_amsl_m, 1) + " m AMSL (outside " +
+                Num(options.min_altitude_amsl_m, 0) + " to " +
+                Num(options.max_altitude_amsl_m, 0) + " m)");
+  }
+  if (m.relative_altitude_m) {
+    if (*m.relative_altitude_m < options.min_relative_altitude_m ||
+        *m.relative_altitude_m > options.max_relative_altitude_m) {
+      return flag("implausible RelativeAltitude " + Num(*m.relative_altitude_m, 1) +
+                  " m above take-off");
+    }
+    takeoff_amsl->push_back(p.altitude_amsl_m - *m.relative_altitude_m);
+  }
+  p.geodetic = {*m.latitude_deg, *m.longitude_deg,
+                AmslToEllipsoidal(*m.latitude_deg, *m.longitude_deg, p.altitude_amsl_m)};
+}
+
+// Pass 2: photos whose own take-off height disagrees with the flight's.
+void FlagTakeoffOutliers(PhotoSet& set, const std::optional<double>& takeoff,
+                         const PhotoImportOptions& options) {
   for (ImportedPhoto& p : set.photos) {
     if (!p.usable || !takeoff || !p.metadata.relative_altitude_m) continue;
     const double own = p.altitude_amsl_m - *p.metadata.relative_altitude_m;
@@ -251,7 +262,12 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
                  Num(*takeoff, 2) + " m";
     }
   }
+}
 
+// The local frame's origin: the given georeference, else under the first
+// usable photo at the take-off height (or the lowest photo's).
+void ChooseOrigin(PhotoSet& set, const std::optional<double>& takeoff,
+                  const PhotoImportOptions& options) {
   const ImportedPhoto* first = nullptr;
   for (const ImportedPhoto& p : set.photos) {
     if (p.usable) {
@@ -282,11 +298,28 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
   } else {
     set.origin_source = "no usable photo: default origin";
   }
-  for (ImportedPhoto& p : set.photos) {
-    if (p.usable) p.position = set.georeference.ToEnu(p.geodetic);
-  }
+}
 
-  // Intrinsics: the most common (make, model, size) among the photos.
+// RTK accuracy only when every usable photo has a fixed solution: one float
+// or standalone fix among them and the set is GNSS-grade.
+std::optional<Eigen::Vector3d> RtkSigma(const PhotoSet& set) {
+  Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
+  if (set.UsableCount() == 0) return std::nullopt;
+  for (const ImportedPhoto& p : set.photos) {
+    if (!p.usable) continue;
+    const PhotoMetadata& m = p.metadata;
+    if (m.rtk_flag.value_or(0) != 50 || !m.rtk_std_lon_m || !m.rtk_std_lat_m || !m.rtk_std_hgt_m ||
+        !(*m.rtk_std_lon_m > 0) || !(*m.rtk_std_lat_m > 0) || !(*m.rtk_std_hgt_m > 0)) {
+      return std::nullopt;
+    }
+    sigma = sigma.cwiseMax(Eigen::Vector3d(*m.rtk_std_lon_m, *m.rtk_std_lat_m, *m.rtk_std_hgt_m));
+  }
+  return sigma;
+}
+
+// Intrinsics: guessed from the most common (make, model, size) among the
+// photos.
+void ChooseCamera(PhotoSet& set) {
   std::map<std::string, int> votes;
   std::map<std::string, const ImportedPhoto*> example;
   for (const ImportedPhoto& p : set.photos) {
@@ -300,21 +333,6 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
   for (const auto& [key, n] : votes) {
     if (best.empty() || n > votes[best]) best = key;
   }
-  // RTK accuracy only when every usable photo has a fixed solution: one
-  // float or standalone fix among them and the set is GNSS-grade.
-  Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
-  bool all_fixed = set.UsableCount() > 0;
-  for (const ImportedPhoto& p : set.photos) {
-    if (!p.usable) continue;
-    const PhotoMetadata& m = p.metadata;
-    if (m.rtk_flag.value_or(0) != 50 || !m.rtk_std_lon_m || !m.rtk_std_lat_m || !m.rtk_std_hgt_m ||
-        !(*m.rtk_std_lon_m > 0) || !(*m.rtk_std_lat_m > 0) || !(*m.rtk_std_hgt_m > 0)) {
-      all_fixed = false;
-      break;
-    }
-    sigma = sigma.cwiseMax(Eigen::Vector3d(*m.rtk_std_lon_m, *m.rtk_std_lat_m, *m.rtk_std_hgt_m));
-  }
-  if (all_fixed) set.rtk_sigma_m = sigma;
   set.camera_source = GuessCamera(example[best]->metadata, set.camera);
   if (set.camera_source.empty()) {
     set.camera_source = "no EXIF image size: no intrinsics guess";
@@ -322,6 +340,28 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
     set.camera_source +=
         " (" + std::to_string(votes.size()) + " cameras in the folder; the most common one)";
   }
+}
+
+}  // namespace
+
+PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& options) {
+  options.Check();
+  PhotoSet set = ReadPhotoFolder(folder);
+  std::vector<double> takeoff_amsl;
+  for (ImportedPhoto& p : set.photos) {
+    p.usable = true;
+    ReadAttitude(p);
+    LocatePhoto(p, options, &takeoff_amsl);
+  }
+  std::optional<double> takeoff;
+  if (!takeoff_amsl.empty()) takeoff = Median(takeoff_amsl);
+  FlagTakeoffOutliers(set, takeoff, options);
+  ChooseOrigin(set, takeoff, options);
+  for (ImportedPhoto& p : set.photos) {
+    if (p.usable) p.position = set.georeference.ToEnu(p.geodetic);
+  }
+  if (const auto sigma = RtkSigma(set)) set.rtk_sigma_m = *sigma;
+  ChooseCamera(set);
   return set;
 }
 

@@ -279,6 +279,22 @@ void ImproveTourExactly(const OrienteeringProblem& problem, const std::vector<in
 
 }  // namespace
 
+void DropCrowdedPassThroughs(
+    std::vector<scenes::Waypoint>* waypoints, double min_spacing_m,
+    const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& clear_leg) {
+  std::vector<scenes::Waypoint>& w = *waypoints;
+  for (size_t i = 1; i + 1 < w.size();) {
+    const bool crowded = (w[i].position - w[i - 1].position).norm() < min_spacing_m ||
+                         (w[i].position - w[i + 1].position).norm() < min_spacing_m;
+    if (!w[i].capture && crowded && clear_leg(w[i - 1].position, w[i + 1].position)) {
+      w.erase(w.begin() + static_cast<long>(i));
+      i = std::max<size_t>(1, i - 1);  // the point before may be crowded now
+    } else {
+      ++i;
+    }
+  }
+}
+
 std::string CheckMeshUnits(const scenes::Mesh& mesh, bool allow) {
   const Eigen::Vector3d e = mesh.BoundsMax() - mesh.BoundsMin();
   const double largest = e.maxCoeff();
@@ -484,6 +500,14 @@ bool Planner::ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, doubl
                        double step) const {
   return distance_->SegmentClear(a, b, radius, step) &&
          (!free_space_ || free_space_->SegmentClear(a, b, radius));
+}
+
+std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)> Planner::ClearLegAtMargin()
+    const {
+  const double m = options_.margin_m;
+  return [this, m](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return ClearLeg(a, b, m, m * kEdgeStepFraction);
+  };
 }
 
 scenes::FlightPlan Planner::BasePlan(const std::string& strategy) const {
@@ -875,9 +899,11 @@ scenes::FlightPlan Planner::WithTransit(const scenes::FlightPlan& pattern, bool*
   for (auto& w : plan.waypoints) {
     if (w.speed_mps == 0) w.speed_mps = 0;  // cruise
   }
+  DropCrowdedPassThroughs(&plan.waypoints, kMinWaypointSpacingM, ClearLegAtMargin());
   plan.UpdateSummary();
   return plan;
 }
+
 
 std::vector<scenes::Waypoint> Planner::ClearPhotos(
     const std::vector<scenes::Waypoint>& waypoints) const {
@@ -1382,6 +1408,7 @@ scenes::FlightPlan Planner::ExpandTour(const Roadmap& roadmap, const TourProblem
     }
   }
   if (plan.waypoints.size() == 1) plan.waypoints.clear();
+  DropCrowdedPassThroughs(&plan.waypoints, kMinWaypointSpacingM, ClearLegAtMargin());
   // Pass-through waypoints look along the flight.
   for (size_t i = 0; i < plan.waypoints.size(); ++i) {
     scenes::Waypoint& w = plan.waypoints[i];

@@ -21,6 +21,7 @@
 // grid (flight_patterns.h), fitted to the budget, scored with the same f.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -67,6 +68,18 @@ struct PlannerSummary {
   std::string BriefReport() const;
   std::string ToJson() const;
 };
+
+// DJI's waypoint rules (Litchi, DJI WPML) refuse consecutive waypoints
+// closer than this.
+inline constexpr double kMinWaypointSpacingM = 0.5;
+
+// Leaves out each pass-through waypoint (no photo) closer than
+// `min_spacing_m` to a neighbour, where `clear_leg` passes the leg that skips
+// it; the first and last waypoints (the take-off column) always stay. Such a
+// point only adds a stop, and flight software refuses it.
+void DropCrowdedPassThroughs(
+    std::vector<scenes::Waypoint>* waypoints, double min_spacing_m,
+    const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& clear_leg);
 
 class Planner {
  public:
@@ -129,6 +142,8 @@ class Planner {
   bool ClearAt(const Eigen::Vector3d& p, double radius) const;
   bool ClearLeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
                 double step) const;
+  // ClearLeg at the margin, as a callable.
+  std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)> ClearLegAtMargin() const;
   std::vector<scenes::Waypoint> SafeConnect(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                             bool* ok) const;
   // With a map, when neither the straight leg nor the climb over the site

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -192,6 +193,244 @@ std::vector<std::string> ListPhotos(const std::string& photos_dir) {
   return photos;
 }
 
+namespace {
+
+// One camera per set: every photo must decode, at one size. JPEGs decode at
+// 1/8 scale here, which is cheap and enough to compare sizes.
+void CheckOneCamera(const std::vector<fs::path>& photos) {
+  cv::Size first_size;
+  for (const fs::path& p : photos) {
+    const cv::Mat probe = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
+    if (probe.empty())
+      throw BadInputError("photo " + p.string() + " cannot be read (corrupt, or not an image)");
+    if (p == photos.front()) {
+      first_size = probe.size();
+    } else if (probe.size() != first_size) {
+      const cv::Mat a = cv::imread(photos.front().string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat b = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
+      throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" +
+                          std::to_string(b.rows) + " but " + photos.front().filename().string() +
+                          " is " + std::to_string(a.cols) + "x" + std::to_string(a.rows) +
+                          "; one camera per set: put each size in its own folder");
+    }
+  }
+}
+
+// The photos as links (or downscaled copies) in `images`; returns the scale
+// applied (1 when they are linked).
+double StagePhotos(const std::vector<fs::path>& photos, const fs::path& images,
+                   int max_image_size) {
+  fs::remove_all(images);
+  MakeDirectories(images.string());
+  CheckOneCamera(photos);
+  double downscale = 1.0;
+  for (const fs::path& p : photos) {
+    if (max_image_size > 0) {
+      cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
+      if (image.empty()) throw BadInputError("cannot read photo " + p.string());
+      const int longer = std::max(image.cols, image.rows);
+      if (longer > max_image_size) {
+        downscale = static_cast<double>(max_image_size) / longer;
+        cv::resize(image, image, cv::Size(), downscale, downscale, cv::INTER_AREA);
+      }
+      if (!cv::imwrite((images / p.filename()).string(), image))
+        throw IoError("cannot write " + (images / p.filename()).string());
+    } else {
+      fs::create_symlink(fs::absolute(p), images / p.filename());
+    }
+  }
+  return downscale;
+}
+
+// COLMAP's options with the known camera (from known poses, or given) at the
+// size of the staged photos.
+ColmapOptions ColmapOptionsFor(const ReconstructOptions& options, double downscale) {
+  ColmapOptions colmap = options.colmap;
+  if (!options.known_poses_dir.empty()) {
+    const SparseModel known = ReadSparseModel(options.known_poses_dir);
+    if (known.cameras.size() != 1)
+      throw BadInputError(options.known_poses_dir + ": known poses must share one camera");
+    scenes::Camera camera = known.cameras.begin()->second;
+    if (downscale < 1)
+      camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
+    colmap.known_camera = camera;
+  } else if (colmap.known_camera && downscale < 1) {
+    // Intrinsics given at the photos' size follow them into OUT/images.
+    colmap.known_camera = colmap.known_camera->Scaled(
+        static_cast<int>(std::lround(colmap.known_camera->width * downscale)));
+  }
+  return colmap;
+}
+
+MatcherKind MatchPhotos(ColmapDriver& driver, const std::string& database,
+                        const ReconstructOptions& options, const ColmapOptions& colmap,
+                        int photos) {
+  if (!options.known_poses_dir.empty() && colmap.matcher == MatcherKind::kAuto) {
+    // Known poses say which photos can overlap: match only those pairs.
+    driver.MatchPairs(database,
+                      NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
+                                  colmap.known_pose_neighbors));
+    return MatcherKind::kListedPairs;
+  }
+  if (!options.reference_positions.empty() && colmap.matcher == MatcherKind::kAuto &&
+      photos > colmap.spatial_max_neighbors + 1) {
+    // Spatial matching from the reference positions rather than COLMAP's
+    // spatial_matcher, which needs the EXIF GPS that downscaling drops.
+    driver.MatchPairs(database, NearbyPairs(PositionsFromReferences(options.reference_positions),
+                                            colmap.spatial_max_neighbors));
+    return MatcherKind::kListedPairs;
+  }
+  return driver.Match(database, photos, !options.reference_positions.empty());
+}
+
+// Poses into `posed`: the known ones triangulated (rewritten at the staged
+// photos' resolution first), or the mapper's model, aligned to the
+// reference positions when there are any.
+void PosePhotos(ColmapDriver& driver, const std::string& database, const fs::path& images,
+                const fs::path& out, const ReconstructOptions& options,
+                const ColmapOptions& colmap, double downscale, const fs::path& posed) {
+  if (!options.known_poses_dir.empty()) {
+    std::string known_dir = options.known_poses_dir;
+    if (downscale < 1) {
+      const SparseModel known = ReadSparseModel(options.known_poses_dir);
+      std::vector<scenes::ColmapImage> list;
+      for (const auto& [id, image] : known.images) list.push_back({id, 1, image.name, image.pose});
+      known_dir = (out / "colmap" / "known_scaled").string();
+      scenes::WriteColmapTextModel(known_dir, *colmap.known_camera, list);
+    }
+    driver.TriangulateKnownPoses(database, images.string(), known_dir, posed.string());
+    return;
+  }
+  const std::string mapped =
+      driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
+  if (!options.reference_positions.empty()) {
+    driver.AlignToReference(mapped, options.reference_positions, posed.string(),
+                            options.alignment_max_error_m);
+  } else {
+    fs::copy(mapped, posed, fs::copy_options::recursive);
+  }
+}
+
+// The georegistered model's fit to its reference positions, refused above
+// the limit; with position priors, the adjustment that corrects its shape,
+// written as the final sparse model. Returns the stage's words on it.
+std::string CheckAndAdjustGeoregistration(SparseModel& model, const ReconstructOptions& options,
+                                          const fs::path& sparse, ReconstructionSummary* summary) {
+  const std::vector<PhotoPosition> references =
+      PositionsFromReferences(options.reference_positions);
+  // model_aligner reports success on a model that its references do not
+  // fit (a mapper gone wrong on too little overlap); the residual tells.
+  int matched = 0;
+  summary->reference_rms_m = ReferenceResidualRms(model, references, &matched);
+  std::string alignment = fmt::format(", aligned to {} reference positions (RMS {:.3f} m)",
+                                      matched, summary->reference_rms_m);
+  summary->aligned_rms_m = summary->reference_rms_m;
+  if (summary->reference_rms_m > options.alignment_max_error_m) {
+    throw Error("the model does not fit the photos' reference positions: camera centres " +
+                std::to_string(summary->reference_rms_m) + " m RMS from them (limit " +
+                std::to_string(options.alignment_max_error_m) +
+                " m); fly more photos with more overlap, or check the GPS");
+  }
+  if (options.position_sigma_m) {
+    // The alignment fixed a similarity; the priors now correct the shape.
+    std::map<std::string, PositionPrior> priors;
+    for (const PhotoPosition& p : references) priors[p.name] = {p.centre, *options.position_sigma_m};
+    const PositionPriorBaReport report =
+        AdjustWithPositionPriors(model, priors, options.position_prior_ba);
+    WriteSparseModelText(model, sparse.string());
+    summary->reference_rms_m = report.final_centre_rms_m;
+    summary->position_sigma_m = options.position_sigma_m;
+    alignment += "; " + report.Summary();
+  }
+  return alignment;
+}
+
+// Stage "sparse": COLMAP features and matches, then poses (and the
+// georegistration's check). Fills the summary's sparse fields and returns
+// the model with the stage's one line.
+SparseModel SparseStage(const fs::path& images, const fs::path& out,
+                        const ReconstructOptions& options, double downscale,
+                        ReconstructionSummary* summary, std::string* details) {
+  const ColmapOptions colmap = ColmapOptionsFor(options, downscale);
+  ColmapDriver driver(colmap, (out / "colmap").string());
+  const std::string database = (out / "colmap" / "database.db").string();
+  fs::remove(database);
+  driver.ExtractFeatures(images.string(), database);
+  const MatcherKind matcher = MatchPhotos(driver, database, options, colmap, summary->photos);
+  const fs::path sparse = out / "sparse";
+  fs::remove_all(sparse);
+  // With position priors the aligned model is kept apart, the adjusted one
+  // becomes sparse/.
+  const bool adjust = options.known_poses_dir.empty() && options.position_sigma_m.has_value();
+  const fs::path aligned = adjust ? out / "colmap" / "aligned" : sparse;
+  if (adjust) fs::remove_all(aligned);
+  PosePhotos(driver, database, images, out, options, colmap, downscale, aligned);
+  SparseModel model = ReadSparseModel(aligned.string());
+  summary->registered = static_cast<int>(model.images.size());
+  summary->sparse_points = static_cast<long>(model.points.size());
+  summary->sparse_dir = sparse.string();
+  const bool georegistered =
+      options.known_poses_dir.empty() && !options.reference_positions.empty();
+  const std::string alignment =
+      georegistered ? CheckAndAdjustGeoregistration(model, options, sparse, summary) : "";
+  *details = std::to_string(summary->registered) + " of " + std::to_string(summary->photos) +
+             " registered, " + std::to_string(summary->sparse_points) + " points, " +
+             MatcherName(matcher) + " matching" + alignment;
+  return model;
+}
+
+// Stage "stereo": SGM depth maps into OUT/dense, with SGM-P priors from the
+// prior mesh when there is one. Returns the stage's one line.
+std::string StereoStage(const SparseModel& model, const fs::path& images, const fs::path& out,
+                        const ReconstructOptions& options, const ProgressCallback& progress,
+                        ReconstructionSummary* summary) {
+  std::optional<scenes::Mesh> prior;
+  if (!options.prior_mesh.empty()) {
+    prior = scenes::ReadMesh(options.prior_mesh);
+    CheckPriorMeshFrame(*prior, model, options.prior_mesh);
+  }
+  const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(),
+                                          options.mvs, progress, prior ? &*prior : nullptr);
+  summary->depth_maps = mvs.images;
+  if (mvs.images == 0)
+    throw Error("no depth map could be computed (too few source views or sparse points)");
+  return std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) +
+         " SGM pairs (" + std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
+         (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) +
+                                  " at a lower resolution to fit their depth range"
+                            : std::string()) +
+         "), " + std::to_string(static_cast<int>(100 * mvs.valid_fraction)) +
+         " % of pixels valid" +
+         (prior ? ", SGM-P priors from the prior mesh on " +
+                      std::to_string(static_cast<int>(100 * mvs.prior_coverage)) + " % of pixels"
+                : std::string());
+}
+
+// Stage "free space": the occupancy map over the site's box (the fused
+// surface and the cameras that saw it), written as OUT/free_space.bt.
+std::string FreeSpaceStage(const std::vector<DepthView>& depth_views, const scenes::Mesh& cloud,
+                           const fs::path& out, const ReconstructOptions& options,
+                           ReconstructionSummary* summary) {
+  Eigen::Vector3d lo = cloud.BoundsMin(), hi = cloud.BoundsMax();
+  for (const DepthView& v : depth_views) {
+    lo = lo.cwiseMin(v.pose.Center());
+    hi = hi.cwiseMax(v.pose.Center());
+  }
+  FreeSpaceSummary fs_summary;
+  const scenes::FreeSpaceMap map =
+      BuildFreeSpaceMap(depth_views, lo, hi, options.free_space, &fs_summary);
+  summary->free_space_path = (out / "free_space.bt").string();
+  map.Write(summary->free_space_path);
+  summary->free_space = fs_summary;
+  return fmt::format(
+      "{:.2f} m voxels from {} rays of {} views; in the site's box {:.0f} m3 free, {:.0f} "
+      "occupied, {:.0f} unknown",
+      fs_summary.resolution_m, fs_summary.rays, fs_summary.views, fs_summary.volumes.free_m3,
+      fs_summary.volumes.occupied_m3, fs_summary.volumes.unknown_m3);
+}
+
+}  // namespace
+
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options,
                                   const ProgressCallback& progress) {
@@ -216,181 +455,20 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     WriteSummary(out, summary, "", "");
   };
   try {
-    // Photos: links (or downscaled copies) in a folder of their own.
     MakeDirectories(output_dir);
     const fs::path images = out / "images";
-    fs::remove_all(images);
-    MakeDirectories(images.string());
-    double downscale = 1.0;
-    // One camera per set: every photo must decode, at one size. JPEGs decode
-    // at 1/8 scale here, which is cheap and enough to compare sizes.
-    cv::Size first_size;
-    for (const fs::path& p : photos) {
-      const cv::Mat probe = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
-      if (probe.empty())
-        throw BadInputError("photo " + p.string() + " cannot be read (corrupt, or not an image)");
-      if (p == photos.front()) {
-        first_size = probe.size();
-      } else if (probe.size() != first_size) {
-        const cv::Mat a = cv::imread(photos.front().string(), cv::IMREAD_GRAYSCALE);
-        const cv::Mat b = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
-        throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" +
-                            std::to_string(b.rows) + " but " + photos.front().filename().string() +
-                            " is " + std::to_string(a.cols) + "x" + std::to_string(a.rows) +
-                            "; one camera per set: put each size in its own folder");
-      }
-    }
-    for (const fs::path& p : photos) {
-      if (options.max_image_size > 0) {
-        cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
-        if (image.empty()) throw BadInputError("cannot read photo " + p.string());
-        const int longer = std::max(image.cols, image.rows);
-        if (longer > options.max_image_size) {
-          downscale = static_cast<double>(options.max_image_size) / longer;
-          cv::resize(image, image, cv::Size(), downscale, downscale, cv::INTER_AREA);
-        }
-        if (!cv::imwrite((images / p.filename()).string(), image))
-          throw IoError("cannot write " + (images / p.filename()).string());
-      } else {
-        fs::create_symlink(fs::absolute(p), images / p.filename());
-      }
-    }
+    const double downscale = StagePhotos(photos, images, options.max_image_size);
     finish(std::to_string(photos.size()) + " photos" +
            (downscale < 1 ? ", downscaled by " + std::to_string(downscale) : std::string()));
 
-    // Sparse: COLMAP features and matches, then poses.
     stage = "sparse";
-    ColmapOptions colmap = options.colmap;
-    if (!options.known_poses_dir.empty()) {
-      const SparseModel known = ReadSparseModel(options.known_poses_dir);
-      if (known.cameras.size() != 1)
-        throw BadInputError(options.known_poses_dir + ": known poses must share one camera");
-      scenes::Camera camera = known.cameras.begin()->second;
-      if (downscale < 1)
-        camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
-      colmap.known_camera = camera;
-    } else if (colmap.known_camera && downscale < 1) {
-      // Intrinsics given at the photos' size follow them into OUT/images.
-      colmap.known_camera = colmap.known_camera->Scaled(
-          static_cast<int>(std::lround(colmap.known_camera->width * downscale)));
-    }
-    ColmapDriver driver(colmap, (out / "colmap").string());
-    const std::string database = (out / "colmap" / "database.db").string();
-    fs::remove(database);
-    driver.ExtractFeatures(images.string(), database);
-    MatcherKind matcher;
-    if (!options.known_poses_dir.empty() && colmap.matcher == MatcherKind::kAuto) {
-      // Known poses say which photos can overlap: match only those pairs.
-      driver.MatchPairs(database,
-                        NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
-                                    colmap.known_pose_neighbors));
-      matcher = MatcherKind::kListedPairs;
-    } else if (!options.reference_positions.empty() && colmap.matcher == MatcherKind::kAuto &&
-               summary.photos > colmap.spatial_max_neighbors + 1) {
-      // Spatial matching from the reference positions rather than COLMAP's
-      // spatial_matcher, which needs the EXIF GPS that downscaling drops.
-      driver.MatchPairs(database, NearbyPairs(PositionsFromReferences(options.reference_positions),
-                                              colmap.spatial_max_neighbors));
-      matcher = MatcherKind::kListedPairs;
-    } else {
-      matcher = driver.Match(database, summary.photos, !options.reference_positions.empty());
-    }
-    const fs::path sparse = out / "sparse";
-    fs::remove_all(sparse);
-    // With position priors the aligned model is kept apart, the adjusted
-    // one becomes sparse/.
-    const bool adjust = options.known_poses_dir.empty() && options.position_sigma_m.has_value();
-    const fs::path aligned = adjust ? out / "colmap" / "aligned" : sparse;
-    if (adjust) fs::remove_all(aligned);
-    if (!options.known_poses_dir.empty()) {
-      // Rewrite the known model at the photos' resolution before triangulating.
-      std::string known_dir = options.known_poses_dir;
-      if (downscale < 1) {
-        const SparseModel known = ReadSparseModel(options.known_poses_dir);
-        std::vector<scenes::ColmapImage> list;
-        for (const auto& [id, image] : known.images)
-          list.push_back({id, 1, image.name, image.pose});
-        known_dir = (out / "colmap" / "known_scaled").string();
-        scenes::WriteColmapTextModel(known_dir, *colmap.known_camera, list);
-      }
-      driver.TriangulateKnownPoses(database, images.string(), known_dir, sparse.string());
-    } else {
-      const std::string mapped =
-          driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
-      if (!options.reference_positions.empty()) {
-        driver.AlignToReference(mapped, options.reference_positions, aligned.string(),
-                                options.alignment_max_error_m);
-      } else {
-        fs::copy(mapped, sparse, fs::copy_options::recursive);
-      }
-    }
-    SparseModel model = ReadSparseModel(aligned.string());
-    summary.registered = static_cast<int>(model.images.size());
-    summary.sparse_points = static_cast<long>(model.points.size());
-    summary.sparse_dir = sparse.string();
-    std::string alignment;
-    const bool georegistered =
-        options.known_poses_dir.empty() && !options.reference_positions.empty();
-    const std::vector<PhotoPosition> references =
-        georegistered ? PositionsFromReferences(options.reference_positions)
-                      : std::vector<PhotoPosition>();
-    if (georegistered) {
-      // model_aligner reports success on a model that its references do not
-      // fit (a mapper gone wrong on too little overlap); the residual tells.
-      int matched = 0;
-      summary.reference_rms_m = ReferenceResidualRms(model, references, &matched);
-      char line[160];
-      std::snprintf(line, sizeof line, ", aligned to %d reference positions (RMS %.3f m)", matched,
-                    summary.reference_rms_m);
-      alignment = line;
-      summary.aligned_rms_m = summary.reference_rms_m;
-      if (summary.reference_rms_m > options.alignment_max_error_m) {
-        throw Error("the model does not fit the photos' reference positions: camera centres " +
-                    std::to_string(summary.reference_rms_m) + " m RMS from them (limit " +
-                    std::to_string(options.alignment_max_error_m) +
-                    " m); fly more photos with more overlap, or check the GPS");
-      }
-    }
-    if (adjust) {
-      // The alignment fixed a similarity; the priors now correct the shape.
-      std::map<std::string, PositionPrior> priors;
-      for (const PhotoPosition& p : references)
-        priors[p.name] = {p.centre, *options.position_sigma_m};
-      const PositionPriorBaReport report =
-          AdjustWithPositionPriors(model, priors, options.position_prior_ba);
-      WriteSparseModelText(model, sparse.string());
-      summary.reference_rms_m = report.final_centre_rms_m;
-      summary.position_sigma_m = options.position_sigma_m;
-      alignment += "; " + report.Summary();
-    }
-    finish(std::to_string(summary.registered) + " of " + std::to_string(summary.photos) +
-           " registered, " + std::to_string(summary.sparse_points) + " points, " +
-           MatcherName(matcher) + " matching" + alignment);
+    std::string details;
+    const SparseModel model = SparseStage(images, out, options, downscale, &summary, &details);
+    finish(details);
 
-    // Dense: SGM depth maps.
     stage = "stereo";
-    std::optional<scenes::Mesh> prior;
-    if (!options.prior_mesh.empty()) {
-      prior = scenes::ReadMesh(options.prior_mesh);
-      CheckPriorMeshFrame(*prior, model, options.prior_mesh);
-    }
-    const MvsSummary mvs = ComputeDepthMaps(model, images.string(), (out / "dense").string(),
-                                            options.mvs, progress, prior ? &*prior : nullptr);
-    summary.depth_maps = mvs.images;
-    if (mvs.images == 0)
-      throw Error("no depth map could be computed (too few source views or sparse points)");
-    finish(std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) +
-           " SGM pairs (" + std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
-           (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) +
-                                    " at a lower resolution to fit their depth range"
-                              : std::string()) +
-           "), " + std::to_string(static_cast<int>(100 * mvs.valid_fraction)) +
-           " % of pixels valid" +
-           (prior ? ", SGM-P priors from the prior mesh on " +
-                        std::to_string(static_cast<int>(100 * mvs.prior_coverage)) + " % of pixels"
-                  : std::string()));
+    finish(StereoStage(model, images, out, options, progress, &summary));
 
-    // Fusion.
     stage = "fusion";
     DenseMapPaths paths;
     paths.depth_dir = (out / "dense" / "stereo" / "depth_maps").string();
@@ -408,30 +486,10 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
            std::to_string(fusion.candidate_pixels) + " pixels");
 
     if (options.free_space_map) {
-      // The site's box: the fused surface and the cameras that saw it.
       stage = "free space";
-      Eigen::Vector3d lo = cloud.BoundsMin(), hi = cloud.BoundsMax();
-      for (const DepthView& v : depth_views) {
-        lo = lo.cwiseMin(v.pose.Center());
-        hi = hi.cwiseMax(v.pose.Center());
-      }
-      FreeSpaceSummary fs_summary;
-      const scenes::FreeSpaceMap map =
-          BuildFreeSpaceMap(depth_views, lo, hi, options.free_space, &fs_summary);
-      summary.free_space_path = (out / "free_space.bt").string();
-      map.Write(summary.free_space_path);
-      summary.free_space = fs_summary;
-      char line[256];
-      std::snprintf(line, sizeof(line),
-                    "%.2f m voxels from %ld rays of %d views; in the site's box %.0f m3 free, %.0f "
-                    "occupied, %.0f unknown",
-                    fs_summary.resolution_m, fs_summary.rays, fs_summary.views,
-                    fs_summary.volumes.free_m3, fs_summary.volumes.occupied_m3,
-                    fs_summary.volumes.unknown_m3);
-      finish(line);
+      finish(FreeSpaceStage(depth_views, cloud, out, options, &summary));
     }
 
-    // Meshing.
     stage = "meshing";
     MeshingSummary meshing;
     const scenes::Mesh mesh = MeshPointCloud(cloud, options.meshing, &meshing);

@@ -134,6 +134,42 @@ TEST(Planner, StripsComeAsThreeEvenlySpacedPhotosWithOneAttitude) {
   EXPECT_NEAR(planner.Coverage(plan), s.coverage_m2, 1e-9);
 }
 
+// A pass-through point 0.33 m before a strip's first photo (seen in a 600 s
+// plan on the default block's coarse mesh) makes Litchi refuse the mission.
+TEST(DropCrowdedPassThroughs, LeavesOutCloseTransitPointsOnlyWhereTheSkipIsClear) {
+  auto at = [](double x, bool capture) {
+    scenes::Waypoint w;
+    w.position = Eigen::Vector3d(x, 0, 10);
+    w.capture = capture;
+    return w;
+  };
+  const std::vector<scenes::Waypoint> flight = {
+      at(0, false),    // take-off column: stays
+      at(0.2, false),  // crowded, skip clear: dropped
+      at(10, false),   // roomy: stays
+      at(19.7, false), at(20, true),  // crowded pass-through before a photo: dropped
+      at(20.3, true),                 // a photo never goes
+      at(30, false), at(30.4, false), at(30.6, false),  // a crowded run: one stays
+      at(40, false)};
+  std::vector<scenes::Waypoint> w = flight;
+  auto clear = [](const Eigen::Vector3d&, const Eigen::Vector3d&) { return true; };
+  DropCrowdedPassThroughs(&w, kMinWaypointSpacingM, clear);
+  std::vector<double> xs;
+  for (const auto& p : w) xs.push_back(p.position.x());
+  EXPECT_EQ(xs, (std::vector<double>{0, 10, 20, 20.3, 30.6, 40}));
+  for (size_t i = 1; i + 1 < w.size(); ++i) {
+    if (!w[i].capture) {
+      EXPECT_GE((w[i].position - w[i - 1].position).norm(), kMinWaypointSpacingM);
+      EXPECT_GE((w[i].position - w[i + 1].position).norm(), kMinWaypointSpacingM);
+    }
+  }
+  // Where the leg that would skip a point is not clear, the point stays.
+  std::vector<scenes::Waypoint> kept = flight;
+  DropCrowdedPassThroughs(&kept, kMinWaypointSpacingM,
+                          [](const Eigen::Vector3d&, const Eigen::Vector3d&) { return false; });
+  EXPECT_EQ(kept.size(), flight.size());
+}
+
 TEST(PlannerOptions, CheckNamesTheField) {
   PlannerOptions o;
   o.margin_m = -1;
