@@ -233,8 +233,8 @@ void LocatePhoto(ImportedPhoto& p, const PhotoImportOptions& options,
   if (p.altitude_amsl_m < options.min_altitude_amsl_m ||
       p.altitude_amsl_m > options.max_altitude_amsl_m) {
     return flag("implausible altitude " + Num(p.altitude_amsl_m, 1) + " m AMSL (outside " +
-                Num(options.min_altitude_amsl_m, 0) + " to " +
-                Num(options.max_altitude_amsl_m, 0) + " m)");
+                Num(options.min_altitude_amsl_m, 0) + " to " + Num(options.max_altitude_amsl_m, 0) +
+                " m)");
   }
   if (m.relative_altitude_m) {
     if (*m.relative_altitude_m < options.min_relative_altitude_m ||

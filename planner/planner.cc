@@ -904,7 +904,6 @@ scenes::FlightPlan Planner::WithTransit(const scenes::FlightPlan& pattern, bool*
   return plan;
 }
 
-
 std::vector<scenes::Waypoint> Planner::ClearPhotos(
     const std::vector<scenes::Waypoint>& waypoints) const {
   std::vector<scenes::Waypoint> kept;

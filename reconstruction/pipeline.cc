@@ -1,10 +1,11 @@
 #include "reconstruction/pipeline.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fmt/format.h>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -287,8 +288,8 @@ MatcherKind MatchPhotos(ColmapDriver& driver, const std::string& database,
 // photos' resolution first), or the mapper's model, aligned to the
 // reference positions when there are any.
 void PosePhotos(ColmapDriver& driver, const std::string& database, const fs::path& images,
-                const fs::path& out, const ReconstructOptions& options,
-                const ColmapOptions& colmap, double downscale, const fs::path& posed) {
+                const fs::path& out, const ReconstructOptions& options, const ColmapOptions& colmap,
+                double downscale, const fs::path& posed) {
   if (!options.known_poses_dir.empty()) {
     std::string known_dir = options.known_poses_dir;
     if (downscale < 1) {
@@ -322,8 +323,8 @@ std::string CheckAndAdjustGeoregistration(SparseModel& model, const ReconstructO
   // fit (a mapper gone wrong on too little overlap); the residual tells.
   int matched = 0;
   summary->reference_rms_m = ReferenceResidualRms(model, references, &matched);
-  std::string alignment = fmt::format(", aligned to {} reference positions (RMS {:.3f} m)",
-                                      matched, summary->reference_rms_m);
+  std::string alignment = fmt::format(", aligned to {} reference positions (RMS {:.3f} m)", matched,
+                                      summary->reference_rms_m);
   summary->aligned_rms_m = summary->reference_rms_m;
   if (summary->reference_rms_m > options.alignment_max_error_m) {
     throw Error("the model does not fit the photos' reference positions: camera centres " +
@@ -334,7 +335,8 @@ std::string CheckAndAdjustGeoregistration(SparseModel& model, const ReconstructO
   if (options.position_sigma_m) {
     // The alignment fixed a similarity; the priors now correct the shape.
     std::map<std::string, PositionPrior> priors;
-    for (const PhotoPosition& p : references) priors[p.name] = {p.centre, *options.position_sigma_m};
+    for (const PhotoPosition& p : references)
+      priors[p.name] = {p.centre, *options.position_sigma_m};
     const PositionPriorBaReport report =
         AdjustWithPositionPriors(model, priors, options.position_prior_ba);
     WriteSparseModelText(model, sparse.string());
@@ -399,8 +401,7 @@ std::string StereoStage(const SparseModel& model, const fs::path& images, const 
          (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) +
                                   " at a lower resolution to fit their depth range"
                             : std::string()) +
-         "), " + std::to_string(static_cast<int>(100 * mvs.valid_fraction)) +
-         " % of pixels valid" +
+         "), " + std::to_string(static_cast<int>(100 * mvs.valid_fraction)) + " % of pixels valid" +
          (prior ? ", SGM-P priors from the prior mesh on " +
                       std::to_string(static_cast<int>(100 * mvs.prior_coverage)) + " % of pixels"
                 : std::string());

@@ -196,20 +196,21 @@ float ColorValue(double v, PlyType type) {
   }
 }
 
-Mesh ReadPly(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open mesh " + path + ": " + std::strerror(errno));
-  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw IoError("reading mesh " + path + " failed: " + std::strerror(errno));
-
-  // Header: lines up to "end_header".
-  auto bad_header = [&](const std::string& what) {
-    throw BadInputError("cannot read mesh " + path + ": " + what);
-  };
-  if (data.compare(0, 3, "ply") != 0) bad_header("not a PLY file (no 'ply' magic line)");
+struct PlyHeader {
   PlyFormat format = PlyFormat::kAscii;
-  bool have_format = false;
   std::vector<PlyElement> elements;
+  size_t body_offset = 0;  // the first byte after "end_header"
+};
+
+[[noreturn]] void BadPly(const std::string& path, const std::string& what) {
+  throw BadInputError("cannot read mesh " + path + ": " + what);
+}
+
+// The header: lines up to "end_header".
+PlyHeader ReadPlyHeader(const std::string& path, const std::string& data) {
+  if (data.compare(0, 3, "ply") != 0) BadPly(path, "not a PLY file (no 'ply' magic line)");
+  PlyHeader header;
+  bool have_format = false;
   size_t pos = 0;
   bool ended = false;
   while (pos < data.size()) {
@@ -229,22 +230,22 @@ Mesh ReadPly(const std::string& path) {
       std::string name;
       words >> name;
       if (name == "ascii")
-        format = PlyFormat::kAscii;
+        header.format = PlyFormat::kAscii;
       else if (name == "binary_little_endian")
-        format = PlyFormat::kBinaryLittle;
+        header.format = PlyFormat::kBinaryLittle;
       else if (name == "binary_big_endian")
-        format = PlyFormat::kBinaryBig;
+        header.format = PlyFormat::kBinaryBig;
       else
-        bad_header("unknown PLY format '" + name + "'");
+        BadPly(path, "unknown PLY format '" + name + "'");
       have_format = true;
     } else if (keyword == "element") {
       PlyElement element;
       if (!(words >> element.name >> element.count) || element.count < 0) {
-        bad_header("malformed PLY header line '" + line + "'");
+        BadPly(path, "malformed PLY header line '" + line + "'");
       }
-      elements.push_back(element);
+      header.elements.push_back(element);
     } else if (keyword == "property") {
-      if (elements.empty()) bad_header("PLY property before any element: '" + line + "'");
+      if (header.elements.empty()) BadPly(path, "PLY property before any element: '" + line + "'");
       PlyProperty property;
       std::string type;
       words >> type;
@@ -257,94 +258,120 @@ Mesh ReadPly(const std::string& path) {
       } else {
         property.type = ParsePlyType(type, path);
       }
-      if (!(words >> property.name)) bad_header("malformed PLY header line '" + line + "'");
-      elements.back().properties.push_back(property);
+      if (!(words >> property.name)) BadPly(path, "malformed PLY header line '" + line + "'");
+      header.elements.back().properties.push_back(property);
     }
     // "ply", "comment", "obj_info" and blank lines carry nothing we need.
   }
-  if (!ended) bad_header("PLY header has no end_header line");
-  if (!have_format) bad_header("PLY header has no format line");
+  if (!ended) BadPly(path, "PLY header has no end_header line");
+  if (!have_format) BadPly(path, "PLY header has no format line");
+  header.body_offset = pos;
+  return header;
+}
 
-  Mesh mesh;
-  bool have_vertices = false;
-  PlyBody body(path, data, pos, format);
-  for (const PlyElement& element : elements) {
-    const bool is_vertex = element.name == "vertex";
-    const bool is_face = element.name == "face";
-    // Which property feeds which field; -1 for none.
-    int xyz[3] = {-1, -1, -1}, rgb[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1};
-    int indices = -1, material = -1;
+// Which property of an element feeds which mesh field; -1 for none.
+struct PlyFields {
+  int xyz[3] = {-1, -1, -1}, rgb[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1};
+  int indices = -1, material = -1;
+};
+
+PlyFields FieldsOf(const PlyElement& element) {
+  const bool is_vertex = element.name == "vertex";
+  const bool is_face = element.name == "face";
+  PlyFields f;
+  for (int p = 0; p < static_cast<int>(element.properties.size()); ++p) {
+    const PlyProperty& prop = element.properties[p];
+    const std::string& n = prop.name;
+    if (is_vertex && !prop.is_list) {
+      if (n == "x") f.xyz[0] = p;
+      if (n == "y") f.xyz[1] = p;
+      if (n == "z") f.xyz[2] = p;
+      if (n == "red" || n == "diffuse_red") f.rgb[0] = p;
+      if (n == "green" || n == "diffuse_green") f.rgb[1] = p;
+      if (n == "blue" || n == "diffuse_blue") f.rgb[2] = p;
+      if (n == "nx") f.nxyz[0] = p;
+      if (n == "ny") f.nxyz[1] = p;
+      if (n == "nz") f.nxyz[2] = p;
+    }
+    if (is_face && prop.is_list && (n == "vertex_indices" || n == "vertex_index")) f.indices = p;
+    if (is_face && !prop.is_list && n == "material") f.material = p;
+  }
+  return f;
+}
+
+// One element's rows from the body into the mesh: vertices (with colours
+// and normals when the element has all three channels) and faces
+// (fan-triangulated, with their materials); other elements are read past.
+void ReadPlyElement(const std::string& path, const PlyElement& element, PlyBody& body, Mesh* mesh) {
+  const bool is_vertex = element.name == "vertex";
+  const PlyFields f = FieldsOf(element);
+  if (is_vertex) {
+    if (f.xyz[0] < 0 || f.xyz[1] < 0 || f.xyz[2] < 0) {
+      BadPly(path, "PLY vertex element lacks an x, y or z property");
+    }
+    mesh->vertices.resize(element.count);
+  }
+  const bool colored = is_vertex && f.rgb[0] >= 0 && f.rgb[1] >= 0 && f.rgb[2] >= 0;
+  if (colored) mesh->vertex_colors.resize(element.count);
+  const bool with_normals = is_vertex && f.nxyz[0] >= 0 && f.nxyz[1] >= 0 && f.nxyz[2] >= 0;
+  if (with_normals) mesh->vertex_normals.resize(element.count);
+  std::vector<int> polygon;
+  for (long long i = 0; i < element.count; ++i) {
+    polygon.clear();
+    int face_material = 0;
     for (int p = 0; p < static_cast<int>(element.properties.size()); ++p) {
       const PlyProperty& prop = element.properties[p];
-      const std::string& n = prop.name;
-      if (is_vertex && !prop.is_list) {
-        if (n == "x") xyz[0] = p;
-        if (n == "y") xyz[1] = p;
-        if (n == "z") xyz[2] = p;
-        if (n == "red" || n == "diffuse_red") rgb[0] = p;
-        if (n == "green" || n == "diffuse_green") rgb[1] = p;
-        if (n == "blue" || n == "diffuse_blue") rgb[2] = p;
-        if (n == "nx") nxyz[0] = p;
-        if (n == "ny") nxyz[1] = p;
-        if (n == "nz") nxyz[2] = p;
+      if (prop.is_list) {
+        const double count = body.Read(prop.count_type);
+        if (count < 0) BadPly(path, "PLY list with negative length in element " + element.name);
+        for (long long k = 0; k < static_cast<long long>(count); ++k) {
+          const double v = body.Read(prop.type);
+          if (p != f.indices) continue;
+          // Out-of-range indices are reported by ValidateMesh; map ones that
+          // do not fit an int to -1 so they are caught there.
+          polygon.push_back(v >= 0 && v <= INT_MAX ? static_cast<int>(v) : -1);
+        }
+        continue;
       }
-      if (is_face && prop.is_list && (n == "vertex_indices" || n == "vertex_index")) indices = p;
-      if (is_face && !prop.is_list && n == "material") material = p;
+      const double v = body.Read(prop.type);
+      if (is_vertex) {
+        for (int a = 0; a < 3; ++a) {
+          if (p == f.xyz[a]) mesh->vertices[i][a] = v;
+          if (colored && p == f.rgb[a]) mesh->vertex_colors[i][a] = ColorValue(v, prop.type);
+          if (with_normals && p == f.nxyz[a]) mesh->vertex_normals[i][a] = static_cast<float>(v);
+        }
+      }
+      if (p == f.material) {
+        if (PlyTypeIsFloat(prop.type) || v < 0 || v >= static_cast<int>(Material::kCount)) {
+          throw BadInputError("cannot read mesh " + path + ": face " + std::to_string(i) +
+                              " has material " + std::to_string(v) + "; valid ids are 0 to " +
+                              std::to_string(static_cast<int>(Material::kCount) - 1));
+        }
+        face_material = static_cast<int>(v);
+      }
     }
-    if (is_vertex) {
-      if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) {
-        bad_header("PLY vertex element lacks an x, y or z property");
-      }
-      have_vertices = true;
-      mesh.vertices.resize(element.count);
-    }
-    const bool colored = is_vertex && rgb[0] >= 0 && rgb[1] >= 0 && rgb[2] >= 0;
-    if (colored) mesh.vertex_colors.resize(element.count);
-    const bool with_normals = is_vertex && nxyz[0] >= 0 && nxyz[1] >= 0 && nxyz[2] >= 0;
-    if (with_normals) mesh.vertex_normals.resize(element.count);
-    std::vector<int> polygon;
-    for (long long i = 0; i < element.count; ++i) {
-      polygon.clear();
-      int face_material = 0;
-      for (int p = 0; p < static_cast<int>(element.properties.size()); ++p) {
-        const PlyProperty& prop = element.properties[p];
-        if (prop.is_list) {
-          const double count = body.Read(prop.count_type);
-          if (count < 0) bad_header("PLY list with negative length in element " + element.name);
-          for (long long k = 0; k < static_cast<long long>(count); ++k) {
-            const double v = body.Read(prop.type);
-            if (p != indices) continue;
-            // Out-of-range indices are reported by ValidateMesh; map ones
-            // that do not fit an int to -1 so they are caught there.
-            polygon.push_back(v >= 0 && v <= INT_MAX ? static_cast<int>(v) : -1);
-          }
-          continue;
-        }
-        const double v = body.Read(prop.type);
-        if (is_vertex) {
-          for (int a = 0; a < 3; ++a) {
-            if (p == xyz[a]) mesh.vertices[i][a] = v;
-            if (colored && p == rgb[a]) mesh.vertex_colors[i][a] = ColorValue(v, prop.type);
-            if (with_normals && p == nxyz[a]) mesh.vertex_normals[i][a] = static_cast<float>(v);
-          }
-        }
-        if (p == material) {
-          if (PlyTypeIsFloat(prop.type) || v < 0 || v >= static_cast<int>(Material::kCount)) {
-            throw BadInputError("cannot read mesh " + path + ": face " + std::to_string(i) +
-                                " has material " + std::to_string(v) + "; valid ids are 0 to " +
-                                std::to_string(static_cast<int>(Material::kCount) - 1));
-          }
-          face_material = static_cast<int>(v);
-        }
-      }
-      // Fan triangulation; faces with fewer than three corners carry no surface.
-      for (size_t k = 2; k < polygon.size(); ++k) {
-        mesh.triangles.emplace_back(polygon[0], polygon[k - 1], polygon[k]);
-        if (material >= 0) mesh.face_materials.push_back(static_cast<Material>(face_material));
-      }
+    // Fan triangulation; faces with fewer than three corners carry no surface.
+    for (size_t k = 2; k < polygon.size(); ++k) {
+      mesh->triangles.emplace_back(polygon[0], polygon[k - 1], polygon[k]);
+      if (f.material >= 0) mesh->face_materials.push_back(static_cast<Material>(face_material));
     }
   }
-  if (!have_vertices) bad_header("PLY file has no vertex element");
+}
+
+Mesh ReadPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open mesh " + path + ": " + std::strerror(errno));
+  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw IoError("reading mesh " + path + " failed: " + std::strerror(errno));
+  const PlyHeader header = ReadPlyHeader(path, data);
+  Mesh mesh;
+  bool have_vertices = false;
+  PlyBody body(path, data, header.body_offset, header.format);
+  for (const PlyElement& element : header.elements) {
+    ReadPlyElement(path, element, body, &mesh);
+    have_vertices = have_vertices || element.name == "vertex";
+  }
+  if (!have_vertices) BadPly(path, "PLY file has no vertex element");
   return mesh;
 }
 

@@ -144,12 +144,12 @@ TEST(DropCrowdedPassThroughs, LeavesOutCloseTransitPointsOnlyWhereTheSkipIsClear
     return w;
   };
   const std::vector<scenes::Waypoint> flight = {
-      at(0, false),    // take-off column: stays
-      at(0.2, false),  // crowded, skip clear: dropped
-      at(10, false),   // roomy: stays
+      at(0, false),                   // take-off column: stays
+      at(0.2, false),                 // crowded, skip clear: dropped
+      at(10, false),                  // roomy: stays
       at(19.7, false), at(20, true),  // crowded pass-through before a photo: dropped
       at(20.3, true),                 // a photo never goes
-      at(30, false), at(30.4, false), at(30.6, false),  // a crowded run: one stays
+      at(30, false),   at(30.4, false), at(30.6, false),  // a crowded run: one stays
       at(40, false)};
   std::vector<scenes::Waypoint> w = flight;
   auto clear = [](const Eigen::Vector3d&, const Eigen::Vector3d&) { return true; };
