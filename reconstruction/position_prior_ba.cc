@@ -73,6 +73,131 @@ struct ImageBlock {
   std::array<double, 3> centre;
 };
 
+// The adjustment's parameter blocks (poses, intrinsics, points) copied out of
+// the model, its observations, and the writing back.
+class PriorAdjustment {
+ public:
+  PriorAdjustment(const SparseModel& model, const std::map<std::string, PositionPrior>& priors)
+      : model_(model), priors_(priors) {
+    for (const auto& [id, camera] : model.cameras) intrinsics_[id] = ToIntrinsics(camera);
+    for (const auto& [id, image] : model.images) {
+      const Eigen::Quaterniond q(image.pose.R);
+      const Eigen::Vector3d c = image.pose.Center();
+      poses_[id] = {{q.w(), q.x(), q.y(), q.z()}, {c.x(), c.y(), c.z()}};
+      if (priors.count(image.name)) ++with_priors_;
+    }
+  }
+
+  int with_priors() const { return with_priors_; }
+  int images() const { return static_cast<int>(poses_.size()); }
+  int points() const { return static_cast<int>(points_.size()); }
+  int observations() const { return static_cast<int>(observations_.size()); }
+
+  // Every observation of a point seen at least twice, in front of its camera.
+  void GatherObservations() {
+    for (const auto& [point_id, point] : model_.points) {
+      if (point.track.size() < 2) continue;
+      auto& xyz = points_[point_id] = {point.xyz.x(), point.xyz.y(), point.xyz.z()};
+      for (const auto& [image_id, index] : point.track) {
+        const auto image = model_.images.find(image_id);
+        if (image == model_.images.end() || index < 0 ||
+            index >= static_cast<int>(image->second.points2d.size()))
+          continue;
+        // A point behind a camera has no pixel to be pulled towards.
+        if (image->second.pose.ToCamera(point.xyz).z() <= 0) continue;
+        observations_.push_back({ReprojectionResidual(image->second.points2d[index]), image_id,
+                                 image->second.camera_id, xyz.data()});
+      }
+    }
+  }
+
+  double ReprojectionRms() {
+    double sum = 0;
+    for (const Observation& o : observations_) {
+      double r[2];
+      o.residual(poses_[o.image_id].rotation.data(), poses_[o.image_id].centre.data(), o.point,
+                 intrinsics_[o.camera_id].data(), r);
+      sum += r[0] * r[0] + r[1] * r[1];
+    }
+    return observations_.empty() ? 0.0 : std::sqrt(sum / observations_.size());
+  }
+
+  double CentreRms() {
+    double sum = 0;
+    for (const auto& [id, image] : model_.images) {
+      const auto prior = priors_.find(image.name);
+      if (prior == priors_.end()) continue;
+      sum += (Eigen::Map<const Eigen::Vector3d>(poses_[id].centre.data()) - prior->second.position)
+                 .squaredNorm();
+    }
+    return std::sqrt(sum / with_priors_);
+  }
+
+  // Robust reprojection terms, position priors on the centres, and which
+  // intrinsics stay held.
+  void AddTo(ceres::Problem& problem, const PositionPriorBaOptions& options) {
+    for (const Observation& o : observations_) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 4, 3, 3, 12>(
+              new ReprojectionResidual(o.residual)),
+          new ceres::HuberLoss(options.huber_px), poses_[o.image_id].rotation.data(),
+          poses_[o.image_id].centre.data(), o.point, intrinsics_[o.camera_id].data());
+    }
+    for (auto& [id, block] : poses_) {
+      if (!problem.HasParameterBlock(block.rotation.data())) continue;
+      problem.SetManifold(block.rotation.data(), new ceres::QuaternionManifold());
+      const auto prior = priors_.find(model_.images.at(id).name);
+      if (prior != priors_.end()) {
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PositionResidual, 3, 3>(
+                                     new PositionResidual(prior->second)),
+                                 nullptr, block.centre.data());
+      }
+    }
+    for (auto& [id, p] : intrinsics_) {
+      if (!problem.HasParameterBlock(p.data())) continue;
+      if (!options.refine_distortion) {
+        problem.SetParameterBlockConstant(p.data());
+        continue;
+      }
+      // Held: focal lengths, principal point, and the rational terms a
+      // camera without them should not grow.
+      std::vector<int> held = {0, 1, 2, 3};
+      for (int i = 9; i < 12; ++i) {
+        if (p[i] == 0) held.push_back(i);
+      }
+      problem.SetManifold(p.data(), new ceres::SubsetManifold(12, held));
+    }
+  }
+
+  void WriteBack(SparseModel& model) {
+    for (auto& [id, image] : model.images) {
+      const ImageBlock& b = poses_[id];
+      const Eigen::Quaterniond q(b.rotation[0], b.rotation[1], b.rotation[2], b.rotation[3]);
+      image.pose.R = q.normalized().toRotationMatrix();
+      image.pose.t = -image.pose.R * Eigen::Vector3d(b.centre[0], b.centre[1], b.centre[2]);
+    }
+    for (auto& [id, xyz] : points_) model.points[id].xyz = {xyz[0], xyz[1], xyz[2]};
+    for (auto& [id, camera] : model.cameras) {
+      FromIntrinsics(intrinsics_[id], &camera);
+      camera.Check("adjusted camera " + std::to_string(id));
+    }
+  }
+
+ private:
+  struct Observation {
+    ReprojectionResidual residual;
+    int image_id, camera_id;
+    double* point;
+  };
+  const SparseModel& model_;
+  const std::map<std::string, PositionPrior>& priors_;
+  std::map<int, ImageBlock> poses_;
+  std::map<int, Intrinsics> intrinsics_;
+  std::map<std::int64_t, std::array<double, 3>> points_;
+  std::vector<Observation> observations_;
+  int with_priors_ = 0;
+};
+
 }  // namespace
 
 void PositionPriorBaOptions::Check() const {
@@ -104,104 +229,24 @@ PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model,
       throw BadInputError("position prior of " + name +
                           ": position must be finite and every sigma > 0 metres");
   }
-
-  std::map<int, ImageBlock> poses;
-  std::map<int, Intrinsics> intrinsics;
-  for (const auto& [id, camera] : model.cameras) intrinsics[id] = ToIntrinsics(camera);
+  PriorAdjustment adjustment(model, priors);
   PositionPriorBaReport report;
-  for (const auto& [id, image] : model.images) {
-    const Eigen::Quaterniond q(image.pose.R);
-    const Eigen::Vector3d c = image.pose.Center();
-    poses[id] = {{q.w(), q.x(), q.y(), q.z()}, {c.x(), c.y(), c.z()}};
-    if (priors.count(image.name)) ++report.priors;
-  }
+  report.priors = adjustment.with_priors();
   if (report.priors < 3) {
     throw BadInputError("position-prior adjustment: " + std::to_string(report.priors) +
                         " registered photos have a position prior; at least 3 are needed");
   }
-
+  adjustment.GatherObservations();
+  report.initial_reprojection_rms_px = adjustment.ReprojectionRms();
+  report.initial_centre_rms_m = adjustment.CentreRms();
   ceres::Problem problem;
-  struct Observation {
-    ReprojectionResidual residual;
-    int image_id, camera_id;
-    double* point;
-  };
-  std::vector<Observation> observations;
-  std::map<std::int64_t, std::array<double, 3>> points;
-  for (const auto& [point_id, point] : model.points) {
-    if (point.track.size() < 2) continue;
-    auto& xyz = points[point_id] = {point.xyz.x(), point.xyz.y(), point.xyz.z()};
-    for (const auto& [image_id, index] : point.track) {
-      const auto image = model.images.find(image_id);
-      if (image == model.images.end() || index < 0 ||
-          index >= static_cast<int>(image->second.points2d.size()))
-        continue;
-      // A point behind a camera has no pixel to be pulled towards.
-      if (image->second.pose.ToCamera(point.xyz).z() <= 0) continue;
-      observations.push_back({ReprojectionResidual(image->second.points2d[index]), image_id,
-                              image->second.camera_id, xyz.data()});
-    }
-  }
-  auto reprojection_rms = [&]() {
-    double sum = 0;
-    for (const Observation& o : observations) {
-      double r[2];
-      o.residual(poses[o.image_id].rotation.data(), poses[o.image_id].centre.data(), o.point,
-                 intrinsics[o.camera_id].data(), r);
-      sum += r[0] * r[0] + r[1] * r[1];
-    }
-    return observations.empty() ? 0.0 : std::sqrt(sum / observations.size());
-  };
-  auto centre_rms = [&]() {
-    double sum = 0;
-    for (const auto& [id, image] : model.images) {
-      const auto prior = priors.find(image.name);
-      if (prior == priors.end()) continue;
-      sum += (Eigen::Map<const Eigen::Vector3d>(poses[id].centre.data()) - prior->second.position)
-                 .squaredNorm();
-    }
-    return std::sqrt(sum / report.priors);
-  };
-  report.initial_reprojection_rms_px = reprojection_rms();
-  report.initial_centre_rms_m = centre_rms();
-
-  for (const Observation& o : observations) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 4, 3, 3, 12>(
-                                 new ReprojectionResidual(o.residual)),
-                             new ceres::HuberLoss(options.huber_px),
-                             poses[o.image_id].rotation.data(), poses[o.image_id].centre.data(),
-                             o.point, intrinsics[o.camera_id].data());
-  }
-  for (auto& [id, block] : poses) {
-    if (!problem.HasParameterBlock(block.rotation.data())) continue;
-    problem.SetManifold(block.rotation.data(), new ceres::QuaternionManifold());
-    const auto prior = priors.find(model.images.at(id).name);
-    if (prior != priors.end()) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PositionResidual, 3, 3>(
-                                   new PositionResidual(prior->second)),
-                               nullptr, block.centre.data());
-    }
-  }
-  for (auto& [id, p] : intrinsics) {
-    if (!problem.HasParameterBlock(p.data())) continue;
-    if (!options.refine_distortion) {
-      problem.SetParameterBlockConstant(p.data());
-      continue;
-    }
-    // Held: focal lengths, principal point, and the rational terms a camera
-    // without them should not grow.
-    std::vector<int> held = {0, 1, 2, 3};
-    for (int i = 9; i < 12; ++i) {
-      if (p[i] == 0) held.push_back(i);
-    }
-    problem.SetManifold(p.data(), new ceres::SubsetManifold(12, held));
-  }
-  report.images = static_cast<int>(poses.size());
-  report.points = static_cast<int>(points.size());
-  report.observations = static_cast<int>(observations.size());
+  adjustment.AddTo(problem, options);
+  report.images = adjustment.images();
+  report.points = adjustment.points();
+  report.observations = adjustment.observations();
 
   ceres::Solver::Options solver;
-  solver.linear_solver_type = poses.size() <= 200 ? ceres::DENSE_SCHUR : ceres::ITERATIVE_SCHUR;
+  solver.linear_solver_type = report.images <= 200 ? ceres::DENSE_SCHUR : ceres::ITERATIVE_SCHUR;
   solver.preconditioner_type = ceres::SCHUR_JACOBI;
   solver.max_num_iterations = options.max_iterations;
   solver.num_threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -213,20 +258,9 @@ PositionPriorBaReport AdjustWithPositionPriors(SparseModel& model,
   if (!summary.IsSolutionUsable()) {
     throw Error("position-prior adjustment failed: " + summary.message);
   }
-  report.final_reprojection_rms_px = reprojection_rms();
-  report.final_centre_rms_m = centre_rms();
-
-  for (auto& [id, image] : model.images) {
-    const ImageBlock& b = poses[id];
-    const Eigen::Quaterniond q(b.rotation[0], b.rotation[1], b.rotation[2], b.rotation[3]);
-    image.pose.R = q.normalized().toRotationMatrix();
-    image.pose.t = -image.pose.R * Eigen::Vector3d(b.centre[0], b.centre[1], b.centre[2]);
-  }
-  for (auto& [id, xyz] : points) model.points[id].xyz = {xyz[0], xyz[1], xyz[2]};
-  for (auto& [id, camera] : model.cameras) {
-    FromIntrinsics(intrinsics[id], &camera);
-    camera.Check("adjusted camera " + std::to_string(id));
-  }
+  report.final_reprojection_rms_px = adjustment.ReprojectionRms();
+  report.final_centre_rms_m = adjustment.CentreRms();
+  adjustment.WriteBack(model);
   return report;
 }
 

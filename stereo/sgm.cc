@@ -347,229 +347,265 @@ void GuidedMedian(const Image& left, const std::vector<std::uint8_t>& grey8, con
 }
 
 // One run of SGM; `slant` (one of SgmOptions::slant_hypotheses, or 0)
-// shears the right view's census windows and adds to the prior's dy.
-SgmResult RunOnce(const Image& left, const Image& right, const SgmOptions& o,
-                  const DisparityGradientPrior* prior, float slant, internal::SgmWorkspace* ws,
-                  FloatImage* energy = nullptr) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const bool has_prior = prior != nullptr || slant != 0.0f;
-  const internal::KernelTable& k = ChooseKernels(o.isa);
-  const int w = left.width, h = left.height, nd = o.num_disparities;
-  const int stride = internal::RoundUpLanes(nd);
-  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+// shears the right view's census windows and adds to the prior's dy. The
+// workspace keeps the buffers the next run of the same size reuses; the
+// run's own state (tables, row locks, the result) lives here.
+class SgmRun {
+ public:
+  SgmRun(const Image& left, const Image& right, const SgmOptions& o,
+         const DisparityGradientPrior* prior, float slant, internal::SgmWorkspace* ws,
+         FloatImage* energy)
+      : left_(left),
+        right_(right),
+        o_(o),
+        prior_(prior),
+        slant_(slant),
+        ws_(ws),
+        energy_(energy),
+        has_prior_(prior != nullptr || slant != 0.0f),
+        k_(ChooseKernels(o.isa)),
+        w_(left.width),
+        h_(left.height),
+        nd_(o.num_disparities),
+        stride_(internal::RoundUpLanes(o.num_disparities)),
+        threads_(o.threads > 0 ? o.threads : omp_get_max_threads()),
+        bt_(o.pixel_cost == PixelCost::kBirchfieldTomasi),
+        classify_holes_(o.fill_holes && o.hole_filling == HoleFilling::kOcclusionAware),
+        need_right_(o.lr_tolerance >= 0 || classify_holes_) {}
 
-  std::vector<std::uint16_t>& grey_l = ws->grey_l;
-  std::vector<std::uint16_t>& grey_r = ws->grey_r;
-  std::vector<std::uint8_t>& g8_l = ws->g8_l;
-  std::vector<std::uint8_t>& g8_r = ws->g8_r;
-  std::vector<std::uint8_t>& lmin = ws->lmin;
-  std::vector<std::uint8_t>& lmax = ws->lmax;
-  std::vector<std::uint8_t>& rmin = ws->rmin;
-  std::vector<std::uint8_t>& rmax = ws->rmax;
+  SgmResult Run() {
+    const auto t0 = std::chrono::steady_clock::now();
+    PrepareViews();
+    MakeCostTables();
+    PrepareVolumeAndGroups();
+    const auto t_prepared = std::chrono::steady_clock::now();
+    StartResult();
+    RunTasks(ngroups_, std::min(threads_, ngroups_), [&](int g) { Sweep(ws_->groups[g]); });
+    const auto t_aggregated = std::chrono::steady_clock::now();
+    PostProcess();
+    FillStats(t0, t_prepared, t_aggregated);
+    return std::move(result_);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
   // Per-view inputs: grey, Birchfield-Tomasi ranges and census codes. The
   // two views are independent, so each is one thread's task: one parallel
   // region and one join, which a busy machine delays least.
-  const bool bt = o.pixel_cost == PixelCost::kBirchfieldTomasi;
-  int ww = 9, wh = 7;
-  WindowSize(o.census_window, &ww, &wh);
-  std::vector<std::uint64_t>& census_l = ws->census_l;
-  std::vector<std::uint64_t>& census_r = ws->census_r;
-  census_l.resize(static_cast<std::size_t>(w) * h);
-  census_r.resize(census_l.size());
-  auto prepare_view = [&](int view) {
-    const Image& im = view == 0 ? left : right;
-    std::vector<std::uint16_t>& grey = view == 0 ? grey_l : grey_r;
-    std::vector<std::uint8_t>& g8 = view == 0 ? g8_l : g8_r;
-    ToGrey(im, &grey, &g8);
-    if (bt) {
-      HalfSampleRange(g8, w, h, view == 0 ? &lmin : &rmin, view == 0 ? &lmax : &rmax);
-    }
-    internal::CensusArgs a;
-    a.grey = grey.data();
-    a.width = w;
-    a.height = h;
-    a.window_width = ww;
-    a.window_height = wh;
-    a.row_begin = 0;
-    a.row_end = h;
-    a.codes = view == 0 ? census_l.data() : census_r.data();
-    if (view == 1 && slant != 0.0f) {
-      internal::ShearedCensus(a, slant);
-    } else {
-      k.census(a);
-    }
-  };
-  RunTasks(2, std::min(threads, 2), prepare_view);
+  void PrepareViews() {
+    internal::SgmWorkspace& ws = *ws_;
+    int ww = 9, wh = 7;
+    WindowSize(o_.census_window, &ww, &wh);
+    ws.census_l.resize(static_cast<std::size_t>(w_) * h_);
+    ws.census_r.resize(ws.census_l.size());
+    auto prepare_view = [&](int view) {
+      const Image& im = view == 0 ? left_ : right_;
+      std::vector<std::uint16_t>& grey = view == 0 ? ws.grey_l : ws.grey_r;
+      std::vector<std::uint8_t>& g8 = view == 0 ? ws.g8_l : ws.g8_r;
+      ToGrey(im, &grey, &g8);
+      if (bt_) {
+        HalfSampleRange(g8, w_, h_, view == 0 ? &ws.lmin : &ws.rmin,
+                        view == 0 ? &ws.lmax : &ws.rmax);
+      }
+      internal::CensusArgs a;
+      a.grey = grey.data();
+      a.width = w_;
+      a.height = h_;
+      a.window_width = ww;
+      a.window_height = wh;
+      a.row_begin = 0;
+      a.row_end = h_;
+      a.codes = view == 0 ? ws.census_l.data() : ws.census_r.data();
+      if (view == 1 && slant_ != 0.0f) {
+        internal::ShearedCensus(a, slant_);
+      } else {
+        k_.census(a);
+      }
+    };
+    RunTasks(2, std::min(threads_, 2), prepare_view);
+  }
 
-  std::vector<std::uint16_t> pixel_lut;
-  if (o.pixel_cost != PixelCost::kNone) {
-    pixel_lut.resize(256);
-    for (int i = 0; i < 256; ++i) {
-      pixel_lut[i] = static_cast<std::uint16_t>(
-          std::lround(o.pixel_cost_weight * std::min(i, o.pixel_cost_truncation)));
+  // The pixel term's and the adaptive P2's lookup tables, and the costs of
+  // pixels off the image (border) and of padding lanes (pad).
+  void MakeCostTables() {
+    if (o_.pixel_cost != PixelCost::kNone) {
+      pixel_lut_.resize(256);
+      for (int i = 0; i < 256; ++i) {
+        pixel_lut_[i] = static_cast<std::uint16_t>(
+            std::lround(o_.pixel_cost_weight * std::min(i, o_.pixel_cost_truncation)));
+      }
+    }
+    if (o_.p2_alpha > 0) {
+      p2_lut_.resize(256);
+      for (int i = 0; i < 256; ++i) {
+        p2_lut_[i] = static_cast<std::uint16_t>(
+            std::max<double>(o_.p1, std::floor(o_.p2 / (1.0 + o_.p2_alpha * i))));
+      }
+    }
+    const int cost_max = CostMax(o_);
+    border_cost_ = static_cast<std::uint16_t>(cost_max / 2);
+    pad_cost_ = static_cast<std::uint16_t>(cost_max + o_.p2 + 1);
+  }
+
+  // The one W×H×D volume, and the sweep groups. The directions are split
+  // into groups, each one sweep over the image by one thread: per_pass
+  // groups run top to bottom (forward directions) and as many bottom to top
+  // (their opposites), all at the same time. Each group computes its own
+  // cost rows and adds its paths into the row of S it has reached under
+  // that row's lock: the first to arrive writes the row, the others add,
+  // and the last sums into a row buffer of its own and finishes the row
+  // (winner takes all, checks, subpixel) at once, so S is written once and
+  // read once. No barriers: a descheduled thread on a busy machine delays
+  // only the rows it holds.
+  void PrepareVolumeAndGroups() {
+    internal::SgmWorkspace& ws = *ws_;
+    const std::size_t volume = static_cast<std::size_t>(w_) * h_ * stride_;
+    if (!ws.sum || ws.sum->size < volume) {
+      ws.sum.reset();
+      ws.sum = std::make_unique<AlignedBuffer<std::uint16_t>>(volume);
+    }
+    const std::vector<Direction> fdirs = ForwardDirections(o_.num_paths);
+    const int ndirs = static_cast<int>(fdirs.size());
+    const int per_pass = std::max(1, std::min(ndirs, threads_ / 2));
+    ngroups_ = 2 * per_pass;
+    // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
+    narrow_ = pad_cost_ <= 255 && k_.narrow_fast(stride_);
+    const std::vector<int> key = {w_,
+                                  stride_,
+                                  narrow_ ? 1 : 0,
+                                  ngroups_,
+                                  o_.num_paths,
+                                  has_prior_ ? 1 : 0,
+                                  o_.median_filter ? 1 : 0};
+    std::vector<internal::SweepGroup>& groups = ws.groups;
+    if (ws.groups_key != key) {
+      groups.clear();
+      groups.resize(ngroups_);
+      ws.groups_key = key;
+    }
+    for (int g = 0; g < ngroups_ && groups[g].dirs.empty(); ++g) {
+      internal::SweepGroup& G = groups[g];
+      G.forward = g % 2 == 0;
+      for (int d = g / 2; d < ndirs; d += per_pass) {
+        G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
+      }
+      AllocateGroup(G);
     }
   }
-  std::vector<std::uint16_t> p2_lut;
-  if (o.p2_alpha > 0) {
-    p2_lut.resize(256);
-    for (int i = 0; i < 256; ++i) {
-      p2_lut[i] = static_cast<std::uint16_t>(
-          std::max<double>(o.p1, std::floor(o.p2 / (1.0 + o.p2_alpha * i))));
-    }
-  }
-  const int cost_max = CostMax(o);
-  const std::uint16_t border_cost = static_cast<std::uint16_t>(cost_max / 2);
-  const std::uint16_t pad_cost = static_cast<std::uint16_t>(cost_max + o.p2 + 1);
 
-  // The one W×H×D volume.
-  const std::size_t volume = static_cast<std::size_t>(w) * h * stride;
-  if (!ws->sum || ws->sum->size < volume) {
-    ws->sum.reset();
-    ws->sum = std::make_unique<AlignedBuffer<std::uint16_t>>(volume);
-  }
-  const AlignedBuffer<std::uint16_t>& sum = *ws->sum;
-
-  const std::vector<Direction> fdirs = ForwardDirections(o.num_paths);
-  const int ndirs = static_cast<int>(fdirs.size());
-  const auto t_prepared = std::chrono::steady_clock::now();
-
-  // The directions are split into groups, each one sweep over the image by
-  // one thread: per_pass groups run top to bottom (forward directions) and as
-  // many bottom to top (their opposites), all at the same time. Each group
-  // computes its own cost rows and adds its paths into the row of S it has
-  // reached under that row's lock: the first to arrive writes the row,
-  // the others add, and the last sums into a row buffer of
-  // its own and finishes the row (winner takes all, checks, subpixel) at
-  // once, so S is written once and read once. No barriers: a descheduled
-  // thread on a busy machine delays only the rows it holds.
-  const int per_pass = std::max(1, std::min(ndirs, threads / 2));
-  const int ngroups = 2 * per_pass;
-  // 8-bit path rows where every L fits (see internal::AggregateRowArgs).
-  const bool narrow = pad_cost <= 255 && k.narrow_fast(stride);
-  const std::vector<int> key = {
-      w, stride, narrow ? 1 : 0, ngroups, o.num_paths, has_prior ? 1 : 0, o.median_filter ? 1 : 0};
-  std::vector<internal::SweepGroup>& groups = ws->groups;
-  if (ws->groups_key != key) {
-    groups.clear();
-    groups.resize(ngroups);
-    ws->groups_key = key;
-  }
-  for (int g = 0; g < ngroups && groups[g].dirs.empty(); ++g) {
-    internal::SweepGroup& G = groups[g];
-    G.forward = g % 2 == 0;
-    for (int d = g / 2; d < ndirs; d += per_pass) {
-      G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
-    }
+  void AllocateGroup(internal::SweepGroup& G) const {
+    const std::size_t n = static_cast<std::size_t>(w_) * stride_;
     G.rows.resize(G.dirs.size());
     G.rows8.resize(G.dirs.size());
     G.mins.resize(G.dirs.size());
     for (std::size_t d = 0; d < G.dirs.size(); ++d) {
       const int nrows = std::abs(G.dirs[d].ry) + 1;
       for (int r = 0; r < nrows; ++r) {
-        const std::size_t n = static_cast<std::size_t>(w) * stride;
-        if (narrow) {
+        if (narrow_) {
           G.rows8[d].push_back(std::make_unique<AlignedBuffer<std::uint8_t>>(n));
         } else {
           G.rows[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(n));
         }
-        G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w));
+        G.mins[d].push_back(std::make_unique<AlignedBuffer<std::uint16_t>>(w_));
       }
     }
-    if (has_prior) G.prior_step.assign(G.dirs.size(), std::vector<float>(w));
-    G.cost = std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
-    if (narrow) {
-      G.cost8 = std::make_unique<AlignedBuffer<std::uint8_t>>(static_cast<std::size_t>(w) * stride);
-    }
-    G.final_sum =
-        std::make_unique<AlignedBuffer<std::uint16_t>>(static_cast<std::size_t>(w) * stride);
-    G.best.resize(w);
-    G.best_right.resize(w);
-    G.best_sum.resize(w);
-    G.second.resize(w);
-    G.scratch.resize(internal::RightWtaScratch(w));
-    G.cost_scratch = std::make_unique<AlignedBuffer<std::uint8_t>>(internal::CostRowScratch(w));
-    if (o.median_filter) G.median_scratch = std::make_unique<internal::MedianScratch>(w);
+    if (has_prior_) G.prior_step.assign(G.dirs.size(), std::vector<float>(w_));
+    G.cost = std::make_unique<AlignedBuffer<std::uint16_t>>(n);
+    if (narrow_) G.cost8 = std::make_unique<AlignedBuffer<std::uint8_t>>(n);
+    G.final_sum = std::make_unique<AlignedBuffer<std::uint16_t>>(n);
+    G.best.resize(w_);
+    G.best_right.resize(w_);
+    G.best_sum.resize(w_);
+    G.second.resize(w_);
+    G.scratch.resize(internal::RightWtaScratch(w_));
+    G.cost_scratch = std::make_unique<AlignedBuffer<std::uint8_t>>(internal::CostRowScratch(w_));
+    if (o_.median_filter) G.median_scratch = std::make_unique<internal::MedianScratch>(w_);
   }
 
-  SgmResult result;
-  result.disparity = FloatImage(w, h, NAN);
-  result.confidence = FloatImage(w, h, 0.0f);
-  // With the median filter, rows are finished into `raw` and each row's
-  // median is taken by whichever thread finishes the last of its three rows.
-  FloatImage& raw = ws->raw;
-  if (o.median_filter && (raw.width != w || raw.height != h)) raw = FloatImage(w, h, NAN);
-  FloatImage& finished = o.median_filter ? raw : result.disparity;
-  std::unique_ptr<std::atomic<int>[]> row_final(new std::atomic<int>[h]);
-  std::unique_ptr<std::atomic<int>[]> median_claimed(new std::atomic<int>[h]);
-  for (int y = 0; y < h; ++y) {
-    row_final[y].store(0, std::memory_order_relaxed);
-    median_claimed[y].store(0, std::memory_order_relaxed);
+  // The result's images and the rows' flags. With the median filter, rows
+  // are finished into `raw` and each row's median is taken by whichever
+  // thread finishes the last of its three rows.
+  void StartResult() {
+    result_.disparity = FloatImage(w_, h_, NAN);
+    result_.confidence = FloatImage(w_, h_, 0.0f);
+    FloatImage& raw = ws_->raw;
+    if (o_.median_filter && (raw.width != w_ || raw.height != h_)) raw = FloatImage(w_, h_, NAN);
+    finished_ = o_.median_filter ? &raw : &result_.disparity;
+    row_final_.reset(new std::atomic<int>[h_]);
+    median_claimed_.reset(new std::atomic<int>[h_]);
+    row_lock_.reset(new std::atomic<int>[h_]);
+    row_count_.assign(h_, 0);
+    for (int y = 0; y < h_; ++y) {
+      row_final_[y].store(0, std::memory_order_relaxed);
+      median_claimed_[y].store(0, std::memory_order_relaxed);
+      row_lock_[y].store(0, std::memory_order_relaxed);
+    }
+    if (classify_holes_) ws_->right_disparity.resize(static_cast<std::size_t>(w_) * h_);
   }
+
   // Sequentially consistent flags: of two threads finishing neighbouring
   // rows at once, at least one sees both final.
-  auto try_median = [&](internal::SweepGroup& G, int r) {
-    if (r < 0 || r >= h) return;
-    for (int q = std::max(0, r - 1); q <= std::min(h - 1, r + 1); ++q) {
-      if (row_final[q].load() == 0) return;
+  void TryMedian(internal::SweepGroup& G, int r) {
+    if (r < 0 || r >= h_) return;
+    for (int q = std::max(0, r - 1); q <= std::min(h_ - 1, r + 1); ++q) {
+      if (row_final_[q].load() == 0) return;
     }
-    if (median_claimed[r].exchange(1) != 0) return;
-    internal::MedianFilterRow(raw, r, &result.disparity.at(0, r), *G.median_scratch);
-  };
-
-  const bool classify_holes = o.fill_holes && o.hole_filling == HoleFilling::kOcclusionAware;
-  if (classify_holes) ws->right_disparity.resize(static_cast<std::size_t>(w) * h);
-  const bool need_right = o.lr_tolerance >= 0 || classify_holes;
+    if (median_claimed_[r].exchange(1) != 0) return;
+    internal::MedianFilterRow(ws_->raw, r, &result_.disparity.at(0, r), *G.median_scratch);
+  }
 
   // Winner takes all, uniqueness, subpixel, left-right check on the final
   // sums s of row y.
-  auto finish_row = [&](internal::SweepGroup& G, int y, const std::uint16_t* s) {
+  void FinishRow(internal::SweepGroup& G, int y, const std::uint16_t* s) {
+    const SgmOptions& o = o_;
     internal::WtaRowArgs wa;
     wa.sum = s;
-    wa.width = w;
-    wa.stride = stride;
-    wa.num_disparities = nd;
+    wa.width = w_;
+    wa.stride = stride_;
+    wa.num_disparities = nd_;
     wa.x_begin = 0;
-    wa.x_end = w;
+    wa.x_end = w_;
     wa.best = G.best.data();
     wa.best_sum = G.best_sum.data();
     wa.second_sum = G.second.data();
-    k.wta_row(wa);
-    if (need_right) {
+    k_.wta_row(wa);
+    if (need_right_) {
       internal::RightWtaArgs ra;
       ra.sum = s;
-      ra.width = w;
-      ra.stride = stride;
-      ra.num_disparities = nd;
+      ra.width = w_;
+      ra.stride = stride_;
+      ra.num_disparities = nd_;
       ra.min_disparity = o.min_disparity;
       ra.best_right = G.best_right.data();
       ra.scratch = G.scratch.data();
-      k.right_wta_row(ra);
+      k_.right_wta_row(ra);
     }
-    if (classify_holes) {
-      int* right = ws->right_disparity.data() + static_cast<std::size_t>(y) * w;
-      for (int x = 0; x < w; ++x) {
+    if (classify_holes_) {
+      int* right = ws_->right_disparity.data() + static_cast<std::size_t>(y) * w_;
+      for (int x = 0; x < w_; ++x) {
         right[x] =
             G.best_right[x] < 0 ? internal::kNoRightDisparity : o.min_disparity + G.best_right[x];
       }
     }
-    float* disp = &finished.at(0, y);
-    float* conf = &result.confidence.at(0, y);
-    if (energy != nullptr) {
-      float* e = &energy->at(0, y);
-      for (int x = 0; x < w; ++x) e[x] = static_cast<float>(G.best_sum[x]);
+    float* disp = &finished_->at(0, y);
+    float* conf = &result_.confidence.at(0, y);
+    if (energy_ != nullptr) {
+      float* e = &energy_->at(0, y);
+      for (int x = 0; x < w_; ++x) e[x] = static_cast<float>(G.best_sum[x]);
     }
-    for (int x = 0; x < w; ++x) {
+    for (int x = 0; x < w_; ++x) {
       const int b = G.best[x];
       const std::int64_t bs = G.best_sum[x], ss = G.second[x];
       disp[x] = NAN;  // the buffer may hold an earlier image
       if (o.uniqueness_ratio > 0 && ss * (100 - o.uniqueness_ratio) < bs * 100) continue;
       if (o.lr_tolerance >= 0) {
         const int xr = x - o.min_disparity - b;
-        if (xr < 0 || xr >= w || std::abs(G.best_right[xr] - b) > o.lr_tolerance) continue;
+        if (xr < 0 || xr >= w_ || std::abs(G.best_right[xr] - b) > o.lr_tolerance) continue;
       }
       float d = static_cast<float>(o.min_disparity + b);
-      if (o.subpixel && b > 0 && b < nd - 1) {
-        const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride;
+      if (o.subpixel && b > 0 && b < nd_ - 1) {
+        const std::uint16_t* sp = s + static_cast<std::size_t>(x) * stride_;
         const int sm = sp[b - 1], s0 = sp[b], sq = sp[b + 1];
         const int denom = sm + sq - 2 * s0;
         if (denom > 0) d += static_cast<float>(sm - sq) / (2.0f * denom);
@@ -579,163 +615,205 @@ SgmResult RunOnce(const Image& left, const Image& right, const SgmOptions& o,
                     ? std::clamp(1.0f - static_cast<float>(bs) / static_cast<float>(ss), 0.0f, 1.0f)
                     : 1.0f;
     }
-  };
+  }
 
-  std::unique_ptr<std::atomic<int>[]> row_lock(new std::atomic<int>[h]);
-  std::vector<int> row_count(h, 0);
-  for (int y = 0; y < h; ++y) row_lock[y].store(0, std::memory_order_relaxed);
-
-  auto sweep = [&](internal::SweepGroup& G) {
-    const int ndir = static_cast<int>(G.dirs.size());
-    std::uint16_t* cost = G.cost->get();
-    for (int i = 0; i < h; ++i) {
-      const int y = G.forward ? i : h - 1 - i;
-      const std::size_t row = static_cast<std::size_t>(y) * w;
-      internal::CostRowArgs ca;
-      ca.census_left = census_l.data() + row;
-      ca.census_right = census_r.data() + row;
-      if (!pixel_lut.empty()) {
-        ca.pixel_lut = pixel_lut.data();
-        ca.grey_left = g8_l.data() + row;
-        ca.grey_right = g8_r.data() + row;
-        if (bt) {
-          ca.birchfield_tomasi = true;
-          ca.left_min = lmin.data() + row;
-          ca.left_max = lmax.data() + row;
-          ca.right_min = rmin.data() + row;
-          ca.right_max = rmax.data() + row;
-        }
+  // Row y's matching costs into the group's cost row.
+  void CostRow(internal::SweepGroup& G, std::size_t row) const {
+    const internal::SgmWorkspace& ws = *ws_;
+    internal::CostRowArgs ca;
+    ca.census_left = ws.census_l.data() + row;
+    ca.census_right = ws.census_r.data() + row;
+    if (!pixel_lut_.empty()) {
+      ca.pixel_lut = pixel_lut_.data();
+      ca.grey_left = ws.g8_l.data() + row;
+      ca.grey_right = ws.g8_r.data() + row;
+      if (bt_) {
+        ca.birchfield_tomasi = true;
+        ca.left_min = ws.lmin.data() + row;
+        ca.left_max = ws.lmax.data() + row;
+        ca.right_min = ws.rmin.data() + row;
+        ca.right_max = ws.rmax.data() + row;
       }
-      ca.width = w;
-      ca.x_begin = 0;
-      ca.x_end = w;
-      ca.min_disparity = o.min_disparity;
-      ca.num_disparities = nd;
-      ca.stride = stride;
-      ca.border_cost = border_cost;
-      ca.pad_cost = pad_cost;
-      ca.out = cost;
-      if (narrow) ca.out8 = G.cost8->get();
-      ca.scratch = G.cost_scratch->get();
-      k.cost_row(ca);
+    }
+    ca.width = w_;
+    ca.x_begin = 0;
+    ca.x_end = w_;
+    ca.min_disparity = o_.min_disparity;
+    ca.num_disparities = nd_;
+    ca.stride = stride_;
+    ca.border_cost = border_cost_;
+    ca.pad_cost = pad_cost_;
+    ca.out = G.cost->get();
+    if (narrow_) ca.out8 = G.cost8->get();
+    ca.scratch = G.cost_scratch->get();
+    k_.cost_row(ca);
+  }
 
-      internal::AggregateRowArgs aa;
-      aa.width = w;
-      aa.stride = stride;
-      aa.cost = cost;
-      aa.num_directions = ndir;
-      aa.p1 = static_cast<std::uint16_t>(o.p1);
-      aa.p2 = static_cast<std::uint16_t>(o.p2);
-      if (!p2_lut.empty()) {
-        aa.p2_lut = p2_lut.data();
-        aa.grey = g8_l.data() + row;
-      }
-      aa.narrow = narrow;
-      if (narrow) aa.cost8 = G.cost8->get();
-      for (int d = 0; d < ndir; ++d) {
-        const Direction r = G.dirs[d];
-        const int ring = static_cast<int>(G.mins[d].size());
-        const int ay = std::abs(r.ry);
-        internal::PathDirection& pd = aa.directions[d];
-        pd.rx = r.rx;
-        pd.ry = r.ry;
-        if (ay > 0 && i >= ay) {
-          if (narrow) {
-            pd.prev8 = G.rows8[d][(i - ay) % ring]->get();
-          } else {
-            pd.prev = G.rows[d][(i - ay) % ring]->get();
-          }
-          pd.prev_min = G.mins[d][(i - ay) % ring]->get();
-        }
-        if (narrow) {
-          pd.out8 = G.rows8[d][i % ring]->get();
+  // The aggregation of the group's paths at its i-th row (image row y):
+  // each direction's previous and current path rows in its ring, and the
+  // prior's step along it.
+  internal::AggregateRowArgs PathRows(internal::SweepGroup& G, int i, int y,
+                                      std::size_t row) const {
+    const std::vector<std::uint8_t>& g8_l = ws_->g8_l;
+    internal::AggregateRowArgs aa;
+    aa.width = w_;
+    aa.stride = stride_;
+    aa.cost = G.cost->get();
+    aa.num_directions = static_cast<int>(G.dirs.size());
+    aa.p1 = static_cast<std::uint16_t>(o_.p1);
+    aa.p2 = static_cast<std::uint16_t>(o_.p2);
+    if (!p2_lut_.empty()) {
+      aa.p2_lut = p2_lut_.data();
+      aa.grey = g8_l.data() + row;
+    }
+    aa.narrow = narrow_;
+    if (narrow_) aa.cost8 = G.cost8->get();
+    for (int d = 0; d < aa.num_directions; ++d) {
+      const Direction r = G.dirs[d];
+      const int ring = static_cast<int>(G.mins[d].size());
+      const int ay = std::abs(r.ry);
+      internal::PathDirection& pd = aa.directions[d];
+      pd.rx = r.rx;
+      pd.ry = r.ry;
+      if (ay > 0 && i >= ay) {
+        if (narrow_) {
+          pd.prev8 = G.rows8[d][(i - ay) % ring]->get();
         } else {
-          pd.out = G.rows[d][i % ring]->get();
+          pd.prev = G.rows[d][(i - ay) % ring]->get();
         }
-        pd.out_min = G.mins[d][i % ring]->get();
-        if (!p2_lut.empty()) {
-          const int yp = std::min(h - 1, std::max(0, y - r.ry));
-          pd.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w;
-        }
-        if (has_prior) {
-          float* step = G.prior_step[d].data();
-          const float slant_step = slant * static_cast<float>(r.ry);
-          if (prior != nullptr) {
-            for (int x = 0; x < w; ++x)
-              step[x] = prior->dx[row + x] * r.rx + prior->dy[row + x] * r.ry + slant_step;
-          } else {
-            std::fill(step, step + w, slant_step);
-          }
-          pd.prior_step = step;
-        }
+        pd.prev_min = G.mins[d][(i - ay) % ring]->get();
       }
+      if (narrow_) {
+        pd.out8 = G.rows8[d][i % ring]->get();
+      } else {
+        pd.out = G.rows[d][i % ring]->get();
+      }
+      pd.out_min = G.mins[d][i % ring]->get();
+      if (!p2_lut_.empty()) {
+        const int yp = std::min(h_ - 1, std::max(0, y - r.ry));
+        pd.grey_prev = g8_l.data() + static_cast<std::size_t>(yp) * w_;
+      }
+      if (has_prior_) {
+        float* step = G.prior_step[d].data();
+        const float slant_step = slant_ * static_cast<float>(r.ry);
+        if (prior_ != nullptr) {
+          for (int x = 0; x < w_; ++x)
+            step[x] = prior_->dx[row + x] * r.rx + prior_->dy[row + x] * r.ry + slant_step;
+        } else {
+          std::fill(step, step + w_, slant_step);
+        }
+        pd.prior_step = step;
+      }
+    }
+    return aa;
+  }
 
+  // One group's sweep: per row its costs, its paths added into S under the
+  // row's lock, and the row finished by the last group to arrive.
+  void Sweep(internal::SweepGroup& G) {
+    std::uint16_t* const sum = ws_->sum->get();
+    for (int i = 0; i < h_; ++i) {
+      const int y = G.forward ? i : h_ - 1 - i;
+      const std::size_t row = static_cast<std::size_t>(y) * w_;
+      CostRow(G, row);
+      internal::AggregateRowArgs aa = PathRows(G, i, y, row);
       int spins = 0;
-      while (row_lock[y].exchange(1, std::memory_order_acquire) != 0) {
-        while (row_lock[y].load(std::memory_order_relaxed) != 0) {
+      while (row_lock_[y].exchange(1, std::memory_order_acquire) != 0) {
+        while (row_lock_[y].load(std::memory_order_relaxed) != 0) {
           if (++spins > 64) std::this_thread::yield();
         }
       }
-      const int arrived = row_count[y];
-      const bool last = arrived == ngroups - 1;
-      std::uint16_t* s_row = sum.get() + row * stride;
+      const int arrived = row_count_[y];
+      const bool last = arrived == ngroups_ - 1;
+      std::uint16_t* s_row = sum + row * stride_;
       aa.sum_in = arrived == 0 ? nullptr : s_row;
       aa.sum_out = last ? G.final_sum->get() : s_row;
       // Plain stores: on the machines measured, non-temporal stores of the
       // first writer made the sweep slower, not faster.
       aa.stream = false;
-      k.aggregate_row(aa);
-      row_count[y] = arrived + 1;
-      row_lock[y].store(0, std::memory_order_release);
+      k_.aggregate_row(aa);
+      row_count_[y] = arrived + 1;
+      row_lock_[y].store(0, std::memory_order_release);
       if (last) {
-        finish_row(G, y, G.final_sum->get());
-        if (o.median_filter) {
-          row_final[y].store(1);
-          for (int r = y - 1; r <= y + 1; ++r) try_median(G, r);
+        FinishRow(G, y, G.final_sum->get());
+        if (o_.median_filter) {
+          row_final_[y].store(1);
+          for (int r = y - 1; r <= y + 1; ++r) TryMedian(G, r);
         }
       }
     }
-  };
-  RunTasks(ngroups, std::min(threads, ngroups), [&](int g) { sweep(groups[g]); });
-  const auto t_aggregated = std::chrono::steady_clock::now();
+  }
 
-  if (o.median_filter) {
-    for (int y = 0; y < h; ++y) {  // none is left, unless a row never finished
-      if (median_claimed[y].load() == 0) {
-        internal::MedianFilterRow(raw, y, &result.disparity.at(0, y), *groups[0].median_scratch);
+  // Medians of rows no thread claimed, speckles, hole filling, and the
+  // guided median.
+  void PostProcess() {
+    SgmResult& result = result_;
+    if (o_.median_filter) {
+      for (int y = 0; y < h_; ++y) {  // none is left, unless a row never finished
+        if (median_claimed_[y].load() == 0) {
+          internal::MedianFilterRow(ws_->raw, y, &result.disparity.at(0, y),
+                                    *ws_->groups[0].median_scratch);
+        }
       }
     }
-  }
-  internal::FilterSpeckles(result.disparity, o.speckle_size, o.speckle_range, &ws->speckle);
-  for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
-    if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
-  }
-  if (classify_holes) {
-    internal::FillHolesByClass(
-        result.disparity, internal::OccludedInvalidPixels(result.disparity, ws->right_disparity));
-  }
-  // Also what the classes leave: pixels that no direction reaches.
-  if (o.fill_holes) internal::FillHolesScanline(result.disparity);
-  // Under slant hypotheses the median follows the fusion (Run).
-  if (o.guided_median_radius > 0 && o.slant_hypotheses.empty()) {
-    GuidedMedian(left, g8_l, o, threads, {0.0f}, nullptr, &result.disparity);
+    internal::FilterSpeckles(result.disparity, o_.speckle_size, o_.speckle_range, &ws_->speckle);
+    for (std::size_t i = 0; i < result.disparity.data.size(); ++i) {
+      if (std::isnan(result.disparity.data[i])) result.confidence.data[i] = 0.0f;
+    }
+    if (classify_holes_) {
+      internal::FillHolesByClass(result.disparity, internal::OccludedInvalidPixels(
+                                                       result.disparity, ws_->right_disparity));
+    }
+    // Also what the classes leave: pixels that no direction reaches.
+    if (o_.fill_holes) internal::FillHolesScanline(result.disparity);
+    // Under slant hypotheses the median follows the fusion (Run).
+    if (o_.guided_median_radius > 0 && o_.slant_hypotheses.empty()) {
+      GuidedMedian(left_, ws_->g8_l, o_, threads_, {0.0f}, nullptr, &result.disparity);
+    }
   }
 
-  std::size_t valid = 0;
-  for (float v : result.disparity.data) valid += std::isfinite(v) ? 1 : 0;
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  result.stats.seconds = seconds;
-  result.stats.mde_per_second = static_cast<double>(w) * h * nd / std::max(seconds, 1e-9) / 1e6;
-  result.stats.valid_fraction = static_cast<double>(valid) / (static_cast<double>(w) * h);
-  result.stats.volume_bytes = static_cast<std::int64_t>(w) * h * stride * 2;
-  result.stats.isa = k.name;
-  result.stats.prepare_seconds = std::chrono::duration<double>(t_prepared - t0).count();
-  result.stats.aggregate_seconds = std::chrono::duration<double>(t_aggregated - t_prepared).count();
-  result.stats.postprocess_seconds =
-      seconds - result.stats.prepare_seconds - result.stats.aggregate_seconds;
-  result.stats.threads = threads;
-  return result;
+  void FillStats(Clock::time_point t0, Clock::time_point t_prepared,
+                 Clock::time_point t_aggregated) {
+    std::size_t valid = 0;
+    for (float v : result_.disparity.data) valid += std::isfinite(v) ? 1 : 0;
+    const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    SgmStats& stats = result_.stats;
+    stats.seconds = seconds;
+    stats.mde_per_second = static_cast<double>(w_) * h_ * nd_ / std::max(seconds, 1e-9) / 1e6;
+    stats.valid_fraction = static_cast<double>(valid) / (static_cast<double>(w_) * h_);
+    stats.volume_bytes = static_cast<std::int64_t>(w_) * h_ * stride_ * 2;
+    stats.isa = k_.name;
+    stats.prepare_seconds = std::chrono::duration<double>(t_prepared - t0).count();
+    stats.aggregate_seconds = std::chrono::duration<double>(t_aggregated - t_prepared).count();
+    stats.postprocess_seconds = seconds - stats.prepare_seconds - stats.aggregate_seconds;
+    stats.threads = threads_;
+  }
+
+  const Image& left_;
+  const Image& right_;
+  const SgmOptions& o_;
+  const DisparityGradientPrior* prior_;
+  const float slant_;
+  internal::SgmWorkspace* ws_;
+  FloatImage* energy_;
+  const bool has_prior_;
+  const internal::KernelTable& k_;
+  const int w_, h_, nd_, stride_, threads_;
+  const bool bt_, classify_holes_, need_right_;
+  std::vector<std::uint16_t> pixel_lut_, p2_lut_;
+  std::uint16_t border_cost_ = 0, pad_cost_ = 0;
+  int ngroups_ = 0;
+  bool narrow_ = false;
+  SgmResult result_;
+  FloatImage* finished_ = nullptr;  // where rows are finished: result_ or the median's input
+  std::unique_ptr<std::atomic<int>[]> row_final_, median_claimed_, row_lock_;
+  std::vector<int> row_count_;
+};
+
+SgmResult RunOnce(const Image& left, const Image& right, const SgmOptions& o,
+                  const DisparityGradientPrior* prior, float slant, internal::SgmWorkspace* ws,
+                  FloatImage* energy = nullptr) {
+  return SgmRun(left, right, o, prior, slant, ws, energy).Run();
 }
 
 // Mean of v over the (2r+1)² square around every pixel (clipped at the
