@@ -368,20 +368,111 @@ void FillHolesByClass(FloatImage& d, const std::vector<std::uint8_t>& occluded) 
   }
 }
 
+namespace {
+
+// Samples are binned by disparity (1/64 px bins, in value order): the bin
+// holding the median is found from the bin weights, and only its few
+// samples are sorted. The result is the weighted median of a full sort at a
+// fraction of its cost.
+constexpr float kBinsPerPixel = 64;
+// Every second row and column of the window: a quarter of the work, and on
+// the shared Middlebury pairs as accurate as the full window.
+constexpr int kSampleStep = 2;
+
+// One window's samples (every kSampleStep-th row and column, even offsets
+// from the centre): bin, colour weight against the centre (0 for an invalid
+// sample, which sits in bin 0) and disparity; returns how many. Branch-free,
+// since whether a sample is valid does not follow a pattern.
+inline int GatherWindow(const FloatImage& src, const GuidedMedianGuide& guide, int radius, int x,
+                        int y, int band_begin, const std::int32_t* bin_of, const float* weight_of,
+                        std::int32_t* sample_bin, float* sample_weight, float* sample_value) {
+  const int w = src.width, h = src.height, c = guide.channels, step = guide.pixel_stride;
+  // The first row and column at or inside the border with the centre's parity.
+  const int y0 = y - std::min(y, radius) / kSampleStep * kSampleStep;
+  const int y1 = std::min(h - 1, y + radius);
+  const int x0 = x - std::min(x, radius) / kSampleStep * kSampleStep;
+  const int x1 = std::min(w - 1, x + radius);
+  const std::uint8_t* centre = guide.pixels + (static_cast<std::size_t>(y) * w + x) * step;
+  int n = 0;
+  for (int yy = y0; yy <= y1; yy += kSampleStep) {
+    const std::int32_t* brow = bin_of + static_cast<std::size_t>(yy - band_begin) * w;
+    const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
+    const std::uint8_t* grow = guide.pixels + static_cast<std::size_t>(yy) * w * step;
+    for (int xx = x0; xx <= x1; xx += kSampleStep, ++n) {
+      const std::uint8_t* p = grow + xx * step;
+      int diff = 0;
+      for (int k = 0; k < c; ++k) diff = std::max(diff, std::abs(p[k] - centre[k]));
+      const int bin = brow[xx];
+      sample_bin[n] = std::max(bin, 0);
+      sample_weight[n] = bin < 0 ? 0.0f : weight_of[diff];
+      sample_value[n] = drow[xx];
+    }
+  }
+  return n;
+}
+
+// The weighted median of n gathered samples: the bin where the running
+// weight reaches half, then a sort of that bin's samples only (`centre`, the
+// window's own value, when that bin holds none). Leaves bin_weight all zero
+// for the next window.
+inline float MedianOfSamples(float centre, int n, int bins, const std::int32_t* sample_bin,
+                             const float* sample_weight, const float* sample_value,
+                             double* bin_weight, std::vector<std::pair<float, float>>* in_bin) {
+  double total = 0;
+  int first_bin = bins, last_bin = 0;
+  for (int k = 0; k < n; ++k) {
+    bin_weight[sample_bin[k]] += sample_weight[k];
+    total += sample_weight[k];
+    const bool valid = sample_weight[k] > 0;
+    first_bin = std::min(first_bin, valid ? sample_bin[k] : bins);
+    last_bin = std::max(last_bin, sample_bin[k]);
+  }
+  first_bin = std::min(first_bin, last_bin);
+  const double half = 0.5 * total;
+  double below = 0;
+  int median_bin = last_bin;
+  for (int b = first_bin; b <= last_bin; ++b) {
+    if (below + bin_weight[b] >= half) {
+      median_bin = b;
+      break;
+    }
+    below += bin_weight[b];
+  }
+  bin_weight[0] = 0;
+  for (int b = first_bin; b <= last_bin; ++b) bin_weight[b] = 0;
+  in_bin->resize(n);
+  std::pair<float, float>* candidates = in_bin->data();
+  int m = 0;
+  float bin_lo = INFINITY, bin_hi = -INFINITY;
+  for (int k = 0; k < n; ++k) {
+    candidates[m] = {sample_value[k], sample_weight[k]};
+    const bool take = sample_bin[k] == median_bin && sample_weight[k] > 0;
+    bin_lo = take ? std::min(bin_lo, sample_value[k]) : bin_lo;
+    bin_hi = take ? std::max(bin_hi, sample_value[k]) : bin_hi;
+    m += take ? 1 : 0;
+  }
+  // After the median and the hole filling, the bin often holds one value
+  // only: then it is the answer, without sorting.
+  if (bin_lo == bin_hi) return bin_lo;
+  std::sort(candidates, candidates + m);
+  double acc = below;
+  float out = centre;
+  for (int k = 0; k < m; ++k) {
+    acc += candidates[k].second;
+    out = candidates[k].first;
+    if (acc >= half) break;
+  }
+  return out;
+}
+
+}  // namespace
+
 void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& guide, int radius,
                               double sigma, int row_begin, int row_end, FloatImage* dst,
                               GuidedMedianScratch* scratch, const std::uint8_t* centres) {
-  const int w = src.width, h = src.height, c = guide.channels, step = guide.pixel_stride;
+  const int w = src.width, h = src.height;
   float weight_of[256];
   for (int i = 0; i < 256; ++i) weight_of[i] = static_cast<float>(std::exp(-i / sigma));
-  // Samples are binned by disparity (1/64 px bins, in value order): the bin
-  // holding the median is found from the bin weights, and only its few
-  // samples are sorted. The result is the weighted median of a full sort at
-  // a fraction of its cost.
-  constexpr float kBinsPerPixel = 64;
-  // Every second row and column of the window: a quarter of the work, and
-  // on the shared Middlebury pairs as accurate as the full window.
-  constexpr int kSampleStep = 2;
   float lowest = INFINITY, highest = -INFINITY;
   for (float v : src.data) {
     if (std::isnan(v)) continue;
@@ -412,90 +503,21 @@ void GuidedWeightedMedianRows(const FloatImage& src, const GuidedMedianGuide& gu
           std::isnan(v) ? -1 : static_cast<std::int32_t>((v - lowest) * kBinsPerPixel);
     }
   }
-  std::vector<std::pair<float, float>>& in_bin = scratch->in_bin;
-  // One window's samples; branch-free loops over them, since whether a
-  // sample is valid or in the median's bin does not follow a pattern.
   const int max_samples = (radius / kSampleStep * 2 + 1) * (radius / kSampleStep * 2 + 1);
   scratch->sample_bin.resize(max_samples);
   scratch->sample_weight.resize(max_samples);
   scratch->sample_value.resize(max_samples);
-  std::int32_t* sample_bin = scratch->sample_bin.data();
-  float* sample_weight = scratch->sample_weight.data();
-  float* sample_value = scratch->sample_value.data();
   for (int y = row_begin; y < row_end; ++y) {
-    // Even offsets from the centre only: the first row and column at or
-    // inside the border with the centre's parity.
-    const int y0 = y - std::min(y, radius) / kSampleStep * kSampleStep;
-    const int y1 = std::min(h - 1, y + radius);
     for (int x = 0; x < w; ++x) {
       if (centres != nullptr && centres[static_cast<std::size_t>(y) * w + x] == 0) continue;
       float& out = dst->at(x, y);
       out = src.at(x, y);
       if (std::isnan(out)) continue;
-      const int x0 = x - std::min(x, radius) / kSampleStep * kSampleStep;
-      const int x1 = std::min(w - 1, x + radius);
-      const std::uint8_t* centre = guide.pixels + (static_cast<std::size_t>(y) * w + x) * step;
-      int n = 0;
-      for (int yy = y0; yy <= y1; yy += kSampleStep) {
-        const std::int32_t* brow = &bin_of[static_cast<std::size_t>(yy - band_begin) * w];
-        const float* drow = &src.data[static_cast<std::size_t>(yy) * w];
-        const std::uint8_t* grow = guide.pixels + static_cast<std::size_t>(yy) * w * step;
-        for (int xx = x0; xx <= x1; xx += kSampleStep, ++n) {
-          const std::uint8_t* p = grow + xx * step;
-          int diff = 0;
-          for (int k = 0; k < c; ++k) diff = std::max(diff, std::abs(p[k] - centre[k]));
-          const int bin = brow[xx];
-          // An invalid sample weighs nothing and sits in bin 0.
-          sample_bin[n] = std::max(bin, 0);
-          sample_weight[n] = bin < 0 ? 0.0f : weight_of[diff];
-          sample_value[n] = drow[xx];
-        }
-      }
-      double total = 0;
-      int first_bin = bins, last_bin = 0;
-      for (int k = 0; k < n; ++k) {
-        bin_weight[sample_bin[k]] += sample_weight[k];
-        total += sample_weight[k];
-        const bool valid = sample_weight[k] > 0;
-        first_bin = std::min(first_bin, valid ? sample_bin[k] : bins);
-        last_bin = std::max(last_bin, sample_bin[k]);
-      }
-      first_bin = std::min(first_bin, last_bin);
-      const double half = 0.5 * total;
-      double below = 0;
-      int median_bin = last_bin;
-      for (int b = first_bin; b <= last_bin; ++b) {
-        if (below + bin_weight[b] >= half) {
-          median_bin = b;
-          break;
-        }
-        below += bin_weight[b];
-      }
-      bin_weight[0] = 0;
-      for (int b = first_bin; b <= last_bin; ++b) bin_weight[b] = 0;
-      in_bin.resize(n);
-      int m = 0;
-      float bin_lo = INFINITY, bin_hi = -INFINITY;
-      for (int k = 0; k < n; ++k) {
-        in_bin[m] = {sample_value[k], sample_weight[k]};
-        const bool take = sample_bin[k] == median_bin && sample_weight[k] > 0;
-        bin_lo = take ? std::min(bin_lo, sample_value[k]) : bin_lo;
-        bin_hi = take ? std::max(bin_hi, sample_value[k]) : bin_hi;
-        m += take ? 1 : 0;
-      }
-      // After the median and the hole filling, the bin often holds one value
-      // only: then it is the answer, without sorting.
-      if (bin_lo == bin_hi) {
-        out = bin_lo;
-        continue;
-      }
-      std::sort(in_bin.begin(), in_bin.begin() + m);
-      double acc = below;
-      for (int k = 0; k < m; ++k) {
-        acc += in_bin[k].second;
-        out = in_bin[k].first;
-        if (acc >= half) break;
-      }
+      const int n = GatherWindow(src, guide, radius, x, y, band_begin, bin_of.data(), weight_of,
+                                 scratch->sample_bin.data(), scratch->sample_weight.data(),
+                                 scratch->sample_value.data());
+      out = MedianOfSamples(out, n, bins, scratch->sample_bin.data(), scratch->sample_weight.data(),
+                            scratch->sample_value.data(), bin_weight.data(), &scratch->in_bin);
     }
   }
 }
