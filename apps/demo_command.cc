@@ -191,41 +191,23 @@ reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_d
   return s;
 }
 
-void RunDemo(const DemoArgs& args) {
-  const std::vector<std::string> presets = scenes::ScenePresetNames();
-  const bool preset = std::find(presets.begin(), presets.end(), args.scene) != presets.end();
+// Refuses bad arguments before any work; returns the final
+// reconstructions' slant hypotheses.
+std::vector<float> CheckDemoArgs(const DemoArgs& args, bool preset) {
   if (!preset && !fs::is_regular_file(args.scene)) {
     throw BadInputError("--scene " + args.scene +
                         ": neither a preset (block, tower) nor a mesh file");
   }
   if (args.budget_s < 0) throw BadInputError("--budget-s must be positive (0 = the default)");
   const std::vector<float> slants = ParseSlants(args.slants, "--slants");
-  {
-    reconstruction::MvsOptions check;  // refuses bad slants before any work
-    check.sgm.slant_hypotheses = slants;
-    check.Check();
-  }
-  const auto run_start = std::chrono::steady_clock::now();
-  const DemoSize size = SizeFor(args);
-  const fs::path dir(args.output);
-  Stages stages;
-  DemoReportInput report;
-  report.scene_name = args.scene;
-  report.command = args.command;
-  report.machine = DescribeMachine();
-  report.threads = args.threads;
+  reconstruction::MvsOptions check;  // refuses bad slants before any work
+  check.sgm.slant_hypotheses = slants;
+  check.Check();
+  return slants;
+}
 
-  // 1. The scene and the first flight: an orbit that sees facades and roofs.
-  // A mesh file is checked as `plan` checks one before any folder is made.
-  auto t = std::chrono::steady_clock::now();
-  const scenes::Scene scene = LoadDemoScene(args, preset);
-  MakeDirectories(dir.string());
-  const std::string scene_path = (dir / "scene.ply").string();
-  scenes::WriteMesh(scene.mesh, scene_path);
-  scenes::WriteSceneInfo(scene, scenes::SceneInfoPathFor(scene_path));
-  report.scene_mesh_path = scene_path;
-  stages.Begin("first flight: orbit over the " + scene.name + " scene (" +
-               std::to_string(scene.mesh.triangles.size()) + " triangles)");
+// The first flight: one orbit ring that sees facades and roofs.
+scenes::FlightPlan FirstFlightPlan(const scenes::Scene& scene, const DemoSize& size) {
   scenes::FlightPlan first_base;
   first_base.camera = scenes::CameraPreset("p4pro");
   first_base.georeference = scene.georeference;
@@ -235,117 +217,205 @@ void RunDemo(const DemoArgs& args) {
   orbit.rings = {planner::OrbitRing{
       radius, altitude, -scenes::RadToDeg(std::atan2(altitude - scene.max_height_m / 3, radius))}};
   orbit.photo_every_deg = size.first_orbit_step_deg;
-  const scenes::FlightPlan first_plan = planner::MakeOrbitPlan(orbit, first_base);
-  const fs::path first_dir = dir / "first_flight";
-  const fs::path coarse_dir = dir / "coarse";
-  drone_io::SimulatorOptions sim;
-  sim.render.threads = args.threads;
-  sim.render.seed = args.seed;
-  sim.image_width = size.first_photo_width;
-  reconstruction::ReconstructionSummary coarse;
-  const bool reuse = args.reuse_coarse && fs::is_regular_file(coarse_dir / "summary.json") &&
-                     fs::is_regular_file(coarse_dir / "coarse.ply");
-  if (reuse) {
-    // The same scene and seed's first flight, made by an earlier run here.
-    coarse = ReadCoarseSummary(coarse_dir);
-    std::printf("  reusing %s (from an earlier run of this scene and seed)\n", coarse_dir.c_str());
-    stages.Begin("coarse mesh: reused");
-  } else {
-    MakeDirectories(first_dir.string());
-    scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
-    const drone_io::SimulationSummary first =
-        drone_io::SimulateFlight(scene, first_plan, sim, first_dir.string(), ProgressBar());
-    std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim.image_width,
-                first.seconds, first.images_dir.c_str());
-    report.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
+  return planner::MakeOrbitPlan(orbit, first_base);
+}
 
-    // 2. The coarse mesh: COLMAP poses georegistered to the photos' GPS, as
-    // with a real first flight.
-    stages.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
-    t = std::chrono::steady_clock::now();
-    reconstruction::ReconstructOptions coarse_options;
-    std::printf("  %s\n", UsePhotoPriors(first.images_dir, coarse_dir.string(), scene.georeference,
-                                         &coarse_options)
-                              .c_str());
-    // Rendered photos have an exact pinhole: EXIF's intrinsics stay fixed.
-    coarse_options.colmap.camera_model = "PINHOLE";
-    coarse_options.colmap.refine_intrinsics = false;
-    coarse_options.max_image_size = size.coarse_image_size;
-    coarse_options.colmap.max_num_features = size.max_features;
-    coarse_options.colmap.spatial_max_neighbors =
-        10;  // GPS neighbours: faster, as good on an orbit
-    coarse_options.colmap.threads = args.threads;
-    coarse_options.mvs.threads = args.threads;
-    coarse_options.fusion.pixel_step = 2;
-    coarse_options.meshing.target_faces = 100000;
-    coarse_options.free_space_map = true;
-    coarse = reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), coarse_options,
-                                         ProgressBar());
-    report.shared_timings.push_back({"coarse mesh", Seconds(t)});
-  }
-  const std::string coarse_path = (coarse_dir / "coarse.ply").string();
-  const scenes::Mesh coarse_mesh = scenes::ReadMesh(reuse ? coarse_path : coarse.mesh_path);
-  if (!reuse) scenes::WriteMesh(coarse_mesh, coarse_path);
-  report.coarse_mesh_path = coarse_path;
-  std::printf("  %d of %d photos registered, %ld faces -> %s\n", coarse.registered, coarse.photos,
-              coarse.mesh_faces, coarse_path.c_str());
+// The coarse stage's reconstruction: COLMAP poses georegistered to the
+// photos' GPS, as with a real first flight, and the free-space map.
+reconstruction::ReconstructOptions CoarseOptions(const DemoArgs& args, const DemoSize& size,
+                                                 const std::string& images_dir,
+                                                 const std::string& coarse_dir,
+                                                 const scenes::Georeference& georeference) {
+  reconstruction::ReconstructOptions o;
+  std::printf("  %s\n", UsePhotoPriors(images_dir, coarse_dir, georeference, &o).c_str());
+  // Rendered photos have an exact pinhole: EXIF's intrinsics stay fixed.
+  o.colmap.camera_model = "PINHOLE";
+  o.colmap.refine_intrinsics = false;
+  o.max_image_size = size.coarse_image_size;
+  o.colmap.max_num_features = size.max_features;
+  o.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit
+  o.colmap.threads = args.threads;
+  o.mvs.threads = args.threads;
+  o.fusion.pixel_step = 2;
+  o.meshing.target_faces = 100000;
+  o.free_space_map = true;
+  return o;
+}
 
-  // 3. Plans on the coarse mesh: optimized, orbit and grid at one budget.
-  stages.Begin("plans on the coarse mesh at a " + std::to_string(static_cast<int>(size.budget_s)) +
-               " s budget: optimized, orbit, grid");
-  t = std::chrono::steady_clock::now();
-  planner::PlannerOptions plan_options;
-  plan_options.budget_s = size.budget_s;
-  plan_options.sample_count = size.samples;
-  plan_options.candidate_count = size.candidates;
-  plan_options.ilp_time_limit_s = size.ilp_time_s;
-  plan_options.threads = args.threads;
-  plan_options.seed = args.seed;
+// The demo's planner: stereo strips under capped coverage.
+planner::PlannerOptions DemoPlannerOptions(const DemoArgs& args, const DemoSize& size) {
+  planner::PlannerOptions o;
+  o.budget_s = size.budget_s;
+  o.sample_count = size.samples;
+  o.candidate_count = size.candidates;
+  o.ilp_time_limit_s = size.ilp_time_s;
+  o.threads = args.threads;
+  o.seed = args.seed;
   // The photos feed multi-view stereo, which gives a pixel a depth only where
   // a reference photo and two sources agree: each candidate view is a strip
   // of three photos 5 degrees apart, credited with what all three see, and a
   // sample counts at most six direction bins (about two strips' worth), so
   // the budget goes to surface no strip has reconstructed yet. Measured in
   // the closed loop (README, "Stereo strips").
-  plan_options.strip_photos = 3;
-  plan_options.strip_angle_deg = 5;
-  plan_options.sample_bin_cap = 6;
-  plan_options.views_per_bin = 1;
-  plan_options.hemisphere_bins = 32;
+  o.strip_photos = 3;
+  o.strip_angle_deg = 5;
+  o.sample_bin_cap = 6;
+  o.views_per_bin = 1;
+  o.hemisphere_bins = 32;
   if (!args.planner_config.empty())
-    plan_options = planner::PlannerOptionsFromJson(ReadText(args.planner_config),
-                                                   args.planner_config, plan_options);
-  plan_options.Check();
-  // The first flight's free space: the plans fly only where it saw empty air.
-  std::optional<scenes::FreeSpaceMap> free_space;
-  if (!args.no_free_space && !coarse.free_space_path.empty()) {
-    free_space = scenes::FreeSpaceMap::Read(coarse.free_space_path);
-    const auto& v = coarse.free_space->volumes;
-    std::printf(
-        "  free space %s (%.2f m voxels): %.0f m3 free, %.0f occupied, %.0f unknown in the site's "
-        "box\n",
-        coarse.free_space_path.c_str(), coarse.free_space->resolution_m, v.free_m3, v.occupied_m3,
-        v.unknown_m3);
+    o = planner::PlannerOptionsFromJson(ReadText(args.planner_config), args.planner_config, o);
+  o.Check();
+  return o;
+}
+
+// A strategy's photo set: reconstructed with the simulator's poses (as with
+// RTK).
+reconstruction::ReconstructOptions FinalOptions(const DemoArgs& args, const DemoSize& size,
+                                                const std::vector<float>& slants,
+                                                const std::string& flight_dir) {
+  reconstruction::ReconstructOptions o;
+  o.known_poses_dir = (fs::path(flight_dir) / "true" / "sparse").string();
+  o.colmap.max_num_features = size.max_features;
+  // With poses known, sparse points only bound each pair's disparities and
+  // guide view selection: SIFT at the photos' own size (not doubled) does
+  // that at 0.6 times the sparse stage's time, at the same F.
+  o.colmap.sift_first_octave = 0;
+  o.colmap.threads = args.threads;
+  o.mvs.threads = args.threads;
+  o.mvs.sgm.slant_hypotheses = slants;
+  o.meshing.target_faces = size.target_faces;
+  o.meshing.max_points = size.max_mesh_points;
+  o.fusion.pixel_step = size.fusion_step;
+  o.colmap.known_pose_neighbors = size.known_pose_neighbors;
+  return o;
+}
+
+// One run of the demo, stage by stage; each stage's results stay here for
+// the next and for the report.
+class DemoRun {
+ public:
+  explicit DemoRun(const DemoArgs& args)
+      : args_(args), size_(SizeFor(args)), dir_(args.output), run_start_(Clock::now()) {
+    const std::vector<std::string> presets = scenes::ScenePresetNames();
+    preset_ = std::find(presets.begin(), presets.end(), args.scene) != presets.end();
+    slants_ = CheckDemoArgs(args, preset_);
+    report_.scene_name = args.scene;
+    report_.command = args.command;
+    report_.machine = DescribeMachine();
+    report_.threads = args.threads;
   }
-  planner::Planner planner(coarse_mesh, plan_options, ProgressBar(),
-                           free_space ? &*free_space : nullptr);
-  const std::vector<std::string> strategies = {"optimized", "orbit", "grid"};
-  std::vector<scenes::FlightPlan> plans;
-  for (const std::string& strategy : strategies) {
-    const auto plan_start = std::chrono::steady_clock::now();
+
+  void Run() {
+    FirstFlightAndCoarseMesh();
+    Plan();
+    CheckAgainstTheTruth();
+    if (args_.plans_only) {
+      WritePlansSummary();
+      ApplySafetyGate(report_.strategies, args_.allow_unsafe);
+      return;
+    }
+    ExportMissions();
+    ChooseTolerances();
+    Fly();
+    ReconstructEach();
+    Evaluate();
+    WriteReport();
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  // 1-2. The scene (a mesh file is checked as `plan` checks one before any
+  // folder is made), the first flight over it and the coarse mesh from its
+  // photos, or an earlier run's coarse stage with --reuse-coarse.
+  void FirstFlightAndCoarseMesh() {
+    auto t = Clock::now();
+    scene_ = LoadDemoScene(args_, preset_);
+    MakeDirectories(dir_.string());
+    const std::string scene_path = (dir_ / "scene.ply").string();
+    scenes::WriteMesh(scene_.mesh, scene_path);
+    scenes::WriteSceneInfo(scene_, scenes::SceneInfoPathFor(scene_path));
+    report_.scene_mesh_path = scene_path;
+    stages_.Begin("first flight: orbit over the " + scene_.name + " scene (" +
+                  std::to_string(scene_.mesh.triangles.size()) + " triangles)");
+    const scenes::FlightPlan first_plan = FirstFlightPlan(scene_, size_);
+    const fs::path first_dir = dir_ / "first_flight";
+    const fs::path coarse_dir = dir_ / "coarse";
+    sim_.render.threads = args_.threads;
+    sim_.render.seed = args_.seed;
+    sim_.image_width = size_.first_photo_width;
+    reuse_ = args_.reuse_coarse && fs::is_regular_file(coarse_dir / "summary.json") &&
+             fs::is_regular_file(coarse_dir / "coarse.ply");
+    if (reuse_) {
+      // The same scene and seed's first flight, made by an earlier run here.
+      coarse_ = ReadCoarseSummary(coarse_dir);
+      std::printf("  reusing %s (from an earlier run of this scene and seed)\n",
+                  coarse_dir.c_str());
+      stages_.Begin("coarse mesh: reused");
+    } else {
+      MakeDirectories(first_dir.string());
+      scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
+      const drone_io::SimulationSummary first =
+          drone_io::SimulateFlight(scene_, first_plan, sim_, first_dir.string(), ProgressBar());
+      std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim_.image_width,
+                  first.seconds, first.images_dir.c_str());
+      report_.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
+      stages_.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
+      t = Clock::now();
+      const reconstruction::ReconstructOptions options =
+          CoarseOptions(args_, size_, first.images_dir, coarse_dir.string(), scene_.georeference);
+      coarse_ = reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), options,
+                                            ProgressBar());
+      report_.shared_timings.push_back({"coarse mesh", Seconds(t)});
+    }
+    const std::string coarse_path = (coarse_dir / "coarse.ply").string();
+    coarse_mesh_ = scenes::ReadMesh(reuse_ ? coarse_path : coarse_.mesh_path);
+    if (!reuse_) scenes::WriteMesh(coarse_mesh_, coarse_path);
+    report_.coarse_mesh_path = coarse_path;
+    std::printf("  %d of %d photos registered, %ld faces -> %s\n", coarse_.registered,
+                coarse_.photos, coarse_.mesh_faces, coarse_path.c_str());
+  }
+
+  // 3. Plans on the coarse mesh: optimized, orbit and grid at one budget,
+  // each flying only where the first flight saw empty air, and each one's
+  // predicted recall.
+  void Plan() {
+    stages_.Begin("plans on the coarse mesh at a " +
+                  std::to_string(static_cast<int>(size_.budget_s)) +
+                  " s budget: optimized, orbit, grid");
+    const auto t = Clock::now();
+    plan_options_ = DemoPlannerOptions(args_, size_);
+    if (!args_.no_free_space && !coarse_.free_space_path.empty()) {
+      free_space_ = scenes::FreeSpaceMap::Read(coarse_.free_space_path);
+      const auto& v = coarse_.free_space->volumes;
+      std::printf(
+          "  free space %s (%.2f m voxels): %.0f m3 free, %.0f occupied, %.0f unknown in the "
+          "site's box\n",
+          coarse_.free_space_path.c_str(), coarse_.free_space->resolution_m, v.free_m3,
+          v.occupied_m3, v.unknown_m3);
+    }
+    planner_ = std::make_unique<planner::Planner>(coarse_mesh_, plan_options_, ProgressBar(),
+                                                  free_space_ ? &*free_space_ : nullptr);
+    for (const std::string& strategy : kStrategies) PlanOne(strategy);
+    PredictRecall();
+    report_.shared_timings.push_back({"planning", Seconds(t)});
+  }
+
+  void PlanOne(const std::string& strategy) {
+    const auto plan_start = Clock::now();
     planner::PlannerSummary summary;
-    scenes::FlightPlan plan = planner.Plan(strategy, &summary);
-    plan.georeference = scene.georeference;
-    const fs::path strategy_dir = dir / strategy;
+    scenes::FlightPlan plan = planner_->Plan(strategy, &summary);
+    plan.georeference = scene_.georeference;
+    const fs::path strategy_dir = dir_ / strategy;
     MakeDirectories(strategy_dir.string());
     const std::string plan_path = (strategy_dir / "plan.json").string();
     if (!summary.verify.safe())
       throw Error("the " + strategy + " plan failed verification; not written");
     scenes::WriteFlightPlan(plan, plan_path);
-    WritePlanReport(planner, plan, summary, (strategy_dir / "plan_report").string());
+    WritePlanReport(*planner_, plan, summary, (strategy_dir / "plan_report").string());
     StrategyResult result;
     result.name = strategy;
-    result.budget_s = size.budget_s;
+    result.budget_s = size_.budget_s;
     result.flight_time_s = plan.summary.duration_s;
     result.path_length_m = plan.summary.length_m;
     result.photos = plan.CaptureCount();
@@ -354,248 +424,277 @@ void RunDemo(const DemoArgs& args) {
     result.plan_path = plan_path;
     result.plan_report_dir = (strategy_dir / "plan_report").string();
     result.checked_against = summary.checked_against;
-    result.margin_m = plan_options.margin_m;
+    result.margin_m = plan_options_.margin_m;
     result.timings.push_back({"plan", Seconds(plan_start)});
     std::printf("  %-9s %3d photos, %5.0f s of %.0f s, coverage %.0f m2 (%.1f %% of reachable)\n",
-                strategy.c_str(), result.photos, result.flight_time_s, size.budget_s,
+                strategy.c_str(), result.photos, result.flight_time_s, size_.budget_s,
                 result.coverage_m2, 100 * result.coverage_fraction);
-    report.strategies.push_back(result);
-    plans.push_back(plan);
+    report_.strategies.push_back(result);
+    plans_.push_back(plan);
   }
-  {
-    // Predicted before any of them flies, over what any of them sees.
+
+  // Predicted before any of them flies, over what any of them sees.
+  void PredictRecall() {
     std::vector<std::vector<scenes::Pose>> photo_sets;
-    for (const auto& plan : plans) {
+    for (const auto& plan : plans_) {
       photo_sets.emplace_back();
       for (const auto& w : plan.waypoints)
         if (w.capture) photo_sets.back().push_back(w.CameraPose());
     }
     const std::vector<double> predicted =
-        planner::PredictRecall(planner.model(), photo_sets, planner::ReconstructabilityOptions());
-    for (size_t i = 0; i < plans.size(); ++i) {
-      report.strategies[i].predicted_recall = predicted[i];
-      std::printf("  %-9s predicted recall %.3f\n", strategies[i].c_str(), predicted[i]);
+        planner::PredictRecall(planner_->model(), photo_sets, planner::ReconstructabilityOptions());
+    for (size_t i = 0; i < plans_.size(); ++i) {
+      report_.strategies[i].predicted_recall = predicted[i];
+      std::printf("  %-9s predicted recall %.3f\n", kStrategies[i].c_str(), predicted[i]);
     }
   }
-  report.shared_timings.push_back({"planning", Seconds(t)});
 
   // Each plan against the true scene: what a real flight would have risked
   // (the plans were made on the coarse mesh and the first flight's map).
-  planner::VerifierOptions verifier;
-  verifier.margin_m = plan_options.margin_m;
-  verifier.alt_min_m = plan_options.alt_min_m;
-  verifier.alt_max_m = plan_options.alt_max_m;
-  scenes::Mesh truth_mesh = scene.mesh;
-  if (!args.truth_obstacle.empty()) {
-    // Something that was not there for the first flight (a crane, a new
-    // mast): the plans are checked against the truth with it.
-    scenes::Mesh obstacle = scenes::ReadMesh(args.truth_obstacle);
-    scenes::ValidateMesh(obstacle, args.truth_obstacle);
-    truth_mesh.Append(obstacle);
-    std::printf("  the true scene is checked with %s added (%zu triangles, not rendered)\n",
-                args.truth_obstacle.c_str(), obstacle.triangles.size());
+  void CheckAgainstTheTruth() {
+    verifier_.margin_m = plan_options_.margin_m;
+    verifier_.alt_min_m = plan_options_.alt_min_m;
+    verifier_.alt_max_m = plan_options_.alt_max_m;
+    scenes::Mesh truth_mesh = scene_.mesh;
+    if (!args_.truth_obstacle.empty()) {
+      // Something that was not there for the first flight (a crane, a new
+      // mast): the plans are checked against the truth with it.
+      scenes::Mesh obstacle = scenes::ReadMesh(args_.truth_obstacle);
+      scenes::ValidateMesh(obstacle, args_.truth_obstacle);
+      truth_mesh.Append(obstacle);
+      std::printf("  the true scene is checked with %s added (%zu triangles, not rendered)\n",
+                  args_.truth_obstacle.c_str(), obstacle.triangles.size());
+    }
+    const scenes::MeshDistance true_distance(truth_mesh);
+    for (size_t i = 0; i < plans_.size(); ++i) {
+      truth_.push_back(planner::VerifyPlan(plans_[i], true_distance, verifier_));
+      report_.strategies[i].true_clearance_m = truth_.back().min_clearance_m;
+      for (const auto& v : truth_.back().violations)
+        report_.strategies[i].truth_violations.push_back(v.message);
+    }
   }
-  const scenes::MeshDistance true_distance(truth_mesh);
-  std::vector<planner::VerifyReport> truth;
-  for (size_t i = 0; i < plans.size(); ++i) {
-    truth.push_back(planner::VerifyPlan(plans[i], true_distance, verifier));
-    report.strategies[i].true_clearance_m = truth.back().min_clearance_m;
-    for (const auto& v : truth.back().violations)
-      report.strategies[i].truth_violations.push_back(v.message);
-  }
-  if (args.plans_only) {
-    nlohmann::json j = {{"scene", args.scene},
-                        {"seed", args.seed},
-                        {"budget_s", size.budget_s},
-                        {"margin_m", plan_options.margin_m},
-                        {"free_space", free_space.has_value()},
-                        {"coarse_reused", reuse}};
+
+  // --plans-only: the plans' check against the truth, as plans_summary.json.
+  void WritePlansSummary() const {
+    nlohmann::json j = {{"scene", args_.scene},
+                        {"seed", args_.seed},
+                        {"budget_s", size_.budget_s},
+                        {"margin_m", plan_options_.margin_m},
+                        {"free_space", free_space_.has_value()},
+                        {"coarse_reused", reuse_}};
     double coarse_seconds = 0;
-    for (const auto& stage : coarse.stages) coarse_seconds += stage.seconds;
+    for (const auto& stage : coarse_.stages) coarse_seconds += stage.seconds;
     j["coarse_seconds"] = coarse_seconds;
-    j["free_space_seconds"] = coarse.free_space ? coarse.free_space->seconds : 0.0;
+    j["free_space_seconds"] = coarse_.free_space ? coarse_.free_space->seconds : 0.0;
     j["strategies"] = nlohmann::json::array();
-    for (size_t i = 0; i < plans.size(); ++i) {
+    for (size_t i = 0; i < plans_.size(); ++i) {
       int unsafe_legs = 0;
-      for (const auto& v : truth[i].violations)
+      for (const auto& v : truth_[i].violations)
         unsafe_legs += v.kind == planner::Violation::Kind::kClearance;
-      const StrategyResult& r = report.strategies[i];
+      const StrategyResult& r = report_.strategies[i];
       j["strategies"].push_back(
           {{"name", r.name},
            {"photos", r.photos},
            {"flight_time_s", r.flight_time_s},
-           {"legs", truth[i].legs_checked},
+           {"legs", truth_[i].legs_checked},
            {"unsafe_legs", unsafe_legs},
-           {"true_clearance_m", truth[i].min_clearance_m},
+           {"true_clearance_m", truth_[i].min_clearance_m},
            {"plan_seconds", r.timings.empty() ? 0.0 : r.timings.front().seconds},
            {"predicted_recall", r.predicted_recall},
            {"checked_against", r.checked_against}});
       std::printf("  %-9s against the true scene: %s", r.name.c_str(),
-                  truth[i].BriefReport().c_str());
+                  truth_[i].BriefReport().c_str());
     }
-    WriteFileAtomically((dir / "plans_summary.json").string(),
+    WriteFileAtomically((dir_ / "plans_summary.json").string(),
                         [&](std::ostream& o) { o << j.dump(2) << "\n"; });
-    std::printf("  %s\n", (dir / "plans_summary.json").c_str());
-    ApplySafetyGate(report.strategies, args.allow_unsafe);
-    return;
+    std::printf("  %s\n", (dir_ / "plans_summary.json").c_str());
   }
 
   // 4. Mission files of the optimized plan, each read back and verified
   // against the coarse mesh with the planner's limits.
-  stages.Begin("mission files of the optimized plan, each read back and verified");
-  t = std::chrono::steady_clock::now();
-  const fs::path mission_dir = dir / "optimized" / "missions";
-  for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
-    drone_io::CheckExport(plans[0], format);
-  }
-  drone_io::ImportOptions read_back;
-  read_back.georeference = scene.georeference;
-  read_back.camera = plans[0].camera;
-  read_back.takeoff_enu = plans[0].home;  // for the formats that do not store it (Litchi)
-  for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
-    // Split parts (Litchi) are flown one after the other, each starting
-    // where the last ended: they are checked joined, as flown.
-    const std::vector<std::string> files =
-        drone_io::ExportMission(plans[0], format, mission_dir.string());
-    scenes::FlightPlan flown;
-    for (const std::string& file : files) {
-      scenes::FlightPlan part = drone_io::ImportMission(file, read_back).plan;
-      if (flown.waypoints.empty()) {
-        flown = std::move(part);
-      } else {
-        flown.waypoints.insert(flown.waypoints.end(), part.waypoints.begin() + 1,
-                               part.waypoints.end());
-      }
+  void ExportMissions() {
+    stages_.Begin("mission files of the optimized plan, each read back and verified");
+    const auto t = Clock::now();
+    const fs::path mission_dir = dir_ / "optimized" / "missions";
+    const scenes::FlightPlan& optimized = plans_[0];
+    for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
+      drone_io::CheckExport(optimized, format);
     }
-    flown.UpdateSummary();
-    const std::string what =
-        files.size() == 1
-            ? files.front()
-            : files.front() + " to " + fs::path(files.back()).filename().string() + " joined";
-    const planner::VerifyReport check =
-        planner::VerifyPlan(flown, planner.distance(), verifier, planner.free_space());
-    std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), what.c_str(),
-                check.BriefReport().c_str());
-    if (!check.safe()) throw Error(what + " read back breaks the planner's limits; see above");
-  }
-  report.shared_timings.push_back({"mission files", Seconds(t)});
-
-  // 5-7. Each plan flown over the true scene, reconstructed with the
-  // simulator's poses (as with RTK) and measured against the truth.
-  const scenes::RayCaster caster(scene.mesh);
-  double gsd_sum = 0;
-  for (const auto& plan : plans) gsd_sum += MeanGsd(plan, size.photo_width, caster);
-  const double gsd = gsd_sum / plans.size();
-  // The headline tolerance is three ground sampling distances, as ETH3D
-  // and Tanks and Temples scale theirs; a finer and two coarser ones beside it.
-  const double headline = std::round(3 * gsd * 100) / 100;
-  report.headline_tau = headline;
-  const std::vector<double> taus = {std::max(0.01, headline / 2), headline, 2 * headline,
-                                    4 * headline};
-
-  stages.Begin("the three plans flown over the true scene");
-  std::vector<std::string> flight_dirs;
-  for (size_t i = 0; i < plans.size(); ++i) {
-    t = std::chrono::steady_clock::now();
-    const fs::path flight_dir = dir / strategies[i] / "flight";
-    sim.image_width = size.photo_width;
-    const drone_io::SimulationSummary flown =
-        drone_io::SimulateFlight(scene, plans[i], sim, flight_dir.string(), ProgressBar());
-    flight_dirs.push_back(flight_dir.string());
-    std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", strategies[i].c_str(),
-                flown.photos, flown.seconds, truth[i].BriefReport().c_str());
-    report.strategies[i].timings.push_back({"simulate", Seconds(t)});
-  }
-
-  stages.Begin(
-      "reconstruction of each photo set (COLMAP triangulation with known poses, SGM stereo, "
-      "fusion, mesh)");
-  std::vector<std::string> models(plans.size());
-  for (size_t i = 0; i < plans.size(); ++i) {
-    StrategyResult& result = report.strategies[i];
-    reconstruction::ReconstructOptions options;
-    options.known_poses_dir = (fs::path(flight_dirs[i]) / "true" / "sparse").string();
-    options.colmap.max_num_features = size.max_features;
-    // With poses known, sparse points only bound each pair's disparities and
-    // guide view selection: SIFT at the photos' own size (not doubled) does
-    // that at 0.6 times the sparse stage's time, at the same F.
-    options.colmap.sift_first_octave = 0;
-    options.colmap.threads = args.threads;
-    options.mvs.threads = args.threads;
-    options.mvs.sgm.slant_hypotheses = slants;
-    options.meshing.target_faces = size.target_faces;
-    options.meshing.max_points = size.max_mesh_points;
-    options.fusion.pixel_step = size.fusion_step;
-    options.colmap.known_pose_neighbors = size.known_pose_neighbors;
-    const fs::path out = dir / strategies[i] / "reconstruction";
-    std::printf("  %s\n", strategies[i].c_str());
-    try {
-      const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
-          (fs::path(flight_dirs[i]) / "images").string(), out.string(), options, ProgressBar());
-      for (const auto& stage : rs.stages) {
-        result.timings.push_back({stage.name, stage.seconds});
-        std::printf("    %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds,
-                    stage.details.c_str());
+    drone_io::ImportOptions read_back;
+    read_back.georeference = scene_.georeference;
+    read_back.camera = optimized.camera;
+    read_back.takeoff_enu = optimized.home;  // for the formats that do not store it (Litchi)
+    for (drone_io::MissionFormat format : drone_io::AllMissionFormats()) {
+      // Split parts (Litchi) are flown one after the other, each starting
+      // where the last ended: they are checked joined, as flown.
+      const std::vector<std::string> files =
+          drone_io::ExportMission(optimized, format, mission_dir.string());
+      scenes::FlightPlan flown;
+      for (const std::string& file : files) {
+        scenes::FlightPlan part = drone_io::ImportMission(file, read_back).plan;
+        if (flown.waypoints.empty()) {
+          flown = std::move(part);
+        } else {
+          flown.waypoints.insert(flown.waypoints.end(), part.waypoints.begin() + 1,
+                                 part.waypoints.end());
+        }
       }
-      models[i] = rs.mesh_path;
-      result.model_path = rs.mesh_path;
-    } catch (const Error& e) {
-      result.failure = std::string("reconstruction: ") + e.what();
-      std::printf("    failed: %s\n", e.what());
+      flown.UpdateSummary();
+      const std::string what =
+          files.size() == 1
+              ? files.front()
+              : files.front() + " to " + fs::path(files.back()).filename().string() + " joined";
+      const planner::VerifyReport check =
+          planner::VerifyPlan(flown, planner_->distance(), verifier_, planner_->free_space());
+      std::printf("  %-8s %s: %s", drone_io::MissionFormatName(format).c_str(), what.c_str(),
+                  check.BriefReport().c_str());
+      if (!check.safe()) throw Error(what + " read back breaks the planner's limits; see above");
+    }
+    report_.shared_timings.push_back({"mission files", Seconds(t)});
+  }
+
+  // The headline tolerance is three ground sampling distances, as ETH3D and
+  // Tanks and Temples scale theirs; a finer and two coarser ones beside it.
+  void ChooseTolerances() {
+    const scenes::RayCaster caster(scene_.mesh);
+    double gsd_sum = 0;
+    for (const auto& plan : plans_) gsd_sum += MeanGsd(plan, size_.photo_width, caster);
+    const double gsd = gsd_sum / plans_.size();
+    headline_ = std::round(3 * gsd * 100) / 100;
+    report_.headline_tau = headline_;
+    taus_ = {std::max(0.01, headline_ / 2), headline_, 2 * headline_, 4 * headline_};
+  }
+
+  // 5. Each plan flown over the true scene.
+  void Fly() {
+    stages_.Begin("the three plans flown over the true scene");
+    for (size_t i = 0; i < plans_.size(); ++i) {
+      const auto t = Clock::now();
+      const fs::path flight_dir = dir_ / kStrategies[i] / "flight";
+      sim_.image_width = size_.photo_width;
+      const drone_io::SimulationSummary flown =
+          drone_io::SimulateFlight(scene_, plans_[i], sim_, flight_dir.string(), ProgressBar());
+      flight_dirs_.push_back(flight_dir.string());
+      std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", kStrategies[i].c_str(),
+                  flown.photos, flown.seconds, truth_[i].BriefReport().c_str());
+      report_.strategies[i].timings.push_back({"simulate", Seconds(t)});
     }
   }
 
-  // Recall counts the true surface that some photo of any of the three
+  // 6. Each photo set reconstructed; a failure is reported, not thrown, so
+  // the others are still measured.
+  void ReconstructEach() {
+    stages_.Begin(
+        "reconstruction of each photo set (COLMAP triangulation with known poses, SGM stereo, "
+        "fusion, mesh)");
+    models_.assign(plans_.size(), "");
+    for (size_t i = 0; i < plans_.size(); ++i) {
+      StrategyResult& result = report_.strategies[i];
+      const reconstruction::ReconstructOptions options =
+          FinalOptions(args_, size_, slants_, flight_dirs_[i]);
+      const fs::path out = dir_ / kStrategies[i] / "reconstruction";
+      std::printf("  %s\n", kStrategies[i].c_str());
+      try {
+        const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
+            (fs::path(flight_dirs_[i]) / "images").string(), out.string(), options, ProgressBar());
+        for (const auto& stage : rs.stages) {
+          result.timings.push_back({stage.name, stage.seconds});
+          std::printf("    %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds,
+                      stage.details.c_str());
+        }
+        models_[i] = rs.mesh_path;
+        result.model_path = rs.mesh_path;
+      } catch (const Error& e) {
+        result.failure = std::string("reconstruction: ") + e.what();
+        std::printf("    failed: %s\n", e.what());
+      }
+    }
+  }
+
+  // 7. Recall counts the true surface that some photo of any of the three
   // flights saw, so the strategies are scored over the same surface.
-  stages.Begin("evaluation against the true scene (tau " + std::to_string(headline) +
-               " m = 3 x GSD)");
-  std::vector<reconstruction::EvaluationView> views;
-  for (const std::string& flight : flight_dirs) {
-    const auto v =
-        reconstruction::EvaluationViewsFromModel((fs::path(flight) / "true" / "sparse").string());
-    views.insert(views.end(), v.begin(), v.end());
-  }
-  reconstruction::EvaluationOptions eval_options;
-  eval_options.taus_m = taus;
-  eval_options.threads = args.threads;
-  for (size_t i = 0; i < plans.size(); ++i) {
-    StrategyResult& result = report.strategies[i];
-    if (models[i].empty()) continue;
-    result.taus = taus;
-    t = std::chrono::steady_clock::now();
-    const scenes::Mesh model = scenes::ReadPointCloud(models[i]);
-    const reconstruction::EvaluationResult eval =
-        reconstruction::Evaluate(scene.mesh, model, views, eval_options);
-    for (const auto& s : eval.scores) {
-      result.precision.push_back(s.precision);
-      result.recall.push_back(s.recall);
-      result.fscore.push_back(s.f_score);
+  void Evaluate() {
+    stages_.Begin("evaluation against the true scene (tau " + std::to_string(headline_) +
+                  " m = 3 x GSD)");
+    std::vector<reconstruction::EvaluationView> views;
+    for (const std::string& flight : flight_dirs_) {
+      const auto v =
+          reconstruction::EvaluationViewsFromModel((fs::path(flight) / "true" / "sparse").string());
+      views.insert(views.end(), v.begin(), v.end());
     }
-    result.error_ply = (dir / strategies[i] / "error.ply").string();
-    scenes::WriteMesh(reconstruction::ErrorColoredPoints(eval, taus.back()), result.error_ply);
-    scenes::WriteMesh(reconstruction::CompletenessColoredPoints(eval, taus.back()),
-                      (dir / strategies[i] / "missing.ply").string());
-    result.timings.push_back({"evaluate", Seconds(t)});
-    const size_t h = 1;  // the headline tau's index
-    std::printf("  %-9s precision %.3f  recall %.3f  F %.3f at %.2f m\n", strategies[i].c_str(),
-                result.precision[h], result.recall[h], result.fscore[h], taus[h]);
+    reconstruction::EvaluationOptions eval_options;
+    eval_options.taus_m = taus_;
+    eval_options.threads = args_.threads;
+    for (size_t i = 0; i < plans_.size(); ++i) {
+      StrategyResult& result = report_.strategies[i];
+      if (models_[i].empty()) continue;
+      result.taus = taus_;
+      const auto t = Clock::now();
+      const scenes::Mesh model = scenes::ReadPointCloud(models_[i]);
+      const reconstruction::EvaluationResult eval =
+          reconstruction::Evaluate(scene_.mesh, model, views, eval_options);
+      for (const auto& s : eval.scores) {
+        result.precision.push_back(s.precision);
+        result.recall.push_back(s.recall);
+        result.fscore.push_back(s.f_score);
+      }
+      result.error_ply = (dir_ / kStrategies[i] / "error.ply").string();
+      scenes::WriteMesh(reconstruction::ErrorColoredPoints(eval, taus_.back()), result.error_ply);
+      scenes::WriteMesh(reconstruction::CompletenessColoredPoints(eval, taus_.back()),
+                        (dir_ / kStrategies[i] / "missing.ply").string());
+      result.timings.push_back({"evaluate", Seconds(t)});
+      const size_t h = 1;  // the headline tau's index
+      std::printf("  %-9s precision %.3f  recall %.3f  F %.3f at %.2f m\n", kStrategies[i].c_str(),
+                  result.precision[h], result.recall[h], result.fscore[h], taus_[h]);
+    }
   }
 
-  stages.Begin("report");
-  report.shared_timings.push_back({"total", Seconds(run_start)});
-  const fs::path report_dir = dir / "report";
-  const DemoReportSummary written = WriteDemoReport(report, report_dir.string());
-  for (const std::string& note : written.notes) std::printf("  note: %s\n", note.c_str());
-  std::printf("  best F-score at %.2f m: %s\n  %s\n  %s\ndone in %.1f min\n", headline,
-              written.winner.empty() ? "a tie or none" : written.winner.c_str(),
-              written.index_html.c_str(), (report_dir / "summary.json").c_str(),
-              Seconds(run_start) / 60);
-  for (const StrategyResult& result : report.strategies) {
-    if (!result.failure.empty())
-      throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
+  // 8. The report; then a failed reconstruction or an unsafe plan fails the
+  // run.
+  void WriteReport() {
+    stages_.Begin("report");
+    report_.shared_timings.push_back({"total", Seconds(run_start_)});
+    const fs::path report_dir = dir_ / "report";
+    const DemoReportSummary written = WriteDemoReport(report_, report_dir.string());
+    for (const std::string& note : written.notes) std::printf("  note: %s\n", note.c_str());
+    std::printf("  best F-score at %.2f m: %s\n  %s\n  %s\ndone in %.1f min\n", headline_,
+                written.winner.empty() ? "a tie or none" : written.winner.c_str(),
+                written.index_html.c_str(), (report_dir / "summary.json").c_str(),
+                Seconds(run_start_) / 60);
+    for (const StrategyResult& result : report_.strategies) {
+      if (!result.failure.empty())
+        throw Error(result.name + ": " + result.failure + " (the report shows the rest)");
+    }
+    ApplySafetyGate(report_.strategies, args_.allow_unsafe);
   }
-  ApplySafetyGate(report.strategies, args.allow_unsafe);
-}
+
+  inline static const std::vector<std::string> kStrategies = {"optimized", "orbit", "grid"};
+
+  const DemoArgs& args_;
+  const DemoSize size_;
+  const fs::path dir_;
+  const Clock::time_point run_start_;
+  bool preset_ = false;
+  std::vector<float> slants_;
+  Stages stages_;
+  DemoReportInput report_;
+  scenes::Scene scene_;
+  drone_io::SimulatorOptions sim_;
+  bool reuse_ = false;
+  reconstruction::ReconstructionSummary coarse_;
+  scenes::Mesh coarse_mesh_;
+  planner::PlannerOptions plan_options_;
+  std::optional<scenes::FreeSpaceMap> free_space_;
+  std::unique_ptr<planner::Planner> planner_;
+  std::vector<scenes::FlightPlan> plans_;
+  planner::VerifierOptions verifier_;
+  std::vector<planner::VerifyReport> truth_;
+  double headline_ = 0;
+  std::vector<double> taus_;
+  std::vector<std::string> flight_dirs_, models_;
+};
+
+void RunDemo(const DemoArgs& args) { DemoRun(args).Run(); }
 
 }  // namespace
 
