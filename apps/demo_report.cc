@@ -21,7 +21,7 @@
 #include "apps/model_pictures.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
-#include "drone_io/xml_lite.h"
+#include "drone_io/xml_tree.h"
 #include "scenes/camera.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"

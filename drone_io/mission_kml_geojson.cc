@@ -11,7 +11,7 @@
 #include "base/number_parsing.h"
 #include "drone_io/geoid.h"
 #include "drone_io/mission_internal.h"
-#include "drone_io/xml_lite.h"
+#include "drone_io/xml_tree.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

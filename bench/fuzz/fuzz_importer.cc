@@ -12,9 +12,8 @@
 
 #include "base/error.h"
 #include "drone_io/mission_format.h"
-#include "drone_io/mission_internal.h"
 #include "drone_io/photo_metadata.h"
-#include "drone_io/xml_lite.h"
+#include "drone_io/xml_tree.h"
 
 #define AEROSCAN_STR2(x) #x
 #define AEROSCAN_STR(x) AEROSCAN_STR2(x)

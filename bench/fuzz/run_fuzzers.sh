@@ -13,11 +13,11 @@ CXX="${FUZZ_CXX:-clang++}"
 mkdir -p "$OUT/obj"
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all"
 CXXFLAGS="-std=c++17 -O1 -g -fno-omit-frame-pointer -Wno-deprecated-declarations -I$ROOT -I/usr/include/eigen3 $(pkg-config --cflags libzip)"
-LIBS="$(pkg-config --libs libzip) -lproj -lGeographicLib -lexiv2 -lfmt"
-SOURCES="drone_io/xml_lite.cc drone_io/mission_format.cc drone_io/mission_mavlink.cc
+LIBS="$(pkg-config --libs libzip) -lproj -lGeographicLib -lexiv2 -lfmt -ltinyxml2"
+SOURCES="drone_io/xml_tree.cc drone_io/mission_format.cc drone_io/mission_mavlink.cc
   drone_io/mission_litchi.cc drone_io/mission_dji_kmz.cc drone_io/mission_kml_geojson.cc
   drone_io/geoid.cc drone_io/photo_metadata.cc scenes/georeference.cc scenes/flight_plan.cc
-  scenes/camera.cc scenes/pose.cc base/atomic_file.cc base/option_check.cc"
+  scenes/camera.cc scenes/pose.cc base/atomic_file.cc base/option_check.cc base/number_parsing.cc"
 OBJS=""
 for src in $SOURCES; do
   obj="$OUT/obj/$(echo "$src" | tr / _).o"

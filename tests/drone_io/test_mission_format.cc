@@ -269,7 +269,7 @@ TEST(MissionFormat, BadInputNamesFileAndPlace) {
   WriteText(dir.File("broken.kml"), "<kml><Document><Placemark>\n<Point>\n</kml>");
   EXPECT_NE(ErrorMessage([&] {
               ImportMission(dir.File("broken.kml"));
-            }).find("broken.kml: line 3: not well-formed XML"),
+            }).find("broken.kml: line 2: not well-formed XML: <Point> is not closed"),
             std::string::npos);
   EXPECT_NE(ErrorMessage([&] {
               ImportMission(dir.File("missing.plan"));

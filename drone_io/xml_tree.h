@@ -1,8 +1,10 @@
-// A small XML reader and writer helpers for the mission formats (KML, DJI
-// WPML). Reads elements, attributes, text and CDATA; skips comments,
-// processing instructions and DOCTYPE. No DTDs, no external entities: a
-// mission file never needs them, and refusing them keeps the reader safe on
-// hostile input (it is fuzzed, see bench/fuzz/).
+// The mission formats' XML (KML, DJI WPML) as a tree of elements, parsed by
+// tinyxml2, and the escaping their writers need. Comments, processing
+// instructions and a plain DOCTYPE are skipped; a DOCTYPE with an internal
+// subset, any entity but the five XML ones, and nesting deeper than
+// tinyxml2's limit (100) are refused: a mission file never needs them, and
+// refusing them keeps the reader safe on hostile input (it is fuzzed, see
+// bench/fuzz/).
 #pragma once
 
 #include <memory>
@@ -31,7 +33,7 @@ struct Element {
 };
 
 // Parses a whole document; throws BadInputError naming `source` and the line
-// of the first error. Nesting deeper than 256 elements is refused.
+// of the first error.
 std::unique_ptr<Element> Parse(const std::string& text, const std::string& source);
 
 // Escapes &, <, >, " for text and attribute values.
