@@ -1,4 +1,4 @@
-#include "drone_io/geoid.h"
+#include "drone_io/internal/geoid.h"
 
 #include <proj.h>
 

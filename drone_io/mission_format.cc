@@ -10,7 +10,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
-#include "drone_io/mission_internal.h"
+#include "drone_io/internal/mission_formats.h"
 
 namespace aeroscan::drone_io {
 namespace internal {

@@ -9,8 +9,8 @@
 
 #include "base/error.h"
 #include "base/number_parsing.h"
-#include "drone_io/geoid.h"
-#include "drone_io/mission_internal.h"
+#include "drone_io/internal/geoid.h"
+#include "drone_io/internal/mission_formats.h"
 #include "drone_io/xml_tree.h"
 
 namespace aeroscan::drone_io::internal {

@@ -5,7 +5,7 @@
 
 #include "base/error.h"
 #include "base/number_parsing.h"
-#include "drone_io/mission_internal.h"
+#include "drone_io/internal/mission_formats.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {

@@ -10,7 +10,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
-#include "drone_io/geoid.h"
+#include "drone_io/internal/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {

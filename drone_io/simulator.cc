@@ -14,7 +14,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
-#include "drone_io/geoid.h"
+#include "drone_io/internal/geoid.h"
 #include "drone_io/photo_metadata.h"
 #include "scenes/colmap_model.h"
 

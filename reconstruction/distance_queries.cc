@@ -1,4 +1,4 @@
-#include "reconstruction/distance_queries.h"
+#include "reconstruction/internal/distance_queries.h"
 
 #include <CGAL/Orthogonal_k_neighbor_search.h>
 #include <CGAL/Search_traits_3.h>

@@ -8,7 +8,7 @@
 
 #include "base/error.h"
 #include "base/option_check.h"
-#include "reconstruction/distance_queries.h"
+#include "reconstruction/internal/distance_queries.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_distance.h"
 #include "scenes/ray_caster.h"

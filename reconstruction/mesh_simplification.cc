@@ -12,7 +12,7 @@
 #include <array>
 
 #include "base/error.h"
-#include "reconstruction/distance_queries.h"
+#include "reconstruction/internal/distance_queries.h"
 #include "reconstruction/meshing.h"
 
 namespace aeroscan::reconstruction {

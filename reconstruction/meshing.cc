@@ -7,7 +7,7 @@
 
 #include "base/error.h"
 #include "base/option_check.h"
-#include "reconstruction/distance_queries.h"
+#include "reconstruction/internal/distance_queries.h"
 
 namespace aeroscan::reconstruction {
 namespace {

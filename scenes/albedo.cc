@@ -1,4 +1,4 @@
-#include "scenes/albedo.h"
+#include "scenes/internal/albedo.h"
 
 #include <algorithm>
 #include <cmath>

@@ -9,7 +9,7 @@
 
 #include "base/error.h"
 #include "base/option_check.h"
-#include "scenes/albedo.h"
+#include "scenes/internal/albedo.h"
 
 namespace aeroscan::scenes {
 namespace {

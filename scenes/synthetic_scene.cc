@@ -11,7 +11,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
-#include "scenes/albedo.h"
+#include "scenes/internal/albedo.h"
 #include "scenes/mesh_io.h"
 #include "scenes/pose.h"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "base/error.h"
-#include "drone_io/geoid.h"
+#include "drone_io/internal/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {

@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "base/error.h"
+#include "drone_io/internal/mission_formats.h"
 #include "drone_io/mission_format.h"
-#include "drone_io/mission_internal.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {

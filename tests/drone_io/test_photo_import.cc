@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "base/error.h"
-#include "drone_io/geoid.h"
+#include "drone_io/internal/geoid.h"
 #include "drone_io/photo_import.h"
 #include "drone_io/simulator.h"
 #include "tests/test_support.h"

@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "base/error.h"
-#include "drone_io/geoid.h"
+#include "drone_io/internal/geoid.h"
 #include "drone_io/photo_metadata.h"
 #include "drone_io/simulator.h"
 #include "scenes/colmap_model.h"

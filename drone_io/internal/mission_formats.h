@@ -1,5 +1,5 @@
 // The geodetic mission every format is written from and read into, and the
-// per-format codecs. Internal to drone_io (and its fuzzers and tests).
+// per-format codecs. Internal to drone_io (and its tests).
 #pragma once
 
 #include <string>
