@@ -672,201 +672,260 @@ std::string DemoMarkdownTable(const DemoReportInput& input) {
   return out.str();
 }
 
+namespace {
+
+// The report's pictures and 3D viewer, stage by stage: what each stage could
+// not draw is said in its note, never thrown.
+class ReportPictures {
+ public:
+  ReportPictures(const DemoReportInput& input, const fs::path& dir, DemoReportSummary* summary)
+      : input_(input),
+        strategies_(input.strategies),
+        dir_(dir),
+        summary_(summary),
+        plans_(input.strategies.size()),
+        pictures_(input.strategies.size()) {}
+
+  const std::vector<StrategyPictures>& pictures() const { return pictures_; }
+  const std::string& viewer_note() const { return viewer_note_; }
+
+  void Draw() {
+    ReadScene();
+    ReadPlans();
+    Frame();
+    DrawTours();
+    DrawSurfaces();
+    WriteViewer();
+  }
+
+ private:
+  // The mesh under the tours: the true scene, else the coarse mesh.
+  void ReadScene() {
+    for (const std::string& path : {input_.scene_mesh_path, input_.coarse_mesh_path}) {
+      if (!IsFile(path)) continue;
+      try {
+        scene_ = scenes::ReadMesh(path);
+        break;
+      } catch (const BadInputError& e) {
+        summary_->notes.push_back(std::string("unreadable mesh: ") + e.what());
+      }
+    }
+    if (!scene_)
+      summary_->notes.push_back(
+          "no scene mesh: tour pictures and the 3D viewer show the tours alone");
+  }
+
+  void ReadPlans() {
+    for (size_t k = 0; k < strategies_.size(); ++k) {
+      const StrategyResult& s = strategies_[k];
+      if (!IsFile(s.plan_path)) {
+        pictures_[k].plan_note = "No plan" +
+                                 (s.plan_path.empty() ? std::string() : " at " + s.plan_path) +
+                                 (s.failure.empty() ? "" : ": " + s.failure);
+        continue;
+      }
+      try {
+        plans_[k] = scenes::ReadFlightPlan(s.plan_path);
+      } catch (const Error& e) {
+        pictures_[k].plan_note = std::string("Unreadable plan: ") + e.what();
+      }
+    }
+  }
+
+  // One frame for every strategy: the scene and every tour. Surfaces
+  // (coverage, reconstructions) are framed on the scene alone.
+  void Frame() {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    if (scene_) {
+      lo = scene_->BoundsMin();
+      hi = scene_->BoundsMax();
+    }
+    for (const auto& plan : plans_) {
+      if (!plan) continue;
+      for (const auto& p : TourPoints(*plan)) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    }
+    framed_ = lo.allFinite() && hi.allFinite();
+    views_ = framed_ ? FrameViews(lo, hi, input_.image_width) : Views{};
+    frustum_depth_ = framed_ ? 0.04 * (hi - lo).norm() : 1.0;
+    surface_views_ =
+        scene_ ? FrameViews(scene_->BoundsMin(), scene_->BoundsMax(), input_.image_width) : views_;
+  }
+
+  // Each tour over the scene, from above and obliquely.
+  void DrawTours() {
+    if (!framed_) return;
+    std::unique_ptr<scenes::Renderer> renderer;
+    cv::Mat top, oblique;
+    const int h = input_.image_width * 3 / 4;
+    if (scene_) {
+      renderer = std::make_unique<scenes::Renderer>(*scene_);
+      top = RenderMesh(*renderer, views_.top, input_.threads);
+      oblique = RenderMesh(*renderer, views_.oblique, input_.threads);
+    } else {
+      top = cv::Mat(h, input_.image_width, CV_8UC3, kBackgroundBgr);
+      oblique = top.clone();
+    }
+    for (size_t k = 0; k < strategies_.size(); ++k) {
+      if (!plans_[k]) continue;
+      const std::string stem = FileStem(strategies_[k].name);
+      const std::string color = StrategyColor(strategies_[k].name, k);
+      cv::Mat a = top.clone(), b = oblique.clone();
+      DrawTour(a, views_.top, *plans_[k], color, frustum_depth_);
+      DrawTour(b, views_.oblique, *plans_[k], color, frustum_depth_);
+      pictures_[k].top = stem + "_top.png";
+      pictures_[k].oblique = stem + "_oblique.png";
+      WritePng(a, (dir_ / pictures_[k].top).string());
+      WritePng(b, (dir_ / pictures_[k].oblique).string());
+    }
+  }
+
+  // Coverage heatmaps and error-coloured reconstructions, over a grey
+  // rendering of the scene.
+  void DrawSurfaces() {
+    SurfaceBackdrop backdrop;
+    if (framed_) {
+      const View& v = surface_views_.oblique;
+      if (scene_) {
+        scenes::Mesh grey = *scene_;
+        grey.vertex_colors.assign(grey.vertices.size(), Eigen::Vector3f(0.82f, 0.82f, 0.82f));
+        backdrop.bgr = RenderVertexColors(grey, v, input_.threads, &backdrop.depth);
+      } else {
+        backdrop.bgr = cv::Mat(v.camera.height, v.camera.width, CV_8UC3, kBackgroundBgr);
+        backdrop.depth.assign(size_t(v.camera.width) * v.camera.height,
+                              std::numeric_limits<float>::infinity());
+      }
+    }
+    for (size_t k = 0; k < strategies_.size(); ++k) {
+      DrawCoverage(strategies_[k], &pictures_[k]);
+      DrawErrors(strategies_[k], backdrop, &pictures_[k]);
+    }
+  }
+
+  void DrawCoverage(const StrategyResult& s, StrategyPictures* pic) const {
+    const std::string coverage_ply = s.plan_report_dir.empty()
+                                         ? std::string()
+                                         : (fs::path(s.plan_report_dir) / "coverage.ply").string();
+    if (!IsFile(coverage_ply)) {
+      pic->coverage_note =
+          "No coverage map: the planner report" +
+          (s.plan_report_dir.empty() ? std::string(" was not written") : " has no " + coverage_ply);
+    } else if (!framed_) {
+      pic->coverage_note = "No coverage map: nothing to frame the view on";
+    } else {
+      try {
+        const scenes::Mesh coverage = scenes::ReadMesh(coverage_ply);
+        pic->coverage = FileStem(s.name) + "_coverage.png";
+        WritePng(RenderVertexColors(coverage, surface_views_.oblique, input_.threads),
+                 (dir_ / pic->coverage).string());
+      } catch (const BadInputError& e) {
+        pic->coverage_note = std::string("Unreadable coverage map: ") + e.what();
+      }
+    }
+  }
+
+  void DrawErrors(const StrategyResult& s, const SurfaceBackdrop& backdrop,
+                  StrategyPictures* pic) const {
+    std::string cloud_path = s.error_ply;
+    if (!IsFile(cloud_path)) cloud_path = IsFile(s.model_path) ? s.model_path : "";
+    if (cloud_path.empty()) {
+      pic->error_note =
+          "No reconstruction" + (s.failure.empty() ? std::string() : ": " + s.failure);
+    } else if (!framed_) {
+      pic->error_note = "No picture: nothing to frame the view on";
+    } else {
+      try {
+        scenes::Mesh cloud = scenes::ReadPointCloud(cloud_path);
+        if (cloud_path != s.error_ply) {
+          cloud.vertex_colors.clear();  // the model's own colours would read as errors
+          pic->error_note = "model without error colours";
+        }
+        pic->error = FileStem(s.name) + "_error.png";
+        WritePng(SplatPoints(cloud, surface_views_.oblique, backdrop),
+                 (dir_ / pic->error).string());
+      } catch (const BadInputError& e) {
+        pic->error.clear();
+        pic->error_note = std::string("Unreadable reconstruction: ") + e.what();
+      }
+    }
+  }
+
+  // The 3D viewer: data, and the bundle copied from the build.
+  void WriteViewer() {
+    const std::string bundle = input_.viewer_bundle_path;
+    if (!IsFile(bundle)) {
+      viewer_note_ =
+          "3D viewer unavailable: the viewer bundle " +
+          (bundle.empty() ? std::string("was not built") : "was not found at " + bundle) +
+          " (run scripts/install_deps.sh, then rebuild aeroscan).";
+      summary_->notes.push_back(viewer_note_);
+      return;
+    }
+    std::vector<ViewerTour> tours;
+    for (size_t k = 0; k < strategies_.size(); ++k) {
+      if (plans_[k])
+        tours.push_back(TourForViewer(*plans_[k], strategies_[k].name,
+                                      StrategyColor(strategies_[k].name, k), frustum_depth_));
+    }
+    const scenes::Mesh shown =
+        scene_ ? Decimate(*scene_, input_.viewer_max_triangles) : scenes::Mesh{};
+    if (scene_ && shown.triangles.size() < scene_->triangles.size()) {
+      summary_->notes.push_back("3D viewer: scene decimated from " +
+                                std::to_string(scene_->triangles.size()) + " to " +
+                                std::to_string(shown.triangles.size()) + " triangles");
+    }
+    WriteViewerData(shown, tours, (dir_ / "viewer_data.js").string());
+    std::ifstream in(bundle, std::ios::binary);
+    std::stringstream content;
+    content << in.rdbuf();
+    if (!in) throw IoError("cannot read the viewer bundle " + bundle);
+    const std::string text = content.str();
+    WriteFileAtomically((dir_ / "report_viewer.js").string(),
+                        [&](std::ostream& out) { out << text; });
+    summary_->viewer_available = true;
+  }
+
+  const DemoReportInput& input_;
+  const std::vector<StrategyResult>& strategies_;
+  const fs::path dir_;
+  DemoReportSummary* summary_;
+  std::optional<scenes::Mesh> scene_;
+  std::vector<std::optional<scenes::FlightPlan>> plans_;
+  std::vector<StrategyPictures> pictures_;
+  bool framed_ = false;
+  Views views_, surface_views_;
+  double frustum_depth_ = 1.0;
+  std::string viewer_note_;
+};
+
+}  // namespace
+
 DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::string& report_dir) {
   CheckInput(input);
   MakeDirectories(report_dir);
   const fs::path dir(report_dir);
   DemoReportSummary summary;
   summary.winner = WinnerAt(input.strategies, input.headline_tau);
-  const auto& strategies = input.strategies;
-
-  // The mesh under the tours: the true scene, else the coarse mesh.
-  std::optional<scenes::Mesh> scene;
-  for (const std::string& path : {input.scene_mesh_path, input.coarse_mesh_path}) {
-    if (!IsFile(path)) continue;
-    try {
-      scene = scenes::ReadMesh(path);
-      break;
-    } catch (const BadInputError& e) {
-      summary.notes.push_back(std::string("unreadable mesh: ") + e.what());
-    }
-  }
-  if (!scene)
-    summary.notes.push_back("no scene mesh: tour pictures and the 3D viewer show the tours alone");
-
-  std::vector<std::optional<scenes::FlightPlan>> plans(strategies.size());
-  std::vector<StrategyPictures> pictures(strategies.size());
-  for (size_t k = 0; k < strategies.size(); ++k) {
-    const StrategyResult& s = strategies[k];
-    if (!IsFile(s.plan_path)) {
-      pictures[k].plan_note = "No plan" +
-                              (s.plan_path.empty() ? std::string() : " at " + s.plan_path) +
-                              (s.failure.empty() ? "" : ": " + s.failure);
-      continue;
-    }
-    try {
-      plans[k] = scenes::ReadFlightPlan(s.plan_path);
-    } catch (const Error& e) {
-      pictures[k].plan_note = std::string("Unreadable plan: ") + e.what();
-    }
-  }
-
-  // One frame for every strategy: the scene and every tour.
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  if (scene) {
-    lo = scene->BoundsMin();
-    hi = scene->BoundsMax();
-  }
-  for (const auto& plan : plans) {
-    if (!plan) continue;
-    for (const auto& p : TourPoints(*plan)) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-  }
-  const bool framed = lo.allFinite() && hi.allFinite();
-  const Views views = framed ? FrameViews(lo, hi, input.image_width) : Views{};
-  const double frustum_depth = framed ? 0.04 * (hi - lo).norm() : 1.0;
-  // Surfaces (coverage, reconstructions) are framed on the scene alone.
-  const Views surface_views =
-      scene ? FrameViews(scene->BoundsMin(), scene->BoundsMax(), input.image_width) : views;
-
-  // Tours over the scene.
-  if (framed) {
-    std::unique_ptr<scenes::Renderer> renderer;
-    cv::Mat top, oblique;
-    const int h = input.image_width * 3 / 4;
-    if (scene) {
-      renderer = std::make_unique<scenes::Renderer>(*scene);
-      top = RenderMesh(*renderer, views.top, input.threads);
-      oblique = RenderMesh(*renderer, views.oblique, input.threads);
-    } else {
-      top = cv::Mat(h, input.image_width, CV_8UC3, kBackgroundBgr);
-      oblique = top.clone();
-    }
-    for (size_t k = 0; k < strategies.size(); ++k) {
-      if (!plans[k]) continue;
-      const std::string stem = FileStem(strategies[k].name);
-      const std::string color = StrategyColor(strategies[k].name, k);
-      cv::Mat a = top.clone(), b = oblique.clone();
-      DrawTour(a, views.top, *plans[k], color, frustum_depth);
-      DrawTour(b, views.oblique, *plans[k], color, frustum_depth);
-      pictures[k].top = stem + "_top.png";
-      pictures[k].oblique = stem + "_oblique.png";
-      WritePng(a, (dir / pictures[k].top).string());
-      WritePng(b, (dir / pictures[k].oblique).string());
-    }
-  }
-
-  // Coverage heatmaps and error-coloured reconstructions.
-  double largest_tau = 0;
-  for (const auto& s : strategies) {
-    if (!s.taus.empty()) largest_tau = std::max(largest_tau, s.taus.back());
-  }
-  SurfaceBackdrop backdrop;
-  if (framed) {
-    const View& v = surface_views.oblique;
-    if (scene) {
-      scenes::Mesh grey = *scene;
-      grey.vertex_colors.assign(grey.vertices.size(), Eigen::Vector3f(0.82f, 0.82f, 0.82f));
-      backdrop.bgr = RenderVertexColors(grey, v, input.threads, &backdrop.depth);
-    } else {
-      backdrop.bgr = cv::Mat(v.camera.height, v.camera.width, CV_8UC3, kBackgroundBgr);
-      backdrop.depth.assign(size_t(v.camera.width) * v.camera.height,
-                            std::numeric_limits<float>::infinity());
-    }
-  }
-  for (size_t k = 0; k < strategies.size(); ++k) {
-    const StrategyResult& s = strategies[k];
-    const std::string stem = FileStem(s.name);
-    StrategyPictures& pic = pictures[k];
-    const std::string coverage_ply = s.plan_report_dir.empty()
-                                         ? std::string()
-                                         : (fs::path(s.plan_report_dir) / "coverage.ply").string();
-    if (!IsFile(coverage_ply)) {
-      pic.coverage_note =
-          "No coverage map: the planner report" +
-          (s.plan_report_dir.empty() ? std::string(" was not written") : " has no " + coverage_ply);
-    } else if (!framed) {
-      pic.coverage_note = "No coverage map: nothing to frame the view on";
-    } else {
-      try {
-        const scenes::Mesh coverage = scenes::ReadMesh(coverage_ply);
-        pic.coverage = stem + "_coverage.png";
-        WritePng(RenderVertexColors(coverage, surface_views.oblique, input.threads),
-                 (dir / pic.coverage).string());
-      } catch (const BadInputError& e) {
-        pic.coverage_note = std::string("Unreadable coverage map: ") + e.what();
-      }
-    }
-    std::string cloud_path = s.error_ply;
-    if (!IsFile(cloud_path)) cloud_path = IsFile(s.model_path) ? s.model_path : "";
-    if (cloud_path.empty()) {
-      pic.error_note = "No reconstruction" + (s.failure.empty() ? std::string() : ": " + s.failure);
-    } else if (!framed) {
-      pic.error_note = "No picture: nothing to frame the view on";
-    } else {
-      try {
-        scenes::Mesh cloud = scenes::ReadPointCloud(cloud_path);
-        if (cloud_path != s.error_ply) {
-          cloud.vertex_colors.clear();  // the model's own colours would read as errors
-          pic.error_note = "model without error colours";
-        }
-        pic.error = stem + "_error.png";
-        WritePng(SplatPoints(cloud, surface_views.oblique, backdrop), (dir / pic.error).string());
-      } catch (const BadInputError& e) {
-        pic.error.clear();
-        pic.error_note = std::string("Unreadable reconstruction: ") + e.what();
-      }
-    }
-  }
-
-  // The 3D viewer: data, and the bundle copied from the build.
-  const std::string bundle = input.viewer_bundle_path;
-  std::string viewer_note;
-  if (!IsFile(bundle)) {
-    viewer_note = "3D viewer unavailable: the viewer bundle " +
-                  (bundle.empty() ? std::string("was not built") : "was not found at " + bundle) +
-                  " (run scripts/install_deps.sh, then rebuild aeroscan).";
-    summary.notes.push_back(viewer_note);
-  } else {
-    std::vector<ViewerTour> tours;
-    for (size_t k = 0; k < strategies.size(); ++k) {
-      if (plans[k])
-        tours.push_back(TourForViewer(*plans[k], strategies[k].name,
-                                      StrategyColor(strategies[k].name, k), frustum_depth));
-    }
-    const scenes::Mesh shown =
-        scene ? Decimate(*scene, input.viewer_max_triangles) : scenes::Mesh{};
-    if (scene && shown.triangles.size() < scene->triangles.size()) {
-      summary.notes.push_back("3D viewer: scene decimated from " +
-                              std::to_string(scene->triangles.size()) + " to " +
-                              std::to_string(shown.triangles.size()) + " triangles");
-    }
-    WriteViewerData(shown, tours, (dir / "viewer_data.js").string());
-    std::ifstream in(bundle, std::ios::binary);
-    std::stringstream content;
-    content << in.rdbuf();
-    if (!in) throw IoError("cannot read the viewer bundle " + bundle);
-    const std::string text = content.str();
-    WriteFileAtomically((dir / "report_viewer.js").string(),
-                        [&](std::ostream& out) { out << text; });
-    summary.viewer_available = true;
-  }
-
+  ReportPictures pictures(input, dir, &summary);
+  pictures.Draw();
   const std::string json = DemoSummaryJson(input, summary.viewer_available);
   WriteFileAtomically((dir / "summary.json").string(),
                       [&](std::ostream& out) { out << json << "\n"; });
   WriteFileAtomically((dir / "table.md").string(),
                       [&](std::ostream& out) { out << DemoMarkdownTable(input); });
+  double largest_tau = 0;
+  for (const auto& s : input.strategies) {
+    if (!s.taus.empty()) largest_tau = std::max(largest_tau, s.taus.back());
+  }
   summary.index_html = (dir / "index.html").string();
-  const std::string page =
-      HtmlPage(input, pictures, summary.viewer_available, viewer_note, largest_tau);
+  const std::string page = HtmlPage(input, pictures.pictures(), summary.viewer_available,
+                                    pictures.viewer_note(), largest_tau);
   WriteFileAtomically(summary.index_html, [&](std::ostream& out) { out << page; });
-  for (size_t k = 0; k < strategies.size(); ++k) {
-    if (!strategies[k].failure.empty())
-      summary.notes.push_back(strategies[k].name + " failed: " + strategies[k].failure);
+  for (const StrategyResult& s : input.strategies) {
+    if (!s.failure.empty()) summary.notes.push_back(s.name + " failed: " + s.failure);
   }
   return summary;
 }
