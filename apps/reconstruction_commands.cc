@@ -477,14 +477,18 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
   return note;
 }
 
-void AddReconstructionCommands(CLI::App& app) {
+namespace {
+
+void AddReconstructCommand(CLI::App& app) {
   auto reconstruct = std::make_shared<ReconstructArgs>();
   CLI::App* reconstruct_cmd = app.add_subcommand(
       "reconstruct",
       "Photos to a model: COLMAP poses, SGM multi-view stereo, fusion, mesh (OUT/summary.json)");
   AddReconstructOptions(reconstruct_cmd, *reconstruct);
   reconstruct_cmd->callback([reconstruct] { RunReconstruct(*reconstruct); });
+}
 
+void AddCoarseCommand(CLI::App& app) {
   auto coarse = std::make_shared<ReconstructArgs>();
   coarse->coarse = true;
   coarse->options.max_image_size = 1000;  // fast: the planner needs shape, not detail
@@ -501,7 +505,9 @@ void AddReconstructionCommands(CLI::App& app) {
           "voxel edge of OUT/free_space.bt, metres (0 = the site's longest side / 400, 0.25–1 m)")
       ->capture_default_str();
   coarse_cmd->callback([coarse] { RunReconstruct(*coarse); });
+}
 
+void AddImportCamerasCommand(CLI::App& app) {
   auto import_cameras = std::make_shared<ImportCamerasArgs>();
   CLI::App* import_cameras_cmd =
       app.add_subcommand("import-cameras",
@@ -518,7 +524,9 @@ void AddReconstructionCommands(CLI::App& app) {
   import_cameras_cmd->add_option("-o,--output", import_cameras->output, "output model folder")
       ->required();
   import_cameras_cmd->callback([import_cameras] { RunImportCameras(*import_cameras); });
+}
 
+void AddSnapshotCommand(CLI::App& app) {
   auto snapshot = std::make_shared<SnapshotArgs>();
   CLI::App* snapshot_cmd = app.add_subcommand("snapshot",
                                               "A PNG of a mesh or point cloud: from above, "
@@ -538,7 +546,9 @@ void AddReconstructionCommands(CLI::App& app) {
   snapshot_cmd->add_option("--threads", snapshot->threads, "threads (0 = all cores)")
       ->capture_default_str();
   snapshot_cmd->callback([snapshot] { RunSnapshot(*snapshot); });
+}
 
+void AddFuseCommand(CLI::App& app) {
   auto fuse = std::make_shared<FuseArgs>();
   CLI::App* fuse_cmd =
       app.add_subcommand("fuse", "Fuse depth maps (COLMAP dense layout) into a point cloud");
@@ -567,7 +577,9 @@ void AddReconstructionCommands(CLI::App& app) {
       ->capture_default_str();
   fuse_cmd->add_option("-o,--output", fuse->output, "fused.ply to write")->required();
   fuse_cmd->callback([fuse] { RunFuse(*fuse); });
+}
 
+void AddMeshCommand(CLI::App& app) {
   auto mesh = std::make_shared<MeshArgs>();
   CLI::App* mesh_cmd =
       app.add_subcommand("mesh", "Mesh a point cloud (advancing front or trimmed Poisson)");
@@ -594,7 +606,9 @@ void AddReconstructionCommands(CLI::App& app) {
   mesh_cmd->add_option("-o,--output", mesh->output, "mesh file to write (.ply or .obj)")
       ->required();
   mesh_cmd->callback([mesh] { RunMesh(*mesh); });
+}
 
+void AddEvaluateCommand(CLI::App& app) {
   auto args = std::make_shared<EvaluateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "evaluate",
@@ -617,6 +631,18 @@ void AddReconstructionCommands(CLI::App& app) {
   cmd->add_option("--completeness-ply", args->completeness_ply,
                   "seen true-surface samples coloured by distance to the model (red: missing)");
   cmd->callback([args] { RunEvaluate(*args); });
+}
+
+}  // namespace
+
+void AddReconstructionCommands(CLI::App& app) {
+  AddReconstructCommand(app);
+  AddCoarseCommand(app);
+  AddImportCamerasCommand(app);
+  AddSnapshotCommand(app);
+  AddFuseCommand(app);
+  AddMeshCommand(app);
+  AddEvaluateCommand(app);
 }
 
 }  // namespace aeroscan::apps
