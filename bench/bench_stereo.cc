@@ -289,16 +289,21 @@ Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int rep
   });
 }
 
-}  // namespace
+using aeroscan::stereo::SgmOptions;
 
-int main(int argc, char** argv) {
-  using aeroscan::stereo::SgmOptions;
-  const char* env = std::getenv("AEROSCAN_DATA_DIR");
-  std::string data = env ? env : "../shared/data";
+struct BenchArgs {
+  std::string data = "../shared/data";
   int threads = 2, reps = 3;
   bool big = false, skip_hh = false, accurate = true, with_prior = false;
-  std::string only;
+  std::vector<std::string> pairs;  // empty: all
   SgmOptions ours;
+};
+
+BenchArgs ParseArgs(int argc, char** argv) {
+  BenchArgs args;
+  const char* env = std::getenv("AEROSCAN_DATA_DIR");
+  if (env) args.data = env;
+  SgmOptions& ours = args.ours;
   ours.fill_holes = true;  // dense output, scored dense
   CLI::App app{
       "SGM against OpenCV on the Middlebury pairs and a rendered one. ours: the default\n"
@@ -306,22 +311,21 @@ int main(int argc, char** argv) {
       "as it is. --prior: also ours-gtp, ours with the ground truth's disparity gradient as\n"
       "SGM-P prior, and acc-gtp, Accurate() with it in place of its slant hypotheses.",
       "bench_stereo"};
-  app.add_option("--data", data, "the shared data folder")->capture_default_str();
-  app.add_option("--threads", threads, "threads")
+  app.add_option("--data", args.data, "the shared data folder")->capture_default_str();
+  app.add_option("--threads", args.threads, "threads")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--reps", reps, "repetitions per timing")
+  app.add_option("--reps", args.reps, "repetitions per timing")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  std::vector<std::string> pair_names;
-  app.add_option("--pairs", pair_names,
+  app.add_option("--pairs", args.pairs,
                  "pairs to run (tsukuba, venus, teddy, cones, cloth3, rendered1280)")
       ->delimiter(',');
-  app.add_flag("--big", big, "also the 4000 x 3000 rendered pair");
-  app.add_flag("--skip-hh", skip_hh, "no OpenCV MODE_HH run");
+  app.add_flag("--big", args.big, "also the 4000 x 3000 rendered pair");
+  app.add_flag("--skip-hh", args.skip_hh, "no OpenCV MODE_HH run");
   bool no_accurate = false, no_fill = false;
   app.add_flag("--no-accurate", no_accurate, "no ours-acc run");
-  app.add_flag("--prior", with_prior, "also the SGM-P prior runs");
+  app.add_flag("--prior", args.with_prior, "also the SGM-P prior runs");
   app.add_flag("--no-fill", no_fill, "ours without hole filling");
   app.add_option("--p1", ours.p1, "SgmOptions::p1");
   app.add_option("--p2", ours.p2, "SgmOptions::p2");
@@ -353,31 +357,40 @@ int main(int argc, char** argv) {
                                                                    {"avx512", KernelIsa::kAvx512}},
                                   CLI::ignore_case));
   aeroscan::bench::ParseOrExit(app, argc, argv);
-  accurate = !no_accurate;
+  args.accurate = !no_accurate;
   if (no_fill) ours.fill_holes = false;
-  for (const std::string& name : pair_names) only += "," + name + ",";
-  ours.threads = threads;
+  ours.threads = args.threads;
+  return args;
+}
+
+std::vector<Pair> LoadPairs(const BenchArgs& args) {
+  auto wanted = [&](const std::string& name) {
+    return args.pairs.empty() ||
+           std::find(args.pairs.begin(), args.pairs.end(), name) != args.pairs.end();
+  };
   std::vector<Pair> pairs;
-  const fs::path stereo_dir = fs::path(data) / "stereo";
-  const char* names[] = {"tsukuba", "venus", "teddy", "cones", "cloth3"};
-  for (const char* n : names) {
-    if (!only.empty() && only.find("," + std::string(n) + ",") == std::string::npos) continue;
+  const fs::path stereo_dir = fs::path(args.data) / "stereo";
+  for (const char* n : {"tsukuba", "venus", "teddy", "cones", "cloth3"}) {
+    if (!wanted(n)) continue;
     if (fs::exists(stereo_dir / n / "im0.png")) pairs.push_back(LoadPair(stereo_dir / n));
   }
-  if (only.empty() || only.find(",rendered1280,") != std::string::npos)
-    pairs.push_back(RenderPair());
+  if (wanted("rendered1280")) pairs.push_back(RenderPair());
+  return pairs;
+}
 
+void PrintHeader(const BenchArgs& args) {
+  const SgmOptions& ours = args.ours;
   std::printf(
       "bench_stereo: threads %d, best of %d runs, our kernels %s, %d paths, census %s, P1 %d P2 %d "
       "alpha %.2f\n",
-      threads, reps, aeroscan::stereo::BestKernelIsa().c_str(), ours.num_paths,
+      args.threads, args.reps, aeroscan::stereo::BestKernelIsa().c_str(), ours.num_paths,
       ours.census_window == aeroscan::stereo::CensusWindow::k9x7 ? "9x7" : "other", ours.p1,
       ours.p2, ours.p2_alpha);
   std::printf(
       "OpenCV %s StereoSGBM: block 5, P1 200, P2 800, uniqueness 10, speckle 100/2, disp12MaxDiff "
       "1\n",
       CV_VERSION);
-  if (accurate) {
+  if (args.accurate) {
     const SgmOptions acc = SgmOptions::Accurate();
     std::printf(
         "ours-acc: SgmOptions::Accurate(): P1 %d P2 %d alpha %.2f, %d paths, uniqueness %d, "
@@ -394,56 +407,96 @@ int main(int argc, char** argv) {
       "density %%\n\n");
   std::printf("%-13s %-10s %7s %7s %7s %7s %9s %8s %8s\n", "pair", "method", "bad-1", "bad-2",
               "avgerr", "density", "MDE/s", "ms", "peak MB");
-  double sum_ours = 0, sum_hh = 0;
-  int n_mid = 0;
+}
+
+// Every method on one pair, its rows and ratios; returns (ours, OpenCV-HH)
+// bad-2.
+std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
+  const int threads = args.threads, reps = args.reps;
+  const bool accurate = args.accurate, with_prior = args.with_prior, skip_hh = args.skip_hh;
   SgmOptions acc = SgmOptions::Accurate();
   acc.threads = threads;
+  const Outcome base = InChild([] { return Outcome(); });
+  const Outcome hh = skip_hh ? Outcome() : RunOpenCv(p, cv::StereoSGBM::MODE_HH, threads, reps);
+  const Outcome w3 = RunOpenCv(p, cv::StereoSGBM::MODE_SGBM_3WAY, threads, reps);
+  const Outcome us = RunOurs(p, args.ours, reps);
+  const Outcome us_acc = accurate ? RunOurs(p, acc, reps) : Outcome();
+  const aeroscan::stereo::DisparityGradientPrior truth =
+      with_prior ? TruePrior(p) : aeroscan::stereo::DisparityGradientPrior();
+  const Outcome us_gtp = with_prior ? RunOurs(p, args.ours, reps, &truth) : Outcome();
+  // The true prior in place of the slant hypotheses, which would be
+  // offsets from it.
+  SgmOptions acc_prior = acc;
+  acc_prior.slant_hypotheses.clear();
+  const Outcome acc_gtp = with_prior && accurate ? RunOurs(p, acc_prior, reps, &truth) : Outcome();
+  auto row = [&](const char* method, const Outcome& o) {
+    std::printf("%-13s %-10s %7.2f %7.2f %7.3f %7.1f %9.1f %8.1f %8.1f\n", p.name.c_str(), method,
+                o.bad1, o.bad2, o.avgerr, o.density, o.mdes, o.seconds * 1e3, o.peak_kb / 1024.0);
+  };
+  auto ratio = [&](const char* what, const Outcome& a, const Outcome& b) {
+    std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), what, a.bad1 / b.bad1,
+                a.bad2 / b.bad2, "", "", a.mdes / b.mdes);
+  };
+  if (!skip_hh) row("OpenCV-HH", hh);
+  row("OpenCV-3W", w3);
+  row("ours", us);
+  if (accurate) row("ours-acc", us_acc);
+  if (with_prior) row("ours-gtp", us_gtp);
+  if (with_prior && accurate) row("acc-gtp", acc_gtp);
+  std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f   (peak base %.1f MB)\n", p.name.c_str(),
+              "ours/HH", us.bad1 / hh.bad1, us.bad2 / hh.bad2, "", "", us.mdes / hh.mdes,
+              base.peak_kb / 1024.0);
+  ratio("ours/3W", us, w3);
+  std::printf("%-13s %-10s prepare %.1f ms, aggregate+WTA %.1f ms, postprocess %.1f ms\n",
+              p.name.c_str(), "ours", us.prepare * 1e3, us.aggregate * 1e3, us.postprocess * 1e3);
+  if (accurate) {
+    ratio("acc/HH", us_acc, hh);
+    ratio("acc/3W", us_acc, w3);
+  }
+  if (with_prior) ratio("gtp/ours", us_gtp, us);
+  return {us.bad2, hh.bad2};
+}
+
+// The 4000 x 3000 pair of random texture: speed and peak memory only.
+void BenchBig(const SgmOptions& ours) {
+  const int w = 4000, h = 3000, nd = 256;
+  const Outcome base = InChild([] { return Outcome(); });
+  const Outcome o = InChild([&] {
+    Image l = Image::Grey8(w, h), r = Image::Grey8(w, h);
+    std::mt19937 rng(7);
+    for (auto& v : l.data8) v = static_cast<std::uint8_t>(rng());
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) r.data8[y * w + x] = l.data8[y * w + std::min(w - 1, x + 40)];
+    }
+    SgmOptions opt = ours;
+    opt.num_disparities = nd;
+    const auto res = aeroscan::stereo::ComputeDisparity(l, r, opt);
+    Outcome out;
+    out.seconds = res.stats.seconds;
+    out.mdes = res.stats.mde_per_second;
+    out.density = 100 * res.stats.valid_fraction;
+    return out;
+  });
+  std::printf(
+      "\n4000x3000, 256 disparities (random texture, ours): %.2f s, %.1f MDE/s, peak %.0f MB "
+      "(child baseline %.0f MB; S volume %.0f MB)\n",
+      o.seconds, o.mdes, o.peak_kb / 1024.0, base.peak_kb / 1024.0,
+      4000.0 * 3000 * 256 * 2 / 1048576);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const BenchArgs args = ParseArgs(argc, argv);
+  const std::vector<Pair> pairs = LoadPairs(args);
+  PrintHeader(args);
+  double sum_ours = 0, sum_hh = 0;
+  int n_mid = 0;
   for (const Pair& p : pairs) {
-    const Outcome base = InChild([] { return Outcome(); });
-    const Outcome hh = skip_hh ? Outcome() : RunOpenCv(p, cv::StereoSGBM::MODE_HH, threads, reps);
-    const Outcome w3 = RunOpenCv(p, cv::StereoSGBM::MODE_SGBM_3WAY, threads, reps);
-    const Outcome us = RunOurs(p, ours, reps);
-    const Outcome us_acc = accurate ? RunOurs(p, acc, reps) : Outcome();
-    const aeroscan::stereo::DisparityGradientPrior truth =
-        with_prior ? TruePrior(p) : aeroscan::stereo::DisparityGradientPrior();
-    const Outcome us_gtp = with_prior ? RunOurs(p, ours, reps, &truth) : Outcome();
-    // The true prior in place of the slant hypotheses, which would be
-    // offsets from it.
-    SgmOptions acc_prior = acc;
-    acc_prior.slant_hypotheses.clear();
-    const Outcome acc_gtp =
-        with_prior && accurate ? RunOurs(p, acc_prior, reps, &truth) : Outcome();
-    const char* label = "ours";
-    auto row = [&](const char* method, const Outcome& o) {
-      std::printf("%-13s %-10s %7.2f %7.2f %7.3f %7.1f %9.1f %8.1f %8.1f\n", p.name.c_str(), method,
-                  o.bad1, o.bad2, o.avgerr, o.density, o.mdes, o.seconds * 1e3, o.peak_kb / 1024.0);
-    };
-    if (!skip_hh) row("OpenCV-HH", hh);
-    row("OpenCV-3W", w3);
-    row(label, us);
-    if (accurate) row("ours-acc", us_acc);
-    if (with_prior) row("ours-gtp", us_gtp);
-    if (with_prior && accurate) row("acc-gtp", acc_gtp);
-    std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f   (peak base %.1f MB)\n", p.name.c_str(),
-                "ours/HH", us.bad1 / hh.bad1, us.bad2 / hh.bad2, "", "", us.mdes / hh.mdes,
-                base.peak_kb / 1024.0);
-    std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "ours/3W",
-                us.bad1 / w3.bad1, us.bad2 / w3.bad2, "", "", us.mdes / w3.mdes);
-    std::printf("%-13s %-10s prepare %.1f ms, aggregate+WTA %.1f ms, postprocess %.1f ms\n",
-                p.name.c_str(), "ours", us.prepare * 1e3, us.aggregate * 1e3, us.postprocess * 1e3);
-    if (accurate) {
-      std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "acc/HH",
-                  us_acc.bad1 / hh.bad1, us_acc.bad2 / hh.bad2, "", "", us_acc.mdes / hh.mdes);
-      std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "acc/3W",
-                  us_acc.bad1 / w3.bad1, us_acc.bad2 / w3.bad2, "", "", us_acc.mdes / w3.mdes);
-    }
-    if (with_prior) {
-      std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f\n", p.name.c_str(), "gtp/ours",
-                  us_gtp.bad1 / us.bad1, us_gtp.bad2 / us.bad2, "", "", us_gtp.mdes / us.mdes);
-    }
+    const auto [ours_bad2, hh_bad2] = BenchPair(args, p);
     if (p.name != "rendered1280") {
-      sum_ours += us.bad2;
-      sum_hh += hh.bad2;
+      sum_ours += ours_bad2;
+      sum_hh += hh_bad2;
       ++n_mid;
     }
   }
@@ -452,30 +505,6 @@ int main(int argc, char** argv) {
         "\nmean bad-2 over %d shared pairs: ours %.2f %%, OpenCV-HH %.2f %% (ours %.0f %% lower)\n",
         n_mid, sum_ours / n_mid, sum_hh / n_mid, 100.0 * (1.0 - sum_ours / sum_hh));
   }
-  if (big) {
-    const int w = 4000, h = 3000, nd = 256;
-    const Outcome base = InChild([] { return Outcome(); });
-    const Outcome o = InChild([&] {
-      Image l = Image::Grey8(w, h), r = Image::Grey8(w, h);
-      std::mt19937 rng(7);
-      for (auto& v : l.data8) v = static_cast<std::uint8_t>(rng());
-      for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) r.data8[y * w + x] = l.data8[y * w + std::min(w - 1, x + 40)];
-      }
-      SgmOptions opt = ours;
-      opt.num_disparities = nd;
-      const auto res = aeroscan::stereo::ComputeDisparity(l, r, opt);
-      Outcome out;
-      out.seconds = res.stats.seconds;
-      out.mdes = res.stats.mde_per_second;
-      out.density = 100 * res.stats.valid_fraction;
-      return out;
-    });
-    std::printf(
-        "\n4000x3000, 256 disparities (random texture, ours): %.2f s, %.1f MDE/s, peak %.0f MB "
-        "(child baseline %.0f MB; S volume %.0f MB)\n",
-        o.seconds, o.mdes, o.peak_kb / 1024.0, base.peak_kb / 1024.0,
-        4000.0 * 3000 * 256 * 2 / 1048576);
-  }
+  if (args.big) BenchBig(args.ours);
   return 0;
 }
