@@ -49,28 +49,11 @@ double Total(const PlannerSummary& s) {
   return t;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  bool quick = false, sweep = true, table = true;
-  int ilp_nodes = 0;
-  std::string only;
-  CLI::App app{
-      "Optimized against orbit and grid at the same budget on four meshes, then the verifier sweep",
-      "bench_planner"};
-  app.add_flag("--quick", quick, "fewer samples and candidates");
-  app.add_option("--only", only, "one mesh of the table");
-  app.add_option("--ilp-nodes", ilp_nodes, "ILP node limit (0: the planner's default)")
-      ->check(CLI::NonNegativeNumber);
-  bool no_sweep = false, sweep_only = false;
-  app.add_flag("--no-sweep", no_sweep, "the table only");
-  app.add_flag("--sweep-only", sweep_only, "the verifier sweep only");
-  aeroscan::bench::ParseOrExit(app, argc, argv);
-  sweep = !no_sweep;
-  table = !sweep_only;
+// Two budgets on the presets (the advantage of choosing views shrinks as
+// the budget approaches what covering everything takes), and the shared
+// meshes when present.
+std::vector<Case> Cases() {
   const std::string meshes = DataDir() + "/meshes/";
-  // Two budgets on the presets: the advantage of choosing views shrinks as
-  // the budget approaches what covering everything takes.
   std::vector<Case> cases = {{"block", "block", 300},
                              {"block", "block", 600},
                              {"tower", "tower", 300},
@@ -84,6 +67,119 @@ int main(int argc, char** argv) {
       std::printf("skipping %s: %s not found (set AEROSCAN_DATA_DIR)\n", name,
                   (meshes + file).c_str());
   }
+  return cases;
+}
+
+// One row of the table: the three strategies at one budget.
+void TableRow(const Case& c, const PlannerOptions& base) {
+  PlannerOptions o = base;
+  o.budget_s = c.budget_s;
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    Planner planner(LoadMesh(c), o);
+    PlannerSummary opt, orbit, grid;
+    planner.PlanOptimized(&opt);
+    const double plan_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    planner.PlanOrbit(&orbit);
+    planner.PlanGrid(&grid);
+    const double best = std::max(orbit.coverage_m2, grid.coverage_m2);
+    std::printf(
+        "%-14s %6.0fs | %10.1f %10.1f %10.1f | %5.2fx | %5d %5d %5d | %8.1f %8.1f | %s, %.2f "
+        "%%%s\n",
+        c.name.c_str(), c.budget_s, opt.coverage_m2, orbit.coverage_m2, grid.coverage_m2,
+        best > 0 ? opt.coverage_m2 / best : INFINITY, opt.photo_count, orbit.photo_count,
+        grid.photo_count, plan_s, opt.seconds["ilp"], opt.ilp_status.c_str(), 100 * opt.ilp_gap,
+        opt.verify.safe() && orbit.verify.safe() && grid.verify.safe() ? "" : "  VERIFY FAILED");
+    std::printf("    stages (s):");
+    for (const auto& [k, v] : opt.seconds) std::printf(" %s %.2f", k.c_str(), v);
+    std::printf(
+        " | total %.1f; durations opt/orbit/grid %.0f/%.0f/%.0f s; reachable %.1f m2, greedy "
+        "bound %.1f m2; ILP %d nodes %d edges %d rounds %d cuts\n",
+        Total(opt), opt.duration_s, orbit.duration_s, grid.duration_s, opt.reachable_max_m2,
+        opt.greedy_bound_m2, opt.ilp_nodes, opt.ilp_edges, opt.ilp_rounds, opt.ilp_cuts);
+    std::printf("    orbit: %s; grid: %s\n", orbit.fit.c_str(), grid.fit.c_str());
+    std::fflush(stdout);
+  } catch (const std::exception& e) {
+    std::printf("%-14s failed: %s\n", c.name.c_str(), e.what());
+  }
+}
+
+// 50 optimized plans at random budgets and homes over the meshes, each
+// checked by the verifier.
+void VerifierSweep(const std::vector<Case>& all, const PlannerOptions& base) {
+  std::printf("\nverifier sweep: 50 optimized plans, random budgets (120-900 s) and homes, %s\n",
+              "2000 samples / 250 candidates / ILP 2 s each");
+  std::mt19937 rng(2017);
+  int runs = 0, violations = 0, unsafe_plans = 0, refused_homes = 0;
+  std::vector<aeroscan::scenes::Mesh> loaded;
+  std::vector<Case> cases;
+  for (const Case& c : all) {
+    bool seen = false;
+    for (const Case& d : cases) seen = seen || d.source == c.source;
+    if (!seen) cases.push_back(c);
+  }
+  for (const Case& c : cases) loaded.push_back(LoadMesh(c));
+  while (runs < 50) {
+    const int k = rng() % cases.size();
+    const aeroscan::scenes::Mesh& mesh = loaded[k];
+    const Eigen::Vector3d lo = mesh.BoundsMin(), hi = mesh.BoundsMax();
+    std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), ub(120, 900);
+    PlannerOptions o = base;
+    o.sample_count = 2000;
+    o.candidate_count = 250;
+    o.ilp_time_limit_s = 2;
+    o.ilp_max_nodes = 80;
+    o.budget_s = ub(rng);
+    o.seed = rng();
+    // A random ground point: the highest surface under a random x, y.
+    aeroscan::scenes::RayCaster caster(mesh);
+    aeroscan::scenes::Ray ray;
+    const double x = ux(rng), y = uy(rng);
+    ray.origin = Eigen::Vector3f(x, y, hi.z() + 5);
+    ray.direction = -Eigen::Vector3f::UnitZ();
+    const auto hit = caster.Intersect(ray);
+    o.home = Eigen::Vector3d(x, y, hit.hit() ? hi.z() + 5 - hit.t : lo.z());
+    try {
+      Planner planner(mesh, o);
+      PlannerSummary s;
+      planner.PlanOptimized(&s);
+      ++runs;
+      violations += static_cast<int>(s.verify.violations.size());
+      if (!s.verify.safe()) {
+        ++unsafe_plans;
+        std::printf("  UNSAFE %s budget %.0f home (%.1f, %.1f, %.1f):\n%s", cases[k].name.c_str(),
+                    o.budget_s, o.home.x(), o.home.y(), o.home.z(), s.verify.BriefReport().c_str());
+      }
+    } catch (const aeroscan::BadInputError& e) {
+      ++refused_homes;  // home on a roof edge, under a bridge, too close to a wall: refused, as
+                        // it should be
+    }
+  }
+  std::printf(
+      "verifier sweep: %d plans, %d unsafe, %d violations (%d random homes refused as bad "
+      "input)\n",
+      runs, unsafe_plans, violations, refused_homes);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  int ilp_nodes = 0;
+  std::string only;
+  CLI::App app{
+      "Optimized against orbit and grid at the same budget on four meshes, then the verifier sweep",
+      "bench_planner"};
+  app.add_flag("--quick", quick, "fewer samples and candidates");
+  app.add_option("--only", only, "one mesh of the table");
+  app.add_option("--ilp-nodes", ilp_nodes, "ILP node limit (0: the planner's default)")
+      ->check(CLI::NonNegativeNumber);
+  bool no_sweep = false, sweep_only = false;
+  app.add_flag("--no-sweep", no_sweep, "the table only");
+  app.add_flag("--sweep-only", sweep_only, "the verifier sweep only");
+  aeroscan::bench::ParseOrExit(app, argc, argv);
+  const std::vector<Case> cases = Cases();
   PlannerOptions base;
   base.sample_count = quick ? 5000 : 20000;
   base.candidate_count = quick ? 500 : 2000;
@@ -95,101 +191,14 @@ int main(int argc, char** argv) {
       base.sample_count, base.candidate_count, base.ilp_time_limit_s, 100 * base.ilp_relative_gap,
       base.ilp_max_nodes, base.margin_m, base.alt_min_m, base.alt_max_m, base.cruise_speed_mps,
       base.hover_time_s, base.camera_preset.c_str(), omp_get_max_threads());
-  if (table) {
+  if (!sweep_only) {
     std::printf("\n%-14s %7s | %10s %10s %10s | %6s | %5s %5s %5s | %8s %8s | %s\n", "mesh",
                 "budget", "f_opt m2", "f_orbit", "f_grid", "ratio", "n_opt", "n_orb", "n_grd",
                 "plan s", "ilp s", "ILP status, gap");
     for (const Case& c : cases) {
-      if (!only.empty() && c.name != only) continue;
-      PlannerOptions o = base;
-      o.budget_s = c.budget_s;
-      try {
-        const auto t0 = std::chrono::steady_clock::now();
-        Planner planner(LoadMesh(c), o);
-        PlannerSummary opt, orbit, grid;
-        planner.PlanOptimized(&opt);
-        const double plan_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        planner.PlanOrbit(&orbit);
-        planner.PlanGrid(&grid);
-        const double best = std::max(orbit.coverage_m2, grid.coverage_m2);
-        std::printf(
-            "%-14s %6.0fs | %10.1f %10.1f %10.1f | %5.2fx | %5d %5d %5d | %8.1f %8.1f | %s, %.2f "
-            "%%%s\n",
-            c.name.c_str(), c.budget_s, opt.coverage_m2, orbit.coverage_m2, grid.coverage_m2,
-            best > 0 ? opt.coverage_m2 / best : INFINITY, opt.photo_count, orbit.photo_count,
-            grid.photo_count, plan_s, opt.seconds["ilp"], opt.ilp_status.c_str(), 100 * opt.ilp_gap,
-            opt.verify.safe() && orbit.verify.safe() && grid.verify.safe() ? ""
-                                                                           : "  VERIFY FAILED");
-        std::printf("    stages (s):");
-        for (const auto& [k, v] : opt.seconds) std::printf(" %s %.2f", k.c_str(), v);
-        std::printf(
-            " | total %.1f; durations opt/orbit/grid %.0f/%.0f/%.0f s; reachable %.1f m2, greedy "
-            "bound %.1f m2; ILP %d nodes %d edges %d rounds %d cuts\n",
-            Total(opt), opt.duration_s, orbit.duration_s, grid.duration_s, opt.reachable_max_m2,
-            opt.greedy_bound_m2, opt.ilp_nodes, opt.ilp_edges, opt.ilp_rounds, opt.ilp_cuts);
-        std::printf("    orbit: %s; grid: %s\n", orbit.fit.c_str(), grid.fit.c_str());
-        std::fflush(stdout);
-      } catch (const std::exception& e) {
-        std::printf("%-14s failed: %s\n", c.name.c_str(), e.what());
-      }
+      if (only.empty() || c.name == only) TableRow(c, base);
     }
   }
-  if (sweep) {
-    std::printf("\nverifier sweep: 50 optimized plans, random budgets (120-900 s) and homes, %s\n",
-                "2000 samples / 250 candidates / ILP 2 s each");
-    std::mt19937 rng(2017);
-    int runs = 0, violations = 0, unsafe_plans = 0, refused_homes = 0;
-    std::vector<aeroscan::scenes::Mesh> loaded;
-    std::vector<Case> sweep_cases;
-    for (const Case& c : cases) {
-      bool seen = false;
-      for (const Case& d : sweep_cases) seen = seen || d.source == c.source;
-      if (!seen) sweep_cases.push_back(c);
-    }
-    cases = sweep_cases;
-    for (const Case& c : cases) loaded.push_back(LoadMesh(c));
-    while (runs < 50) {
-      const int k = rng() % cases.size();
-      const aeroscan::scenes::Mesh& mesh = loaded[k];
-      const Eigen::Vector3d lo = mesh.BoundsMin(), hi = mesh.BoundsMax();
-      std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), ub(120, 900);
-      PlannerOptions o = base;
-      o.sample_count = 2000;
-      o.candidate_count = 250;
-      o.ilp_time_limit_s = 2;
-      o.ilp_max_nodes = 80;
-      o.budget_s = ub(rng);
-      o.seed = rng();
-      // A random ground point: the highest surface under a random x, y.
-      aeroscan::scenes::RayCaster caster(mesh);
-      aeroscan::scenes::Ray ray;
-      const double x = ux(rng), y = uy(rng);
-      ray.origin = Eigen::Vector3f(x, y, hi.z() + 5);
-      ray.direction = -Eigen::Vector3f::UnitZ();
-      const auto hit = caster.Intersect(ray);
-      o.home = Eigen::Vector3d(x, y, hit.hit() ? hi.z() + 5 - hit.t : lo.z());
-      try {
-        Planner planner(mesh, o);
-        PlannerSummary s;
-        planner.PlanOptimized(&s);
-        ++runs;
-        violations += static_cast<int>(s.verify.violations.size());
-        if (!s.verify.safe()) {
-          ++unsafe_plans;
-          std::printf("  UNSAFE %s budget %.0f home (%.1f, %.1f, %.1f):\n%s", cases[k].name.c_str(),
-                      o.budget_s, o.home.x(), o.home.y(), o.home.z(),
-                      s.verify.BriefReport().c_str());
-        }
-      } catch (const aeroscan::BadInputError& e) {
-        ++refused_homes;  // home on a roof edge, under a bridge, too close to a wall: refused, as
-                          // it should be
-      }
-    }
-    std::printf(
-        "verifier sweep: %d plans, %d unsafe, %d violations (%d random homes refused as bad "
-        "input)\n",
-        runs, unsafe_plans, violations, refused_homes);
-  }
+  if (!no_sweep) VerifierSweep(cases, base);
   return 0;
 }

@@ -101,33 +101,32 @@ Score ScoreAt(const nlohmann::json& eval, size_t index) {
 
 // ------------------------------------------------------------------ block --
 
-void BenchBlock(const Settings& settings) {
-  const fs::path dir = fs::absolute(fs::path(settings.work) / "block");
-  fs::create_directories(dir);
-  std::printf(
-      "\n== block: simulated orbit (36) + grid (24) at %d px, COLMAP poses and known poses ==\n",
-      settings.image_width);
+// The block scene flown as an orbit and a grid; false when a step failed.
+bool SimulateBlockFlights(const Settings& settings, const fs::path& dir) {
   const std::string width = " --image-width " + std::to_string(settings.image_width);
-  if (Run(settings, dir, "scene", "scene --preset block -o block.ply") < 0) return;
-  if (Run(settings, dir, "orbit", "orbit --scene block --step 10 -o orbit.json") < 0) return;
+  if (Run(settings, dir, "scene", "scene --preset block -o block.ply") < 0) return false;
+  if (Run(settings, dir, "orbit", "orbit --scene block --step 10 -o orbit.json") < 0) return false;
   if (Run(settings, dir, "grid",
           "grid --scene block --front-overlap 0.6 --side-overlap 0.5 -o grid.json") < 0)
-    return;
+    return false;
   for (const std::string flight : {"orbit", "grid"}) {
     if (Run(settings, dir, "simulate_" + flight,
             "simulate --scene block.ply --plan " + flight + ".json --no-depth" + width +
                 ThreadsArg(settings) + " -o flight_" + flight) < 0)
-      return;
+      return false;
   }
-  // One photo folder and one true model for both flights, names prefixed.
+  return true;
+}
+
+// One photo folder and one true model for both flights, names prefixed.
+std::vector<scenes::ColmapImage> MergeFlights(const fs::path& dir, scenes::Camera* camera) {
   fs::remove_all(dir / "photos");
   fs::create_directories(dir / "photos");
   std::vector<scenes::ColmapImage> true_images;
-  scenes::Camera camera;
   for (const std::string flight : {"orbit", "grid"}) {
     const auto model =
         scenes::ReadColmapTextModel((dir / ("flight_" + flight) / "true" / "sparse").string());
-    camera = model.cameras.front().second;
+    *camera = model.cameras.front().second;
     for (scenes::ColmapImage image : model.images) {
       fs::create_symlink(dir / ("flight_" + flight) / "images" / image.name,
                          dir / "photos" / (flight + "_" + image.name));
@@ -136,17 +135,18 @@ void BenchBlock(const Settings& settings) {
       true_images.push_back(image);
     }
   }
-  scenes::WriteColmapTextModel((dir / "true_sparse").string(), camera, true_images);
-  std::map<std::string, Eigen::Vector3d> true_centres;
-  for (const auto& image : true_images) true_centres[image.name] = image.pose.Center();
+  scenes::WriteColmapTextModel((dir / "true_sparse").string(), *camera, true_images);
+  return true_images;
+}
 
-  // Mean ground sampling distance: the central ray's distance to the true
-  // surface over the focal length, averaged over the photos.
-  const scenes::Mesh scene = scenes::ReadMesh((dir / "block.ply").string());
+// Mean ground sampling distance: the central ray's distance to the true
+// surface over the focal length, averaged over the photos.
+double MeanGsd(const scenes::Mesh& scene, const std::vector<scenes::ColmapImage>& images,
+               const scenes::Camera& camera) {
   const scenes::RayCaster caster(scene);
   double gsd_sum = 0;
   int gsd_n = 0;
-  for (const auto& image : true_images) {
+  for (const auto& image : images) {
     scenes::Ray ray;
     ray.origin = image.pose.Center().cast<float>();
     ray.direction = image.pose.Forward().cast<float>();
@@ -155,7 +155,114 @@ void BenchBlock(const Settings& settings) {
     gsd_sum += hit.t / camera.fx;
     ++gsd_n;
   }
-  const double gsd = gsd_sum / std::max(1, gsd_n);
+  return gsd_sum / std::max(1, gsd_n);
+}
+
+// COLMAP's own fusion of the known-pose depth maps, as the baseline for
+// ours: a workspace in COLMAP's dense layout around them, then evaluated.
+// Returns its seconds, -1 when it did not run.
+double RunColmapFusion(const Settings& settings, const fs::path& dir,
+                       const std::string& eval_args) {
+  const fs::path ws = dir / "known_poses" / "colmap_dense";
+  const fs::path depth_maps = dir / "known_poses" / "dense" / "stereo" / "depth_maps";
+  if (!fs::exists(depth_maps)) return -1;
+  fs::remove_all(ws);
+  fs::create_directories(ws / "stereo");
+  fs::create_directory_symlink(dir / "known_poses" / "images", ws / "images");
+  fs::create_directory_symlink(dir / "known_poses" / "sparse", ws / "sparse");
+  fs::create_directory_symlink(depth_maps, ws / "stereo" / "depth_maps");
+  fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "normal_maps",
+                               ws / "stereo" / "normal_maps");
+  {
+    std::ofstream cfg(ws / "stereo" / "fusion.cfg");
+    for (const auto& e : fs::directory_iterator(depth_maps)) {
+      const std::string name = e.path().filename().string();
+      const std::string suffix = ".geometric.bin";
+      if (name.size() > suffix.size() &&
+          name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+        cfg << name.substr(0, name.size() - suffix.size()) << "\n";
+    }
+  }
+  const std::string command =
+      "cd " + Quote(dir.string()) + " && colmap stereo_fusion --workspace_path " +
+      Quote(ws.string()) + " --input_type geometric --output_path known_poses/stereo_fusion.ply" +
+      " --StereoFusion.num_threads " +
+      std::to_string(settings.threads > 0 ? settings.threads : -1) + " > stereo_fusion.log 2>&1";
+  const auto start = std::chrono::steady_clock::now();
+  const int status = std::system(command.c_str());
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::printf("  COLMAP stereo_fusion failed: see %s\n", (dir / "stereo_fusion.log").c_str());
+    return -1;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  Run(settings, dir, "evaluate_stereo_fusion",
+      "evaluate --model known_poses/stereo_fusion.ply" + eval_args +
+          " -o known_poses/stereo_fusion_eval.json");
+  return seconds;
+}
+
+// The poses table (COLMAP's against known) and each run's stages.
+void PrintPoseTable(const fs::path& dir, double tau, size_t photos,
+                    const std::map<std::string, Eigen::Vector3d>& true_centres, double t_colmap,
+                    double t_known) {
+  std::printf(
+      "\n  | poses | registered | centres vs truth (RMS) | P | R | F at %.3f m | F at %.3f m | "
+      "reconstruct |\n",
+      tau, 2 * tau);
+  std::printf("  |---|---|---|---|---|---|---|---|\n");
+  for (const std::string run : {"colmap_poses", "known_poses"}) {
+    const nlohmann::json summary = ReadJson(dir / run / "summary.json");
+    const nlohmann::json eval = ReadJson(dir / run / "eval.json");
+    const Score s = ScoreAt(eval, 0), s2 = ScoreAt(eval, 1);
+    int matched = 0;
+    double rms = -1;
+    if (fs::exists(dir / run / "sparse"))
+      rms = reconstruction::CentreRms(
+          reconstruction::ReadSparseModel((dir / run / "sparse").string()), true_centres, &matched);
+    std::printf("  | %s | %d of %zu | %.3f m | %.3f | %.3f | %.3f | %.3f | %.0f s |\n",
+                run == "colmap_poses" ? "COLMAP (GPS-aligned)" : "known",
+                summary.value("registered", 0), photos, rms, s.precision, s.recall, s.f, s2.f,
+                run == "colmap_poses" ? t_colmap : t_known);
+  }
+  for (const std::string run : {"colmap_poses", "known_poses"}) {
+    std::printf("  stages, %s:\n", run.c_str());
+    PrintStages(ReadJson(dir / run / "summary.json"));
+  }
+}
+
+// Fusion: ours against COLMAP's on the same maps.
+void PrintFusionTable(const fs::path& dir, double tau, double t_stereo_fusion) {
+  const nlohmann::json known_summary = ReadJson(dir / "known_poses" / "summary.json");
+  double t_ours = -1;
+  if (known_summary.contains("stages"))
+    for (const auto& stage : known_summary["stages"])
+      if (stage["name"] == "fusion") t_ours = stage["seconds"].get<double>();
+  const Score ours = ScoreAt(ReadJson(dir / "known_poses" / "eval.json"), 0);
+  const Score theirs = ScoreAt(ReadJson(dir / "known_poses" / "stereo_fusion_eval.json"), 0);
+  std::printf("\n  fusion of the known-pose depth maps at %.3f m:\n", tau);
+  std::printf("  | fusion | P | R | F | time |\n  |---|---|---|---|---|\n");
+  std::printf("  | ours | %.3f | %.3f | %.3f | %.1f s |\n", ours.precision, ours.recall, ours.f,
+              t_ours);
+  std::printf("  | COLMAP stereo_fusion | %.3f | %.3f | %.3f | %.1f s |\n", theirs.precision,
+              theirs.recall, theirs.f, t_stereo_fusion);
+  if (ours.f > 0 && theirs.f > 0 && t_stereo_fusion > 0 && t_ours > 0)
+    std::printf("  ratios ours/COLMAP: F %.3f, time %.3f\n", ours.f / theirs.f,
+                t_ours / t_stereo_fusion);
+}
+
+void BenchBlock(const Settings& settings) {
+  const fs::path dir = fs::absolute(fs::path(settings.work) / "block");
+  fs::create_directories(dir);
+  std::printf(
+      "\n== block: simulated orbit (36) + grid (24) at %d px, COLMAP poses and known poses ==\n",
+      settings.image_width);
+  if (!SimulateBlockFlights(settings, dir)) return;
+  scenes::Camera camera;
+  const std::vector<scenes::ColmapImage> true_images = MergeFlights(dir, &camera);
+  std::map<std::string, Eigen::Vector3d> true_centres;
+  for (const auto& image : true_images) true_centres[image.name] = image.pose.Center();
+  const double gsd = MeanGsd(scenes::ReadMesh((dir / "block.ply").string()), true_images, camera);
   const double tau = 3 * gsd;
   char taus[64];
   std::snprintf(taus, sizeof taus, "%.4f,%.4f", tau, 2 * tau);
@@ -178,88 +285,9 @@ void BenchBlock(const Settings& settings) {
       Run(settings, dir, "evaluate_" + run,
           "evaluate --model " + run + "/fused.ply" + eval_args + " -o " + run + "/eval.json");
   }
-  // COLMAP's own fusion of the same depth maps (known poses), as the
-  // baseline for ours: a workspace in COLMAP's dense layout around them.
-  double t_stereo_fusion = -1;
-  const fs::path ws = dir / "known_poses" / "colmap_dense";
-  if (fs::exists(dir / "known_poses" / "dense" / "stereo" / "depth_maps")) {
-    fs::remove_all(ws);
-    fs::create_directories(ws / "stereo");
-    fs::create_directory_symlink(dir / "known_poses" / "images", ws / "images");
-    fs::create_directory_symlink(dir / "known_poses" / "sparse", ws / "sparse");
-    fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "depth_maps",
-                                 ws / "stereo" / "depth_maps");
-    fs::create_directory_symlink(dir / "known_poses" / "dense" / "stereo" / "normal_maps",
-                                 ws / "stereo" / "normal_maps");
-    {
-      std::ofstream cfg(ws / "stereo" / "fusion.cfg");
-      for (const auto& e :
-           fs::directory_iterator(dir / "known_poses" / "dense" / "stereo" / "depth_maps")) {
-        const std::string name = e.path().filename().string();
-        const std::string suffix = ".geometric.bin";
-        if (name.size() > suffix.size() &&
-            name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
-          cfg << name.substr(0, name.size() - suffix.size()) << "\n";
-      }
-    }
-    const std::string command =
-        "cd " + Quote(dir.string()) + " && colmap stereo_fusion --workspace_path " +
-        Quote(ws.string()) + " --input_type geometric --output_path known_poses/stereo_fusion.ply" +
-        " --StereoFusion.num_threads " +
-        std::to_string(settings.threads > 0 ? settings.threads : -1) + " > stereo_fusion.log 2>&1";
-    const auto start = std::chrono::steady_clock::now();
-    const int status = std::system(command.c_str());
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-      t_stereo_fusion =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      Run(settings, dir, "evaluate_stereo_fusion",
-          "evaluate --model known_poses/stereo_fusion.ply" + eval_args +
-              " -o known_poses/stereo_fusion_eval.json");
-    } else {
-      std::printf("  COLMAP stereo_fusion failed: see %s\n", (dir / "stereo_fusion.log").c_str());
-    }
-  }
-
-  std::printf(
-      "\n  | poses | registered | centres vs truth (RMS) | P | R | F at %.3f m | F at %.3f m | "
-      "reconstruct |\n",
-      tau, 2 * tau);
-  std::printf("  |---|---|---|---|---|---|---|---|\n");
-  for (const std::string run : {"colmap_poses", "known_poses"}) {
-    const nlohmann::json summary = ReadJson(dir / run / "summary.json");
-    const nlohmann::json eval = ReadJson(dir / run / "eval.json");
-    const Score s = ScoreAt(eval, 0), s2 = ScoreAt(eval, 1);
-    int matched = 0;
-    double rms = -1;
-    if (fs::exists(dir / run / "sparse"))
-      rms = reconstruction::CentreRms(
-          reconstruction::ReadSparseModel((dir / run / "sparse").string()), true_centres, &matched);
-    std::printf("  | %s | %d of %zu | %.3f m | %.3f | %.3f | %.3f | %.3f | %.0f s |\n",
-                run == "colmap_poses" ? "COLMAP (GPS-aligned)" : "known",
-                summary.value("registered", 0), true_images.size(), rms, s.precision, s.recall, s.f,
-                s2.f, run == "colmap_poses" ? t_colmap : t_known);
-  }
-  for (const std::string run : {"colmap_poses", "known_poses"}) {
-    std::printf("  stages, %s:\n", run.c_str());
-    PrintStages(ReadJson(dir / run / "summary.json"));
-  }
-  // Fusion: ours against COLMAP's on the same maps.
-  const nlohmann::json known_summary = ReadJson(dir / "known_poses" / "summary.json");
-  double t_ours = -1;
-  if (known_summary.contains("stages"))
-    for (const auto& stage : known_summary["stages"])
-      if (stage["name"] == "fusion") t_ours = stage["seconds"].get<double>();
-  const Score ours = ScoreAt(ReadJson(dir / "known_poses" / "eval.json"), 0);
-  const Score theirs = ScoreAt(ReadJson(dir / "known_poses" / "stereo_fusion_eval.json"), 0);
-  std::printf("\n  fusion of the known-pose depth maps at %.3f m:\n", tau);
-  std::printf("  | fusion | P | R | F | time |\n  |---|---|---|---|---|\n");
-  std::printf("  | ours | %.3f | %.3f | %.3f | %.1f s |\n", ours.precision, ours.recall, ours.f,
-              t_ours);
-  std::printf("  | COLMAP stereo_fusion | %.3f | %.3f | %.3f | %.1f s |\n", theirs.precision,
-              theirs.recall, theirs.f, t_stereo_fusion);
-  if (ours.f > 0 && theirs.f > 0 && t_stereo_fusion > 0 && t_ours > 0)
-    std::printf("  ratios ours/COLMAP: F %.3f, time %.3f\n", ours.f / theirs.f,
-                t_ours / t_stereo_fusion);
+  const double t_stereo_fusion = RunColmapFusion(settings, dir, eval_args);
+  PrintPoseTable(dir, tau, true_images.size(), true_centres, t_colmap, t_known);
+  PrintFusionTable(dir, tau, t_stereo_fusion);
 }
 
 // ----------------------------------------------------------------- temple --
