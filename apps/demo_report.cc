@@ -317,10 +317,7 @@ const char* kErrorCapture = R"(<script>
 })();
 </script>)";
 
-std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPictures>& pictures,
-                     bool viewer_available, const std::string& viewer_note, double largest_tau) {
-  const auto& strategies = input.strategies;
-  std::ostringstream h;
+void PageHead(const DemoReportInput& input, std::ostream& h) {
   h << "<!DOCTYPE html>\n<html lang=\"en\" data-errors=\"0\">\n<head>\n<meta charset=\"utf-8\">\n"
     << "<meta name=\"viewport\" content=\"width=device-width,initial-scale=1\">\n"
     << "<title>aeroscan demo report: " << Html(input.scene_name) << "</title>\n"
@@ -330,8 +327,11 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
     << "</code><br>Machine: " << Html(input.machine) << "</p>\n";
   h << "<p>The planned flight (<b>optimized</b>) against the baselines at the same flight budget: "
        "each was flown in simulation, reconstructed and evaluated against the true scene.</p>\n";
+}
 
-  // Headline.
+// Who has the best F-score at the headline τ, and every strategy's.
+void Headline(const DemoReportInput& input, std::ostream& h) {
+  const auto& strategies = input.strategies;
   h << "<div class=\"headline\" id=\"headline\">";
   const std::vector<std::string> best = BestAt(strategies, input.headline_tau);
   const std::string at = "At τ = " + Fixed(input.headline_tau, 2) + " m, ";
@@ -361,10 +361,77 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
     }
   }
   h << "</div>\n";
+}
 
-  // Comparison table: a column per strategy.
+// A row of the comparison table: a label, then cell(s) per strategy.
+template <typename Cell>
+void ComparisonRow(const std::vector<StrategyResult>& strategies, const std::string& label,
+                   Cell cell, std::ostream& h) {
+  h << "<tr><td>" << label << "</td>";
+  for (const auto& s : strategies) h << cell(s);
+  h << "</tr>\n";
+}
+
+std::string NumberCell(const std::string& v) { return "<td class=\"num\">" + v + "</td>"; }
+
+// Precision, recall and F-score at every τ; the best F at each is marked.
+void ScoreRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
   std::set<double> all_taus;
   for (const auto& s : strategies) all_taus.insert(s.taus.begin(), s.taus.end());
+  for (double tau : all_taus) {
+    for (const char* metric : {"precision", "recall", "F-score"}) {
+      double best = -1;
+      for (const auto& s : strategies) {
+        for (size_t i = 0; i < s.taus.size(); ++i) {
+          if (s.failure.empty() && s.taus[i] == tau) best = std::max(best, s.fscore[i]);
+        }
+      }
+      ComparisonRow(
+          strategies, std::string(metric) + " @ τ = " + Fixed(tau, 2) + " m",
+          [&](const StrategyResult& s) {
+            for (size_t i = 0; i < s.taus.size(); ++i) {
+              if (s.taus[i] != tau) continue;
+              const double v = metric[0] == 'p'   ? s.precision[i]
+                               : metric[0] == 'r' ? s.recall[i]
+                                                  : s.fscore[i];
+              const bool mark = metric[0] == 'F' && s.failure.empty() && v == best;
+              return std::string(mark ? "<td class=\"num best\">" : "<td class=\"num\">") +
+                     Fixed(v, 3) + "</td>";
+            }
+            return NumberCell("–");
+          },
+          h);
+    }
+  }
+}
+
+// Every stage any strategy timed, in first-seen order, and the totals.
+void StageRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
+  std::vector<std::string> stage_names;
+  for (const auto& s : strategies) {
+    for (const auto& t : s.timings) {
+      if (std::find(stage_names.begin(), stage_names.end(), t.name) == stage_names.end())
+        stage_names.push_back(t.name);
+    }
+  }
+  for (const auto& stage : stage_names) {
+    ComparisonRow(
+        strategies, Html(stage) + " (s)",
+        [&](const StrategyResult& s) {
+          for (const auto& t : s.timings) {
+            if (t.name == stage) return NumberCell(Fixed(t.seconds, 1));
+          }
+          return NumberCell("–");
+        },
+        h);
+  }
+  ComparisonRow(
+      strategies, "<b>stages total (s)</b>",
+      [&](const StrategyResult& s) { return NumberCell(Fixed(TotalSeconds(s.timings), 1)); }, h);
+}
+
+// The strategies side by side: a column per strategy.
+void ComparisonTable(const std::vector<StrategyResult>& strategies, std::ostream& h) {
   h << "<h2>Strategies side by side</h2>\n<table id=\"comparison\">\n<tr><th></th>";
   for (size_t k = 0; k < strategies.size(); ++k) {
     h << "<th class=\"num\"><span class=\"swatch\" style=\"background:"
@@ -373,11 +440,9 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
   }
   h << "</tr>\n";
   auto row = [&](const std::string& label, auto cell) {
-    h << "<tr><td>" << label << "</td>";
-    for (const auto& s : strategies) h << cell(s);
-    h << "</tr>\n";
+    ComparisonRow(strategies, label, cell, h);
   };
-  auto num = [](const std::string& v) { return "<td class=\"num\">" + v + "</td>"; };
+  auto num = NumberCell;
   row("status", [&](const StrategyResult& s) {
     return s.failure.empty() ? num("ok") : "<td class=\"num failed\">failed</td>";
   });
@@ -406,55 +471,15 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
   row("predicted recall (coarse mesh)", [&](const StrategyResult& s) {
     return num(s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—");
   });
-  for (double tau : all_taus) {
-    for (const char* metric : {"precision", "recall", "F-score"}) {
-      // The best of the strategies at this τ is marked for the F-score.
-      double best = -1;
-      for (const auto& s : strategies) {
-        for (size_t i = 0; i < s.taus.size(); ++i) {
-          if (s.failure.empty() && s.taus[i] == tau) best = std::max(best, s.fscore[i]);
-        }
-      }
-      row(std::string(metric) + " @ τ = " + Fixed(tau, 2) + " m", [&](const StrategyResult& s) {
-        for (size_t i = 0; i < s.taus.size(); ++i) {
-          if (s.taus[i] != tau) continue;
-          const double v = metric[0] == 'p'   ? s.precision[i]
-                           : metric[0] == 'r' ? s.recall[i]
-                                              : s.fscore[i];
-          const bool mark = metric[0] == 'F' && s.failure.empty() && v == best;
-          return std::string(mark ? "<td class=\"num best\">" : "<td class=\"num\">") +
-                 Fixed(v, 3) + "</td>";
-        }
-        return num("–");
-      });
-    }
-  }
-  std::vector<std::string> stage_names;
-  for (const auto& s : strategies) {
-    for (const auto& t : s.timings) {
-      if (std::find(stage_names.begin(), stage_names.end(), t.name) == stage_names.end())
-        stage_names.push_back(t.name);
-    }
-  }
-  for (const auto& stage : stage_names) {
-    row(Html(stage) + " (s)", [&](const StrategyResult& s) {
-      for (const auto& t : s.timings) {
-        if (t.name == stage) return num(Fixed(t.seconds, 1));
-      }
-      return num("–");
-    });
-  }
-  row("<b>stages total (s)</b>",
-      [&](const StrategyResult& s) { return num(Fixed(TotalSeconds(s.timings), 1)); });
+  ScoreRows(strategies, h);
+  StageRows(strategies, h);
   h << "</table>\n";
+}
 
-  if (!input.shared_timings.empty()) {
-    h << "<h3>Shared stages</h3>\n<table id=\"shared-timings\"><tr><th>stage</th><th "
-         "class=\"num\">seconds</th></tr>"
-      << TimingRows(input.shared_timings) << "</table>\n";
-  }
-
-  // Pictures: a row per kind, a column per strategy.
+// Pictures: a row per kind, a column per strategy.
+void PictureRows(const std::vector<StrategyResult>& strategies,
+                 const std::vector<StrategyPictures>& pictures, double largest_tau,
+                 std::ostream& h) {
   const std::string columns =
       "grid-template-columns:repeat(" + std::to_string(strategies.size()) + ",1fr)";
   auto picture_row = [&](const std::string& title, const std::string& caption,
@@ -487,43 +512,42 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
       Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.";
   picture_row("Reconstruction coloured by error", error_caption, &StrategyPictures::error,
               &StrategyPictures::error_note, "pictures-error");
+}
 
-  // Per strategy: its own tables.
-  h << "<h2>Per strategy</h2>\n<div class=\"cards\">\n";
-  for (size_t k = 0; k < strategies.size(); ++k) {
-    const StrategyResult& s = strategies[k];
-    h << "<div class=\"card\" id=\"strategy-" << Html(FileStem(s.name))
-      << "\"><h3><span class=\"swatch\" style=\"background:" << StrategyColor(s.name, k)
-      << "\"></span>" << Html(s.name) << "</h3>\n";
-    if (!s.failure.empty()) h << "<p class=\"failed\">Failed: " << Html(s.failure) << "</p>\n";
-    for (const std::string& v : s.truth_violations)
-      h << "<p class=\"failed\">Unsafe against the true scene: " << Html(v) << "</p>\n";
-    h << "<table><tr><td>budget used</td><td class=\"num\">" << Fixed(s.flight_time_s, 0) << " of "
-      << Fixed(s.budget_s, 0) << " s</td></tr><tr><td>photos</td><td class=\"num\">" << s.photos
-      << "</td></tr><tr><td>path length</td><td class=\"num\">" << Fixed(s.path_length_m, 0)
-      << " m</td></tr><tr><td>coverage f</td><td class=\"num\">" << Fixed(s.coverage_m2, 1)
-      << " m² (" << Fixed(100 * s.coverage_fraction, 1) << " % of reachable)</td></tr></table>\n";
-    if (!s.taus.empty()) {
-      h << "<table><tr><th class=\"num\">τ (m)</th><th class=\"num\">precision</th><th "
-           "class=\"num\">recall</th><th class=\"num\">F-score</th></tr>";
-      for (size_t i = 0; i < s.taus.size(); ++i) {
-        h << "<tr><td class=\"num\">" << Fixed(s.taus[i], 2) << "</td><td class=\"num\">"
-          << Fixed(s.precision[i], 3) << "</td><td class=\"num\">" << Fixed(s.recall[i], 3)
-          << "</td><td class=\"num\">" << Fixed(s.fscore[i], 3) << "</td></tr>";
-      }
-      h << "</table>\n";
-    } else {
-      h << "<p class=\"missing\">No evaluation.</p>\n";
+// Per strategy: its own tables.
+void StrategyCard(const StrategyResult& s, size_t k, std::ostream& h) {
+  h << "<div class=\"card\" id=\"strategy-" << Html(FileStem(s.name))
+    << "\"><h3><span class=\"swatch\" style=\"background:" << StrategyColor(s.name, k)
+    << "\"></span>" << Html(s.name) << "</h3>\n";
+  if (!s.failure.empty()) h << "<p class=\"failed\">Failed: " << Html(s.failure) << "</p>\n";
+  for (const std::string& v : s.truth_violations)
+    h << "<p class=\"failed\">Unsafe against the true scene: " << Html(v) << "</p>\n";
+  h << "<table><tr><td>budget used</td><td class=\"num\">" << Fixed(s.flight_time_s, 0) << " of "
+    << Fixed(s.budget_s, 0) << " s</td></tr><tr><td>photos</td><td class=\"num\">" << s.photos
+    << "</td></tr><tr><td>path length</td><td class=\"num\">" << Fixed(s.path_length_m, 0)
+    << " m</td></tr><tr><td>coverage f</td><td class=\"num\">" << Fixed(s.coverage_m2, 1) << " m² ("
+    << Fixed(100 * s.coverage_fraction, 1) << " % of reachable)</td></tr></table>\n";
+  if (!s.taus.empty()) {
+    h << "<table><tr><th class=\"num\">τ (m)</th><th class=\"num\">precision</th><th "
+         "class=\"num\">recall</th><th class=\"num\">F-score</th></tr>";
+    for (size_t i = 0; i < s.taus.size(); ++i) {
+      h << "<tr><td class=\"num\">" << Fixed(s.taus[i], 2) << "</td><td class=\"num\">"
+        << Fixed(s.precision[i], 3) << "</td><td class=\"num\">" << Fixed(s.recall[i], 3)
+        << "</td><td class=\"num\">" << Fixed(s.fscore[i], 3) << "</td></tr>";
     }
-    if (!s.timings.empty()) {
-      h << "<table><tr><th>stage</th><th class=\"num\">seconds</th></tr>" << TimingRows(s.timings)
-        << "</table>\n";
-    }
-    h << "</div>\n";
+    h << "</table>\n";
+  } else {
+    h << "<p class=\"missing\">No evaluation.</p>\n";
+  }
+  if (!s.timings.empty()) {
+    h << "<table><tr><th>stage</th><th class=\"num\">seconds</th></tr>" << TimingRows(s.timings)
+      << "</table>\n";
   }
   h << "</div>\n";
+}
 
-  // 3D viewer.
+// The 3D viewer, or one line saying why there is none; the page's end.
+void ViewerAndEnd(bool viewer_available, const std::string& viewer_note, std::ostream& h) {
   h << "<h2>3D viewer</h2>\n";
   if (viewer_available) {
     h << "<div id=\"viewer-toggles\"><button id=\"viewer-reset\" type=\"button\">Reset "
@@ -539,6 +563,24 @@ std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPic
     h << "<script src=\"viewer_data.js\"></script>\n<script src=\"report_viewer.js\"></script>\n";
   }
   h << "</body>\n</html>\n";
+}
+
+std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPictures>& pictures,
+                     bool viewer_available, const std::string& viewer_note, double largest_tau) {
+  std::ostringstream h;
+  PageHead(input, h);
+  Headline(input, h);
+  ComparisonTable(input.strategies, h);
+  if (!input.shared_timings.empty()) {
+    h << "<h3>Shared stages</h3>\n<table id=\"shared-timings\"><tr><th>stage</th><th "
+         "class=\"num\">seconds</th></tr>"
+      << TimingRows(input.shared_timings) << "</table>\n";
+  }
+  PictureRows(input.strategies, pictures, largest_tau, h);
+  h << "<h2>Per strategy</h2>\n<div class=\"cards\">\n";
+  for (size_t k = 0; k < input.strategies.size(); ++k) StrategyCard(input.strategies[k], k, h);
+  h << "</div>\n";
+  ViewerAndEnd(viewer_available, viewer_note, h);
   return h.str();
 }
 
