@@ -65,6 +65,13 @@ void CheckInput(const DemoReportInput& input) {
     for (size_t i = 1; i < n; ++i) {
       if (!(s.taus[i] > s.taus[i - 1])) bad("strategy \"" + s.name + "\": taus must be ascending");
     }
+    const auto& c = s.colmap_poses;
+    const size_t m = c.fscore.size();
+    if (c.photos >= 0 && (c.precision.size() != m || c.recall.size() != m || (m != 0 && m != n) ||
+                          (m == 0 && c.failure.empty()))) {
+      bad("strategy \"" + s.name +
+          "\": colmap_poses needs precision, recall and fscore per tau, or a failure");
+    }
   }
 }
 
@@ -405,6 +412,39 @@ void ScoreRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
   }
 }
 
+// demo --colmap-poses: registration and F-score at every τ from the photos
+// alone, where any strategy has them.
+void FromPhotosAloneRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
+  const bool any = std::any_of(strategies.begin(), strategies.end(),
+                               [](const StrategyResult& s) { return s.colmap_poses.photos >= 0; });
+  if (!any) return;
+  ComparisonRow(
+      strategies, "<b>from photos alone (COLMAP poses, EXIF GPS):</b> registered",
+      [&](const StrategyResult& s) {
+        const auto& c = s.colmap_poses;
+        if (c.photos < 0) return NumberCell("—");
+        std::string v = std::to_string(c.registered) + " of " + std::to_string(c.photos);
+        if (c.gps_rms_m >= 0) v += ", " + Fixed(c.gps_rms_m, 3) + " m RMS to GPS";
+        if (!c.failure.empty())
+          return "<td class=\"num failed\">" + v + ": " + Html(c.failure) + "</td>";
+        return NumberCell(v);
+      },
+      h);
+  std::set<double> all_taus;
+  for (const auto& s : strategies) all_taus.insert(s.taus.begin(), s.taus.end());
+  for (double tau : all_taus) {
+    ComparisonRow(
+        strategies, "F-score @ τ = " + Fixed(tau, 2) + " m, COLMAP poses",
+        [&](const StrategyResult& s) {
+          const auto& c = s.colmap_poses;
+          for (size_t i = 0; i < s.taus.size() && i < c.fscore.size(); ++i)
+            if (s.taus[i] == tau) return NumberCell(Fixed(c.fscore[i], 3));
+          return NumberCell("–");
+        },
+        h);
+  }
+}
+
 // Every stage any strategy timed, in first-seen order, and the totals.
 void StageRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
   std::vector<std::string> stage_names;
@@ -472,6 +512,7 @@ void ComparisonTable(const std::vector<StrategyResult>& strategies, std::ostream
     return num(s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—");
   });
   ScoreRows(strategies, h);
+  FromPhotosAloneRows(strategies, h);
   StageRows(strategies, h);
   h << "</table>\n";
 }
@@ -563,6 +604,26 @@ void ViewerAndEnd(bool viewer_available, const std::string& viewer_note, std::os
     h << "<script src=\"viewer_data.js\"></script>\n<script src=\"report_viewer.js\"></script>\n";
   }
   h << "</body>\n</html>\n";
+}
+
+// demo --colmap-poses, for summary.json.
+Json FromPhotosAloneJson(const StrategyResult& s) {
+  const auto& c = s.colmap_poses;
+  Json metrics = Json::array();
+  for (size_t i = 0; i < s.taus.size() && i < c.fscore.size(); ++i) {
+    metrics.push_back({{"tau_m", s.taus[i]},
+                       {"precision", c.precision[i]},
+                       {"recall", c.recall[i]},
+                       {"fscore", c.fscore[i]}});
+  }
+  return {{"photos", c.photos},
+          {"registered", c.registered},
+          {"registered_fraction",
+           c.photos > 0 ? Json(static_cast<double>(c.registered) / c.photos) : Json(nullptr)},
+          {"camera_rms_to_gps_m", c.gps_rms_m >= 0 ? Json(c.gps_rms_m) : Json(nullptr)},
+          {"metrics", metrics},
+          {"seconds", c.seconds},
+          {"failure", c.failure.empty() ? Json(nullptr) : Json(c.failure)}};
 }
 
 std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPictures>& pictures,
@@ -675,6 +736,7 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["plan_report"] = text_or_null(s.plan_report_dir);
     e["model"] = text_or_null(s.model_path);
     e["error_ply"] = text_or_null(s.error_ply);
+    if (s.colmap_poses.photos >= 0) e["colmap_poses"] = FromPhotosAloneJson(s);
     strategies.push_back(e);
   }
   j["strategies"] = strategies;

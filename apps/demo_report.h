@@ -58,6 +58,17 @@ struct StrategyResult {
   std::vector<std::string> truth_violations;
   // What the plan was checked against when it was made ("mesh", "mesh and free-space map").
   std::string checked_against;
+  // demo --colmap-poses: the same photos reconstructed without known poses
+  // (COLMAP's mapper, georegistered to the photos' EXIF GPS, no RTK) and
+  // scored over the same surface and τ. photos < 0: not run.
+  struct FromPhotosAlone {
+    int photos = -1;
+    int registered = 0;
+    double gps_rms_m = -1;  // registered camera centres against their GPS; < 0 unknown
+    std::vector<double> precision, recall, fscore;  // one per τ of `taus`
+    double seconds = 0;                             // reconstruction and evaluation
+    std::string failure;                            // non-empty: why there is no score
+  } colmap_poses;
 };
 
 struct DemoReportInput {

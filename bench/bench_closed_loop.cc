@@ -8,12 +8,16 @@
 // results file as soon as it ends, so a long matrix can run row by row.
 //
 //   bench_closed_loop [--size quick|full] [--scene S --seed N --budget B]
-//                     [--results FILE] [--work DIR] [--aeroscan PATH] [--extra "ARGS"]
+//                     [--colmap-poses] [--results FILE] [--work DIR] [--aeroscan PATH]
+//                     [--extra "ARGS"]
 //
 // --size quick: block and tower, seed 1, at demo --quick size (minutes each).
 // --size full: block and tower x seeds 1, 2, 3 x 300 s and 600 s at the demo's
 // default size (hours on 2 cores), then the two shared meshes.
 // --scene/--seed/--budget: that one row (at the default size unless --size quick).
+// --colmap-poses: each photo set is also reconstructed without known poses
+// (demo --colmap-poses) and the rows say how many photos registered and the
+// F-score from COLMAP's poses beside the known-pose one.
 #include <sys/wait.h>
 
 #include <cmath>
@@ -124,6 +128,18 @@ nlohmann::json RunRow(const Row& row, const std::string& aeroscan, const fs::pat
     e["seconds"] = s["total_seconds"];
     e["status"] = s["status"];
     if (s["status"] != "ok") e["failure"] = s["failure"];
+    if (s.contains("colmap_poses")) {
+      const nlohmann::json& c = s["colmap_poses"];
+      e["colmap_poses"] = {{"photos", c["photos"]},
+                           {"registered", c["registered"]},
+                           {"camera_rms_to_gps_m", c["camera_rms_to_gps_m"]},
+                           {"failure", c["failure"]}};
+      const nlohmann::json* m = c["metrics"].empty() ? nullptr : Nearest(c["metrics"], tau);
+      if (m)
+        e["colmap_poses"]["at_3gsd"] = {{"precision", (*m)["precision"]},
+                                        {"recall", (*m)["recall"]},
+                                        {"fscore", (*m)["fscore"]}};
+    }
     for (const auto& [key, t] :
          {std::pair<const char*, double>{"at_3gsd", tau}, {"at_1.5gsd", tau / 2}}) {
       const nlohmann::json* m = Nearest(s.at("metrics"), t);
@@ -229,6 +245,59 @@ void PrintTable(const std::vector<nlohmann::json>& rows) {
   std::fflush(stdout);
 }
 
+// --colmap-poses rows: registration and F from COLMAP's poses beside the
+// known-pose F, and the optimized flight's margin either way.
+void PrintColmapTable(const std::vector<nlohmann::json>& rows) {
+  auto f3 = [](const nlohmann::json& m) {
+    return m.contains("at_3gsd") ? m["at_3gsd"]["fscore"] : nlohmann::json();
+  };
+  bool header = false;
+  int rows_with = 0, registered_95 = 0, wins = 0;
+  for (const auto& r : rows) {
+    if (!r.contains("strategies")) continue;
+    double best_baseline = -1, optimized = -1;
+    bool complete = true;
+    for (const char* name : {"optimized", "orbit", "grid"}) {
+      if (!r["strategies"].contains(name) || !r["strategies"][name].contains("colmap_poses")) {
+        complete = false;
+        continue;
+      }
+      const auto& s = r["strategies"][name];
+      const auto& c = s["colmap_poses"];
+      if (!header) {
+        std::printf(
+            "\nFrom photos alone (COLMAP poses, EXIF GPS):\n| row | strategy | registered | RMS to "
+            "GPS m | F@3GSD known poses | F@3GSD COLMAP poses | failure |\n"
+            "|---|---|---|---|---|---|---|\n");
+        header = true;
+      }
+      std::printf("| %s | %s | %s of %s | %s | %s | %s | %s |\n",
+                  r["row"].get<std::string>().c_str(), name, Fixed(c["registered"], 0).c_str(),
+                  Fixed(c["photos"], 0).c_str(), Fixed(c["camera_rms_to_gps_m"], 3).c_str(),
+                  Fixed(f3(s), 3).c_str(), Fixed(f3(c), 3).c_str(),
+                  c["failure"].is_string() ? c["failure"].get<std::string>().c_str() : "");
+      const double f = f3(c).is_number() ? f3(c).get<double>() : 0.0;
+      if (std::string(name) == "optimized") {
+        optimized = f;
+        const int photos = c["photos"].is_number() ? c["photos"].get<int>() : 0;
+        registered_95 += photos > 0 && c["registered"].get<int>() >= 0.95 * photos;
+      } else {
+        best_baseline = std::max(best_baseline, f);
+      }
+    }
+    if (!complete) continue;
+    ++rows_with;
+    wins += optimized > best_baseline;
+  }
+  if (rows_with > 0) {
+    std::printf(
+        "\nCOLMAP poses: rows %d; optimized registers >= 95 %% of its photos in %d; optimized "
+        "wins %d\n",
+        rows_with, registered_95, wins);
+  }
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -251,6 +320,9 @@ int main(int argc, char** argv) {
   app.add_option("--work", work, "folder of the runs")->capture_default_str();
   app.add_option("--aeroscan", aeroscan, "the aeroscan binary")->capture_default_str();
   app.add_option("--extra", extra, "options passed on to aeroscan demo");
+  bool colmap_poses = false;
+  app.add_flag("--colmap-poses", colmap_poses,
+               "also reconstruct each photo set without known poses and report registration and F");
   aeroscan::bench::ParseOrExit(app, argc, argv);
   std::vector<Row> rows;
   if (!scene.empty()) {
@@ -268,6 +340,7 @@ int main(int argc, char** argv) {
     rows.push_back({"block", 1, 240, true});
     rows.push_back({"tower", 1, 240, true});
   }
+  if (colmap_poses) extra += " --colmap-poses";
   fs::create_directories(work);
   std::vector<nlohmann::json> done;
   for (const Row& row : rows) {
@@ -276,7 +349,11 @@ int main(int argc, char** argv) {
     std::ofstream(results, std::ios::app) << r.dump() << "\n";
     done.push_back(r);
     PrintTable({r});
+    PrintColmapTable({r});
   }
-  if (done.size() > 1) PrintTable(done);
+  if (done.size() > 1) {
+    PrintTable(done);
+    PrintColmapTable(done);
+  }
   return 0;
 }

@@ -235,5 +235,53 @@ TEST(DemoReport, RefusesMetricsThatDoNotLineUp) {
                        "strategies is empty"));
 }
 
+// demo --colmap-poses: each strategy's registration and F from COLMAP's poses
+// sit beside its known-pose scores, in summary.json and on the page, and a
+// failure says why; without the flag neither appears.
+TEST(DemoReport, ColmapPoseScoresAreShownBesideTheKnownPoseOnes) {
+  TempDir tmp;
+  apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  EXPECT_FALSE(nlohmann::json::parse(apps::DemoSummaryJson(input, false))["strategies"][0].contains(
+      "colmap_poses"));
+  for (size_t k = 0; k < 2; ++k) {
+    auto& c = input.strategies[k].colmap_poses;
+    c.photos = input.strategies[k].photos;
+    c.registered = c.photos - static_cast<int>(k);
+    c.gps_rms_m = 0.05 + 0.01 * k;
+    c.precision = {0.7, 0.8, 0.9};
+    c.recall = {0.6, 0.7, 0.8 - 0.1 * k};
+    c.fscore = {0.65, 0.75, 0.85 - 0.05 * k};
+    c.seconds = 100;
+  }
+  input.strategies[2].colmap_poses.photos = 16;
+  input.strategies[2].colmap_poses.failure = "sparse: COLMAP registered 2 of 16 photos";
+  const fs::path out = tmp.path() / "report";
+  apps::WriteDemoReport(input, out.string());
+  const auto j = nlohmann::json::parse(ReadAll(out / "summary.json"));
+  const auto& orbit = j["strategies"][1]["colmap_poses"];
+  EXPECT_EQ(orbit["photos"], input.strategies[1].photos);
+  EXPECT_EQ(orbit["registered"], input.strategies[1].photos - 1);
+  EXPECT_NEAR(orbit["registered_fraction"].get<double>(),
+              double(input.strategies[1].photos - 1) / input.strategies[1].photos, 1e-12);
+  EXPECT_DOUBLE_EQ(orbit["camera_rms_to_gps_m"].get<double>(), 0.06);
+  ASSERT_EQ(orbit["metrics"].size(), 3u);
+  EXPECT_DOUBLE_EQ(orbit["metrics"][2]["tau_m"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(orbit["metrics"][2]["fscore"].get<double>(), 0.8);
+  EXPECT_TRUE(orbit["failure"].is_null());
+  const auto& grid = j["strategies"][2]["colmap_poses"];
+  EXPECT_EQ(grid["failure"], "sparse: COLMAP registered 2 of 16 photos");
+  EXPECT_TRUE(grid["metrics"].empty());
+  const std::string page = ReadAll(out / "index.html");
+  EXPECT_TRUE(Contains(page, "COLMAP poses, EXIF GPS")) << page;
+  EXPECT_TRUE(Contains(page, std::to_string(input.strategies[1].photos - 1) + " of " +
+                                 std::to_string(input.strategies[1].photos) + ", 0.060 m RMS"));
+  EXPECT_TRUE(Contains(page, "F-score @ τ = 0.20 m, COLMAP poses"));
+  EXPECT_TRUE(Contains(page, "registered 2 of 16 photos"));
+  // Scores that do not line up with the taus are refused.
+  input.strategies[0].colmap_poses.recall.pop_back();
+  EXPECT_TRUE(Contains(testing::ErrorMessage([&] { apps::DemoSummaryJson(input, false); }),
+                       "colmap_poses"));
+}
+
 }  // namespace
 }  // namespace aeroscan
