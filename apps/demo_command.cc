@@ -52,6 +52,7 @@ struct DemoArgs {
   bool reuse_coarse = false;    // take OUT/coarse from an earlier run of the same scene and seed
   bool plans_only = false;      // stop after the plans and their check against the true scene
   std::string truth_obstacle;   // a mesh the first flight did not see, added to the truth check
+  bool colmap_poses = false;    // also reconstruct each photo set without known poses
   std::string command;          // as typed, for the report
 };
 
@@ -87,16 +88,18 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// Prints "[k/8] what" as each stage begins.
+// Prints "[k/N] what" as each stage begins.
 class Stages {
  public:
+  explicit Stages(int count) : count_(count) {}
   void Begin(const std::string& title) {
-    std::printf("[%d/8] %s\n", ++index_, title.c_str());
+    std::printf("[%d/%d] %s\n", ++index_, count_, title.c_str());
     std::fflush(stdout);
   }
 
  private:
   int index_ = 0;
+  int count_;
 };
 
 // Mean ground sampling distance of a flight: distance to the surface along
@@ -239,6 +242,7 @@ reconstruction::ReconstructOptions CoarseOptions(const DemoArgs& args, const Dem
   o.fusion.pixel_step = 2;
   o.meshing.target_faces = 100000;
   o.free_space_map = true;
+  o.mesh_error = true;  // the planner pads its margin by the mesh's own error
   return o;
 }
 
@@ -290,12 +294,38 @@ reconstruction::ReconstructOptions FinalOptions(const DemoArgs& args, const Demo
   return o;
 }
 
+// --colmap-poses: the same photo set as a user without RTK reconstructs it,
+// poses from COLMAP's mapper georegistered to the photos' EXIF GPS (aligned
+// only: the simulator's photos carry no RTK flag, and the priors are not held
+// in bundle adjustment). The simulator's camera is an exact pinhole, so
+// EXIF's intrinsics stay fixed as in the coarse stage; SIFT starts at
+// COLMAP's doubled octave, since registration needs the finest features.
+reconstruction::ReconstructOptions FromPhotosOptions(const DemoArgs& args, const DemoSize& size,
+                                                     const std::vector<float>& slants,
+                                                     const std::string& flight_dir,
+                                                     const std::string& out_dir,
+                                                     const scenes::Georeference& georeference) {
+  reconstruction::ReconstructOptions o = FinalOptions(args, size, slants, flight_dir);
+  o.known_poses_dir.clear();
+  o.colmap.sift_first_octave = -1;
+  o.colmap.camera_model = "PINHOLE";
+  o.colmap.refine_intrinsics = false;
+  std::printf("    %s\n", UsePhotoPriors((fs::path(flight_dir) / "images").string(), out_dir,
+                                         georeference, &o, false)
+                              .c_str());
+  return o;
+}
+
 // One run of the demo, stage by stage; each stage's results stay here for
 // the next and for the report.
 class DemoRun {
  public:
   explicit DemoRun(const DemoArgs& args)
-      : args_(args), size_(SizeFor(args)), dir_(args.output), run_start_(Clock::now()) {
+      : args_(args),
+        size_(SizeFor(args)),
+        dir_(args.output),
+        run_start_(Clock::now()),
+        stages_(args.colmap_poses ? 9 : 8) {
     const std::vector<std::string> presets = scenes::ScenePresetNames();
     preset_ = std::find(presets.begin(), presets.end(), args.scene) != presets.end();
     slants_ = CheckDemoArgs(args, preset_);
@@ -319,6 +349,7 @@ class DemoRun {
     Fly();
     ReconstructEach();
     Evaluate();
+    if (args_.colmap_poses) ReconstructFromPhotosAlone();
     WriteReport();
   }
 
@@ -616,23 +647,17 @@ class DemoRun {
   void Evaluate() {
     stages_.Begin("evaluation against the true scene (tau " + std::to_string(headline_) +
                   " m = 3 x GSD)");
-    std::vector<reconstruction::EvaluationView> views;
     for (const std::string& flight : flight_dirs_) {
       const auto v =
           reconstruction::EvaluationViewsFromModel((fs::path(flight) / "true" / "sparse").string());
-      views.insert(views.end(), v.begin(), v.end());
+      views_.insert(views_.end(), v.begin(), v.end());
     }
-    reconstruction::EvaluationOptions eval_options;
-    eval_options.taus_m = taus_;
-    eval_options.threads = args_.threads;
     for (size_t i = 0; i < plans_.size(); ++i) {
       StrategyResult& result = report_.strategies[i];
       if (models_[i].empty()) continue;
       result.taus = taus_;
       const auto t = Clock::now();
-      const scenes::Mesh model = scenes::ReadPointCloud(models_[i]);
-      const reconstruction::EvaluationResult eval =
-          reconstruction::Evaluate(scene_.mesh, model, views, eval_options);
+      const reconstruction::EvaluationResult eval = Score(models_[i]);
       for (const auto& s : eval.scores) {
         result.precision.push_back(s.precision);
         result.recall.push_back(s.recall);
@@ -646,6 +671,51 @@ class DemoRun {
       const size_t h = 1;  // the headline tau's index
       std::printf("  %-9s precision %.3f  recall %.3f  F %.3f at %.2f m\n", kStrategies[i].c_str(),
                   result.precision[h], result.recall[h], result.fscore[h], taus_[h]);
+    }
+  }
+
+  // A model against the true scene over what any of the three flights saw.
+  reconstruction::EvaluationResult Score(const std::string& model_path) const {
+    reconstruction::EvaluationOptions options;
+    options.taus_m = taus_;
+    options.threads = args_.threads;
+    return reconstruction::Evaluate(scene_.mesh, scenes::ReadPointCloud(model_path), views_,
+                                    options);
+  }
+
+  // 8 (--colmap-poses). Each photo set again without known poses, scored
+  // the same way; a failure is reported beside the known-pose score.
+  void ReconstructFromPhotosAlone() {
+    stages_.Begin(
+        "reconstruction of each photo set from its photos alone (COLMAP mapper, EXIF GPS "
+        "georegistration)");
+    for (size_t i = 0; i < plans_.size(); ++i) {
+      auto& c = report_.strategies[i].colmap_poses;
+      const auto t = Clock::now();
+      const fs::path out = dir_ / kStrategies[i] / "reconstruction_colmap_poses";
+      std::printf("  %s\n", kStrategies[i].c_str());
+      c.photos = report_.strategies[i].photos;
+      try {
+        const reconstruction::ReconstructOptions options = FromPhotosOptions(
+            args_, size_, slants_, flight_dirs_[i], out.string(), scene_.georeference);
+        const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
+            (fs::path(flight_dirs_[i]) / "images").string(), out.string(), options, ProgressBar());
+        c.photos = rs.photos;
+        c.registered = rs.registered;
+        c.gps_rms_m = rs.reference_rms_m;
+        const reconstruction::EvaluationResult eval = Score(rs.mesh_path);
+        for (const auto& s : eval.scores) {
+          c.precision.push_back(s.precision);
+          c.recall.push_back(s.recall);
+          c.fscore.push_back(s.f_score);
+        }
+        std::printf("    %d of %d registered (%.3f m RMS to GPS); F %.3f at %.2f m\n", c.registered,
+                    c.photos, c.gps_rms_m, c.fscore[1], taus_[1]);
+      } catch (const Error& e) {
+        c.failure = e.what();
+        std::printf("    failed: %s\n", e.what());
+      }
+      c.seconds = Seconds(t);
     }
   }
 
@@ -691,6 +761,7 @@ class DemoRun {
   std::vector<planner::VerifyReport> truth_;
   double headline_ = 0;
   std::vector<double> taus_;
+  std::vector<reconstruction::EvaluationView> views_;  // the three flights' true cameras
   std::vector<std::string> flight_dirs_, models_;
 };
 
@@ -734,6 +805,10 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
                   "a mesh the first flight did not see (an obstacle that arrived since), added to "
                   "the true scene "
                   "when the plans are checked against it (not rendered)");
+  cmd->add_flag("--colmap-poses", demo->colmap_poses,
+                "also reconstruct each photo set without known poses (COLMAP's mapper, "
+                "georegistered to EXIF GPS) and report registered photos and F beside the "
+                "known-pose F");
   cmd->add_flag("--no-free-space", demo->no_free_space,
                 "plan against the coarse mesh only, without the first flight's free-space map");
   cmd->callback([demo] { RunDemo(*demo); });

@@ -36,6 +36,7 @@ struct CommonArgs {
   double margin_m = 5, alt_min_m = 10, alt_max_m = 120;
   int threads = 0;
   bool allow_units = false;
+  bool no_mesh_error = false;
   CLI::Option* margin_opt = nullptr;
   CLI::Option* alt_min_opt = nullptr;
   CLI::Option* alt_max_opt = nullptr;
@@ -57,6 +58,9 @@ void AddCommon(CLI::App* cmd, CommonArgs& a) {
   a.threads_opt =
       cmd->add_option("--threads", a.threads, "threads (0 = all cores)")->capture_default_str();
   cmd->add_flag("--allow-units", a.allow_units, "plan on a mesh whose size suggests km or mm");
+  cmd->add_flag("--no-mesh-error", a.no_mesh_error,
+                "keep the margin from the mesh's surface alone, without adding the error_m per "
+                "vertex that `coarse` writes into its mesh");
 }
 
 planner::PlannerOptions OptionsFrom(const CommonArgs& a) {
@@ -67,6 +71,7 @@ planner::PlannerOptions OptionsFrom(const CommonArgs& a) {
   if (a.alt_max_opt->count()) o.alt_max_m = a.alt_max_m;
   if (a.threads_opt->count()) o.threads = a.threads;
   if (a.allow_units) o.allow_units = true;
+  if (a.no_mesh_error) o.pad_by_mesh_error = false;
   return o;
 }
 
@@ -149,7 +154,9 @@ void RunVerify(const VerifyArgs& a) {
   const scenes::FlightPlan plan = ReadAnyPlan(a.plan, scene);
   scenes::ValidateMesh(scene.mesh, a.common.mesh);
   planner::CheckMeshUnits(scene.mesh, o.allow_units);
-  const scenes::MeshDistance distance(scene.mesh);
+  double mean_padding_m = 0;
+  const std::unique_ptr<scenes::MeshDistance> distance =
+      planner::MarginDistance(scene.mesh, o, &mean_padding_m);
   planner::VerifierOptions v;
   v.margin_m = o.margin_m;
   v.alt_min_m = o.alt_min_m;
@@ -175,8 +182,13 @@ void RunVerify(const VerifyArgs& a) {
       throw BadInputError(what.rfind(a.free_space, 0) == 0 ? what : a.free_space + ": " + what);
     }
   }
-  const planner::VerifyReport report = planner::VerifyPlan(plan, distance, v, clearance.get());
+  const planner::VerifyReport report = planner::VerifyPlan(plan, *distance, v, clearance.get());
   std::printf("%s: %s", a.plan.c_str(), report.BriefReport().c_str());
+  if (distance->max_padding_m() > 0)
+    std::printf(
+        "  (the margin padded per triangle by the mesh's error_m: mean %.2f m, largest %.2f m; "
+        "--no-mesh-error checks the surface alone)\n",
+        mean_padding_m, distance->max_padding_m());
   if (!clearance)
     std::printf(
         "  (checked against the mesh only: --free-space FILE.bt adds the first flight's map)\n");

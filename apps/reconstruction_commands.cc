@@ -495,6 +495,7 @@ void AddCoarseCommand(CLI::App& app) {
   coarse->options.fusion.pixel_step = 2;
   coarse->options.meshing.target_faces = 100000;
   coarse->options.free_space_map = true;  // OUT/free_space.bt: where the planner may fly
+  coarse->options.mesh_error = true;      // mesh.ply's error_m: what the planner adds to its margin
   CLI::App* coarse_cmd = app.add_subcommand(
       "coarse",
       "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");

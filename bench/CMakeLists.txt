@@ -26,7 +26,7 @@ target_compile_options(bench_mesh_distance PRIVATE ${AEROSCAN_WARNINGS})
 
 # Every benchmark program reads its command line with CLI11 (bench/bench_args.h).
 foreach(bench bench_mesh_distance bench_planner bench_closed_loop bench_free_space_safety
-              bench_reconstruction bench_stereo_success bench_stereo)
+              bench_reconstruction bench_stereo_success bench_stereo bench_mesh_error)
   if(TARGET ${bench})
     target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR})
     target_link_libraries(${bench} PRIVATE CLI11::CLI11)

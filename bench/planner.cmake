@@ -26,3 +26,11 @@ add_dependencies(bench_free_space_safety aeroscan)
 target_compile_options(bench_planner PRIVATE ${AEROSCAN_WARNINGS})
 target_compile_options(bench_closed_loop PRIVATE ${AEROSCAN_WARNINGS})
 target_compile_options(bench_free_space_safety PRIVATE ${AEROSCAN_WARNINGS})
+
+# The coarse mesh's own error estimate against the true surface, on demo
+# run folders (what the planner's per-triangle margin padding leaves uncovered).
+# Run: build/bench/bench_mesh_error RUN_DIR...
+add_executable(bench_mesh_error bench_mesh_error.cc)
+target_include_directories(bench_mesh_error PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_mesh_error PRIVATE aeroscan_planner aeroscan_reconstruction aeroscan_scenes nlohmann_json::nlohmann_json)
+target_compile_options(bench_mesh_error PRIVATE ${AEROSCAN_WARNINGS})

@@ -309,6 +309,24 @@ std::string CheckMeshUnits(const scenes::Mesh& mesh, bool allow) {
   return message;
 }
 
+std::unique_ptr<scenes::MeshDistance> MarginDistance(const scenes::Mesh& mesh,
+                                                     const PlannerOptions& options,
+                                                     double* mean_padding_m) {
+  if (mean_padding_m) *mean_padding_m = 0;
+  if (!mesh.HasErrors() || !options.pad_by_mesh_error)
+    return std::make_unique<scenes::MeshDistance>(mesh);
+  std::vector<double> padding(mesh.triangles.size());
+  double sum = 0;
+  for (size_t i = 0; i < padding.size(); ++i) {
+    const Eigen::Vector3i& t = mesh.triangles[i];
+    padding[i] =
+        std::max({mesh.vertex_errors[t[0]], mesh.vertex_errors[t[1]], mesh.vertex_errors[t[2]]});
+    sum += padding[i];
+  }
+  if (mean_padding_m && !padding.empty()) *mean_padding_m = sum / padding.size();
+  return std::make_unique<scenes::MeshDistance>(mesh, std::move(padding));
+}
+
 Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, ProgressCallback progress,
                  const scenes::FreeSpaceMap* free_space)
     : mesh_(mesh), options_(options), progress_(std::move(progress)) {
@@ -318,7 +336,7 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
   CheckMeshUnits(mesh_, options_.allow_units);
   camera_ = options_.ResolvedCamera();
   caster_ = std::make_unique<scenes::RayCaster>(mesh_);
-  distance_ = std::make_unique<scenes::MeshDistance>(mesh_);
+  distance_ = MarginDistance(mesh_, options_, &padding_mean_m_);
   bounds_lo_ = mesh_.BoundsMin();
   bounds_hi_ = mesh_.BoundsMax();
   const Eigen::Vector3d &lo = bounds_lo_, &hi = bounds_hi_;
@@ -965,6 +983,8 @@ void Planner::FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* s) {
   s->coverage_m2 = Coverage(plan);
   s->seconds["coverage"] += Since(t0);
   s->checked_against = free_space_ ? "mesh and free-space map" : "mesh";
+  s->mesh_error_padding_mean_m = padding_mean_m_;
+  s->mesh_error_padding_max_m = distance_->max_padding_m();
   s->reachable_max_m2 = ReachableMaximum();
   s->coverage_share = s->reachable_max_m2 > 0 ? s->coverage_m2 / s->reachable_max_m2 : 0;
   {
@@ -1535,6 +1555,11 @@ std::string PlannerSummary::BriefReport() const {
   for (const auto& [k, v] : seconds) out << " " << k << Fmt(" %.2f", v);
   out << "\n  verifier (against the " << checked_against
       << (checked_against == "mesh" ? " only; no free-space map" : "")
+      << (mesh_error_padding_max_m > 0
+              ? Fmt(", the margin padded per triangle by the mesh's own error (mean %.2f m, ",
+                    mesh_error_padding_mean_m) +
+                    Fmt("largest %.2f m)", mesh_error_padding_max_m)
+              : std::string())
       << "): " << verify.BriefReport();
   for (const auto& w : warnings) out << "  warning: " << w << "\n";
   return out.str();
@@ -1568,6 +1593,8 @@ std::string PlannerSummary::ToJson() const {
   j["warnings"] = warnings;
   j["verify"] = {{"safe", verify.safe()},
                  {"checked_against", checked_against},
+                 {"mesh_error_padding_mean_m", mesh_error_padding_mean_m},
+                 {"mesh_error_padding_max_m", mesh_error_padding_max_m},
                  {"violations", verify.violations.size()},
                  {"min_clearance_m", verify.min_clearance_m}};
   return j.dump(2);

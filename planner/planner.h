@@ -63,6 +63,9 @@ struct PlannerSummary {
   std::vector<std::string> warnings;
   // What the plan's safety was checked against: "mesh" or "mesh and free-space map".
   std::string checked_against = "mesh";
+  // The mesh's own error added to the margin per triangle (pad_by_mesh_error),
+  // metres: mean over triangles and largest; both 0 when the mesh has none.
+  double mesh_error_padding_mean_m = 0, mesh_error_padding_max_m = 0;
   VerifyReport verify;
 
   std::string BriefReport() const;
@@ -80,6 +83,15 @@ inline constexpr double kMinWaypointSpacingM = 0.5;
 void DropCrowdedPassThroughs(
     std::vector<scenes::Waypoint>* waypoints, double min_spacing_m,
     const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& clear_leg);
+
+// The distance the margin is kept from: the mesh's own, or with
+// pad_by_mesh_error and a mesh that carries error_m per vertex, each
+// triangle padded by the largest error of its corners (`mean_padding_m`
+// gets the mean padding over triangles, 0 without). The planner and
+// `verify` use the same.
+std::unique_ptr<scenes::MeshDistance> MarginDistance(const scenes::Mesh& mesh,
+                                                     const PlannerOptions& options,
+                                                     double* mean_padding_m = nullptr);
 
 class Planner {
  public:
@@ -191,6 +203,7 @@ class Planner {
   ProgressCallback progress_;
   std::unique_ptr<scenes::RayCaster> caster_;
   std::unique_ptr<scenes::MeshDistance> distance_;
+  double padding_mean_m_ = 0;  // mean of the mesh-error padding over triangles
   std::unique_ptr<FreeSpaceClearance> free_space_;
   std::unique_ptr<CoverageModel> model_;
   Eigen::Vector3d home_;

@@ -190,6 +190,8 @@ PlannerOptions PlannerOptionsFromJson(const std::string& json_text, const std::s
         o.seed = v.get<std::uint32_t>();
       else if (k == "allow_units")
         o.allow_units = v.get<bool>();
+      else if (k == "pad_by_mesh_error")
+        o.pad_by_mesh_error = v.get<bool>();
       else
         throw BadInputError(source + ": unknown planner option '" + k + "'");
     } catch (const nlohmann::json::exception& e) {
@@ -208,6 +210,7 @@ std::string PlannerOptionsToJson(const PlannerOptions& o) {
   j["hover_time_s"] = o.hover_time_s;
   if (o.home.allFinite()) j["home"] = {o.home.x(), o.home.y(), o.home.z()};
   j["margin_m"] = o.margin_m;
+  j["pad_by_mesh_error"] = o.pad_by_mesh_error;
   j["alt_min_m"] = o.alt_min_m;
   j["alt_max_m"] = o.alt_max_m;
   j["geofence"] = nlohmann::json::array();

@@ -35,6 +35,11 @@ struct PlannerOptions {
   Eigen::Vector3d home = Eigen::Vector3d::Constant(NAN);
   // Minimum distance from any triangle along the whole path, metres, (0, 100].
   double margin_m = 5;
+  // When the mesh carries its own error per vertex (error_m, as `coarse`
+  // writes it), each triangle keeps margin_m plus the largest error of its
+  // corners: where the mesh may be a metre off, the plan stays a metre
+  // further away.
+  bool pad_by_mesh_error = true;
   // Flight altitude limits, metres above take-off (home z), alt_min < alt_max.
   // Only the vertical take-off and landing column is below alt_min.
   double alt_min_m = 10;

@@ -8,6 +8,7 @@
 
 #include <boost/iterator/counting_iterator.hpp>
 #include <cmath>
+#include <string>
 
 #include "base/error.h"
 
@@ -80,6 +81,23 @@ std::vector<int> PointSetDistance::NearestIndices(const std::vector<Eigen::Vecto
   const long n = static_cast<long>(queries.size());
 #pragma omp parallel for schedule(dynamic, 1024) num_threads(Threads(threads))
   for (long i = 0; i < n; ++i) out[i] = static_cast<int>(impl_->Nearest(queries[i]).first);
+  return out;
+}
+
+std::vector<double> PointSetDistance::KthDistances(const std::vector<Eigen::Vector3d>& queries,
+                                                   int k, int threads) const {
+  if (k < 1) throw BadInputError("KthDistances: k = " + std::to_string(k) + ", must be >= 1");
+  std::vector<double> out(queries.size());
+  const long n = static_cast<long>(queries.size());
+#pragma omp parallel for schedule(dynamic, 256) num_threads(Threads(threads))
+  for (long i = 0; i < n; ++i) {
+    const Search::Distance distance(impl_->map);
+    const Search search(*impl_->tree, ToCgal(queries[i]), static_cast<unsigned>(k), 0, true,
+                        distance);
+    double last = 0;
+    for (auto it = search.begin(); it != search.end(); ++it) last = it->second;
+    out[i] = std::sqrt(last);
+  }
   return out;
 }
 

@@ -19,6 +19,7 @@ void FreeSpaceOptions::Check() const {
                 resolution_m, "use 0 (from the scene) or 0.05–10 m");
   check.Require(endpoint_spacing_voxels > 0 && endpoint_spacing_voxels <= 4,
                 "endpoint_spacing_voxels", endpoint_spacing_voxels, "use (0, 4]");
+  check.Require(min_free_photos >= 1, "min_free_photos", min_free_photos, "must be >= 1");
 }
 
 double FreeSpaceResolution(const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi) {
@@ -122,7 +123,7 @@ int RayStep(const DepthView& view, double res, double endpoint_spacing_voxels) {
 // ray passed before it ended; a ray leaving the box marks free space up to
 // the box's face. `mark` is the calling thread's own (2·i for photo i's
 // endpoints, 2·i + 1 for its free voxels). Returns the rays cast.
-long CastViewRays(const DepthView& view, int i, int step, const VoxelBox& box,
+long CastViewRays(const DepthView& view, int i, int step, const VoxelBox& box, bool beyond_box,
                   std::vector<std::int32_t>& mark, std::vector<std::uint32_t>& hits,
                   std::vector<std::uint32_t>& misses) {
   const scenes::Camera& cam = view.camera;
@@ -141,7 +142,7 @@ long CastViewRays(const DepthView& view, int i, int step, const VoxelBox& box,
           view.pose.ToWorld(cam.Unproject(Eigen::Vector2d(u + 0.5, v + 0.5)) * z);
       const Eigen::Vector3i local = box.Local(p);
       if (!box.Inside(local)) {
-        outside.push_back(p);
+        if (beyond_box) outside.push_back(p);
         continue;
       }
       const long index = box.Index(local);
@@ -191,7 +192,7 @@ long CastViewRays(const DepthView& view, int i, int step, const VoxelBox& box,
 // Log-odds of each voxel a ray reached: hits and misses summed, then
 // clamped to OctoMap's bounds (the same counts in any order of photos).
 scenes::FreeSpaceMap MapOfCounts(const VoxelBox& box, const std::vector<std::uint32_t>& hits,
-                                 const std::vector<std::uint32_t>& misses) {
+                                 const std::vector<std::uint32_t>& misses, int min_free_photos) {
   scenes::FreeSpaceMap map(box.res);
   const float hit = scenes::FreeSpaceMap::HitLogOdds(), miss = scenes::FreeSpaceMap::MissLogOdds();
   for (int z = 0; z < box.dims.z(); ++z)
@@ -199,8 +200,9 @@ scenes::FreeSpaceMap MapOfCounts(const VoxelBox& box, const std::vector<std::uin
       for (int x = 0; x < box.dims.x(); ++x) {
         const long index = box.Index({x, y, z});
         if (hits[index] == 0 && misses[index] == 0) continue;
-        map.SetLogOdds(box.first + Eigen::Vector3i(x, y, z),
-                       hits[index] * hit + misses[index] * miss);
+        const float log_odds = hits[index] * hit + misses[index] * miss;
+        if (log_odds < 0 && misses[index] < static_cast<std::uint32_t>(min_free_photos)) continue;
+        map.SetLogOdds(box.first + Eigen::Vector3i(x, y, z), log_odds);
       }
   map.FinishUpdates();
   return map;
@@ -238,7 +240,7 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views,
         continue;
       const int step = RayStep(view, res, options.endpoint_spacing_voxels);
       if (step == 0) continue;
-      rays_of[i] = CastViewRays(view, i, step, box, mark, hits, misses);
+      rays_of[i] = CastViewRays(view, i, step, box, options.free_beyond_box, mark, hits, misses);
       used[i] = 1;
     }
   }
@@ -246,7 +248,7 @@ scenes::FreeSpaceMap BuildFreeSpaceMap(const std::vector<DepthView>& views,
     s.rays += rays_of[i];
     s.views += used[i];
   }
-  scenes::FreeSpaceMap map = MapOfCounts(box, hits, misses);
+  scenes::FreeSpaceMap map = MapOfCounts(box, hits, misses, options.min_free_photos);
   s.volumes = map.Volumes(box_lo, box_hi);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (summary) *summary = s;

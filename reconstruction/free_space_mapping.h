@@ -20,6 +20,11 @@ struct FreeSpaceOptions {
   // neighbouring endpoints at the photo's median depth lie this many voxels
   // apart (0.5: every surface voxel a photo sees gets about four endpoints).
   double endpoint_spacing_voxels = 0.5;
+  // A depth beyond the site's box marks its ray free up to the box's face.
+  bool free_beyond_box = true;
+  // A voxel is free only where at least this many photos' rays crossed it
+  // (and the log-odds say free); crossed by fewer, it stays unknown. >= 1.
+  int min_free_photos = 1;
   int threads = 0;  // 0 = all cores
   void Check() const;
 };

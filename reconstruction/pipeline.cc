@@ -65,6 +65,14 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
                        {"unknown_m3", f.volumes.unknown_m3},
                        {"seconds", f.seconds}};
   }
+  if (s.mesh_error) {
+    const MeshErrorSummary& e = *s.mesh_error;
+    j["mesh_error"] = {{"mean_m", e.mean_m},
+                       {"p95_m", e.p95_m},
+                       {"max_m", e.max_m},
+                       {"thin_vertices", e.thin_vertices},
+                       {"seconds", e.seconds}};
+  }
   if (s.position_sigma_m)
     j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(),
                              s.position_sigma_m->z()};
@@ -139,6 +147,7 @@ void ReconstructOptions::Check() const {
   mvs.Check();
   fusion.Check();
   meshing.Check();
+  if (mesh_error) mesh_error_options.Check();
   const OptionCheck check("ReconstructOptions");
   check.Require(max_image_size == 0 || max_image_size >= 100, "max_image_size", max_image_size,
                 "must be 0 (full size) or at least 100 pixels");
@@ -493,12 +502,24 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
 
     stage = "meshing";
     MeshingSummary meshing;
-    const scenes::Mesh mesh = MeshPointCloud(cloud, options.meshing, &meshing);
+    scenes::Mesh mesh = MeshPointCloud(cloud, options.meshing, &meshing);
     summary.mesh_path = (out / "mesh.ply").string();
     scenes::WriteMesh(mesh, summary.mesh_path);
     summary.mesh_faces = meshing.faces;
     finish(std::to_string(meshing.faces) + " faces from " + std::to_string(meshing.meshed_points) +
            " points");
+
+    if (options.mesh_error) {
+      stage = "mesh error";
+      MeshErrorOptions error_options = options.mesh_error_options;
+      if (error_options.threads <= 0) error_options.threads = options.mvs.threads;
+      MeshErrorSummary error;
+      mesh.vertex_errors = EstimateMeshError(mesh, cloud, error_options, &error);
+      scenes::WriteMesh(mesh, summary.mesh_path);
+      summary.mesh_error = error;
+      finish(fmt::format("per vertex: mean {:.3f} m, 95 % within {:.3f} m, largest {:.3f} m",
+                         error.mean_m, error.p95_m, error.max_m));
+    }
   } catch (const std::exception& e) {
     WriteSummary(out, summary, stage, e.what());
     const std::string message = "reconstruction stopped at stage '" + stage + "': " + e.what();

@@ -8,6 +8,7 @@
 //   OUT/fused.ply        point cloud with normals and colours
 //   OUT/mesh.ply         surface mesh
 //   OUT/free_space.bt    free/occupied/unknown space (OctoMap), on request
+//                        (and the mesh's own error per vertex, on request)
 //   OUT/summary.json     per-stage timings and counts
 #pragma once
 
@@ -19,6 +20,7 @@
 #include "reconstruction/colmap_driver.h"
 #include "reconstruction/free_space_mapping.h"
 #include "reconstruction/fusion.h"
+#include "reconstruction/mesh_error.h"
 #include "reconstruction/meshing.h"
 #include "reconstruction/mvs.h"
 #include "reconstruction/position_prior_ba.h"
@@ -54,6 +56,11 @@ struct ReconstructOptions {
   // (free_space_mapping.h); `coarse` turns it on for the planner.
   bool free_space_map = false;
   FreeSpaceOptions free_space;
+  // Also estimate the mesh's own error per vertex from the fused points
+  // (mesh_error.h), written into OUT/mesh.ply as property error_m; `coarse`
+  // turns it on, and the planner pads its margin by it.
+  bool mesh_error = false;
+  MeshErrorOptions mesh_error_options;
 
   void Check() const;
 };
@@ -79,6 +86,7 @@ struct ReconstructionSummary {
   long fused_points = 0;
   long mesh_faces = 0;
   std::optional<FreeSpaceSummary> free_space;  // when the map was built
+  std::optional<MeshErrorSummary> mesh_error;  // when it was estimated
   std::vector<StageSummary> stages;
   std::string sparse_dir, fused_path, mesh_path, free_space_path;
 };

@@ -44,6 +44,7 @@ void Mesh::Append(const Mesh& other) {
   const bool keep_colors = (was_empty || HasColors()) && other.HasColors();
   const bool keep_materials = (was_empty || HasMaterials()) && other.HasMaterials();
   const bool keep_normals = (was_empty || HasNormals()) && other.HasNormals();
+  const bool keep_errors = (was_empty || HasErrors()) && other.HasErrors();
   vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
   for (const auto& tri : other.triangles)
     triangles.push_back(tri + Eigen::Vector3i::Constant(offset));
@@ -58,6 +59,12 @@ void Mesh::Append(const Mesh& other) {
                           other.vertex_normals.end());
   } else {
     vertex_normals.clear();
+  }
+  if (keep_errors) {
+    vertex_errors.insert(vertex_errors.end(), other.vertex_errors.begin(),
+                         other.vertex_errors.end());
+  } else {
+    vertex_errors.clear();
   }
   if (keep_materials) {
     face_materials.insert(face_materials.end(), other.face_materials.begin(),
@@ -113,6 +120,21 @@ int ValidateMesh(Mesh& mesh, const std::string& source) {
     throw BadInputError(source + ": " + std::to_string(mesh.vertex_normals.size()) +
                         " vertex normals for " + std::to_string(mesh.vertices.size()) +
                         " vertices");
+  }
+  if (mesh.HasErrors()) {
+    if (mesh.vertex_errors.size() != mesh.vertices.size()) {
+      throw BadInputError(source + ": " + std::to_string(mesh.vertex_errors.size()) +
+                          " vertex errors for " + std::to_string(mesh.vertices.size()) +
+                          " vertices");
+    }
+    for (size_t i = 0; i < mesh.vertex_errors.size(); ++i) {
+      if (!(mesh.vertex_errors[i] >= 0) || !std::isfinite(mesh.vertex_errors[i])) {
+        throw BadInputError(
+            source + ": vertex " + std::to_string(i) + " has error_m " +
+            std::to_string(mesh.vertex_errors[i]) +
+            "; it must be a distance >= 0 (remove the property to plan without it)");
+      }
+    }
   }
   if (mesh.HasMaterials() && mesh.face_materials.size() != mesh.triangles.size()) {
     throw BadInputError(source + ": " + std::to_string(mesh.face_materials.size()) +

@@ -39,10 +39,15 @@ struct Mesh {
   std::vector<Eigen::Vector3f> vertex_normals;
   // Optional: empty, or one procedural material per triangle.
   std::vector<Material> face_materials;
+  // Optional: empty, or per vertex how far the true surface may lie from
+  // this one, metres >= 0 (a reconstruction's estimate of its own error; PLY
+  // property error_m). The planner pads its margin by it.
+  std::vector<float> vertex_errors;
 
   bool HasColors() const { return !vertex_colors.empty(); }
   bool HasNormals() const { return !vertex_normals.empty(); }
   bool HasMaterials() const { return !face_materials.empty(); }
+  bool HasErrors() const { return !vertex_errors.empty(); }
 
   // Appends another mesh (indices shifted). Optional attributes are kept only
   // when both meshes have them or this one is empty.

@@ -125,6 +125,8 @@ struct MeshDistance::Impl : internal::EmbreeScene {
   // The default build quality: point queries gain little from a better BVH.
   explicit Impl(const Mesh& mesh) : EmbreeScene(mesh, RTC_BUILD_QUALITY_MEDIUM, /*robust=*/false) {}
   std::vector<Eigen::Vector3d> a, b, c;  // triangle corners in double, by Embree's primID
+  std::vector<double> padding;           // per triangle, or empty
+  double max_padding = 0;
   // Added to every query radius: the BVH's boxes come from float vertices
   // and the query point is rounded to float, each off by half an ulp of the
   // largest coordinate per axis; this covers both with room to spare.
@@ -140,6 +142,27 @@ struct PointQueryState {
   double best2;  // squared distance of the nearest triangle so far
   double slack;
 };
+
+// The padded point query: `best` is the padded distance so far, and the
+// sphere reaches every triangle whose padding could still bring it closer.
+struct PaddedPointQueryState {
+  const std::vector<Eigen::Vector3d>*a, *b, *c;
+  const std::vector<double>* padding;
+  Eigen::Vector3d p;
+  double best;
+  double reach;  // slack + the largest padding
+};
+
+bool VisitTrianglePointPadded(RTCPointQueryFunctionArguments* args) {
+  auto* s = static_cast<PaddedPointQueryState*>(args->userPtr);
+  const unsigned i = args->primID;
+  const double pad = (*s->padding)[i], within = s->best + pad;
+  const double d2 = PointTriangleDistanceSquared(s->p, (*s->a)[i], (*s->b)[i], (*s->c)[i]);
+  if (!(d2 < within * within)) return false;
+  s->best = std::max(0.0, std::sqrt(d2) - pad);
+  args->query->radius = static_cast<float>(s->best + s->reach);
+  return true;
+}
 
 bool VisitTrianglePoint(RTCPointQueryFunctionArguments* args) {
   auto* s = static_cast<PointQueryState*>(args->userPtr);
@@ -170,6 +193,27 @@ bool VisitTriangleSegment(RTCPointQueryFunctionArguments* args) {
   s->best2 = d2;
   s->best_t = s->t0 + t * (s->t1 - s->t0);
   args->query->radius = static_cast<float>(std::sqrt(d2) + s->half + s->slack);
+  return true;
+}
+
+// The padded segment query: best2 holds the square of the padded distance.
+struct PaddedSegmentQueryState : SegmentQueryState {
+  const std::vector<double>* padding;
+  double max_padding;
+};
+
+bool VisitTriangleSegmentPadded(RTCPointQueryFunctionArguments* args) {
+  auto* s = static_cast<PaddedSegmentQueryState*>(args->userPtr);
+  const unsigned i = args->primID;
+  const double pad = (*s->padding)[i], within = std::sqrt(s->best2) + pad;
+  double t = 0;
+  const double d2 =
+      SegmentTriangleDistanceSquared(s->p, s->q, (*s->a)[i], (*s->b)[i], (*s->c)[i], &t);
+  if (!(d2 < within * within)) return false;
+  const double d = std::max(0.0, std::sqrt(d2) - pad);
+  s->best2 = d * d;
+  s->best_t = s->t0 + t * (s->t1 - s->t0);
+  args->query->radius = static_cast<float>(d + s->half + s->max_padding + s->slack);
   return true;
 }
 
@@ -209,11 +253,39 @@ MeshDistance::MeshDistance(const Mesh& mesh) {
   }
 }
 
+MeshDistance::MeshDistance(const Mesh& mesh, std::vector<double> triangle_padding_m)
+    : MeshDistance(mesh) {
+  if (triangle_padding_m.size() != mesh.triangles.size()) {
+    throw BadInputError("distance to a padded mesh: " + std::to_string(triangle_padding_m.size()) +
+                        " paddings for " + std::to_string(mesh.triangles.size()) + " triangles");
+  }
+  for (size_t i = 0; i < triangle_padding_m.size(); ++i) {
+    if (!(triangle_padding_m[i] >= 0) || !std::isfinite(triangle_padding_m[i])) {
+      throw BadInputError("distance to a padded mesh: triangle " + std::to_string(i) +
+                          " has padding " + std::to_string(triangle_padding_m[i]) +
+                          "; it must be >= 0 m");
+    }
+    impl_->max_padding = std::max(impl_->max_padding, triangle_padding_m[i]);
+  }
+  impl_->padding = std::move(triangle_padding_m);
+}
+
 MeshDistance::~MeshDistance() = default;
 
 int MeshDistance::triangle_count() const { return static_cast<int>(impl_->a.size()); }
 
+double MeshDistance::max_padding_m() const { return impl_->max_padding; }
+
 double MeshDistance::DistanceUpTo(const Eigen::Vector3d& p, double radius) const {
+  if (!impl_->padding.empty()) {
+    const double reach = impl_->slack + impl_->max_padding;
+    PaddedPointQueryState state{&impl_->a, &impl_->b, &impl_->c, &impl_->padding, p, radius, reach};
+    RTCPointQuery query = MakeQuery(p, radius + reach);
+    RTCPointQueryContext context;
+    rtcInitPointQueryContext(&context);
+    rtcPointQuery(impl_->scene, &query, &context, VisitTrianglePointPadded, &state);
+    return std::min(radius, state.best);
+  }
   PointQueryState state{&impl_->a, &impl_->b, &impl_->c, p, radius * radius, impl_->slack};
   RTCPointQuery query = MakeQuery(p, radius + impl_->slack);
   RTCPointQueryContext context;
@@ -243,8 +315,12 @@ double MeshDistance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::
   // `radius` long keep the spheres close to the leg's capsule.
   const double length = (b - a).norm();
   const int pieces = std::max(1, static_cast<int>(std::ceil(length / std::max(radius, 0.5))));
-  SegmentQueryState state{&impl_->a, &impl_->b, &impl_->c,       a, b,           0,
-                          1,         0,         radius * radius, 0, impl_->slack};
+  PaddedSegmentQueryState state;
+  static_cast<SegmentQueryState&>(state) = {&impl_->a,       &impl_->b, &impl_->c,   a, b, 0, 1, 0,
+                                            radius * radius, 0,         impl_->slack};
+  state.padding = &impl_->padding;
+  state.max_padding = impl_->max_padding;
+  const bool padded = !impl_->padding.empty();
   for (int piece = 0; piece < pieces && state.best2 > 0; ++piece) {
     state.t0 = double(piece) / pieces;
     state.t1 = double(piece + 1) / pieces;
@@ -252,10 +328,16 @@ double MeshDistance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::
     state.q = a + (b - a) * state.t1;
     state.half = 0.5 * (state.q - state.p).norm();
     RTCPointQuery query =
-        MakeQuery(0.5 * (state.p + state.q), std::sqrt(state.best2) + state.half + impl_->slack);
+        MakeQuery(0.5 * (state.p + state.q),
+                  std::sqrt(state.best2) + state.half + state.max_padding + impl_->slack);
     RTCPointQueryContext context;
     rtcInitPointQueryContext(&context);
-    rtcPointQuery(impl_->scene, &query, &context, VisitTriangleSegment, &state);
+    if (padded) {
+      rtcPointQuery(impl_->scene, &query, &context, VisitTriangleSegmentPadded, &state);
+    } else {
+      rtcPointQuery(impl_->scene, &query, &context, VisitTriangleSegment,
+                    static_cast<SegmentQueryState*>(&state));
+    }
   }
   if (where) *where = state.best_t;
   return std::min(radius, std::sqrt(state.best2));

@@ -21,6 +21,12 @@ class MeshDistance {
   // Keeps a copy of the triangle corners. Throws BadInputError for a mesh
   // without triangles or whose every triangle has zero area.
   explicit MeshDistance(const Mesh& mesh);
+  // Each triangle thickened by its own padding (metres >= 0, one per
+  // triangle in the mesh's order): every query below measures to the padded
+  // surface, min over triangles of max(0, distance - padding). The planner
+  // pads the coarse mesh by its own error estimate. Throws BadInputError for
+  // a padding of the wrong length or a negative or non-finite entry.
+  MeshDistance(const Mesh& mesh, std::vector<double> triangle_padding_m);
   ~MeshDistance();
   MeshDistance(const MeshDistance&) = delete;
   MeshDistance& operator=(const MeshDistance&) = delete;
@@ -53,6 +59,7 @@ class MeshDistance {
                             double step, double* where = nullptr) const;
 
   int triangle_count() const;
+  double max_padding_m() const;  // 0 without padding
 
  private:
   struct Impl;

@@ -272,7 +272,7 @@ PlyHeader ReadPlyHeader(const std::string& path, const std::string& data) {
 // Which property of an element feeds which mesh field; -1 for none.
 struct PlyFields {
   int xyz[3] = {-1, -1, -1}, rgb[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1};
-  int indices = -1, material = -1;
+  int indices = -1, material = -1, error = -1;
 };
 
 PlyFields FieldsOf(const PlyElement& element) {
@@ -292,6 +292,7 @@ PlyFields FieldsOf(const PlyElement& element) {
       if (n == "nx") f.nxyz[0] = p;
       if (n == "ny") f.nxyz[1] = p;
       if (n == "nz") f.nxyz[2] = p;
+      if (n == "error_m") f.error = p;
     }
     if (is_face && prop.is_list && (n == "vertex_indices" || n == "vertex_index")) f.indices = p;
     if (is_face && !prop.is_list && n == "material") f.material = p;
@@ -315,6 +316,7 @@ void ReadPlyElement(const std::string& path, const PlyElement& element, PlyBody&
   if (colored) mesh->vertex_colors.resize(element.count);
   const bool with_normals = is_vertex && f.nxyz[0] >= 0 && f.nxyz[1] >= 0 && f.nxyz[2] >= 0;
   if (with_normals) mesh->vertex_normals.resize(element.count);
+  if (is_vertex && f.error >= 0) mesh->vertex_errors.resize(element.count);
   std::vector<int> polygon;
   for (long long i = 0; i < element.count; ++i) {
     polygon.clear();
@@ -340,6 +342,7 @@ void ReadPlyElement(const std::string& path, const PlyElement& element, PlyBody&
           if (colored && p == f.rgb[a]) mesh->vertex_colors[i][a] = ColorValue(v, prop.type);
           if (with_normals && p == f.nxyz[a]) mesh->vertex_normals[i][a] = static_cast<float>(v);
         }
+        if (p == f.error) mesh->vertex_errors[i] = static_cast<float>(v);
       }
       if (p == f.material) {
         if (PlyTypeIsFloat(prop.type) || v < 0 || v >= static_cast<int>(Material::kCount)) {
@@ -439,6 +442,7 @@ void WritePly(const Mesh& mesh, std::ostream& out) {
          << "property float x\nproperty float y\nproperty float z\n";
   if (mesh.HasNormals()) header << "property float nx\nproperty float ny\nproperty float nz\n";
   if (mesh.HasColors()) header << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (mesh.HasErrors()) header << "property float error_m\n";
   header << "element face " << mesh.triangles.size() << "\n"
          << "property list uchar int vertex_indices\n";
   if (mesh.HasMaterials()) header << "property uchar material\n";
@@ -459,6 +463,7 @@ void WritePly(const Mesh& mesh, std::ostream& out) {
       for (int a = 0; a < 3; ++a)
         body.push_back(static_cast<char>(ColorByte(mesh.vertex_colors[i][a])));
     }
+    if (mesh.HasErrors()) PutLittleEndian(body, &mesh.vertex_errors[i], 4);
   }
   for (size_t i = 0; i < mesh.triangles.size(); ++i) {
     body.push_back(3);
@@ -538,6 +543,11 @@ void WriteMesh(const Mesh& mesh, const std::string& path) {
   if (mesh.HasNormals() && mesh.vertex_normals.size() != mesh.vertices.size()) {
     throw BadInputError("cannot write mesh " + path + ": " +
                         std::to_string(mesh.vertex_normals.size()) + " vertex normals for " +
+                        std::to_string(mesh.vertices.size()) + " vertices");
+  }
+  if (mesh.HasErrors() && mesh.vertex_errors.size() != mesh.vertices.size()) {
+    throw BadInputError("cannot write mesh " + path + ": " +
+                        std::to_string(mesh.vertex_errors.size()) + " vertex errors for " +
                         std::to_string(mesh.vertices.size()) + " vertices");
   }
   if (mesh.HasMaterials() && mesh.face_materials.size() != mesh.triangles.size()) {

@@ -22,6 +22,11 @@ class PointSetDistance {
   // Index (into the constructor's points) of each query's nearest point.
   std::vector<int> NearestIndices(const std::vector<Eigen::Vector3d>& queries,
                                   int threads = 0) const;
+  // Distance of each query to its k-th nearest point (k >= 1; the last one
+  // when the set holds fewer). For queries from the set itself, k = 2 is
+  // the distance to the nearest other point: the local spacing.
+  std::vector<double> KthDistances(const std::vector<Eigen::Vector3d>& queries, int k,
+                                   int threads = 0) const;
 
  private:
   struct Impl;

@@ -66,6 +66,47 @@ TEST(Planner, OptimizedBeatsBaselinesAtTheSameBudgetAndIsSafe) {
   EXPECT_GT(orbit.duration_s, 0.75 * 240);
 }
 
+// A mesh that carries its own error keeps margin + error from it: a box
+// whose every corner may be 3 m off is kept 3 m further away; with
+// pad_by_mesh_error off, the plain margin.
+TEST(Planner, KeepsTheMeshsOwnErrorOnTopOfTheMargin) {
+  scenes::Mesh mesh = testing::Ground(40);
+  mesh.vertex_errors.assign(mesh.vertices.size(), 0.0f);
+  const scenes::Mesh box = testing::Box(Eigen::Vector3d(-8, -6, 0), Eigen::Vector3d(8, 6, 15));
+  scenes::Mesh unsure_box = box;
+  unsure_box.vertex_errors.assign(box.vertices.size(), 3.0f);
+  mesh.Append(unsure_box);
+  ASSERT_TRUE(mesh.HasErrors());
+  const scenes::MeshDistance to_box(box);
+  auto closest = [&](const scenes::FlightPlan& plan) {
+    double best = INFINITY;
+    Eigen::Vector3d previous = plan.home;
+    for (const auto& w : plan.waypoints) {
+      best = std::min(best, to_box.SegmentDistanceUpTo(previous, w.position, 100));
+      previous = w.position;
+    }
+    return std::min(best, to_box.SegmentDistanceUpTo(previous, plan.home, 100));
+  };
+  PlannerOptions o = SmallOptions();
+  o.max_distance_m = 10;  // views must come near the box: 5 to 10 m plain, 8 to 10 m padded
+  PlannerSummary padded_summary, plain_summary;
+  const scenes::FlightPlan padded = Planner(mesh, o).PlanOptimized(&padded_summary);
+  EXPECT_TRUE(padded_summary.verify.safe()) << padded_summary.BriefReport();
+  EXPECT_GT(padded.CaptureCount(), 5);
+  EXPECT_NEAR(padded_summary.mesh_error_padding_max_m, 3, 1e-6);
+  EXPECT_GE(closest(padded), o.margin_m + 3 - 1e-6);
+  EXPECT_NE(padded_summary.BriefReport().find("padded per triangle"), std::string::npos);
+  o.pad_by_mesh_error = false;
+  const scenes::FlightPlan plain = Planner(mesh, o).PlanOptimized(&plain_summary);
+  EXPECT_EQ(plain_summary.mesh_error_padding_max_m, 0);
+  EXPECT_GT(plain.CaptureCount(), 5);
+  EXPECT_GE(closest(plain), o.margin_m - 1e-6);
+  EXPECT_LT(closest(plain), o.margin_m + 3);  // unpadded, it flies nearer than the padding allows
+  // `verify` keeps the same distance: the plain plan breaks the padded margin.
+  EXPECT_FALSE(
+      VerifyPlan(plain, *MarginDistance(mesh, PlannerOptions()), VerifierOptions()).safe());
+}
+
 TEST(Planner, RefusesBadInputWithAHint) {
   const scenes::Mesh mesh = testing::GroundWithBox();
   PlannerOptions o = SmallOptions();

@@ -5,6 +5,7 @@ aeroscan_add_test(reconstruction colmap_driver SOURCES test_colmap_driver.cc
 add_dependencies(test_reconstruction_colmap_driver aeroscan)
 aeroscan_add_test(reconstruction view_selection SOURCES test_view_selection.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction meshing SOURCES test_meshing.cc LIBS aeroscan_reconstruction)
+aeroscan_add_test(reconstruction mesh_error SOURCES test_mesh_error.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction fusion SOURCES test_fusion.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction dense_pipeline_cli SOURCES test_dense_pipeline_cli.cc
   LIBS aeroscan_scenes nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -57,6 +58,59 @@ TEST(MeshDistance, QueriesEqualBruteForce) {
   // Far outside the mesh's box, and the parallel batch.
   EXPECT_NEAR(distance.Distance(Eigen::Vector3d(22, 25, 1000)), 960, 1e-9);  // over the tall box
   EXPECT_EQ(distance.Distances(points, 2), brute);
+}
+
+// Padded: each triangle thickened by its own padding, brute force over the
+// triangles for points and over dense samples for legs.
+TEST(MeshDistance, PaddedQueriesEqualBruteForceOverThickenedTriangles) {
+  scenes::Mesh mesh = GroundWithBox();
+  mesh.Append(Box(Eigen::Vector3d(20, 20, 0), Eigen::Vector3d(25, 30, 40)));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-50, 50), z(-5, 50), pad(0, 3);
+  std::vector<double> padding;
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) padding.push_back(i % 3 ? pad(rng) : 0.0);
+  const MeshDistance distance(mesh, padding);
+  EXPECT_NEAR(distance.max_padding_m(), *std::max_element(padding.begin(), padding.end()), 0);
+  auto brute = [&](const Eigen::Vector3d& p) {
+    double best = INFINITY;
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+      const auto& t = mesh.triangles[i];
+      const double d = std::sqrt(PointTriangleDistanceSquared(
+          p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]));
+      best = std::min(best, std::max(0.0, d - padding[i]));
+    }
+    return best;
+  };
+  for (int trial = 0; trial < 400; ++trial) {
+    const Eigen::Vector3d p(u(rng), u(rng), z(rng));
+    const double best = brute(p);
+    EXPECT_NEAR(distance.Distance(p), best, 1e-9) << p.transpose();
+    EXPECT_NEAR(distance.DistanceUpTo(p, 6), std::min(best, 6.0), 1e-9) << p.transpose();
+  }
+  int near = 0;
+  std::uniform_real_distribution<double> len(1, 30);
+  for (int trial = 0; trial < 150; ++trial) {
+    const Eigen::Vector3d a(u(rng), u(rng), z(rng) + 5);
+    const Eigen::Vector3d b =
+        a + len(rng) * Eigen::Vector3d(u(rng), u(rng), 0.3 * u(rng)).normalized();
+    double sampled = 6;
+    const int n = static_cast<int>(std::ceil((b - a).norm() / 0.02));
+    for (int i = 0; i <= n; ++i) sampled = std::min(sampled, brute(a + (b - a) * (double(i) / n)));
+    const double exact = distance.SegmentDistanceUpTo(a, b, 6);
+    EXPECT_LE(exact, sampled + 1e-9) << a.transpose() << " -> " << b.transpose();
+    EXPECT_GE(exact, sampled - 0.01 - 1e-9) << a.transpose() << " -> " << b.transpose();
+    near += exact < 6;
+  }
+  EXPECT_GT(near, 20);
+  // Zero padding everywhere is the plain distance.
+  const MeshDistance plain(mesh), zero(mesh, std::vector<double>(mesh.triangles.size(), 0.0));
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d p(u(rng), u(rng), z(rng));
+    EXPECT_EQ(zero.Distance(p), plain.Distance(p));
+  }
+  EXPECT_THROW(MeshDistance(mesh, std::vector<double>(3, 1.0)), BadInputError);
+  padding[4] = -0.1;
+  EXPECT_THROW(MeshDistance(mesh, padding), BadInputError);
 }
 
 TEST(MeshDistance, RefusesAMeshWithoutTriangles) {

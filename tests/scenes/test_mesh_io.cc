@@ -58,6 +58,26 @@ TEST(MeshIo, RoundTripsBinaryPlyWithColoursAndMaterialsExactly) {
   }
 }
 
+// A reconstruction's own error per vertex travels as PLY property error_m;
+// a negative one is refused when the mesh is checked.
+TEST(MeshIo, RoundTripsVertexErrorsAsPlyPropertyErrorM) {
+  TempDir dir;
+  Mesh mesh = QuadMesh();
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) mesh.vertex_errors.push_back(0.125f * i);
+  WriteMesh(mesh, dir.File("err.ply"));
+  std::ifstream in(dir.File("err.ply"), std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("property float error_m"), std::string::npos);
+  Mesh read = ReadMesh(dir.File("err.ply"));
+  ASSERT_TRUE(read.HasErrors());
+  EXPECT_EQ(read.vertex_errors, mesh.vertex_errors);
+  EXPECT_TRUE(read.HasColors());
+  read.vertex_errors[1] = -0.5f;
+  EXPECT_THROW(ValidateMesh(read, "err.ply"), BadInputError);
+  read.vertex_errors.pop_back();
+  EXPECT_THROW(WriteMesh(read, dir.File("bad.ply")), BadInputError);
+}
+
 TEST(MeshIo, WritesPlyWithoutOptionalAttributesWhenAbsent) {
   TempDir dir;
   Mesh mesh = QuadMesh();
