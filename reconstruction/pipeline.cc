@@ -71,6 +71,8 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
                        {"p95_m", e.p95_m},
                        {"max_m", e.max_m},
                        {"thin_vertices", e.thin_vertices},
+                       {"unsupported_vertices", e.unsupported_vertices},
+                       {"point_spacing_m", e.point_spacing_m},
                        {"seconds", e.seconds}};
   }
   if (s.position_sigma_m)
