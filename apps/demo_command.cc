@@ -683,8 +683,8 @@ class DemoRun {
                                     options);
   }
 
-  // 8 (--colmap-poses). Each photo set again without known poses, scored
-  // the same way; a failure is reported beside the known-pose score.
+  // 8 of 9 with --colmap-poses. Each photo set again without known poses,
+  // scored the same way; a failure is reported beside the known-pose score.
   void ReconstructFromPhotosAlone() {
     stages_.Begin(
         "reconstruction of each photo set from its photos alone (COLMAP mapper, EXIF GPS "
@@ -703,6 +703,12 @@ class DemoRun {
         c.photos = rs.photos;
         c.registered = rs.registered;
         c.gps_rms_m = rs.reference_rms_m;
+        if (report_.strategies[i].taus.empty()) {
+          // Scores line up with the known-pose ones, which this strategy lacks.
+          c.failure = "not scored: the known-pose reconstruction failed";
+          c.seconds = Seconds(t);
+          continue;
+        }
         const reconstruction::EvaluationResult eval = Score(rs.mesh_path);
         for (const auto& s : eval.scores) {
           c.precision.push_back(s.precision);
