@@ -23,12 +23,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "bench/bench_args.h"
 #include "planner/free_space_clearance.h"
+#include "planner/planner.h"
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/free_space_mapping.h"
 #include "reconstruction/mesh_error.h"
@@ -95,13 +97,11 @@ nlohmann::json RunOne(const fs::path& dir, double spacing, double seen, bool wri
   const scenes::Mesh fused = scenes::ReadPointCloud((dir / "coarse" / "fused.ply").string());
   reconstruction::MeshErrorSummary estimate;
   coarse.vertex_errors = reconstruction::EstimateMeshError(coarse, fused, {}, &estimate);
-  std::vector<double> padding(coarse.triangles.size());
-  for (size_t i = 0; i < padding.size(); ++i) {
-    const auto& t = coarse.triangles[i];
-    padding[i] = std::max(
-        {coarse.vertex_errors[t[0]], coarse.vertex_errors[t[1]], coarse.vertex_errors[t[2]]});
-  }
-  const scenes::MeshDistance plain(coarse), padded(coarse, padding);
+  // Padded as the planner pads it.
+  const scenes::MeshDistance plain(coarse);
+  const std::unique_ptr<scenes::MeshDistance> padded_distance =
+      planner::MarginDistance(coarse, planner::PlannerOptions());
+  const scenes::MeshDistance& padded = *padded_distance;
   const scenes::SurfaceSamples samples = scenes::SampleSurface(truth, spacing, 1);
   const std::vector<double> d = plain.Distances(samples.points);
   std::vector<Eigen::Vector3d> near;
