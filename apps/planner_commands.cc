@@ -37,7 +37,9 @@ struct CommonArgs {
   int threads = 0;
   bool allow_units = false;
   bool no_mesh_error = false;
+  double free_space_allowance_m = -1;
   CLI::Option* margin_opt = nullptr;
+  CLI::Option* allowance_opt = nullptr;
   CLI::Option* alt_min_opt = nullptr;
   CLI::Option* alt_max_opt = nullptr;
   CLI::Option* threads_opt = nullptr;
@@ -61,6 +63,11 @@ void AddCommon(CLI::App* cmd, CommonArgs& a) {
   cmd->add_flag("--no-mesh-error", a.no_mesh_error,
                 "keep the margin from the mesh's surface alone, without adding the error_m per "
                 "vertex that `coarse` writes into its mesh");
+  a.allowance_opt = cmd->add_option(
+      "--free-space-allowance", a.free_space_allowance_m,
+      "with --free-space: metres kept beyond the margin from the map's occupied and unknown "
+      "voxels, for surface inside voxels the map calls free (default: one voxel diagonal; 0: "
+      "none)");
 }
 
 planner::PlannerOptions OptionsFrom(const CommonArgs& a) {
@@ -72,6 +79,7 @@ planner::PlannerOptions OptionsFrom(const CommonArgs& a) {
   if (a.threads_opt->count()) o.threads = a.threads;
   if (a.allow_units) o.allow_units = true;
   if (a.no_mesh_error) o.pad_by_mesh_error = false;
+  if (a.allowance_opt->count()) o.free_space_allowance_m = a.free_space_allowance_m;
   return o;
 }
 
@@ -174,9 +182,10 @@ void RunVerify(const VerifyArgs& a) {
     }
     const Eigen::Vector3d pad = Eigen::Vector3d::Constant(2 * o.margin_m);
     try {
+      const scenes::FreeSpaceMap map = scenes::FreeSpaceMap::Read(a.free_space);
       clearance = std::make_unique<planner::FreeSpaceClearance>(
-          scenes::FreeSpaceMap::Read(a.free_space), lo - pad, hi + pad, scene.mesh.BoundsMax().z(),
-          o.margin_m, o.threads);
+          map, lo - pad, hi + pad, scene.mesh.BoundsMax().z(), o.margin_m,
+          o.ResolvedFreeSpaceAllowance(map.resolution()), o.threads);
     } catch (const BadInputError& e) {
       const std::string what = e.what();
       throw BadInputError(what.rfind(a.free_space, 0) == 0 ? what : a.free_space + ": " + what);
@@ -192,6 +201,11 @@ void RunVerify(const VerifyArgs& a) {
   if (!clearance)
     std::printf(
         "  (checked against the mesh only: --free-space FILE.bt adds the first flight's map)\n");
+  else if (clearance->allowance_m() > 0)
+    std::printf(
+        "  (the margin kept %.2f m beyond the map's occupied and unknown voxels; "
+        "--free-space-allowance 0 checks the voxels as they are)\n",
+        clearance->allowance_m());
   std::fflush(stdout);
   if (!report.safe()) std::exit(3);
 }

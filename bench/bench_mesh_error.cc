@@ -125,7 +125,7 @@ nlohmann::json RunOne(const fs::path& dir, double spacing, double seen, bool wri
   // occupied or unknown voxel.
   nlohmann::json map_json;
   const fs::path map_path = dir / "coarse" / "free_space.bt";
-  std::string map_cells = "— | — | —";
+  std::string map_cells = "— | — | — | —";
   if (rebuild || fs::is_regular_file(map_path)) {
     scenes::SpaceVolumes volumes;
     const scenes::FreeSpaceMap map = RunMap(dir / "coarse", fused, rebuild, map_options, &volumes);
@@ -150,8 +150,12 @@ nlohmann::json RunOne(const fs::path& dir, double spacing, double seen, bool wri
     // The planner keeps the margin from the padded mesh and from occupied
     // and unknown voxels alike, so a true sample eats into it only as far as
     // the nearer of the two lies from it (exact distance to the voxel boxes).
+    // To the voxels alone: what the planner's free-space allowance (one
+    // voxel diagonal by default) must cover, whatever the mesh does.
+    std::vector<double> in_free_voxel(in_free.size());
     for (size_t i = 0; i < in_free.size(); ++i) {
       const double to_voxel = clearance.SegmentDistanceUpTo(in_free[i], in_free[i], 20);
+      in_free_voxel[i] = to_voxel;
       in_free_bare[i] = std::min(in_free_bare[i], to_voxel);
       in_free_padded[i] = std::min(in_free_padded[i], to_voxel);
     }
@@ -170,15 +174,23 @@ nlohmann::json RunOne(const fs::path& dir, double spacing, double seen, bool wri
       v.resize(static_cast<size_t>(below_ceiling), 0.0);
       return Summarise(v);
     };
-    const Excess fa = over_all(in_free_bare), fb = over_all(in_free_padded);
-    map_cells = fmt::format("{:.1f} % | {:.2f} / {:.2f} / {:.2f} | {:.2f} / {:.2f} / {:.2f}",
-                            100.0 * in_free.size() / std::max(1L, below_ceiling), fa.p999,
-                            Quantile(in_free_bare, 0.99), fa.max, fb.p999,
-                            Quantile(in_free_padded, 0.99), fb.max);
-    map_json = {
-        {"true_samples_below_ceiling", below_ceiling}, {"in_free_air", in_free.size()},
-        {"excess_over_mesh_p999_m", fa.p999},          {"excess_over_mesh_max_m", fa.max},
-        {"excess_over_padded_mesh_p999_m", fb.p999},   {"excess_over_padded_mesh_max_m", fb.max}};
+    const Excess fa = over_all(in_free_bare), fb = over_all(in_free_padded),
+                 fv = over_all(in_free_voxel);
+    map_cells = fmt::format(
+        "{:.1f} % | {:.2f} / {:.2f} / {:.2f} | {:.2f} / {:.2f} / {:.2f} | {:.2f} / {:.2f} of "
+        "{:.2f}",
+        100.0 * in_free.size() / std::max(1L, below_ceiling), fa.p999, Quantile(in_free_bare, 0.99),
+        fa.max, fb.p999, Quantile(in_free_padded, 0.99), fb.max, fv.p999, fv.max,
+        std::sqrt(3.0) * map.resolution());
+    map_json = {{"true_samples_below_ceiling", below_ceiling},
+                {"in_free_air", in_free.size()},
+                {"excess_over_mesh_p999_m", fa.p999},
+                {"excess_over_mesh_max_m", fa.max},
+                {"excess_over_padded_mesh_p999_m", fb.p999},
+                {"excess_over_padded_mesh_max_m", fb.max},
+                {"beyond_blocked_voxels_p999_m", fv.p999},
+                {"beyond_blocked_voxels_max_m", fv.max},
+                {"voxel_diagonal_m", std::sqrt(3.0) * map.resolution()}};
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf(
@@ -247,8 +259,9 @@ int main(int argc, char** argv) {
       "m | beyond the padded mesh p99 / p99.9 / max m | within 0.1 m: mesh / padded | padding "
       "mean / p95 / max m | vertices padded > 0.5 / 1 / 2 m | true surface in air the map calls "
       "free | beyond the mesh and every blocked voxel, p99.9 of all / p99 of those / max m | "
-      "beyond the padded mesh and every blocked voxel | s "
-      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "beyond the padded mesh and every blocked voxel | beyond every blocked voxel p99.9 of all / "
+      "max, of the voxel diagonal m | s "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json all = nlohmann::json::array();
   for (const std::string& run : runs) {
     try {

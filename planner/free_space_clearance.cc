@@ -1,5 +1,6 @@
 #include "planner/free_space_clearance.h"
 
+#include <fmt/format.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -117,9 +118,14 @@ double PointSegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
 
 FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map,
                                        const Eigen::Vector3d& box_lo, const Eigen::Vector3d& box_hi,
-                                       double solid_top_z, double margin_m, int threads) {
+                                       double solid_top_z, double margin_m, double allowance_m,
+                                       int threads)
+    : allowance_(allowance_m) {
   if (!(box_hi.array() > box_lo.array()).all() || !box_lo.allFinite() || !box_hi.allFinite())
     throw BadInputError("free-space clearance: the planning box is empty");
+  if (!(allowance_m >= 0) || !std::isfinite(allowance_m))
+    throw BadInputError(
+        fmt::format("free-space allowance {} m: must be a finite distance >= 0", allowance_m));
   Eigen::Vector3d known_lo, known_hi;
   if (!map.KnownBounds(&known_lo, &known_hi))
     throw BadInputError(
@@ -148,7 +154,8 @@ FreeSpaceClearance::FreeSpaceClearance(const scenes::FreeSpaceMap& map,
   cell_ = res;
   // Above the ceiling nothing is blocked: the grid needs only the queries'
   // reach (a few margins) above it.
-  const double grid_top_wanted = std::max(top, occupied_top) + 5 * margin_m + 4 * res;
+  const double grid_top_wanted =
+      std::max(top, occupied_top) + 5 * (margin_m + allowance_m) + 4 * res;
   auto size_for = [&](double cell) {
     const Eigen::Vector3d hi(box_hi.x(), box_hi.y(), std::min(box_hi.z(), grid_top_wanted));
     const Eigen::Vector3d lo = (box_lo / cell).array().floor() * cell - cell;
@@ -264,9 +271,14 @@ double FreeSpaceClearance::CellBound(const Eigen::Vector3i& c) const {
 
 double FreeSpaceClearance::DistanceLowerBound(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
-  if (!CellOf(p, &c)) return OutsideBound(p);
-  const double edt = distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_;
-  return std::max({0.0, edt, p.z() - blocked_top_});
+  double to_voxels = 0;
+  if (!CellOf(p, &c)) {
+    to_voxels = OutsideBound(p);
+  } else {
+    const double edt = distance_[Index(c.x(), c.y(), c.z())] - kSqrt3 * cell_;
+    to_voxels = std::max({0.0, edt, p.z() - blocked_top_});
+  }
+  return std::max(0.0, to_voxels - allowance_);
 }
 
 scenes::SpaceState FreeSpaceClearance::State(const Eigen::Vector3d& p) const {
@@ -317,6 +329,18 @@ void WalkCells(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::
 
 bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                       double radius) const {
+  return SegmentClearOfVoxels(a, b, radius + allowance_);
+}
+
+double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                               double radius, double* where,
+                                               scenes::SpaceState* near) const {
+  const double d = SegmentDistanceToVoxelsUpTo(a, b, radius + allowance_, where, near);
+  return std::min(radius, std::max(0.0, d - allowance_));
+}
+
+bool FreeSpaceClearance::SegmentClearOfVoxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                              double radius) const {
   bool clear = true;
   auto bound = [&](const Eigen::Vector3i& c) { return CellBound(c); };
   WalkCells(a, b, origin_, cell_, bound, [&](double, double, double lb) {
@@ -329,9 +353,10 @@ bool FreeSpaceClearance::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vec
   return clear;
 }
 
-double FreeSpaceClearance::SegmentDistanceUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                               double radius, double* where,
-                                               scenes::SpaceState* near) const {
+double FreeSpaceClearance::SegmentDistanceToVoxelsUpTo(const Eigen::Vector3d& a,
+                                                       const Eigen::Vector3d& b, double radius,
+                                                       double* where,
+                                                       scenes::SpaceState* near) const {
   // Spans of the segment whose cells' bound falls below the radius: only
   // there can an obstacle come closer.
   std::vector<std::pair<double, double>> spans;

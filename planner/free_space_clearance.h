@@ -33,12 +33,12 @@ class FreeSpaceClearance {
   // `box_lo`/`box_hi`: where the plan may fly; outside the box below the
   // ceiling counts as unknown. `solid_top_z`: the top of the coarse mesh.
   // `margin_m`: the largest
-  // clearance asked of it (sizes the grid above the ceiling). Throws
-  // BadInputError when the map does not overlap the box (another frame or
-  // site).
+  // clearance asked of it (sizes the grid above the ceiling). `allowance_m`
+  // (>= 0): how far the obstacle voxels are grown. Throws BadInputError when
+  // the map does not overlap the box (another frame or site).
   FreeSpaceClearance(const scenes::FreeSpaceMap& map, const Eigen::Vector3d& box_lo,
                      const Eigen::Vector3d& box_hi, double solid_top_z, double margin_m,
-                     int threads = 0);
+                     double allowance_m = 0, int threads = 0);
 
   // A lower bound of the distance from p to the nearest obstacle voxel.
   double DistanceLowerBound(const Eigen::Vector3d& p) const;
@@ -56,6 +56,7 @@ class FreeSpaceClearance {
   scenes::SpaceState State(const Eigen::Vector3d& p) const;
 
   double ceiling_z() const { return ceiling_z_; }
+  double allowance_m() const { return allowance_; }
   double cell_m() const { return cell_; }
   Eigen::Vector3i dims() const { return dims_; }
 
@@ -72,11 +73,17 @@ class FreeSpaceClearance {
   double CellBound(const Eigen::Vector3i& c) const;
   // Obstacle below the ceiling, for a point outside the grid.
   double OutsideBound(const Eigen::Vector3d& p) const;
+  // The same queries to the voxels themselves, without the allowance.
+  bool SegmentClearOfVoxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                            double radius) const;
+  double SegmentDistanceToVoxelsUpTo(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                     double radius, double* where, scenes::SpaceState* near) const;
 
   Eigen::Vector3d origin_;  // lower corner of cell (0, 0, 0)
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
   double cell_ = 1;
   double ceiling_z_ = 0;
+  double allowance_ = 0;
   double blocked_top_ = 0;  // no obstacle cell above: the ceiling or the highest occupied voxel
   std::vector<std::uint8_t> state_;  // 0 free, 1 occupied, 2 unknown
   std::vector<float> distance_;      // metres from the cell centre to the nearest blocked centre

@@ -353,7 +353,8 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
         Eigen::Vector3d(lo.x() - reach, lo.y() - reach,
                         std::min(lo.z(), ground_z_) - options_.margin_m),
         Eigen::Vector3d(hi.x() + reach, hi.y() + reach, std::max(top, hi.z() + options_.margin_m)),
-        hi.z(), options_.margin_m, options_.threads);
+        hi.z(), options_.margin_m, options_.ResolvedFreeSpaceAllowance(free_space->resolution()),
+        options_.threads);
   }
   climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
   if (climb_m_ > options_.alt_max_m) {
@@ -985,6 +986,7 @@ void Planner::FinishSummary(const scenes::FlightPlan& plan, PlannerSummary* s) {
   s->checked_against = free_space_ ? "mesh and free-space map" : "mesh";
   s->mesh_error_padding_mean_m = padding_mean_m_;
   s->mesh_error_padding_max_m = distance_->max_padding_m();
+  s->free_space_allowance_m = free_space_ ? free_space_->allowance_m() : 0;
   s->reachable_max_m2 = ReachableMaximum();
   s->coverage_share = s->reachable_max_m2 > 0 ? s->coverage_m2 / s->reachable_max_m2 : 0;
   {
@@ -1560,6 +1562,10 @@ std::string PlannerSummary::BriefReport() const {
                     mesh_error_padding_mean_m) +
                     Fmt("largest %.2f m)", mesh_error_padding_max_m)
               : std::string())
+      << (free_space_allowance_m > 0
+              ? Fmt(", %.2f m more from the map's occupied and unknown voxels",
+                    free_space_allowance_m)
+              : std::string())
       << "): " << verify.BriefReport();
   for (const auto& w : warnings) out << "  warning: " << w << "\n";
   return out.str();
@@ -1595,6 +1601,7 @@ std::string PlannerSummary::ToJson() const {
                  {"checked_against", checked_against},
                  {"mesh_error_padding_mean_m", mesh_error_padding_mean_m},
                  {"mesh_error_padding_max_m", mesh_error_padding_max_m},
+                 {"free_space_allowance_m", free_space_allowance_m},
                  {"violations", verify.violations.size()},
                  {"min_clearance_m", verify.min_clearance_m}};
   return j.dump(2);

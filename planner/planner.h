@@ -66,6 +66,8 @@ struct PlannerSummary {
   // The mesh's own error added to the margin per triangle (pad_by_mesh_error),
   // metres: mean over triangles and largest; both 0 when the mesh has none.
   double mesh_error_padding_mean_m = 0, mesh_error_padding_max_m = 0;
+  // What the plan keeps beyond the margin from the map's obstacle voxels.
+  double free_space_allowance_m = 0;
   VerifyReport verify;
 
   std::string BriefReport() const;

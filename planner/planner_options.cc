@@ -26,6 +26,9 @@ void PlannerOptions::Check() const {
                 "all three coordinates finite, or all NaN (automatic)");
   check.Require(home.hasNaN() || home.allFinite(), "home.x", home.x(), "finite");
   check.Require(margin_m > 0 && margin_m <= 100, "margin_m", margin_m, "0 < margin_m <= 100");
+  check.Require(std::isfinite(free_space_allowance_m) && free_space_allowance_m <= 100,
+                "free_space_allowance_m", free_space_allowance_m,
+                "must be <= 100 m (< 0: one voxel diagonal of the map)");
   check.Require(std::isfinite(alt_min_m) && alt_min_m >= 0, "alt_min_m", alt_min_m,
                 "alt_min_m >= 0");
   check.Require(
@@ -89,6 +92,10 @@ scenes::Camera PlannerOptions::ResolvedCamera() const {
 
 double PlannerOptions::ResolvedMaxDistance() const {
   return target_gsd_m > 0 ? target_gsd_m * ResolvedCamera().fx : max_distance_m;
+}
+
+double PlannerOptions::ResolvedFreeSpaceAllowance(double map_resolution_m) const {
+  return free_space_allowance_m >= 0 ? free_space_allowance_m : std::sqrt(3.0) * map_resolution_m;
 }
 
 bool InsideGeofence(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
@@ -192,6 +199,8 @@ PlannerOptions PlannerOptionsFromJson(const std::string& json_text, const std::s
         o.allow_units = v.get<bool>();
       else if (k == "pad_by_mesh_error")
         o.pad_by_mesh_error = v.get<bool>();
+      else if (k == "free_space_allowance_m")
+        o.free_space_allowance_m = v.get<double>();
       else
         throw BadInputError(source + ": unknown planner option '" + k + "'");
     } catch (const nlohmann::json::exception& e) {
@@ -211,6 +220,7 @@ std::string PlannerOptionsToJson(const PlannerOptions& o) {
   if (o.home.allFinite()) j["home"] = {o.home.x(), o.home.y(), o.home.z()};
   j["margin_m"] = o.margin_m;
   j["pad_by_mesh_error"] = o.pad_by_mesh_error;
+  j["free_space_allowance_m"] = o.free_space_allowance_m;
   j["alt_min_m"] = o.alt_min_m;
   j["alt_max_m"] = o.alt_max_m;
   j["geofence"] = nlohmann::json::array();

@@ -40,6 +40,13 @@ struct PlannerOptions {
   // corners: where the mesh may be a metre off, the plan stays a metre
   // further away.
   bool pad_by_mesh_error = true;
+  // With a free-space map: how far the true surface may lie inside air the
+  // map calls free, metres; the plan keeps margin_m plus this from every
+  // occupied or unknown voxel. A surface inside a free voxel (a ray crossed
+  // its corner, or a depth overshot the surface) lies within a voxel
+  // diagonal of the obstacle voxel behind it. < 0 = one voxel diagonal of
+  // the map (sqrt(3) x its resolution); 0 = the voxels as they are.
+  double free_space_allowance_m = -1;
   // Flight altitude limits, metres above take-off (home z), alt_min < alt_max.
   // Only the vertical take-off and landing column is below alt_min.
   double alt_min_m = 10;
@@ -126,6 +133,9 @@ struct PlannerOptions {
   scenes::Camera ResolvedCamera() const;
   // max_distance_m, or target_gsd_m * fx when set.
   double ResolvedMaxDistance() const;
+  // free_space_allowance_m, or one voxel diagonal of a map of this
+  // resolution when it is negative.
+  double ResolvedFreeSpaceAllowance(double map_resolution_m) const;
 };
 
 // planner.json: the same field names as the struct; unknown keys are refused.

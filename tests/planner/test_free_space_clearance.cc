@@ -73,6 +73,24 @@ TEST_F(RoomFixture, SegmentsInsideAreClearAndOnesLeavingTheRoomAreNot) {
   EXPECT_FALSE(c.SegmentClear({0, 0, 12}, {0, 0, 2}, 5));          // too close to the ground
 }
 
+// The allowance grows every obstacle voxel: distances shrink by exactly it,
+// and what is clear is what keeps radius + allowance from the voxels.
+TEST_F(RoomFixture, TheAllowanceGrowsTheObstacleVoxels) {
+  const FreeSpaceClearance plain = Clearance();
+  const FreeSpaceClearance grown(*map_, {-40, -40, -5}, {40, 40, 40}, 30.5, 5, 1.5);
+  EXPECT_EQ(grown.allowance_m(), 1.5);
+  const Eigen::Vector3d a(0, 0, 12), b(20, 0, 12);  // 10 m from the wall at x = 30 at b
+  EXPECT_NEAR(plain.SegmentDistanceUpTo(a, b, 20), 10.0, 1e-6);
+  EXPECT_NEAR(grown.SegmentDistanceUpTo(a, b, 20), 8.5, 1e-6);
+  EXPECT_EQ(grown.SegmentDistanceUpTo(a, b, 8), 8);  // nothing nearer than the radius
+  EXPECT_NEAR(grown.DistanceLowerBound(b), std::max(0.0, plain.DistanceLowerBound(b) - 1.5), 1e-9);
+  EXPECT_TRUE(plain.SegmentClear(a, b, 9));
+  EXPECT_FALSE(grown.SegmentClear(a, b, 9));
+  EXPECT_TRUE(grown.SegmentClear(a, b, 7.5));
+  EXPECT_FALSE(grown.SegmentClear(a, b, 8.6));  // the bound never claims more than the truth
+  EXPECT_THROW(FreeSpaceClearance(*map_, {-40, -40, -5}, {40, 40, 40}, 30.5, 5, -1), BadInputError);
+}
+
 scenes::FlightPlan Loop(double x) {
   scenes::FlightPlan plan;
   plan.home = Eigen::Vector3d(0, 0, 0);
