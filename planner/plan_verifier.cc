@@ -243,7 +243,7 @@ VerifyReport VerifyPlan(const scenes::FlightPlan& plan, const scenes::MeshDistan
   report.min_clearance_m = options.margin_m;
   const double step = options.step_m > 0 ? options.step_m : options.margin_m / 8;
   const Eigen::Vector3d home = plan.home;
-  const double column_height = 1.5 * options.margin_m;
+  const double column_height = TakeOffColumnHeightFor(options.margin_m, free_space);
   std::vector<Eigen::Vector3d> points = {home};
   for (const auto& w : plan.waypoints) points.push_back(w.position);
   points.push_back(home);

@@ -6,7 +6,9 @@
 //
 // Take-off and landing: the drone starts on the ground, so the vertical column
 // above home (within 0.5 m horizontally) is exempt from the margin up to
-// 1.5 margins above home and from alt_min; it must still be unobstructed.
+// 1.5 margins above home (plus the free-space allowance, with a map, so the
+// climb out of it keeps the same room from the ground) and from alt_min; it
+// must still be unobstructed.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,6 +20,11 @@
 #include "scenes/mesh_distance.h"
 
 namespace aeroscan::planner {
+
+// Height of the take-off column above home, metres.
+inline double TakeOffColumnHeightFor(double margin_m, const FreeSpaceClearance* free_space) {
+  return 1.5 * margin_m + (free_space ? free_space->allowance_m() : 0.0);
+}
 
 struct VerifierOptions {
   double margin_m = 5;                    // clearance from the mesh, metres, > 0

@@ -356,9 +356,11 @@ Planner::Planner(const scenes::Mesh& mesh, const PlannerOptions& options, Progre
         hi.z(), options_.margin_m, options_.ResolvedFreeSpaceAllowance(free_space->resolution()),
         options_.threads);
   }
-  climb_m_ = std::max(options_.alt_min_m, 1.5 * options_.margin_m);
+  climb_m_ = std::max(options_.alt_min_m, TakeOffColumnHeight());
   if (climb_m_ > options_.alt_max_m) {
-    throw BadInputError("alt_max_m is below 1.5 margins: no room to fly above the take-off point");
+    throw BadInputError(
+        "alt_max_m is below the take-off column (1.5 margins): no room to fly above the take-off "
+        "point");
   }
   ChooseHome();
   CheckClimbAndBudget();
@@ -388,10 +390,14 @@ bool Planner::ColumnClear(const Eigen::Vector3d& h) const {
   return !caster_->Occluded(ray);
 }
 
+double Planner::TakeOffColumnHeight() const {
+  return TakeOffColumnHeightFor(options_.margin_m, free_space_.get());
+}
+
 bool Planner::FreeColumn(const Eigen::Vector3d& h) const {
   if (!free_space_) return true;
   const double step = free_space_->cell_m() / 2;
-  for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= 1.5 * options_.margin_m; z += step)
+  for (double z = std::max(0.5, 2 * free_space_->cell_m()); z <= TakeOffColumnHeight(); z += step)
     if (free_space_->State(h + Eigen::Vector3d(0, 0, z)) != scenes::SpaceState::kFree) return false;
   return true;
 }
@@ -399,7 +405,7 @@ bool Planner::FreeColumn(const Eigen::Vector3d& h) const {
 bool Planner::TakeOffOk(const Eigen::Vector3d& h) const {
   const Eigen::Vector3d top = h + Eigen::Vector3d(0, 0, climb_m_);
   return ColumnClear(h) && FreeColumn(h) && InsideGeofence(options_.geofence, h.head<2>()) &&
-         ClearLeg(h + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m), top, options_.margin_m,
+         ClearLeg(h + Eigen::Vector3d(0, 0, TakeOffColumnHeight()), top, options_.margin_m,
                   0.5 * options_.margin_m) &&
          ClearAt(top, 1.25 * options_.margin_m);
 }
@@ -467,10 +473,33 @@ void Planner::ChooseHome() {
         found = TakeOffOk(home_);
       }
     }
+    // Else every ground point of a 2 m lattice over the bounds, nearest a
+    // corner first: the diagonals can miss the few open columns the first
+    // flight saw between the structures.
+    if (!found && free_space_) {
+      std::vector<std::pair<double, Eigen::Vector2d>> lattice;
+      for (double x = lo.x(); x <= hi.x(); x += 2)
+        for (double y = lo.y(); y <= hi.y(); y += 2) {
+          const Eigen::Vector2d xy(x, y);
+          const double corner_distance =
+              std::min({(xy - lo.head<2>()).norm(), (xy - hi.head<2>()).norm(),
+                        (xy - Eigen::Vector2d(lo.x(), hi.y())).norm(),
+                        (xy - Eigen::Vector2d(hi.x(), lo.y())).norm()});
+          lattice.emplace_back(corner_distance, xy);
+        }
+      std::stable_sort(lattice.begin(), lattice.end(),
+                       [](const auto& a, const auto& b) { return a.first < b.first; });
+      for (size_t i = 0; i < lattice.size() && !found; ++i) {
+        home_ = Eigen::Vector3d(lattice[i].second.x(), lattice[i].second.y(),
+                                GroundBelow(lattice[i].second));
+        if (home_.z() > ground_z_ + 1) continue;
+        found = TakeOffOk(home_);
+      }
+    }
     if (!found)
       throw BadInputError(
-          free_space_ ? "no clear take-off point the first flight saw empty between the mesh's "
-                        "corners and its centre: pass --home X,Y,Z"
+          free_space_ ? "no clear take-off point on the ground inside the mesh's bounds that the "
+                        "first flight saw empty: pass --home X,Y,Z"
                       : "no clear take-off point at the corners of the mesh: pass --home X,Y,Z");
   }
   if (!InsideGeofence(options_.geofence, home_.head<2>())) {
@@ -480,9 +509,9 @@ void Planner::ChooseHome() {
 
 void Planner::CheckClimbAndBudget() const {
   const Eigen::Vector3d first = home_ + Eigen::Vector3d(0, 0, climb_m_);
-  // The verifier exempts the column only up to 1.5 margins: above that the
+  // The verifier exempts the column only up to its height: above that the
   // climb must keep the margin like any leg.
-  const Eigen::Vector3d exempt_top = home_ + Eigen::Vector3d(0, 0, 1.5 * options_.margin_m);
+  const Eigen::Vector3d exempt_top = home_ + Eigen::Vector3d(0, 0, TakeOffColumnHeight());
   if (!ClearLeg(exempt_top, first, options_.margin_m, 0.5 * options_.margin_m)) {
     throw BadInputError(
         Fmt("home (%.1f, %.1f) is closer than the margin %.1f m to a structure beside ", home_.x(),

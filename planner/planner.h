@@ -149,8 +149,10 @@ class Planner {
   // one photo and the way back.
   void CheckClimbAndBudget() const;
   double GroundBelow(const Eigen::Vector2d& xy) const;  // ground height under xy
-  bool ColumnClear(const Eigen::Vector3d& h) const;     // nothing of the mesh above h
-  bool FreeColumn(const Eigen::Vector3d& h) const;      // the map's column above h free
+  // Where the take-off column's exemption from the margin ends above home.
+  double TakeOffColumnHeight() const;
+  bool ColumnClear(const Eigen::Vector3d& h) const;  // nothing of the mesh above h
+  bool FreeColumn(const Eigen::Vector3d& h) const;   // the map's column above h free
   bool TakeOffOk(const Eigen::Vector3d& h) const;
   // Clearance from the mesh and, with a map, from its obstacle voxels.
   bool ClearAt(const Eigen::Vector3d& p, double radius) const;
