@@ -621,8 +621,9 @@ class DemoRun {
     models_.assign(plans_.size(), "");
     for (size_t i = 0; i < plans_.size(); ++i) {
       StrategyResult& result = report_.strategies[i];
-      const reconstruction::ReconstructOptions options =
+      reconstruction::ReconstructOptions options =
           FinalOptions(args_, size_, slants_, flight_dirs_[i]);
+      options.georeference = scene_.georeference;  // fused.las in the site's UTM zone
       const fs::path out = dir_ / kStrategies[i] / "reconstruction";
       std::printf("  %s\n", kStrategies[i].c_str());
       try {

@@ -210,9 +210,12 @@ void RunReconstruct(ReconstructArgs args) {
                           ": both standard deviations must be > 0 m");
     args.options.position_sigma_m = Eigen::Vector3d(v[0], v[0], v[1]);
   }
+  std::optional<scenes::Georeference> frame;
+  if (!args.frame.empty()) {
+    frame = scenes::ReadFlightPlan(args.frame).georeference;
+    args.options.georeference = frame;  // fused.las: the model is in this frame
+  }
   if (args.options.known_poses_dir.empty()) {
-    std::optional<scenes::Georeference> frame;
-    if (!args.frame.empty()) frame = scenes::ReadFlightPlan(args.frame).georeference;
     const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options,
                                             args.position_accuracy != "off");
     if (!note.empty()) std::printf("%s\n", note.c_str());
@@ -261,6 +264,13 @@ void RunReconstruct(ReconstructArgs args) {
   } else {
     std::printf("model: %s\n       %s\n", summary.fused_path.c_str(), summary.mesh_path.c_str());
   }
+  if (summary.georeferenced)
+    std::printf("georeferenced: %s (EPSG:%d, %s; heights WGS84 ellipsoidal), frames in %s\n",
+                summary.georeferenced->las_path.c_str(), summary.georeferenced->epsg,
+                summary.georeferenced->crs_name.c_str(),
+                summary.georeferenced->model_json_path.c_str());
+  else
+    std::printf("not georeferenced (no GPS in the photos and no --frame): fused.las not written\n");
 }
 
 void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
@@ -274,6 +284,9 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--frame", args.frame,
                   "plan.json whose georeference (ENU origin) the model is expressed in; default: "
                   "the take-off point");
+  cmd->add_option("--crs", args.options.crs,
+                  "CRS of OUT/fused.las: auto (the site's UTM zone) or EPSG:N (a projected CRS)")
+      ->capture_default_str();
   cmd->add_option("--alignment-max-error", args.options.alignment_max_error_m,
                   "georegistration: largest camera-centre error (reference units, metres) an "
                   "inlier may have, and the "
@@ -457,6 +470,7 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
         (std::filesystem::path(output_dir) / "reference_positions.txt").string();
     drone_io::WriteColmapReferencePositions(set, path);
     options->reference_positions = path;
+    if (!options->georeference) options->georeference = set.georeference;
     const scenes::GeodeticPoint& o = set.georeference.origin();
     char line[240];
     std::snprintf(line, sizeof line,

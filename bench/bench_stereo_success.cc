@@ -168,7 +168,8 @@ Measured RunConfig(const Config& cfg, const scenes::Camera& camera, double tau, 
       ++next_id;
     }
   }
-  reconstruction::MvsOptions mvs = reconstruction::ReconstructOptions{}.mvs;
+  const reconstruction::ReconstructOptions defaults;
+  reconstruction::MvsOptions mvs = defaults.mvs;
   mvs.threads = threads;
   const fs::path dense = work / "dense";
   Measured m;

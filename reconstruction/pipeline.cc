@@ -75,6 +75,17 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
                        {"point_spacing_m", e.point_spacing_m},
                        {"seconds", e.seconds}};
   }
+  if (s.georeferenced) {
+    const GeoreferencedSummary& g = *s.georeferenced;
+    j["georeferenced"] = {
+        {"epsg", g.epsg},
+        {"crs", g.crs_name},
+        {"las", g.las_path},
+        {"model_json", g.model_json_path},
+        {"points", g.points},
+        {"origin_in_crs", {g.origin_projected.x(), g.origin_projected.y(), g.origin_projected.z()}},
+        {"meridian_convergence_deg", g.convergence_deg}};
+  }
   if (s.position_sigma_m)
     j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(),
                              s.position_sigma_m->z()};
@@ -456,6 +467,9 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     throw BadInputError(photos_dir + " holds " + std::to_string(photos.size()) +
                         " photos (JPEG, PNG or TIFF); reconstruction needs at least 3");
   }
+  // A CRS PROJ does not know is refused before any work.
+  std::optional<scenes::ProjectedCrs> crs;
+  if (options.georeference) crs.emplace(options.crs, options.georeference->origin());
   ReconstructionSummary summary;
   summary.photos = static_cast<int>(photos.size());
   std::string stage = "photos";
@@ -496,6 +510,14 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     summary.fused_points = fusion.points;
     finish(std::to_string(fusion.points) + " points from " +
            std::to_string(fusion.candidate_pixels) + " pixels");
+
+    if (crs) {
+      stage = "georeference";
+      summary.georeferenced =
+          WriteGeoreferencedCloud(cloud, *options.georeference, *crs, output_dir);
+      finish(fmt::format("fused.las: {} points in EPSG:{} ({})", summary.georeferenced->points,
+                         summary.georeferenced->epsg, summary.georeferenced->crs_name));
+    }
 
     if (options.free_space_map) {
       stage = "free space";

@@ -20,6 +20,7 @@
 #include "reconstruction/colmap_driver.h"
 #include "reconstruction/free_space_mapping.h"
 #include "reconstruction/fusion.h"
+#include "reconstruction/georeferenced_outputs.h"
 #include "reconstruction/mesh_error.h"
 #include "reconstruction/meshing.h"
 #include "reconstruction/mvs.h"
@@ -61,6 +62,11 @@ struct ReconstructOptions {
   // turns it on, and the planner pads its margin by it.
   bool mesh_error = false;
   MeshErrorOptions mesh_error_options;
+  // The ENU frame's tie to WGS84 (the photos' GPS, or the plan's frame).
+  // When set, fusion also writes OUT/fused.las in `crs` and OUT/model.json
+  // (georeferenced_outputs.h).
+  std::optional<scenes::Georeference> georeference;
+  std::string crs = "auto";  // "auto": the site's UTM zone; or "EPSG:N"
 
   void Check() const;
 };
@@ -85,8 +91,9 @@ struct ReconstructionSummary {
   int depth_maps = 0;
   long fused_points = 0;
   long mesh_faces = 0;
-  std::optional<FreeSpaceSummary> free_space;  // when the map was built
-  std::optional<MeshErrorSummary> mesh_error;  // when it was estimated
+  std::optional<FreeSpaceSummary> free_space;         // when the map was built
+  std::optional<MeshErrorSummary> mesh_error;         // when it was estimated
+  std::optional<GeoreferencedSummary> georeferenced;  // when a georeference was given
   std::vector<StageSummary> stages;
   std::string sparse_dir, fused_path, mesh_path, free_space_path;
 };

@@ -7,6 +7,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "scenes/flight_plan.h"
+#include "scenes/las_io.h"
+#include "scenes/mesh_io.h"
+#include "scenes/projected_crs.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/test_support.h"
 
@@ -30,8 +34,28 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
       "-o plan.json");
   run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
-  const auto r = run("reconstruct --photos flight/images --known-poses flight/true/sparse -o rec");
+  const auto r = run(
+      "reconstruct --photos flight/images --known-poses flight/true/sparse --frame plan.json -o "
+      "rec");
   std::printf("%s", r.out.c_str());
+  // fused.las: the fused cloud in the site's UTM zone; each point taken back
+  // to WGS84 by PROJ and into the ENU frame by GeographicLib lands within
+  // 1 cm of the same point of fused.ply.
+  scenes::LasHeader header;
+  const scenes::LasCloud las =
+      scenes::ReadLas((dir.path() / "rec" / "fused.las").string(), &header);
+  const scenes::Mesh fused = scenes::ReadMesh((dir.path() / "rec" / "fused.ply").string());
+  ASSERT_EQ(las.points.size(), fused.vertices.size());
+  const scenes::Georeference frame = scenes::ReadFlightPlan(dir.File("plan.json")).georeference;
+  const scenes::ProjectedCrs crs("auto", frame.origin());
+  EXPECT_EQ(las.wkt, crs.wkt());
+  double worst = 0;
+  for (size_t i = 0; i < las.points.size(); i += 97)
+    worst =
+        std::max(worst, (frame.ToEnu(crs.ToGeodetic(las.points[i])) - fused.vertices[i]).norm());
+  EXPECT_LT(worst, 0.01);
+  const auto model = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "model.json"));
+  EXPECT_EQ(model["crs"]["epsg"].get<int>(), 32632);
   run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o "
       "eval.json");
   const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
@@ -73,6 +97,10 @@ TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec/sparse/points3D.txt"));
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "rec/sparse/points3D.bin"));
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec/coarse.ply"));
+  // Georegistered to the photos' GPS, so georeferenced in the site's UTM zone.
+  ASSERT_TRUE(summary.contains("georeferenced"));
+  EXPECT_EQ(summary["georeferenced"]["epsg"].get<int>(), 32632);
+  EXPECT_EQ(summary["georeferenced"]["points"].get<long>(), summary["fused_points"].get<long>());
 }
 
 TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
@@ -81,6 +109,23 @@ TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
   const auto r = testing::RunAeroscan("reconstruct --photos two -o rec", dir.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
+}
+
+TEST(ReconstructCli, ACrsProjDoesNotKnowOrThatIsNotProjectedIsRefusedBeforeAnyWork) {
+  testing::TempDir dir;
+  RunOk(dir, "orbit --scene block --ring 85,62 --target-height 12 --step 24 -o plan.json");
+  std::filesystem::create_directories(dir.path() / "photos");
+  for (const char* name : {"a.png", "b.png", "c.png"})
+    std::ofstream(dir.path() / "photos" / name) << "not decoded before the CRS is checked";
+  for (const std::string crs : {"EPSG:4326", "EPSG:999999", "UTM32"}) {
+    const auto r = testing::RunAeroscan(
+        "reconstruct --photos photos --known-poses none --frame plan.json --crs " + crs + " -o rec",
+        dir.path());
+    EXPECT_EQ(r.exit_code, 2) << crs;
+    EXPECT_NE(r.err.find("--crs"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "rec")) << crs;
+  }
 }
 
 TEST(ReconstructCli, BadPositionAccuracyIsBadInputNamingTheOption) {

@@ -10,3 +10,10 @@ aeroscan_add_test(scenes renderer SOURCES test_renderer.cc LIBS ${libs})
 aeroscan_add_test(scenes synthetic_scene SOURCES test_synthetic_scene.cc LIBS ${libs})
 aeroscan_add_test(scenes free_space SOURCES test_free_space.cc LIBS ${libs})
 aeroscan_add_test(scenes mesh_distance SOURCES test_mesh_distance.cc LIBS ${libs})
+aeroscan_add_test(scenes las_io SOURCES test_las_io.cc LIBS ${libs})
+aeroscan_add_test(scenes projected_crs SOURCES test_projected_crs.cc LIBS ${libs} ${GeographicLib_LIBRARIES})
+target_include_directories(test_scenes_projected_crs PRIVATE ${GeographicLib_INCLUDE_DIRS})
+# fused.las read back by copc.js under node (an independent LAS reader).
+aeroscan_add_test(scenes las_client SOURCES test_las_client.cc
+                  LIBS ${libs} nlohmann_json::nlohmann_json LABELS client)
+target_compile_definitions(test_scenes_las_client PRIVATE AEROSCAN_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
