@@ -1,9 +1,11 @@
 # Reconstruction: COLMAP driver, sparse models, position-prior bundle
 # adjustment, view selection, SGM
-# multi-view stereo, fusion, meshing, evaluation. Links aeroscan_scenes and
+# multi-view stereo, fusion, meshing, georeferenced outputs (GDAL), evaluation.
+# Links aeroscan_scenes and
 # aeroscan_stereo only.
 find_package(CGAL REQUIRED)
 find_package(Ceres REQUIRED)
+find_package(GDAL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 aeroscan_add_module(reconstruction
@@ -11,4 +13,4 @@ aeroscan_add_module(reconstruction
           meshing_afsr.cc meshing_poisson.cc mvs.cc pipeline.cc position_prior_ba.cc rectification.cc sparse_model.cc
           view_selection.cc
   PUBLIC_LIBS aeroscan_scenes aeroscan_stereo
-  PRIVATE_LIBS OpenMP::OpenMP_CXX CGAL::CGAL Ceres::ceres PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_LIBS OpenMP::OpenMP_CXX GDAL::GDAL CGAL::CGAL Ceres::ceres PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,20 +1,106 @@
 #include "reconstruction/georeferenced_outputs.h"
 
+#include <fmt/format.h>
+#include <gdal.h>
+#include <ogr_srs_api.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "base/atomic_file.h"
+#include "base/error.h"
 #include "scenes/las_io.h"
 
 namespace aeroscan::reconstruction {
 namespace fs = std::filesystem;
 
-GeoreferencedSummary WriteGeoreferencedCloud(const scenes::Mesh& cloud,
-                                             const scenes::Georeference& frame,
-                                             const scenes::ProjectedCrs& crs,
-                                             const std::string& output_dir) {
+namespace {
+
+constexpr long kMaxDsmCells = 200l * 1000 * 1000;
+
+// The grid as a Cloud-Optimised GeoTIFF (float32, deflate), through an
+// in-memory dataset, since the COG driver only copies.
+void WriteCogDsm(const HeightGrid& grid, const std::string& wkt, const std::string& path) {
+  GDALAllRegister();
+  GDALDriverH mem = GDALGetDriverByName("MEM");
+  GDALDriverH cog = GDALGetDriverByName("COG");
+  if (!mem || !cog) throw Error("GDAL has no MEM or COG driver (GDAL >= 3.1 is needed)");
+  GDALDatasetH ds = GDALCreate(mem, "", grid.width, grid.height, 1, GDT_Float32, nullptr);
+  if (!ds) throw Error("GDAL: cannot create the DSM in memory");
+  double transform[6] = {grid.origin.x(), grid.cell_m, 0, grid.origin.y(), 0, -grid.cell_m};
+  GDALSetGeoTransform(ds, transform);
+  GDALSetProjection(ds, wkt.c_str());
+  GDALRasterBandH band = GDALGetRasterBand(ds, 1);
+  GDALSetRasterNoDataValue(band, grid.nodata);
+  CPLErr err = GDALRasterIO(band, GF_Write, 0, 0, grid.width, grid.height,
+                            const_cast<float*>(grid.heights.data()), grid.width, grid.height,
+                            GDT_Float32, 0, 0);
+  if (err != CE_None) {
+    GDALClose(ds);
+    throw Error("GDAL: cannot fill the DSM");
+  }
+  WriteFileAtomicallyByName(path, [&](const std::string& temp) {
+    const char* options[] = {"COMPRESS=DEFLATE", "PREDICTOR=YES", nullptr};
+    GDALDatasetH out =
+        GDALCreateCopy(cog, temp.c_str(), ds, FALSE, const_cast<char**>(options), nullptr, nullptr);
+    if (!out)
+      throw IoError(path + ": GDAL cannot write the GeoTIFF (" + CPLGetLastErrorMsg() + ")");
+    GDALClose(out);
+  });
+  GDALClose(ds);
+}
+
+}  // namespace
+
+double DsmCellFor(double gsd_m) {
+  if (!(gsd_m > 0) || !std::isfinite(gsd_m))
+    throw BadInputError(fmt::format("DSM: ground sampling distance {} m must be > 0", gsd_m));
+  const double want = 2 * gsd_m;
+  const double decade = std::pow(10.0, std::floor(std::log10(want)));
+  for (double step : {1.0, 2.0, 2.5, 5.0, 10.0})
+    if (step * decade >= want * (1 - 1e-9)) return step * decade;
+  return 10 * decade;
+}
+
+HeightGrid HighestPointGrid(const std::vector<Eigen::Vector3d>& points, double cell_m) {
+  HeightGrid g;
+  g.cell_m = cell_m;
+  if (points.empty()) return g;
+  Eigen::Vector2d lo = points[0].head<2>(), hi = lo;
+  for (const Eigen::Vector3d& p : points) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  // Whole cells of the CRS's own grid, so tiles of two runs line up.
+  const double x0 = std::floor(lo.x() / cell_m) * cell_m,
+               y1 = (std::floor(hi.y() / cell_m) + 1) * cell_m;
+  g.width = static_cast<int>(std::floor(hi.x() / cell_m) - std::floor(lo.x() / cell_m)) + 1;
+  g.height = static_cast<int>(std::floor(hi.y() / cell_m) - std::floor(lo.y() / cell_m)) + 1;
+  if (static_cast<long>(g.width) * g.height > kMaxDsmCells)
+    throw BadInputError(
+        fmt::format("DSM: {} x {} cells of {} m is too large", g.width, g.height, cell_m));
+  g.origin = Eigen::Vector2d(x0, y1);
+  g.heights.assign(static_cast<size_t>(g.width) * g.height,
+                   -std::numeric_limits<float>::infinity());
+  for (const Eigen::Vector3d& p : points) {
+    const int col = std::clamp(static_cast<int>(std::floor((p.x() - x0) / cell_m)), 0, g.width - 1);
+    const int row =
+        std::clamp(static_cast<int>(std::floor((y1 - p.y()) / cell_m)), 0, g.height - 1);
+    float& h = g.heights[static_cast<size_t>(row) * g.width + col];
+    h = std::max(h, static_cast<float>(p.z()));
+  }
+  for (float& h : g.heights)
+    if (!std::isfinite(h)) h = g.nodata;
+  return g;
+}
+
+GeoreferencedSummary WriteGeoreferencedOutputs(const scenes::Mesh& cloud,
+                                               const scenes::Georeference& frame,
+                                               const scenes::ProjectedCrs& crs, double gsd_m,
+                                               const std::string& output_dir) {
   GeoreferencedSummary s;
   s.epsg = crs.epsg();
   s.crs_name = crs.name();
@@ -30,6 +116,20 @@ GeoreferencedSummary WriteGeoreferencedCloud(const scenes::Mesh& cloud,
   }
   s.las_path = (fs::path(output_dir) / "fused.las").string();
   scenes::WriteLas(las, s.las_path);
+
+  s.gsd_m = gsd_m;
+  s.dsm_cell_m = DsmCellFor(gsd_m);
+  const HeightGrid dsm = HighestPointGrid(las.points, s.dsm_cell_m);
+  s.dsm_width = dsm.width;
+  s.dsm_height = dsm.height;
+  s.dsm_filled =
+      dsm.heights.empty()
+          ? 0
+          : static_cast<double>(std::count_if(dsm.heights.begin(), dsm.heights.end(),
+                                              [&](float h) { return h != dsm.nodata; })) /
+                dsm.heights.size();
+  s.dsm_path = (fs::path(output_dir) / "dsm.tif").string();
+  if (!dsm.heights.empty()) WriteCogDsm(dsm, crs.wkt(), s.dsm_path);
 
   // Grid north at the origin: the direction in which northing grows along
   // the ENU frame's north, from 10 m each way.
@@ -59,8 +159,18 @@ GeoreferencedSummary WriteGeoreferencedCloud(const scenes::Mesh& cloud,
          "mesh.ply and fused.ply are in the local ENU frame (x east, y north, z up, metres) of "
          "this origin; the CRS's grid is that frame turned by the meridian convergence about the "
          "origin, plus the projection's scale and curvature over the site"}}},
+      {"dsm",
+       {{"cell_m", s.dsm_cell_m},
+        {"gsd_m", s.gsd_m},
+        {"width", s.dsm_width},
+        {"height", s.dsm_height},
+        {"filled_share", s.dsm_filled},
+        {"nodata", -9999}}},
       {"files",
        {{"fused.las", "the fused cloud in the CRS (LAS 1.4, point format 7, RGB, 1 mm steps)"},
+        {"dsm.tif",
+         "the highest fused point per cell, ellipsoidal metres, in the CRS (Cloud-Optimised "
+         "GeoTIFF, float32, nodata -9999 where nothing was seen)"},
         {"fused.ply", "the fused cloud in the ENU frame"},
         {"mesh.ply", "the mesh in the ENU frame"}}},
       {"points", s.points}};

@@ -1,8 +1,9 @@
 // The reconstruction's outputs in a projected CRS, for the tools surveyors
-// use (CloudCompare, QGIS, PDAL): OUT/fused.las (LAS 1.4, point format 7,
-// RGB, the CRS as WKT) and OUT/model.json, which says what frame every
-// output is in and how the local ENU frame of mesh.ply and fused.ply sits
-// in the CRS.
+// use (CloudCompare, QGIS, PDAL, GDAL): OUT/fused.las (LAS 1.4, point format
+// 7, RGB, the CRS as WKT), OUT/dsm.tif (the highest fused point per cell, a
+// Cloud-Optimised GeoTIFF written with GDAL, nodata where nothing was seen)
+// and OUT/model.json, which says what frame every output is in and how the
+// local ENU frame of mesh.ply and fused.ply sits in the CRS.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,8 +18,14 @@ namespace aeroscan::reconstruction {
 struct GeoreferencedSummary {
   int epsg = 0;
   std::string crs_name;
-  std::string las_path, model_json_path;
+  std::string las_path, dsm_path, model_json_path;
   long points = 0;
+  // The photos' ground sampling distance (median over the depth maps of
+  // their median depth / focal length), the DSM's cell, its size in cells
+  // and the share of cells with a height.
+  double gsd_m = 0, dsm_cell_m = 0;
+  int dsm_width = 0, dsm_height = 0;
+  double dsm_filled = 0;
   // The ENU origin in the CRS (easting, northing, ellipsoidal height), and
   // the angle from the CRS's grid north to true north at the origin
   // (meridian convergence, degrees, positive when grid north lies east of
@@ -28,11 +35,28 @@ struct GeoreferencedSummary {
   double convergence_deg = 0;
 };
 
-// Writes fused.las and model.json into `output_dir` (atomically) for a cloud
-// in the ENU frame of `frame`. Throws BadInputError for an unusable CRS.
-GeoreferencedSummary WriteGeoreferencedCloud(const scenes::Mesh& cloud,
-                                             const scenes::Georeference& frame,
-                                             const scenes::ProjectedCrs& crs,
-                                             const std::string& output_dir);
+// Writes fused.las, dsm.tif and model.json into `output_dir` (each
+// atomically) for a cloud in the ENU frame of `frame`; `gsd_m` (> 0) sets
+// the DSM's cell: twice it, rounded up to 1, 2, 2.5 or 5 x 10^k metres.
+GeoreferencedSummary WriteGeoreferencedOutputs(const scenes::Mesh& cloud,
+                                               const scenes::Georeference& frame,
+                                               const scenes::ProjectedCrs& crs, double gsd_m,
+                                               const std::string& output_dir);
+
+// The highest point per cell of a north-up grid: `origin` is the top-left
+// corner (smallest easting, largest northing), row 0 at the top; cells
+// without a point hold `nodata`.
+struct HeightGrid {
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  double cell_m = 1;
+  int width = 0, height = 0;
+  float nodata = -9999.0f;
+  std::vector<float> heights;  // row-major
+};
+HeightGrid HighestPointGrid(const std::vector<Eigen::Vector3d>& points, double cell_m);
+
+// The DSM cell for a ground sampling distance: 2 x gsd rounded up to 1, 2,
+// 2.5 or 5 x 10^k.
+double DsmCellFor(double gsd_m);
 
 }  // namespace aeroscan::reconstruction

@@ -94,6 +94,23 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
                       [&](std::ostream& o) { o << j.dump(2) << "\n"; });
 }
 
+// The photos' ground sampling distance: the median over the depth maps of
+// their median depth over the focal length, metres per pixel.
+double MedianGroundSampling(const std::vector<DepthView>& views) {
+  std::vector<double> per_view;
+  for (const DepthView& v : views) {
+    std::vector<float> d;
+    for (float z : v.depth)
+      if (z > 0 && std::isfinite(z)) d.push_back(z);
+    if (d.empty() || !(v.camera.fx > 0)) continue;
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    per_view.push_back(d[d.size() / 2] / v.camera.fx);
+  }
+  if (per_view.empty()) throw Error("no depth map holds a depth: no ground sampling distance");
+  std::nth_element(per_view.begin(), per_view.begin() + per_view.size() / 2, per_view.end());
+  return per_view[per_view.size() / 2];
+}
+
 // Pairs of photo names to match: each photo with its `neighbors` nearest
 // photos (camera centres), among those whose optical axes lie within 75
 // degrees of its own when axes are known; each pair once.
@@ -513,10 +530,14 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
 
     if (crs) {
       stage = "georeference";
-      summary.georeferenced =
-          WriteGeoreferencedCloud(cloud, *options.georeference, *crs, output_dir);
-      finish(fmt::format("fused.las: {} points in EPSG:{} ({})", summary.georeferenced->points,
-                         summary.georeferenced->epsg, summary.georeferenced->crs_name));
+      summary.georeferenced = WriteGeoreferencedOutputs(
+          cloud, *options.georeference, *crs, MedianGroundSampling(depth_views), output_dir);
+      const GeoreferencedSummary& g = *summary.georeferenced;
+      finish(fmt::format(
+          "fused.las: {} points in EPSG:{} ({}); dsm.tif: {} x {} cells of {} m, {:.0f} % with a "
+          "height",
+          g.points, g.epsg, g.crs_name, g.dsm_width, g.dsm_height, g.dsm_cell_m,
+          100 * g.dsm_filled));
     }
 
     if (options.free_space_map) {

@@ -16,7 +16,7 @@ packages=(
   libtinyxml2-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
-  gdal-bin python3-jsonschema clang clang-format libclang-rt-14-dev libsqlite3-dev qemu-user
+  gdal-bin libgdal-dev python3-jsonschema clang clang-format libclang-rt-14-dev libsqlite3-dev qemu-user
   chromium
 )
 # npm (with Debian's nodejs) only where no npm is installed at all: a node

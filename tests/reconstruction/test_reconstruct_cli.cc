@@ -1,6 +1,7 @@
 // aeroscan reconstruct end to end on a simulated flight, from the command
 // line: COLMAP features and triangulation with the true poses, SGM
 // multi-view stereo, fusion, meshing, then evaluate against the true scene.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "scenes/las_io.h"
 #include "scenes/mesh_io.h"
 #include "scenes/projected_crs.h"
+#include "scenes/ray_caster.h"
 #include "tests/apps/cli_runner.h"
 #include "tests/test_support.h"
 
@@ -24,6 +26,65 @@ testing::CommandResult RunOk(const testing::TempDir& dir, const std::string& arg
   const auto r = testing::RunAeroscan(args, dir.path());
   EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
   return r;
+}
+
+std::string Capture(const std::string& command) {
+  std::string out;
+  if (FILE* pipe = popen(command.c_str(), "r")) {
+    char buffer[4096];
+    size_t n;
+    while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
+    pclose(pipe);
+  }
+  return out;
+}
+
+// dsm.tif as GDAL's own tools read it: the CRS, a north-up pixel of the
+// stated cell, and at five surveyed points of the true scene (flat within
+// a cell each way, with a height in the DSM) the height within 2 x GSD.
+void CheckDsmWithGdal(const testing::TempDir& dir, const nlohmann::json& model,
+                      const scenes::ProjectedCrs& crs, const scenes::Georeference& frame,
+                      const scenes::Mesh& truth) {
+  if (std::system("command -v gdalinfo >/dev/null 2>&1") != 0) {
+    std::printf("gdalinfo is not installed: dsm.tif not checked\n");
+    return;
+  }
+  const std::string dsm = dir.File("rec/dsm.tif");
+  const auto info = nlohmann::json::parse(Capture("gdalinfo -json " + dsm));
+  const double cell = model["dsm"]["cell_m"].get<double>(),
+               gsd = model["dsm"]["gsd_m"].get<double>();
+  EXPECT_NE(info["coordinateSystem"]["wkt"].get<std::string>().find("UTM zone 32N"),
+            std::string::npos);
+  EXPECT_NEAR(info["geoTransform"][1].get<double>(), cell, 1e-9);
+  EXPECT_NEAR(info["geoTransform"][5].get<double>(), -cell, 1e-9);  // north up, not mirrored
+  EXPECT_EQ(info["metadata"]["IMAGE_STRUCTURE"]["LAYOUT"], "COG");
+  const scenes::RayCaster caster(truth);
+  auto ground = [&](double x, double y) {
+    scenes::Ray ray;
+    ray.origin = Eigen::Vector3f(x, y, 500);
+    ray.direction = -Eigen::Vector3f::UnitZ();
+    const scenes::Hit hit = caster.Intersect(ray);
+    return hit.hit() ? 500.0 - hit.t : NAN;
+  };
+  int surveyed = 0;
+  for (double x = -20; x <= 70 && surveyed < 5; x += 7.3)
+    for (double y = -20; y <= 70 && surveyed < 5; y += 9.1) {
+      const double z = ground(x, y);
+      bool flat = std::isfinite(z);
+      for (double dx : {-cell, cell})
+        for (double dy : {-cell, cell}) flat = flat && std::abs(ground(x + dx, y + dy) - z) < 0.02;
+      if (!flat) continue;
+      const Eigen::Vector3d p = crs.FromGeodetic(frame.ToGeodetic(Eigen::Vector3d(x, y, z)));
+      const std::string value = Capture(
+          fmt::format("gdallocationinfo -valonly -geoloc {} {:.3f} {:.3f}", dsm, p.x(), p.y()));
+      const double h = std::atof(value.c_str());
+      if (value.empty() || h == -9999) continue;  // nothing seen there
+      EXPECT_NEAR(h, p.z(), 2 * gsd) << "at ENU " << x << ", " << y;
+      std::printf("DSM at ENU (%.1f, %.1f): %.3f m against the true %.3f m (GSD %.3f m)\n", x, y, h,
+                  p.z(), gsd);
+      ++surveyed;
+    }
+  EXPECT_EQ(surveyed, 5);
 }
 
 TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
@@ -44,7 +105,7 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   scenes::LasHeader header;
   const scenes::LasCloud las =
       scenes::ReadLas((dir.path() / "rec" / "fused.las").string(), &header);
-  const scenes::Mesh fused = scenes::ReadMesh((dir.path() / "rec" / "fused.ply").string());
+  const scenes::Mesh fused = scenes::ReadPointCloud((dir.path() / "rec" / "fused.ply").string());
   ASSERT_EQ(las.points.size(), fused.vertices.size());
   const scenes::Georeference frame = scenes::ReadFlightPlan(dir.File("plan.json")).georeference;
   const scenes::ProjectedCrs crs("auto", frame.origin());
@@ -56,6 +117,7 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   EXPECT_LT(worst, 0.01);
   const auto model = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "model.json"));
   EXPECT_EQ(model["crs"]["epsg"].get<int>(), 32632);
+  CheckDsmWithGdal(dir, model, crs, frame, scenes::ReadMesh(dir.File("tower.ply")));
   run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o "
       "eval.json");
   const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
