@@ -235,6 +235,7 @@ reconstruction::ReconstructOptions CoarseOptions(const DemoArgs& args, const Dem
   o.colmap.camera_model = "PINHOLE";
   o.colmap.refine_intrinsics = false;
   o.max_image_size = size.coarse_image_size;
+  o.texture = false;  // the planner needs shape only
   o.colmap.max_num_features = size.max_features;
   o.colmap.spatial_max_neighbors = 10;  // GPS neighbours: faster, as good on an orbit
   o.colmap.threads = args.threads;

@@ -23,6 +23,7 @@
 #include "reconstruction/meshing.h"
 #include "reconstruction/pipeline.h"
 #include "reconstruction/sparse_model.h"
+#include "reconstruction/texturing.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/synthetic_scene.h"
@@ -502,6 +503,77 @@ void AddReconstructCommand(CLI::App& app) {
   reconstruct_cmd->callback([reconstruct] { RunReconstruct(*reconstruct); });
 }
 
+struct TextureArgs {
+  std::string mesh, sparse, photos, output;
+  int psnr_views = 0;
+  reconstruction::TexturingOptions options;
+};
+
+void RunTexture(const TextureArgs& a) {
+  const scenes::Mesh mesh = scenes::ReadMesh(a.mesh);
+  const reconstruction::SparseModel model = reconstruction::ReadSparseModel(a.sparse);
+  std::vector<reconstruction::TextureView> views;
+  for (const auto& [id, image] : model.images) {
+    const std::filesystem::path photo = std::filesystem::path(a.photos) / image.name;
+    if (!std::filesystem::is_regular_file(photo))
+      throw BadInputError(photo.string() + ": a photo of the model is missing from --photos");
+    views.push_back({photo.string(), model.cameras.at(image.camera_id), image.pose});
+  }
+  if (views.empty()) throw BadInputError(a.sparse + ": the model has no registered photo");
+  reconstruction::TexturingSummary s;
+  const reconstruction::TexturedMesh textured =
+      reconstruction::TextureMesh(mesh, views, a.options, &s);
+  reconstruction::WriteTexturedObj(textured, a.output, "model");
+  reconstruction::WriteTexturedGlb(textured,
+                                   (std::filesystem::path(a.output) / "model.glb").string());
+  std::printf(
+      "%s/model.obj, model.mtl, %d atlas page(s), model.glb: %ld faces from %d photos in %d "
+      "charts; %ld faces seen by no photo (%.1f s)\n",
+      a.output.c_str(), s.pages, s.faces, s.views, s.charts, s.faces_without_view, s.seconds);
+  if (a.psnr_views > 0) {
+    // Evenly spaced photos: the textured mesh seen from each, against it.
+    double sum = 0;
+    int n = 0;
+    const int count = std::min<int>(a.psnr_views, static_cast<int>(views.size()));
+    for (int k = 0; k < count; ++k) {
+      const auto& view = views[static_cast<size_t>(k) * views.size() / count];
+      long covered = 0;
+      const double psnr = reconstruction::TexturePsnr(textured, view, 2, &covered);
+      std::printf("  %s: PSNR %.2f dB over %ld pixels\n",
+                  std::filesystem::path(view.image_path).filename().c_str(), psnr, covered);
+      if (covered > 0) {
+        sum += psnr;
+        ++n;
+      }
+    }
+    std::printf("mean PSNR %.2f dB over %d photos\n", n ? sum / n : 0.0, n);
+  }
+}
+
+void AddTextureCommand(CLI::App& app) {
+  auto args = std::make_shared<TextureArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "texture", "Texture a mesh from the photos of its sparse model: OUT/model.obj and model.glb");
+  cmd->add_option("--mesh", args->mesh, "mesh in the model's frame (mesh.ply)")->required();
+  cmd->add_option("--sparse", args->sparse, "COLMAP model of the photos (OUT/sparse)")->required();
+  cmd->add_option("--photos", args->photos, "folder of the model's photos (OUT/images)")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "output folder")->required();
+  cmd->add_option("--max-atlas-size", args->options.max_atlas_size,
+                  "largest atlas page side, pixels")
+      ->capture_default_str();
+  cmd->add_option("--smoothness", args->options.smoothness,
+                  "cost of a photo change between neighbouring faces (0: each face its best photo)")
+      ->capture_default_str();
+  cmd->add_flag(
+      "--no-seam-levelling", [args](std::int64_t) { args->options.level_seams = false; },
+      "copy each chart's photo as it is, without the per-chart gains");
+  cmd->add_option("--psnr", args->psnr_views,
+                  "also render the textured mesh from this many of the photos and print its PSNR "
+                  "against each");
+  cmd->callback([args] { RunTexture(*args); });
+}
+
 void AddCoarseCommand(CLI::App& app) {
   auto coarse = std::make_shared<ReconstructArgs>();
   coarse->coarse = true;
@@ -510,6 +582,7 @@ void AddCoarseCommand(CLI::App& app) {
   coarse->options.meshing.target_faces = 100000;
   coarse->options.free_space_map = true;  // OUT/free_space.bt: where the planner may fly
   coarse->options.mesh_error = true;      // mesh.ply's error_m: what the planner adds to its margin
+  coarse->options.texture = false;        // the planner needs shape only
   CLI::App* coarse_cmd = app.add_subcommand(
       "coarse",
       "A fast, downscaled reconstruction of a first flight: OUT/coarse.ply for the planner");
@@ -653,6 +726,7 @@ void AddEvaluateCommand(CLI::App& app) {
 void AddReconstructionCommands(CLI::App& app) {
   AddReconstructCommand(app);
   AddCoarseCommand(app);
+  AddTextureCommand(app);
   AddImportCamerasCommand(app);
   AddSnapshotCommand(app);
   AddFuseCommand(app);

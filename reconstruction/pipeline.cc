@@ -86,6 +86,19 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
         {"origin_in_crs", {g.origin_projected.x(), g.origin_projected.y(), g.origin_projected.z()}},
         {"meridian_convergence_deg", g.convergence_deg}};
   }
+  if (s.texturing) {
+    const TexturingSummary& t = *s.texturing;
+    j["textured"] = {{"obj", s.textured_obj_path},
+                     {"glb", s.textured_glb_path},
+                     {"faces", t.faces},
+                     {"photos", t.views},
+                     {"charts", t.charts},
+                     {"atlas_pages", t.pages},
+                     {"atlas_pixels", t.atlas_pixels},
+                     {"faces_without_view", t.faces_without_view},
+                     {"faces_relabelled", t.faces_relabelled},
+                     {"seconds", t.seconds}};
+  }
   if (s.position_sigma_m)
     j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(),
                              s.position_sigma_m->z()};
@@ -178,6 +191,7 @@ void ReconstructOptions::Check() const {
   fusion.Check();
   meshing.Check();
   if (mesh_error) mesh_error_options.Check();
+  if (texture) texturing.Check();
   const OptionCheck check("ReconstructOptions");
   check.Require(max_image_size == 0 || max_image_size >= 100, "max_image_size", max_image_size,
                 "must be 0 (full size) or at least 100 pixels");
@@ -471,6 +485,36 @@ std::string FreeSpaceStage(const std::vector<DepthView>& depth_views, const scen
 
 }  // namespace
 
+// Stage "texture": OUT/textured/model.obj (+ .mtl and atlases) and
+// OUT/textured/model.glb from the registered photos (texturing.h).
+std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, const fs::path& images,
+                         const fs::path& out, const ReconstructOptions& options,
+                         ReconstructionSummary* summary) {
+  std::vector<TextureView> views;
+  for (const auto& [id, image] : model.images) {
+    TextureView v;
+    v.image_path = (images / image.name).string();
+    v.camera = model.cameras.at(image.camera_id);
+    v.pose = image.pose;
+    views.push_back(std::move(v));
+  }
+  TexturingOptions texturing = options.texturing;
+  if (texturing.threads <= 0) texturing.threads = options.mvs.threads;
+  TexturingSummary s;
+  const TexturedMesh textured = TextureMesh(mesh, views, texturing, &s);
+  const fs::path dir = out / "textured";
+  WriteTexturedObj(textured, dir.string(), "model");
+  WriteTexturedGlb(textured, (dir / "model.glb").string());
+  summary->textured_obj_path = (dir / "model.obj").string();
+  summary->textured_glb_path = (dir / "model.glb").string();
+  summary->texturing = s;
+  return fmt::format(
+      "{} faces from {} photos in {} charts on {} atlas pages ({:.1f} Mpx); {} faces seen by no "
+      "photo; seam gains {:.2f}-{:.2f}",
+      s.faces, s.views, s.charts, s.pages, s.atlas_pixels / 1e6, s.faces_without_view, s.gain_min,
+      s.gain_max);
+}
+
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options,
                                   const ProgressCallback& progress) {
@@ -564,6 +608,11 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
       summary.mesh_error = error;
       finish(fmt::format("per vertex: mean {:.3f} m, 95 % within {:.3f} m, largest {:.3f} m",
                          error.mean_m, error.p95_m, error.max_m));
+    }
+
+    if (options.texture) {
+      stage = "texture";
+      finish(TextureStage(mesh, model, images, out, options, &summary));
     }
   } catch (const std::exception& e) {
     WriteSummary(out, summary, stage, e.what());

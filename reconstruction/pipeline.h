@@ -26,6 +26,7 @@
 #include "reconstruction/mvs.h"
 #include "reconstruction/position_prior_ba.h"
 #include "reconstruction/sparse_model.h"
+#include "reconstruction/texturing.h"
 #include "scenes/mesh.h"
 
 namespace aeroscan::reconstruction {
@@ -67,6 +68,10 @@ struct ReconstructOptions {
   // (georeferenced_outputs.h).
   std::optional<scenes::Georeference> georeference;
   std::string crs = "auto";  // "auto": the site's UTM zone; or "EPSG:N"
+  // Also write OUT/textured/model.obj and model.glb (texturing.h); `coarse`
+  // turns it off.
+  bool texture = true;
+  TexturingOptions texturing;
 
   void Check() const;
 };
@@ -94,6 +99,8 @@ struct ReconstructionSummary {
   std::optional<FreeSpaceSummary> free_space;         // when the map was built
   std::optional<MeshErrorSummary> mesh_error;         // when it was estimated
   std::optional<GeoreferencedSummary> georeferenced;  // when a georeference was given
+  std::optional<TexturingSummary> texturing;          // when the mesh was textured
+  std::string textured_obj_path, textured_glb_path;
   std::vector<StageSummary> stages;
   std::string sparse_dir, fused_path, mesh_path, free_space_path;
 };

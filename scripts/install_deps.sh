@@ -13,7 +13,7 @@ packages=(
   coinor-libcbc-dev libgeographiclib-dev geographiclib-tools
   libproj-dev proj-data proj-bin libexiv2-dev exiv2 libzip-dev zipcmp zipmerge ziptool
   libassimp-dev nlohmann-json3-dev libcli11-dev libfmt-dev liboctomap-dev octomap-tools
-  libtinyxml2-dev
+  libtinyxml2-dev libtinygltf-dev libstb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
   gdal-bin libgdal-dev python3-jsonschema clang clang-format libclang-rt-14-dev libsqlite3-dev qemu-user
