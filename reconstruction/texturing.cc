@@ -114,6 +114,70 @@ std::vector<std::vector<std::pair<int, float>>> DataTerms(const scenes::Mesh& me
   return terms;
 }
 
+// Texture coordinates interpolate linearly over a face while the photo maps
+// it in perspective, so a large face (a CAD facade) would be textured off
+// by many pixels. Faces are bisected on their longest edge until every edge
+// is at most `max_edge_m`; an edge a neighbour split is split on this side
+// too, so the surface stays without T-junctions.
+scenes::Mesh SplitLongEdges(const scenes::Mesh& mesh, double max_edge_m) {
+  scenes::Mesh out;
+  out.vertices = mesh.vertices;
+  std::vector<Eigen::Vector3i> tris = mesh.triangles;
+  std::unordered_map<std::uint64_t, int> midpoint;
+  auto key = [](int a, int b) {
+    return (std::uint64_t(std::min(a, b)) << 32) | std::uint32_t(std::max(a, b));
+  };
+  const double limit2 = max_edge_m * max_edge_m;
+  for (int pass = 0; pass < 64; ++pass) {
+    std::vector<Eigen::Vector3i> next;
+    next.reserve(tris.size());
+    bool changed = false;
+    for (const Eigen::Vector3i& t : tris) {
+      int split = -1;
+      double longest = limit2;
+      for (int e = 0; e < 3; ++e) {
+        const int a = t[e], b = t[(e + 1) % 3];
+        if (midpoint.count(key(a, b))) {
+          split = e;
+          break;
+        }
+        const double l2 = (out.vertices[a] - out.vertices[b]).squaredNorm();
+        if (l2 > longest) {
+          longest = l2;
+          split = e;
+        }
+      }
+      if (split < 0) {
+        next.push_back(t);
+        continue;
+      }
+      const int a = t[split], b = t[(split + 1) % 3], c = t[(split + 2) % 3];
+      auto [it, inserted] = midpoint.emplace(key(a, b), static_cast<int>(out.vertices.size()));
+      if (inserted) out.vertices.push_back(0.5 * (out.vertices[a] + out.vertices[b]));
+      next.emplace_back(a, it->second, c);
+      next.emplace_back(it->second, b, c);
+      changed = true;
+    }
+    tris.swap(next);
+    if (!changed) break;
+  }
+  out.triangles = std::move(tris);
+  return out;
+}
+
+// The edge length at which a face spans about 32 pixels of a typical photo:
+// 32 x the median over the views of (distance to the mesh's centre / fx).
+double LongestEdgeFor(const scenes::Mesh& mesh, const std::vector<TextureView>& views) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& v : mesh.vertices) centre += v;
+  centre /= std::max<size_t>(1, mesh.vertices.size());
+  std::vector<double> gsd;
+  for (const TextureView& v : views) gsd.push_back((v.pose.Center() - centre).norm() / v.camera.fx);
+  if (gsd.empty()) return 1e30;
+  std::nth_element(gsd.begin(), gsd.begin() + gsd.size() / 2, gsd.end());
+  return 32 * gsd[gsd.size() / 2];
+}
+
 // Iterated conditional modes on the Potts energy, from each face's best view.
 std::vector<int> SelectViews(const std::vector<std::vector<std::pair<int, float>>>& terms,
                              const std::vector<std::vector<int>>& neighbours,
@@ -282,13 +346,21 @@ void LevelSeams(const scenes::Mesh& mesh, const std::vector<TextureView>& views,
   for (auto it = colour.begin(); it != colour.end();) {
     auto end = it;
     while (end != colour.end() && end->first.first == it->first.first) ++end;
+    // Colours that differ by more than a quarter are not the same surface
+    // point (the vertex hidden in one photo, or off by a pixel on an
+    // edge): they would bend the gains, so they are left out.
     for (auto a = it; a != end; ++a)
-      for (auto b = std::next(a); b != end; ++b)
+      for (auto b = std::next(a); b != end; ++b) {
+        const double la = a->second.sum() + 3, lb = b->second.sum() + 3;
+        if (std::max(la, lb) > 1.25 * std::min(la, lb)) continue;
         pairs.emplace_back(a->first.second, b->first.second, a->second, b->second);
+      }
     it = end;
   }
   const int n = static_cast<int>(charts.size());
-  const double prior = 0.1 * std::max<size_t>(1, pairs.size()) / std::max(1, n);
+  // The prior holds each gain near 1 as strongly as about ten of its
+  // seam vertices pull it.
+  const double prior = 10 * 0.25;
   summary->gain_min = summary->gain_max = 1;
   for (int ch = 0; ch < 3; ++ch) {
     std::vector<Eigen::Triplet<double>> triplets;
@@ -320,11 +392,12 @@ void LevelSeams(const scenes::Mesh& mesh, const std::vector<TextureView>& views,
 
 }  // namespace
 
-TexturedMesh TextureMesh(const scenes::Mesh& mesh, const std::vector<TextureView>& views,
+TexturedMesh TextureMesh(const scenes::Mesh& input, const std::vector<TextureView>& views,
                          const TexturingOptions& options, TexturingSummary* summary_out) {
   options.Check();
   const auto t0 = std::chrono::steady_clock::now();
-  if (mesh.triangles.empty()) throw BadInputError("texturing: the mesh has no triangles");
+  if (input.triangles.empty()) throw BadInputError("texturing: the mesh has no triangles");
+  const scenes::Mesh mesh = SplitLongEdges(input, LongestEdgeFor(input, views));
   TexturingSummary summary;
   summary.views = static_cast<int>(views.size());
   summary.faces = static_cast<long>(mesh.triangles.size());

@@ -18,7 +18,9 @@
 //      and chart; here one gain per chart and channel is fitted by least
 //      squares so that charts agree at the vertices they share (a coarser
 //      global step; no local Poisson editing).
-// Faces no photo sees are given a grey patch and counted.
+// Faces longer than about 32 photo pixels are first bisected (texture
+// coordinates interpolate linearly, the photo maps in perspective). Faces no
+// photo sees are given a grey patch and counted.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,7 +52,7 @@ struct TextureView {
 };
 
 struct TexturedMesh {
-  scenes::Mesh mesh;
+  scenes::Mesh mesh;  // the input, its long edges split
   // Per triangle corner (3 per triangle), in pixels of the face's atlas page
   // (top-left corner convention, as COLMAP's pixels).
   std::vector<Eigen::Vector2f> corner_pixels;
