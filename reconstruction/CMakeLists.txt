@@ -12,5 +12,5 @@ aeroscan_add_module(reconstruction
   SOURCES calibrated_cameras.cc colmap_driver.cc dense_maps.cc distance_queries.cc evaluation.cc free_space_mapping.cc fusion.cc georeferenced_outputs.cc mesh_error.cc mesh_simplification.cc meshing.cc
           meshing_afsr.cc meshing_poisson.cc mvs.cc pipeline.cc position_prior_ba.cc rectification.cc sparse_model.cc texturing.cc texturing_gltf.cc
           view_selection.cc
-  PUBLIC_LIBS aeroscan_scenes aeroscan_stereo
+  PUBLIC_LIBS aeroscan_scenes aeroscan_stereo opencv_core
   PRIVATE_LIBS OpenMP::OpenMP_CXX GDAL::GDAL CGAL::CGAL Ceres::ceres PkgConfig::SQLITE3 nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

@@ -13,6 +13,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "scenes/las_io.h"
+#include "scenes/ray_caster.h"
 
 namespace aeroscan::reconstruction {
 namespace fs = std::filesystem;
@@ -53,7 +54,99 @@ void WriteCogDsm(const HeightGrid& grid, const std::string& wkt, const std::stri
   GDALClose(ds);
 }
 
+// A north-up raster of 8-bit bands as a Cloud-Optimised GeoTIFF; with four
+// bands the last is alpha.
+void WriteCogBytes(const std::vector<std::uint8_t>& pixels, int width, int height, int bands,
+                   const double transform[6], const std::string& wkt, const std::string& path) {
+  GDALAllRegister();
+  GDALDriverH mem = GDALGetDriverByName("MEM");
+  GDALDriverH cog = GDALGetDriverByName("COG");
+  if (!mem || !cog) throw Error("GDAL has no MEM or COG driver (GDAL >= 3.1 is needed)");
+  GDALDatasetH ds = GDALCreate(mem, "", width, height, bands, GDT_Byte, nullptr);
+  if (!ds) throw Error("GDAL: cannot create the raster in memory");
+  double gt[6];
+  std::copy(transform, transform + 6, gt);
+  GDALSetGeoTransform(ds, gt);
+  GDALSetProjection(ds, wkt.c_str());
+  const GDALColorInterp colours[4] = {GCI_RedBand, GCI_GreenBand, GCI_BlueBand, GCI_AlphaBand};
+  for (int b = 0; b < bands; ++b) {
+    GDALRasterBandH band = GDALGetRasterBand(ds, b + 1);
+    GDALSetRasterColorInterpretation(band, colours[b]);
+    // Interleaved by pixel in memory: band b starts at byte b.
+    if (GDALRasterIO(band, GF_Write, 0, 0, width, height,
+                     const_cast<std::uint8_t*>(pixels.data()) + b, width, height, GDT_Byte, bands,
+                     static_cast<GSpacing>(bands) * width) != CE_None) {
+      GDALClose(ds);
+      throw Error("GDAL: cannot fill the raster");
+    }
+  }
+  WriteFileAtomicallyByName(path, [&](const std::string& temp) {
+    const char* options[] = {"COMPRESS=DEFLATE", nullptr};
+    GDALDatasetH out =
+        GDALCreateCopy(cog, temp.c_str(), ds, FALSE, const_cast<char**>(options), nullptr, nullptr);
+    if (!out)
+      throw IoError(path + ": GDAL cannot write the GeoTIFF (" + CPLGetLastErrorMsg() + ")");
+    GDALClose(out);
+  });
+  GDALClose(ds);
+}
+
 }  // namespace
+
+OrthophotoSummary WriteOrthophoto(const TexturedMesh& textured, const scenes::Georeference& frame,
+                                  const scenes::ProjectedCrs& crs, double gsd_m,
+                                  const std::string& path) {
+  OrthophotoSummary s;
+  s.path = path;
+  s.pixel_m = DsmCellFor(gsd_m / 2);  // the GSD, rounded up
+  const scenes::Mesh& mesh = textured.mesh;
+  const Eigen::Vector3d lo = mesh.BoundsMin(), hi = mesh.BoundsMax();
+  Eigen::Vector2d plo(1e300, 1e300), phi(-1e300, -1e300);
+  for (int c = 0; c < 4; ++c) {
+    const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), lo.z());
+    const Eigen::Vector2d p = crs.FromEnu(frame, {corner})[0].head<2>();
+    plo = plo.cwiseMin(p);
+    phi = phi.cwiseMax(p);
+  }
+  const double px = s.pixel_m;
+  const double x0 = std::floor(plo.x() / px) * px, y1 = (std::floor(phi.y() / px) + 1) * px;
+  s.width = static_cast<int>(std::floor(phi.x() / px) - std::floor(plo.x() / px)) + 1;
+  s.height = static_cast<int>(std::floor(phi.y() / px) - std::floor(plo.y() / px)) + 1;
+  if (static_cast<long>(s.width) * s.height > kMaxDsmCells)
+    throw BadInputError(
+        fmt::format("orthophoto: {} x {} pixels of {} m is too large", s.width, s.height, px));
+  // CRS (E, N) to ENU (x, y): affine through three exact corners.
+  auto enu_of = [&](double e, double n) {
+    const Eigen::Vector3d p(e, n, frame.origin().ellipsoidal_height_m);
+    return Eigen::Vector2d(frame.ToEnu(crs.ToGeodetic(p)).head<2>());
+  };
+  const Eigen::Vector2d o = enu_of(x0, y1);
+  const Eigen::Vector2d de = (enu_of(x0 + s.width * px, y1) - o) / s.width;
+  const Eigen::Vector2d dn = (enu_of(x0, y1 - s.height * px) - o) / s.height;
+  const scenes::RayCaster caster(mesh);
+  std::vector<std::uint8_t> rgba(static_cast<size_t>(s.width) * s.height * 4, 0);
+  long covered = 0;
+#pragma omp parallel for schedule(dynamic, 8) reduction(+ : covered)
+  for (int row = 0; row < s.height; ++row)
+    for (int col = 0; col < s.width; ++col) {
+      const Eigen::Vector2d xy = o + (col + 0.5) * de + (row + 0.5) * dn;
+      scenes::Ray ray;
+      ray.origin = Eigen::Vector3f(xy.x(), xy.y(), hi.z() + 10);
+      ray.direction = -Eigen::Vector3f::UnitZ();
+      const scenes::Hit hit = caster.Intersect(ray);
+      if (!hit.hit()) continue;
+      const Eigen::Vector3d bgr = TexelAt(textured, hit.triangle, hit.u, hit.v);
+      std::uint8_t* p = &rgba[(static_cast<size_t>(row) * s.width + col) * 4];
+      for (int c = 0; c < 3; ++c)
+        p[c] = static_cast<std::uint8_t>(std::clamp(std::lround(bgr[2 - c]), 0l, 255l));
+      p[3] = 255;
+      ++covered;
+    }
+  s.covered = static_cast<double>(covered) / (static_cast<double>(s.width) * s.height);
+  const double transform[6] = {x0, px, 0, y1, 0, -px};
+  WriteCogBytes(rgba, s.width, s.height, 4, transform, crs.wkt(), path);
+  return s;
+}
 
 double DsmCellFor(double gsd_m) {
   if (!(gsd_m > 0) || !std::isfinite(gsd_m))

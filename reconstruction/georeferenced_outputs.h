@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "reconstruction/texturing.h"
 #include "scenes/georeference.h"
 #include "scenes/mesh.h"
 #include "scenes/projected_crs.h"
@@ -54,6 +55,23 @@ struct HeightGrid {
   std::vector<float> heights;  // row-major
 };
 HeightGrid HighestPointGrid(const std::vector<Eigen::Vector3d>& points, double cell_m);
+
+// OUT/orthophoto.tif: the textured mesh seen straight down, one ray per
+// pixel through Embree, at the GSD rounded up to 1, 2, 2.5 or 5 x 10^k m,
+// over the mesh's extent in the CRS; RGB plus an alpha band (0 where no
+// surface lies under the pixel), a Cloud-Optimised GeoTIFF. Pixel centres
+// go from the CRS to the ENU frame by an affine map fitted exactly at three
+// corners of the raster (the projection bends less than a millimetre over a
+// site).
+struct OrthophotoSummary {
+  std::string path;
+  double pixel_m = 0;
+  int width = 0, height = 0;
+  double covered = 0;  // share of opaque pixels
+};
+OrthophotoSummary WriteOrthophoto(const TexturedMesh& textured, const scenes::Georeference& frame,
+                                  const scenes::ProjectedCrs& crs, double gsd_m,
+                                  const std::string& path);
 
 // The DSM cell for a ground sampling distance: 2 x gsd rounded up to 1, 2,
 // 2.5 or 5 x 10^k.

@@ -86,6 +86,12 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
         {"origin_in_crs", {g.origin_projected.x(), g.origin_projected.y(), g.origin_projected.z()}},
         {"meridian_convergence_deg", g.convergence_deg}};
   }
+  if (s.orthophoto)
+    j["orthophoto"] = {{"path", s.orthophoto->path},
+                       {"pixel_m", s.orthophoto->pixel_m},
+                       {"width", s.orthophoto->width},
+                       {"height", s.orthophoto->height},
+                       {"covered", s.orthophoto->covered}};
   if (s.texturing) {
     const TexturingSummary& t = *s.texturing;
     j["textured"] = {{"obj", s.textured_obj_path},
@@ -489,6 +495,7 @@ std::string FreeSpaceStage(const std::vector<DepthView>& depth_views, const scen
 // OUT/textured/model.glb from the registered photos (texturing.h).
 std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, const fs::path& images,
                          const fs::path& out, const ReconstructOptions& options,
+                         const std::optional<scenes::ProjectedCrs>& crs,
                          ReconstructionSummary* summary) {
   std::vector<TextureView> views;
   for (const auto& [id, image] : model.images) {
@@ -508,11 +515,21 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
   summary->textured_obj_path = (dir / "model.obj").string();
   summary->textured_glb_path = (dir / "model.glb").string();
   summary->texturing = s;
+  std::string ortho;
+  if (crs && summary->georeferenced) {
+    summary->orthophoto =
+        WriteOrthophoto(textured, *options.georeference, *crs, summary->georeferenced->gsd_m,
+                        (out / "orthophoto.tif").string());
+    ortho = fmt::format("; orthophoto.tif: {} x {} pixels of {} m, {:.0f} % covered",
+                        summary->orthophoto->width, summary->orthophoto->height,
+                        summary->orthophoto->pixel_m, 100 * summary->orthophoto->covered);
+  }
   return fmt::format(
-      "{} faces from {} photos in {} charts on {} atlas pages ({:.1f} Mpx); {} faces seen by no "
-      "photo; seam gains {:.2f}-{:.2f}",
-      s.faces, s.views, s.charts, s.pages, s.atlas_pixels / 1e6, s.faces_without_view, s.gain_min,
-      s.gain_max);
+             "{} faces from {} photos in {} charts on {} atlas pages ({:.1f} Mpx); {} faces seen "
+             "by no photo; seam gains {:.2f}-{:.2f}",
+             s.faces, s.views, s.charts, s.pages, s.atlas_pixels / 1e6, s.faces_without_view,
+             s.gain_min, s.gain_max) +
+         ortho;
 }
 
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
@@ -612,7 +629,7 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
 
     if (options.texture) {
       stage = "texture";
-      finish(TextureStage(mesh, model, images, out, options, &summary));
+      finish(TextureStage(mesh, model, images, out, options, crs, &summary));
     }
   } catch (const std::exception& e) {
     WriteSummary(out, summary, stage, e.what());

@@ -100,6 +100,7 @@ struct ReconstructionSummary {
   std::optional<MeshErrorSummary> mesh_error;         // when it was estimated
   std::optional<GeoreferencedSummary> georeferenced;  // when a georeference was given
   std::optional<TexturingSummary> texturing;          // when the mesh was textured
+  std::optional<OrthophotoSummary> orthophoto;        // textured and georeferenced
   std::string textured_obj_path, textured_glb_path;
   std::vector<StageSummary> stages;
   std::string sparse_dir, fused_path, mesh_path, free_space_path;

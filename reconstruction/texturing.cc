@@ -525,6 +525,14 @@ void WriteTexturedObj(const TexturedMesh& textured, const std::string& out_dir,
   });
 }
 
+Eigen::Vector3d TexelAt(const TexturedMesh& textured, int f, float u, float v) {
+  const Eigen::Vector2d uv =
+      ((1 - u - v) * textured.corner_pixels[3 * f] + u * textured.corner_pixels[3 * f + 1] +
+       v * textured.corner_pixels[3 * f + 2])
+          .cast<double>();
+  return SampleBgr(textured.pages[textured.face_page[f]], uv);
+}
+
 double TexturePsnr(const TexturedMesh& textured, const TextureView& view, int step, long* covered) {
   const cv::Mat photo = ReadPhoto(view);
   const scenes::RayCaster caster(textured.mesh);
@@ -540,12 +548,7 @@ double TexturePsnr(const TexturedMesh& textured, const TextureView& view, int st
           (view.pose.R.transpose() * view.camera.Unproject(pixel)).normalized().cast<float>();
       const scenes::Hit hit = caster.Intersect(ray);
       if (!hit.hit()) continue;
-      const int f = hit.triangle;
-      const Eigen::Vector2d uv =
-          ((1 - hit.u - hit.v) * textured.corner_pixels[3 * f] +
-           hit.u * textured.corner_pixels[3 * f + 1] + hit.v * textured.corner_pixels[3 * f + 2])
-              .cast<double>();
-      const Eigen::Vector3d texel = SampleBgr(textured.pages[textured.face_page[f]], uv);
+      const Eigen::Vector3d texel = TexelAt(textured, hit.triangle, hit.u, hit.v);
       const cv::Vec3b p = photo.at<cv::Vec3b>(y, x);
       squared += (texel - Eigen::Vector3d(p[0], p[1], p[2])).squaredNorm() / 3;
       ++n;

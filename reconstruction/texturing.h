@@ -85,6 +85,10 @@ void WriteTexturedObj(const TexturedMesh& textured, const std::string& out_dir,
                       const std::string& stem);
 void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path);
 
+// The texture's colour (BGR, 0-255, bilinear) at barycentric (u, v) of a
+// face, as the ray caster reports a hit.
+Eigen::Vector3d TexelAt(const TexturedMesh& textured, int face, float u, float v);
+
 // The textured mesh seen from a view, against its photo: each pixel's ray
 // (every `step`-th pixel) hits the mesh (Embree), its texel is read from
 // the atlas (bilinear), and the PSNR over the pixels the mesh covers is

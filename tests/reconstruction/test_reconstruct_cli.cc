@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "scenes/flight_plan.h"
 #include "scenes/las_io.h"
@@ -87,6 +88,44 @@ void CheckDsmWithGdal(const testing::TempDir& dir, const nlohmann::json& model,
   EXPECT_EQ(surveyed, 5);
 }
 
+// orthophoto.tif as GDAL reads it: RGB + alpha, north up, and at fused
+// points on top of the surface the colour of those points (fusion's own,
+// from the photos): a mirrored or shifted image would not match them, so
+// the same points read at the mirror image's places must match worse.
+void CheckOrthophotoWithGdal(const testing::TempDir& dir, const scenes::LasCloud& las) {
+  if (std::system("command -v gdallocationinfo >/dev/null 2>&1") != 0) return;
+  const std::string ortho = dir.File("rec/orthophoto.tif");
+  const auto info = nlohmann::json::parse(Capture("gdalinfo -json " + ortho));
+  ASSERT_EQ(info["bands"].size(), 4u);
+  EXPECT_EQ(info["bands"][3]["colorInterpretation"], "Alpha");
+  EXPECT_LT(info["geoTransform"][5].get<double>(), 0);
+  const double top = info["cornerCoordinates"]["upperLeft"][1].get<double>();
+  const double bottom = info["cornerCoordinates"]["lowerRight"][1].get<double>();
+  auto rgba_at = [&](double e, double n) {
+    std::istringstream in(
+        Capture(fmt::format("gdallocationinfo -valonly -geoloc {} {:.3f} {:.3f}", ortho, e, n)));
+    Eigen::Vector4d v = Eigen::Vector4d::Constant(-1);
+    for (int b = 0; b < 4; ++b) in >> v[b];
+    return v;
+  };
+  double same = 0, mirrored = 0;
+  int n = 0;
+  for (size_t i = 0; i < las.points.size() && n < 40; i += las.points.size() / 97) {
+    const Eigen::Vector3d& p = las.points[i];
+    const Eigen::Vector4d here = rgba_at(p.x(), p.y());
+    const Eigen::Vector4d there = rgba_at(p.x(), top + bottom - p.y());  // north-south mirror
+    if (here[3] != 255 || there[3] != 255) continue;
+    const Eigen::Vector3d colour = las.colors[i].cast<double>();
+    same += (here.head<3>() - colour).cwiseAbs().mean();
+    mirrored += (there.head<3>() - colour).cwiseAbs().mean();
+    ++n;
+  }
+  ASSERT_GE(n, 20);
+  std::printf("orthophoto against fused colours: %.1f grey levels; mirrored north-south: %.1f\n",
+              same / n, mirrored / n);
+  EXPECT_LT(same / n, 0.7 * mirrored / n);
+}
+
 TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
   testing::TempDir dir;
@@ -118,6 +157,9 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   const auto model = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "model.json"));
   EXPECT_EQ(model["crs"]["epsg"].get<int>(), 32632);
   CheckDsmWithGdal(dir, model, crs, frame, scenes::ReadMesh(dir.File("tower.ply")));
+  CheckOrthophotoWithGdal(dir, las);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "model.obj"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "model.glb"));
   run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o "
       "eval.json");
   const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));
