@@ -584,6 +584,12 @@ void StrategyCard(const StrategyResult& s, size_t k, std::ostream& h) {
     h << "<table><tr><th>stage</th><th class=\"num\">seconds</th></tr>" << TimingRows(s.timings)
       << "</table>\n";
   }
+  if (!s.outputs.empty()) {
+    h << "<p class=\"outputs\">Open in your own tools:";
+    for (const auto& [label, path] : s.outputs)
+      h << " <a href=\"../" << Html(path) << "\">" << Html(label) << "</a>";
+    h << "</p>\n";
+  }
   h << "</div>\n";
 }
 
@@ -735,6 +741,9 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["plan"] = text_or_null(s.plan_path);
     e["plan_report"] = text_or_null(s.plan_report_dir);
     e["model"] = text_or_null(s.model_path);
+    Json outputs = Json::object();
+    for (const auto& [label, path] : s.outputs) outputs[label] = path;
+    e["outputs"] = outputs;
     e["error_ply"] = text_or_null(s.error_ply);
     if (s.colmap_poses.photos >= 0) e["colmap_poses"] = FromPhotosAloneJson(s);
     strategies.push_back(e);

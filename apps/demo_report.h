@@ -48,8 +48,12 @@ struct StrategyResult {
   // Planner report folder (its coverage.ply is rendered); may be empty or missing.
   std::string plan_report_dir;
   std::string model_path;  // reconstructed mesh or cloud; empty when reconstruction failed
-  std::string error_ply;   // evaluate's error-coloured points; may be empty
-  std::string failure;     // non-empty: which stage failed and why
+  // Files for the user's own tools (LAS, DSM, orthophoto, textured OBJ and
+  // glTF): label and path relative to the demo's folder (the report links
+  // them from report/).
+  std::vector<std::pair<std::string, std::string>> outputs;
+  std::string error_ply;  // evaluate's error-coloured points; may be empty
+  std::string failure;    // non-empty: which stage failed and why
   // The flown plan against the true scene: its smallest clearance (capped
   // at the margin; < 0 not measured), the margin, and the verifier's
   // violations there (shown in red; the demo fails on them unless told not to).

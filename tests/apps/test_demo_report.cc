@@ -238,6 +238,23 @@ TEST(DemoReport, RefusesMetricsThatDoNotLineUp) {
 // demo --colmap-poses: each strategy's registration and F from COLMAP's poses
 // sit beside its known-pose scores, in summary.json and on the page, and a
 // failure says why; without the flag neither appears.
+TEST(DemoReport, LinksTheFilesUsersOpenInTheirOwnTools) {
+  TempDir tmp;
+  apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
+  input.strategies[0].outputs = {{"fused.las", "optimized/reconstruction/fused.las"},
+                                 {"model.glb", "optimized/reconstruction/textured/model.glb"}};
+  const fs::path out = tmp.path() / "report";
+  apps::WriteDemoReport(input, out.string());
+  const std::string html = ReadAll(out / "index.html");
+  EXPECT_NE(html.find("<a href=\"../optimized/reconstruction/fused.las\">fused.las</a>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<a href=\"../optimized/reconstruction/textured/model.glb\">model.glb</a>"),
+            std::string::npos);
+  const auto j = nlohmann::json::parse(ReadAll(out / "summary.json"));
+  EXPECT_EQ(j["strategies"][0]["outputs"]["fused.las"], "optimized/reconstruction/fused.las");
+  EXPECT_TRUE(j["strategies"][1]["outputs"].empty());
+}
+
 TEST(DemoReport, ColmapPoseScoresAreShownBesideTheKnownPoseOnes) {
   TempDir tmp;
   apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
