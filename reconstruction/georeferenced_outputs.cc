@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "base/atomic_file.h"
 #include "base/error.h"
@@ -22,66 +23,46 @@ namespace {
 
 constexpr long kMaxDsmCells = 200l * 1000 * 1000;
 
-// The grid as a Cloud-Optimised GeoTIFF (float32, deflate), through an
-// in-memory dataset, since the COG driver only copies.
-void WriteCogDsm(const HeightGrid& grid, const std::string& wkt, const std::string& path) {
-  GDALAllRegister();
-  GDALDriverH mem = GDALGetDriverByName("MEM");
-  GDALDriverH cog = GDALGetDriverByName("COG");
-  if (!mem || !cog) throw Error("GDAL has no MEM or COG driver (GDAL >= 3.1 is needed)");
-  GDALDatasetH ds = GDALCreate(mem, "", grid.width, grid.height, 1, GDT_Float32, nullptr);
-  if (!ds) throw Error("GDAL: cannot create the DSM in memory");
-  double transform[6] = {grid.origin.x(), grid.cell_m, 0, grid.origin.y(), 0, -grid.cell_m};
-  GDALSetGeoTransform(ds, transform);
-  GDALSetProjection(ds, wkt.c_str());
-  GDALRasterBandH band = GDALGetRasterBand(ds, 1);
-  GDALSetRasterNoDataValue(band, grid.nodata);
-  CPLErr err = GDALRasterIO(band, GF_Write, 0, 0, grid.width, grid.height,
-                            const_cast<float*>(grid.heights.data()), grid.width, grid.height,
-                            GDT_Float32, 0, 0);
-  if (err != CE_None) {
-    GDALClose(ds);
-    throw Error("GDAL: cannot fill the DSM");
-  }
-  WriteFileAtomicallyByName(path, [&](const std::string& temp) {
-    const char* options[] = {"COMPRESS=DEFLATE", "PREDICTOR=YES", nullptr};
-    GDALDatasetH out =
-        GDALCreateCopy(cog, temp.c_str(), ds, FALSE, const_cast<char**>(options), nullptr, nullptr);
-    if (!out)
-      throw IoError(path + ": GDAL cannot write the GeoTIFF (" + CPLGetLastErrorMsg() + ")");
-    GDALClose(out);
-  });
-  GDALClose(ds);
-}
+// A north-up raster as a Cloud-Optimised GeoTIFF (deflate), through an
+// in-memory dataset, since the COG driver only copies. `pixels` holds the
+// bands interleaved by pixel, row-major; `interpretation` names each band.
+struct Raster {
+  const void* pixels = nullptr;
+  GDALDataType type = GDT_Byte;
+  int width = 0, height = 0;
+  std::vector<GDALColorInterp> interpretation;
+  std::optional<double> nodata;
+};
 
-// A north-up raster of 8-bit bands as a Cloud-Optimised GeoTIFF; with four
-// bands the last is alpha.
-void WriteCogBytes(const std::vector<std::uint8_t>& pixels, int width, int height, int bands,
-                   const double transform[6], const std::string& wkt, const std::string& path) {
+void WriteCog(const Raster& r, const double transform[6], const std::string& wkt,
+              const std::string& path) {
   GDALAllRegister();
   GDALDriverH mem = GDALGetDriverByName("MEM");
   GDALDriverH cog = GDALGetDriverByName("COG");
   if (!mem || !cog) throw Error("GDAL has no MEM or COG driver (GDAL >= 3.1 is needed)");
-  GDALDatasetH ds = GDALCreate(mem, "", width, height, bands, GDT_Byte, nullptr);
+  const int bands = static_cast<int>(r.interpretation.size());
+  GDALDatasetH ds = GDALCreate(mem, "", r.width, r.height, bands, r.type, nullptr);
   if (!ds) throw Error("GDAL: cannot create the raster in memory");
   double gt[6];
   std::copy(transform, transform + 6, gt);
   GDALSetGeoTransform(ds, gt);
   GDALSetProjection(ds, wkt.c_str());
-  const GDALColorInterp colours[4] = {GCI_RedBand, GCI_GreenBand, GCI_BlueBand, GCI_AlphaBand};
+  const int bytes = GDALGetDataTypeSizeBytes(r.type);
   for (int b = 0; b < bands; ++b) {
     GDALRasterBandH band = GDALGetRasterBand(ds, b + 1);
-    GDALSetRasterColorInterpretation(band, colours[b]);
-    // Interleaved by pixel in memory: band b starts at byte b.
-    if (GDALRasterIO(band, GF_Write, 0, 0, width, height,
-                     const_cast<std::uint8_t*>(pixels.data()) + b, width, height, GDT_Byte, bands,
-                     static_cast<GSpacing>(bands) * width) != CE_None) {
+    GDALSetRasterColorInterpretation(band, r.interpretation[b]);
+    if (r.nodata) GDALSetRasterNoDataValue(band, *r.nodata);
+    // Band b starts b samples into each pixel.
+    auto* first = const_cast<std::uint8_t*>(static_cast<const std::uint8_t*>(r.pixels)) + b * bytes;
+    if (GDALRasterIO(band, GF_Write, 0, 0, r.width, r.height, first, r.width, r.height, r.type,
+                     static_cast<GSpacing>(bands) * bytes,
+                     static_cast<GSpacing>(bands) * bytes * r.width) != CE_None) {
       GDALClose(ds);
       throw Error("GDAL: cannot fill the raster");
     }
   }
   WriteFileAtomicallyByName(path, [&](const std::string& temp) {
-    const char* options[] = {"COMPRESS=DEFLATE", nullptr};
+    const char* options[] = {"COMPRESS=DEFLATE", "PREDICTOR=YES", nullptr};
     GDALDatasetH out =
         GDALCreateCopy(cog, temp.c_str(), ds, FALSE, const_cast<char**>(options), nullptr, nullptr);
     if (!out)
@@ -144,7 +125,13 @@ OrthophotoSummary WriteOrthophoto(const TexturedMesh& textured, const scenes::Ge
     }
   s.covered = static_cast<double>(covered) / (static_cast<double>(s.width) * s.height);
   const double transform[6] = {x0, px, 0, y1, 0, -px};
-  WriteCogBytes(rgba, s.width, s.height, 4, transform, crs.wkt(), path);
+  WriteCog({rgba.data(),
+            GDT_Byte,
+            s.width,
+            s.height,
+            {GCI_RedBand, GCI_GreenBand, GCI_BlueBand, GCI_AlphaBand},
+            std::nullopt},
+           transform, crs.wkt(), path);
   return s;
 }
 
@@ -222,7 +209,16 @@ GeoreferencedSummary WriteGeoreferencedOutputs(const scenes::Mesh& cloud,
                                               [&](float h) { return h != dsm.nodata; })) /
                 dsm.heights.size();
   s.dsm_path = (fs::path(output_dir) / "dsm.tif").string();
-  if (!dsm.heights.empty()) WriteCogDsm(dsm, crs.wkt(), s.dsm_path);
+  if (!dsm.heights.empty()) {
+    const double transform[6] = {dsm.origin.x(), dsm.cell_m, 0, dsm.origin.y(), 0, -dsm.cell_m};
+    WriteCog({dsm.heights.data(),
+              GDT_Float32,
+              dsm.width,
+              dsm.height,
+              {GCI_GrayIndex},
+              static_cast<double>(dsm.nodata)},
+             transform, crs.wkt(), s.dsm_path);
+  }
 
   // Grid north at the origin: the direction in which northing grows along
   // the ENU frame's north, from 10 m each way.
