@@ -637,25 +637,15 @@ class DemoRun {
         }
         models_[i] = rs.mesh_path;
         result.model_path = rs.mesh_path;
-        const fs::path rel = fs::path(kStrategies[i]) / "reconstruction";
-        auto add = [&](const std::string& label, const std::string& path) {
+        // The files for the user's own tools, relative to the demo folder.
+        for (const std::string& path :
+             {rs.georeferenced ? rs.georeferenced->las_path : std::string(),
+              rs.georeferenced ? rs.georeferenced->dsm_path : std::string(),
+              rs.orthophoto ? rs.orthophoto->path : std::string(), rs.textured_obj_path,
+              rs.textured_glb_path})
           if (!path.empty() && fs::is_regular_file(path))
-            result.outputs.emplace_back(label, (rel / fs::path(path).filename()).string());
-        };
-        if (rs.georeferenced) {
-          add("fused.las", rs.georeferenced->las_path);
-          add("dsm.tif", rs.georeferenced->dsm_path);
-        }
-        if (rs.orthophoto) add("orthophoto.tif", rs.orthophoto->path);
-        if (rs.texturing) {
-          auto add_textured = [&](const std::string& path) {
-            if (fs::is_regular_file(path))
-              result.outputs.emplace_back(fs::path(path).filename().string(),
-                                          (rel / "textured" / fs::path(path).filename()).string());
-          };
-          add_textured(rs.textured_obj_path);
-          add_textured(rs.textured_glb_path);
-        }
+            result.outputs.emplace_back(fs::path(path).filename().string(),
+                                        fs::relative(path, dir_).string());
       } catch (const Error& e) {
         result.failure = std::string("reconstruction: ") + e.what();
         std::printf("    failed: %s\n", e.what());

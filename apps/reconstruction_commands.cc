@@ -512,13 +512,8 @@ struct TextureArgs {
 void RunTexture(const TextureArgs& a) {
   const scenes::Mesh mesh = scenes::ReadMesh(a.mesh);
   const reconstruction::SparseModel model = reconstruction::ReadSparseModel(a.sparse);
-  std::vector<reconstruction::TextureView> views;
-  for (const auto& [id, image] : model.images) {
-    const std::filesystem::path photo = std::filesystem::path(a.photos) / image.name;
-    if (!std::filesystem::is_regular_file(photo))
-      throw BadInputError(photo.string() + ": a photo of the model is missing from --photos");
-    views.push_back({photo.string(), model.cameras.at(image.camera_id), image.pose});
-  }
+  const std::vector<reconstruction::TextureView> views =
+      reconstruction::TextureViewsOf(model, a.photos);
   if (views.empty()) throw BadInputError(a.sparse + ": the model has no registered photo");
   reconstruction::TexturingSummary s;
   const reconstruction::TexturedMesh textured =

@@ -489,22 +489,13 @@ std::string FreeSpaceStage(const std::vector<DepthView>& depth_views, const scen
       fs_summary.volumes.occupied_m3, fs_summary.volumes.unknown_m3);
 }
 
-}  // namespace
-
 // Stage "texture": OUT/textured/model.obj (+ .mtl and atlases) and
 // OUT/textured/model.glb from the registered photos (texturing.h).
 std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, const fs::path& images,
                          const fs::path& out, const ReconstructOptions& options,
                          const std::optional<scenes::ProjectedCrs>& crs,
                          ReconstructionSummary* summary) {
-  std::vector<TextureView> views;
-  for (const auto& [id, image] : model.images) {
-    TextureView v;
-    v.image_path = (images / image.name).string();
-    v.camera = model.cameras.at(image.camera_id);
-    v.pose = image.pose;
-    views.push_back(std::move(v));
-  }
+  const std::vector<TextureView> views = TextureViewsOf(model, images.string());
   TexturingOptions texturing = options.texturing;
   if (texturing.threads <= 0) texturing.threads = options.mvs.threads;
   TexturingSummary s;
@@ -531,6 +522,8 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
              s.gain_min, s.gain_max) +
          ortho;
 }
+
+}  // namespace
 
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options,

@@ -392,6 +392,17 @@ void LevelSeams(const scenes::Mesh& mesh, const std::vector<TextureView>& views,
 
 }  // namespace
 
+std::vector<TextureView> TextureViewsOf(const SparseModel& model, const std::string& photos_dir) {
+  std::vector<TextureView> views;
+  for (const auto& [id, image] : model.images) {
+    const fs::path photo = fs::path(photos_dir) / image.name;
+    if (!fs::is_regular_file(photo))
+      throw BadInputError(photo.string() + ": a photo of the model is missing from " + photos_dir);
+    views.push_back({photo.string(), model.cameras.at(image.camera_id), image.pose});
+  }
+  return views;
+}
+
 TexturedMesh TextureMesh(const scenes::Mesh& input, const std::vector<TextureView>& views,
                          const TexturingOptions& options, TexturingSummary* summary_out) {
   options.Check();

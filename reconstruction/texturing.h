@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "reconstruction/sparse_model.h"
 #include "scenes/camera.h"
 #include "scenes/mesh.h"
 #include "scenes/pose.h"
@@ -50,6 +51,10 @@ struct TextureView {
   scenes::Camera camera;
   scenes::Pose pose;
 };
+
+// The registered photos of a model, each in `photos_dir` under its name.
+// Throws BadInputError naming a photo that is not there.
+std::vector<TextureView> TextureViewsOf(const SparseModel& model, const std::string& photos_dir);
 
 struct TexturedMesh {
   scenes::Mesh mesh;  // the input, its long edges split
