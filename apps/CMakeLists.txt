@@ -13,10 +13,23 @@ target_link_libraries(aeroscan_plan_report PUBLIC aeroscan_planner aeroscan_scen
                       PRIVATE aeroscan_model_pictures opencv_core)
 target_compile_options(aeroscan_plan_report PRIVATE ${AEROSCAN_WARNINGS})
 
-# The demo's report, a library of its own so tests can call it directly.
-add_library(aeroscan_demo_report STATIC demo_report.cc)
+# The demo's report, a library of its own so tests can call it directly. Its
+# page (web/src/report.html and report_page.js) is compiled in as text.
+set(AEROSCAN_REPORT_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/src/report.html
+                                ${PROJECT_SOURCE_DIR}/web/src/report_page.js)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${AEROSCAN_REPORT_WEB_SOURCES})
+file(READ ${PROJECT_SOURCE_DIR}/web/src/report.html AEROSCAN_REPORT_HTML)
+file(READ ${PROJECT_SOURCE_DIR}/web/src/report_page.js AEROSCAN_REPORT_PAGE_JS)
+foreach(text AEROSCAN_REPORT_HTML AEROSCAN_REPORT_PAGE_JS)
+  string(FIND "${${text}}" ")aeroscan_web" at)
+  if(NOT at EQUAL -1)
+    message(FATAL_ERROR "web/src: the report page may not contain ')aeroscan_web' (the C++ raw string's end)")
+  endif()
+endforeach()
+configure_file(report_page_sources.cc.in ${CMAKE_CURRENT_BINARY_DIR}/report_page_sources.cc @ONLY)
+add_library(aeroscan_demo_report STATIC demo_report.cc ${CMAKE_CURRENT_BINARY_DIR}/report_page_sources.cc)
 target_include_directories(aeroscan_demo_report PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes aeroscan_drone_io aeroscan_model_pictures
+target_link_libraries(aeroscan_demo_report PUBLIC aeroscan_scenes aeroscan_model_pictures
                       PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(aeroscan_demo_report PRIVATE ${AEROSCAN_WARNINGS})
 

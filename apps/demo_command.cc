@@ -637,6 +637,7 @@ class DemoRun {
         }
         models_[i] = rs.mesh_path;
         result.model_path = rs.mesh_path;
+        result.viewer_model_path = rs.textured_preview_path;
         // The files for the user's own tools, relative to the demo folder.
         for (const std::string& path :
              {rs.georeferenced ? rs.georeferenced->las_path : std::string(),

@@ -19,9 +19,9 @@
 #include <unordered_map>
 
 #include "apps/model_pictures.h"
+#include "apps/report_page_sources.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
-#include "drone_io/xml_tree.h"
 #include "scenes/camera.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
@@ -52,6 +52,7 @@ void CheckInput(const DemoReportInput& input) {
   if (input.image_width < 64)
     bad("image_width = " + std::to_string(input.image_width) + ", must be >= 64");
   if (input.viewer_max_triangles <= 0) bad("viewer_max_triangles must be > 0");
+  if (input.viewer_max_points <= 0) bad("viewer_max_points must be > 0");
   std::set<std::string> names;
   for (const StrategyResult& s : input.strategies) {
     if (s.name.empty()) bad("a strategy has no name");
@@ -111,9 +112,6 @@ std::string Fixed(double v, int digits) {
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
 }
-
-// Text and attribute values: the same escaping as XML.
-std::string Html(const std::string& text) { return drone_io::xml::Escape(text); }
 
 // Nearest τ of a strategy to `tau`; -1 when it has none.
 int NearestTau(const StrategyResult& s, double tau) {
@@ -199,7 +197,47 @@ void AppendNumbers(std::ostream& out, const std::vector<double>& values, int dig
 struct ViewerTour {
   std::string name, color;
   std::vector<double> path, frustums;
+  std::vector<double> error_positions, error_colors;  // thinned error-coloured points
+  bool model = false;  // viewer_model_<name>.js holds its textured model
 };
+
+// Every k-th point of an error-coloured cloud, at most `max_points`.
+void ThinErrorPoints(const scenes::Mesh& cloud, int max_points, ViewerTour* tour) {
+  const size_t n = cloud.vertices.size();
+  const size_t step = std::max<size_t>(1, (n + max_points - 1) / max_points);
+  for (size_t i = 0; i < n; i += step) {
+    const Eigen::Vector3d& p = cloud.vertices[i];
+    tour->error_positions.insert(tour->error_positions.end(), {p.x(), p.y(), p.z()});
+    const Eigen::Vector3f c =
+        cloud.HasColors() ? cloud.vertex_colors[i] : Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+    tour->error_colors.insert(tour->error_colors.end(), {c.x(), c.y(), c.z()});
+  }
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char kDigits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const size_t left = bytes.size() - i;
+    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (left > 1) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    if (left > 2) v |= static_cast<unsigned char>(bytes[i + 2]);
+    out += kDigits[(v >> 18) & 63];
+    out += kDigits[(v >> 12) & 63];
+    out += left > 1 ? kDigits[(v >> 6) & 63] : '=';
+    out += left > 2 ? kDigits[v & 63] : '=';
+  }
+  return out;
+}
+
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream content;
+  content << in.rdbuf();
+  if (!in) throw IoError("cannot read " + path);
+  return content.str();
+}
 
 void WriteViewerData(const scenes::Mesh& mesh, const std::vector<ViewerTour>& tours,
                      const std::string& path) {
@@ -229,7 +267,17 @@ void WriteViewerData(const scenes::Mesh& mesh, const std::vector<ViewerTour>& to
       AppendNumbers(out, tours[i].path, 2);
       out << ", \"frustums\": ";
       AppendNumbers(out, tours[i].frustums, 2);
-      out << '}';
+      out << ", \"errors\": ";
+      if (tours[i].error_positions.empty()) {
+        out << "null";
+      } else {
+        out << "{\"positions\": ";
+        AppendNumbers(out, tours[i].error_positions, 2);
+        out << ", \"colors\": ";
+        AppendNumbers(out, tours[i].error_colors, 2);
+        out << '}';
+      }
+      out << ", \"model\": " << (tours[i].model ? "true" : "false") << '}';
     }
     out << "]\n};\n";
   });
@@ -237,7 +285,9 @@ void WriteViewerData(const scenes::Mesh& mesh, const std::vector<ViewerTour>& to
 
 ViewerTour TourForViewer(const scenes::FlightPlan& plan, const std::string& name,
                          const std::string& color, double frustum_depth) {
-  ViewerTour tour{name, color, {}, {}};
+  ViewerTour tour;
+  tour.name = name;
+  tour.color = color;
   for (const auto& p : TourPoints(plan)) tour.path.insert(tour.path.end(), {p.x(), p.y(), p.z()});
   for (const auto& w : plan.waypoints) {
     if (!w.capture) continue;
@@ -253,364 +303,21 @@ ViewerTour TourForViewer(const scenes::FlightPlan& plan, const std::string& name
   return tour;
 }
 
-// ------------------------------------------------------------------ html --
+// -------------------------------------------------------------- summary --
 
+// What the report drew for a strategy, as summary.json lists it for the page.
 struct StrategyPictures {
   std::string top, oblique, coverage, error;         // file names in the report; "" when absent
   std::string coverage_note, error_note, plan_note;  // why one is absent
 };
 
-std::string Picture(const std::string& file, const std::string& alt, const std::string& note) {
-  if (file.empty()) return "<div class=\"missing\">" + Html(note) + "</div>";
-  return "<a href=\"" + Html(file) + "\"><img src=\"" + Html(file) + "\" alt=\"" + Html(alt) +
-         "\"></a>";
-}
-
-std::string TimingRows(const std::vector<StageTiming>& timings) {
-  std::string rows;
-  for (const auto& t : timings)
-    rows +=
-        "<tr><td>" + Html(t.name) + "</td><td class=\"num\">" + Fixed(t.seconds, 1) + "</td></tr>";
-  rows += "<tr class=\"total\"><td>total</td><td class=\"num\">" + Fixed(TotalSeconds(timings), 1) +
-          "</td></tr>";
-  return rows;
-}
-
-const char* kStyle = R"(
-body{font:15px/1.45 system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1400px;padding:0 24px 48px;color:#1d2733;background:#fff}
-h1{font-size:26px;margin:24px 0 4px}h2{font-size:20px;margin:32px 0 8px;border-bottom:1px solid #dde2e8;padding-bottom:4px}h3{margin:16px 0 6px;font-size:17px}
-.meta{color:#4d5b6a}.meta code{background:#f1f3f5;padding:1px 4px;border-radius:3px}
-.headline{font-size:17px;background:#eef6ee;border-left:4px solid #2ca02c;padding:8px 12px;margin:12px 0}
-table{border-collapse:collapse;margin:6px 0 12px}th,td{padding:3px 10px;border-bottom:1px solid #e6e9ed;text-align:left}
-td.num,th.num{text-align:right;font-variant-numeric:tabular-nums}tr.total td{font-weight:600}
-td.best{font-weight:700;background:#eef6ee}
-.failed{color:#b3261e;font-weight:600}.missing{display:flex;align-items:center;justify-content:center;min-height:120px;background:#f4f6f8;color:#6b7785;border:1px dashed #c5ccd4;padding:12px;text-align:center}
-.grid{display:grid;gap:12px}.grid img{width:100%;border:1px solid #dde2e8;display:block}
-.grid .label{font-weight:600;margin-bottom:4px}
-.cards{display:grid;gap:16px;grid-template-columns:repeat(auto-fit,minmax(320px,1fr))}
-.card{border:1px solid #dde2e8;border-radius:6px;padding:8px 14px}
-.swatch{display:inline-block;width:12px;height:12px;border-radius:2px;margin:0 2px 0 6px;vertical-align:middle}
-#viewer{width:100%;height:600px;border:1px solid #dde2e8;background:#f4f6f8}
-#viewer-toggles{margin:6px 0}#viewer-toggles label{margin-right:14px}#viewer-toggles button{margin-right:12px}#viewer-status{color:#4d5b6a;margin:6px 0}
-.legend{display:inline-block;width:240px;height:12px;vertical-align:middle;background:linear-gradient(90deg,#00f,#0ff,#0f0,#ff0,#f00);border:1px solid #aaa}
-#page-errors{color:#b3261e;white-space:pre-wrap}
-)";
-
-// Records every script error, failed resource load and console.error into
-// the page (body[data-errors] and #page-errors), so a headless browser's DOM
-// says whether the page ran cleanly.
-const char* kErrorCapture = R"(<script>
-(function(){
-  var errors=[];
-  function note(text){
-    errors.push(text);
-    document.documentElement.setAttribute('data-errors', String(errors.length));
-    var box=document.getElementById('page-errors');
-    if(box){box.textContent=errors.join('\n');}
-  }
-  window.addEventListener('error',function(e){
-    var t=e.target;
-    if(t&&t!==window&&(t.src||t.href)){note('failed to load '+(t.src||t.href));}
-    else{note('error: '+(e.message||'unknown')+(e.filename?' at '+e.filename+':'+e.lineno:''));}
-  },true);
-  window.addEventListener('unhandledrejection',function(e){note('unhandled rejection: '+e.reason);});
-  var original=console.error;
-  console.error=function(){note('console.error: '+Array.prototype.join.call(arguments,' '));return original.apply(console,arguments);};
-  document.documentElement.setAttribute('data-errors','0');
-  document.addEventListener('DOMContentLoaded',function(){
-    var box=document.getElementById('page-errors');
-    if(box){box.textContent=errors.join('\n');}
-  });
-})();
-</script>)";
-
-void PageHead(const DemoReportInput& input, std::ostream& h) {
-  h << "<!DOCTYPE html>\n<html lang=\"en\" data-errors=\"0\">\n<head>\n<meta charset=\"utf-8\">\n"
-    << "<meta name=\"viewport\" content=\"width=device-width,initial-scale=1\">\n"
-    << "<title>aeroscan demo report: " << Html(input.scene_name) << "</title>\n"
-    << kErrorCapture << "\n<style>" << kStyle << "</style>\n</head>\n<body>\n";
-  h << "<h1>aeroscan demo: " << Html(input.scene_name) << "</h1>\n";
-  h << "<p class=\"meta\">Command: <code>" << Html(input.command)
-    << "</code><br>Machine: " << Html(input.machine) << "</p>\n";
-  h << "<p>The planned flight (<b>optimized</b>) against the baselines at the same flight budget: "
-       "each was flown in simulation, reconstructed and evaluated against the true scene.</p>\n";
-}
-
-// Who has the best F-score at the headline τ, and every strategy's.
-void Headline(const DemoReportInput& input, std::ostream& h) {
-  const auto& strategies = input.strategies;
-  h << "<div class=\"headline\" id=\"headline\">";
-  const std::vector<std::string> best = BestAt(strategies, input.headline_tau);
-  const std::string at = "At τ = " + Fixed(input.headline_tau, 2) + " m, ";
-  if (best.empty()) {
-    h << at << "no strategy has a score.";
-  } else {
-    if (best.size() == 1) {
-      h << at << "<b>" << Html(best[0]) << "</b> has the best F-score:";
-    } else {
-      h << at;
-      for (size_t i = 0; i < best.size(); ++i) {
-        h << (i ? (i + 1 == best.size() ? " and " : ", ") : "") << "<b>" << Html(best[i]) << "</b>";
-      }
-      h << " tie for the best F-score:";
-    }
-    for (const auto& s : strategies) {
-      const int i = NearestTau(s, input.headline_tau);
-      h << " " << Html(s.name) << " ";
-      if (!s.failure.empty()) {
-        h << "<span class=\"failed\">failed</span>";
-      } else if (i < 0) {
-        h << "no score";
-      } else {
-        h << Fixed(s.fscore[i], 3);
-      }
-      h << (&s == &strategies.back() ? "." : ",");
-    }
-  }
-  h << "</div>\n";
-}
-
-// A row of the comparison table: a label, then cell(s) per strategy.
-template <typename Cell>
-void ComparisonRow(const std::vector<StrategyResult>& strategies, const std::string& label,
-                   Cell cell, std::ostream& h) {
-  h << "<tr><td>" << label << "</td>";
-  for (const auto& s : strategies) h << cell(s);
-  h << "</tr>\n";
-}
-
-std::string NumberCell(const std::string& v) { return "<td class=\"num\">" + v + "</td>"; }
-
-// Precision, recall and F-score at every τ; the best F at each is marked.
-void ScoreRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
-  std::set<double> all_taus;
-  for (const auto& s : strategies) all_taus.insert(s.taus.begin(), s.taus.end());
-  for (double tau : all_taus) {
-    for (const char* metric : {"precision", "recall", "F-score"}) {
-      double best = -1;
-      for (const auto& s : strategies) {
-        for (size_t i = 0; i < s.taus.size(); ++i) {
-          if (s.failure.empty() && s.taus[i] == tau) best = std::max(best, s.fscore[i]);
-        }
-      }
-      ComparisonRow(
-          strategies, std::string(metric) + " @ τ = " + Fixed(tau, 2) + " m",
-          [&](const StrategyResult& s) {
-            for (size_t i = 0; i < s.taus.size(); ++i) {
-              if (s.taus[i] != tau) continue;
-              const double v = metric[0] == 'p'   ? s.precision[i]
-                               : metric[0] == 'r' ? s.recall[i]
-                                                  : s.fscore[i];
-              const bool mark = metric[0] == 'F' && s.failure.empty() && v == best;
-              return std::string(mark ? "<td class=\"num best\">" : "<td class=\"num\">") +
-                     Fixed(v, 3) + "</td>";
-            }
-            return NumberCell("–");
-          },
-          h);
-    }
-  }
-}
-
-// demo --colmap-poses: registration and F-score at every τ from the photos
-// alone, where any strategy has them.
-void FromPhotosAloneRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
-  const bool any = std::any_of(strategies.begin(), strategies.end(),
-                               [](const StrategyResult& s) { return s.colmap_poses.photos >= 0; });
-  if (!any) return;
-  ComparisonRow(
-      strategies, "<b>from photos alone (COLMAP poses, EXIF GPS):</b> registered",
-      [&](const StrategyResult& s) {
-        const auto& c = s.colmap_poses;
-        if (c.photos < 0) return NumberCell("—");
-        std::string v = std::to_string(c.registered) + " of " + std::to_string(c.photos);
-        if (c.gps_rms_m >= 0) v += ", " + Fixed(c.gps_rms_m, 3) + " m RMS to GPS";
-        if (!c.failure.empty())
-          return "<td class=\"num failed\">" + v + ": " + Html(c.failure) + "</td>";
-        return NumberCell(v);
-      },
-      h);
-  std::set<double> all_taus;
-  for (const auto& s : strategies) all_taus.insert(s.taus.begin(), s.taus.end());
-  for (double tau : all_taus) {
-    ComparisonRow(
-        strategies, "F-score @ τ = " + Fixed(tau, 2) + " m, COLMAP poses",
-        [&](const StrategyResult& s) {
-          const auto& c = s.colmap_poses;
-          for (size_t i = 0; i < s.taus.size() && i < c.fscore.size(); ++i)
-            if (s.taus[i] == tau) return NumberCell(Fixed(c.fscore[i], 3));
-          return NumberCell("–");
-        },
-        h);
-  }
-}
-
-// Every stage any strategy timed, in first-seen order, and the totals.
-void StageRows(const std::vector<StrategyResult>& strategies, std::ostream& h) {
-  std::vector<std::string> stage_names;
-  for (const auto& s : strategies) {
-    for (const auto& t : s.timings) {
-      if (std::find(stage_names.begin(), stage_names.end(), t.name) == stage_names.end())
-        stage_names.push_back(t.name);
-    }
-  }
-  for (const auto& stage : stage_names) {
-    ComparisonRow(
-        strategies, Html(stage) + " (s)",
-        [&](const StrategyResult& s) {
-          for (const auto& t : s.timings) {
-            if (t.name == stage) return NumberCell(Fixed(t.seconds, 1));
-          }
-          return NumberCell("–");
-        },
-        h);
-  }
-  ComparisonRow(
-      strategies, "<b>stages total (s)</b>",
-      [&](const StrategyResult& s) { return NumberCell(Fixed(TotalSeconds(s.timings), 1)); }, h);
-}
-
-// The strategies side by side: a column per strategy.
-void ComparisonTable(const std::vector<StrategyResult>& strategies, std::ostream& h) {
-  h << "<h2>Strategies side by side</h2>\n<table id=\"comparison\">\n<tr><th></th>";
-  for (size_t k = 0; k < strategies.size(); ++k) {
-    h << "<th class=\"num\"><span class=\"swatch\" style=\"background:"
-      << StrategyColor(strategies[k].name, k) << "\"></span>" << Html(strategies[k].name)
-      << "</th>";
-  }
-  h << "</tr>\n";
-  auto row = [&](const std::string& label, auto cell) {
-    ComparisonRow(strategies, label, cell, h);
-  };
-  auto num = NumberCell;
-  row("status", [&](const StrategyResult& s) {
-    return s.failure.empty() ? num("ok") : "<td class=\"num failed\">failed</td>";
-  });
-  row("clearance from the true scene (m)", [&](const StrategyResult& s) {
-    if (s.true_clearance_m < 0) return num("—");
-    const std::string v = Fixed(s.true_clearance_m, 2) + " of " + Fixed(s.margin_m, 1);
-    if (s.truth_violations.empty())
-      return num(v + (s.true_clearance_m >= s.margin_m ? " (≥ margin)" : ""));
-    return "<td class=\"num failed\">" + v + ": UNSAFE, " +
-           std::to_string(s.truth_violations.size()) + " violation(s)</td>";
-  });
-  row("planned against", [&](const StrategyResult& s) {
-    return num(s.checked_against.empty() ? "—" : Html(s.checked_against));
-  });
-  row("flight budget (s)", [&](const StrategyResult& s) { return num(Fixed(s.budget_s, 0)); });
-  row("budget used (s)", [&](const StrategyResult& s) {
-    std::string v = Fixed(s.flight_time_s, 0);
-    if (s.budget_s > 0) v += " (" + Fixed(100 * s.flight_time_s / s.budget_s, 0) + " %)";
-    return num(v);
-  });
-  row("path length (m)", [&](const StrategyResult& s) { return num(Fixed(s.path_length_m, 0)); });
-  row("photos", [&](const StrategyResult& s) { return num(std::to_string(s.photos)); });
-  row("coverage f (m²)", [&](const StrategyResult& s) { return num(Fixed(s.coverage_m2, 1)); });
-  row("coverage, share of reachable",
-      [&](const StrategyResult& s) { return num(Fixed(100 * s.coverage_fraction, 1) + " %"); });
-  row("predicted recall (coarse mesh)", [&](const StrategyResult& s) {
-    return num(s.predicted_recall >= 0 ? Fixed(s.predicted_recall, 3) : "—");
-  });
-  ScoreRows(strategies, h);
-  FromPhotosAloneRows(strategies, h);
-  StageRows(strategies, h);
-  h << "</table>\n";
-}
-
-// Pictures: a row per kind, a column per strategy.
-void PictureRows(const std::vector<StrategyResult>& strategies,
-                 const std::vector<StrategyPictures>& pictures, double largest_tau,
-                 std::ostream& h) {
-  const std::string columns =
-      "grid-template-columns:repeat(" + std::to_string(strategies.size()) + ",1fr)";
-  auto picture_row = [&](const std::string& title, const std::string& caption,
-                         std::string StrategyPictures::*file, std::string StrategyPictures::*note,
-                         const std::string& id) {
-    h << "<h3>" << title << "</h3>\n";
-    if (!caption.empty()) h << "<p class=\"meta\">" << caption << "</p>\n";
-    h << "<div class=\"grid\" id=\"" << id << "\" style=\"" << columns << "\">\n";
-    for (size_t k = 0; k < strategies.size(); ++k) {
-      h << "<div><div class=\"label\">" << Html(strategies[k].name) << "</div>"
-        << Picture(pictures[k].*file, strategies[k].name + " " + title, pictures[k].*note)
-        << "</div>\n";
-    }
-    h << "</div>\n";
-  };
-  h << "<h2>Pictures</h2>\n";
-  picture_row("Tour from above",
-              "Path from home (blue dot) and back, with a frustum per photo; the same view for "
-              "every strategy.",
-              &StrategyPictures::top, &StrategyPictures::plan_note, "pictures-top");
-  picture_row("Tour, oblique", "", &StrategyPictures::oblique, &StrategyPictures::plan_note,
-              "pictures-oblique");
-  picture_row("Coverage on the coarse mesh",
-              "The planner's coverage.ply: red where no viewing direction is covered, through "
-              "yellow, to green where half of them or more are.",
-              &StrategyPictures::coverage, &StrategyPictures::coverage_note, "pictures-coverage");
-  const std::string error_caption =
-      "Distance of each reconstructed point to the true surface (grey: true surface with no point "
-      "on it): <span class=\"legend\"></span> 0 to " +
-      Fixed(largest_tau, 2) + " m and beyond; the same view for every strategy.";
-  picture_row("Reconstruction coloured by error", error_caption, &StrategyPictures::error,
-              &StrategyPictures::error_note, "pictures-error");
-}
-
-// Per strategy: its own tables.
-void StrategyCard(const StrategyResult& s, size_t k, std::ostream& h) {
-  h << "<div class=\"card\" id=\"strategy-" << Html(FileStem(s.name))
-    << "\"><h3><span class=\"swatch\" style=\"background:" << StrategyColor(s.name, k)
-    << "\"></span>" << Html(s.name) << "</h3>\n";
-  if (!s.failure.empty()) h << "<p class=\"failed\">Failed: " << Html(s.failure) << "</p>\n";
-  for (const std::string& v : s.truth_violations)
-    h << "<p class=\"failed\">Unsafe against the true scene: " << Html(v) << "</p>\n";
-  h << "<table><tr><td>budget used</td><td class=\"num\">" << Fixed(s.flight_time_s, 0) << " of "
-    << Fixed(s.budget_s, 0) << " s</td></tr><tr><td>photos</td><td class=\"num\">" << s.photos
-    << "</td></tr><tr><td>path length</td><td class=\"num\">" << Fixed(s.path_length_m, 0)
-    << " m</td></tr><tr><td>coverage f</td><td class=\"num\">" << Fixed(s.coverage_m2, 1) << " m² ("
-    << Fixed(100 * s.coverage_fraction, 1) << " % of reachable)</td></tr></table>\n";
-  if (!s.taus.empty()) {
-    h << "<table><tr><th class=\"num\">τ (m)</th><th class=\"num\">precision</th><th "
-         "class=\"num\">recall</th><th class=\"num\">F-score</th></tr>";
-    for (size_t i = 0; i < s.taus.size(); ++i) {
-      h << "<tr><td class=\"num\">" << Fixed(s.taus[i], 2) << "</td><td class=\"num\">"
-        << Fixed(s.precision[i], 3) << "</td><td class=\"num\">" << Fixed(s.recall[i], 3)
-        << "</td><td class=\"num\">" << Fixed(s.fscore[i], 3) << "</td></tr>";
-    }
-    h << "</table>\n";
-  } else {
-    h << "<p class=\"missing\">No evaluation.</p>\n";
-  }
-  if (!s.timings.empty()) {
-    h << "<table><tr><th>stage</th><th class=\"num\">seconds</th></tr>" << TimingRows(s.timings)
-      << "</table>\n";
-  }
-  if (!s.outputs.empty()) {
-    h << "<p class=\"outputs\">Open in your own tools:";
-    for (const auto& [label, path] : s.outputs)
-      h << " <a href=\"../" << Html(path) << "\">" << Html(label) << "</a>";
-    h << "</p>\n";
-  }
-  h << "</div>\n";
-}
-
-// The 3D viewer, or one line saying why there is none; the page's end.
-void ViewerAndEnd(bool viewer_available, const std::string& viewer_note, std::ostream& h) {
-  h << "<h2>3D viewer</h2>\n";
-  if (viewer_available) {
-    h << "<div id=\"viewer-toggles\"><button id=\"viewer-reset\" type=\"button\">Reset "
-         "view</button> "
-         "Tours and frustums:</div>\n<div id=\"viewer\"></div>\n"
-      << "<p id=\"viewer-status\" data-state=\"loading\">3D viewer loading…</p>\n";
-  } else {
-    h << "<p id=\"viewer-status\" data-state=\"unavailable\">" << Html(viewer_note) << "</p>\n";
-  }
-  h << "<pre id=\"page-errors\"></pre>\n";
-  h << "<p class=\"meta\">Figures for programs: <a href=\"summary.json\">summary.json</a>.</p>\n";
-  if (viewer_available) {
-    h << "<script src=\"viewer_data.js\"></script>\n<script src=\"report_viewer.js\"></script>\n";
-  }
-  h << "</body>\n</html>\n";
-}
+// What the summary says beyond the input: the pictures drawn and the viewer.
+struct DrawnReport {
+  std::vector<StrategyPictures> pictures;  // one per strategy, or empty
+  bool viewer_available = false;
+  std::string viewer_note;                  // why there is no viewer
+  std::vector<std::string> viewer_scripts;  // what the page loads for it, in order
+};
 
 // demo --colmap-poses, for summary.json.
 Json FromPhotosAloneJson(const StrategyResult& s) {
@@ -630,25 +337,6 @@ Json FromPhotosAloneJson(const StrategyResult& s) {
           {"metrics", metrics},
           {"seconds", c.seconds},
           {"failure", c.failure.empty() ? Json(nullptr) : Json(c.failure)}};
-}
-
-std::string HtmlPage(const DemoReportInput& input, const std::vector<StrategyPictures>& pictures,
-                     bool viewer_available, const std::string& viewer_note, double largest_tau) {
-  std::ostringstream h;
-  PageHead(input, h);
-  Headline(input, h);
-  ComparisonTable(input.strategies, h);
-  if (!input.shared_timings.empty()) {
-    h << "<h3>Shared stages</h3>\n<table id=\"shared-timings\"><tr><th>stage</th><th "
-         "class=\"num\">seconds</th></tr>"
-      << TimingRows(input.shared_timings) << "</table>\n";
-  }
-  PictureRows(input.strategies, pictures, largest_tau, h);
-  h << "<h2>Per strategy</h2>\n<div class=\"cards\">\n";
-  for (size_t k = 0; k < input.strategies.size(); ++k) StrategyCard(input.strategies[k], k, h);
-  h << "</div>\n";
-  ViewerAndEnd(viewer_available, viewer_note, h);
-  return h.str();
 }
 
 }  // namespace
@@ -690,8 +378,9 @@ std::string WinnerAt(const std::vector<StrategyResult>& strategies, double tau) 
   return best.size() == 1 ? best[0] : "";
 }
 
-std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available) {
-  CheckInput(input);
+namespace {
+
+Json SummaryJson(const DemoReportInput& input, const DrawnReport& drawn) {
   auto timings = [](const std::vector<StageTiming>& list) {
     Json out = Json::array();
     for (const auto& t : list) out.push_back({{"stage", t.name}, {"seconds", t.seconds}});
@@ -710,9 +399,11 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
   j["scene_mesh"] = input.scene_mesh_path;
   j["coarse_mesh"] = input.coarse_mesh_path;
   Json strategies = Json::array();
-  for (const auto& s : input.strategies) {
+  for (size_t k = 0; k < input.strategies.size(); ++k) {
+    const StrategyResult& s = input.strategies[k];
     Json e;
     e["name"] = s.name;
+    e["color"] = StrategyColor(s.name, k);
     e["status"] = s.failure.empty() ? "ok" : "failed";
     e["failure"] = text_or_null(s.failure);
     e["budget_s"] = s.budget_s;
@@ -724,6 +415,7 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["coverage_fraction"] = s.coverage_fraction;
     e["predicted_recall"] = s.predicted_recall >= 0 ? Json(s.predicted_recall) : Json(nullptr);
     e["true_clearance_m"] = s.true_clearance_m >= 0 ? Json(s.true_clearance_m) : Json(nullptr);
+    e["margin_m"] = s.margin_m;
     e["safe_against_truth"] =
         s.true_clearance_m >= 0 ? Json(s.truth_violations.empty()) : Json(nullptr);
     e["truth_violations"] = s.truth_violations;
@@ -746,11 +438,31 @@ std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available)
     e["outputs"] = outputs;
     e["error_ply"] = text_or_null(s.error_ply);
     if (s.colmap_poses.photos >= 0) e["colmap_poses"] = FromPhotosAloneJson(s);
+    const StrategyPictures pictures =
+        k < drawn.pictures.size() ? drawn.pictures[k] : StrategyPictures{};
+    e["pictures"] = {{"top", text_or_null(pictures.top)},
+                     {"oblique", text_or_null(pictures.oblique)},
+                     {"coverage", text_or_null(pictures.coverage)},
+                     {"error", text_or_null(pictures.error)}};
+    e["picture_notes"] = {{"plan", text_or_null(pictures.plan_note)},
+                          {"coverage", text_or_null(pictures.coverage_note)},
+                          {"error", text_or_null(pictures.error_note)}};
     strategies.push_back(e);
   }
   j["strategies"] = strategies;
-  j["viewer"] = {{"available", viewer_available}};
-  return j.dump(2);
+  j["viewer"] = {{"available", drawn.viewer_available},
+                 {"note", text_or_null(drawn.viewer_note)},
+                 {"scripts", drawn.viewer_scripts}};
+  return j;
+}
+
+}  // namespace
+
+std::string DemoSummaryJson(const DemoReportInput& input, bool viewer_available) {
+  CheckInput(input);
+  DrawnReport drawn;
+  drawn.viewer_available = viewer_available;
+  return SummaryJson(input, drawn).dump(2);
 }
 
 std::string DemoMarkdownTable(const DemoReportInput& input) {
@@ -801,6 +513,7 @@ class ReportPictures {
 
   const std::vector<StrategyPictures>& pictures() const { return pictures_; }
   const std::string& viewer_note() const { return viewer_note_; }
+  const std::vector<std::string>& viewer_scripts() const { return viewer_scripts_; }
 
   void Draw() {
     ReadScene();
@@ -966,7 +679,8 @@ class ReportPictures {
     }
   }
 
-  // The 3D viewer: data, and the bundle copied from the build.
+  // The 3D viewer: data, each strategy's model, and the bundle copied from
+  // the build, in the order the page loads them.
   void WriteViewer() {
     const std::string bundle = input_.viewer_bundle_path;
     if (!IsFile(bundle)) {
@@ -977,11 +691,33 @@ class ReportPictures {
       summary_->notes.push_back(viewer_note_);
       return;
     }
+    viewer_scripts_ = {"viewer_data.js"};
     std::vector<ViewerTour> tours;
     for (size_t k = 0; k < strategies_.size(); ++k) {
-      if (plans_[k])
-        tours.push_back(TourForViewer(*plans_[k], strategies_[k].name,
-                                      StrategyColor(strategies_[k].name, k), frustum_depth_));
+      const StrategyResult& s = strategies_[k];
+      if (!plans_[k]) continue;
+      ViewerTour tour = TourForViewer(*plans_[k], s.name, StrategyColor(s.name, k), frustum_depth_);
+      if (IsFile(s.error_ply)) {
+        try {
+          ThinErrorPoints(scenes::ReadPointCloud(s.error_ply), input_.viewer_max_points, &tour);
+        } catch (const BadInputError& e) {
+          summary_->notes.push_back("3D viewer: no error colours for " + s.name + ": " + e.what());
+        }
+      }
+      if (IsFile(s.viewer_model_path)) {
+        const std::string script = "viewer_model_" + FileStem(s.name) + ".js";
+        const std::string glb = Base64(ReadBytes(s.viewer_model_path));
+        WriteFileAtomically((dir_ / script).string(), [&](std::ostream& out) {
+          out << "// Written by aeroscan demo: " << s.name
+              << "'s textured model (glTF binary, base64) for report_viewer.js.\n"
+                 "window.AEROSCAN_VIEWER_MODELS = window.AEROSCAN_VIEWER_MODELS || {};\n"
+                 "window.AEROSCAN_VIEWER_MODELS["
+              << Json(s.name).dump() << "] = \"" << glb << "\";\n";
+        });
+        viewer_scripts_.push_back(script);
+        tour.model = true;
+      }
+      tours.push_back(std::move(tour));
     }
     const scenes::Mesh shown =
         scene_ ? Decimate(*scene_, input_.viewer_max_triangles) : scenes::Mesh{};
@@ -991,13 +727,10 @@ class ReportPictures {
                                 std::to_string(shown.triangles.size()) + " triangles");
     }
     WriteViewerData(shown, tours, (dir_ / "viewer_data.js").string());
-    std::ifstream in(bundle, std::ios::binary);
-    std::stringstream content;
-    content << in.rdbuf();
-    if (!in) throw IoError("cannot read the viewer bundle " + bundle);
-    const std::string text = content.str();
+    const std::string text = ReadBytes(bundle);
     WriteFileAtomically((dir_ / "report_viewer.js").string(),
                         [&](std::ostream& out) { out << text; });
+    viewer_scripts_.push_back("report_viewer.js");
     summary_->viewer_available = true;
   }
 
@@ -1012,6 +745,7 @@ class ReportPictures {
   Views views_, surface_views_;
   double frustum_depth_ = 1.0;
   std::string viewer_note_;
+  std::vector<std::string> viewer_scripts_;
 };
 
 }  // namespace
@@ -1024,19 +758,27 @@ DemoReportSummary WriteDemoReport(const DemoReportInput& input, const std::strin
   summary.winner = WinnerAt(input.strategies, input.headline_tau);
   ReportPictures pictures(input, dir, &summary);
   pictures.Draw();
-  const std::string json = DemoSummaryJson(input, summary.viewer_available);
+  DrawnReport drawn;
+  drawn.pictures = pictures.pictures();
+  drawn.viewer_available = summary.viewer_available;
+  drawn.viewer_note = pictures.viewer_note();
+  drawn.viewer_scripts = pictures.viewer_scripts();
+  const std::string json = SummaryJson(input, drawn).dump(2);
   WriteFileAtomically((dir / "summary.json").string(),
                       [&](std::ostream& out) { out << json << "\n"; });
+  // The page reads the summary through a script: browsers refuse to fetch
+  // summary.json itself from a page opened as file://.
+  WriteFileAtomically((dir / "report_data.js").string(), [&](std::ostream& out) {
+    out << "// Written by aeroscan demo: report/summary.json for report_page.js.\n"
+           "window.AEROSCAN_REPORT = "
+        << json << ";\n";
+  });
+  WriteFileAtomically((dir / "report_page.js").string(),
+                      [&](std::ostream& out) { out << web::kReportPageJs; });
   WriteFileAtomically((dir / "table.md").string(),
                       [&](std::ostream& out) { out << DemoMarkdownTable(input); });
-  double largest_tau = 0;
-  for (const auto& s : input.strategies) {
-    if (!s.taus.empty()) largest_tau = std::max(largest_tau, s.taus.back());
-  }
   summary.index_html = (dir / "index.html").string();
-  const std::string page = HtmlPage(input, pictures.pictures(), summary.viewer_available,
-                                    pictures.viewer_note(), largest_tau);
-  WriteFileAtomically(summary.index_html, [&](std::ostream& out) { out << page; });
+  WriteFileAtomically(summary.index_html, [&](std::ostream& out) { out << web::kReportHtml; });
   for (const StrategyResult& s : input.strategies) {
     if (!s.failure.empty()) summary.notes.push_back(s.name + " failed: " + s.failure);
   }

@@ -3,14 +3,19 @@
 //
 // WriteDemoReport turns plain results (figures the demo measured and paths of
 // the files its stages wrote) into REPORT_DIR/
-//   index.html        tables per strategy, pictures side by side, 3D viewer
-//   summary.json      the same figures for programs (schema_version 1)
+//   index.html        the page (web/src/report.html): tables per strategy,
+//                     pictures side by side, 3D viewer, drawn in the browser
+//                     by report_page.js (web/src/report_page.js) from
+//   report_data.js    summary.json as a script (file:// pages cannot fetch)
+//   summary.json      every figure and file the page shows (schema_version 1)
 //   <strategy>_top.png, <strategy>_oblique.png   the tour over the scene mesh,
 //                     from one common viewpoint for every strategy
 //   <strategy>_coverage.png   the planner's coverage.ply, rendered (when given)
 //   <strategy>_error.png      the reconstruction coloured by error (evaluate's
 //                     error PLY), from one common viewpoint
-//   viewer_data.js    scene mesh (decimated), tours and frustums for the viewer
+//   viewer_data.js    scene mesh (decimated), tours, frustums and each
+//                     strategy's error-coloured points (thinned) for the viewer
+//   viewer_model_<strategy>.js   the strategy's viewer_model_path GLB, base64
 //   report_viewer.js  the viewer (three.js bundled into one classic script),
 //                     copied from the build; when it is missing the report is
 //                     still written and says the 3D viewer is unavailable
@@ -53,7 +58,10 @@ struct StrategyResult {
   // them from report/).
   std::vector<std::pair<std::string, std::string>> outputs;
   std::string error_ply;  // evaluate's error-coloured points; may be empty
-  std::string failure;    // non-empty: which stage failed and why
+  // A light textured model for the 3D viewer (reconstruct's
+  // textured/preview.glb); may be empty.
+  std::string viewer_model_path;
+  std::string failure;  // non-empty: which stage failed and why
   // The flown plan against the true scene: its smallest clearance (capped
   // at the margin; < 0 not measured), the margin, and the verifier's
   // violations there (shown in red; the demo fails on them unless told not to).
@@ -88,6 +96,8 @@ struct DemoReportInput {
   std::string viewer_bundle_path = DefaultViewerBundlePath();
   // Largest scene mesh the viewer gets; bigger ones are decimated (> 0).
   int viewer_max_triangles = 60000;
+  // Most error-coloured points the viewer gets per strategy (> 0).
+  int viewer_max_points = 50000;
   int image_width = 800;  // width of each picture, pixels (>= 64); 4:3
   int threads = 0;        // rendering threads, <= 0: all cores
 

@@ -506,8 +506,33 @@ void AddReconstructCommand(CLI::App& app) {
 struct TextureArgs {
   std::string mesh, sparse, photos, output;
   int psnr_views = 0;
+  long preview_faces = reconstruction::ReconstructOptions().preview_faces;
   reconstruction::TexturingOptions options;
 };
+
+// The textured mesh seen from `count` evenly spaced photos, against each;
+// prints each and returns the mean PSNR (dB) over those it covers.
+double PrintPsnr(const reconstruction::TexturedMesh& textured,
+                 const std::vector<reconstruction::TextureView>& views, int count,
+                 const char* what) {
+  double sum = 0;
+  int n = 0;
+  count = std::min<int>(count, static_cast<int>(views.size()));
+  for (int k = 0; k < count; ++k) {
+    const auto& view = views[static_cast<size_t>(k) * views.size() / count];
+    long covered = 0;
+    const double psnr = reconstruction::TexturePsnr(textured, view, 2, &covered);
+    std::printf("  %s, %s: PSNR %.2f dB over %ld pixels\n", what,
+                std::filesystem::path(view.image_path).filename().c_str(), psnr, covered);
+    if (covered > 0) {
+      sum += psnr;
+      ++n;
+    }
+  }
+  const double mean = n ? sum / n : 0.0;
+  std::printf("%s: mean PSNR %.2f dB over %d photos\n", what, mean, n);
+  return mean;
+}
 
 void RunTexture(const TextureArgs& a) {
   const scenes::Mesh mesh = scenes::ReadMesh(a.mesh);
@@ -525,23 +550,16 @@ void RunTexture(const TextureArgs& a) {
       "%s/model.obj, model.mtl, %d atlas page(s), model.glb: %ld faces from %d photos in %d "
       "charts; %ld faces seen by no photo (%.1f s)\n",
       a.output.c_str(), s.pages, s.faces, s.views, s.charts, s.faces_without_view, s.seconds);
-  if (a.psnr_views > 0) {
-    // Evenly spaced photos: the textured mesh seen from each, against it.
-    double sum = 0;
-    int n = 0;
-    const int count = std::min<int>(a.psnr_views, static_cast<int>(views.size()));
-    for (int k = 0; k < count; ++k) {
-      const auto& view = views[static_cast<size_t>(k) * views.size() / count];
-      long covered = 0;
-      const double psnr = reconstruction::TexturePsnr(textured, view, 2, &covered);
-      std::printf("  %s: PSNR %.2f dB over %ld pixels\n",
-                  std::filesystem::path(view.image_path).filename().c_str(), psnr, covered);
-      if (covered > 0) {
-        sum += psnr;
-        ++n;
-      }
-    }
-    std::printf("mean PSNR %.2f dB over %d photos\n", n ? sum / n : 0.0, n);
+  if (a.psnr_views > 0) PrintPsnr(textured, views, a.psnr_views, "model.glb");
+  if (a.preview_faces > 0) {
+    const reconstruction::TexturedMesh preview =
+        reconstruction::TexturePreview(mesh, views, a.options, a.preview_faces,
+                                       reconstruction::ReconstructOptions().preview_atlas_pixels);
+    const std::string path = (std::filesystem::path(a.output) / "preview.glb").string();
+    reconstruction::WriteTexturedGlb(preview, path, /*jpeg_quality=*/85);
+    std::printf("%s: %zu faces, %.1f MB\n", path.c_str(), preview.mesh.triangles.size(),
+                std::filesystem::file_size(path) / 1e6);
+    if (a.psnr_views > 0) PrintPsnr(preview, views, a.psnr_views, "preview.glb");
   }
 }
 
@@ -563,6 +581,11 @@ void AddTextureCommand(CLI::App& app) {
   cmd->add_flag(
       "--no-seam-levelling", [args](std::int64_t) { args->options.level_seams = false; },
       "copy each chart's photo as it is, without the per-chart gains");
+  cmd->add_option("--preview-faces", args->preview_faces,
+                  "also write OUT/preview.glb: the mesh simplified to this many faces, textured "
+                  "again, atlas shrunk, JPEG (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--psnr", args->psnr_views,
                   "also render the textured mesh from this many of the photos and print its PSNR "
                   "against each");

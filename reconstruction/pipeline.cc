@@ -96,6 +96,7 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
     const TexturingSummary& t = *s.texturing;
     j["textured"] = {{"obj", s.textured_obj_path},
                      {"glb", s.textured_glb_path},
+                     {"preview_glb", s.textured_preview_path},
                      {"faces", t.faces},
                      {"photos", t.views},
                      {"charts", t.charts},
@@ -208,6 +209,10 @@ void ReconstructOptions::Check() const {
   }
   check.Require(alignment_max_error_m > 0, "alignment_max_error_m", alignment_max_error_m,
                 "must be > 0");
+  check.Require(preview_faces == 0 || preview_faces >= 4, "preview_faces", preview_faces,
+                "must be 0 (no preview) or at least 4");
+  check.Require(preview_atlas_pixels >= 65536, "preview_atlas_pixels", preview_atlas_pixels,
+                "must be at least 65536 (256 x 256)");
   if (position_sigma_m) {
     check.Require(position_sigma_m->minCoeff() > 0 && position_sigma_m->allFinite(),
                   "position_sigma_m",
@@ -506,6 +511,15 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
   summary->textured_obj_path = (dir / "model.obj").string();
   summary->textured_glb_path = (dir / "model.glb").string();
   summary->texturing = s;
+  std::string preview;
+  if (options.preview_faces > 0) {
+    const TexturedMesh light =
+        TexturePreview(mesh, views, texturing, options.preview_faces, options.preview_atlas_pixels);
+    summary->textured_preview_path = (dir / "preview.glb").string();
+    WriteTexturedGlb(light, summary->textured_preview_path, /*jpeg_quality=*/85);
+    preview = fmt::format("; preview.glb: {} faces, {:.1f} MB", light.mesh.triangles.size(),
+                          fs::file_size(summary->textured_preview_path) / 1e6);
+  }
   std::string ortho;
   if (crs && summary->georeferenced) {
     summary->orthophoto =
@@ -520,7 +534,7 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
              "by no photo; seam gains {:.2f}-{:.2f}",
              s.faces, s.views, s.charts, s.pages, s.atlas_pixels / 1e6, s.faces_without_view,
              s.gain_min, s.gain_max) +
-         ortho;
+         preview + ortho;
 }
 
 }  // namespace

@@ -72,6 +72,12 @@ struct ReconstructOptions {
   // turns it off.
   bool texture = true;
   TexturingOptions texturing;
+  // And OUT/textured/preview.glb for viewers that download it (the demo
+  // report's): the mesh simplified to at most this many faces, textured
+  // again from the same photos (long faces split again), its atlas shrunk
+  // to preview_atlas_pixels and stored as JPEG. 0: no preview.
+  long preview_faces = 60000;
+  long preview_atlas_pixels = 4'000'000;
 
   void Check() const;
 };
@@ -101,7 +107,7 @@ struct ReconstructionSummary {
   std::optional<GeoreferencedSummary> georeferenced;  // when a georeference was given
   std::optional<TexturingSummary> texturing;          // when the mesh was textured
   std::optional<OrthophotoSummary> orthophoto;        // textured and georeferenced
-  std::string textured_obj_path, textured_glb_path;
+  std::string textured_obj_path, textured_glb_path, textured_preview_path;
   std::vector<StageSummary> stages;
   std::string sparse_dir, fused_path, mesh_path, free_space_path;
 };

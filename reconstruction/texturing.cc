@@ -20,6 +20,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
+#include "reconstruction/meshing.h"
 #include "scenes/ray_caster.h"
 
 namespace aeroscan::reconstruction {
@@ -534,6 +535,42 @@ void WriteTexturedObj(const TexturedMesh& textured, const std::string& out_dir,
       }
     }
   });
+}
+
+TexturedMesh TexturePreview(const scenes::Mesh& mesh, const std::vector<TextureView>& views,
+                            const TexturingOptions& options, long max_faces,
+                            long max_atlas_pixels) {
+  if (max_faces < 4)
+    throw BadInputError(fmt::format("TexturePreview: max_faces = {}, must be >= 4", max_faces));
+  const scenes::Mesh small =
+      static_cast<long>(mesh.triangles.size()) > max_faces ? SimplifyMesh(mesh, max_faces) : mesh;
+  TexturedMesh preview = TextureMesh(small, views, options);
+  ShrinkAtlas(&preview, max_atlas_pixels);
+  return preview;
+}
+
+void ShrinkAtlas(TexturedMesh* textured, long max_pixels) {
+  if (max_pixels <= 0)
+    throw BadInputError(fmt::format("ShrinkAtlas: max_pixels = {}, must be > 0", max_pixels));
+  double pixels = 0;
+  for (const cv::Mat& page : textured->pages) pixels += double(page.total());
+  if (pixels <= max_pixels) return;
+  const double scale = std::sqrt(max_pixels / pixels);
+  std::vector<Eigen::Vector2f> page_scale(textured->pages.size());
+  for (size_t k = 0; k < textured->pages.size(); ++k) {
+    cv::Mat& page = textured->pages[k];
+    const cv::Size size(std::max(1, int(page.cols * scale)), std::max(1, int(page.rows * scale)));
+    // Corner pixels are continuous with pixel edges at integers, so they
+    // scale with the page's own factors.
+    page_scale[k] = Eigen::Vector2f(float(size.width) / page.cols, float(size.height) / page.rows);
+    cv::Mat small;
+    cv::resize(page, small, size, 0, 0, cv::INTER_AREA);
+    page = small;
+  }
+  for (size_t f = 0; f < textured->face_page.size(); ++f)
+    for (int c = 0; c < 3; ++c)
+      textured->corner_pixels[3 * f + c] =
+          textured->corner_pixels[3 * f + c].cwiseProduct(page_scale[textured->face_page[f]]);
 }
 
 Eigen::Vector3d TexelAt(const TexturedMesh& textured, int f, float u, float v) {

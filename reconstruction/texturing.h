@@ -83,12 +83,27 @@ TexturedMesh TextureMesh(const scenes::Mesh& mesh, const std::vector<TextureView
                          const TexturingOptions& options, TexturingSummary* summary = nullptr);
 
 // OUT_DIR/STEM.obj, STEM.mtl and STEM_atlas_K.png (one material per page),
-// and a glTF 2.0 binary with the pages embedded as PNG (through tinygltf).
-// The glTF is Y-up as the format asks: (x, y, z) ENU becomes (x, z, −y).
-// Each file is written atomically.
+// and a glTF 2.0 binary with the pages embedded as PNG, or as JPEG of
+// `jpeg_quality` (1-100) when it is > 0 (through tinygltf). The glTF is Y-up
+// as the format asks: (x, y, z) ENU becomes (x, z, −y). Each file is written
+// atomically.
 void WriteTexturedObj(const TexturedMesh& textured, const std::string& out_dir,
                       const std::string& stem);
-void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path);
+void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int jpeg_quality = 0);
+
+// A light version for viewers that download the model: `mesh` simplified to
+// at most `max_faces` faces (edge collapse, meshing.h), textured again from
+// the same views (charts survive; decimating a textured mesh would cut
+// them; texturing splits long faces again, so the result has more), its
+// atlas shrunk to at most `max_atlas_pixels`.
+TexturedMesh TexturePreview(const scenes::Mesh& mesh, const std::vector<TextureView>& views,
+                            const TexturingOptions& options, long max_faces, long max_atlas_pixels);
+
+// Scales every atlas page (and the corners' pixels with it) by one factor
+// so that the pages hold at most `max_pixels` pixels in all; a smaller atlas
+// is left as it is. For previews, where download size matters more than
+// texel density.
+void ShrinkAtlas(TexturedMesh* textured, long max_pixels);
 
 // The texture's colour (BGR, 0-255, bilinear) at barycentric (u, v) of a
 // face, as the ray caster reports a hit.

@@ -48,7 +48,10 @@ int AddAccessor(tinygltf::Model& model, int view, int component, int type, size_
 
 }  // namespace
 
-void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path) {
+void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int jpeg_quality) {
+  if (jpeg_quality > 100)
+    throw BadInputError("glTF: jpeg_quality = " + std::to_string(jpeg_quality) +
+                        ", must be <= 100");
   const scenes::Mesh& mesh = textured.mesh;
   const size_t corners = mesh.triangles.size() * 3;
   // One vertex per triangle corner: a corner's texture coordinate is its own.
@@ -80,12 +83,15 @@ void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path) {
                   TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, corners);
   tinygltf::Mesh gltf_mesh;
   for (size_t k = 0; k < textured.pages.size(); ++k) {
-    std::vector<unsigned char> png;
-    if (!cv::imencode(".png", textured.pages[k], png))
+    std::vector<unsigned char> encoded;
+    const bool jpeg = jpeg_quality > 0;
+    if (!cv::imencode(
+            jpeg ? ".jpg" : ".png", textured.pages[k], encoded,
+            jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, jpeg_quality} : std::vector<int>{}))
       throw Error("glTF: cannot encode atlas page " + std::to_string(k));
     tinygltf::Image image;
-    image.bufferView = AddView(model, png.data(), png.size(), 0);
-    image.mimeType = "image/png";
+    image.bufferView = AddView(model, encoded.data(), encoded.size(), 0);
+    image.mimeType = jpeg ? "image/jpeg" : "image/png";
     model.images.push_back(image);
     tinygltf::Texture texture;
     texture.source = static_cast<int>(k);

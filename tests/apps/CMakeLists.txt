@@ -9,7 +9,8 @@ aeroscan_add_test(apps demo_report SOURCES test_demo_report.cc
                        opencv_core opencv_imgcodecs
                   LABELS report)
 aeroscan_add_test(apps report_browser SOURCES test_report_browser.cc
-                  LIBS aeroscan_demo_report aeroscan_scenes opencv_core opencv_imgcodecs
+                  LIBS aeroscan_demo_report aeroscan_reconstruction aeroscan_scenes opencv_core
+                       opencv_imgcodecs
                   LABELS report browser TIMEOUT 400)
 add_dependencies(test_apps_report_browser aeroscan)
 

@@ -1,6 +1,7 @@
 // The demo report from small synthetic results: summary.json's figures, the
-// page's tables and pictures, and how a missing viewer bundle or a failed
-// strategy is shown.
+// pictures, the files the page is drawn from, and how a missing viewer bundle
+// or a failed strategy is recorded. The page as a browser draws it is tested
+// in test_report_browser.cc.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -112,8 +113,6 @@ TEST(DemoReport, TieIsSaidAsATie) {
   EXPECT_EQ(j["best_at_headline_tau"], nlohmann::json::array({"optimized", "orbit"}));
   const fs::path out = tmp.path() / "report";
   EXPECT_EQ(apps::WriteDemoReport(input, out.string()).winner, "");
-  EXPECT_TRUE(Contains(ReadAll(out / "index.html"),
-                       "<b>optimized</b> and <b>orbit</b> tie for the best F-score"));
 }
 
 TEST(DemoReport, WritesPageTablesPicturesAndViewer) {
@@ -127,7 +126,8 @@ TEST(DemoReport, WritesPageTablesPicturesAndViewer) {
   EXPECT_TRUE(summary.viewer_available);
   EXPECT_EQ(summary.winner, "optimized");
   EXPECT_EQ(summary.index_html, (out / "index.html").string());
-  for (const char* name : {"index.html", "summary.json", "viewer_data.js", "report_viewer.js"}) {
+  for (const char* name : {"index.html", "summary.json", "report_data.js", "report_page.js",
+                           "viewer_data.js", "report_viewer.js"}) {
     EXPECT_TRUE(fs::is_regular_file(out / name)) << name;
   }
   for (const std::string s : {"optimized", "orbit", "grid"}) {
@@ -149,19 +149,36 @@ TEST(DemoReport, WritesPageTablesPicturesAndViewer) {
   for (const auto& note : summary.notes) decimated |= Contains(note, "decimated from 812");
   EXPECT_TRUE(decimated);
 
+  // Offline and file://-safe: no network, no ES modules; the page is drawn
+  // from report_data.js, which holds summary.json as it was written.
   const std::string page = ReadAll(out / "index.html");
-  // Offline and file://-safe: no network, no ES modules.
-  EXPECT_FALSE(Contains(page, "http://"));
-  EXPECT_FALSE(Contains(page, "https://"));
-  EXPECT_FALSE(Contains(page, "type=\"module\""));
-  EXPECT_TRUE(Contains(page, "<script src=\"report_viewer.js\"></script>"));
-  EXPECT_TRUE(Contains(page, "<b>optimized</b> has the best F-score"));
-  for (const char* text : {"budget used (s)", "photos", "coverage f (m²)", "precision @ τ = 0.05 m",
-                           "recall @ τ = 0.10 m", "F-score @ τ = 0.20 m", "reconstruct (s)",
-                           "first flight", "optimized_top.png", "grid_oblique.png",
-                           "optimized_coverage.png", "orbit_error.png", "No coverage map"}) {
-    EXPECT_TRUE(Contains(page, text)) << text;
+  for (const std::string& script : {page, ReadAll(out / "report_page.js")}) {
+    EXPECT_FALSE(Contains(script, "http://"));
+    EXPECT_FALSE(Contains(script, "https://"));
+    EXPECT_FALSE(Contains(script, "type=\"module\""));
+    EXPECT_FALSE(Contains(script, "fetch("));
   }
+  EXPECT_TRUE(Contains(page, "<script src=\"report_data.js\"></script>"));
+  EXPECT_TRUE(Contains(page, "<script src=\"report_page.js\"></script>"));
+  const std::string report_data = ReadAll(out / "report_data.js");
+  const std::string prefix = "window.AEROSCAN_REPORT = ";
+  const size_t at = report_data.find(prefix);
+  ASSERT_NE(at, std::string::npos) << report_data.substr(0, 200);
+  const std::string summary_json = ReadAll(out / "summary.json");
+  EXPECT_EQ(report_data.substr(at + prefix.size()),
+            summary_json.substr(0, summary_json.size() - 1) + ";\n");
+  // Every picture the page shows, and why one is missing, is in the summary.
+  const auto j = nlohmann::json::parse(summary_json);
+  const auto& optimized = j["strategies"][0];
+  EXPECT_EQ(optimized["color"], "#e4572e");
+  EXPECT_EQ(optimized["pictures"]["top"], "optimized_top.png");
+  EXPECT_EQ(optimized["pictures"]["coverage"], "optimized_coverage.png");
+  EXPECT_EQ(j["strategies"][2]["pictures"]["oblique"], "grid_oblique.png");
+  EXPECT_EQ(j["strategies"][1]["pictures"]["error"], "orbit_error.png");
+  EXPECT_TRUE(j["strategies"][1]["pictures"]["coverage"].is_null());
+  EXPECT_TRUE(Contains(j["strategies"][1]["picture_notes"]["coverage"].get<std::string>(),
+                       "No coverage map"));
+  EXPECT_TRUE(j["viewer"]["note"].is_null());
 }
 
 TEST(DemoReport, MissingViewerBundleIsOneClearLine) {
@@ -172,15 +189,13 @@ TEST(DemoReport, MissingViewerBundleIsOneClearLine) {
   const apps::DemoReportSummary summary = apps::WriteDemoReport(input, out.string());
   EXPECT_FALSE(summary.viewer_available);
   EXPECT_FALSE(fs::exists(out / "report_viewer.js"));
-  const std::string page = ReadAll(out / "index.html");
   const std::string line =
       "3D viewer unavailable: the viewer bundle was not found at " + input.viewer_bundle_path;
-  EXPECT_TRUE(Contains(page, line)) << page;
-  EXPECT_FALSE(Contains(page, "<script src=\"report_viewer.js\""));
   ASSERT_FALSE(summary.notes.empty());
   EXPECT_TRUE(Contains(summary.notes[0], line));
-  EXPECT_FALSE(
-      nlohmann::json::parse(ReadAll(out / "summary.json"))["viewer"]["available"].get<bool>());
+  const auto j = nlohmann::json::parse(ReadAll(out / "summary.json"));
+  EXPECT_FALSE(j["viewer"]["available"].get<bool>());
+  EXPECT_TRUE(Contains(j["viewer"]["note"].get<std::string>(), line));
   // The rest of the report is there all the same.
   EXPECT_GT(Spread((out / "optimized_top.png").string()), 5.0);
 }
@@ -210,10 +225,8 @@ TEST(DemoReport, FailedStrategyIsShownWithItsReason) {
   EXPECT_TRUE(j["strategies"][2]["metrics"].empty());
   EXPECT_TRUE(j["strategies"][2]["model"].is_null());
   EXPECT_EQ(j["winner_at_headline_tau"], "optimized");
-  const std::string page = ReadAll(out / "index.html");
-  EXPECT_TRUE(Contains(page, "Failed: " + reason)) << page;
-  EXPECT_TRUE(Contains(page, "No reconstruction: " + reason));
-  EXPECT_TRUE(Contains(page, "grid <span class=\"failed\">failed</span>"));
+  EXPECT_EQ(j["strategies"][2]["picture_notes"]["error"], "No reconstruction: " + reason);
+  EXPECT_TRUE(j["strategies"][2]["pictures"]["error"].is_null());
   EXPECT_FALSE(fs::exists(out / "grid_error.png"));
   EXPECT_TRUE(fs::exists(out / "grid_top.png"));  // its plan was flown and is still drawn
   bool noted = false;
@@ -235,9 +248,6 @@ TEST(DemoReport, RefusesMetricsThatDoNotLineUp) {
                        "strategies is empty"));
 }
 
-// demo --colmap-poses: each strategy's registration and F from COLMAP's poses
-// sit beside its known-pose scores, in summary.json and on the page, and a
-// failure says why; without the flag neither appears.
 TEST(DemoReport, LinksTheFilesUsersOpenInTheirOwnTools) {
   TempDir tmp;
   apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
@@ -245,16 +255,14 @@ TEST(DemoReport, LinksTheFilesUsersOpenInTheirOwnTools) {
                                  {"model.glb", "optimized/reconstruction/textured/model.glb"}};
   const fs::path out = tmp.path() / "report";
   apps::WriteDemoReport(input, out.string());
-  const std::string html = ReadAll(out / "index.html");
-  EXPECT_NE(html.find("<a href=\"../optimized/reconstruction/fused.las\">fused.las</a>"),
-            std::string::npos);
-  EXPECT_NE(html.find("<a href=\"../optimized/reconstruction/textured/model.glb\">model.glb</a>"),
-            std::string::npos);
   const auto j = nlohmann::json::parse(ReadAll(out / "summary.json"));
   EXPECT_EQ(j["strategies"][0]["outputs"]["fused.las"], "optimized/reconstruction/fused.las");
   EXPECT_TRUE(j["strategies"][1]["outputs"].empty());
 }
 
+// demo --colmap-poses: each strategy's registration and F from COLMAP's poses
+// sit beside its known-pose scores in summary.json, and a failure says why;
+// without the flag neither appears.
 TEST(DemoReport, ColmapPoseScoresAreShownBesideTheKnownPoseOnes) {
   TempDir tmp;
   apps::DemoReportInput input = TinyReportInput(tmp.path() / "in");
@@ -288,12 +296,6 @@ TEST(DemoReport, ColmapPoseScoresAreShownBesideTheKnownPoseOnes) {
   const auto& grid = j["strategies"][2]["colmap_poses"];
   EXPECT_EQ(grid["failure"], "sparse: COLMAP registered 2 of 16 photos");
   EXPECT_TRUE(grid["metrics"].empty());
-  const std::string page = ReadAll(out / "index.html");
-  EXPECT_TRUE(Contains(page, "COLMAP poses, EXIF GPS")) << page;
-  EXPECT_TRUE(Contains(page, std::to_string(input.strategies[1].photos - 1) + " of " +
-                                 std::to_string(input.strategies[1].photos) + ", 0.060 m RMS"));
-  EXPECT_TRUE(Contains(page, "F-score @ τ = 0.20 m, COLMAP poses"));
-  EXPECT_TRUE(Contains(page, "registered 2 of 16 photos"));
   // Scores that do not line up with the taus are refused.
   input.strategies[0].colmap_poses.recall.pop_back();
   EXPECT_TRUE(Contains(testing::ErrorMessage([&] { apps::DemoSummaryJson(input, false); }),

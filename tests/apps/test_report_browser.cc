@@ -1,5 +1,6 @@
 // The demo report as a person sees it: opened from file:// in headless
-// Chromium with no network, it runs without errors and its 3D viewer draws.
+// Chromium with no network, the page is drawn from the run's summary without
+// errors, shows its tables, pictures and links, and its 3D viewer draws.
 // WebGL without a GPU goes through SwiftShader (ANGLE's software Vulkan).
 // Skips only when no Chromium is installed (scripts/install_deps.sh installs it).
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include <string>
 
 #include "apps/demo_report.h"
+#include "reconstruction/texturing.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "tests/apps/cli_runner.h"
@@ -63,6 +65,25 @@ std::vector<std::string> PageConsoleLines(const std::string& log) {
   return lines;
 }
 
+// A textured model of the tiny scene as reconstruct's preview.glb is: every
+// face mapped into one checkered atlas page, stored as JPEG.
+std::string WriteTinyTexturedModel(const fs::path& path) {
+  reconstruction::TexturedMesh textured;
+  textured.mesh = testing::BlockOnGround();
+  textured.pages.push_back(cv::Mat(256, 256, CV_8UC3));
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x)
+      textured.pages[0].at<cv::Vec3b>(y, x) =
+          ((x / 32 + y / 32) % 2) ? cv::Vec3b(40, 90, 200) : cv::Vec3b(230, 230, 230);
+  for (size_t f = 0; f < textured.mesh.triangles.size(); ++f) {
+    const float u = float(f % 16) * 16, v = float(f / 16 % 16) * 16;
+    textured.corner_pixels.insert(textured.corner_pixels.end(), {{u, v}, {u + 15, v}, {u, v + 15}});
+    textured.face_page.push_back(0);
+  }
+  reconstruction::WriteTexturedGlb(textured, path.string(), /*jpeg_quality=*/85);
+  return path.string();
+}
+
 class ReportBrowser : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -78,7 +99,20 @@ class ReportBrowser : public ::testing::Test {
 };
 
 TEST_F(ReportBrowser, OpensOfflineWithoutErrorsAndTheViewerDraws) {
-  const apps::DemoReportInput input = testing::TinyReportInput(tmp_.path() / "in");
+  apps::DemoReportInput input = testing::TinyReportInput(tmp_.path() / "in");
+  input.strategies[0].outputs = {{"fused.las", "optimized/reconstruction/fused.las"},
+                                 {"model.glb", "optimized/reconstruction/textured/model.glb"}};
+  auto& c = input.strategies[1].colmap_poses;  // demo --colmap-poses
+  c.photos = input.strategies[1].photos;
+  c.registered = c.photos - 1;
+  c.gps_rms_m = 0.06;
+  c.precision = {0.7, 0.8, 0.9};
+  c.recall = {0.6, 0.7, 0.7};
+  c.fscore = {0.65, 0.75, 0.8};
+  input.strategies[2].colmap_poses.photos = 16;
+  input.strategies[2].colmap_poses.failure = "sparse: COLMAP registered 2 of 16 photos";
+  input.strategies[0].viewer_model_path =
+      WriteTinyTexturedModel(tmp_.path() / "in" / "preview.glb");
   const fs::path report = tmp_.path() / "report";
   ASSERT_TRUE(apps::WriteDemoReport(input, report.string()).viewer_available);
   // AEROSCAN_KEEP_REPORT=DIR keeps a copy of the report to look at.
@@ -104,6 +138,33 @@ TEST_F(ReportBrowser, OpensOfflineWithoutErrorsAndTheViewerDraws) {
       page, std::regex("[\\s\\S]*<pre id=\"page-errors\">([^<]*)[\\s\\S]*"), "$1");
   EXPECT_TRUE(PageConsoleLines(ReadAll(log)).empty()) << PageConsoleLines(ReadAll(log))[0];
 
+  // The page drawn from report_data.js: headline, tables, pictures, links.
+  EXPECT_NE(page.find("<main id=\"report\" data-state=\"rendered\">"), std::string::npos);
+  for (const std::string& text : std::vector<std::string>{
+           "<title>aeroscan demo report: tiny</title>",
+           "<b>optimized</b> has the best F-score",
+           "budget used (s)",
+           "photos",
+           "coverage f (m²)",
+           "precision @ τ = 0.05 m",
+           "recall @ τ = 0.10 m",
+           "F-score @ τ = 0.20 m",
+           "reconstruct (s)",
+           "first flight",
+           "<img src=\"optimized_top.png\"",
+           "<img src=\"grid_oblique.png\"",
+           "<img src=\"optimized_coverage.png\"",
+           "<img src=\"orbit_error.png\"",
+           "No coverage map",
+           "<a href=\"../optimized/reconstruction/fused.las\">fused.las</a>",
+           "<a href=\"../optimized/reconstruction/textured/model.glb\">model.glb</a>",
+           "COLMAP poses, EXIF GPS",
+           std::to_string(c.registered) + " of " + std::to_string(c.photos) + ", 0.060 m RMS",
+           "F-score @ τ = 0.20 m, COLMAP poses",
+           "registered 2 of 16 photos"}) {
+    EXPECT_NE(page.find(text), std::string::npos) << text;
+  }
+
   // The viewer read its frame back and counted pixels off the background.
   ASSERT_TRUE(std::regex_search(page, m, std::regex("<p id=\"viewer-status\"([^>]*)>([^<]*)<")));
   const std::string attributes = m[1], status = m[2];
@@ -114,6 +175,21 @@ TEST_F(ReportBrowser, OpensOfflineWithoutErrorsAndTheViewerDraws) {
   const long drawn = std::stol(m[1]);
   EXPECT_GT(drawn, 30000) << status;  // of about 1200 × 600; the tiny scene fills about 15 %
   EXPECT_NE(status.find("3 tours"), std::string::npos) << status;
+
+  // The optimized flight's textured model was parsed from its script, and
+  // it and every strategy's error colours draw when chosen alone.
+  EXPECT_NE(attributes.find("data-models=\"loaded\""), std::string::npos) << attributes;
+  ASSERT_TRUE(std::regex_search(attributes, m, std::regex("data-surfaces=\"([^\"]*)\"")))
+      << attributes;
+  const std::string surfaces = m[1];
+  for (const std::string& name : std::vector<std::string>{
+           "true scene", "optimized model", "optimized errors", "orbit errors", "grid errors"}) {
+    std::smatch n;
+    ASSERT_TRUE(std::regex_search(surfaces, n, std::regex(name + ":(\\d+)")))
+        << name << " in " << surfaces;
+    EXPECT_GT(std::stol(n[1]), 10000) << name << " in " << surfaces;
+  }
+  EXPECT_EQ(surfaces.find("orbit model"), std::string::npos) << surfaces;
 
   // And a screenshot shows it: the canvas's place in the page, as the viewer
   // reported it, is not blank. The layout does not depend on window height.
@@ -153,6 +229,14 @@ TEST_F(ReportBrowser, ReportWithoutBundleSaysSoAndStillRunsCleanly) {
       page.find(
           "data-state=\"unavailable\">3D viewer unavailable: the viewer bundle was not built"),
       std::string::npos);
+  EXPECT_EQ(page.find("report_viewer.js"), std::string::npos);
+  // The failed strategy is shown with its reason wherever its figures would be.
+  const std::string reason = "reconstruct: COLMAP registered 2 of 16 photos";
+  for (const std::string& text :
+       std::vector<std::string>{"Failed: " + reason, "No reconstruction: " + reason,
+                                "grid <span class=\"failed\">failed</span>"}) {
+    EXPECT_NE(page.find(text), std::string::npos) << text;
+  }
 }
 
 // The block scene and plans made by the aeroscan command line, each with the
@@ -215,6 +299,9 @@ TEST_F(ReportBrowser, ReportOfCliPlansOverTheBlockSceneRunsCleanly) {
   const std::string page = ReadAll(dom);
   EXPECT_NE(page.find("data-errors=\"0\""), std::string::npos) << page.substr(0, 400);
   EXPECT_TRUE(PageConsoleLines(ReadAll(log)).empty()) << PageConsoleLines(ReadAll(log))[0];
+  // The three share one F-score, so the page says they tie.
+  EXPECT_NE(page.find("<b>optimized</b>, <b>orbit</b> and <b>grid</b> tie for the best F-score"),
+            std::string::npos);
   std::smatch m;
   ASSERT_TRUE(std::regex_search(page, m, std::regex("data-drawn-pixels=\"(\\d+)\"")));
   EXPECT_GT(std::stol(m[1]), 30000);

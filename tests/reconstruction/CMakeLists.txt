@@ -21,5 +21,7 @@ aeroscan_add_test(reconstruction free_space_mapping SOURCES test_free_space_mapp
 find_package(GDAL REQUIRED)
 aeroscan_add_test(reconstruction georeferenced_outputs SOURCES test_georeferenced_outputs.cc
                   LIBS aeroscan_reconstruction GDAL::GDAL nlohmann_json::nlohmann_json)
+aeroscan_add_test(reconstruction texturing SOURCES test_texturing.cc LIBS aeroscan_reconstruction
+                  opencv_core opencv_imgproc opencv_imgcodecs)
 aeroscan_add_test(reconstruction texture_cli SOURCES test_texture_cli.cc TIMEOUT 900 LABELS integration)
 add_dependencies(test_reconstruction_texture_cli aeroscan)

@@ -160,6 +160,7 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   CheckOrthophotoWithGdal(dir, las);
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "model.obj"));
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "model.glb"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "preview.glb"));
   run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o "
       "eval.json");
   const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));

@@ -36,10 +36,11 @@ TEST_F(TextureCli, TheTrueMeshTexturedFromItsPhotosGivesThemBack) {
   const auto r =
       RunOk(dir_,
             "texture --mesh tower.ply --sparse flight/true/sparse --photos flight/images "
-            "-o tex --psnr 4");
+            "-o tex --psnr 4 --preview-faces 2000");
   std::printf("%s", r.out.c_str());
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("mean PSNR ([0-9.]+) dB over 4 photos")))
+  ASSERT_TRUE(
+      std::regex_search(r.out, m, std::regex("model.glb: mean PSNR ([0-9.]+) dB over 4 photos")))
       << r.out;
   // Exact geometry and poses: what is left is resampling between photos
   // and JPEG (28.4 dB when written). Faces left whole, or charts packed on
@@ -54,6 +55,21 @@ TEST_F(TextureCli, TheTrueMeshTexturedFromItsPhotosGivesThemBack) {
   const std::string glb = testing::ReadAll(dir_.path() / "tex" / "model.glb");
   ASSERT_GT(glb.size(), 20u);
   EXPECT_EQ(glb.substr(0, 4), "glTF");
+
+  // The preview for viewers: 7454 faces simplified to 2000, textured again
+  // (which splits long faces: 8952 for the model), JPEG; smaller than the
+  // model and still close to the photos.
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("preview.glb: ([0-9]+) faces"))) << r.out;
+  EXPECT_LT(std::stoi(m[1]), 6000);
+  EXPECT_GT(std::stoi(m[1]), 1000);
+  const std::string preview = testing::ReadAll(dir_.path() / "tex" / "preview.glb");
+  EXPECT_EQ(preview.substr(0, 4), "glTF");
+  EXPECT_NE(preview.find("image/jpeg"), std::string::npos);
+  EXPECT_LT(preview.size(), glb.size());
+  ASSERT_TRUE(
+      std::regex_search(r.out, m, std::regex("preview.glb: mean PSNR ([0-9.]+) dB over 4 photos")))
+      << r.out;
+  EXPECT_GT(std::stod(m[1]), 22.0);
 }
 
 TEST_F(TextureCli, AMeshInAnotherFrameOrAMissingPhotoIsRefused) {

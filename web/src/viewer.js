@@ -7,12 +7,23 @@
 //   scene: {positions: [x,y,z,...] (ENU metres), indices: [a,b,c,...],
 //           colors: [r,g,b,...] linear 0..1 or null}
 //   strategies: [{name, color: "#rrggbb", path: [x,y,z,...],
-//                 frustums: [x,y,z,...] (pairs of points: line segments)}]
-// Output: draws into #viewer, and reports what it drew on #viewer-status
-// (data-state = "rendered" | "error", data-drawn-pixels = pixels that differ
-// from the background) so a headless browser can check it.
+//                 frustums: [x,y,z,...] (pairs of points: line segments),
+//                 errors: {positions, colors (sRGB 0..1)} or null: the
+//                 reconstruction's points coloured by their error,
+//                 model: true when window.AEROSCAN_VIEWER_MODELS[name] holds
+//                 its textured model (glTF binary, base64; Y up)}]
+// Output: draws into #viewer; #viewer-surfaces chooses the surface shown
+// (the true scene, a strategy's textured model or its error colours) and
+// #viewer-toggles the tours. It reports what it drew on #viewer-status so a
+// headless browser can check it: data-state = "rendered" | "error",
+// data-drawn-pixels = pixels that differ from the background; once the
+// models are parsed, data-surfaces = "name:pixels;..." with each surface
+// drawn alone, and data-models = "loaded" | "failed: why". The page's
+// #surface=NAME (e.g. index.html#surface=optimized%20model) opens on that
+// surface once the models are in.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 
 const kBackground = 0xf4f6f8;
 
@@ -37,6 +48,39 @@ function SceneMesh(scene) {
   }
   geometry.computeVertexNormals();
   return new THREE.Mesh(geometry, material);
+}
+
+// A reconstruction's points coloured by error (sRGB colours, as evaluate
+// writes them), a few pixels each whatever the distance.
+function ErrorPoints(errors) {
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.Float32BufferAttribute(errors.positions, 3));
+  const linear = errors.colors.map((c) => Math.pow(c, 2.2));
+  geometry.setAttribute('color', new THREE.Float32BufferAttribute(linear, 3));
+  return new THREE.Points(geometry, new THREE.PointsMaterial({ size: 3, sizeAttenuation: false, vertexColors: true }));
+}
+
+function Base64Bytes(text) {
+  const raw = atob(text);
+  const bytes = new Uint8Array(raw.length);
+  for (let i = 0; i < raw.length; ++i) bytes[i] = raw.charCodeAt(i);
+  return bytes.buffer;
+}
+
+// A textured model from its glTF binary, turned from glTF's Y up to the
+// report's Z up and drawn unlit: the photos already hold the light.
+function ParseModel(base64) {
+  return new GLTFLoader().parseAsync(Base64Bytes(base64), '').then((gltf) => {
+    const root = gltf.scene;
+    root.rotation.x = Math.PI / 2;
+    root.traverse((node) => {
+      if (!node.isMesh) return;
+      const old = node.material;
+      node.material = new THREE.MeshBasicMaterial({ map: old.map || null, side: THREE.DoubleSide });
+      old.dispose();
+    });
+    return root;
+  });
 }
 
 function Polyline(points, color) {
@@ -99,12 +143,42 @@ function Start() {
   sun.position.set(0.5, -0.6, 1.0);
   scene.add(sun);
 
+  // The surfaces to choose from: the true scene first; models join once parsed.
+  const surfaces = [{ name: 'true scene', object: mesh }];
+  const surfaceHost = document.getElementById('viewer-surfaces');
+  function ShowSurface(chosen) {
+    for (const s of surfaces) s.object.visible = s === chosen;
+    Draw();
+  }
+  function AddSurfaceChoice(surface) {
+    if (!surfaceHost) return;
+    const label = document.createElement('label');
+    const radio = document.createElement('input');
+    radio.type = 'radio';
+    radio.name = 'viewer-surface';
+    radio.checked = surface === surfaces[0];
+    radio.addEventListener('change', () => { if (radio.checked) ShowSurface(surface); });
+    label.append(radio, ' ' + surface.name);
+    surfaceHost.append(' ', label);
+    surface.radio = radio;
+  }
+  AddSurfaceChoice(surfaces[0]);
+
   const toggles = document.getElementById('viewer-toggles');
+  const tourGroups = [];
   for (const s of data.strategies || []) {
     const group = new THREE.Group();
     if (s.path && s.path.length >= 6) group.add(Polyline(s.path, s.color));
     if (s.frustums && s.frustums.length >= 6) group.add(Segments(s.frustums, s.color));
     scene.add(group);
+    tourGroups.push(group);
+    if (s.errors && s.errors.positions.length >= 3) {
+      const points = ErrorPoints(s.errors);
+      points.visible = false;
+      scene.add(points);
+      surfaces.push({ name: s.name + ' errors', object: points });
+      AddSurfaceChoice(surfaces[surfaces.length - 1]);
+    }
     if (toggles) {
       const label = document.createElement('label');
       const box = document.createElement('input');
@@ -174,6 +248,43 @@ function Start() {
             '3D viewer: ' + triangles + ' triangles, ' + (data.strategies || []).length +
             ' tours; drew ' + drawn + ' of ' + total + ' pixels. Drag to orbit, scroll to zoom.',
             drawn);
+
+  // Each surface drawn alone (no tours), as pixels off the background.
+  function MeasureSurfaces() {
+    const tours = tourGroups.map((g) => g.visible);
+    tourGroups.forEach((g) => { g.visible = false; });
+    const counts = surfaces.map((s) => {
+      ShowSurface(s);
+      return s.name + ':' + CountDrawnPixels(ReadFrame(renderer), background);
+    });
+    tourGroups.forEach((g, i) => { g.visible = tours[i]; });
+    // index.html#surface=NAME opens on that surface (a link to a model).
+    const asked = decodeURIComponent((window.location.hash.match(/surface=([^&]*)/) || [])[1] || '');
+    const shown = surfaces.find((s) => s.name === asked) || surfaces[0];
+    if (shown.radio) shown.radio.checked = true;
+    ShowSurface(shown);
+    if (status) status.dataset.surfaces = counts.join(';');
+  }
+
+  // The textured models, parsed from their scripts after the first frame.
+  const models = window.AEROSCAN_VIEWER_MODELS || {};
+  const wanted = (data.strategies || []).filter((s) => s.model);
+  Promise.all(wanted.map((s) => {
+    if (!models[s.name]) return Promise.reject(new Error('no model script for ' + s.name));
+    return ParseModel(models[s.name]).then((root) => ({ s, root }));
+  })).then((loaded) => {
+    for (const { s, root } of loaded) {
+      root.visible = false;
+      scene.add(root);
+      surfaces.push({ name: s.name + ' model', object: root });
+      AddSurfaceChoice(surfaces[surfaces.length - 1]);
+    }
+    MeasureSurfaces();
+    if (status) status.dataset.models = 'loaded';
+  }, (e) => {
+    MeasureSurfaces();
+    if (status) status.dataset.models = 'failed: ' + (e && e.message ? e.message : String(e));
+  });
 }
 
 try {
