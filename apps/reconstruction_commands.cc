@@ -288,6 +288,10 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
   cmd->add_option("--crs", args.options.crs,
                   "CRS of OUT/fused.las: auto (the site's UTM zone) or EPSG:N (a projected CRS)")
       ->capture_default_str();
+  cmd->add_option("--heights", args.options.heights,
+                  "heights of fused.las, dsm.tif and the orthophoto's CRS: ellipsoidal (WGS84) or "
+                  "egm96 (geoid, EPSG:5773)")
+      ->capture_default_str();
   cmd->add_option("--alignment-max-error", args.options.alignment_max_error_m,
                   "georegistration: largest camera-centre error (reference units, metres) an "
                   "inlier may have, and the "

@@ -13,9 +13,9 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/number_parsing.h"
-#include "drone_io/internal/geoid.h"
 #include "drone_io/internal/mission_formats.h"
 #include "drone_io/xml_tree.h"
+#include "scenes/geoid.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {
@@ -262,7 +262,7 @@ GeoMission ParseWpml(const std::string& xml_text, const std::string& source,
         mode = "WGS84";
       }
       if (mode == "EGM96") {
-        height = AmslToEllipsoidal(w.point.latitude_deg, w.point.longitude_deg, height);
+        height = scenes::AmslToEllipsoidal(w.point.latitude_deg, w.point.longitude_deg, height);
         mode = "WGS84";
       }
       if (mode == "relativeToStartPoint") {
@@ -348,8 +348,8 @@ std::string DjiTemplateKml(const GeoMission& m, const ExportOptions& o) {
   int group = 0;
   for (size_t i = 0; i < m.waypoints.size(); ++i) {
     const GeoWaypoint& w = m.waypoints[i];
-    const double amsl = EllipsoidalToAmsl(w.point.latitude_deg, w.point.longitude_deg,
-                                          w.point.ellipsoidal_height_m);
+    const double amsl = scenes::EllipsoidalToAmsl(w.point.latitude_deg, w.point.longitude_deg,
+                                                  w.point.ellipsoidal_height_m);
     out << "      <Placemark>\n"
            "        <Point><coordinates>"
         << Fixed(w.point.longitude_deg, 9) << ',' << Fixed(w.point.latitude_deg, 9)

@@ -9,15 +9,15 @@
 
 #include "base/error.h"
 #include "base/number_parsing.h"
-#include "drone_io/internal/geoid.h"
 #include "drone_io/internal/mission_formats.h"
 #include "drone_io/xml_tree.h"
+#include "scenes/geoid.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {
 
 double Amsl(const scenes::GeodeticPoint& p) {
-  return EllipsoidalToAmsl(p.latitude_deg, p.longitude_deg, p.ellipsoidal_height_m);
+  return scenes::EllipsoidalToAmsl(p.latitude_deg, p.longitude_deg, p.ellipsoidal_height_m);
 }
 
 std::string KmlCoordinate(const scenes::GeodeticPoint& p) {
@@ -223,7 +223,7 @@ GeoMission ReadKml(const std::string& text, const std::string& source) {
   }
   auto to_ellipsoidal = [](scenes::GeodeticPoint& p) {
     p.ellipsoidal_height_m =
-        AmslToEllipsoidal(p.latitude_deg, p.longitude_deg, p.ellipsoidal_height_m);
+        scenes::AmslToEllipsoidal(p.latitude_deg, p.longitude_deg, p.ellipsoidal_height_m);
   };
   if (have_home) to_ellipsoidal(m.home);
   for (GeoWaypoint& w : m.waypoints) to_ellipsoidal(w.point);

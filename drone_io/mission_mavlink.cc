@@ -10,8 +10,8 @@
 
 #include "base/error.h"
 #include "base/number_parsing.h"
-#include "drone_io/internal/geoid.h"
 #include "drone_io/internal/mission_formats.h"
+#include "scenes/geoid.h"
 
 namespace aeroscan::drone_io::internal {
 namespace {
@@ -123,7 +123,8 @@ void ItemsToMission(const std::vector<MavItem>& items, const std::string& source
             break;
           case kFrameGlobal:
           case kFrameGlobalInt:
-            w.point.ellipsoidal_height_m = AmslToEllipsoidal(item.p[4], item.p[5], item.p[6]);
+            w.point.ellipsoidal_height_m =
+                scenes::AmslToEllipsoidal(item.p[4], item.p[5], item.p[6]);
             break;
           case kFrameTerrain:
           case kFrameTerrainInt:
@@ -180,11 +181,12 @@ void ItemsToMission(const std::vector<MavItem>& items, const std::string& source
 }
 
 scenes::GeodeticPoint HomeFromAmsl(double lat, double lon, double amsl) {
-  return {lat, lon, AmslToEllipsoidal(lat, lon, amsl)};
+  return {lat, lon, scenes::AmslToEllipsoidal(lat, lon, amsl)};
 }
 
 double HomeAmsl(const GeoMission& m) {
-  return EllipsoidalToAmsl(m.home.latitude_deg, m.home.longitude_deg, m.home.ellipsoidal_height_m);
+  return scenes::EllipsoidalToAmsl(m.home.latitude_deg, m.home.longitude_deg,
+                                   m.home.ellipsoidal_height_m);
 }
 
 // Rounds for the file: lat/lon 1e-9 deg, metres and degrees 1e-4.

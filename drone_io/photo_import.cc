@@ -10,7 +10,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
-#include "drone_io/internal/geoid.h"
+#include "scenes/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -201,8 +201,9 @@ bool ReadAltitudeAmsl(ImportedPhoto& p, const PhotoImportOptions& options) {
     p.altitude_source = "DJI XMP AbsoluteAltitude (AMSL)";
   } else if (m.relative_altitude_m && options.georeference) {
     const scenes::GeodeticPoint& o = options.georeference->origin();
-    p.altitude_amsl_m = EllipsoidalToAmsl(o.latitude_deg, o.longitude_deg, o.ellipsoidal_height_m) +
-                        *m.relative_altitude_m;
+    p.altitude_amsl_m =
+        scenes::EllipsoidalToAmsl(o.latitude_deg, o.longitude_deg, o.ellipsoidal_height_m) +
+        *m.relative_altitude_m;
     p.altitude_source = "DJI XMP RelativeAltitude above the georeference origin";
   } else {
     p.usable = false;
@@ -245,7 +246,7 @@ void LocatePhoto(ImportedPhoto& p, const PhotoImportOptions& options,
     takeoff_amsl->push_back(p.altitude_amsl_m - *m.relative_altitude_m);
   }
   p.geodetic = {*m.latitude_deg, *m.longitude_deg,
-                AmslToEllipsoidal(*m.latitude_deg, *m.longitude_deg, p.altitude_amsl_m)};
+                scenes::AmslToEllipsoidal(*m.latitude_deg, *m.longitude_deg, p.altitude_amsl_m)};
 }
 
 // Pass 2: photos whose own take-off height disagrees with the flight's.
@@ -282,7 +283,7 @@ void ChooseOrigin(PhotoSet& set, const std::optional<double>& takeoff,
     scenes::GeodeticPoint origin = first->geodetic;
     if (takeoff) {
       origin.ellipsoidal_height_m =
-          AmslToEllipsoidal(origin.latitude_deg, origin.longitude_deg, *takeoff);
+          scenes::AmslToEllipsoidal(origin.latitude_deg, origin.longitude_deg, *takeoff);
       set.origin_source = "under " + first->name + " at the take-off height " + Num(*takeoff, 2) +
                           " m AMSL (median of AbsoluteAltitude − RelativeAltitude)";
     } else {

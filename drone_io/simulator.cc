@@ -14,9 +14,9 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/option_check.h"
-#include "drone_io/internal/geoid.h"
 #include "drone_io/photo_metadata.h"
 #include "scenes/colmap_model.h"
+#include "scenes/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -158,7 +158,7 @@ SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::Fligh
 
     const scenes::GeodeticPoint geo = plan.georeference.ToGeodetic(wp.position);
     const double amsl =
-        EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
+        scenes::EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
     const double heading_deg = scenes::RadToDeg(wp.heading_rad);
     const PhotoMetadata meta = MetadataOf(
         camera, plan, wp, FormatExifTime(t0 + static_cast<std::time_t>(std::lround(elapsed_s))),

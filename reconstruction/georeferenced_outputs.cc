@@ -229,6 +229,7 @@ GeoreferencedSummary WriteGeoreferencedOutputs(const scenes::Mesh& cloud,
   s.convergence_deg = -std::atan2(north.x(), north.y()) * 180.0 / M_PI;
 
   const scenes::GeodeticPoint& o = frame.origin();
+  const Eigen::Vector3d offset = MeshOffsetInCrs(frame, crs);
   const nlohmann::json j = {
       {"schema", "aeroscan.model"},
       {"version", 1},
@@ -236,7 +237,9 @@ GeoreferencedSummary WriteGeoreferencedOutputs(const scenes::Mesh& cloud,
        {{"epsg", s.epsg},
         {"name", s.crs_name},
         {"wkt", crs.wkt()},
-        {"heights", "WGS84 ellipsoidal, metres"}}},
+        {"vertical_epsg",
+         crs.vertical_epsg() ? nlohmann::json(crs.vertical_epsg()) : nlohmann::json(nullptr)},
+        {"heights", crs.heights_text()}}},
       {"enu_frame",
        {{"origin_wgs84",
          {{"latitude_deg", o.latitude_deg},
@@ -261,11 +264,33 @@ GeoreferencedSummary WriteGeoreferencedOutputs(const scenes::Mesh& cloud,
          "the highest fused point per cell, ellipsoidal metres, in the CRS (Cloud-Optimised "
          "GeoTIFF, float32, nodata -9999 where nothing was seen)"},
         {"fused.ply", "the fused cloud in the ENU frame"},
-        {"mesh.ply", "the mesh in the ENU frame"}}},
+        {"mesh.ply", "the mesh in the ENU frame"},
+        {"textured/model.obj",
+         "the textured mesh in the CRS less textured_mesh_offset_in_crs (x easting, y "
+         "northing, z height)"},
+        {"textured/model.glb",
+         "the same in glTF's Y-up axes: (easting, height, -northing) less the offset"},
+        {"textured/preview.glb",
+         "a light textured mesh in the ENU frame (glTF Y-up: x east, y up, -z north), for "
+         "viewers"}}},
+      {"textured_mesh_offset_in_crs", {offset.x(), offset.y(), offset.z()}},
       {"points", s.points}};
   s.model_json_path = (fs::path(output_dir) / "model.json").string();
   WriteFileAtomically(s.model_json_path, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
   return s;
+}
+
+Eigen::Vector3d MeshOffsetInCrs(const scenes::Georeference& frame,
+                                const scenes::ProjectedCrs& crs) {
+  return crs.FromEnu(frame, {Eigen::Vector3d::Zero()})[0].array().round().matrix();
+}
+
+TexturedMesh TexturedMeshInCrs(const TexturedMesh& enu, const scenes::Georeference& frame,
+                               const scenes::ProjectedCrs& crs, const Eigen::Vector3d& offset) {
+  TexturedMesh out = enu;
+  out.mesh.vertices = crs.FromEnu(frame, enu.mesh.vertices);
+  for (Eigen::Vector3d& v : out.mesh.vertices) v -= offset;
+  return out;
 }
 
 }  // namespace aeroscan::reconstruction

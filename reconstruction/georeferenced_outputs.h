@@ -3,7 +3,8 @@
 // 7, RGB, the CRS as WKT), OUT/dsm.tif (the highest fused point per cell, a
 // Cloud-Optimised GeoTIFF written with GDAL, nodata where nothing was seen)
 // and OUT/model.json, which says what frame every output is in and how the
-// local ENU frame of mesh.ply and fused.ply sits in the CRS.
+// local ENU frame of mesh.ply and fused.ply sits in the CRS; the textured
+// mesh (texturing.h) is stored in the CRS less an offset model.json gives.
 #pragma once
 
 #include <Eigen/Core>
@@ -72,6 +73,16 @@ struct OrthophotoSummary {
 OrthophotoSummary WriteOrthophoto(const TexturedMesh& textured, const scenes::Georeference& frame,
                                   const scenes::ProjectedCrs& crs, double gsd_m,
                                   const std::string& path);
+
+// The offset the textured mesh is stored relative to in the CRS (so float32
+// vertices keep millimetres): the ENU origin's CRS coordinates, rounded to
+// whole metres. model.json states it.
+Eigen::Vector3d MeshOffsetInCrs(const scenes::Georeference& frame, const scenes::ProjectedCrs& crs);
+
+// The textured mesh with its vertices moved from the ENU frame into the CRS,
+// less `offset` (easting, northing, height); texture coordinates unchanged.
+TexturedMesh TexturedMeshInCrs(const TexturedMesh& enu, const scenes::Georeference& frame,
+                               const scenes::ProjectedCrs& crs, const Eigen::Vector3d& offset);
 
 // The DSM cell for a ground sampling distance: 2 x gsd rounded up to 1, 2,
 // 2.5 or 5 x 10^k.

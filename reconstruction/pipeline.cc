@@ -209,6 +209,7 @@ void ReconstructOptions::Check() const {
   }
   check.Require(alignment_max_error_m > 0, "alignment_max_error_m", alignment_max_error_m,
                 "must be > 0");
+  scenes::ParseHeights(heights);
   check.Require(preview_faces == 0 || preview_faces >= 4, "preview_faces", preview_faces,
                 "must be 0 (no preview) or at least 4");
   check.Require(preview_atlas_pixels >= 65536, "preview_atlas_pixels", preview_atlas_pixels,
@@ -506,8 +507,18 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
   TexturingSummary s;
   const TexturedMesh textured = TextureMesh(mesh, views, texturing, &s);
   const fs::path dir = out / "textured";
-  WriteTexturedObj(textured, dir.string(), "model");
-  WriteTexturedGlb(textured, (dir / "model.glb").string());
+  if (crs && options.georeference) {
+    // Users' tools place the model by the CRS; model.json gives the offset.
+    const Eigen::Vector3d offset = MeshOffsetInCrs(*options.georeference, *crs);
+    const TexturedMesh in_crs = TexturedMeshInCrs(textured, *options.georeference, *crs, offset);
+    WriteTexturedObj(in_crs, dir.string(), "model");
+    WriteTexturedGlb(in_crs, (dir / "model.glb").string(), 0,
+                     fmt::format("{} less ({:.0f}, {:.0f}, {:.0f})", crs->name(), offset.x(),
+                                 offset.y(), offset.z()));
+  } else {
+    WriteTexturedObj(textured, dir.string(), "model");
+    WriteTexturedGlb(textured, (dir / "model.glb").string());
+  }
   summary->textured_obj_path = (dir / "model.obj").string();
   summary->textured_glb_path = (dir / "model.glb").string();
   summary->texturing = s;
@@ -554,7 +565,8 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
   }
   // A CRS PROJ does not know is refused before any work.
   std::optional<scenes::ProjectedCrs> crs;
-  if (options.georeference) crs.emplace(options.crs, options.georeference->origin());
+  if (options.georeference)
+    crs.emplace(options.crs, options.georeference->origin(), scenes::ParseHeights(options.heights));
   ReconstructionSummary summary;
   summary.photos = static_cast<int>(photos.size());
   std::string stage = "photos";

@@ -68,6 +68,8 @@ struct ReconstructOptions {
   // (georeferenced_outputs.h).
   std::optional<scenes::Georeference> georeference;
   std::string crs = "auto";  // "auto": the site's UTM zone; or "EPSG:N"
+  // Heights of the georeferenced outputs: "ellipsoidal" (WGS84) or "egm96".
+  std::string heights = "ellipsoidal";
   // Also write OUT/textured/model.obj and model.glb (texturing.h); `coarse`
   // turns it off.
   bool texture = true;

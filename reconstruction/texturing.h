@@ -85,11 +85,14 @@ TexturedMesh TextureMesh(const scenes::Mesh& mesh, const std::vector<TextureView
 // OUT_DIR/STEM.obj, STEM.mtl and STEM_atlas_K.png (one material per page),
 // and a glTF 2.0 binary with the pages embedded as PNG, or as JPEG of
 // `jpeg_quality` (1-100) when it is > 0 (through tinygltf). The glTF is Y-up
-// as the format asks: (x, y, z) ENU becomes (x, z, −y). Each file is written
+// as the format asks: (x, y, z) becomes (x, z, −y). Each file is written
 // atomically.
 void WriteTexturedObj(const TexturedMesh& textured, const std::string& out_dir,
                       const std::string& stem);
-void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int jpeg_quality = 0);
+// `frame` names the vertices' frame in the glTF's node name and asset
+// extras ("local ENU", or a CRS and the offset its coordinates are less).
+void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int jpeg_quality = 0,
+                      const std::string& frame = "local ENU");
 
 // A light version for viewers that download the model: `mesh` simplified to
 // at most `max_faces` faces (edge collapse, meshing.h), textured again from

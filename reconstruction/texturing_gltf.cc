@@ -48,7 +48,8 @@ int AddAccessor(tinygltf::Model& model, int view, int component, int type, size_
 
 }  // namespace
 
-void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int jpeg_quality) {
+void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int jpeg_quality,
+                      const std::string& frame) {
   if (jpeg_quality > 100)
     throw BadInputError("glTF: jpeg_quality = " + std::to_string(jpeg_quality) +
                         ", must be <= 100");
@@ -74,6 +75,7 @@ void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "aeroscan";
+  model.asset.extras = tinygltf::Value(tinygltf::Value::Object{{"frame", tinygltf::Value(frame)}});
   model.buffers.emplace_back();
   const int position_accessor = AddAccessor(
       model, AddView(model, positions.data(), positions.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
@@ -122,7 +124,7 @@ void WriteTexturedGlb(const TexturedMesh& textured, const std::string& path, int
   model.meshes.push_back(gltf_mesh);
   tinygltf::Node node;
   node.mesh = 0;
-  node.name = "aeroscan model (local ENU, Y up)";
+  node.name = "aeroscan model (" + frame + ", Y up)";
   model.nodes.push_back(node);
   tinygltf::Scene scene;
   scene.nodes.push_back(0);

@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "base/error.h"
-#include "drone_io/internal/geoid.h"
 #include "drone_io/photo_import.h"
 #include "drone_io/simulator.h"
+#include "scenes/geoid.h"
 #include "tests/test_support.h"
 
 namespace aeroscan::drone_io {

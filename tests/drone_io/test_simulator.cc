@@ -3,10 +3,10 @@
 #include <filesystem>
 
 #include "base/error.h"
-#include "drone_io/internal/geoid.h"
 #include "drone_io/photo_metadata.h"
 #include "drone_io/simulator.h"
 #include "scenes/colmap_model.h"
+#include "scenes/geoid.h"
 
 namespace aeroscan::drone_io {
 namespace {
@@ -63,7 +63,7 @@ TEST_F(SimulatorTest, WritesOnePhotoPerCaptureWithTrueMetadata) {
     const PhotoMetadata meta = ReadPhotoMetadata(photo.string());
     const scenes::GeodeticPoint geo = plan_.georeference.ToGeodetic(wp.position);
     const double amsl =
-        EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
+        scenes::EllipsoidalToAmsl(geo.latitude_deg, geo.longitude_deg, geo.ellipsoidal_height_m);
     EXPECT_NEAR(*meta.latitude_deg, geo.latitude_deg, 1e-7);
     EXPECT_NEAR(*meta.longitude_deg, geo.longitude_deg, 1e-7);
     EXPECT_NEAR(*meta.gps_altitude_m, amsl, 0.01);

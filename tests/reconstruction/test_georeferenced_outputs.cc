@@ -73,5 +73,39 @@ TEST(Dsm, TheGeoTiffsGeotransformMapsAnEnuPointToItsPixel) {
   EXPECT_LT(model["enu_frame"]["meridian_convergence_deg"].get<double>(), 0);  // west of 9° E
 }
 
+// --heights egm96: the LAS and the DSM hold heights above the geoid (the
+// ellipsoidal ones less its undulation there, about 48 m at the default
+// site), and both files and model.json say so.
+TEST(Dsm, Egm96HeightsAreWrittenAndNamedInEveryFile) {
+  testing::TempDir dir;
+  const scenes::Georeference frame(scenes::Georeference::DefaultOrigin());
+  const scenes::ProjectedCrs ellipsoidal("auto", frame.origin());
+  const scenes::ProjectedCrs crs("auto", frame.origin(), scenes::Heights::kEgm96);
+  scenes::Mesh cloud;
+  for (double x = -10; x <= 10; x += 0.5)
+    for (double y = -10; y <= 10; y += 0.5) cloud.vertices.emplace_back(x, y, 4.0);
+  const GeoreferencedSummary s = WriteGeoreferencedOutputs(cloud, frame, crs, 0.5, dir.path());
+  const double undulation =
+      ellipsoidal.FromGeodetic(frame.origin()).z() - crs.FromGeodetic(frame.origin()).z();
+  EXPECT_GT(undulation, 30);  // the geoid grid was used, not a zero shift
+  const scenes::LasCloud las = scenes::ReadLas(s.las_path);
+  EXPECT_EQ(las.wkt, crs.wkt());
+  EXPECT_NEAR(las.points[0].z(), frame.origin().ellipsoidal_height_m + 4 - undulation, 0.01);
+  GDALAllRegister();
+  GDALDatasetH ds = GDALOpen(s.dsm_path.c_str(), GA_ReadOnly);
+  ASSERT_NE(ds, nullptr);
+  float h = 0;
+  ASSERT_EQ(
+      GDALRasterIO(GDALGetRasterBand(ds, 1), GF_Read, 5, 5, 1, 1, &h, 1, 1, GDT_Float32, 0, 0),
+      CE_None);
+  EXPECT_NEAR(h, frame.origin().ellipsoidal_height_m + 4 - undulation, 0.05);
+  const std::string wkt = GDALGetProjectionRef(ds);
+  EXPECT_NE(wkt.find("EGM96"), std::string::npos) << wkt;
+  GDALClose(ds);
+  const auto model = nlohmann::json::parse(testing::ReadAll(dir.path() / "model.json"));
+  EXPECT_EQ(model["crs"]["vertical_epsg"], 5773);
+  EXPECT_NE(model["crs"]["heights"].get<std::string>().find("EGM96"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace aeroscan::reconstruction

@@ -158,9 +158,35 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   EXPECT_EQ(model["crs"]["epsg"].get<int>(), 32632);
   CheckDsmWithGdal(dir, model, crs, frame, scenes::ReadMesh(dir.File("tower.ply")));
   CheckOrthophotoWithGdal(dir, las);
-  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "model.obj"));
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "model.glb"));
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "textured" / "preview.glb"));
+  // model.obj is in the CRS less model.json's offset: its extent, offset
+  // back, is the fused cloud's in fused.las.
+  const auto offset = model["textured_mesh_offset_in_crs"];
+  ASSERT_EQ(offset.size(), 3u);
+  Eigen::Vector3d obj_lo = Eigen::Vector3d::Constant(1e300), obj_hi = -obj_lo;
+  Eigen::Vector3d las_lo = obj_lo, las_hi = obj_hi;
+  std::istringstream obj(testing::ReadAll(dir.path() / "rec" / "textured" / "model.obj"));
+  for (std::string line; std::getline(obj, line);) {
+    if (line.rfind("v ", 0) != 0) continue;
+    std::istringstream v(line.substr(2));
+    Eigen::Vector3d p;
+    v >> p.x() >> p.y() >> p.z();
+    p += Eigen::Vector3d(offset[0].get<double>(), offset[1].get<double>(), offset[2].get<double>());
+    obj_lo = obj_lo.cwiseMin(p);
+    obj_hi = obj_hi.cwiseMax(p);
+  }
+  for (const Eigen::Vector3d& p : las.points) {
+    las_lo = las_lo.cwiseMin(p);
+    las_hi = las_hi.cwiseMax(p);
+  }
+  EXPECT_LT((obj_lo - las_lo).cwiseAbs().maxCoeff(), 3.0)
+      << obj_lo.transpose() << " vs " << las_lo.transpose();
+  EXPECT_LT((obj_hi - las_hi).cwiseAbs().maxCoeff(), 3.0)
+      << obj_hi.transpose() << " vs " << las_hi.transpose();
+  EXPECT_GT(obj_lo.x(), 1e5);  // easting, not the ENU frame's metres
+  const std::string glb = testing::ReadAll(dir.path() / "rec" / "textured" / "model.glb");
+  EXPECT_NE(glb.find("UTM zone 32N less"), std::string::npos);
   run("evaluate --gt tower.ply --model rec/mesh.ply --views flight/true/sparse --tau 0.1,0.3 -o "
       "eval.json");
   const auto eval = nlohmann::json::parse(testing::ReadAll(dir.path() / "eval.json"));

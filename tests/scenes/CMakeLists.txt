@@ -11,6 +11,7 @@ aeroscan_add_test(scenes synthetic_scene SOURCES test_synthetic_scene.cc LIBS ${
 aeroscan_add_test(scenes free_space SOURCES test_free_space.cc LIBS ${libs})
 aeroscan_add_test(scenes mesh_distance SOURCES test_mesh_distance.cc LIBS ${libs})
 aeroscan_add_test(scenes las_io SOURCES test_las_io.cc LIBS ${libs})
+aeroscan_add_test(scenes geoid SOURCES test_geoid.cc LIBS ${libs})
 aeroscan_add_test(scenes projected_crs SOURCES test_projected_crs.cc LIBS ${libs} ${GeographicLib_LIBRARIES})
 target_include_directories(test_scenes_projected_crs PRIVATE ${GeographicLib_INCLUDE_DIRS})
 # fused.las read back by copc.js under node (an independent LAS reader).

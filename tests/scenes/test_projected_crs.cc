@@ -1,9 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <GeographicLib/UTMUPS.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <thread>
 
 #include "base/error.h"
 #include "scenes/projected_crs.h"
+#include "tests/test_support.h"
 
 namespace aeroscan::scenes {
 namespace {
@@ -68,6 +72,54 @@ TEST(ProjectedCrs, RefusesUnknownAndGeographicCodes) {
   EXPECT_THROW(ProjectedCrs("UTM32", site), BadInputError);
   EXPECT_THROW(ProjectedCrs("EPSG:32a", site), BadInputError);
   EXPECT_EQ(ProjectedCrs("EPSG:3003", site).epsg(), 3003);  // Monte Mario / Italy zone 1
+}
+
+// EGM96 heights: the geoid lies about 48 m above the ellipsoid at Turin
+// (48.03 m in egm96_15.gtx, as cs2cs EPSG:4979 EPSG:32632+5773 gives it), so
+// a point's EGM96 height is that much lower; the way back restores the
+// ellipsoidal height, and the WKT names both CRSs.
+TEST(ProjectedCrs, Egm96HeightsAreTheEllipsoidalOnesLessTheGeoid) {
+  const GeodeticPoint site{45.07, 7.68, 300};
+  const ProjectedCrs ellipsoidal("auto", site);
+  const ProjectedCrs geoid("auto", site, Heights::kEgm96);
+  EXPECT_EQ(geoid.epsg(), 32632);
+  EXPECT_EQ(geoid.vertical_epsg(), 5773);
+  EXPECT_EQ(ellipsoidal.vertical_epsg(), 0);
+  EXPECT_NE(geoid.wkt().find("COMPD_CS"), std::string::npos) << geoid.wkt();
+  EXPECT_NE(geoid.wkt().find("EGM96"), std::string::npos) << geoid.wkt();
+  EXPECT_EQ(ellipsoidal.wkt().find("COMPD_CS"), std::string::npos);
+  const Eigen::Vector3d e = ellipsoidal.FromGeodetic(site), g = geoid.FromGeodetic(site);
+  EXPECT_NEAR((e - g).head<2>().norm(), 0, 1e-6);
+  EXPECT_NEAR(e.z() - g.z(), 48.03, 0.1);
+  const GeodeticPoint back = geoid.ToGeodetic(g);
+  EXPECT_NEAR(back.ellipsoidal_height_m, 300, 1e-3);
+  EXPECT_NEAR(back.latitude_deg, site.latitude_deg, 1e-9);
+  EXPECT_EQ(ParseHeights("egm96"), Heights::kEgm96);
+  EXPECT_EQ(ParseHeights("ellipsoidal"), Heights::kEllipsoidal);
+  EXPECT_THROW(ParseHeights("msl"), BadInputError);
+}
+
+// Without the geoid grid, EGM96 heights are refused before any work.
+TEST(ProjectedCrs, Egm96WithoutTheGeoidGridIsRefused) {
+  testing::TempDir tmp;
+  std::filesystem::copy_file("/usr/share/proj/proj.db", tmp.path() / "proj.db");
+  const char* saved = std::getenv("PROJ_DATA");
+  const std::string old = saved ? saved : "";
+  ::setenv("PROJ_DATA", tmp.path().c_str(), 1);
+  const GeodeticPoint site{45.07, 7.68, 300};
+  // A new thread: the geoid keeps one PROJ context per thread, and this
+  // one's may already have read the grid.
+  std::string message;
+  std::thread([&] {
+    message = testing::ErrorMessage([&] { ProjectedCrs("auto", site, Heights::kEgm96); });
+  }).join();
+  EXPECT_NE(message.find("no EGM96 geoid grid"), std::string::npos) << message;
+  EXPECT_NO_THROW(ProjectedCrs("auto", site));  // ellipsoidal heights need no grid
+  if (saved) {
+    ::setenv("PROJ_DATA", old.c_str(), 1);
+  } else {
+    ::unsetenv("PROJ_DATA");
+  }
 }
 
 }  // namespace

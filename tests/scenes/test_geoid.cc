@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "base/error.h"
-#include "drone_io/internal/geoid.h"
+#include "scenes/geoid.h"
 
-namespace aeroscan::drone_io {
+namespace aeroscan::scenes {
 namespace {
 
 // Reference values from PROJ's own command line on the same grid:
@@ -84,4 +84,4 @@ TEST(Geoid, RefusesToRunWithoutTheGrid) {
 }
 
 }  // namespace
-}  // namespace aeroscan::drone_io
+}  // namespace aeroscan::scenes

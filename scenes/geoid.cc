@@ -1,4 +1,4 @@
-#include "drone_io/internal/geoid.h"
+#include "scenes/geoid.h"
 
 #include <proj.h>
 
@@ -8,7 +8,7 @@
 
 #include "base/error.h"
 
-namespace aeroscan::drone_io {
+namespace aeroscan::scenes {
 namespace {
 
 constexpr char kGrid[] = "egm96_15.gtx";
@@ -86,4 +86,4 @@ double GeoidUndulationM(double latitude_deg, double longitude_deg) {
   return transform->Undulation(latitude_deg, longitude_deg);
 }
 
-}  // namespace aeroscan::drone_io
+}  // namespace aeroscan::scenes

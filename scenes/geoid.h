@@ -1,9 +1,10 @@
-// Ellipsoidal ↔ AMSL heights through PROJ and the EGM96 grid of proj-data.
+// Ellipsoidal ↔ AMSL (EGM96) heights through PROJ and the EGM96 grid of
+// proj-data, for mission files, photo metadata and projected outputs alike.
 // Refuses to run on PROJ's do-nothing fallback (geoid undulation 0), which
 // PROJ 9 silently picks when the grid file is missing.
 #pragma once
 
-namespace aeroscan::drone_io {
+namespace aeroscan::scenes {
 
 // Geoid undulation N (metres) at a WGS84 position: AMSL = ellipsoidal − N.
 // Throws Error naming the missing grid (install proj-data) when EGM96 is
@@ -17,4 +18,4 @@ inline double AmslToEllipsoidal(double lat, double lon, double h_amsl) {
   return h_amsl + GeoidUndulationM(lat, lon);
 }
 
-}  // namespace aeroscan::drone_io
+}  // namespace aeroscan::scenes
