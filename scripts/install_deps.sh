@@ -17,7 +17,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   colmap libimage-exiftool-perl
   gdal-bin libgdal-dev python3-jsonschema clang clang-format libclang-rt-14-dev libsqlite3-dev qemu-user
-  chromium
+  chromium blender
 )
 # npm (with Debian's nodejs) only where no npm is installed at all: a node
 # from elsewhere is kept as it is.

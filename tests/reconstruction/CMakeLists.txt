@@ -23,5 +23,11 @@ aeroscan_add_test(reconstruction georeferenced_outputs SOURCES test_georeference
                   LIBS aeroscan_reconstruction GDAL::GDAL nlohmann_json::nlohmann_json)
 aeroscan_add_test(reconstruction texturing SOURCES test_texturing.cc LIBS aeroscan_reconstruction
                   opencv_core opencv_imgproc opencv_imgcodecs)
+aeroscan_add_test(reconstruction blender_client SOURCES test_blender_client.cc
+                  LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs TIMEOUT 900
+                  LABELS client integration)
+target_compile_definitions(test_reconstruction_blender_client
+                           PRIVATE AEROSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(test_reconstruction_blender_client aeroscan)
 aeroscan_add_test(reconstruction texture_cli SOURCES test_texture_cli.cc TIMEOUT 900 LABELS integration)
 add_dependencies(test_reconstruction_texture_cli aeroscan)
