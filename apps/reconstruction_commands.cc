@@ -514,18 +514,19 @@ struct TextureArgs {
   reconstruction::TexturingOptions options;
 };
 
-// The textured mesh seen from `count` evenly spaced photos, against each;
-// prints each and returns the mean PSNR (dB) over those it covers.
-double PrintPsnr(const reconstruction::TexturedMesh& textured,
-                 const std::vector<reconstruction::TextureView>& views, int count,
-                 const char* what) {
+// A surface seen from `count` evenly spaced photos, against each (`psnr`
+// renders one view); prints each and returns the mean PSNR (dB) over those
+// it covers.
+template <typename Psnr>
+double PrintPsnr(const std::vector<reconstruction::TextureView>& views, int count, const char* what,
+                 Psnr psnr_of) {
   double sum = 0;
   int n = 0;
   count = std::min<int>(count, static_cast<int>(views.size()));
   for (int k = 0; k < count; ++k) {
     const auto& view = views[static_cast<size_t>(k) * views.size() / count];
     long covered = 0;
-    const double psnr = reconstruction::TexturePsnr(textured, view, 2, &covered);
+    const double psnr = psnr_of(view, &covered);
     std::printf("  %s, %s: PSNR %.2f dB over %ld pixels\n", what,
                 std::filesystem::path(view.image_path).filename().c_str(), psnr, covered);
     if (covered > 0) {
@@ -554,7 +555,20 @@ void RunTexture(const TextureArgs& a) {
       "%s/model.obj, model.mtl, %d atlas page(s), model.glb: %ld faces from %d photos in %d "
       "charts; %ld faces seen by no photo (%.1f s)\n",
       a.output.c_str(), s.pages, s.faces, s.views, s.charts, s.faces_without_view, s.seconds);
-  if (a.psnr_views > 0) PrintPsnr(textured, views, a.psnr_views, "model.glb");
+  auto texture_psnr = [](const reconstruction::TexturedMesh& t) {
+    return [&t](const reconstruction::TextureView& view, long* covered) {
+      return reconstruction::TexturePsnr(t, view, 2, covered);
+    };
+  };
+  if (a.psnr_views > 0) {
+    PrintPsnr(views, a.psnr_views, "model.glb", texture_psnr(textured));
+    // The texture-less alternative beside it: the mesh's own vertex colours.
+    if (mesh.HasColors())
+      PrintPsnr(views, a.psnr_views, "vertex colours",
+                [&](const reconstruction::TextureView& view, long* covered) {
+                  return reconstruction::VertexColorPsnr(mesh, view, 2, covered);
+                });
+  }
   if (a.preview_faces > 0) {
     const reconstruction::TexturedMesh preview =
         reconstruction::TexturePreview(mesh, views, a.options, a.preview_faces,
@@ -563,7 +577,7 @@ void RunTexture(const TextureArgs& a) {
     reconstruction::WriteTexturedGlb(preview, path, /*jpeg_quality=*/85);
     std::printf("%s: %zu faces, %.1f MB\n", path.c_str(), preview.mesh.triangles.size(),
                 std::filesystem::file_size(path) / 1e6);
-    if (a.psnr_views > 0) PrintPsnr(preview, views, a.psnr_views, "preview.glb");
+    if (a.psnr_views > 0) PrintPsnr(views, a.psnr_views, "preview.glb", texture_psnr(preview));
   }
 }
 

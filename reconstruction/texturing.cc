@@ -581,9 +581,15 @@ Eigen::Vector3d TexelAt(const TexturedMesh& textured, int f, float u, float v) {
   return SampleBgr(textured.pages[textured.face_page[f]], uv);
 }
 
-double TexturePsnr(const TexturedMesh& textured, const TextureView& view, int step, long* covered) {
+namespace {
+
+// The mesh seen from a view through Embree, each covered pixel's colour
+// (BGR, 0-255, from `colour(face, u, v)`) against the photo's: PSNR in dB.
+template <typename Colour>
+double SurfacePsnr(const scenes::Mesh& mesh, const TextureView& view, int step, long* covered,
+                   Colour colour) {
   const cv::Mat photo = ReadPhoto(view);
-  const scenes::RayCaster caster(textured.mesh);
+  const scenes::RayCaster caster(mesh);
   const Eigen::Vector3d eye = view.pose.Center();
   double squared = 0;
   long n = 0;
@@ -596,15 +602,32 @@ double TexturePsnr(const TexturedMesh& textured, const TextureView& view, int st
           (view.pose.R.transpose() * view.camera.Unproject(pixel)).normalized().cast<float>();
       const scenes::Hit hit = caster.Intersect(ray);
       if (!hit.hit()) continue;
-      const Eigen::Vector3d texel = TexelAt(textured, hit.triangle, hit.u, hit.v);
+      const Eigen::Vector3d c = colour(hit.triangle, hit.u, hit.v);
       const cv::Vec3b p = photo.at<cv::Vec3b>(y, x);
-      squared += (texel - Eigen::Vector3d(p[0], p[1], p[2])).squaredNorm() / 3;
+      squared += (c - Eigen::Vector3d(p[0], p[1], p[2])).squaredNorm() / 3;
       ++n;
     }
   if (covered) *covered = n;
   if (n == 0) return 0;
   const double mse = squared / n;
   return mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : 99;
+}
+
+}  // namespace
+
+double TexturePsnr(const TexturedMesh& textured, const TextureView& view, int step, long* covered) {
+  return SurfacePsnr(textured.mesh, view, step, covered,
+                     [&](int face, float u, float v) { return TexelAt(textured, face, u, v); });
+}
+
+double VertexColorPsnr(const scenes::Mesh& mesh, const TextureView& view, int step, long* covered) {
+  if (!mesh.HasColors()) throw BadInputError("VertexColorPsnr: the mesh has no vertex colours");
+  return SurfacePsnr(mesh, view, step, covered, [&](int face, float u, float v) {
+    const Eigen::Vector3i& t = mesh.triangles[face];
+    const Eigen::Vector3f rgb = (1 - u - v) * mesh.vertex_colors[t[0]] +
+                                u * mesh.vertex_colors[t[1]] + v * mesh.vertex_colors[t[2]];
+    return Eigen::Vector3d(255.0 * rgb.z(), 255.0 * rgb.y(), 255.0 * rgb.x());  // BGR
+  });
 }
 
 }  // namespace aeroscan::reconstruction

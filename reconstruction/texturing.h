@@ -118,5 +118,10 @@ Eigen::Vector3d TexelAt(const TexturedMesh& textured, int face, float u, float v
 // returned (8-bit RGB, dB); `covered` gets their number.
 double TexturePsnr(const TexturedMesh& textured, const TextureView& view, int step = 2,
                    long* covered = nullptr);
+// The same for the mesh's own per-vertex colours (linearly interpolated
+// across each face), the texture-less alternative; BadInputError when the
+// mesh has none.
+double VertexColorPsnr(const scenes::Mesh& mesh, const TextureView& view, int step = 2,
+                       long* covered = nullptr);
 
 }  // namespace aeroscan::reconstruction
