@@ -1,10 +1,12 @@
 // Helpers shared by the test suites: a fresh folder per test, the shared
-// data location, and error-message capture.
+// data location, error-message capture, and a command's output.
 #pragma once
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -41,6 +43,20 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// Runs a shell command and returns its stdout ("" when it could not run);
+// `status` gets its exit status (-1 when it did not exit).
+inline std::string Capture(const std::string& command, int* status = nullptr) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int rc = pclose(pipe);
+  if (status) *status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return out;
+}
 
 // The shared real data (AEROSCAN_DATA_DIR, set by CTest).
 inline std::filesystem::path DataDir() {

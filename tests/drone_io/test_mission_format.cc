@@ -27,17 +27,7 @@ std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
-std::string Capture(const std::string& command, int* status = nullptr) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int rc = pclose(pipe);
-  if (status) *status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  return out;
-}
+using aeroscan::testing::Capture;
 
 double AngleDiffDeg(double a_rad, double b_rad) {
   double d = std::fmod(std::abs(scenes::RadToDeg(a_rad - b_rad)), 360.0);

@@ -23,17 +23,7 @@ using aeroscan::testing::DataDir;
 
 fs::path DjiPhoto() { return DataDir() / "drone/turin_nadir/DJI_0010.JPG"; }
 
-// Runs a command and returns its stdout ("" when it could not run).
-std::string Capture(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) out.append(buf, n);
-  pclose(pipe);
-  return out;
-}
+using aeroscan::testing::Capture;
 
 PhotoMetadata FullMetadata() {
   PhotoMetadata m;

@@ -20,23 +20,14 @@
 namespace aeroscan {
 namespace {
 
-std::string RunCommand(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-  pclose(pipe);
-  return out;
-}
+using aeroscan::testing::Capture;
 
 // What Blender found in `file`: faces, materials and images.
 nlohmann::json BlenderImport(const std::filesystem::path& file) {
   const std::string out =
-      RunCommand("timeout 300 blender -b --factory-startup --python '" AEROSCAN_TEST_SOURCE_DIR
-                 "/blender_import.py' -- '" +
-                 file.string() + "' 2>&1");
+      Capture("timeout 300 blender -b --factory-startup --python '" AEROSCAN_TEST_SOURCE_DIR
+              "/blender_import.py' -- '" +
+              file.string() + "' 2>&1");
   std::smatch m;
   if (!std::regex_search(out, m, std::regex("AEROSCAN_IMPORT (\\{.*\\})"))) {
     ADD_FAILURE() << "Blender did not import " << file << ":\n" << out;

@@ -29,16 +29,7 @@ testing::CommandResult RunOk(const testing::TempDir& dir, const std::string& arg
   return r;
 }
 
-std::string Capture(const std::string& command) {
-  std::string out;
-  if (FILE* pipe = popen(command.c_str(), "r")) {
-    char buffer[4096];
-    size_t n;
-    while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-    pclose(pipe);
-  }
-  return out;
-}
+using aeroscan::testing::Capture;
 
 // dsm.tif as GDAL's own tools read it: the CRS, a north-up pixel of the
 // stated cell, and at five surveyed points of the true scene (flat within

@@ -17,16 +17,7 @@
 namespace aeroscan::scenes {
 namespace {
 
-std::string RunCommand(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-  pclose(pipe);
-  return out;
-}
+using aeroscan::testing::Capture;
 
 TEST(LasClient, CopcJsReadsTheCountBoundsCrsPointsAndColours) {
   const std::string web = AEROSCAN_WEB_DIR;
@@ -46,7 +37,7 @@ TEST(LasClient, CopcJsReadsTheCountBoundsCrsPointsAndColours) {
   LasHeader ours;
   ReadLas(path, &ours);
 
-  const std::string out = RunCommand("node " + web + "/tools/las_info.mjs " + path + " 3 2>&1");
+  const std::string out = Capture("node " + web + "/tools/las_info.mjs " + path + " 3 2>&1");
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out)) << out;
   EXPECT_EQ(j["version"], "1.4");
