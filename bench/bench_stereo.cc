@@ -13,13 +13,15 @@
 // options above; "ours-acc" is the accuracy preset SgmOptions::Accurate(),
 // unchanged by them (--no-accurate skips it). --skip-hh skips OpenCV's slow
 // MODE_HH while iterating. --prior adds SGM-P runs with the ground truth's
-// disparity gradient as the prior (the best a prior can be). --big adds a synthetic 4000x3000 pair
-// with 256 disparities (ours only) to measure peak memory at that size.
+// disparity gradient as the prior (the best a prior can be). "oracle" is
+// the best of the k scanline proposals per pixel (SGM-Forest's bound). --big adds a synthetic
+// 4000x3000 pair with 256 disparities (ours only) to measure peak memory at that size.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -289,6 +291,44 @@ Outcome RunOurs(const Pair& p, const aeroscan::stereo::SgmOptions& base, int rep
   });
 }
 
+// The best of the k scanline proposals (ComputeDisparityWithProposals):
+// per pixel the path winner closest to the ground truth, dense, no
+// post-filter; what a perfect fusion of the proposals would reach. Its time
+// is that of computing the proposals (both runs over the paths).
+Outcome RunOracle(const Pair& p, const aeroscan::stereo::SgmOptions& base, int reps) {
+  return InChild([&] {
+    aeroscan::stereo::SgmOptions o = base;
+    o.num_disparities = p.ndisp;
+    const Image l = FromMat(p.left), r = FromMat(p.right);
+    FloatImage oracle(l.width, l.height, NAN);
+    double best = INFINITY;
+    for (int k = 0; k < reps; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      aeroscan::stereo::ComputeDisparityWithProposals(
+          l, r, o, [&](const aeroscan::stereo::ScanlineProposalRow& row) {
+            for (int x = 0; x < row.width; ++x) {
+              const float g = p.gt.at(x, row.y);
+              float pick = NAN;
+              for (int i = 0; i < row.num_paths; ++i) {
+                const float d =
+                    static_cast<float>(row.min_disparity + row.winners[x * row.num_paths + i]);
+                if (std::isnan(pick) || (std::isfinite(g) && std::abs(d - g) < std::abs(pick - g)))
+                  pick = d;
+              }
+              oracle.at(x, row.y) = pick;
+            }
+          });
+      best = std::min(best,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    Outcome out;
+    Score(p, oracle, &out);
+    out.seconds = best;
+    out.mdes = static_cast<double>(p.left.cols) * p.left.rows * p.ndisp / best / 1e6;
+    return out;
+  });
+}
+
 using aeroscan::stereo::SgmOptions;
 
 struct BenchArgs {
@@ -421,6 +461,7 @@ std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
   const Outcome w3 = RunOpenCv(p, cv::StereoSGBM::MODE_SGBM_3WAY, threads, reps);
   const Outcome us = RunOurs(p, args.ours, reps);
   const Outcome us_acc = accurate ? RunOurs(p, acc, reps) : Outcome();
+  const Outcome oracle = RunOracle(p, args.ours, reps);
   const aeroscan::stereo::DisparityGradientPrior truth =
       with_prior ? TruePrior(p) : aeroscan::stereo::DisparityGradientPrior();
   const Outcome us_gtp = with_prior ? RunOurs(p, args.ours, reps, &truth) : Outcome();
@@ -441,6 +482,7 @@ std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
   row("OpenCV-3W", w3);
   row("ours", us);
   if (accurate) row("ours-acc", us_acc);
+  row("oracle", oracle);
   if (with_prior) row("ours-gtp", us_gtp);
   if (with_prior && accurate) row("acc-gtp", acc_gtp);
   std::printf("%-13s %-10s %7.2f %7.2f %7s %7s %9.2f   (peak base %.1f MB)\n", p.name.c_str(),

@@ -849,7 +849,7 @@ void AggregateRowAvx512(const AggregateRowArgs& a) {
     for (int k = 0; k < a.num_directions; ++k) {
       if (a.directions[k].ry == 0) ++horizontal;
     }
-    if (horizontal > 1 || !NarrowFastAvx512(a.stride)) {
+    if (horizontal > 1 || !NarrowFastAvx512(a.stride) || a.keep_horizontal) {
       AggregateRowLoop<Avx512Step>(a);
       return;
     }
@@ -878,7 +878,7 @@ void AggregateRowAvx512(const AggregateRowArgs& a) {
     if (a.directions[k].prior_step != nullptr) fixed = false;
     if (a.directions[k].ry == 0) ++horizontal;
   }
-  if (!fixed || horizontal > 1) {
+  if (!fixed || horizontal > 1 || a.keep_horizontal) {
     AggregateRowLoop<Avx512Step>(a);
     return;
   }

@@ -244,6 +244,7 @@ namespace internal {
 struct SweepGroup {
   bool forward = true;
   std::vector<Direction> dirs;
+  std::vector<int> path_index;  // each direction's index among ScanlinePathDirections
   std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint16_t>>>> rows, mins;
   std::vector<std::vector<std::unique_ptr<AlignedBuffer<std::uint8_t>>>> rows8;
   std::vector<std::vector<float>> prior_step;
@@ -265,6 +266,10 @@ struct SgmWorkspace {
   std::vector<int> groups_key;       // what the groups were made for
   FloatImage raw;                    // finished rows before the median
   std::vector<int> right_disparity;  // right view's winners, for HoleFilling::kOcclusionAware
+  // Scanline proposals: every path's winner per pixel, and the k² costs a
+  // pixel where they do not fit into the sum's volume.
+  std::vector<std::int16_t> winners;
+  std::vector<std::uint16_t> proposal_costs;
   SpeckleScratch speckle;
 };
 }  // namespace internal
@@ -354,7 +359,7 @@ class SgmRun {
  public:
   SgmRun(const Image& left, const Image& right, const SgmOptions& o,
          const DisparityGradientPrior* prior, float slant, internal::SgmWorkspace* ws,
-         FloatImage* energy)
+         FloatImage* energy, const ScanlineProposalSink* sink = nullptr)
       : left_(left),
         right_(right),
         o_(o),
@@ -362,6 +367,7 @@ class SgmRun {
         slant_(slant),
         ws_(ws),
         energy_(energy),
+        sink_(sink),
         has_prior_(prior != nullptr || slant != 0.0f),
         k_(ChooseKernels(o.isa)),
         w_(left.width),
@@ -381,6 +387,11 @@ class SgmRun {
     const auto t_prepared = std::chrono::steady_clock::now();
     StartResult();
     RunTasks(ngroups_, std::min(threads_, ngroups_), [&](int g) { Sweep(ws_->groups[g]); });
+    if (sink_ != nullptr) {
+      PrepareProposalCosts();
+      RunTasks(ngroups_, std::min(threads_, ngroups_),
+               [&](int g) { ProposalSweep(ws_->groups[g]); });
+    }
     const auto t_aggregated = std::chrono::steady_clock::now();
     PostProcess();
     FillStats(t0, t_prepared, t_aggregated);
@@ -489,6 +500,7 @@ class SgmRun {
       G.forward = g % 2 == 0;
       for (int d = g / 2; d < ndirs; d += per_pass) {
         G.dirs.push_back(G.forward ? fdirs[d] : Direction{-fdirs[d].rx, -fdirs[d].ry});
+        G.path_index.push_back(G.forward ? d : ndirs + d);
       }
       AllocateGroup(G);
     }
@@ -542,6 +554,9 @@ class SgmRun {
       row_lock_[y].store(0, std::memory_order_relaxed);
     }
     if (classify_holes_) ws_->right_disparity.resize(static_cast<std::size_t>(w_) * h_);
+    if (sink_ != nullptr) {
+      ws_->winners.resize(static_cast<std::size_t>(w_) * h_ * o_.num_paths);
+    }
   }
 
   // Sequentially consistent flags: of two threads finishing neighbouring
@@ -731,7 +746,9 @@ class SgmRun {
       // Plain stores: on the machines measured, non-temporal stores of the
       // first writer made the sweep slower, not faster.
       aa.stream = false;
+      aa.keep_horizontal = sink_ != nullptr;
       k_.aggregate_row(aa);
+      if (sink_ != nullptr) RecordWinners(G, i, y);
       row_count_[y] = arrived + 1;
       row_lock_[y].store(0, std::memory_order_release);
       if (last) {
@@ -740,6 +757,123 @@ class SgmRun {
           row_final_[y].store(1);
           for (int r = y - 1; r <= y + 1; ++r) TryMedian(G, r);
         }
+      }
+    }
+  }
+
+  // Direction d's path costs at the group's i-th row: bytes in narrow rows.
+  template <typename T>
+  const T* CurrentPathRow(const internal::SweepGroup& G, std::size_t d, int i) const {
+    const int ring = static_cast<int>(G.mins[d].size());
+    if constexpr (sizeof(T) == 1) {
+      return G.rows8[d][i % ring]->get();
+    } else {
+      return G.rows[d][i % ring]->get();
+    }
+  }
+
+  template <typename T>
+  static std::int16_t ArgMin(const T* v, int n) {
+    T m = v[0];
+    for (int j = 1; j < n; ++j)
+      m = std::min(m, v[j]);  // vectorises; the search below rarely runs far
+    int j = 0;
+    while (v[j] != m) ++j;
+    return static_cast<std::int16_t>(j);
+  }
+
+  template <typename T>
+  void RecordWinnersOf(const internal::SweepGroup& G, int i, int y) {
+    const int k = o_.num_paths;
+    std::int16_t* win = ws_->winners.data() + static_cast<std::size_t>(y) * w_ * k;
+    for (std::size_t d = 0; d < G.dirs.size(); ++d) {
+      const T* L = CurrentPathRow<T>(G, d, i);
+      const int p = G.path_index[d];
+      for (int x = 0; x < w_; ++x) {
+        win[static_cast<std::size_t>(x) * k + p] =
+            ArgMin(L + static_cast<std::size_t>(x) * stride_, nd_);
+      }
+    }
+  }
+  void RecordWinners(const internal::SweepGroup& G, int i, int y) {
+    if (narrow_) {
+      RecordWinnersOf<std::uint8_t>(G, i, y);
+    } else {
+      RecordWinnersOf<std::uint16_t>(G, i, y);
+    }
+  }
+
+  // Where row y's k² costs a pixel go: the sum's row, which the first run
+  // has finished with, when they fit into its stride.
+  void PrepareProposalCosts() {
+    const int k = o_.num_paths;
+    if (k * k <= stride_) {
+      cost_stride_ = stride_;
+      ws_->proposal_costs.clear();
+    } else {
+      cost_stride_ = k * k;
+      ws_->proposal_costs.resize(static_cast<std::size_t>(w_) * h_ * k * k);
+    }
+  }
+  std::uint16_t* ProposalCostRow(int y) const {
+    const std::size_t at = static_cast<std::size_t>(y) * w_ * cost_stride_;
+    return ws_->proposal_costs.empty() ? ws_->sum->get() + at : ws_->proposal_costs.data() + at;
+  }
+
+  template <typename T>
+  void RecordCostsOf(const internal::SweepGroup& G, int i, int y) {
+    const int k = o_.num_paths;
+    const std::int16_t* win = ws_->winners.data() + static_cast<std::size_t>(y) * w_ * k;
+    std::uint16_t* costs = ProposalCostRow(y);
+    for (std::size_t d = 0; d < G.dirs.size(); ++d) {
+      const T* L = CurrentPathRow<T>(G, d, i);
+      const int p = G.path_index[d];
+      for (int x = 0; x < w_; ++x) {
+        const T* l = L + static_cast<std::size_t>(x) * stride_;
+        const std::int16_t* wx = win + static_cast<std::size_t>(x) * k;
+        std::uint16_t* c = costs + static_cast<std::size_t>(x) * cost_stride_ + p * k;
+        for (int j = 0; j < k; ++j) c[j] = l[wx[j]];
+      }
+    }
+  }
+
+  // The second run over the paths: each direction's costs at every path's
+  // winner of the first, and the row to the sink once every group has
+  // written its part (the last to arrive hands it on).
+  void ProposalSweep(internal::SweepGroup& G) {
+    for (int i = 0; i < h_; ++i) {
+      const int y = G.forward ? i : h_ - 1 - i;
+      const std::size_t row = static_cast<std::size_t>(y) * w_;
+      CostRow(G, row);
+      internal::AggregateRowArgs aa = PathRows(G, i, y, row);
+      aa.sum_in = nullptr;
+      aa.sum_out = G.final_sum->get();  // the sums are not needed again
+      aa.keep_horizontal = true;
+      k_.aggregate_row(aa);
+      if (narrow_) {
+        RecordCostsOf<std::uint8_t>(G, i, y);
+      } else {
+        RecordCostsOf<std::uint16_t>(G, i, y);
+      }
+      int spins = 0;
+      while (row_lock_[y].exchange(1, std::memory_order_acquire) != 0) {
+        while (row_lock_[y].load(std::memory_order_relaxed) != 0) {
+          if (++spins > 64) std::this_thread::yield();
+        }
+      }
+      const int arrived = row_count_[y];
+      row_count_[y] = arrived + 1;
+      row_lock_[y].store(0, std::memory_order_release);
+      if (arrived == 2 * ngroups_ - 1) {
+        ScanlineProposalRow r;
+        r.y = y;
+        r.width = w_;
+        r.num_paths = o_.num_paths;
+        r.min_disparity = o_.min_disparity;
+        r.winners = ws_->winners.data() + row * o_.num_paths;
+        r.costs = ProposalCostRow(y);
+        r.cost_stride = cost_stride_;
+        (*sink_)(r);
       }
     }
   }
@@ -796,6 +930,8 @@ class SgmRun {
   const float slant_;
   internal::SgmWorkspace* ws_;
   FloatImage* energy_;
+  const ScanlineProposalSink* sink_;
+  int cost_stride_ = 0;
   const bool has_prior_;
   const internal::KernelTable& k_;
   const int w_, h_, nd_, stride_, threads_;
@@ -1015,6 +1151,27 @@ SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptio
                            const DisparityGradientPrior& prior) {
   internal::SgmWorkspace ws;
   return Run(left, right, options, &prior, &ws);
+}
+
+std::vector<std::pair<int, int>> ScanlinePathDirections(int num_paths) {
+  const std::vector<Direction> forward = ForwardDirections(num_paths);
+  std::vector<std::pair<int, int>> paths;
+  for (const Direction& d : forward) paths.emplace_back(d.rx, d.ry);
+  for (const Direction& d : forward) paths.emplace_back(-d.rx, -d.ry);
+  return paths;
+}
+
+SgmResult ComputeDisparityWithProposals(const Image& left, const Image& right,
+                                        const SgmOptions& options,
+                                        const ScanlineProposalSink& sink) {
+  options.Check();
+  CheckInputs(left, right, options);
+  if (!options.slant_hypotheses.empty()) {
+    throw BadInputError(
+        "scanline proposals come from one SGM run: SgmOptions::slant_hypotheses must be empty");
+  }
+  internal::SgmWorkspace ws;
+  return SgmRun(left, right, options, nullptr, 0.0f, &ws, nullptr, &sink).Run();
 }
 
 std::string BestKernelIsa() { return ChooseKernels(KernelIsa::kAuto).name; }

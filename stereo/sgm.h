@@ -41,8 +41,10 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "stereo/image.h"
@@ -204,6 +206,43 @@ struct SgmResult {
 SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptions& options);
 SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptions& options,
                            const DisparityGradientPrior& prior);
+
+// Scanline proposals (Schönberger, Sinha & Pollefeys, "Learning to Fuse
+// Proposals from Multiple Scanline Optimizations in Semi-Global Matching",
+// ECCV 2018): each path direction's 1-D optimisation proposes its own
+// winner, and the path costs of every proposal on every path tell a learned
+// fusion which to trust. Path i < k/2 is forward direction i (→, ↘, ↓, ↙,
+// then for 16 paths the knight moves (2,1), (-2,1), (1,2), (-1,2); a pixel's
+// predecessor on path (rx, ry) is (x - rx, y - ry)); path i + k/2 is its
+// opposite. ScanlinePathDirections lists them.
+struct ScanlineProposalRow {
+  int y = 0, width = 0;
+  int num_paths = 0;      // k
+  int min_disparity = 0;  // a lane j is disparity min_disparity + j
+  // width * k: winners[x * k + i] = argmin_j L_i(x, j) (the first on ties).
+  const std::int16_t* winners = nullptr;
+  // costs[x * cost_stride + i * k + j] = L_i(x, winners[x * k + j]): path
+  // i's cost of path j's proposal (k² per pixel). Path costs are SGM's
+  // aggregated costs, in cost units, saturated at 65535.
+  const std::uint16_t* costs = nullptr;
+  int cost_stride = 0;
+};
+std::vector<std::pair<int, int>> ScanlinePathDirections(int num_paths);
+
+// ComputeDisparity's result (the summed paths, as today) and, for every
+// row, its scanline proposals handed to `sink`. The paths run twice: once
+// for the sum and every path's winners, once more for each path's costs at
+// every winner, which the second run writes into the sum's volume once the
+// first run has finished with it (and into a buffer of k² values a pixel
+// when they do not fit there, num_disparities <= 32 with 8 paths). So the
+// one W×H×D volume stays the only large array, beside k winners a pixel.
+// `sink` is called once per row, from the sweep threads: rows in no fixed
+// order, different rows at the same time. Slant hypotheses are refused
+// (one run only).
+using ScanlineProposalSink = std::function<void(const ScanlineProposalRow&)>;
+SgmResult ComputeDisparityWithProposals(const Image& left, const Image& right,
+                                        const SgmOptions& options,
+                                        const ScanlineProposalSink& sink);
 
 namespace internal {
 struct SgmWorkspace;

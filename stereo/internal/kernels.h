@@ -114,7 +114,8 @@ struct AccumulateArgs {
 // horizontal ← (rx < 0, ry == 0), else left to right; so a group must not hold
 // both horizontal directions. sum_in may equal sum_out. The rows and minima
 // of directions with ry != 0 are outputs for the next row; a horizontal
-// direction's out row is scratch (its contents afterwards are unspecified).
+// direction's out row is scratch (its contents afterwards are unspecified)
+// unless AggregateRowArgs::keep_horizontal asks for its values.
 constexpr int kMaxGroupDirections = 8;
 struct PathDirection {
   int rx = 0, ry = 0;                       // predecessor is (x - rx, y - ry)
@@ -151,6 +152,10 @@ struct AggregateRowArgs {
   // lanes equal the 16-bit ones. The same holds with priors, whose
   // transitions cost at most P2 above the minimum too.
   bool narrow = false;
+  // The horizontal direction's out row holds its L values afterwards too
+  // (scanline proposals read every direction's row); otherwise it is
+  // scratch. The AVX-512 kernels then take their general loop.
+  bool keep_horizontal = false;
 };
 
 // Right-view winner on one row of S: best_right[xr] = argmin_j
