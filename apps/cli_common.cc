@@ -12,6 +12,7 @@
 
 #include "base/error.h"
 #include "base/number_parsing.h"
+#include "stereo/forest.h"
 
 namespace aeroscan::apps {
 
@@ -70,6 +71,20 @@ std::vector<double> ParseNumberList(const std::string& text, size_t count,
   if (values.empty())
     throw BadInputError(option + " '" + text + "': expected comma-separated numbers");
   return values;
+}
+
+void SetStereoFusion(const std::string& fusion, const std::string& forest_path,
+                     const std::string& option, stereo::SgmOptions* sgm) {
+  if (fusion == "sum") {
+    sgm->fusion = stereo::Fusion::kSum;
+    sgm->forest = nullptr;
+  } else if (fusion == "forest") {
+    sgm->fusion = stereo::Fusion::kForest;
+    sgm->forest =
+        std::make_shared<stereo::SgmForest>(stereo::SgmForest::Load(forest_path, sgm->num_paths));
+  } else {
+    throw BadInputError(option + " " + fusion + ": expected sum or forest");
+  }
 }
 
 std::vector<float> ParseSlants(const std::string& text, const std::string& option) {

@@ -12,6 +12,7 @@
 #include "reconstruction/pipeline.h"
 #include "scenes/camera.h"
 #include "scenes/georeference.h"
+#include "stereo/sgm.h"
 
 namespace aeroscan::apps {
 
@@ -24,6 +25,11 @@ std::vector<double> ParseNumberList(const std::string& text, size_t count,
                                     const std::string& option);
 // SgmOptions::slant_hypotheses from "none" or comma-separated px per row.
 std::vector<float> ParseSlants(const std::string& text, const std::string& option);
+// SgmOptions::fusion from "sum" or "forest", and for forest the forest file
+// (loaded and checked against sgm->num_paths); throws BadInputError naming
+// the option or the file.
+void SetStereoFusion(const std::string& fusion, const std::string& forest_path,
+                     const std::string& option, stereo::SgmOptions* sgm);
 // "x,y" / "x,y,z" → vector; throws BadInputError naming the option.
 Eigen::Vector2d ParseVector2(const std::string& text, const std::string& option);
 Eigen::Vector3d ParseVector3(const std::string& text, const std::string& option);

@@ -32,6 +32,7 @@
 #include "scenes/mesh_io.h"
 #include "scenes/ray_caster.h"
 #include "scenes/synthetic_scene.h"
+#include "stereo/forest.h"
 
 namespace aeroscan::apps {
 namespace {
@@ -45,15 +46,17 @@ struct DemoArgs {
   double budget_s = 0;  // 0 = the size's default
   std::string output = "aeroscan_demo";
   int threads = 0;
-  std::string slants = "none";  // the final reconstructions' SGM slant hypotheses
-  std::string planner_config;   // planner.json over the demo's planner options
-  bool allow_unsafe = false;    // report plans unsafe against the true scene, do not fail
-  bool no_free_space = false;   // plan against the coarse mesh only
-  bool reuse_coarse = false;    // take OUT/coarse from an earlier run of the same scene and seed
-  bool plans_only = false;      // stop after the plans and their check against the true scene
-  std::string truth_obstacle;   // a mesh the first flight did not see, added to the truth check
-  bool colmap_poses = false;    // also reconstruct each photo set without known poses
-  std::string command;          // as typed, for the report
+  std::string slants = "none";        // the final reconstructions' SGM slant hypotheses
+  std::string stereo_fusion = "sum";  // the final reconstructions' SGM fusion
+  std::string forest = stereo::DefaultForestPath();
+  std::string planner_config;  // planner.json over the demo's planner options
+  bool allow_unsafe = false;   // report plans unsafe against the true scene, do not fail
+  bool no_free_space = false;  // plan against the coarse mesh only
+  bool reuse_coarse = false;   // take OUT/coarse from an earlier run of the same scene and seed
+  bool plans_only = false;     // stop after the plans and their check against the true scene
+  std::string truth_obstacle;  // a mesh the first flight did not see, added to the truth check
+  bool colmap_poses = false;   // also reconstruct each photo set without known poses
+  std::string command;         // as typed, for the report
 };
 
 // What changes between the default run and --quick: photo counts and sizes,
@@ -203,8 +206,9 @@ std::vector<float> CheckDemoArgs(const DemoArgs& args, bool preset) {
   }
   if (args.budget_s < 0) throw BadInputError("--budget-s must be positive (0 = the default)");
   const std::vector<float> slants = ParseSlants(args.slants, "--slants");
-  reconstruction::MvsOptions check;  // refuses bad slants before any work
+  reconstruction::MvsOptions check;  // refuses bad slants or forests before any work
   check.sgm.slant_hypotheses = slants;
+  SetStereoFusion(args.stereo_fusion, args.forest, "--stereo-fusion", &check.sgm);
   check.Check();
   return slants;
 }
@@ -288,6 +292,7 @@ reconstruction::ReconstructOptions FinalOptions(const DemoArgs& args, const Demo
   o.colmap.threads = args.threads;
   o.mvs.threads = args.threads;
   o.mvs.sgm.slant_hypotheses = slants;
+  SetStereoFusion(args.stereo_fusion, args.forest, "--stereo-fusion", &o.mvs.sgm);
   o.meshing.target_faces = size.target_faces;
   o.meshing.max_points = size.max_mesh_points;
   o.fusion.pixel_step = size.fusion_step;
@@ -804,6 +809,12 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
                   "flight budget of each plan, seconds (default 300, quick 240)");
   cmd->add_flag("--quick", demo->quick, "fewer, smaller photos: about 5 minutes on 2 cores");
   cmd->add_option("--threads", demo->threads, "threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--stereo-fusion", demo->stereo_fusion,
+                  "SGM fusion of the final reconstructions: sum or forest (as reconstruct "
+                  "--stereo-fusion)")
+      ->capture_default_str();
+  cmd->add_option("--forest", demo->forest, "the forest for --stereo-fusion forest")
+      ->capture_default_str();
   cmd->add_option("--slants", demo->slants,
                   "SGM slant hypotheses of the final reconstructions (as reconstruct --slants)")
       ->capture_default_str();

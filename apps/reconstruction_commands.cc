@@ -27,6 +27,7 @@
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/synthetic_scene.h"
+#include "stereo/forest.h"
 
 namespace aeroscan::apps {
 namespace {
@@ -159,6 +160,8 @@ struct ReconstructArgs {
   std::string camera_model = "auto";
   std::string position_accuracy = "auto";  // "auto", "off" or "H,V" metres
   std::string slants = "none";             // multi-view stereo's slant hypotheses
+  std::string stereo_fusion = "sum";
+  std::string forest = stereo::DefaultForestPath();
   bool coarse = false;
 };
 
@@ -204,6 +207,7 @@ void RunReconstruct(ReconstructArgs args) {
   }
   const bool camera_given = args.options.colmap.known_camera.has_value();
   args.options.mvs.sgm.slant_hypotheses = ParseSlants(args.slants, "--slants");
+  SetStereoFusion(args.stereo_fusion, args.forest, "--stereo-fusion", &args.options.mvs.sgm);
   if (args.position_accuracy != "auto" && args.position_accuracy != "off") {
     const std::vector<double> v = ParseNumberList(args.position_accuracy, 2, "--position-accuracy");
     if (!(v[0] > 0) || !(v[1] > 0))
@@ -335,6 +339,12 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "that look the same way")
       ->capture_default_str();
   cmd->add_option("--scale", args.options.mvs.scale, "stereo resolution relative to the photos")
+      ->capture_default_str();
+  cmd->add_option("--stereo-fusion", args.stereo_fusion,
+                  "sum (SGM) or forest (SGM-Forest: a trained forest chooses among the scanline "
+                  "proposals; the paths run twice)")
+      ->capture_default_str();
+  cmd->add_option("--forest", args.forest, "the forest for --stereo-fusion forest")
       ->capture_default_str();
   cmd->add_option("--slants", args.slants,
                   "SGM slant hypotheses, disparity px per row, comma-separated, or none: one SGM "

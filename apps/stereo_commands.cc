@@ -1,5 +1,7 @@
 // aeroscan stereo | stereo-eval: SGM on a rectified pair, and the standard
 // figures over benchmark folders (the shared Middlebury layout or KITTI's).
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +15,8 @@
 #include "apps/cli_common.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "stereo/forest.h"
+#include "stereo/forest_training.h"
 #include "stereo/metrics.h"
 #include "stereo/pfm.h"
 #include "stereo/sgm.h"
@@ -53,6 +57,8 @@ struct SgmArgs {
   std::string hole_filling = "scanline";
   std::string preset = "default";
   std::string slants;  // empty: the preset's
+  std::string fusion = "sum";
+  std::string forest = stereo::DefaultForestPath();
 };
 
 void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
@@ -109,6 +115,16 @@ void AddSgmOptions(CLI::App* cmd, SgmArgs* a) {
       ->capture_default_str();
   cmd->add_option("--slant-margin", a->sgm.slant_selection_margin,
                   "fraction by which a slanted run's energy must be lower than the plain run's")
+      ->capture_default_str();
+  cmd->add_option("--fusion", a->fusion,
+                  "sum (SGM: the paths' summed costs) or forest (SGM-Forest: a trained forest "
+                  "chooses among each path's winner; the paths run twice)")
+      ->capture_default_str();
+  cmd->add_option("--forest", a->forest,
+                  "the forest for --fusion forest (aeroscan stereo-train writes one)")
+      ->capture_default_str();
+  cmd->add_option("--forest-min-confidence", a->sgm.forest_min_confidence,
+                  "--fusion forest: pixels whose share of the forest's votes is lower are invalid")
       ->capture_default_str();
   cmd->add_option("--threads", a->sgm.threads, "threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--isa", a->isa, "kernels: auto, scalar, avx2, avx512")->capture_default_str();
@@ -170,6 +186,7 @@ stereo::SgmOptions ToOptions(const SgmArgs& a) {
     o.hole_filling = stereo::HoleFilling::kOcclusionAware;
   else
     throw BadInputError("--hole-filling " + a.hole_filling + ": expected scanline or occlusion");
+  SetStereoFusion(a.fusion, a.forest, "--fusion", &o);
   o.Check();
   return o;
 }
@@ -376,6 +393,73 @@ void RunStereoEval(const EvalArgs& args) {
   }
 }
 
+struct TrainArgs {
+  SgmArgs sgm;
+  std::vector<std::string> dirs;
+  std::string output;
+  std::string leave_out;  // comma-separated pair names
+  stereo::ForestTrainingOptions training;
+};
+
+// Labelled proposals from every pair (but those left out), one forest over
+// them all.
+void RunStereoTrain(const TrainArgs& args) {
+  stereo::SgmOptions sgm = ToOptions(args.sgm);
+  sgm.fusion = stereo::Fusion::kSum;
+  sgm.forest = nullptr;
+  if (!sgm.slant_hypotheses.empty()) {
+    throw BadInputError(
+        "stereo-train: the proposals come from one run; give no --slants "
+        "(and not --preset accurate)");
+  }
+  args.training.Check();
+  std::vector<std::string> skip;
+  for (std::size_t at = 0; !args.leave_out.empty() && at != std::string::npos;) {
+    const std::size_t comma = args.leave_out.find(',', at);
+    skip.push_back(args.leave_out.substr(at, comma == std::string::npos ? comma : comma - at));
+    at = comma == std::string::npos ? comma : comma + 1;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  stereo::ForestSamples all;
+  all.num_paths = sgm.num_paths;
+  int used = 0;
+  for (const std::string& d : args.dirs) {
+    for (const EvalPair& p : FindPairs(d)) {
+      if (std::find(skip.begin(), skip.end(), p.name) != skip.end()) {
+        std::printf("%-24s left out\n", p.name.c_str());
+        continue;
+      }
+      stereo::ForestTrainingPair t;
+      t.name = p.name;
+      t.left = ReadImage(p.left);
+      t.right = ReadImage(p.right);
+      t.truth = p.gt;
+      t.mask = p.mask;
+      t.min_disparity = 0;
+      t.num_disparities = std::min(p.ndisp, t.left.width);
+      std::size_t drawn = 0;
+      const stereo::ForestSamples s = stereo::CollectForestSamples(t, sgm, args.training, &drawn);
+      std::printf("%-24s %5dx%-5d %4d disparities: %zu of %zu drawn pixels have a right proposal\n",
+                  p.name.c_str(), t.left.width, t.left.height, t.num_disparities, s.size(), drawn);
+      all.features.insert(all.features.end(), s.features.begin(), s.features.end());
+      all.labels.insert(all.labels.end(), s.labels.begin(), s.labels.end());
+      ++used;
+    }
+  }
+  if (used == 0) throw BadInputError("stereo-train: no pair left to train on");
+  const auto t1 = std::chrono::steady_clock::now();
+  stereo::ForestTrainer trainer(args.training);
+  trainer.Train(all);
+  const stereo::SgmForest forest = trainer.Forest();
+  forest.Save(args.output);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::printf(
+      "%zu samples from %d pairs (%.1f s), %d trees, %zu nodes, trained in %.1f s: %s (%.0f kB)\n",
+      all.size(), used, std::chrono::duration<double>(t1 - t0).count(), forest.num_trees(),
+      forest.nodes().size(), std::chrono::duration<double>(t2 - t1).count(), args.output.c_str(),
+      fs::file_size(args.output) / 1024.0);
+}
+
 }  // namespace
 
 void AddStereoCommands(CLI::App& app) {
@@ -409,6 +493,33 @@ void AddStereoCommands(CLI::App& app) {
                  "keep invalid pixels (by default holes are filled for the dense figure)");
   AddSgmOptions(eval, &ev->sgm);
   eval->callback([ev] { RunStereoEval(*ev); });
+
+  auto tr = std::make_shared<TrainArgs>();
+  CLI::App* train = app.add_subcommand(
+      "stereo-train",
+      "SGM-Forest: train the forest that chooses among the scanline proposals, from pairs with "
+      "a true disparity (the Middlebury layout; aeroscan render-pair writes it)");
+  train->add_option("dirs", tr->dirs, "pair folders or folders of pair folders")->required();
+  train->add_option("-o,--output", tr->output, "the forest file")->required();
+  train->add_option("--leave-out", tr->leave_out,
+                    "pair names not to train on, comma-separated (for leave-one-out figures)");
+  train->add_option("--trees", tr->training.trees, "trees")->capture_default_str();
+  train->add_option("--depth", tr->training.max_depth, "largest tree depth")->capture_default_str();
+  train->add_option("--min-leaf", tr->training.min_leaf_samples, "fewest samples a node splits")
+      ->capture_default_str();
+  train
+      ->add_option("--active-features", tr->training.active_features,
+                   "features tried at each split (0: the square root of their count)")
+      ->capture_default_str();
+  train->add_option("--samples", tr->training.samples_per_pair, "pixels drawn per pair, at most")
+      ->capture_default_str();
+  train
+      ->add_option("--tolerance", tr->training.tolerance_px,
+                   "a proposal this close to the truth is right, px")
+      ->capture_default_str();
+  train->add_option("--seed", tr->training.seed, "random seed")->capture_default_str();
+  AddSgmOptions(train, &tr->sgm);
+  train->callback([tr] { RunStereoTrain(*tr); });
 }
 
 }  // namespace aeroscan::apps

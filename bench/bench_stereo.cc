@@ -6,7 +6,8 @@
 // holds the inputs). Same disparity range and thread count for all.
 //
 //   bench_stereo [--data DIR] [--threads N] [--reps N] [--pairs a,b] [--big]
-//                [--skip-hh] [--no-accurate] [--prior]
+//                [--skip-hh] [--no-accurate] [--prior] [--no-forest]
+//                [--forest-train DIR] [--forest-trees N] [--forest-samples N]
 //                [--p1 N --p2 N --alpha X --paths N --census 5x5|7x7|9x7
 //                 --pixel none|ad|bt --pixel-weight X --isa auto|scalar|avx2|avx512]
 // "ours" is the fast default (SgmOptions with fill_holes), changed by the
@@ -14,7 +15,11 @@
 // unchanged by them (--no-accurate skips it). --skip-hh skips OpenCV's slow
 // MODE_HH while iterating. --prior adds SGM-P runs with the ground truth's
 // disparity gradient as the prior (the best a prior can be). "oracle" is
-// the best of the k scanline proposals per pixel (SGM-Forest's bound). --big adds a synthetic
+// the best of the k scanline proposals per pixel (SGM-Forest's bound);
+// "forest" is ours with --fusion forest, each shared pair with a forest
+// trained in this run without it (on the other shared pairs and, with
+// --forest-train DIR, more pairs), the rendered pair with the forest that
+// ships in stereo/models/ (trained on other scenes); --no-forest skips it. --big adds a synthetic
 // 4000x3000 pair with 256 disparities (ours only) to measure peak memory at that size.
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -29,6 +34,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -44,6 +51,8 @@
 #include "scenes/pose.h"
 #include "scenes/renderer.h"
 #include "scenes/synthetic_scene.h"
+#include "stereo/forest.h"
+#include "stereo/forest_training.h"
 #include "stereo/metrics.h"
 #include "stereo/pfm.h"
 #include "stereo/sgm.h"
@@ -335,6 +344,9 @@ struct BenchArgs {
   std::string data = "../shared/data";
   int threads = 2, reps = 3;
   bool big = false, skip_hh = false, accurate = true, with_prior = false;
+  bool forest = true;
+  std::string forest_train;  // more training pairs (Middlebury layout) for the forests
+  aeroscan::stereo::ForestTrainingOptions training;
   std::vector<std::string> pairs;  // empty: all
   SgmOptions ours;
 };
@@ -366,6 +378,16 @@ BenchArgs ParseArgs(int argc, char** argv) {
   bool no_accurate = false, no_fill = false;
   app.add_flag("--no-accurate", no_accurate, "no ours-acc run");
   app.add_flag("--prior", args.with_prior, "also the SGM-P prior runs");
+  bool no_forest = false;
+  app.add_flag("--no-forest", no_forest, "no SGM-Forest runs");
+  app.add_option("--forest-train", args.forest_train,
+                 "a folder of more training pairs for the leave-one-out forests (as "
+                 "scripts/train_forest.sh renders with FOREST_PAIRS_DIR)");
+  app.add_option("--forest-trees", args.training.trees, "trees of the leave-one-out forests")
+      ->capture_default_str();
+  app.add_option("--forest-samples", args.training.samples_per_pair,
+                 "pixels drawn per training pair")
+      ->capture_default_str();
   app.add_flag("--no-fill", no_fill, "ours without hole filling");
   app.add_option("--p1", ours.p1, "SgmOptions::p1");
   app.add_option("--p2", ours.p2, "SgmOptions::p2");
@@ -398,6 +420,7 @@ BenchArgs ParseArgs(int argc, char** argv) {
                                   CLI::ignore_case));
   aeroscan::bench::ParseOrExit(app, argc, argv);
   args.accurate = !no_accurate;
+  args.forest = !no_forest;
   if (no_fill) ours.fill_holes = false;
   ours.threads = args.threads;
   return args;
@@ -416,6 +439,81 @@ std::vector<Pair> LoadPairs(const BenchArgs& args) {
   }
   if (wanted("rendered1280")) pairs.push_back(RenderPair());
   return pairs;
+}
+
+aeroscan::stereo::ForestTrainingPair TrainingPair(const Pair& p) {
+  aeroscan::stereo::ForestTrainingPair t;
+  t.name = p.name;
+  t.left = FromMat(p.left);
+  t.right = FromMat(p.right);
+  t.truth = p.gt;
+  t.mask = p.mask;
+  t.num_disparities = p.ndisp;
+  return t;
+}
+
+// SGM-Forest for each shared pair, trained without it (on the other shared
+// pairs and the --forest-train pairs); for the rendered pair, the forest that
+// ships with aeroscan (trained on other scenes). Each is trained in a child
+// (SGM's threads must not run in a process that forks afterwards) and read
+// back from a file.
+std::map<std::string, std::shared_ptr<const aeroscan::stereo::SgmForest>> Forests(
+    const BenchArgs& args, const std::vector<Pair>& pairs) {
+  std::map<std::string, std::shared_ptr<const aeroscan::stereo::SgmForest>> forests;
+  std::vector<Pair> pool;
+  const fs::path stereo_dir = fs::path(args.data) / "stereo";
+  for (const char* n : {"tsukuba", "venus", "teddy", "cones", "cloth3"}) {
+    if (fs::exists(stereo_dir / n / "im0.png")) pool.push_back(LoadPair(stereo_dir / n));
+  }
+  std::vector<Pair> extra;
+  if (!args.forest_train.empty()) {
+    for (const auto& e : fs::directory_iterator(args.forest_train)) {
+      if (fs::exists(e.path() / "meta.json")) extra.push_back(LoadPair(e.path()));
+    }
+  }
+  const fs::path tmp = fs::temp_directory_path() / ("bench_stereo_" + std::to_string(getpid()));
+  fs::create_directories(tmp);
+  for (const Pair& p : pairs) {
+    if (p.name == "rendered1280") {
+      const std::string shipped = aeroscan::stereo::DefaultForestPath();
+      if (fs::exists(shipped)) {
+        forests[p.name] = std::make_shared<aeroscan::stereo::SgmForest>(
+            aeroscan::stereo::SgmForest::Load(shipped, args.ours.num_paths));
+      }
+      continue;
+    }
+    const std::string file = (tmp / (p.name + ".forest")).string();
+    const Outcome trained = InChild([&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      aeroscan::stereo::ForestSamples all;
+      all.num_paths = args.ours.num_paths;
+      auto add = [&](const Pair& q) {
+        aeroscan::stereo::SgmOptions o = args.ours;
+        const aeroscan::stereo::ForestSamples s =
+            aeroscan::stereo::CollectForestSamples(TrainingPair(q), o, args.training);
+        all.features.insert(all.features.end(), s.features.begin(), s.features.end());
+        all.labels.insert(all.labels.end(), s.labels.begin(), s.labels.end());
+      };
+      for (const Pair& q : pool) {
+        if (q.name != p.name) add(q);
+      }
+      for (const Pair& q : extra) add(q);
+      aeroscan::stereo::ForestTrainer trainer(args.training);
+      trainer.Train(all);
+      trainer.Forest().Save(file);
+      Outcome o;
+      o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      o.density = static_cast<double>(all.size());
+      return o;
+    });
+    forests[p.name] = std::make_shared<aeroscan::stereo::SgmForest>(
+        aeroscan::stereo::SgmForest::Load(file, args.ours.num_paths));
+    std::printf("forest without %s: %.0f samples from %zu pairs, %d trees, %zu nodes, %.1f s\n",
+                p.name.c_str(), trained.density, pool.size() - 1 + extra.size(),
+                forests[p.name]->num_trees(), forests[p.name]->nodes().size(), trained.seconds);
+  }
+  fs::remove_all(tmp);
+  return forests;
 }
 
 void PrintHeader(const BenchArgs& args) {
@@ -451,7 +549,12 @@ void PrintHeader(const BenchArgs& args) {
 
 // Every method on one pair, its rows and ratios; returns (ours, OpenCV-HH)
 // bad-2.
-std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
+struct PairFigures {
+  Outcome ours, hh, forest, oracle;
+};
+
+PairFigures BenchPair(const BenchArgs& args, const Pair& p,
+                      const std::shared_ptr<const aeroscan::stereo::SgmForest>& forest) {
   const int threads = args.threads, reps = args.reps;
   const bool accurate = args.accurate, with_prior = args.with_prior, skip_hh = args.skip_hh;
   SgmOptions acc = SgmOptions::Accurate();
@@ -462,6 +565,10 @@ std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
   const Outcome us = RunOurs(p, args.ours, reps);
   const Outcome us_acc = accurate ? RunOurs(p, acc, reps) : Outcome();
   const Outcome oracle = RunOracle(p, args.ours, reps);
+  SgmOptions with_forest = args.ours;
+  with_forest.fusion = aeroscan::stereo::Fusion::kForest;
+  with_forest.forest = forest;
+  const Outcome us_forest = forest ? RunOurs(p, with_forest, reps) : Outcome();
   const aeroscan::stereo::DisparityGradientPrior truth =
       with_prior ? TruePrior(p) : aeroscan::stereo::DisparityGradientPrior();
   const Outcome us_gtp = with_prior ? RunOurs(p, args.ours, reps, &truth) : Outcome();
@@ -482,6 +589,7 @@ std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
   row("OpenCV-3W", w3);
   row("ours", us);
   if (accurate) row("ours-acc", us_acc);
+  if (forest) row("forest", us_forest);
   row("oracle", oracle);
   if (with_prior) row("ours-gtp", us_gtp);
   if (with_prior && accurate) row("acc-gtp", acc_gtp);
@@ -496,7 +604,8 @@ std::pair<double, double> BenchPair(const BenchArgs& args, const Pair& p) {
     ratio("acc/3W", us_acc, w3);
   }
   if (with_prior) ratio("gtp/ours", us_gtp, us);
-  return {us.bad2, hh.bad2};
+  if (forest) ratio("forest/ours", us_forest, us);
+  return {us, hh, us_forest, oracle};
 }
 
 // The 4000 x 3000 pair of random texture: speed and peak memory only.
@@ -531,21 +640,39 @@ void BenchBig(const SgmOptions& ours) {
 int main(int argc, char** argv) {
   const BenchArgs args = ParseArgs(argc, argv);
   const std::vector<Pair> pairs = LoadPairs(args);
+  std::map<std::string, std::shared_ptr<const aeroscan::stereo::SgmForest>> forests;
+  if (args.forest) forests = Forests(args, pairs);
   PrintHeader(args);
-  double sum_ours = 0, sum_hh = 0;
+  PairFigures sum;
   int n_mid = 0;
   for (const Pair& p : pairs) {
-    const auto [ours_bad2, hh_bad2] = BenchPair(args, p);
+    const PairFigures f = BenchPair(args, p, forests[p.name]);
     if (p.name != "rendered1280") {
-      sum_ours += ours_bad2;
-      sum_hh += hh_bad2;
+      sum.ours.bad1 = (n_mid ? sum.ours.bad1 : 0) + f.ours.bad1;
+      sum.ours.bad2 = (n_mid ? sum.ours.bad2 : 0) + f.ours.bad2;
+      sum.hh.bad2 = (n_mid ? sum.hh.bad2 : 0) + f.hh.bad2;
+      sum.forest.bad1 = (n_mid ? sum.forest.bad1 : 0) + f.forest.bad1;
+      sum.forest.bad2 = (n_mid ? sum.forest.bad2 : 0) + f.forest.bad2;
+      sum.oracle.bad1 = (n_mid ? sum.oracle.bad1 : 0) + f.oracle.bad1;
+      sum.oracle.bad2 = (n_mid ? sum.oracle.bad2 : 0) + f.oracle.bad2;
       ++n_mid;
     }
   }
   if (n_mid > 0) {
     std::printf(
         "\nmean bad-2 over %d shared pairs: ours %.2f %%, OpenCV-HH %.2f %% (ours %.0f %% lower)\n",
-        n_mid, sum_ours / n_mid, sum_hh / n_mid, 100.0 * (1.0 - sum_ours / sum_hh));
+        n_mid, sum.ours.bad2 / n_mid, sum.hh.bad2 / n_mid,
+        100.0 * (1.0 - sum.ours.bad2 / sum.hh.bad2));
+    if (args.forest) {
+      std::printf(
+          "mean over %d shared pairs, forests trained without the pair: bad-1 ours %.2f %%, forest "
+          "%.2f %% (%.1f %% lower), oracle %.2f %%; bad-2 ours %.2f %%, forest %.2f %% (%.1f %% "
+          "lower), oracle %.2f %%\n",
+          n_mid, sum.ours.bad1 / n_mid, sum.forest.bad1 / n_mid,
+          100.0 * (1.0 - sum.forest.bad1 / sum.ours.bad1), sum.oracle.bad1 / n_mid,
+          sum.ours.bad2 / n_mid, sum.forest.bad2 / n_mid,
+          100.0 * (1.0 - sum.forest.bad2 / sum.ours.bad2), sum.oracle.bad2 / n_mid);
+    }
   }
   if (args.big) BenchBig(args.ours);
   return 0;

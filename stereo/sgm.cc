@@ -17,6 +17,7 @@
 
 #include "base/error.h"
 #include "base/option_check.h"
+#include "stereo/forest.h"
 #include "stereo/internal/kernels.h"
 #include "stereo/internal/postprocess.h"
 
@@ -270,6 +271,8 @@ struct SgmWorkspace {
   // pixel where they do not fit into the sum's volume.
   std::vector<std::int16_t> winners;
   std::vector<std::uint16_t> proposal_costs;
+  std::vector<std::int16_t>
+      right_winners;  // kForest: the sum's right-view winners, for the LR check
   SpeckleScratch speckle;
 };
 }  // namespace internal
@@ -377,7 +380,12 @@ class SgmRun {
         threads_(o.threads > 0 ? o.threads : omp_get_max_threads()),
         bt_(o.pixel_cost == PixelCost::kBirchfieldTomasi),
         classify_holes_(o.fill_holes && o.hole_filling == HoleFilling::kOcclusionAware),
-        need_right_(o.lr_tolerance >= 0 || classify_holes_) {}
+        need_right_(o.lr_tolerance >= 0 || classify_holes_) {
+    if (o.fusion == Fusion::kForest) {
+      forest_sink_ = [this](const ScanlineProposalRow& r) { ForestRow(r); };
+      sink_ = &forest_sink_;
+    }
+  }
 
   SgmResult Run() {
     const auto t0 = std::chrono::steady_clock::now();
@@ -391,6 +399,10 @@ class SgmRun {
       PrepareProposalCosts();
       RunTasks(ngroups_, std::min(threads_, ngroups_),
                [&](int g) { ProposalSweep(ws_->groups[g]); });
+      // The forest's rows replace the sum's: their medians are taken again.
+      if (o_.fusion == Fusion::kForest) {
+        for (int y = 0; y < h_; ++y) median_claimed_[y].store(0);
+      }
     }
     const auto t_aggregated = std::chrono::steady_clock::now();
     PostProcess();
@@ -557,6 +569,7 @@ class SgmRun {
     if (sink_ != nullptr) {
       ws_->winners.resize(static_cast<std::size_t>(w_) * h_ * o_.num_paths);
     }
+    if (o_.fusion == Fusion::kForest) ws_->right_winners.resize(static_cast<std::size_t>(w_) * h_);
   }
 
   // Sequentially consistent flags: of two threads finishing neighbouring
@@ -595,6 +608,10 @@ class SgmRun {
       ra.best_right = G.best_right.data();
       ra.scratch = G.scratch.data();
       k_.right_wta_row(ra);
+    }
+    if (o.fusion == Fusion::kForest) {
+      std::copy(G.best_right.begin(), G.best_right.end(),
+                ws_->right_winners.begin() + static_cast<std::ptrdiff_t>(y) * w_);
     }
     if (classify_holes_) {
       int* right = ws_->right_disparity.data() + static_cast<std::size_t>(y) * w_;
@@ -868,6 +885,7 @@ class SgmRun {
         ScanlineProposalRow r;
         r.y = y;
         r.width = w_;
+        r.height = h_;
         r.num_paths = o_.num_paths;
         r.min_disparity = o_.min_disparity;
         r.winners = ws_->winners.data() + row * o_.num_paths;
@@ -875,6 +893,37 @@ class SgmRun {
         r.cost_stride = cost_stride_;
         (*sink_)(r);
       }
+    }
+  }
+
+  // kForest: the forest's choice per pixel of row r, checked left-right
+  // against the sum's right-view winners, into the row the sum's result
+  // went to.
+  void ForestRow(const ScanlineProposalRow& r) {
+    const SgmForest& forest = *o_.forest;
+    const int k = r.num_paths;
+    std::vector<float> features(ForestFeatureCount(k));
+    std::vector<int> votes(k);
+    float* disp = &finished_->at(0, r.y);
+    float* conf = &result_.confidence.at(0, r.y);
+    const std::int16_t* right = ws_->right_winners.data() + static_cast<std::size_t>(r.y) * w_;
+    const float min_confidence = static_cast<float>(o_.forest_min_confidence);
+    for (int x = 0; x < w_; ++x) {
+      ProposalFeatures(r, x, features.data());
+      std::fill(votes.begin(), votes.end(), 0);
+      forest.Vote(features.data(), votes.data());
+      float confidence = 0;
+      int lane = 0;
+      const float d = FuseProposals(r, x, votes.data(), forest.num_trees(), &confidence, &lane);
+      disp[x] = NAN;
+      conf[x] = 0;
+      if (o_.lr_tolerance >= 0) {
+        const int xr = x - o_.min_disparity - lane;
+        if (xr < 0 || xr >= w_ || std::abs(right[xr] - lane) > o_.lr_tolerance) continue;
+      }
+      if (confidence < min_confidence) continue;
+      disp[x] = d;
+      conf[x] = confidence;
     }
   }
 
@@ -931,6 +980,7 @@ class SgmRun {
   internal::SgmWorkspace* ws_;
   FloatImage* energy_;
   const ScanlineProposalSink* sink_;
+  ScanlineProposalSink forest_sink_;
   int cost_stride_ = 0;
   const bool has_prior_;
   const internal::KernelTable& k_;
@@ -1101,6 +1151,20 @@ void SgmOptions::Check() const {
     check.Fail("slant_selection_margin", slant_selection_margin,
                "0 <= slant_selection_margin <= 1");
   }
+  if (!(forest_min_confidence >= 0 && forest_min_confidence <= 1)) {
+    check.Fail("forest_min_confidence", forest_min_confidence, "0 <= forest_min_confidence <= 1");
+  }
+  if (fusion == Fusion::kForest) {
+    if (forest == nullptr) check.Fail("forest", "none", "kForest fusion needs a trained forest");
+    if (forest->num_paths() != num_paths) {
+      check.Fail("forest", std::to_string(forest->num_paths()) + " paths",
+                 "must be trained for num_paths (" + std::to_string(num_paths) + ")");
+    }
+    if (!slant_hypotheses.empty()) {
+      check.Fail("slant_hypotheses", slant_hypotheses.size(),
+                 "must be empty with kForest fusion (one run)");
+    }
+  }
 }
 
 SgmOptions SgmOptions::Accurate() {
@@ -1170,8 +1234,10 @@ SgmResult ComputeDisparityWithProposals(const Image& left, const Image& right,
     throw BadInputError(
         "scanline proposals come from one SGM run: SgmOptions::slant_hypotheses must be empty");
   }
+  SgmOptions sum = options;  // the proposals of the sum's run, whatever the fusion
+  sum.fusion = Fusion::kSum;
   internal::SgmWorkspace ws;
-  return SgmRun(left, right, options, nullptr, 0.0f, &ws, nullptr, &sink).Run();
+  return SgmRun(left, right, sum, nullptr, 0.0f, &ws, nullptr, &sink).Run();
 }
 
 std::string BestKernelIsa() { return ChooseKernels(KernelIsa::kAuto).name; }

@@ -76,6 +76,9 @@ enum class HoleFilling {
   kOcclusionAware,
 };
 
+enum class Fusion { kSum, kForest };
+class SgmForest;
+
 struct SgmOptions {
   // Disparities searched: min_disparity ... min_disparity + num_disparities - 1
   // (pixels; left x minus right x). num_disparities in [1, 512] and no wider
@@ -157,6 +160,18 @@ struct SgmOptions {
   int slant_selection_radius = 15;
   double slant_selection_margin = 0.04;
 
+  // How the paths' costs become one disparity: kSum minimises their sum
+  // (SGM); kForest lets `forest` choose among each path's own winner
+  // (SGM-Forest, stereo/forest.h), refined by the mean of the proposals that
+  // agree with the choice and checked left-right against the sum's right
+  // view; its confidence is the forest's probability behind the choice.
+  // kForest runs the paths twice, needs a forest trained for num_paths, and
+  // takes no slant hypotheses. The uniqueness test applies to kSum only.
+  Fusion fusion = Fusion::kSum;
+  std::shared_ptr<const SgmForest> forest;
+  // kForest: a pixel whose confidence is below this is invalid, [0, 1].
+  double forest_min_confidence = 0.0;
+
   int threads = 0;  // <= 0: all cores
   KernelIsa isa = KernelIsa::kAuto;
 
@@ -216,9 +231,9 @@ SgmResult ComputeDisparity(const Image& left, const Image& right, const SgmOptio
 // predecessor on path (rx, ry) is (x - rx, y - ry)); path i + k/2 is its
 // opposite. ScanlinePathDirections lists them.
 struct ScanlineProposalRow {
-  int y = 0, width = 0;
-  int num_paths = 0;      // k
-  int min_disparity = 0;  // a lane j is disparity min_disparity + j
+  int y = 0, width = 0, height = 0;  // the row, and the image's size
+  int num_paths = 0;                 // k
+  int min_disparity = 0;             // a lane j is disparity min_disparity + j
   // width * k: winners[x * k + i] = argmin_j L_i(x, j) (the first on ties).
   const std::int16_t* winners = nullptr;
   // costs[x * cost_stride + i * k + j] = L_i(x, winners[x * k + j]): path
@@ -238,7 +253,7 @@ std::vector<std::pair<int, int>> ScanlinePathDirections(int num_paths);
 // one W×H×D volume stays the only large array, beside k winners a pixel.
 // `sink` is called once per row, from the sweep threads: rows in no fixed
 // order, different rows at the same time. Slant hypotheses are refused
-// (one run only).
+// (one run only). The result is the sum's whatever options.fusion says.
 using ScanlineProposalSink = std::function<void(const ScanlineProposalRow&)>;
 SgmResult ComputeDisparityWithProposals(const Image& left, const Image& right,
                                         const SgmOptions& options,

@@ -4,6 +4,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 aeroscan_add_test(stereo kernels SOURCES test_kernels.cc LIBS aeroscan_stereo)
 aeroscan_add_test(stereo sgm SOURCES test_sgm.cc LIBS aeroscan_stereo)
 aeroscan_add_test(stereo proposals SOURCES test_proposals.cc LIBS aeroscan_stereo)
+aeroscan_add_test(stereo forest SOURCES test_forest.cc LIBS aeroscan_stereo)
 aeroscan_add_test(stereo metrics SOURCES test_metrics.cc LIBS aeroscan_stereo)
 aeroscan_add_test(stereo middlebury SOURCES test_middlebury.cc
   LIBS aeroscan_stereo opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

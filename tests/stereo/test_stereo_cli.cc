@@ -129,5 +129,40 @@ TEST(StereoCli, EvalPrintsFiguresAndWritesJson) {
   EXPECT_EQ(bad.exit_code, 2);
 }
 
+// stereo-train writes a forest that stereo --fusion forest runs with; a
+// missing, truncated or mismatched forest is one line naming the file.
+TEST(StereoCli, TrainedForestRunsAndBadForestsAreRefused) {
+  TempDir dir;
+  WritePair(dir.path() / "pairs" / "a", 96, 48, 6);
+  WritePair(dir.path() / "pairs" / "b", 96, 48, 9);
+  const auto train =
+      RunAeroscan("stereo-train pairs -o f.forest --trees 3 --samples 2000", dir.path());
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_NE(train.out.find("3 trees"), std::string::npos) << train.out;
+  const auto run = RunAeroscan(
+      "stereo pairs/a/im0.png pairs/a/im1.png --num-disparities 16 --fusion forest --forest "
+      "f.forest -o d.pfm",
+      dir.path());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NEAR(ReadPfm(dir.File("d.pfm")).at(60, 24), 6.0f, 0.5f);
+  const std::string forest = aeroscan::testing::ReadText(dir.File("f.forest"));
+  aeroscan::testing::WriteText(dir.File("cut.forest"), forest.substr(0, forest.size() / 3));
+  const char* cases[][2] = {
+      {"--forest missing.forest", "missing.forest: cannot open"},
+      {"--forest cut.forest", "cut.forest: truncated"},
+      {"--forest f.forest --paths 4", "trained for 8 paths"},
+  };
+  for (const auto& c : cases) {
+    const auto r = RunAeroscan(std::string("stereo pairs/a/im0.png pairs/a/im1.png "
+                                           "--num-disparities 16 --fusion forest ") +
+                                   c[0] + " -o e.pfm",
+                               dir.path());
+    EXPECT_EQ(r.exit_code, 2) << c[0] << "\n" << r.err;
+    EXPECT_EQ(aeroscan::testing::CountLines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c[1]), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.File("e.pfm")));
+  }
+}
+
 }  // namespace
 }  // namespace aeroscan::stereo
