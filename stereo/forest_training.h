@@ -31,7 +31,7 @@ struct ForestTrainingPair {
 };
 
 struct ForestTrainingOptions {
-  int trees = 24;                // [1, 500]
+  int trees = 8;                 // [1, 500]; inference time grows with it
   int max_depth = 12;            // [1, 25]
   int min_leaf_samples = 20;     // OpenCV's MinSampleCount, >= 1
   int active_features = 0;       // features tried at each split; 0: √(feature count)

@@ -578,6 +578,7 @@ void AggregateRowNarrow(const AggregateRowArgs& a) {
       hmin = HorizontalMin8(m);
       AddWide<NB>(acc, hprev);
       if (a.keep_horizontal) {
+        a.directions[hd].out_min[x] = hmin;
         std::uint8_t* o = a.directions[hd].out8 + static_cast<std::size_t>(x) * kS;
         for (int v = 0; v < NB; ++v)
           _mm256_store_si256(reinterpret_cast<__m256i*>(o + 32 * v), hprev[v]);

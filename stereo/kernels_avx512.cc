@@ -602,6 +602,11 @@ void AggregateRowFixed(const AggregateRowArgs& a) {
       }
       hmin = HorizontalMin(m);
       for (int v = 0; v < NV; ++v) acc[v] = _mm512_adds_epu16(acc[v], hprev[v]);
+      if (a.keep_horizontal) {
+        a.directions[hd].out_min[x] = hmin;
+        std::uint16_t* o = a.directions[hd].out + static_cast<std::size_t>(x) * kS;
+        for (int v = 0; v < NV; ++v) _mm512_store_si512(o + 32 * v, hprev[v]);
+      }
     }
     for (int q = 0; q < n_other; ++q) {
       const PathDirection& d = a.directions[other[q]];
@@ -802,6 +807,11 @@ __attribute__((target("avx512vbmi"))) void AggregateRowNarrow(const AggregateRow
       }
       hmin = HorizontalMin8(m);
       AddWide<NB>(acc, hprev);
+      if (a.keep_horizontal) {
+        a.directions[hd].out_min[x] = hmin;
+        std::uint8_t* o = a.directions[hd].out8 + static_cast<std::size_t>(x) * kS;
+        for (int v = 0; v < NB; ++v) _mm512_store_si512(o + 64 * v, hprev[v]);
+      }
     }
     for (int q = 0; q < n_other; ++q) {
       const PathDirection& d = a.directions[other[q]];
@@ -849,7 +859,7 @@ void AggregateRowAvx512(const AggregateRowArgs& a) {
     for (int k = 0; k < a.num_directions; ++k) {
       if (a.directions[k].ry == 0) ++horizontal;
     }
-    if (horizontal > 1 || !NarrowFastAvx512(a.stride) || a.keep_horizontal) {
+    if (horizontal > 1 || !NarrowFastAvx512(a.stride)) {
       AggregateRowLoop<Avx512Step>(a);
       return;
     }
@@ -878,7 +888,7 @@ void AggregateRowAvx512(const AggregateRowArgs& a) {
     if (a.directions[k].prior_step != nullptr) fixed = false;
     if (a.directions[k].ry == 0) ++horizontal;
   }
-  if (!fixed || horizontal > 1 || a.keep_horizontal) {
+  if (!fixed || horizontal > 1) {
     AggregateRowLoop<Avx512Step>(a);
     return;
   }

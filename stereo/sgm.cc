@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <thread>
@@ -789,13 +790,15 @@ class SgmRun {
     }
   }
 
-  template <typename T>
-  static std::int16_t ArgMin(const T* v, int n) {
-    T m = v[0];
-    for (int j = 1; j < n; ++j)
-      m = std::min(m, v[j]);  // vectorises; the search below rarely runs far
+  // The first lane holding m, the row's minimum (which the kernel gives:
+  // pad lanes cost more than any lane of the range, so it lies below nd).
+  static std::int16_t FirstLaneOf(const std::uint8_t* v, std::uint16_t m, int nd) {
+    const void* at = std::memchr(v, m, static_cast<std::size_t>(nd));
+    return static_cast<std::int16_t>(at != nullptr ? static_cast<const std::uint8_t*>(at) - v : 0);
+  }
+  static std::int16_t FirstLaneOf(const std::uint16_t* v, std::uint16_t m, int nd) {
     int j = 0;
-    while (v[j] != m) ++j;
+    while (j + 1 < nd && v[j] != m) ++j;
     return static_cast<std::int16_t>(j);
   }
 
@@ -805,10 +808,11 @@ class SgmRun {
     std::int16_t* win = ws_->winners.data() + static_cast<std::size_t>(y) * w_ * k;
     for (std::size_t d = 0; d < G.dirs.size(); ++d) {
       const T* L = CurrentPathRow<T>(G, d, i);
+      const std::uint16_t* mins = G.mins[d][i % G.mins[d].size()]->get();
       const int p = G.path_index[d];
       for (int x = 0; x < w_; ++x) {
         win[static_cast<std::size_t>(x) * k + p] =
-            ArgMin(L + static_cast<std::size_t>(x) * stride_, nd_);
+            FirstLaneOf(L + static_cast<std::size_t>(x) * stride_, mins[x], nd_);
       }
     }
   }
@@ -909,12 +913,19 @@ class SgmRun {
     const std::int16_t* right = ws_->right_winners.data() + static_cast<std::size_t>(r.y) * w_;
     const float min_confidence = static_cast<float>(o_.forest_min_confidence);
     for (int x = 0; x < w_; ++x) {
-      ProposalFeatures(r, x, features.data());
-      std::fill(votes.begin(), votes.end(), 0);
-      forest.Vote(features.data(), votes.data());
-      float confidence = 0;
-      int lane = 0;
-      const float d = FuseProposals(r, x, votes.data(), forest.num_trees(), &confidence, &lane);
+      // Where every path proposes the same disparity the fusion gives it
+      // with all the votes, whatever the forest says: no need to ask it.
+      const std::int16_t* win = r.winners + static_cast<std::size_t>(x) * k;
+      const bool unanimous = std::all_of(win + 1, win + k, [&](std::int16_t v) { return v == win[0]; });
+      float confidence = 1;
+      int lane = win[0];
+      float d = static_cast<float>(o_.min_disparity + lane);
+      if (!unanimous) {
+        ProposalFeatures(r, x, features.data());
+        std::fill(votes.begin(), votes.end(), 0);
+        forest.Vote(features.data(), votes.data());
+        d = FuseProposals(r, x, votes.data(), forest.num_trees(), &confidence, &lane);
+      }
       disp[x] = NAN;
       conf[x] = 0;
       if (o_.lr_tolerance >= 0) {

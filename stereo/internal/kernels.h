@@ -152,9 +152,9 @@ struct AggregateRowArgs {
   // lanes equal the 16-bit ones. The same holds with priors, whose
   // transitions cost at most P2 above the minimum too.
   bool narrow = false;
-  // The horizontal direction's out row holds its L values afterwards too
-  // (scanline proposals read every direction's row); otherwise it is
-  // scratch. The AVX-512 kernels then take their general loop.
+  // The horizontal direction's out row and minima hold its L values
+  // afterwards too (scanline proposals read every direction's row);
+  // otherwise they are scratch.
   bool keep_horizontal = false;
 };
 
