@@ -916,7 +916,8 @@ class SgmRun {
       // Where every path proposes the same disparity the fusion gives it
       // with all the votes, whatever the forest says: no need to ask it.
       const std::int16_t* win = r.winners + static_cast<std::size_t>(x) * k;
-      const bool unanimous = std::all_of(win + 1, win + k, [&](std::int16_t v) { return v == win[0]; });
+      const bool unanimous =
+          std::all_of(win + 1, win + k, [&](std::int16_t v) { return v == win[0]; });
       float confidence = 1;
       int lane = win[0];
       float d = static_cast<float>(o_.min_disparity + lane);

@@ -52,10 +52,11 @@ TEST_F(Cli, HelpListsEveryCommand) {
   // Every command a user can run, in the order --help shows them. A command
   // added without a line here, or one that stops being registered, fails.
   const std::vector<std::string> commands = {
-      "scene",          "render",   "render-pair", "orbit",       "grid",     "simulate",
-      "plan",           "verify",   "coverage",    "predict",     "export",   "import-mission",
-      "import-photos",  "stereo",   "stereo-eval", "reconstruct", "coarse",   "texture",
-      "import-cameras", "snapshot", "fuse",        "mesh",        "evaluate", "demo"};
+      "scene",        "render",         "render-pair",   "orbit",    "grid",
+      "simulate",     "plan",           "verify",        "coverage", "predict",
+      "export",       "import-mission", "import-photos", "stereo",   "stereo-eval",
+      "stereo-train", "reconstruct",    "coarse",        "texture",  "import-cameras",
+      "snapshot",     "fuse",           "mesh",          "evaluate", "demo"};
   const auto r = RunAeroscan("--help", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const size_t start = r.out.find("Subcommands:");
