@@ -439,8 +439,10 @@ void RunStereoTrain(const TrainArgs& args) {
       t.num_disparities = std::min(p.ndisp, t.left.width);
       std::size_t drawn = 0;
       const stereo::ForestSamples s = stereo::CollectForestSamples(t, sgm, args.training, &drawn);
-      std::printf("%-24s %5dx%-5d %4d disparities: %zu of %zu drawn pixels have a right proposal\n",
-                  p.name.c_str(), t.left.width, t.left.height, t.num_disparities, s.size(), drawn);
+      const long right = std::count(s.labels.begin(), s.labels.end(), 1);
+      std::printf("%-24s %5dx%-5d %4d disparities: %zu pixels drawn, %zu proposals (%ld right)\n",
+                  p.name.c_str(), t.left.width, t.left.height, t.num_disparities, drawn, s.size(),
+                  right);
       all.features.insert(all.features.end(), s.features.begin(), s.features.end());
       all.labels.insert(all.labels.end(), s.labels.begin(), s.labels.end());
       ++used;

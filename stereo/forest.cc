@@ -44,7 +44,7 @@ const std::vector<std::pair<int, int>>& PathsOf(int k) {
 
 std::string DefaultForestPath() { return AEROSCAN_DEFAULT_FOREST; }
 
-void ProposalFeatures(const ScanlineProposalRow& row, int x, float* out) {
+void ProposalFeatures(const ScanlineProposalRow& row, int x, int lane, float* out) {
   const int k = row.num_paths;
   const std::int16_t* win = row.winners + static_cast<std::size_t>(x) * k;
   const std::uint16_t* cost = row.costs + static_cast<std::size_t>(x) * row.cost_stride;
@@ -52,32 +52,38 @@ void ProposalFeatures(const ScanlineProposalRow& row, int x, float* out) {
   std::copy(win, win + k, sorted);
   std::nth_element(sorted, sorted + (k - 1) / 2, sorted + k);
   const int median = sorted[(k - 1) / 2];
-  for (int i = 0; i < k; ++i) out[i] = static_cast<float>(win[i] - median);
-  for (int i = 0; i < k; ++i) {
-    const float own = cost[i * k + i];
-    float* f = out + k + i * k;
-    for (int j = 0; j < k; ++j) f[j] = static_cast<float>(cost[i * k + j]) - own;
-    f[i] = own;
-  }
-  float* sums = out + k + k * k;
+  int column = 0;  // a path that proposes `lane`
+  while (column + 1 < k && win[column] != lane) ++column;
+  int equal = 0, near = 0;
+  float sums[16] = {};
   float least = 0;
   for (int j = 0; j < k; ++j) {
-    float s = 0;
-    for (int i = 0; i < k; ++i) s += static_cast<float>(cost[i * k + j]);
-    sums[j] = s;
-    least = j == 0 ? s : std::min(least, s);
+    equal += win[j] == lane ? 1 : 0;
+    near += std::abs(win[j] - lane) <= 1 ? 1 : 0;
+    float sum = 0;
+    for (int i = 0; i < k; ++i) sum += static_cast<float>(cost[i * k + j]);
+    sums[j] = sum;
+    least = j == 0 ? sum : std::min(least, sum);
   }
-  for (int j = 0; j < k; ++j) sums[j] -= least;
+  int lower = 0;
+  for (int j = 0; j < k; ++j) lower += sums[j] < sums[column] ? 1 : 0;
+  out[0] = static_cast<float>(equal);
+  out[1] = static_cast<float>(near);
+  out[2] = static_cast<float>(lane - median);
+  out[3] = sums[column] - least;
+  out[4] = static_cast<float>(lower);
   const std::vector<std::pair<int, int>>& paths = PathsOf(k);
-  float* steps = sums + k;
   for (int i = 0; i < k; ++i) {
+    const float own = cost[i * k + i];
+    out[5 + i] = static_cast<float>(cost[i * k + column]) - own;
+    out[5 + k + i] = own;
     const auto [rx, ry] = paths[i];
     int n = kMaxSteps;
     if (rx > 0) n = std::min(n, x / rx);
     if (rx < 0) n = std::min(n, (row.width - 1 - x) / -rx);
     if (ry > 0) n = std::min(n, row.y / ry);
     if (ry < 0) n = std::min(n, (row.height - 1 - row.y) / -ry);
-    steps[i] = static_cast<float>(n);
+    out[5 + 2 * k + i] = static_cast<float>(n);
   }
 }
 
@@ -93,7 +99,7 @@ SgmForest::SgmForest(int num_paths, std::vector<Node> nodes, std::vector<std::in
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     const Node& node = nodes_[i];
     const bool ok = node.feature < 0
-                        ? node.left >= 0 && node.left < num_paths
+                        ? node.left == 0 || node.left == 1
                         : node.feature < features && node.left > static_cast<std::int32_t>(i) &&
                               node.left < n && node.right > static_cast<std::int32_t>(i) &&
                               node.right < n;
@@ -108,6 +114,12 @@ void SgmForest::Vote(const float* features, int* votes) const {
     while (n->feature >= 0) n = nodes + (features[n->feature] <= n->threshold ? n->left : n->right);
     ++votes[n->left];
   }
+}
+
+float SgmForest::Probability(const float* features) const {
+  int votes[2] = {0, 0};
+  Vote(features, votes);
+  return roots_.empty() ? 0.0f : static_cast<float>(votes[1]) / static_cast<float>(roots_.size());
 }
 
 void SgmForest::Save(const std::string& path) const {
@@ -175,31 +187,23 @@ SgmForest SgmForest::Load(const std::string& path, int expected_paths) {
   }
 }
 
-float FuseProposals(const ScanlineProposalRow& row, int x, const int* votes, int num_trees,
+float FuseProposals(const ScanlineProposalRow& row, int x, const float* probability,
                     float* confidence, int* lane) {
   const int k = row.num_paths;
   const std::int16_t* win = row.winners + static_cast<std::size_t>(x) * k;
-  // The most probable disparity: each proposal pools the votes of those
-  // within 1 px of it, which the refinement then averages; the first path
-  // wins ties.
-  int best = 0, best_votes = -1;
-  for (int i = 0; i < k; ++i) {
-    int pooled = 0;
-    for (int j = 0; j < k; ++j) pooled += std::abs(win[j] - win[i]) <= 1 ? votes[j] : 0;
-    if (pooled > best_votes) {
-      best = i;
-      best_votes = pooled;
-    }
+  int best = 0;
+  for (int i = 1; i < k; ++i) {
+    if (probability[i] > probability[best]) best = i;
   }
   double weight = 0, sum = 0;
   for (int j = 0; j < k; ++j) {
     if (std::abs(win[j] - win[best]) <= 1) {
-      weight += votes[j];
-      sum += static_cast<double>(votes[j]) * win[j];
+      weight += probability[j];
+      sum += static_cast<double>(probability[j]) * win[j];
     }
   }
   *lane = win[best];
-  *confidence = num_trees > 0 ? static_cast<float>(weight / num_trees) : 0.0f;
+  *confidence = probability[best];
   const double refined = weight > 0 ? sum / weight : win[best];
   return static_cast<float>(row.min_disparity + refined);
 }

@@ -38,8 +38,7 @@ ForestSamples CollectForestSamples(const ForestTrainingPair& pair, const SgmOpti
   if (!pair.mask.empty() && pair.mask.size() != static_cast<std::size_t>(w) * h) {
     throw BadInputError(pair.name + ": the mask is not the photos' size");
   }
-  // Draw the pixels first (deterministic for a seed), then keep those that
-  // some proposal gets right.
+  // Draw the pixels first (deterministic for a seed).
   std::vector<std::size_t> known;
   for (std::size_t i = 0; i < pair.truth.data.size(); ++i) {
     const float t = pair.truth.data[i];
@@ -50,49 +49,35 @@ ForestSamples CollectForestSamples(const ForestTrainingPair& pair, const SgmOpti
   known.resize(std::min<std::size_t>(known.size(), options.samples_per_pair));
   std::vector<std::int32_t> slot(static_cast<std::size_t>(w) * h, -1);
   for (std::size_t s = 0; s < known.size(); ++s) slot[known[s]] = static_cast<std::int32_t>(s);
-  // One tie-breaking draw per slot, made here so that rows may come in any order.
-  std::vector<std::uint32_t> tie(known.size());
-  for (std::uint32_t& t : tie) t = rng();
-
   SgmOptions o = sgm;
   o.min_disparity = pair.min_disparity;
   o.num_disparities = pair.num_disparities;
   const int k = o.num_paths, nf = ForestFeatureCount(k);
-  std::vector<float> features(known.size() * nf);
-  std::vector<std::int32_t> labels(known.size(), -1);
+  // Per drawn pixel its distinct proposals, each a sample: rows come in any
+  // order, so each pixel's samples are kept by its slot and joined in slot
+  // order afterwards (deterministic for a seed).
+  std::vector<std::vector<float>> features(known.size());
+  std::vector<std::vector<std::int32_t>> labels(known.size());
   ComputeDisparityWithProposals(pair.left, pair.right, o, [&](const ScanlineProposalRow& row) {
     for (int x = 0; x < row.width; ++x) {
       const std::int32_t s = slot[static_cast<std::size_t>(row.y) * w + x];
       if (s < 0) continue;
       const float truth = pair.truth.at(x, row.y);
-      double closest = options.tolerance_px;
-      int ties = 0;
-      std::int32_t label = -1;
+      const std::int16_t* win = row.winners + static_cast<std::size_t>(x) * k;
       for (int i = 0; i < k; ++i) {
-        const double err = std::abs(row.min_disparity + row.winners[x * k + i] - truth);
-        if (err < closest - 1e-9) {
-          closest = err;
-          ties = 0;
-        }
-        if (err <= closest + 1e-9) {
-          // The i-th of the tied proposals replaces the choice with
-          // probability 1/(ties+1): a uniform draw among them.
-          ++ties;
-          if (tie[s] % ties == 0) label = i;
-        }
+        if (std::find(win, win + i, win[i]) != win + i) continue;  // judged once
+        const double err = std::abs(row.min_disparity + win[i] - truth);
+        labels[s].push_back(err <= options.tolerance_px ? 1 : 0);
+        features[s].resize(features[s].size() + nf);
+        ProposalFeatures(row, x, win[i], features[s].data() + features[s].size() - nf);
       }
-      if (label < 0) continue;
-      labels[s] = label;
-      ProposalFeatures(row, x, features.data() + static_cast<std::size_t>(s) * nf);
     }
   });
   ForestSamples out;
   out.num_paths = k;
   for (std::size_t s = 0; s < known.size(); ++s) {
-    if (labels[s] < 0) continue;
-    out.labels.push_back(labels[s]);
-    out.features.insert(out.features.end(), features.begin() + static_cast<std::ptrdiff_t>(s * nf),
-                        features.begin() + static_cast<std::ptrdiff_t>((s + 1) * nf));
+    out.labels.insert(out.labels.end(), labels[s].begin(), labels[s].end());
+    out.features.insert(out.features.end(), features[s].begin(), features[s].end());
   }
   if (drawn != nullptr) *drawn = known.size();
   return out;
@@ -122,7 +107,7 @@ void ForestTrainer::Train(const ForestSamples& samples) {
   rt->setMinSampleCount(o.min_leaf_samples);
   rt->setRegressionAccuracy(0);
   rt->setUseSurrogates(false);
-  rt->setMaxCategories(16);
+  rt->setMaxCategories(2);
   rt->setCVFolds(0);
   rt->setCalculateVarImportance(false);
   rt->setActiveVarCount(o.active_features);  // 0: √features, the usual choice
@@ -189,11 +174,11 @@ std::vector<int> ForestTrainer::OpenCvVotes(const ForestSamples& samples) const 
   cv::Mat votes;
   impl_->trees->getVotes(x, votes, 0);
   // Row 0 holds the class labels; row 1 + s the votes of sample s.
-  std::vector<int> out(samples.size() * k, 0);
+  std::vector<int> out(samples.size() * 2, 0);
   for (int c = 0; c < votes.cols; ++c) {
     const int label = votes.at<int>(0, c);
     for (std::size_t s = 0; s < samples.size(); ++s) {
-      out[s * k + label] = votes.at<int>(static_cast<int>(s) + 1, c);
+      out[s * 2 + label] = votes.at<int>(static_cast<int>(s) + 1, c);
     }
   }
   return out;

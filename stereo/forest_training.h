@@ -2,13 +2,10 @@
 // pairs with a true disparity, and OpenCV's random forest (cv::ml::RTrees)
 // over them, flattened into an SgmForest.
 //
-// A sample is a pixel with a known disparity (inside the pair's mask, if it
-// has one) for which at least one path's winner lies within
-// ForestTrainingOptions::tolerance_px of the truth; its label is the path
-// whose winner is closest (a random one of those that tie, so that no path
-// is favoured for proposing the same disparity as another). Pixels no
-// proposal gets right are left out: the forest only chooses among the
-// proposals.
+// Samples are drawn pixels with a known disparity (inside the pair's mask,
+// if it has one); each of a pixel's distinct proposals is one sample,
+// labelled right (1) when it lies within ForestTrainingOptions::tolerance_px
+// of the truth, else wrong (0).
 #pragma once
 
 #include <cstdint>
@@ -43,14 +40,13 @@ struct ForestTrainingOptions {
 
 struct ForestSamples {
   int num_paths = 0;
-  std::vector<float> features;  // ForestFeatureCount(num_paths) per sample
-  std::vector<std::int32_t> labels;
+  std::vector<float> features;       // ForestFeatureCount(num_paths) per sample
+  std::vector<std::int32_t> labels;  // 1: the proposal is right, 0: wrong
   std::size_t size() const { return labels.size(); }
 };
 
 // The labelled samples of one pair under `sgm` (its disparity range is the
-// pair's). Also counts, when given, the pixels drawn and those with a right
-// proposal.
+// pair's). Also counts, when given, the pixels drawn.
 ForestSamples CollectForestSamples(const ForestTrainingPair& pair, const SgmOptions& sgm,
                                    const ForestTrainingOptions& options,
                                    std::size_t* drawn = nullptr);
@@ -59,12 +55,12 @@ class ForestTrainer {
  public:
   explicit ForestTrainer(const ForestTrainingOptions& options);
   ~ForestTrainer();
-  // Trains on the samples (every class a path index below num_paths).
+  // Trains on the samples (labels 0 and 1).
   void Train(const ForestSamples& samples);
   // The trained trees as flat arrays.
   SgmForest Forest() const;
-  // OpenCV's own votes for each sample, num_paths a sample: the reference
-  // that SgmForest::Vote must equal.
+  // OpenCV's own votes for each sample, 2 a sample (wrong, right): the
+  // reference that SgmForest::Vote must equal.
   std::vector<int> OpenCvVotes(const ForestSamples& samples) const;
 
  private:

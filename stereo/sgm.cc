@@ -907,14 +907,14 @@ class SgmRun {
     const SgmForest& forest = *o_.forest;
     const int k = r.num_paths;
     std::vector<float> features(ForestFeatureCount(k));
-    std::vector<int> votes(k);
+    std::vector<float> probability(k);
     float* disp = &finished_->at(0, r.y);
     float* conf = &result_.confidence.at(0, r.y);
     const std::int16_t* right = ws_->right_winners.data() + static_cast<std::size_t>(r.y) * w_;
     const float min_confidence = static_cast<float>(o_.forest_min_confidence);
     for (int x = 0; x < w_; ++x) {
-      // Where every path proposes the same disparity the fusion gives it
-      // with all the votes, whatever the forest says: no need to ask it.
+      // Where every path proposes the same disparity there is nothing to
+      // choose: it is taken with confidence 1, and the forest is not asked.
       const std::int16_t* win = r.winners + static_cast<std::size_t>(x) * k;
       const bool unanimous =
           std::all_of(win + 1, win + k, [&](std::int16_t v) { return v == win[0]; });
@@ -922,10 +922,17 @@ class SgmRun {
       int lane = win[0];
       float d = static_cast<float>(o_.min_disparity + lane);
       if (!unanimous) {
-        ProposalFeatures(r, x, features.data());
-        std::fill(votes.begin(), votes.end(), 0);
-        forest.Vote(features.data(), votes.data());
-        d = FuseProposals(r, x, votes.data(), forest.num_trees(), &confidence, &lane);
+        // Each distinct proposal once; equal ones share its probability.
+        for (int i = 0; i < k; ++i) {
+          const int first = static_cast<int>(std::find(win, win + i, win[i]) - win);
+          if (first < i) {
+            probability[i] = probability[first];
+            continue;
+          }
+          ProposalFeatures(r, x, win[i], features.data());
+          probability[i] = forest.Probability(features.data());
+        }
+        d = FuseProposals(r, x, probability.data(), &confidence, &lane);
       }
       disp[x] = NAN;
       conf[x] = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -70,69 +71,101 @@ ForestTrainingOptions SmallForest() {
   return o;
 }
 
-// Every pixel's features of a pair, labels unused.
-ForestSamples EveryPixel(const ForestTrainingPair& p, const SgmOptions& sgm) {
+// Every distinct proposal of every pixel of a pair, labels unused.
+ForestSamples EveryProposal(const ForestTrainingPair& p, const SgmOptions& sgm) {
   SgmOptions o = sgm;
   o.num_disparities = p.num_disparities;
   ForestSamples s;
   s.num_paths = o.num_paths;
-  const int nf = ForestFeatureCount(o.num_paths);
-  s.features.resize(static_cast<std::size_t>(p.left.width) * p.left.height * nf);
-  s.labels.assign(static_cast<std::size_t>(p.left.width) * p.left.height, 0);
+  const int k = o.num_paths, nf = ForestFeatureCount(k);
+  std::vector<std::vector<float>> rows(p.left.height);
   ComputeDisparityWithProposals(p.left, p.right, o, [&](const ScanlineProposalRow& row) {
+    std::vector<float>& f = rows[row.y];
     for (int x = 0; x < row.width; ++x) {
-      ProposalFeatures(row, x,
-                       s.features.data() + (static_cast<std::size_t>(row.y) * row.width + x) * nf);
+      const std::int16_t* win = row.winners + x * k;
+      for (int i = 0; i < k; ++i) {
+        if (std::find(win, win + i, win[i]) != win + i) continue;
+        f.resize(f.size() + nf);
+        ProposalFeatures(row, x, win[i], f.data() + f.size() - nf);
+      }
     }
   });
+  for (const std::vector<float>& f : rows) s.features.insert(s.features.end(), f.begin(), f.end());
+  s.labels.assign(s.features.size() / nf, 0);
   return s;
 }
 
-TEST(SgmForest, FlatVotesEqualOpenCvsOnEveryPixelOfATestPair) {
+TEST(SgmForest, FlatVotesEqualOpenCvsOnEveryProposalOfATestPair) {
   const ForestTrainingOptions o = SmallForest();
   ForestTrainer trainer(o);
   trainer.Train(TrainingSamples(o));
   const SgmForest forest = trainer.Forest();
   EXPECT_EQ(forest.num_trees(), o.trees);
-  const ForestSamples test = EveryPixel(Plane(99, 18, 0.08, 0.1, 6.0), Matcher());
+  const ForestSamples test = EveryProposal(Plane(99, 18, 0.08, 0.1, 6.0), Matcher());
+  ASSERT_GT(test.size(), 9600u);  // at least one proposal per pixel
   const std::vector<int> reference = trainer.OpenCvVotes(test);
-  const int k = test.num_paths, nf = ForestFeatureCount(k);
+  const int nf = ForestFeatureCount(test.num_paths);
   std::size_t differing = 0;
   for (std::size_t s = 0; s < test.size(); ++s) {
-    std::vector<int> votes(k, 0);
-    forest.Vote(test.features.data() + s * nf, votes.data());
-    for (int c = 0; c < k; ++c) differing += votes[c] != reference[s * k + c] ? 1 : 0;
+    int votes[2] = {0, 0};
+    forest.Vote(test.features.data() + s * nf, votes);
+    for (int c = 0; c < 2; ++c) differing += votes[c] != reference[s * 2 + c] ? 1 : 0;
   }
-  EXPECT_EQ(differing, 0u) << "of " << test.size() << " pixels";
+  EXPECT_EQ(differing, 0u) << "of " << test.size() << " proposals";
 }
 
+// Random proposals and path costs where path 5's winner is always the
+// truth: the forest must learn that a proposal path 5 pays nothing extra for
+// is right, and the fusion must then pick path 5's winner.
 TEST(SgmForest, LearnsToPickTheOneDirectionThatIsAlwaysRight) {
-  // Proposals at random, path 5's always the truth; costs carry no hint
-  // except through the proposals' disparities relative to their median,
-  // which for path 5 are those of the truth: the forest must learn "path 5".
   std::mt19937 rng(3);
   const int k = 8, nf = ForestFeatureCount(k);
+  std::vector<std::int16_t> winners(k);
+  std::vector<std::uint16_t> costs(k * k);
+  ScanlineProposalRow row;
+  row.width = 1;
+  row.height = 1;
+  row.num_paths = k;
+  row.winners = winners.data();
+  row.costs = costs.data();
+  row.cost_stride = k * k;
+  auto draw = [&] {
+    for (auto& w : winners) w = static_cast<std::int16_t>(rng() % 40);
+    for (int i = 0; i < k; ++i) {
+      for (int j = 0; j < k; ++j) {
+        costs[i * k + j] =
+            static_cast<std::uint16_t>(winners[j] == winners[i] ? 20 : 21 + rng() % 60);
+      }
+    }
+  };
   ForestSamples train;
   train.num_paths = k;
+  std::vector<float> f(nf);
   for (int s = 0; s < 3000; ++s) {
-    std::vector<float> f(nf);
-    for (float& v : f) v = static_cast<float>(rng() % 40) - 20.0f;
-    train.features.insert(train.features.end(), f.begin(), f.end());
-    train.labels.push_back(5);
+    draw();
+    for (int i = 0; i < k; ++i) {
+      ProposalFeatures(row, 0, winners[i], f.data());
+      train.features.insert(train.features.end(), f.begin(), f.end());
+      train.labels.push_back(winners[i] == winners[5] ? 1 : 0);
+    }
   }
-  ForestTrainingOptions o = SmallForest();
-  ForestTrainer trainer(o);
+  ForestTrainer trainer(SmallForest());
   trainer.Train(train);
   const SgmForest forest = trainer.Forest();
-  std::vector<float> f(nf);
   int right = 0;
   for (int s = 0; s < 200; ++s) {
-    for (float& v : f) v = static_cast<float>(rng() % 40) - 20.0f;
-    std::vector<int> votes(k, 0);
-    forest.Vote(f.data(), votes.data());
-    right += votes[5] == forest.num_trees() ? 1 : 0;
+    draw();
+    std::vector<float> probability(k);
+    for (int i = 0; i < k; ++i) {
+      ProposalFeatures(row, 0, winners[i], f.data());
+      probability[i] = forest.Probability(f.data());
+    }
+    float confidence = 0;
+    int lane = -1;
+    FuseProposals(row, 0, probability.data(), &confidence, &lane);
+    right += lane == winners[5] ? 1 : 0;
   }
-  EXPECT_EQ(right, 200);
+  EXPECT_GE(right, 196);
 }
 
 TEST(SgmForest, RefinementOfIdenticalProposalsReturnsThemUnchanged) {
@@ -146,19 +179,20 @@ TEST(SgmForest, RefinementOfIdenticalProposalsReturnsThemUnchanged) {
   row.winners = winners.data();
   row.costs = costs.data();
   row.cost_stride = k * k;
-  const int votes[k] = {0, 3, 1, 0, 4, 0, 2, 2};
+  const float same[k] = {0.6f, 0.6f, 0.6f, 0.6f, 0.6f, 0.6f, 0.6f, 0.6f};
   float confidence = 0;
   int lane = 0;
-  EXPECT_EQ(FuseProposals(row, 0, votes, 12, &confidence, &lane), 14.0f);
+  EXPECT_EQ(FuseProposals(row, 0, same, &confidence, &lane), 14.0f);
   EXPECT_EQ(lane, 17);
-  EXPECT_FLOAT_EQ(confidence, 1.0f);
-  // Two that agree within 1 px pool their votes; the outlier does not move it.
+  EXPECT_FLOAT_EQ(confidence, 0.6f);
+  // The most probable wins; those within 1 px of it refine it by their
+  // probabilities; the outliers do not move it.
   winners = {10, 11, 30, 10, 11, 10, 30, 30};
-  const int split[k] = {2, 2, 3, 2, 1, 0, 1, 1};
-  const float d = FuseProposals(row, 0, split, 12, &confidence, &lane);
+  const float p[k] = {0.5f, 0.25f, 0.125f, 0.5f, 0.25f, 0.5f, 0.125f, 0.125f};
+  const float d = FuseProposals(row, 0, p, &confidence, &lane);
   EXPECT_EQ(lane, 10);
-  EXPECT_FLOAT_EQ(d, -3.0f + (2 * 10 + 2 * 11 + 2 * 10 + 1 * 11 + 0 * 10) / 7.0f);
-  EXPECT_FLOAT_EQ(confidence, 7.0f / 12.0f);
+  EXPECT_FLOAT_EQ(d, -3.0f + (1.5f * 10 + 0.5f * 11) / 2.0f);
+  EXPECT_FLOAT_EQ(confidence, 0.5f);
 }
 
 class ForestFile : public ::testing::Test {
@@ -226,7 +260,7 @@ TEST_F(ForestFile, BadFilesAreRefusedNamingTheFileAndWhatDiffers) {
   Write(Path("v2.forest"), v2);
   EXPECT_NE(LoadError(Path("v2.forest")).find("version 2"), std::string::npos);
   std::string layout = good;
-  layout.replace(layout.find("relative-v1"), 11, "absolute-v0");
+  layout.replace(layout.find("candidate-v1"), 12, "absolute-v0");
   Write(Path("layout.forest"), layout);
   EXPECT_NE(LoadError(Path("layout.forest")).find("feature layout absolute-v0"), std::string::npos);
   EXPECT_NE(LoadError(Path("good.forest"), 16).find("trained for 8 paths"), std::string::npos);
