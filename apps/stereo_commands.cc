@@ -397,7 +397,7 @@ struct TrainArgs {
   SgmArgs sgm;
   std::vector<std::string> dirs;
   std::string output;
-  std::string leave_out;  // comma-separated pair names
+  std::vector<std::string> leave_out;  // pair names
   stereo::ForestTrainingOptions training;
 };
 
@@ -413,12 +413,7 @@ void RunStereoTrain(const TrainArgs& args) {
         "(and not --preset accurate)");
   }
   args.training.Check();
-  std::vector<std::string> skip;
-  for (std::size_t at = 0; !args.leave_out.empty() && at != std::string::npos;) {
-    const std::size_t comma = args.leave_out.find(',', at);
-    skip.push_back(args.leave_out.substr(at, comma == std::string::npos ? comma : comma - at));
-    at = comma == std::string::npos ? comma : comma + 1;
-  }
+  const std::vector<std::string>& skip = args.leave_out;
   const auto t0 = std::chrono::steady_clock::now();
   stereo::ForestSamples all;
   all.num_paths = sgm.num_paths;
@@ -503,8 +498,10 @@ void AddStereoCommands(CLI::App& app) {
       "a true disparity (the Middlebury layout; aeroscan render-pair writes it)");
   train->add_option("dirs", tr->dirs, "pair folders or folders of pair folders")->required();
   train->add_option("-o,--output", tr->output, "the forest file")->required();
-  train->add_option("--leave-out", tr->leave_out,
-                    "pair names not to train on, comma-separated (for leave-one-out figures)");
+  train
+      ->add_option("--leave-out", tr->leave_out,
+                   "pair names not to train on, comma-separated (for leave-one-out figures)")
+      ->delimiter(',');
   train->add_option("--trees", tr->training.trees, "trees")->capture_default_str();
   train->add_option("--depth", tr->training.max_depth, "largest tree depth")->capture_default_str();
   train->add_option("--min-leaf", tr->training.min_leaf_samples, "fewest samples a node splits")

@@ -643,20 +643,20 @@ int main(int argc, char** argv) {
   std::map<std::string, std::shared_ptr<const aeroscan::stereo::SgmForest>> forests;
   if (args.forest) forests = Forests(args, pairs);
   PrintHeader(args);
+  // Sums over the shared pairs (Outcome's figures start as NaN).
   PairFigures sum;
+  for (Outcome* o : {&sum.ours, &sum.hh, &sum.forest, &sum.oracle}) o->bad1 = o->bad2 = 0;
   int n_mid = 0;
   for (const Pair& p : pairs) {
     const PairFigures f = BenchPair(args, p, forests[p.name]);
-    if (p.name != "rendered1280") {
-      sum.ours.bad1 = (n_mid ? sum.ours.bad1 : 0) + f.ours.bad1;
-      sum.ours.bad2 = (n_mid ? sum.ours.bad2 : 0) + f.ours.bad2;
-      sum.hh.bad2 = (n_mid ? sum.hh.bad2 : 0) + f.hh.bad2;
-      sum.forest.bad1 = (n_mid ? sum.forest.bad1 : 0) + f.forest.bad1;
-      sum.forest.bad2 = (n_mid ? sum.forest.bad2 : 0) + f.forest.bad2;
-      sum.oracle.bad1 = (n_mid ? sum.oracle.bad1 : 0) + f.oracle.bad1;
-      sum.oracle.bad2 = (n_mid ? sum.oracle.bad2 : 0) + f.oracle.bad2;
-      ++n_mid;
+    if (p.name == "rendered1280") continue;
+    const Outcome* from[] = {&f.ours, &f.hh, &f.forest, &f.oracle};
+    Outcome* to[] = {&sum.ours, &sum.hh, &sum.forest, &sum.oracle};
+    for (int m = 0; m < 4; ++m) {
+      to[m]->bad1 += from[m]->bad1;
+      to[m]->bad2 += from[m]->bad2;
     }
+    ++n_mid;
   }
   if (n_mid > 0) {
     std::printf(

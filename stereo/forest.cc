@@ -44,47 +44,57 @@ const std::vector<std::pair<int, int>>& PathsOf(int k) {
 
 std::string DefaultForestPath() { return AEROSCAN_DEFAULT_FOREST; }
 
-void ProposalFeatures(const ScanlineProposalRow& row, int x, int lane, float* out) {
-  const int k = row.num_paths;
-  const std::int16_t* win = row.winners + static_cast<std::size_t>(x) * k;
-  const std::uint16_t* cost = row.costs + static_cast<std::size_t>(x) * row.cost_stride;
+PixelProposals::PixelProposals(const ScanlineProposalRow& row, int x)
+    : k_(row.num_paths),
+      winners_(row.winners + static_cast<std::size_t>(x) * row.num_paths),
+      costs_(row.costs + static_cast<std::size_t>(x) * row.cost_stride) {
   std::int16_t sorted[16];
-  std::copy(win, win + k, sorted);
-  std::nth_element(sorted, sorted + (k - 1) / 2, sorted + k);
-  const int median = sorted[(k - 1) / 2];
-  int column = 0;  // a path that proposes `lane`
-  while (column + 1 < k && win[column] != lane) ++column;
-  int equal = 0, near = 0;
-  float sums[16] = {};
-  float least = 0;
-  for (int j = 0; j < k; ++j) {
-    equal += win[j] == lane ? 1 : 0;
-    near += std::abs(win[j] - lane) <= 1 ? 1 : 0;
+  std::copy(winners_, winners_ + k_, sorted);
+  std::nth_element(sorted, sorted + (k_ - 1) / 2, sorted + k_);
+  median_ = sorted[(k_ - 1) / 2];
+  for (int j = 0; j < k_; ++j) {
     float sum = 0;
-    for (int i = 0; i < k; ++i) sum += static_cast<float>(cost[i * k + j]);
-    sums[j] = sum;
-    least = j == 0 ? sum : std::min(least, sum);
+    for (int i = 0; i < k_; ++i) sum += static_cast<float>(costs_[i * k_ + j]);
+    sums_[j] = sum;
+    least_ = j == 0 ? sum : std::min(least_, sum);
   }
-  int lower = 0;
-  for (int j = 0; j < k; ++j) lower += sums[j] < sums[column] ? 1 : 0;
-  out[0] = static_cast<float>(equal);
-  out[1] = static_cast<float>(near);
-  out[2] = static_cast<float>(lane - median);
-  out[3] = sums[column] - least;
-  out[4] = static_cast<float>(lower);
-  const std::vector<std::pair<int, int>>& paths = PathsOf(k);
-  for (int i = 0; i < k; ++i) {
-    const float own = cost[i * k + i];
-    out[5 + i] = static_cast<float>(cost[i * k + column]) - own;
-    out[5 + k + i] = own;
+  const std::vector<std::pair<int, int>>& paths = PathsOf(k_);
+  for (int i = 0; i < k_; ++i) {
     const auto [rx, ry] = paths[i];
     int n = kMaxSteps;
     if (rx > 0) n = std::min(n, x / rx);
     if (rx < 0) n = std::min(n, (row.width - 1 - x) / -rx);
     if (ry > 0) n = std::min(n, row.y / ry);
     if (ry < 0) n = std::min(n, (row.height - 1 - row.y) / -ry);
-    out[5 + 2 * k + i] = static_cast<float>(n);
+    steps_[i] = static_cast<float>(n);
   }
+}
+
+void PixelProposals::Features(int lane, float* out) const {
+  const int k = k_;
+  int column = 0;  // a path that proposes `lane`
+  while (column + 1 < k && winners_[column] != lane) ++column;
+  int equal = 0, near = 0, lower = 0;
+  for (int j = 0; j < k; ++j) {
+    equal += winners_[j] == lane ? 1 : 0;
+    near += std::abs(winners_[j] - lane) <= 1 ? 1 : 0;
+    lower += sums_[j] < sums_[column] ? 1 : 0;
+  }
+  out[0] = static_cast<float>(equal);
+  out[1] = static_cast<float>(near);
+  out[2] = static_cast<float>(lane - median_);
+  out[3] = sums_[column] - least_;
+  out[4] = static_cast<float>(lower);
+  for (int i = 0; i < k; ++i) {
+    const float own = costs_[i * k + i];
+    out[5 + i] = static_cast<float>(costs_[i * k + column]) - own;
+    out[5 + k + i] = own;
+    out[5 + 2 * k + i] = steps_[i];
+  }
+}
+
+void ProposalFeatures(const ScanlineProposalRow& row, int x, int lane, float* out) {
+  PixelProposals(row, x).Features(lane, out);
 }
 
 SgmForest::SgmForest(int num_paths, std::vector<Node> nodes, std::vector<std::int32_t> roots)

@@ -48,8 +48,26 @@ inline int ForestFeatureCount(int num_paths) { return 5 + 3 * num_paths; }
 // trained for SgmOptions' defaults with 8 paths (scripts/train_forest.sh).
 std::string DefaultForestPath();
 
-// The features of proposal `lane` (one of the pixel's winners) of pixel x
-// of a proposal row into `out` (ForestFeatureCount).
+// One pixel's proposals with what the features of all of them share (the
+// median, the sum at each proposal, the paths' border distances), computed
+// once: a pixel's several proposals are judged one after the other.
+class PixelProposals {
+ public:
+  PixelProposals(const ScanlineProposalRow& row, int x);
+  // The features of proposal `lane` (one of the pixel's winners) into `out`
+  // (ForestFeatureCount).
+  void Features(int lane, float* out) const;
+
+ private:
+  int k_;
+  const std::int16_t* winners_;
+  const std::uint16_t* costs_;
+  int median_ = 0;
+  float sums_[16] = {}, steps_[16] = {};
+  float least_ = 0;
+};
+
+// PixelProposals(row, x).Features(lane, out).
 void ProposalFeatures(const ScanlineProposalRow& row, int x, int lane, float* out);
 
 class SgmForest {

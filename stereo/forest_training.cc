@@ -64,12 +64,13 @@ ForestSamples CollectForestSamples(const ForestTrainingPair& pair, const SgmOpti
       if (s < 0) continue;
       const float truth = pair.truth.at(x, row.y);
       const std::int16_t* win = row.winners + static_cast<std::size_t>(x) * k;
+      const PixelProposals pixel(row, x);
       for (int i = 0; i < k; ++i) {
         if (std::find(win, win + i, win[i]) != win + i) continue;  // judged once
         const double err = std::abs(row.min_disparity + win[i] - truth);
         labels[s].push_back(err <= options.tolerance_px ? 1 : 0);
         features[s].resize(features[s].size() + nf);
-        ProposalFeatures(row, x, win[i], features[s].data() + features[s].size() - nf);
+        pixel.Features(win[i], features[s].data() + features[s].size() - nf);
       }
     }
   });

@@ -741,6 +741,17 @@ class SgmRun {
     return aa;
   }
 
+  // Row y's lock, which orders the groups' arrivals (and their writes) at it.
+  void LockRow(int y) {
+    int spins = 0;
+    while (row_lock_[y].exchange(1, std::memory_order_acquire) != 0) {
+      while (row_lock_[y].load(std::memory_order_relaxed) != 0) {
+        if (++spins > 64) std::this_thread::yield();
+      }
+    }
+  }
+  void UnlockRow(int y) { row_lock_[y].store(0, std::memory_order_release); }
+
   // One group's sweep: per row its costs, its paths added into S under the
   // row's lock, and the row finished by the last group to arrive.
   void Sweep(internal::SweepGroup& G) {
@@ -750,12 +761,7 @@ class SgmRun {
       const std::size_t row = static_cast<std::size_t>(y) * w_;
       CostRow(G, row);
       internal::AggregateRowArgs aa = PathRows(G, i, y, row);
-      int spins = 0;
-      while (row_lock_[y].exchange(1, std::memory_order_acquire) != 0) {
-        while (row_lock_[y].load(std::memory_order_relaxed) != 0) {
-          if (++spins > 64) std::this_thread::yield();
-        }
-      }
+      LockRow(y);
       const int arrived = row_count_[y];
       const bool last = arrived == ngroups_ - 1;
       std::uint16_t* s_row = sum + row * stride_;
@@ -768,7 +774,7 @@ class SgmRun {
       k_.aggregate_row(aa);
       if (sink_ != nullptr) RecordWinners(G, i, y);
       row_count_[y] = arrived + 1;
-      row_lock_[y].store(0, std::memory_order_release);
+      UnlockRow(y);
       if (last) {
         FinishRow(G, y, G.final_sum->get());
         if (o_.median_filter) {
@@ -876,15 +882,10 @@ class SgmRun {
       } else {
         RecordCostsOf<std::uint16_t>(G, i, y);
       }
-      int spins = 0;
-      while (row_lock_[y].exchange(1, std::memory_order_acquire) != 0) {
-        while (row_lock_[y].load(std::memory_order_relaxed) != 0) {
-          if (++spins > 64) std::this_thread::yield();
-        }
-      }
+      LockRow(y);
       const int arrived = row_count_[y];
       row_count_[y] = arrived + 1;
-      row_lock_[y].store(0, std::memory_order_release);
+      UnlockRow(y);
       if (arrived == 2 * ngroups_ - 1) {
         ScanlineProposalRow r;
         r.y = y;
@@ -923,13 +924,14 @@ class SgmRun {
       float d = static_cast<float>(o_.min_disparity + lane);
       if (!unanimous) {
         // Each distinct proposal once; equal ones share its probability.
+        const PixelProposals pixel(r, x);
         for (int i = 0; i < k; ++i) {
           const int first = static_cast<int>(std::find(win, win + i, win[i]) - win);
           if (first < i) {
             probability[i] = probability[first];
             continue;
           }
-          ProposalFeatures(r, x, win[i], features.data());
+          pixel.Features(win[i], features.data());
           probability[i] = forest.Probability(features.data());
         }
         d = FuseProposals(r, x, probability.data(), &confidence, &lane);
