@@ -19,6 +19,10 @@ namespace aeroscan::apps {
 // Draws a progress bar on stderr (a line per 10 % when stderr is no terminal).
 ProgressCallback ProgressBar();
 
+// A reconstruction's stages, one line each: seconds and details, or "kept"
+// for a stage an earlier run finished (--resume).
+void PrintStages(const reconstruction::ReconstructionSummary& summary, const char* indent = "  ");
+
 // `count` comma-separated numbers (0: any number, at least one); throws
 // BadInputError naming the option.
 std::vector<double> ParseNumberList(const std::string& text, size_t count,

@@ -18,6 +18,7 @@
 #include "apps/plan_report.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "base/fingerprint.h"
 #include "drone_io/mission_format.h"
 #include "drone_io/simulator.h"
 #include "planner/flight_patterns.h"
@@ -56,6 +57,7 @@ struct DemoArgs {
   bool plans_only = false;     // stop after the plans and their check against the true scene
   std::string truth_obstacle;  // a mesh the first flight did not see, added to the truth check
   bool colmap_poses = false;   // also reconstruct each photo set without known poses
+  bool resume = false;         // keep flights and reconstruction stages an earlier run finished
   std::string command;         // as typed, for the report
 };
 
@@ -195,6 +197,55 @@ reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_d
     s.free_space_path = (coarse_dir / "free_space.bt").string();
   }
   return s;
+}
+
+// What a simulated flight was rendered from: the scene file, the plan and
+// the simulator's settings (threads aside). --resume keeps a flight whose
+// folder's flown.json holds the same fingerprint.
+std::string FlightFingerprint(const std::string& scene_path, const scenes::FlightPlan& plan,
+                              const drone_io::SimulatorOptions& sim) {
+  Fingerprint f;
+  f.AddFile(scene_path).AddFile(scenes::SceneInfoPathFor(scene_path));
+  f.Add(scenes::FlightPlanToJson(plan));
+  const scenes::RenderOptions& r = sim.render;
+  f.Add(r.samples_per_pixel).Add(r.sun_azimuth_deg).Add(r.sun_elevation_deg).Add(r.noise_sigma);
+  f.Add(static_cast<std::int64_t>(r.seed)).Add(r.cast_shadows);
+  for (int c = 0; c < 3; ++c) f.Add(static_cast<double>(r.sky_color[c]));
+  f.Add(sim.image_width).Add(sim.jpeg_quality).Add(sim.write_depth).Add(sim.start_datetime);
+  return f.Hex();
+}
+
+// Renders a flight into `dir`, or with `resume` keeps the one an earlier
+// run rendered there from the same inputs; flown.json is written last, so
+// a run killed while rendering renders again.
+drone_io::SimulationSummary FlyOrKeep(const scenes::Scene& scene, const std::string& scene_path,
+                                      const scenes::FlightPlan& plan,
+                                      const drone_io::SimulatorOptions& sim, const fs::path& dir,
+                                      bool resume) {
+  const fs::path record = dir / "flown.json";
+  const std::string fingerprint = FlightFingerprint(scene_path, plan, sim);
+  if (resume && fs::is_regular_file(record)) {
+    try {
+      const nlohmann::json j = nlohmann::json::parse(ReadText(record.string()));
+      if (j.at("fingerprint").get<std::string>() == fingerprint) {
+        drone_io::SimulationSummary kept;
+        kept.photos = j.at("photos").get<int>();
+        kept.seconds = j.at("seconds").get<double>();
+        kept.images_dir = (dir / "images").string();
+        std::printf("  kept the flight an earlier run rendered in %s\n", dir.c_str());
+        return kept;
+      }
+    } catch (const nlohmann::json::exception&) {
+      // Not a record this build wrote: render again.
+    }
+  }
+  fs::remove(record);
+  const drone_io::SimulationSummary flown =
+      drone_io::SimulateFlight(scene, plan, sim, dir.string(), ProgressBar());
+  const nlohmann::json j = {
+      {"fingerprint", fingerprint}, {"photos", flown.photos}, {"seconds", flown.seconds}};
+  WriteFileAtomically(record.string(), [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+  return flown;
 }
 
 // Refuses bad arguments before any work; returns the final
@@ -393,14 +444,15 @@ class DemoRun {
       MakeDirectories(first_dir.string());
       scenes::WriteFlightPlan(first_plan, (first_dir / "plan.json").string());
       const drone_io::SimulationSummary first =
-          drone_io::SimulateFlight(scene_, first_plan, sim_, first_dir.string(), ProgressBar());
+          FlyOrKeep(scene_, scene_path, first_plan, sim_, first_dir, args_.resume);
       std::printf("  %d photos, %d px wide, in %.1f s -> %s\n", first.photos, sim_.image_width,
                   first.seconds, first.images_dir.c_str());
       report_.shared_timings.push_back({"first flight (simulated)", Seconds(t)});
       stages_.Begin("coarse mesh from the first flight's photos (COLMAP + SGM stereo)");
       t = Clock::now();
-      const reconstruction::ReconstructOptions options =
+      reconstruction::ReconstructOptions options =
           CoarseOptions(args_, size_, first.images_dir, coarse_dir.string(), scene_.georeference);
+      options.resume = args_.resume;
       coarse_ = reconstruction::Reconstruct(first.images_dir, coarse_dir.string(), options,
                                             ProgressBar());
       report_.shared_timings.push_back({"coarse mesh", Seconds(t)});
@@ -610,7 +662,7 @@ class DemoRun {
       const fs::path flight_dir = dir_ / kStrategies[i] / "flight";
       sim_.image_width = size_.photo_width;
       const drone_io::SimulationSummary flown =
-          drone_io::SimulateFlight(scene_, plans_[i], sim_, flight_dir.string(), ProgressBar());
+          FlyOrKeep(scene_, report_.scene_mesh_path, plans_[i], sim_, flight_dir, args_.resume);
       flight_dirs_.push_back(flight_dir.string());
       std::printf("  %-9s %d photos in %.1f s; against the true scene: %s", kStrategies[i].c_str(),
                   flown.photos, flown.seconds, truth_[i].BriefReport().c_str());
@@ -630,16 +682,14 @@ class DemoRun {
       reconstruction::ReconstructOptions options =
           FinalOptions(args_, size_, slants_, flight_dirs_[i]);
       options.georeference = scene_.georeference;  // fused.las in the site's UTM zone
+      options.resume = args_.resume;
       const fs::path out = dir_ / kStrategies[i] / "reconstruction";
       std::printf("  %s\n", kStrategies[i].c_str());
       try {
         const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
             (fs::path(flight_dirs_[i]) / "images").string(), out.string(), options, ProgressBar());
-        for (const auto& stage : rs.stages) {
-          result.timings.push_back({stage.name, stage.seconds});
-          std::printf("    %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds,
-                      stage.details.c_str());
-        }
+        for (const auto& stage : rs.stages) result.timings.push_back({stage.name, stage.seconds});
+        PrintStages(rs, "    ");
         models_[i] = rs.mesh_path;
         result.model_path = rs.mesh_path;
         result.viewer_model_path = rs.textured_preview_path;
@@ -713,8 +763,9 @@ class DemoRun {
       std::printf("  %s\n", kStrategies[i].c_str());
       c.photos = report_.strategies[i].photos;
       try {
-        const reconstruction::ReconstructOptions options = FromPhotosOptions(
+        reconstruction::ReconstructOptions options = FromPhotosOptions(
             args_, size_, slants_, flight_dirs_[i], out.string(), scene_.georeference);
+        options.resume = args_.resume;
         const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
             (fs::path(flight_dirs_[i]) / "images").string(), out.string(), options, ProgressBar());
         c.photos = rs.photos;
@@ -838,6 +889,10 @@ void AddDemoCommand(CLI::App& app, const std::string& command_line) {
                 "also reconstruct each photo set without known poses (COLMAP's mapper, "
                 "georegistered to EXIF GPS) and report registered photos and F beside the "
                 "known-pose F");
+  cmd->add_flag("--resume", demo->resume,
+                "keep what an earlier run into OUTPUT finished from the same inputs: its "
+                "simulated flights and reconstruction stages (a killed run goes on where it "
+                "stopped)");
   cmd->add_flag("--no-free-space", demo->no_free_space,
                 "plan against the coarse mesh only, without the first flight's free-space map");
   cmd->callback([demo] { RunDemo(*demo); });

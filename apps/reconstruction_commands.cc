@@ -215,6 +215,7 @@ void RunReconstruct(ReconstructArgs args) {
                           ": both standard deviations must be > 0 m");
     args.options.position_sigma_m = Eigen::Vector3d(v[0], v[0], v[1]);
   }
+  reconstruction::CheckResume(args.photos, args.output, args.options);
   std::optional<scenes::Georeference> frame;
   if (!args.frame.empty()) {
     frame = scenes::ReadFlightPlan(args.frame).georeference;
@@ -249,9 +250,7 @@ void RunReconstruct(ReconstructArgs args) {
   }
   const auto summary =
       reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
-  for (const auto& stage : summary.stages) {
-    std::printf("  %-8s %7.1f s  %s\n", stage.name.c_str(), stage.seconds, stage.details.c_str());
-  }
+  PrintStages(summary);
   if (args.coarse) {
     // The planner's input: the mesh, under the name the loop expects.
     const std::string coarse = (std::filesystem::path(args.output) / "coarse.ply").string();
@@ -365,6 +364,15 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
       ->capture_default_str();
   cmd->add_option("--threads", args.options.colmap.threads, "threads (0 = all cores)")
       ->capture_default_str();
+  cmd->add_flag("!--no-texture", args.options.texture,
+                "leave out the textured mesh (OUT/textured) and the orthophoto");
+  cmd->add_flag("--resume", args.options.resume,
+                "keep the stages an earlier run into -o finished (OUT/records) where their "
+                "inputs and settings are unchanged, and redo the rest");
+  cmd->add_option("--from", args.options.from_stage,
+                  "redo this stage and the later ones, keeping the earlier ones as --resume "
+                  "does: photos, sparse, stereo, fusion, georeference, free-space, meshing, "
+                  "mesh-error, texture");
 }
 
 struct ImportCamerasArgs {

@@ -132,6 +132,10 @@ SimulationSummary SimulateFlight(const scenes::Scene& scene, const scenes::Fligh
 
   const std::string images_dir = (fs::path(output_dir) / "images").string();
   const std::string depth_dir = (fs::path(output_dir) / "true" / "depth").string();
+  // Photos of an earlier flight into this folder would be taken for this
+  // one's by whatever reads the folder next.
+  fs::remove_all(images_dir);
+  fs::remove_all(depth_dir);
   MakeDirectories(images_dir);
   if (options.write_depth) MakeDirectories(depth_dir);
 

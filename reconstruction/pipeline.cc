@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -18,6 +19,7 @@
 #include "base/error.h"
 #include "base/option_check.h"
 #include "reconstruction/dense_maps.h"
+#include "reconstruction/internal/resume.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_io.h"
@@ -33,16 +35,23 @@ bool IsPhoto(const fs::path& p) {
   return ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".tif" || ext == ".tiff";
 }
 
-void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
-                  const std::string& failed_stage, const std::string& error) {
+nlohmann::json Vector(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d Vector(const nlohmann::json& j) {
+  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
+}
+
+nlohmann::json SummaryJson(const ReconstructionSummary& s) {
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& stage : s.stages) {
-    stages.push_back(
-        {{"name", stage.name}, {"seconds", stage.seconds}, {"details", stage.details}});
+    stages.push_back({{"name", stage.name},
+                      {"seconds", stage.seconds},
+                      {"details", stage.details},
+                      {"resumed", stage.resumed}});
   }
   nlohmann::json j = {{"schema", "aeroscan.reconstruction"},
                       {"version", 1},
                       {"photos", s.photos},
+                      {"downscale", s.downscale},
                       {"registered", s.registered},
                       {"sparse_points", s.sparse_points},
                       {"reference_rms_m", s.reference_rms_m},
@@ -58,8 +67,8 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
                        {"resolution_m", f.resolution_m},
                        {"views", f.views},
                        {"rays", f.rays},
-                       {"box_min", {f.box_lo.x(), f.box_lo.y(), f.box_lo.z()}},
-                       {"box_max", {f.box_hi.x(), f.box_hi.y(), f.box_hi.z()}},
+                       {"box_min", Vector(f.box_lo)},
+                       {"box_max", Vector(f.box_hi)},
                        {"free_m3", f.volumes.free_m3},
                        {"occupied_m3", f.volumes.occupied_m3},
                        {"unknown_m3", f.volumes.unknown_m3},
@@ -77,14 +86,19 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
   }
   if (s.georeferenced) {
     const GeoreferencedSummary& g = *s.georeferenced;
-    j["georeferenced"] = {
-        {"epsg", g.epsg},
-        {"crs", g.crs_name},
-        {"las", g.las_path},
-        {"model_json", g.model_json_path},
-        {"points", g.points},
-        {"origin_in_crs", {g.origin_projected.x(), g.origin_projected.y(), g.origin_projected.z()}},
-        {"meridian_convergence_deg", g.convergence_deg}};
+    j["georeferenced"] = {{"epsg", g.epsg},
+                          {"crs", g.crs_name},
+                          {"las", g.las_path},
+                          {"dsm", g.dsm_path},
+                          {"model_json", g.model_json_path},
+                          {"points", g.points},
+                          {"gsd_m", g.gsd_m},
+                          {"dsm_cell_m", g.dsm_cell_m},
+                          {"dsm_width", g.dsm_width},
+                          {"dsm_height", g.dsm_height},
+                          {"dsm_filled", g.dsm_filled},
+                          {"origin_in_crs", Vector(g.origin_projected)},
+                          {"meridian_convergence_deg", g.convergence_deg}};
   }
   if (s.orthophoto)
     j["orthophoto"] = {{"path", s.orthophoto->path},
@@ -104,11 +118,137 @@ void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
                      {"atlas_pixels", t.atlas_pixels},
                      {"faces_without_view", t.faces_without_view},
                      {"faces_relabelled", t.faces_relabelled},
+                     {"gain_min", t.gain_min},
+                     {"gain_max", t.gain_max},
                      {"seconds", t.seconds}};
   }
-  if (s.position_sigma_m)
-    j["position_sigma_m"] = {s.position_sigma_m->x(), s.position_sigma_m->y(),
-                             s.position_sigma_m->z()};
+  if (s.position_sigma_m) j["position_sigma_m"] = Vector(*s.position_sigma_m);
+  return j;
+}
+
+// The keys of summary.json each stage fills: what its record keeps, and
+// what a resumed run takes from it.
+const std::map<std::string, std::vector<std::string>>& StageSummaryKeys() {
+  static const std::map<std::string, std::vector<std::string>> keys = {
+      {"photos", {"photos", "downscale"}},
+      {"sparse",
+       {"registered", "sparse_points", "reference_rms_m", "aligned_rms_m", "position_sigma_m"}},
+      {"stereo", {"depth_maps"}},
+      {"fusion", {"fused_points"}},
+      {"georeference", {"georeferenced"}},
+      {"free space", {"free_space"}},
+      {"meshing", {"mesh_faces"}},
+      {"mesh error", {"mesh_error"}},
+      {"texture", {"textured", "orthophoto"}}};
+  return keys;
+}
+
+nlohmann::json StageSummaryPart(const std::string& stage, const ReconstructionSummary& s) {
+  const nlohmann::json all = SummaryJson(s);
+  nlohmann::json part = nlohmann::json::object();
+  for (const std::string& key : StageSummaryKeys().at(stage))
+    if (all.contains(key)) part[key] = all[key];
+  return part;
+}
+
+// The inverse of StageSummaryPart, with the paths made from `out` (the
+// record may come from a run given OUT by another relative path).
+void RestoreStageSummary(const std::string& stage, const nlohmann::json& j, const fs::path& out,
+                         ReconstructionSummary* s) {
+  const auto get = [&](const char* key, auto* value) {
+    if (j.contains(key)) *value = j.at(key).get<std::decay_t<decltype(*value)>>();
+  };
+  if (stage == "photos") {
+    get("photos", &s->photos);
+    get("downscale", &s->downscale);
+  } else if (stage == "sparse") {
+    get("registered", &s->registered);
+    get("sparse_points", &s->sparse_points);
+    get("reference_rms_m", &s->reference_rms_m);
+    get("aligned_rms_m", &s->aligned_rms_m);
+    if (j.contains("position_sigma_m")) s->position_sigma_m = Vector(j.at("position_sigma_m"));
+  } else if (stage == "stereo") {
+    get("depth_maps", &s->depth_maps);
+  } else if (stage == "fusion") {
+    get("fused_points", &s->fused_points);
+  } else if (stage == "meshing") {
+    get("mesh_faces", &s->mesh_faces);
+  } else if (stage == "georeference" && j.contains("georeferenced")) {
+    const nlohmann::json& g = j.at("georeferenced");
+    GeoreferencedSummary r;
+    r.epsg = g.at("epsg").get<int>();
+    r.crs_name = g.at("crs").get<std::string>();
+    r.las_path = (out / "fused.las").string();
+    r.dsm_path = (out / "dsm.tif").string();
+    r.model_json_path = (out / "model.json").string();
+    r.points = g.at("points").get<long>();
+    r.gsd_m = g.at("gsd_m").get<double>();
+    r.dsm_cell_m = g.at("dsm_cell_m").get<double>();
+    r.dsm_width = g.at("dsm_width").get<int>();
+    r.dsm_height = g.at("dsm_height").get<int>();
+    r.dsm_filled = g.at("dsm_filled").get<double>();
+    r.origin_projected = Vector(g.at("origin_in_crs"));
+    r.convergence_deg = g.at("meridian_convergence_deg").get<double>();
+    s->georeferenced = r;
+  } else if (stage == "free space" && j.contains("free_space")) {
+    const nlohmann::json& f = j.at("free_space");
+    FreeSpaceSummary r;
+    r.resolution_m = f.at("resolution_m").get<double>();
+    r.views = f.at("views").get<int>();
+    r.rays = f.at("rays").get<long>();
+    r.box_lo = Vector(f.at("box_min"));
+    r.box_hi = Vector(f.at("box_max"));
+    r.volumes.free_m3 = f.at("free_m3").get<double>();
+    r.volumes.occupied_m3 = f.at("occupied_m3").get<double>();
+    r.volumes.unknown_m3 = f.at("unknown_m3").get<double>();
+    r.seconds = f.at("seconds").get<double>();
+    s->free_space = r;
+    s->free_space_path = (out / "free_space.bt").string();
+  } else if (stage == "mesh error" && j.contains("mesh_error")) {
+    const nlohmann::json& e = j.at("mesh_error");
+    MeshErrorSummary r;
+    r.mean_m = e.at("mean_m").get<double>();
+    r.p95_m = e.at("p95_m").get<double>();
+    r.max_m = e.at("max_m").get<double>();
+    r.thin_vertices = e.at("thin_vertices").get<long>();
+    r.unsupported_vertices = e.at("unsupported_vertices").get<long>();
+    r.point_spacing_m = e.at("point_spacing_m").get<double>();
+    r.seconds = e.at("seconds").get<double>();
+    s->mesh_error = r;
+  } else if (stage == "texture" && j.contains("textured")) {
+    const nlohmann::json& t = j.at("textured");
+    TexturingSummary r;
+    r.faces = t.at("faces").get<long>();
+    r.views = t.at("photos").get<int>();
+    r.charts = t.at("charts").get<int>();
+    r.pages = t.at("atlas_pages").get<int>();
+    r.atlas_pixels = t.at("atlas_pixels").get<long>();
+    r.faces_without_view = t.at("faces_without_view").get<long>();
+    r.faces_relabelled = t.at("faces_relabelled").get<long>();
+    r.gain_min = t.at("gain_min").get<double>();
+    r.gain_max = t.at("gain_max").get<double>();
+    r.seconds = t.at("seconds").get<double>();
+    s->texturing = r;
+    s->textured_obj_path = (out / "textured" / "model.obj").string();
+    s->textured_glb_path = (out / "textured" / "model.glb").string();
+    if (!t.at("preview_glb").get<std::string>().empty())
+      s->textured_preview_path = (out / "textured" / "preview.glb").string();
+    if (j.contains("orthophoto")) {
+      const nlohmann::json& o = j.at("orthophoto");
+      OrthophotoSummary p;
+      p.path = (out / "orthophoto.tif").string();
+      p.pixel_m = o.at("pixel_m").get<double>();
+      p.width = o.at("width").get<int>();
+      p.height = o.at("height").get<int>();
+      p.covered = o.at("covered").get<double>();
+      s->orthophoto = p;
+    }
+  }
+}
+
+void WriteSummary(const fs::path& out, const ReconstructionSummary& s,
+                  const std::string& failed_stage, const std::string& error) {
+  nlohmann::json j = SummaryJson(s);
   if (!failed_stage.empty()) j["failed"] = {{"stage", failed_stage}, {"error", error}};
   WriteFileAtomically((out / "summary.json").string(),
                       [&](std::ostream& o) { o << j.dump(2) << "\n"; });
@@ -367,6 +507,9 @@ void PosePhotos(ColmapDriver& driver, const std::string& database, const fs::pat
     driver.TriangulateKnownPoses(database, images.string(), known_dir, posed.string());
     return;
   }
+  // The mapper's folder holds one model per connected part; an earlier
+  // run's there would compete with this run's for the largest.
+  fs::remove_all(out / "colmap" / "mapper");
   const std::string mapped =
       driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
   if (!options.reference_positions.empty()) {
@@ -550,6 +693,21 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
 
 }  // namespace
 
+void CheckResume(const std::string& photos_dir, const std::string& output_dir,
+                 const ReconstructOptions& options) {
+  if (!options.from_stage.empty()) StageNamed(options.from_stage);
+  if (!options.resume && options.from_stage.empty()) return;
+  const StageRecords records(output_dir, {"photos"});
+  const StageRecord* first = records.Find("photos");
+  if (!first) return;
+  std::vector<fs::path> photos;
+  for (const std::string& p : ListPhotos(photos_dir)) photos.emplace_back(p);
+  if (first->summary.value("photo_set", "") != PhotoSetFingerprint(photos).Hex())
+    throw BadInputError(output_dir + " holds a reconstruction of other photos than " + photos_dir +
+                        ": give a new output folder, or leave out --resume and --from to start " +
+                        "this one over");
+}
+
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options,
                                   const ProgressCallback& progress) {
@@ -567,88 +725,169 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
   std::optional<scenes::ProjectedCrs> crs;
   if (options.georeference)
     crs.emplace(options.crs, options.georeference->origin(), scenes::ParseHeights(options.heights));
+
+  // What an earlier run of this folder finished, and whether it may be kept.
+  CheckResume(photos_dir, output_dir, options);
+  const std::string from = options.from_stage.empty() ? "" : StageNamed(options.from_stage);
+  const bool reuse = options.resume || !from.empty();
+  if (!from.empty()) {
+    const bool runs =
+        (from != "georeference" || crs) && (from != "free space" || options.free_space_map) &&
+        (from != "mesh error" || options.mesh_error) && (from != "texture" || options.texture);
+    if (!runs)
+      throw BadInputError("--from " + options.from_stage + ": this run has no such stage (" +
+                          "it is turned off, or there is no georeference)");
+  }
+  StageRecords records(out, ReconstructionStages());
+  std::string upstream = PhotoSetFingerprint(photos).Hex();
+
   ReconstructionSummary summary;
   summary.photos = static_cast<int>(photos.size());
+  summary.sparse_dir = (out / "sparse").string();
+  summary.fused_path = (out / "fused.ply").string();
+  summary.mesh_path = (out / "mesh.ply").string();
+  const fs::path images = out / "images";
+  DenseMapPaths paths;
+  paths.depth_dir = (out / "dense" / "stereo" / "depth_maps").string();
+  paths.normal_dir = (out / "dense" / "stereo" / "normal_maps").string();
+  paths.image_dir = images.string();
+
+  // What later stages read, from the files earlier stages wrote, so that a
+  // resumed run computes from exactly what an uninterrupted one does.
+  std::optional<SparseModel> model;
+  std::optional<std::vector<DepthView>> depth_views;
+  std::optional<scenes::Mesh> cloud, mesh;
+  const auto sparse_model = [&]() -> const SparseModel& {
+    if (!model) model = ReadSparseModel(summary.sparse_dir);
+    return *model;
+  };
+  const auto views = [&]() -> const std::vector<DepthView>& {
+    if (!depth_views) depth_views = LoadDepthViews(sparse_model(), paths);
+    return *depth_views;
+  };
+  const auto fused = [&]() -> const scenes::Mesh& {
+    if (!cloud) cloud = scenes::ReadPointCloud(summary.fused_path);
+    return *cloud;
+  };
+  const auto surface = [&]() -> const scenes::Mesh& {
+    if (!mesh) mesh = scenes::ReadMesh(summary.mesh_path);
+    return *mesh;
+  };
+
   std::string stage = "photos";
-  auto clock = std::chrono::steady_clock::now();
-  auto finish = [&](const std::string& details) {
-    const auto now = std::chrono::steady_clock::now();
-    summary.stages.push_back({stage, std::chrono::duration<double>(now - clock).count(), details});
-    clock = now;
+  bool from_reached = false;
+  // Runs a stage unless its record from an earlier run still holds (with
+  // --resume or --from), then records it; `work` returns its one line.
+  const auto run = [&](const std::string& name, const std::vector<std::string>& files,
+                       const std::function<std::string()>& work) {
+    stage = name;
+    from_reached = from_reached || name == from;
+    const std::string input = StageSettings(name, options).Add(upstream).Hex();
+    std::optional<StageRecord> record;
+    if (reuse && !from_reached) record = records.Finished(name, input);
+    if (record) {
+      RestoreStageSummary(name, record->summary, out, &summary);
+      summary.stages.push_back({name, record->seconds, record->details, true});
+    } else {
+      records.Forget(name);
+      const auto start = std::chrono::steady_clock::now();
+      const std::string details = work();
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      summary.stages.push_back({name, seconds, details, false});
+      StageRecord finished{name, input, {}, seconds, details, StageSummaryPart(name, summary)};
+      if (name == "photos") finished.summary["photo_set"] = upstream;
+      record = records.Finish(std::move(finished), files);
+    }
+    Fingerprint next;
+    next.Add(upstream);
+    for (const auto& [path, fingerprint] : record->files) next.Add(path).Add(fingerprint);
+    upstream = next.Hex();
     WriteSummary(out, summary, "", "");
   };
+
   try {
     MakeDirectories(output_dir);
-    const fs::path images = out / "images";
-    const double downscale = StagePhotos(photos, images, options.max_image_size);
-    finish(std::to_string(photos.size()) + " photos" +
-           (downscale < 1 ? ", downscaled by " + std::to_string(downscale) : std::string()));
+    run("photos", {"images"}, [&] {
+      summary.downscale = StagePhotos(photos, images, options.max_image_size);
+      return std::to_string(photos.size()) + " photos" +
+             (summary.downscale < 1 ? ", downscaled by " + std::to_string(summary.downscale)
+                                    : std::string());
+    });
 
-    stage = "sparse";
-    std::string details;
-    const SparseModel model = SparseStage(images, out, options, downscale, &summary, &details);
-    finish(details);
+    run("sparse", {"sparse"}, [&] {
+      std::string details;
+      SparseStage(images, out, options, summary.downscale, &summary, &details);
+      model.reset();
+      return details;
+    });
 
-    stage = "stereo";
-    finish(StereoStage(model, images, out, options, progress, &summary));
+    run("stereo", {"dense"}, [&] {
+      fs::remove_all(out / "dense");
+      depth_views.reset();
+      return StereoStage(sparse_model(), images, out, options, progress, &summary);
+    });
 
-    stage = "fusion";
-    DenseMapPaths paths;
-    paths.depth_dir = (out / "dense" / "stereo" / "depth_maps").string();
-    paths.normal_dir = (out / "dense" / "stereo" / "normal_maps").string();
-    paths.image_dir = images.string();
-    FusionSummary fusion;
-    const std::vector<DepthView> depth_views = LoadDepthViews(model, paths);
-    const scenes::Mesh cloud = FuseDepthMaps(depth_views, {}, options.fusion, &fusion);
-    if (cloud.vertices.size() < 3)
-      throw Error("fusion kept " + std::to_string(cloud.vertices.size()) + " points");
-    summary.fused_path = (out / "fused.ply").string();
-    scenes::WriteMesh(cloud, summary.fused_path);
-    summary.fused_points = fusion.points;
-    finish(std::to_string(fusion.points) + " points from " +
-           std::to_string(fusion.candidate_pixels) + " pixels");
+    run("fusion", {"fused.ply"}, [&] {
+      FusionSummary fusion;
+      const scenes::Mesh points = FuseDepthMaps(views(), {}, options.fusion, &fusion);
+      if (points.vertices.size() < 3)
+        throw Error("fusion kept " + std::to_string(points.vertices.size()) + " points");
+      scenes::WriteMesh(points, summary.fused_path);
+      cloud.reset();
+      summary.fused_points = fusion.points;
+      return std::to_string(fusion.points) + " points from " +
+             std::to_string(fusion.candidate_pixels) + " pixels";
+    });
 
     if (crs) {
-      stage = "georeference";
-      summary.georeferenced = WriteGeoreferencedOutputs(
-          cloud, *options.georeference, *crs, MedianGroundSampling(depth_views), output_dir);
-      const GeoreferencedSummary& g = *summary.georeferenced;
-      finish(fmt::format(
-          "fused.las: {} points in EPSG:{} ({}); dsm.tif: {} x {} cells of {} m, {:.0f} % with a "
-          "height",
-          g.points, g.epsg, g.crs_name, g.dsm_width, g.dsm_height, g.dsm_cell_m,
-          100 * g.dsm_filled));
+      run("georeference", {"fused.las", "dsm.tif", "model.json"}, [&] {
+        summary.georeferenced = WriteGeoreferencedOutputs(
+            fused(), *options.georeference, *crs, MedianGroundSampling(views()), output_dir);
+        const GeoreferencedSummary& g = *summary.georeferenced;
+        return fmt::format(
+            "fused.las: {} points in EPSG:{} ({}); dsm.tif: {} x {} cells of {} m, {:.0f} % with "
+            "a height",
+            g.points, g.epsg, g.crs_name, g.dsm_width, g.dsm_height, g.dsm_cell_m,
+            100 * g.dsm_filled);
+      });
     }
 
     if (options.free_space_map) {
-      stage = "free space";
-      finish(FreeSpaceStage(depth_views, cloud, out, options, &summary));
+      run("free space", {"free_space.bt"},
+          [&] { return FreeSpaceStage(views(), fused(), out, options, &summary); });
     }
 
-    stage = "meshing";
-    MeshingSummary meshing;
-    scenes::Mesh mesh = MeshPointCloud(cloud, options.meshing, &meshing);
-    summary.mesh_path = (out / "mesh.ply").string();
-    scenes::WriteMesh(mesh, summary.mesh_path);
-    summary.mesh_faces = meshing.faces;
-    finish(std::to_string(meshing.faces) + " faces from " + std::to_string(meshing.meshed_points) +
-           " points");
+    run("meshing", {"mesh.ply"}, [&] {
+      MeshingSummary meshing;
+      scenes::WriteMesh(MeshPointCloud(fused(), options.meshing, &meshing), summary.mesh_path);
+      mesh.reset();
+      summary.mesh_faces = meshing.faces;
+      return std::to_string(meshing.faces) + " faces from " +
+             std::to_string(meshing.meshed_points) + " points";
+    });
 
     if (options.mesh_error) {
-      stage = "mesh error";
-      MeshErrorOptions error_options = options.mesh_error_options;
-      if (error_options.threads <= 0) error_options.threads = options.mvs.threads;
-      MeshErrorSummary error;
-      mesh.vertex_errors = EstimateMeshError(mesh, cloud, error_options, &error);
-      scenes::WriteMesh(mesh, summary.mesh_path);
-      summary.mesh_error = error;
-      finish(fmt::format("per vertex: mean {:.3f} m, 95 % within {:.3f} m, largest {:.3f} m",
-                         error.mean_m, error.p95_m, error.max_m));
+      run("mesh error", {"mesh.ply"}, [&] {
+        MeshErrorOptions error_options = options.mesh_error_options;
+        if (error_options.threads <= 0) error_options.threads = options.mvs.threads;
+        MeshErrorSummary error;
+        scenes::Mesh with_errors = surface();
+        with_errors.vertex_errors = EstimateMeshError(with_errors, fused(), error_options, &error);
+        scenes::WriteMesh(with_errors, summary.mesh_path);
+        mesh.reset();
+        summary.mesh_error = error;
+        return fmt::format("per vertex: mean {:.3f} m, 95 % within {:.3f} m, largest {:.3f} m",
+                           error.mean_m, error.p95_m, error.max_m);
+      });
     }
 
     if (options.texture) {
-      stage = "texture";
-      finish(TextureStage(mesh, model, images, out, options, crs, &summary));
+      run("texture", {"textured", "orthophoto.tif"}, [&] {
+        fs::remove_all(out / "textured");
+        fs::remove(out / "orthophoto.tif");
+        return TextureStage(surface(), sparse_model(), images, out, options, crs, &summary);
+      });
     }
   } catch (const std::exception& e) {
     WriteSummary(out, summary, stage, e.what());

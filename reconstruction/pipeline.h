@@ -10,6 +10,7 @@
 //   OUT/free_space.bt    free/occupied/unknown space (OctoMap), on request
 //                        (and the mesh's own error per vertex, on request)
 //   OUT/summary.json     per-stage timings and counts
+//   OUT/records/         what each finished stage read and wrote (--resume)
 #pragma once
 
 #include <optional>
@@ -80,6 +81,13 @@ struct ReconstructOptions {
   // to preview_atlas_pixels and stored as JPEG. 0: no preview.
   long preview_faces = 60000;
   long preview_atlas_pixels = 4'000'000;
+  // Keep the stages an earlier run into the same folder finished, as long
+  // as what they read is unchanged (OUT/records, internal/resume.h); redo
+  // the rest. Refused on a folder made from other photos.
+  bool resume = false;
+  // Redo this stage and the ones after it, keeping the earlier ones as
+  // `resume` does ("photos", "sparse", ..., "texture"; "" = none).
+  std::string from_stage;
 
   void Check() const;
 };
@@ -87,11 +95,13 @@ struct ReconstructOptions {
 struct StageSummary {
   std::string name;
   double seconds = 0;
-  std::string details;  // counts, one line
+  std::string details;   // counts, one line
+  bool resumed = false;  // finished by an earlier run and kept (its seconds are that run's)
 };
 
 struct ReconstructionSummary {
   int photos = 0;
+  double downscale = 1;  // of the photos staged into OUT/images
   int registered = 0;
   long sparse_points = 0;
   // Camera centres against the reference positions after georegistration
@@ -124,6 +134,12 @@ std::vector<std::string> ListPhotos(const std::string& photos_dir);
 // their diagonal).
 void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model,
                          const std::string& path);
+
+// For --resume and --from, before anything is written to `output_dir`:
+// throws BadInputError when the folder holds a reconstruction of other
+// photos, or `from_stage` is no stage.
+void CheckResume(const std::string& photos_dir, const std::string& output_dir,
+                 const ReconstructOptions& options);
 
 // Throws BadInputError (fewer than 3 photos, unreadable photos, bad
 // options) or ExternalToolError (COLMAP), naming the stage; the summary of

@@ -31,3 +31,6 @@ target_compile_definitions(test_reconstruction_blender_client
 add_dependencies(test_reconstruction_blender_client aeroscan)
 aeroscan_add_test(reconstruction texture_cli SOURCES test_texture_cli.cc TIMEOUT 900 LABELS integration)
 add_dependencies(test_reconstruction_texture_cli aeroscan)
+aeroscan_add_test(reconstruction resume_cli SOURCES test_resume_cli.cc
+  LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1500 LABELS integration)
+add_dependencies(test_reconstruction_resume_cli aeroscan)
