@@ -48,15 +48,16 @@ std::string ReadText(const std::string& path) {
   return s.str();
 }
 
-void PrintStages(const reconstruction::ReconstructionSummary& summary, const char* indent) {
-  for (const auto& stage : summary.stages) {
+reconstruction::StageCallback StagePrinter(std::string indent) {
+  return [indent](const reconstruction::StageSummary& stage) {
     if (stage.resumed)
-      std::printf("%s%-12s    kept    %s (an earlier run, %.1f s)\n", indent, stage.name.c_str(),
-                  stage.details.c_str(), stage.seconds);
+      std::printf("%s%-12s    kept    %s (an earlier run, %.1f s)\n", indent.c_str(),
+                  stage.name.c_str(), stage.details.c_str(), stage.seconds);
     else
-      std::printf("%s%-12s %7.1f s  %s\n", indent, stage.name.c_str(), stage.seconds,
+      std::printf("%s%-12s %7.1f s  %s\n", indent.c_str(), stage.name.c_str(), stage.seconds,
                   stage.details.c_str());
-  }
+    std::fflush(stdout);
+  };
 }
 
 std::vector<double> ParseNumberList(const std::string& text, size_t count,

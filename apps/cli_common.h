@@ -19,9 +19,9 @@ namespace aeroscan::apps {
 // Draws a progress bar on stderr (a line per 10 % when stderr is no terminal).
 ProgressCallback ProgressBar();
 
-// A reconstruction's stages, one line each: seconds and details, or "kept"
-// for a stage an earlier run finished (--resume).
-void PrintStages(const reconstruction::ReconstructionSummary& summary, const char* indent = "  ");
+// Prints each stage of a reconstruction as it finishes, one line: seconds
+// and details, or "kept" for a stage an earlier run finished (--resume).
+reconstruction::StageCallback StagePrinter(std::string indent = "  ");
 
 // `count` comma-separated numbers (0: any number, at least one); throws
 // BadInputError naming the option.

@@ -686,10 +686,10 @@ class DemoRun {
       const fs::path out = dir_ / kStrategies[i] / "reconstruction";
       std::printf("  %s\n", kStrategies[i].c_str());
       try {
-        const reconstruction::ReconstructionSummary rs = reconstruction::Reconstruct(
-            (fs::path(flight_dirs_[i]) / "images").string(), out.string(), options, ProgressBar());
+        const reconstruction::ReconstructionSummary rs =
+            reconstruction::Reconstruct((fs::path(flight_dirs_[i]) / "images").string(),
+                                        out.string(), options, ProgressBar(), StagePrinter("    "));
         for (const auto& stage : rs.stages) result.timings.push_back({stage.name, stage.seconds});
-        PrintStages(rs, "    ");
         models_[i] = rs.mesh_path;
         result.model_path = rs.mesh_path;
         result.viewer_model_path = rs.textured_preview_path;

@@ -248,9 +248,8 @@ void RunReconstruct(ReconstructArgs args) {
           "PINHOLE keeps EXIF's)\n");
     }
   }
-  const auto summary =
-      reconstruction::Reconstruct(args.photos, args.output, args.options, ProgressBar());
-  PrintStages(summary);
+  const auto summary = reconstruction::Reconstruct(args.photos, args.output, args.options,
+                                                   ProgressBar(), StagePrinter());
   if (args.coarse) {
     // The planner's input: the mesh, under the name the loop expects.
     const std::string coarse = (std::filesystem::path(args.output) / "coarse.ply").string();

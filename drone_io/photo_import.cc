@@ -125,7 +125,7 @@ int PhotoSet::UsableCount() const {
 namespace {
 
 // The folder's photos, sorted by name, each with its metadata; other files
-// are listed as skipped.
+// and photos whose metadata cannot be read are listed as skipped.
 PhotoSet ReadPhotoFolder(const std::string& folder) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
@@ -149,13 +149,17 @@ PhotoSet ReadPhotoFolder(const std::string& folder) {
     try {
       photo.metadata = ReadPhotoMetadata(photo.path);
     } catch (const BadInputError& e) {
-      // The message names the file already.
-      throw BadInputError(std::string(e.what()) + " Or remove it from the photo folder.");
+      // One unreadable file in a flight's folder does not spoil the rest.
+      set.skipped.push_back({name, e.what()});
+      continue;
     }
     set.photos.push_back(std::move(photo));
   }
   if (set.photos.empty()) {
-    throw BadInputError(folder + ": no photos (JPEG, TIFF, PNG or DNG) in the folder");
+    throw BadInputError(folder + ": no readable photos (JPEG, TIFF, PNG or DNG) in the folder" +
+                        (set.skipped.empty() ? std::string()
+                                             : " (" + set.skipped.front().name + ": " +
+                                                   set.skipped.front().reason + ")"));
   }
   return set;
 }

@@ -83,9 +83,9 @@ struct PhotoSet {
   int UsableCount() const;
 };
 
-// Reads every JPEG/TIFF/PNG/DNG in `folder` (not recursive). Throws
-// BadInputError naming the folder when it holds no image, and naming the
-// file when a file with an image extension is not a readable image.
+// Reads every JPEG/TIFF/PNG/DNG in `folder` (not recursive); files that are
+// no image or cannot be read are listed in `skipped` with the reason.
+// Throws BadInputError naming the folder when no readable image is left.
 PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& options = {});
 
 // photos.json: georeference, camera guess, and every photo with its

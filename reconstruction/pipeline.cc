@@ -41,6 +41,9 @@ Eigen::Vector3d Vector(const nlohmann::json& j) {
 }
 
 nlohmann::json SummaryJson(const ReconstructionSummary& s) {
+  nlohmann::json skipped = nlohmann::json::array();
+  for (const SkippedPhoto& p : s.skipped_photos)
+    skipped.push_back({{"name", p.name}, {"reason", p.reason}});
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& stage : s.stages) {
     stages.push_back({{"name", stage.name},
@@ -51,6 +54,7 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
   nlohmann::json j = {{"schema", "aeroscan.reconstruction"},
                       {"version", 1},
                       {"photos", s.photos},
+                      {"skipped_photos", skipped},
                       {"downscale", s.downscale},
                       {"registered", s.registered},
                       {"sparse_points", s.sparse_points},
@@ -130,7 +134,7 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
 // what a resumed run takes from it.
 const std::map<std::string, std::vector<std::string>>& StageSummaryKeys() {
   static const std::map<std::string, std::vector<std::string>> keys = {
-      {"photos", {"photos", "downscale"}},
+      {"photos", {"photos", "skipped_photos", "downscale"}},
       {"sparse",
        {"registered", "sparse_points", "reference_rms_m", "aligned_rms_m", "position_sigma_m"}},
       {"stereo", {"depth_maps"}},
@@ -161,6 +165,9 @@ void RestoreStageSummary(const std::string& stage, const nlohmann::json& j, cons
   if (stage == "photos") {
     get("photos", &s->photos);
     get("downscale", &s->downscale);
+    s->skipped_photos.clear();
+    for (const auto& p : j.value("skipped_photos", nlohmann::json::array()))
+      s->skipped_photos.push_back({p.at("name").get<std::string>(), p.at("reason").get<std::string>()});
   } else if (stage == "sparse") {
     get("registered", &s->registered);
     get("sparse_points", &s->sparse_points);
@@ -401,36 +408,50 @@ std::vector<std::string> ListPhotos(const std::string& photos_dir) {
 
 namespace {
 
-// One camera per set: every photo must decode, at one size. JPEGs decode at
-// 1/8 scale here, which is cheap and enough to compare sizes.
-void CheckOneCamera(const std::vector<fs::path>& photos) {
+// The photos that decode, at one size (one camera per set); the others
+// are skipped with the reason. JPEGs decode at 1/8 scale here, which is
+// cheap and enough to compare sizes.
+std::vector<fs::path> DecodablePhotos(const std::vector<fs::path>& photos,
+                                      std::vector<SkippedPhoto>* skipped) {
+  std::vector<fs::path> usable;
   cv::Size first_size;
   for (const fs::path& p : photos) {
     const cv::Mat probe = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
-    if (probe.empty())
-      throw BadInputError("photo " + p.string() + " cannot be read (corrupt, or not an image)");
-    if (p == photos.front()) {
+    if (probe.empty()) {
+      skipped->push_back({p.filename().string(), "does not decode (corrupt, or not an image)"});
+      continue;
+    }
+    if (usable.empty()) {
       first_size = probe.size();
     } else if (probe.size() != first_size) {
-      const cv::Mat a = cv::imread(photos.front().string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat a = cv::imread(usable.front().string(), cv::IMREAD_GRAYSCALE);
       const cv::Mat b = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
       throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" +
-                          std::to_string(b.rows) + " but " + photos.front().filename().string() +
+                          std::to_string(b.rows) + " but " + usable.front().filename().string() +
                           " is " + std::to_string(a.cols) + "x" + std::to_string(a.rows) +
                           "; one camera per set: put each size in its own folder");
     }
+    usable.push_back(p);
   }
+  if (usable.size() < 3) {
+    throw BadInputError(std::to_string(usable.size()) + " of " + std::to_string(photos.size()) +
+                        " photos decode" +
+                        (skipped->empty() ? std::string()
+                                          : " (" + skipped->front().name + " " +
+                                                skipped->front().reason + ")") +
+                        "; reconstruction needs at least 3");
+  }
+  return usable;
 }
 
-// The photos as links (or downscaled copies) in `images`; returns the scale
-// applied (1 when they are linked).
-double StagePhotos(const std::vector<fs::path>& photos, const fs::path& images,
-                   int max_image_size) {
+// The photos that decode as links (or downscaled copies) in `images`;
+// returns the scale applied (1 when they are linked).
+double StagePhotos(const std::vector<fs::path>& photos, const fs::path& images, int max_image_size,
+                   std::vector<SkippedPhoto>* skipped) {
   fs::remove_all(images);
   MakeDirectories(images.string());
-  CheckOneCamera(photos);
   double downscale = 1.0;
-  for (const fs::path& p : photos) {
+  for (const fs::path& p : DecodablePhotos(photos, skipped)) {
     if (max_image_size > 0) {
       cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
       if (image.empty()) throw BadInputError("cannot read photo " + p.string());
@@ -710,7 +731,8 @@ void CheckResume(const std::string& photos_dir, const std::string& output_dir,
 
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options,
-                                  const ProgressCallback& progress) {
+                                  const ProgressCallback& progress,
+                                  const StageCallback& stage_done) {
   options.Check();
   const fs::path out(output_dir);
   std::vector<fs::path> photos;
@@ -804,15 +826,23 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     for (const auto& [path, fingerprint] : record->files) next.Add(path).Add(fingerprint);
     upstream = next.Hex();
     WriteSummary(out, summary, "", "");
+    if (stage_done) stage_done(summary.stages.back());
   };
 
   try {
     MakeDirectories(output_dir);
     run("photos", {"images"}, [&] {
-      summary.downscale = StagePhotos(photos, images, options.max_image_size);
-      return std::to_string(photos.size()) + " photos" +
+      summary.skipped_photos.clear();
+      summary.downscale =
+          StagePhotos(photos, images, options.max_image_size, &summary.skipped_photos);
+      summary.photos = static_cast<int>(photos.size() - summary.skipped_photos.size());
+      std::string skipped;
+      for (const SkippedPhoto& p : summary.skipped_photos)
+        skipped += "; skipped " + p.name + ": " + p.reason;
+      return std::to_string(summary.photos) + " photos" +
              (summary.downscale < 1 ? ", downscaled by " + std::to_string(summary.downscale)
-                                    : std::string());
+                                    : std::string()) +
+             skipped;
     });
 
     run("sparse", {"sparse"}, [&] {

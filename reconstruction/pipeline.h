@@ -13,6 +13,7 @@
 //   OUT/records/         what each finished stage read and wrote (--resume)
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -99,8 +100,13 @@ struct StageSummary {
   bool resumed = false;  // finished by an earlier run and kept (its seconds are that run's)
 };
 
+struct SkippedPhoto {
+  std::string name, reason;
+};
+
 struct ReconstructionSummary {
-  int photos = 0;
+  int photos = 0;                          // that decode, and are reconstructed
+  std::vector<SkippedPhoto> skipped_photos;  // that do not decode
   double downscale = 1;  // of the photos staged into OUT/images
   int registered = 0;
   long sparse_points = 0;
@@ -141,11 +147,15 @@ void CheckPriorMeshFrame(const scenes::Mesh& mesh, const SparseModel& model,
 void CheckResume(const std::string& photos_dir, const std::string& output_dir,
                  const ReconstructOptions& options);
 
-// Throws BadInputError (fewer than 3 photos, unreadable photos, bad
+// Photos that do not decode are skipped, each named in the summary. Throws
+// BadInputError (fewer than 3 photos that decode, photos of two sizes, bad
 // options) or ExternalToolError (COLMAP), naming the stage; the summary of
 // finished stages is in OUT/summary.json either way.
+// `stage_done` hears of each stage as it finishes (or is kept).
+using StageCallback = std::function<void(const StageSummary&)>;
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
                                   const ReconstructOptions& options,
-                                  const ProgressCallback& progress = {});
+                                  const ProgressCallback& progress = {},
+                                  const StageCallback& stage_done = {});
 
 }  // namespace aeroscan::reconstruction

@@ -204,7 +204,7 @@ TEST(PhotoImport, FlagsPhotosWithoutGpsOrWithImplausibleAltitudeAndListsOtherFil
   EXPECT_NEAR(set.camera.fx, 40 * std::hypot(16, 16) / std::hypot(36, 24), 1e-6);
 }
 
-TEST(PhotoImport, RefusesAFakeImageNamingIt) {
+TEST(PhotoImport, AFakeImageAloneIsRefusedNamingIt) {
   TempDir dir;
   WriteText(dir.File("DJI_0001.JPG"), "this is text, not a JPEG");
   EXPECT_NE(ErrorMessage([&] {
@@ -213,7 +213,7 @@ TEST(PhotoImport, RefusesAFakeImageNamingIt) {
             std::string::npos);
   TempDir empty;
   WriteText(empty.File("notes.txt"), "x");
-  EXPECT_NE(ErrorMessage([&] { ImportPhotos(empty.path().string()); }).find("no photos"),
+  EXPECT_NE(ErrorMessage([&] { ImportPhotos(empty.path().string()); }).find("no readable photos"),
             std::string::npos);
 }
 

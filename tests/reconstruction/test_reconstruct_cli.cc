@@ -281,7 +281,7 @@ TEST(ReconstructCli, BadSlantsAreBadInputNamingTheOptionAndWriteNothing) {
   }
 }
 
-TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
+TEST(ReconstructCli, MixedSizePhotosAreBadInputAndPhotosThatDoNotDecodeAreSkipped) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunAeroscan("orbit --step 90 -o plan.json", dir.path()).exit_code, 0);
   ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 96 --no-depth -o flight",
@@ -302,12 +302,25 @@ TEST(ReconstructCli, CorruptOrMixedSizePhotosAreBadInputNamingThePhoto) {
   EXPECT_NE(r.err.find("stage 'photos'"), std::string::npos) << r.err;
   const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
   EXPECT_EQ(summary["failed"]["stage"], "photos");
-  // A file that is no image.
+  // A file that is no image is skipped, named in the summary and the
+  // photos stage's line; the others are reconstructed.
   std::filesystem::remove(photos / "IMG_0009.JPG");
   std::ofstream(photos / "IMG_0005.JPG") << "not a jpeg";
   r = testing::RunAeroscan("reconstruct --photos flight/images -o rec2", dir.path());
+  const auto skipped = nlohmann::json::parse(
+      testing::ReadAll(dir.path() / "rec2" / "summary.json"))["skipped_photos"];
+  ASSERT_EQ(skipped.size(), 1u) << r.err;
+  EXPECT_EQ(skipped[0]["name"], "IMG_0005.JPG");
+  EXPECT_NE(r.out.find("skipped IMG_0005.JPG: does not decode"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "rec2" / "images" / "IMG_0005.JPG"));
+  // With fewer than three photos that decode, nothing is reconstructed.
+  const auto few = dir.path() / "few";
+  std::filesystem::create_directories(few);
+  for (const char* name : {"A.JPG", "B.JPG", "C.JPG"}) std::ofstream(few / name) << "not a jpeg";
+  std::filesystem::copy_file(photos / "IMG_0001.JPG", few / "D.JPG");
+  r = testing::RunAeroscan("reconstruct --photos few -o rec4", dir.path());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("IMG_0005.JPG cannot be read"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("1 of 4 photos decode (A.JPG does not decode"), std::string::npos) << r.err;
   // A prior mesh that is not there is named before any work starts.
   std::filesystem::remove(photos / "IMG_0005.JPG");
   r = testing::RunAeroscan("reconstruct --photos flight/images --prior-mesh nowhere.ply -o rec3",
