@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <set>
 
 #include "apps/cli_common.h"
 #include "apps/model_pictures.h"
@@ -26,6 +27,7 @@
 #include "reconstruction/texturing.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
+#include "scenes/projected_crs.h"
 #include "scenes/synthetic_scene.h"
 #include "stereo/forest.h"
 
@@ -162,8 +164,37 @@ struct ReconstructArgs {
   std::string slants = "none";             // multi-view stereo's slant hypotheses
   std::string stereo_fusion = "sum";
   std::string forest = stereo::DefaultForestPath();
+  std::string gcp;  // gcp_list.txt
   bool coarse = false;
 };
+
+// --gcp: the marks in the model's ENU frame (--frame's, else one at the
+// marks' centroid), the outputs in the marks' CRS unless --crs names one.
+void UseGroundControl(const std::string& path, const std::string& photos_dir,
+                      std::optional<scenes::Georeference>* frame,
+                      reconstruction::ReconstructOptions* options) {
+  reconstruction::GroundControl control = reconstruction::ReadGroundControl(path);
+  std::set<std::string> names;
+  for (const std::string& p : reconstruction::ListPhotos(photos_dir))
+    names.insert(std::filesystem::path(p).filename().string());
+  for (const auto& mark : control.marks)
+    for (const auto& [photo, pixel] : mark.observations)
+      if (!names.count(photo))
+        throw BadInputError("--gcp " + path + ": mark " + mark.name + " is picked in " + photo +
+                            ", which is not a photo in " + photos_dir);
+  const scenes::Heights heights = scenes::ParseHeights(options->heights);
+  scenes::GeodeticPoint site;  // the CRS's own; the site does not choose it
+  const scenes::ProjectedCrs crs(control.crs, site, heights);
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& mark : control.marks) centroid += mark.position / control.marks.size();
+  if (!*frame) *frame = scenes::Georeference(crs.ToGeodetic(centroid));
+  for (auto& mark : control.marks) mark.position = (*frame)->ToEnu(crs.ToGeodetic(mark.position));
+  options->ground_control = std::move(control.marks);
+  options->georeference = *frame;
+  if (options->crs == "auto") options->crs = control.crs;
+  std::printf("ground control: %zu marks in %s from %s\n", options->ground_control.size(),
+              control.crs.c_str(), path.c_str());
+}
 
 // The size of a folder's first photo (by name), which a set's one camera has.
 cv::Size FirstPhotoSize(const std::string& photos_dir) {
@@ -221,10 +252,23 @@ void RunReconstruct(ReconstructArgs args) {
     frame = scenes::ReadFlightPlan(args.frame).georeference;
     args.options.georeference = frame;  // fused.las: the model is in this frame
   }
+  if (!args.gcp.empty()) {
+    if (!args.options.known_poses_dir.empty() || !args.options.reference_positions.empty())
+      throw BadInputError(
+          "--gcp georegisters the mapper's model: leave out --known-poses and "
+          "--reference");
+    UseGroundControl(args.gcp, args.photos, &frame, &args.options);
+  }
   if (args.options.known_poses_dir.empty()) {
     const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options,
                                             args.position_accuracy != "off");
     if (!note.empty()) std::printf("%s\n", note.c_str());
+    if (!args.gcp.empty() && !args.options.reference_positions.empty()) {
+      // The marks georegister the model; the photos' GPS only picks pairs.
+      args.options.reference_positions.clear();
+      args.options.position_sigma_m.reset();
+      std::printf("the photos' GPS is not used for georegistration: the ground control is\n");
+    }
   }
   if (args.camera_model != "auto") {
     args.options.colmap.camera_model = args.camera_model;
@@ -273,7 +317,9 @@ void RunReconstruct(ReconstructArgs args) {
                 summary.georeferenced->crs_name.c_str(),
                 summary.georeferenced->model_json_path.c_str());
   else
-    std::printf("not georeferenced (no GPS in the photos and no --frame): fused.las not written\n");
+    std::printf(
+        "not georeferenced (no GPS in the photos, no --gcp and no --frame): the model is in "
+        "COLMAP's own frame and scale; fused.las not written\n");
 }
 
 void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
@@ -284,6 +330,10 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
       "COLMAP model of known poses (a simulated flight's true/sparse, RTK): triangulate with them");
   cmd->add_option("--reference", args.options.reference_positions,
                   "camera centres 'NAME E N U' (ENU metres) to georegister the mapper's model to");
+  cmd->add_option("--gcp", args.gcp,
+                  "ground control points (OpenDroneMap's gcp_list.txt: a CRS line, then X Y Z "
+                  "PIXEL_X PIXEL_Y PHOTO [NAME] per observation) that georegister the mapper's "
+                  "model, for photos without GPS");
   cmd->add_option("--frame", args.frame,
                   "plan.json whose georeference (ENU origin) the model is expressed in; default: "
                   "the take-off point");

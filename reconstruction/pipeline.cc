@@ -60,6 +60,8 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
                       {"sparse_points", s.sparse_points},
                       {"reference_rms_m", s.reference_rms_m},
                       {"aligned_rms_m", s.aligned_rms_m},
+                      {"ground_control_rms_m", s.ground_control_rms_m},
+                      {"ground_control_marks", s.ground_control_marks},
                       {"depth_maps", s.depth_maps},
                       {"fused_points", s.fused_points},
                       {"mesh_faces", s.mesh_faces},
@@ -136,7 +138,8 @@ const std::map<std::string, std::vector<std::string>>& StageSummaryKeys() {
   static const std::map<std::string, std::vector<std::string>> keys = {
       {"photos", {"photos", "skipped_photos", "downscale"}},
       {"sparse",
-       {"registered", "sparse_points", "reference_rms_m", "aligned_rms_m", "position_sigma_m"}},
+       {"registered", "sparse_points", "reference_rms_m", "aligned_rms_m", "position_sigma_m",
+        "ground_control_rms_m", "ground_control_marks"}},
       {"stereo", {"depth_maps"}},
       {"fusion", {"fused_points"}},
       {"georeference", {"georeferenced"}},
@@ -167,12 +170,15 @@ void RestoreStageSummary(const std::string& stage, const nlohmann::json& j, cons
     get("downscale", &s->downscale);
     s->skipped_photos.clear();
     for (const auto& p : j.value("skipped_photos", nlohmann::json::array()))
-      s->skipped_photos.push_back({p.at("name").get<std::string>(), p.at("reason").get<std::string>()});
+      s->skipped_photos.push_back(
+          {p.at("name").get<std::string>(), p.at("reason").get<std::string>()});
   } else if (stage == "sparse") {
     get("registered", &s->registered);
     get("sparse_points", &s->sparse_points);
     get("reference_rms_m", &s->reference_rms_m);
     get("aligned_rms_m", &s->aligned_rms_m);
+    get("ground_control_rms_m", &s->ground_control_rms_m);
+    get("ground_control_marks", &s->ground_control_marks);
     if (j.contains("position_sigma_m")) s->position_sigma_m = Vector(j.at("position_sigma_m"));
   } else if (stage == "stereo") {
     get("depth_maps", &s->depth_maps);
@@ -349,6 +355,10 @@ void ReconstructOptions::Check() const {
   const OptionCheck check("ReconstructOptions");
   check.Require(max_image_size == 0 || max_image_size >= 100, "max_image_size", max_image_size,
                 "must be 0 (full size) or at least 100 pixels");
+  if (!ground_control.empty() && (!known_poses_dir.empty() || !reference_positions.empty()))
+    throw BadInputError(
+        "ground control georegisters the mapper's model: give it without known poses and "
+        "reference positions");
   if (!known_poses_dir.empty() && !reference_positions.empty()) {
     throw BadInputError(
         "give known poses or reference positions, not both: known poses are already in the scene "
@@ -434,12 +444,11 @@ std::vector<fs::path> DecodablePhotos(const std::vector<fs::path>& photos,
     usable.push_back(p);
   }
   if (usable.size() < 3) {
-    throw BadInputError(std::to_string(usable.size()) + " of " + std::to_string(photos.size()) +
-                        " photos decode" +
-                        (skipped->empty() ? std::string()
-                                          : " (" + skipped->front().name + " " +
-                                                skipped->front().reason + ")") +
-                        "; reconstruction needs at least 3");
+    throw BadInputError(
+        std::to_string(usable.size()) + " of " + std::to_string(photos.size()) + " photos decode" +
+        (skipped->empty() ? std::string()
+                          : " (" + skipped->front().name + " " + skipped->front().reason + ")") +
+        "; reconstruction needs at least 3");
   }
   return usable;
 }
@@ -602,8 +611,21 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
   summary->sparse_dir = sparse.string();
   const bool georegistered =
       options.known_poses_dir.empty() && !options.reference_positions.empty();
-  const std::string alignment =
+  std::string alignment =
       georegistered ? CheckAndAdjustGeoregistration(model, options, sparse, summary) : "";
+  if (options.known_poses_dir.empty() && !options.ground_control.empty()) {
+    const GroundControlFit fit = AlignToGroundControl(model, options.ground_control, downscale,
+                                                      options.alignment_max_error_m);
+    WriteSparseModelText(model, sparse.string());
+    summary->ground_control_rms_m = fit.rms_m;
+    summary->ground_control_marks = fit.marks;
+    alignment += fmt::format(
+        ", georegistered to {} ground control marks ({:.3f} m RMS, {} {:.3f} m the worst{})",
+        fit.marks, fit.rms_m, fit.worst_mark, fit.largest_m,
+        fit.unused.empty()
+            ? ""
+            : fmt::format("; {} seen in fewer than two registered photos", fit.unused.size()));
+  }
   *details = std::to_string(summary->registered) + " of " + std::to_string(summary->photos) +
              " registered, " + std::to_string(summary->sparse_points) + " points, " +
              MatcherName(matcher) + " matching" + alignment;

@@ -23,6 +23,7 @@
 #include "reconstruction/free_space_mapping.h"
 #include "reconstruction/fusion.h"
 #include "reconstruction/georeferenced_outputs.h"
+#include "reconstruction/ground_control.h"
 #include "reconstruction/mesh_error.h"
 #include "reconstruction/meshing.h"
 #include "reconstruction/mvs.h"
@@ -42,6 +43,9 @@ struct ReconstructOptions {
   // model from the mapper is aligned to; empty = no georegistration.
   std::string reference_positions;
   double alignment_max_error_m = 5.0;
+  // Ground control marks in the ENU frame (ground_control.h): a model from
+  // the mapper is georegistered to them instead of to reference positions.
+  std::vector<GroundMark> ground_control;
   // Accuracy (E, N, U standard deviations, metres) of the reference
   // positions. When set, the aligned model is bundle-adjusted with them as
   // position priors (RTK-grade positions); unset, it is only aligned.
@@ -105,9 +109,9 @@ struct SkippedPhoto {
 };
 
 struct ReconstructionSummary {
-  int photos = 0;                          // that decode, and are reconstructed
+  int photos = 0;                            // that decode, and are reconstructed
   std::vector<SkippedPhoto> skipped_photos;  // that do not decode
-  double downscale = 1;  // of the photos staged into OUT/images
+  double downscale = 1;                      // of the photos staged into OUT/images
   int registered = 0;
   long sparse_points = 0;
   // Camera centres against the reference positions after georegistration
@@ -116,6 +120,10 @@ struct ReconstructionSummary {
   double reference_rms_m = -1;
   // The same after the similarity alignment alone, before position priors.
   double aligned_rms_m = -1;
+  // With ground control: the used marks' distance from their surveyed
+  // positions after the fit, metres RMS (-1 without), and how many.
+  double ground_control_rms_m = -1;
+  int ground_control_marks = 0;
   std::optional<Eigen::Vector3d> position_sigma_m;  // the priors' accuracy, when they were used
   int depth_maps = 0;
   long fused_points = 0;

@@ -118,6 +118,12 @@ Fingerprint StageSettings(const std::string& stage, const ReconstructOptions& o)
     f.Add(!o.known_poses_dir.empty());
     if (!o.known_poses_dir.empty()) f.AddTree(o.known_poses_dir);
     AddOptionalFile(f, o.reference_positions);
+    f.Add(static_cast<int>(o.ground_control.size()));
+    for (const GroundMark& m : o.ground_control) {
+      f.Add(m.name).Add(m.position.x()).Add(m.position.y()).Add(m.position.z());
+      f.Add(static_cast<int>(m.observations.size()));
+      for (const auto& [photo, pixel] : m.observations) f.Add(photo).Add(pixel.x()).Add(pixel.y());
+    }
     f.Add(o.alignment_max_error_m).Add(o.position_sigma_m.has_value());
     if (o.position_sigma_m)
       f.Add(o.position_sigma_m->x()).Add(o.position_sigma_m->y()).Add(o.position_sigma_m->z());

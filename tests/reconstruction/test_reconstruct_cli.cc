@@ -7,8 +7,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
 #include <sstream>
 
+#include "scenes/colmap_model.h"
 #include "scenes/flight_plan.h"
 #include "scenes/las_io.h"
 #include "scenes/mesh_io.h"
@@ -189,6 +192,101 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   EXPECT_EQ(summary["registered"].get<int>(), 24);
   EXPECT_GT(summary["fused_points"].get<long>(), 10000);
   EXPECT_GT(eval["scores"][1]["f_score"].get<double>(), 0.6);
+}
+
+// Photos without GPS (PNG copies: no EXIF at all) georegistered by ground
+// control: marks on the true scene, picked in the photos that see them
+// unoccluded, written in UTM as gcp_list.txt. The model's cameras land on
+// the true ones, and bad control files are refused naming what is wrong.
+TEST(ReconstructCli, GroundControlGeoregistersPhotosWithoutGps) {
+  if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
+  testing::TempDir dir;
+  auto run = [&](const std::string& args) { return RunOk(dir, args); };
+  run("scene --preset tower -o tower.ply");
+  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
+      "-o plan.json");
+  run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
+  std::filesystem::create_directories(dir.path() / "plain");
+  const scenes::ColmapTextModel truth = scenes::ReadColmapTextModel(dir.File("flight/true/sparse"));
+  for (const auto& image : truth.images) {
+    const cv::Mat photo = cv::imread(dir.File("flight/images/" + image.name));
+    const std::string png = std::filesystem::path(image.name).stem().string() + ".png";
+    ASSERT_TRUE(cv::imwrite(dir.File("plain/" + png), photo));
+  }
+  const scenes::Camera& camera = truth.cameras.front().second;
+  const scenes::Mesh scene = scenes::ReadMesh(dir.File("tower.ply"));
+  const scenes::RayCaster caster(scene);
+  const scenes::Georeference frame = scenes::ReadFlightPlan(dir.File("plan.json")).georeference;
+  const scenes::ProjectedCrs utm("EPSG:32632", frame.origin());
+  // Marks at triangle centres seen unoccluded by at least three photos.
+  std::mt19937 random(7);
+  std::ostringstream gcp;
+  gcp << "EPSG:32632\n";
+  int marks = 0;
+  for (int tries = 0; tries < 5000 && marks < 10; ++tries) {
+    const auto& t = scene.triangles[random() % scene.triangles.size()];
+    const Eigen::Vector3d x =
+        (scene.vertices[t[0]] + scene.vertices[t[1]] + scene.vertices[t[2]]) / 3;
+    std::vector<std::pair<std::string, Eigen::Vector2d>> seen;
+    for (const auto& image : truth.images) {
+      const Eigen::Vector3d c = image.pose.ToCamera(x);
+      if (c.z() <= 0) continue;
+      const Eigen::Vector2d pixel = camera.Project(c);
+      if (pixel.x() < 20 || pixel.y() < 20 || pixel.x() > camera.width - 20 ||
+          pixel.y() > camera.height - 20 || caster.Occluded(image.pose.Center(), x, 0.05))
+        continue;
+      seen.emplace_back(std::filesystem::path(image.name).stem().string() + ".png", pixel);
+    }
+    if (seen.size() < 3) continue;
+    const Eigen::Vector3d p = utm.FromGeodetic(frame.ToGeodetic(x));
+    for (const auto& [photo, pixel] : seen)
+      gcp << fmt::format("{:.3f} {:.3f} {:.3f} {:.2f} {:.2f} {} gcp{}\n", p.x(), p.y(), p.z(),
+                         pixel.x(), pixel.y(), photo, marks);
+    ++marks;
+  }
+  ASSERT_EQ(marks, 10);
+  std::ofstream(dir.path() / "gcp_list.txt") << gcp.str();
+  const std::string params = fmt::format("{},{},{},{}", camera.fx, camera.fy, camera.cx, camera.cy);
+  const auto r = run("reconstruct --photos plain --camera-params " + params +
+                     " --gcp gcp_list.txt --frame plan.json --no-texture -o rec");
+  std::printf("%s", r.out.c_str());
+  const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
+  EXPECT_EQ(summary["registered"].get<int>(), 24);
+  EXPECT_GE(summary["ground_control_marks"].get<int>(), 8);
+  EXPECT_LT(summary["ground_control_rms_m"].get<double>(), 0.1);
+  // The cameras where the simulator put them, in the plan's frame.
+  const scenes::ColmapTextModel model = scenes::ReadColmapTextModel(dir.File("rec/sparse"));
+  double sum = 0;
+  int n = 0;
+  for (const auto& image : model.images)
+    for (const auto& t : truth.images)
+      if (std::filesystem::path(t.name).stem() == std::filesystem::path(image.name).stem()) {
+        sum += (image.pose.Center() - t.pose.Center()).squaredNorm();
+        ++n;
+      }
+  ASSERT_EQ(n, 24);
+  const double rms = std::sqrt(sum / n);
+  std::printf("camera centres after the ground-control fit: %.3f m RMS from the true ones\n", rms);
+  EXPECT_LT(rms, 0.15);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "rec" / "fused.las"));
+  // A mark picked in a photo the folder does not hold, and too few marks.
+  std::ofstream(dir.path() / "unknown.txt")
+      << "EPSG:32632\n1 2 3 10 10 IMG_0001.png a\n1 2 3 10 10 nowhere.png a\n4 5 6 1 1 "
+         "IMG_0001.png b\n7 8 9 1 1 IMG_0001.png c\n";
+  auto bad = testing::RunAeroscan(
+      "reconstruct --photos plain --camera-params " + params + " --gcp unknown.txt -o bad",
+      dir.path());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("nowhere.png, which is not a photo in plain"), std::string::npos)
+      << bad.err;
+  std::ofstream(dir.path() / "two.txt")
+      << "WGS84 UTM 32N\n1 2 3 10 10 IMG_0001.png a\n4 5 6 1 1 IMG_0001.png b\n";
+  bad = testing::RunAeroscan(
+      "reconstruct --photos plain --camera-params " + params + " --gcp two.txt -o bad", dir.path());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("2 marks; georegistration needs at least 3"), std::string::npos)
+      << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "bad"));
 }
 
 TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
