@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -16,24 +17,56 @@
 
 namespace aeroscan::apps {
 
+namespace {
+
+// "1:23" (or "1:02:03"): what a person reads at a glance.
+std::string Clock(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char text[32];
+  if (s >= 3600)
+    std::snprintf(text, sizeof text, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+  else
+    std::snprintf(text, sizeof text, "%ld:%02ld", s / 60, s % 60);
+  return text;
+}
+
+}  // namespace
+
 ProgressCallback ProgressBar() {
   const bool tty = ::isatty(2);
-  auto last_decile = std::make_shared<long>(-1);
-  return [tty, last_decile](const std::string& stage, long done, long total) {
+  struct State {
+    long last_decile = -1;
+    std::string stage;
+    std::chrono::steady_clock::time_point start;
+  };
+  auto state = std::make_shared<State>();
+  return [tty, state](const std::string& stage, long done, long total) {
     if (total <= 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (stage != state->stage || done == 0) {
+      // A new stage: its own clock for the estimate.
+      state->stage = stage;
+      state->start = now;
+      state->last_decile = -1;
+    }
     const double fraction = std::min(1.0, static_cast<double>(done) / total);
+    const double elapsed = std::chrono::duration<double>(now - state->start).count();
+    // The rest at the pace so far; said only once there is a pace to go by.
+    const std::string eta = done > 0 && done < total && elapsed > 1
+                                ? "  ETA " + Clock(elapsed * (total - done) / done)
+                                : std::string();
     if (tty) {
       const int width = 30;
       const int filled = static_cast<int>(std::lround(fraction * width));
-      std::fprintf(stderr, "\r%-10s [%s%s] %ld/%ld", stage.c_str(),
+      std::fprintf(stderr, "\r%-10s [%s%s] %ld/%ld%-12s", stage.c_str(),
                    std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done,
-                   total);
+                   total, eta.c_str());
       if (done >= total) std::fprintf(stderr, "\n");
     } else {
       const long decile = static_cast<long>(fraction * 10);
-      if (decile != *last_decile) {
-        *last_decile = decile;
-        std::fprintf(stderr, "%s: %ld/%ld\n", stage.c_str(), done, total);
+      if (decile != state->last_decile) {
+        state->last_decile = decile;
+        std::fprintf(stderr, "%s: %ld/%ld%s\n", stage.c_str(), done, total, eta.c_str());
       }
     }
     std::fflush(stderr);

@@ -51,22 +51,26 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
                       {"details", stage.details},
                       {"resumed", stage.resumed}});
   }
-  nlohmann::json j = {{"schema", "aeroscan.reconstruction"},
-                      {"version", 1},
-                      {"photos", s.photos},
-                      {"skipped_photos", skipped},
-                      {"downscale", s.downscale},
-                      {"registered", s.registered},
-                      {"sparse_points", s.sparse_points},
-                      {"reference_rms_m", s.reference_rms_m},
-                      {"aligned_rms_m", s.aligned_rms_m},
-                      {"ground_control_rms_m", s.ground_control_rms_m},
-                      {"ground_control_marks", s.ground_control_marks},
-                      {"depth_maps", s.depth_maps},
-                      {"fused_points", s.fused_points},
-                      {"mesh_faces", s.mesh_faces},
-                      {"stages", stages},
-                      {"frame", "local ENU metres"}};
+  nlohmann::json j = {
+      {"schema", "aeroscan.reconstruction"},
+      {"version", 1},
+      {"photos", s.photos},
+      {"skipped_photos", skipped},
+      {"downscale", s.downscale},
+      {"registered", s.registered},
+      {"sparse_points", s.sparse_points},
+      {"reference_rms_m", s.reference_rms_m},
+      {"aligned_rms_m", s.aligned_rms_m},
+      {"ground_control_rms_m", s.ground_control_rms_m},
+      {"ground_control_marks", s.ground_control_marks},
+      {"depth_maps", s.depth_maps},
+      {"fused_points", s.fused_points},
+      {"mesh_faces", s.mesh_faces},
+      {"stages", stages},
+      {"colmap_logs", s.sparse_dir.empty()
+                          ? std::string()
+                          : (fs::path(s.sparse_dir).parent_path() / "colmap" / "logs").string()},
+      {"frame", "local ENU metres"}};
   if (s.free_space) {
     const FreeSpaceSummary& f = *s.free_space;
     j["free_space"] = {{"path", s.free_space_path},
@@ -628,7 +632,8 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
   }
   *details = std::to_string(summary->registered) + " of " + std::to_string(summary->photos) +
              " registered, " + std::to_string(summary->sparse_points) + " points, " +
-             MatcherName(matcher) + " matching" + alignment;
+             MatcherName(matcher) + " matching" + alignment + "; COLMAP's logs in " +
+             (out / "colmap" / "logs").string();
   return model;
 }
 
