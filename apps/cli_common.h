@@ -49,11 +49,14 @@ scenes::Camera CameraFromOptions(const std::string& preset, int width);
 // positions (written to OUTPUT_DIR/reference_positions.txt) for the
 // georegistration, in `frame` or else at the take-off point; with
 // `rtk_priors`, their RTK accuracy for the position-prior adjustment when
-// every photo has a fixed solution. Returns what was used, for the user to
-// read. Defined in reconstruction_commands.cc.
+// every photo has a fixed solution. Altitudes that are wrong as a set
+// (below sea level, jumping; unless `trust_altitudes`) georegister
+// horizontally. Returns what was used, for the user to read. Defined in
+// reconstruction_commands.cc.
 std::string UsePhotoPriors(const std::string& photos_dir, const std::string& output_dir,
                            const std::optional<scenes::Georeference>& frame,
-                           reconstruction::ReconstructOptions* options, bool rtk_priors = true);
+                           reconstruction::ReconstructOptions* options, bool rtk_priors = true,
+                           bool trust_altitudes = false);
 
 // Each file registers its commands on the app.
 void AddSceneCommands(CLI::App& app);           // scene_commands.cc

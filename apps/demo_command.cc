@@ -199,12 +199,13 @@ reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_d
   return s;
 }
 
-// What a simulated flight was rendered from: the scene file, the plan and
-// the simulator's settings (threads aside). --resume keeps a flight whose
+// What a simulated flight was rendered from: the program, the scene file,
+// the plan and the simulator's settings (threads aside). --resume keeps a flight whose
 // folder's flown.json holds the same fingerprint.
 std::string FlightFingerprint(const std::string& scene_path, const scenes::FlightPlan& plan,
                               const drone_io::SimulatorOptions& sim) {
   Fingerprint f;
+  f.AddFile("/proc/self/exe");  // another build may render otherwise
   f.AddFile(scene_path).AddFile(scenes::SceneInfoPathFor(scene_path));
   f.Add(scenes::FlightPlanToJson(plan));
   const scenes::RenderOptions& r = sim.render;

@@ -93,6 +93,11 @@ void RunImportPhotos(const ImportPhotosArgs& args) {
   for (const drone_io::ImportedPhoto& p : set.photos) {
     if (!p.usable) std::printf("flagged %s: %s\n", p.name.c_str(), p.reason.c_str());
   }
+  for (const drone_io::SkippedFile& f : set.skipped)
+    std::printf("skipped %s: %s\n", f.name.c_str(), f.reason.c_str());
+  if (!set.altitude_problem.empty())
+    std::printf("GPS altitudes are wrong: %s; reconstruct georegisters east and north only\n",
+                set.altitude_problem.c_str());
   const scenes::GeodeticPoint& o = set.georeference.origin();
   std::printf("origin %.8f, %.8f, %.2f m ellipsoidal (%s)\n", o.latitude_deg, o.longitude_deg,
               o.ellipsoidal_height_m, set.origin_source.c_str());

@@ -165,6 +165,7 @@ struct ReconstructArgs {
   std::string stereo_fusion = "sum";
   std::string forest = stereo::DefaultForestPath();
   std::string gcp;  // gcp_list.txt
+  bool trust_altitudes = false;
   bool coarse = false;
 };
 
@@ -252,6 +253,7 @@ void RunReconstruct(ReconstructArgs args) {
     frame = scenes::ReadFlightPlan(args.frame).georeference;
     args.options.georeference = frame;  // fused.las: the model is in this frame
   }
+  args.options.trust_altitudes = args.trust_altitudes;
   if (!args.gcp.empty()) {
     if (!args.options.known_poses_dir.empty() || !args.options.reference_positions.empty())
       throw BadInputError(
@@ -261,7 +263,7 @@ void RunReconstruct(ReconstructArgs args) {
   }
   if (args.options.known_poses_dir.empty()) {
     const std::string note = UsePhotoPriors(args.photos, args.output, frame, &args.options,
-                                            args.position_accuracy != "off");
+                                            args.position_accuracy != "off", args.trust_altitudes);
     if (!note.empty()) std::printf("%s\n", note.c_str());
     if (!args.gcp.empty() && !args.options.reference_positions.empty()) {
       // The marks georegister the model; the photos' GPS only picks pairs.
@@ -334,6 +336,9 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "ground control points (OpenDroneMap's gcp_list.txt: a CRS line, then X Y Z "
                   "PIXEL_X PIXEL_Y PHOTO [NAME] per observation) that georegister the mapper's "
                   "model, for photos without GPS");
+  cmd->add_flag("--trust-gps-altitudes", args.trust_altitudes,
+                "use the photos' GPS altitudes even when they look wrong as a set (below sea "
+                "level, jumping between photos)");
   cmd->add_option("--frame", args.frame,
                   "plan.json whose georeference (ENU origin) the model is expressed in; default: "
                   "the take-off point");
@@ -517,9 +522,11 @@ void RunSnapshot(const SnapshotArgs& args) {
 
 std::string UsePhotoPriors(const std::string& photos_dir, const std::string& output_dir,
                            const std::optional<scenes::Georeference>& frame,
-                           reconstruction::ReconstructOptions* options, bool rtk_priors) {
+                           reconstruction::ReconstructOptions* options, bool rtk_priors,
+                           bool trust_altitudes) {
   drone_io::PhotoImportOptions import_options;
   import_options.georeference = frame;
+  import_options.trust_altitudes = trust_altitudes;
   drone_io::PhotoSet set;
   try {
     set = drone_io::ImportPhotos(photos_dir, import_options);
@@ -550,7 +557,12 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
                   note.empty() ? "" : "\n", set.UsableCount(), o.latitude_deg, o.longitude_deg,
                   set.origin_source.c_str());
     note += line;
-    if (rtk_priors && set.rtk_sigma_m && !options->position_sigma_m) {
+    if (!set.altitude_problem.empty()) {
+      options->horizontal_georegistration = true;
+      options->altitude_problem = set.altitude_problem;
+      note += "\nGPS altitudes not used (" + set.altitude_problem +
+              "): georegistered east and north, levelled by the model, heights from its ground";
+    } else if (rtk_priors && set.rtk_sigma_m && !options->position_sigma_m) {
       options->position_sigma_m = set.rtk_sigma_m;
       std::snprintf(line, sizeof line,
                     "\nRTK fixed on every photo: positions held in bundle adjustment to sigma "

@@ -305,6 +305,45 @@ void ChooseOrigin(PhotoSet& set, const std::optional<double>& takeoff,
   }
 }
 
+// A photo whose altitude stands above or below both neighbours' (by name,
+// the capture order) by more than this plus a quarter of the distance to
+// each, a 14° climb, is a spike no flight path makes (metres). A change of
+// ring or strip height is a step, not a spike.
+constexpr double kAltitudeSpikeM = 5;
+
+// What is wrong with the usable photos' altitudes as a set, or "".
+std::string AltitudeProblem(const PhotoSet& set) {
+  std::vector<const ImportedPhoto*> located;
+  for (const ImportedPhoto& p : set.photos)
+    if (p.usable) located.push_back(&p);
+  if (located.size() < 3) return "";
+  std::vector<double> altitudes;
+  for (const ImportedPhoto* p : located) altitudes.push_back(p->altitude_amsl_m);
+  const double median = Median(altitudes);
+  if (median < 0)
+    return "below sea level, median " + Num(median, 1) +
+           " m AMSL (--trust-gps-altitudes for a "
+           "site that is)";
+  const scenes::Georeference local(located.front()->geodetic);
+  std::vector<Eigen::Vector3d> at;
+  for (const ImportedPhoto* p : located) at.push_back(local.ToEnu(p->geodetic));
+  int spikes = 0;
+  for (size_t i = 1; i + 1 < at.size(); ++i) {
+    const auto rise = [&](size_t j) {
+      const double d = at[i].z() - at[j].z();
+      return std::abs(d) > kAltitudeSpikeM + 0.25 * (at[i] - at[j]).head<2>().norm() ? d : 0.0;
+    };
+    const double before = rise(i - 1), after = rise(i + 1);
+    spikes += before * after > 0;  // both above, or both below
+  }
+  const int interior = static_cast<int>(at.size()) - 2;
+  if (spikes >= std::max(2, interior / 5))
+    return "they jump between photos: " + std::to_string(spikes) + " of " +
+           std::to_string(interior) + " stand above or below both neighbours by more than " +
+           Num(kAltitudeSpikeM, 0) + " m plus a quarter of the distance flown";
+  return "";
+}
+
 // RTK accuracy only when every usable photo has a fixed solution: one float
 // or standalone fix among them and the set is GNSS-grade.
 std::optional<Eigen::Vector3d> RtkSigma(const PhotoSet& set) {
@@ -360,8 +399,15 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
   }
   std::optional<double> takeoff;
   if (!takeoff_amsl.empty()) takeoff = Median(takeoff_amsl);
-  FlagTakeoffOutliers(set, takeoff, options);
+  if (!options.trust_altitudes) set.altitude_problem = AltitudeProblem(set);
+  if (set.altitude_problem.empty()) FlagTakeoffOutliers(set, takeoff, options);
   ChooseOrigin(set, takeoff, options);
+  if (!set.altitude_problem.empty() && !options.georeference) {
+    scenes::GeodeticPoint origin = set.georeference.origin();
+    origin.ellipsoidal_height_m = 0;
+    set.georeference = scenes::Georeference(origin);
+    set.origin_source += "; at 0 m, ellipsoidal: the GPS altitudes are wrong";
+  }
   for (ImportedPhoto& p : set.photos) {
     if (p.usable) p.position = set.georeference.ToEnu(p.geodetic);
   }
@@ -387,6 +433,7 @@ std::string PhotoSetToJson(const PhotoSet& set) {
   if (set.rtk_sigma_m) {
     root["rtk_sigma_m"] = {set.rtk_sigma_m->x(), set.rtk_sigma_m->y(), set.rtk_sigma_m->z()};
   }
+  if (!set.altitude_problem.empty()) root["altitude_problem"] = set.altitude_problem;
   root["photo_count"] = set.photos.size();
   root["usable_count"] = set.UsableCount();
   Json photos = Json::array();

@@ -42,6 +42,9 @@ struct PhotoImportOptions {
   // EXIF GPSAltitude and XMP AbsoluteAltitude further apart than this give
   // a warning (GPSAltitude is used), metres.
   double max_altitude_source_disagreement_m = 5;
+  // Take the altitudes as they are even when they look wrong as a set (see
+  // PhotoSet::altitude_problem): for flights truly below sea level.
+  bool trust_altitudes = false;
 
   void Check() const;
 };
@@ -80,6 +83,11 @@ struct PhotoSet {
   // usable photo has a fixed RTK solution (DJI RtkFlag 50 with RtkStd*):
   // the largest of each axis. Nullopt otherwise.
   std::optional<Eigen::Vector3d> rtk_sigma_m;
+  // Why the photos' altitudes, taken together, cannot be right (below sea
+  // level; jumping between consecutive photos by far more than the drone
+  // flew); empty when they look right. The positions still hold east and
+  // north; the origin's height is then 0 m, ellipsoidal.
+  std::string altitude_problem;
   int UsableCount() const;
 };
 

@@ -9,7 +9,7 @@ find_package(GDAL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 aeroscan_add_module(reconstruction
-  SOURCES calibrated_cameras.cc colmap_driver.cc dense_maps.cc distance_queries.cc internal/resume.cc evaluation.cc free_space_mapping.cc fusion.cc georeferenced_outputs.cc ground_control.cc mesh_error.cc mesh_simplification.cc meshing.cc
+  SOURCES calibrated_cameras.cc colmap_driver.cc dense_maps.cc distance_queries.cc internal/resume.cc evaluation.cc free_space_mapping.cc fusion.cc georeferenced_outputs.cc ground_control.cc levelled_alignment.cc mesh_error.cc mesh_simplification.cc meshing.cc
           meshing_afsr.cc meshing_poisson.cc mvs.cc pipeline.cc position_prior_ba.cc rectification.cc sparse_model.cc texturing.cc texturing_gltf.cc
           view_selection.cc
   PUBLIC_LIBS aeroscan_scenes aeroscan_stereo opencv_core

@@ -148,12 +148,7 @@ GroundControlFit AlignToGroundControl(SparseModel& model, const std::vector<Grou
         "ground control mark {} lies {:.2f} m from its surveyed position after the fit (limit "
         "{:.2f} m, --alignment-max-error): check where it was picked, and in which photos",
         fit.worst_mark, fit.largest_m, max_error_m));
-  for (auto& [id, image] : model.images) {
-    const Eigen::Vector3d centre = sr * image.pose.Center() + shift;
-    image.pose.R = image.pose.R * rotation.transpose();
-    image.pose.t = -image.pose.R * centre;
-  }
-  for (auto& [id, point] : model.points) point.xyz = sr * point.xyz + shift;
+  TransformSparseModel(model, scale, rotation, shift);
   return fit;
 }
 

@@ -20,6 +20,7 @@
 #include "base/option_check.h"
 #include "reconstruction/dense_maps.h"
 #include "reconstruction/internal/resume.h"
+#include "reconstruction/levelled_alignment.h"
 #include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_io.h"
@@ -63,6 +64,7 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
       {"aligned_rms_m", s.aligned_rms_m},
       {"ground_control_rms_m", s.ground_control_rms_m},
       {"ground_control_marks", s.ground_control_marks},
+      {"gps_altitudes_not_used", s.altitude_problem},
       {"depth_maps", s.depth_maps},
       {"fused_points", s.fused_points},
       {"mesh_faces", s.mesh_faces},
@@ -143,7 +145,7 @@ const std::map<std::string, std::vector<std::string>>& StageSummaryKeys() {
       {"photos", {"photos", "skipped_photos", "downscale"}},
       {"sparse",
        {"registered", "sparse_points", "reference_rms_m", "aligned_rms_m", "position_sigma_m",
-        "ground_control_rms_m", "ground_control_marks"}},
+        "ground_control_rms_m", "ground_control_marks", "gps_altitudes_not_used"}},
       {"stereo", {"depth_maps"}},
       {"fusion", {"fused_points"}},
       {"georeference", {"georeferenced"}},
@@ -183,6 +185,7 @@ void RestoreStageSummary(const std::string& stage, const nlohmann::json& j, cons
     get("aligned_rms_m", &s->aligned_rms_m);
     get("ground_control_rms_m", &s->ground_control_rms_m);
     get("ground_control_marks", &s->ground_control_marks);
+    get("gps_altitudes_not_used", &s->altitude_problem);
     if (j.contains("position_sigma_m")) s->position_sigma_m = Vector(j.at("position_sigma_m"));
   } else if (stage == "stereo") {
     get("depth_maps", &s->depth_maps);
@@ -526,9 +529,9 @@ MatcherKind MatchPhotos(ColmapDriver& driver, const std::string& database,
 // Poses into `posed`: the known ones triangulated (rewritten at the staged
 // photos' resolution first), or the mapper's model, aligned to the
 // reference positions when there are any.
-void PosePhotos(ColmapDriver& driver, const std::string& database, const fs::path& images,
-                const fs::path& out, const ReconstructOptions& options, const ColmapOptions& colmap,
-                double downscale, const fs::path& posed) {
+std::string PosePhotos(ColmapDriver& driver, const std::string& database, const fs::path& images,
+                       const fs::path& out, const ReconstructOptions& options,
+                       const ColmapOptions& colmap, double downscale, const fs::path& posed) {
   if (!options.known_poses_dir.empty()) {
     std::string known_dir = options.known_poses_dir;
     if (downscale < 1) {
@@ -539,19 +542,48 @@ void PosePhotos(ColmapDriver& driver, const std::string& database, const fs::pat
       scenes::WriteColmapTextModel(known_dir, *colmap.known_camera, list);
     }
     driver.TriangulateKnownPoses(database, images.string(), known_dir, posed.string());
-    return;
+    return "";
   }
   // The mapper's folder holds one model per connected part; an earlier
   // run's there would compete with this run's for the largest.
   fs::remove_all(out / "colmap" / "mapper");
   const std::string mapped =
       driver.Map(database, images.string(), (out / "colmap" / "mapper").string());
-  if (!options.reference_positions.empty()) {
+  if (!options.reference_positions.empty() && !options.horizontal_georegistration) {
     driver.AlignToReference(mapped, options.reference_positions, posed.string(),
                             options.alignment_max_error_m);
   } else {
     fs::copy(mapped, posed, fs::copy_options::recursive);
   }
+  return mapped;
+}
+
+std::map<std::string, Eigen::Vector3d> ReferenceCentres(const std::string& path) {
+  std::map<std::string, Eigen::Vector3d> centres;
+  for (const PhotoPosition& p : PositionsFromReferences(path)) centres[p.name] = p.centre;
+  return centres;
+}
+
+// The mapper's model placed east and north by the reference positions,
+// levelled and given heights by itself, for GPS altitudes that are wrong
+// (`why`). Returns the stage's words on it.
+std::string GeoregisterHorizontally(SparseModel& model, const ReconstructOptions& options,
+                                    const std::string& why, const fs::path& sparse,
+                                    ReconstructionSummary* summary) {
+  const LevelledAlignment fit =
+      AlignHorizontally(model, ReferenceCentres(options.reference_positions));
+  if (fit.horizontal_rms_m > options.alignment_max_error_m)
+    throw Error(fmt::format(
+        "the model does not fit the photos' GPS positions: camera centres {:.2f} m RMS from them "
+        "east and north (limit {:.2f} m); fly more photos with more overlap, or check the GPS",
+        fit.horizontal_rms_m, options.alignment_max_error_m));
+  WriteSparseModelText(model, sparse.string());
+  summary->reference_rms_m = summary->aligned_rms_m = fit.horizontal_rms_m;
+  summary->altitude_problem = why;
+  return fmt::format(
+      ", georegistered horizontally to {} GPS positions ({:.3f} m RMS east and north), up from "
+      "{}, heights from the model with its ground at 0: GPS altitudes not used ({})",
+      fit.matched, fit.horizontal_rms_m, fit.up_from, why);
 }
 
 // The georegistered model's fit to its reference positions, refused above
@@ -605,18 +637,40 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
   fs::remove_all(sparse);
   // With position priors the aligned model is kept apart, the adjusted one
   // becomes sparse/.
-  const bool adjust = options.known_poses_dir.empty() && options.position_sigma_m.has_value();
+  const bool adjust = options.known_poses_dir.empty() && options.position_sigma_m.has_value() &&
+                      !options.horizontal_georegistration;
   const fs::path aligned = adjust ? out / "colmap" / "aligned" : sparse;
   if (adjust) fs::remove_all(aligned);
-  PosePhotos(driver, database, images, out, options, colmap, downscale, aligned);
+  const std::string mapped =
+      PosePhotos(driver, database, images, out, options, colmap, downscale, aligned);
   SparseModel model = ReadSparseModel(aligned.string());
   summary->registered = static_cast<int>(model.images.size());
   summary->sparse_points = static_cast<long>(model.points.size());
   summary->sparse_dir = sparse.string();
   const bool georegistered =
       options.known_poses_dir.empty() && !options.reference_positions.empty();
-  std::string alignment =
-      georegistered ? CheckAndAdjustGeoregistration(model, options, sparse, summary) : "";
+  std::string alignment;
+  if (georegistered && options.horizontal_georegistration) {
+    alignment = GeoregisterHorizontally(model, options, options.altitude_problem, sparse, summary);
+  } else if (georegistered) {
+    // Altitudes that disagree with the model far more than the positions
+    // do bend nothing in a similarity, but say the heights are not to be
+    // trusted: the model's own vertical is.
+    const ResidualSplit split =
+        SplitResiduals(model, ReferenceCentres(options.reference_positions));
+    if (!options.trust_altitudes && split.matched >= 3 &&
+        split.vertical_rms_m > std::max(1.0, 3 * split.horizontal_rms_m)) {
+      model = ReadSparseModel(mapped);
+      alignment = GeoregisterHorizontally(
+          model, options,
+          fmt::format("they disagree with the model by {:.2f} m RMS against {:.2f} m east and "
+                      "north",
+                      split.vertical_rms_m, split.horizontal_rms_m),
+          sparse, summary);
+    } else {
+      alignment = CheckAndAdjustGeoregistration(model, options, sparse, summary);
+    }
+  }
   if (options.known_poses_dir.empty() && !options.ground_control.empty()) {
     const GroundControlFit fit = AlignToGroundControl(model, options.ground_control, downscale,
                                                       options.alignment_max_error_m);

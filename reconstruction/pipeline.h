@@ -43,6 +43,16 @@ struct ReconstructOptions {
   // model from the mapper is aligned to; empty = no georegistration.
   std::string reference_positions;
   double alignment_max_error_m = 5.0;
+  // The photos' GPS altitudes are wrong (`altitude_problem` says how): the
+  // mapper's model is georegistered to the reference positions east and
+  // north only, levelled by its own cameras, heights from its ground
+  // (levelled_alignment.h). Position priors are not used then.
+  bool horizontal_georegistration = false;
+  std::string altitude_problem;
+  // Otherwise altitudes the aligned model disagrees with far more than with
+  // the positions (vertical RMS above 1 m and 3 times the horizontal) are
+  // found wrong the same way; this keeps them (a site truly so).
+  bool trust_altitudes = false;
   // Ground control marks in the ENU frame (ground_control.h): a model from
   // the mapper is georegistered to them instead of to reference positions.
   std::vector<GroundMark> ground_control;
@@ -124,6 +134,9 @@ struct ReconstructionSummary {
   // positions after the fit, metres RMS (-1 without), and how many.
   double ground_control_rms_m = -1;
   int ground_control_marks = 0;
+  // Why the GPS altitudes were not used, when they were not (reference_rms_m
+  // is then east and north only, and heights are from the model's ground).
+  std::string altitude_problem;
   std::optional<Eigen::Vector3d> position_sigma_m;  // the priors' accuracy, when they were used
   int depth_maps = 0;
   long fused_points = 0;

@@ -202,6 +202,16 @@ const SparseImage* SparseModel::FindImage(const std::string& name) const {
   return nullptr;
 }
 
+void TransformSparseModel(SparseModel& model, double scale, const Eigen::Matrix3d& rotation,
+                          const Eigen::Vector3d& shift) {
+  for (auto& [id, image] : model.images) {
+    const Eigen::Vector3d centre = scale * rotation * image.pose.Center() + shift;
+    image.pose.R = image.pose.R * rotation.transpose();
+    image.pose.t = -image.pose.R * centre;
+  }
+  for (auto& [id, point] : model.points) point.xyz = scale * rotation * point.xyz + shift;
+}
+
 double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres,
                  int* matched) {
   double sum = 0;

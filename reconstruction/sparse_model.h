@@ -45,6 +45,11 @@ struct SparseModel {
 double CentreRms(const SparseModel& model, const std::map<std::string, Eigen::Vector3d>& centres,
                  int* matched);
 
+// Moves the model by x -> scale * rotation * x + shift: its points and its
+// cameras (centres moved, orientations turned; intrinsics unchanged).
+void TransformSparseModel(SparseModel& model, double scale, const Eigen::Matrix3d& rotation,
+                          const Eigen::Vector3d& shift);
+
 // Reads a model folder (binary preferred when both layouts are present).
 // The pinhole, radial and OpenCV camera models are supported; fisheye ones
 // are refused. Throws

@@ -79,6 +79,19 @@ void AddOptionalFile(Fingerprint& f, const std::string& path) {
   if (!path.empty()) f.AddFile(path);
 }
 
+// The running program's own file: a stage made by another build of
+// aeroscan is made again, since its code may compute otherwise.
+const std::string& ProgramFingerprint() {
+  static const std::string fingerprint = [] {
+    try {
+      return Fingerprint().AddFile("/proc/self/exe").Hex();
+    } catch (const IoError&) {
+      return std::string("unknown program");
+    }
+  }();
+  return fingerprint;
+}
+
 }  // namespace
 
 const std::vector<std::string>& ReconstructionStages() {
@@ -110,7 +123,7 @@ Fingerprint PhotoSetFingerprint(const std::vector<fs::path>& photos) {
 
 Fingerprint StageSettings(const std::string& stage, const ReconstructOptions& o) {
   Fingerprint f;
-  f.Add(stage);
+  f.Add(stage).Add(ProgramFingerprint());
   if (stage == "photos") {
     f.Add(o.max_image_size);
   } else if (stage == "sparse") {
@@ -118,6 +131,7 @@ Fingerprint StageSettings(const std::string& stage, const ReconstructOptions& o)
     f.Add(!o.known_poses_dir.empty());
     if (!o.known_poses_dir.empty()) f.AddTree(o.known_poses_dir);
     AddOptionalFile(f, o.reference_positions);
+    f.Add(o.horizontal_georegistration).Add(o.altitude_problem).Add(o.trust_altitudes);
     f.Add(static_cast<int>(o.ground_control.size()));
     for (const GroundMark& m : o.ground_control) {
       f.Add(m.name).Add(m.position.x()).Add(m.position.y()).Add(m.position.z());

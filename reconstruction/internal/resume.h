@@ -69,6 +69,7 @@ Fingerprint PhotoSetFingerprint(const std::vector<std::filesystem::path>& photos
 // stages' outputs: its settings and the files those name (known poses,
 // reference positions, a prior mesh, the forest's trees). Threads and the
 // COLMAP executable's path are left out: they change how fast, not what.
+// The running program's file is in: another build of aeroscan redoes all.
 Fingerprint StageSettings(const std::string& stage, const ReconstructOptions& options);
 
 }  // namespace aeroscan::reconstruction

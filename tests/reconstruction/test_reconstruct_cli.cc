@@ -289,6 +289,91 @@ TEST(ReconstructCli, GroundControlGeoregistersPhotosWithoutGps) {
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "bad"));
 }
 
+// The camera centres of a model against the simulator's, in one ENU frame:
+// east-north RMS, and the vertical differences' mean and spread about it.
+struct CentreErrors {
+  int matched = 0;
+  double horizontal_rms = 0, vertical_mean = 0, vertical_spread = 0;
+};
+CentreErrors CompareCentres(const std::string& model_dir, const std::string& truth_dir) {
+  const scenes::ColmapTextModel model = scenes::ReadColmapTextModel(model_dir);
+  const scenes::ColmapTextModel truth = scenes::ReadColmapTextModel(truth_dir);
+  std::vector<Eigen::Vector3d> d;
+  for (const auto& a : model.images)
+    for (const auto& b : truth.images)
+      if (a.name == b.name) d.push_back(a.pose.Center() - b.pose.Center());
+  CentreErrors e;
+  e.matched = static_cast<int>(d.size());
+  if (d.empty()) return e;
+  for (const auto& v : d) {
+    e.horizontal_rms += v.head<2>().squaredNorm() / d.size();
+    e.vertical_mean += v.z() / d.size();
+  }
+  for (const auto& v : d) e.vertical_spread += std::pow(v.z() - e.vertical_mean, 2) / d.size();
+  e.horizontal_rms = std::sqrt(e.horizontal_rms);
+  e.vertical_spread = std::sqrt(e.vertical_spread);
+  return e;
+}
+
+// GPS altitudes that are wrong as a set, below sea level or jumping between
+// photos (with the DJI XMP removed: EXIF only), are found at import and
+// not used: the model is placed east and north by the GPS, levelled by its
+// own cameras, its ground at height 0, where the true ground is.
+TEST(ReconstructCli, WrongGpsAltitudesGeoregisterHorizontallyWithTheModelsOwnVertical) {
+  if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
+  testing::TempDir dir;
+  auto run = [&](const std::string& args) { return RunOk(dir, args); };
+  run("scene --preset tower -o tower.ply");
+  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
+      "-o plan.json");
+  // Below sea level: the same flight with its frame 200 m under the geoid.
+  scenes::FlightPlan low = scenes::ReadFlightPlan(dir.File("plan.json"));
+  scenes::GeodeticPoint origin = low.georeference.origin();
+  origin.ellipsoidal_height_m = -200;
+  low.georeference = scenes::Georeference(origin);
+  scenes::WriteFlightPlan(low, dir.File("low.json"));
+  run("simulate --scene tower.ply --plan low.json --image-width 640 --no-depth -o low");
+  std::vector<std::pair<std::string, std::string>> cases = {{"low", "below sea level"}};
+  if (std::system("command -v exiv2 >/dev/null 2>&1") == 0) {
+    // Jumping: each photo's EXIF altitude 8-25 m off, alternately up and
+    // down, and no XMP.
+    run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o jumpy");
+    int k = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path() / "jumpy" / "images")) {
+      const std::string photo = e.path().string();
+      const std::string value =
+          Capture("exiv2 -Pv -g Exif.GPSInfo.GPSAltitude '" + photo + "' 2>/dev/null");
+      const double altitude =
+          std::atof(value.c_str()) / std::atof(value.substr(value.find('/') + 1).c_str());
+      const double wrong = altitude + (k % 2 ? 1 : -1) * (8 + (k * 7) % 18);
+      ++k;
+      ASSERT_EQ(std::system(fmt::format("exiv2 -M'set Exif.GPSInfo.GPSAltitude Rational {}/100' "
+                                        "'{}' && exiv2 -d x '{}'",
+                                        std::lround(wrong * 100), photo, photo)
+                                .c_str()),
+                0);
+    }
+    cases.push_back({"jumpy", "jump between photos"});
+  }
+  for (const auto& [name, why] : cases) {
+    SCOPED_TRACE(name);
+    const auto r = run("reconstruct --photos " + name +
+                       "/images --frame plan.json --no-texture -o rec_" + name);
+    const auto summary =
+        nlohmann::json::parse(testing::ReadAll(dir.path() / ("rec_" + name) / "summary.json"));
+    EXPECT_NE(summary["gps_altitudes_not_used"].get<std::string>().find(why), std::string::npos)
+        << r.out;
+    const CentreErrors e =
+        CompareCentres(dir.File("rec_" + name + "/sparse"), dir.File(name + "/true/sparse"));
+    std::printf("%s: %d cameras, %.3f m RMS east-north, heights %+.3f m (spread %.3f m)\n",
+                name.c_str(), e.matched, e.horizontal_rms, e.vertical_mean, e.vertical_spread);
+    EXPECT_EQ(e.matched, 24);
+    EXPECT_LT(e.horizontal_rms, 0.2);
+    EXPECT_LT(e.vertical_spread, 0.2);          // levelled
+    EXPECT_LT(std::abs(e.vertical_mean), 0.6);  // the ground at the true ground
+  }
+}
+
 TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
   // COLMAP's own poses (no known ones), georegistered to the photos' GPS and
   // then adjusted with those positions as priors.

@@ -52,7 +52,7 @@ std::string KeptStages(const std::string& out) {
 }
 
 class ResumeCli : public ::testing::Test {
- protected:
+ public:
   static void SetUpTestSuite() {
     if (!ColmapInstalled()) return;
     dir_ = new testing::TempDir();
@@ -101,104 +101,137 @@ class ResumeCli : public ::testing::Test {
 };
 testing::TempDir* ResumeCli::dir_ = nullptr;
 
-TEST_F(ResumeCli, AFinishedRunIsKeptWhole) {
-  CopyOfReference("whole");
-  const auto r = Run(std::string(kReconstruct) + "--no-texture --resume -o whole");
+void AFinishedRunIsKeptWhole() {
+  ResumeCli::CopyOfReference("whole");
+  const auto r = ResumeCli::Run(std::string(kReconstruct) + "--no-texture --resume -o whole");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(KeptStages(r.out), "photos sparse stereo fusion georeference meshing ");
-  EXPECT_EQ(Outputs(dir_->path() / "whole"), Outputs(dir_->path() / "ref"));
-  const auto summary = ReadJson(dir_->path() / "whole" / "summary.json");
+  EXPECT_EQ(Outputs(ResumeCli::dir_->path() / "whole"), Outputs(ResumeCli::dir_->path() / "ref"));
+  const auto summary = ReadJson(ResumeCli::dir_->path() / "whole" / "summary.json");
   EXPECT_EQ(summary["fused_points"],
-            ReadJson(dir_->path() / "ref" / "summary.json")["fused_points"]);
+            ReadJson(ResumeCli::dir_->path() / "ref" / "summary.json")["fused_points"]);
   for (const auto& stage : summary["stages"]) EXPECT_TRUE(stage["resumed"].get<bool>());
 }
 
-TEST_F(ResumeCli, KilledInStereoOrMeshingResumesToTheUninterruptedOutputs) {
-  const auto ref = Outputs(dir_->path() / "ref");
+void KilledInStereoOrMeshingResumesToTheUninterruptedOutputs() {
+  const auto ref = Outputs(ResumeCli::dir_->path() / "ref");
   // Stereo, fusion and georeferencing are deterministic: their outputs are
   // the uninterrupted run's, byte for byte. CGAL's advancing front is not
   // (its order follows memory addresses), so the mesh is compared by size.
-  const long ref_faces = ReadJson(dir_->path() / "ref" / "summary.json")["mesh_faces"];
+  const long ref_faces = ReadJson(ResumeCli::dir_->path() / "ref" / "summary.json")["mesh_faces"];
   for (const std::string stage : {"stereo", "meshing"}) {
     SCOPED_TRACE(stage);
     const std::string name = "killed_" + stage;
-    CopyOfReference(name);
-    ASSERT_TRUE(
-        KillAfter(std::string(kReconstruct) + "--no-texture --from " + stage + " -o " + name, 3.0));
-    EXPECT_EQ(Outputs(dir_->path() / name).count(stage), 0u) << "the killed stage left a record";
-    const auto r = Run(std::string(kReconstruct) + "--no-texture --resume -o " + name);
+    ResumeCli::CopyOfReference(name);
+    ASSERT_TRUE(ResumeCli::KillAfter(
+        std::string(kReconstruct) + "--no-texture --from " + stage + " -o " + name, 3.0));
+    EXPECT_EQ(Outputs(ResumeCli::dir_->path() / name).count(stage), 0u)
+        << "the killed stage left a record";
+    const auto r = ResumeCli::Run(std::string(kReconstruct) + "--no-texture --resume -o " + name);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const auto resumed = Outputs(dir_->path() / name);
+    const auto resumed = Outputs(ResumeCli::dir_->path() / name);
     // Stereo redone gives the same depth maps, so the later stages' records
     // (from the run copied) still hold and are kept.
     EXPECT_EQ(KeptStages(r.out), stage == "stereo" ? "photos sparse fusion georeference meshing "
                                                    : "photos sparse stereo fusion georeference ");
     for (const char* same : {"photos", "sparse", "stereo", "fusion", "georeference"})
       EXPECT_EQ(resumed.at(same), ref.at(same)) << same;
-    const long faces = ReadJson(dir_->path() / name / "summary.json")["mesh_faces"];
+    const long faces = ReadJson(ResumeCli::dir_->path() / name / "summary.json")["mesh_faces"];
     EXPECT_NEAR(faces, ref_faces, 0.01 * ref_faces);
   }
 }
 
-TEST_F(ResumeCli, KilledInTheSparseStageResumesWithinColmapsSpread) {
-  fs::remove_all(dir_->path() / "killed_sparse");
-  ASSERT_TRUE(KillAfter(std::string(kReconstruct) + "--no-texture -o killed_sparse", 5.0));
-  const auto killed = Outputs(dir_->path() / "killed_sparse");
+void KilledInTheSparseStageResumesWithinColmapsSpread() {
+  fs::remove_all(ResumeCli::dir_->path() / "killed_sparse");
+  ASSERT_TRUE(
+      ResumeCli::KillAfter(std::string(kReconstruct) + "--no-texture -o killed_sparse", 5.0));
+  const auto killed = Outputs(ResumeCli::dir_->path() / "killed_sparse");
   EXPECT_EQ(killed.count("photos"), 1u);
   EXPECT_EQ(killed.count("sparse"), 0u);
-  const auto r = Run(std::string(kReconstruct) + "--no-texture --resume -o killed_sparse");
+  const auto r =
+      ResumeCli::Run(std::string(kReconstruct) + "--no-texture --resume -o killed_sparse");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(KeptStages(r.out), "photos ");
-  const auto a = ReadJson(dir_->path() / "killed_sparse" / "summary.json");
-  const auto b = ReadJson(dir_->path() / "ref" / "summary.json");
+  const auto a = ReadJson(ResumeCli::dir_->path() / "killed_sparse" / "summary.json");
+  const auto b = ReadJson(ResumeCli::dir_->path() / "ref" / "summary.json");
   EXPECT_EQ(a["registered"], b["registered"]);
   EXPECT_NEAR(a["fused_points"].get<double>(), b["fused_points"].get<double>(),
               0.05 * b["fused_points"].get<double>());
 }
 
-TEST_F(ResumeCli, KilledWhileTexturingKeepsTheMeshAndTexturesIt) {
-  const fs::path out = CopyOfReference("killed_texture");
+void KilledWhileTexturingKeepsTheMeshAndTexturesIt() {
+  const fs::path out = ResumeCli::CopyOfReference("killed_texture");
   // The reference has no texture stage: a resume with texturing adds it.
-  ASSERT_TRUE(KillAfter(std::string(kReconstruct) + "--resume -o killed_texture", 4.0));
+  ASSERT_TRUE(ResumeCli::KillAfter(std::string(kReconstruct) + "--resume -o killed_texture", 4.0));
   EXPECT_EQ(Outputs(out).count("texture"), 0u);
-  const auto r = Run(std::string(kReconstruct) + "--resume -o killed_texture");
+  const auto r = ResumeCli::Run(std::string(kReconstruct) + "--resume -o killed_texture");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(KeptStages(r.out), "photos sparse stereo fusion georeference meshing ");
   EXPECT_TRUE(fs::is_regular_file(out / "textured" / "model.glb"));
   EXPECT_TRUE(fs::is_regular_file(out / "orthophoto.tif"));
-  EXPECT_EQ(Outputs(out).at("meshing"), Outputs(dir_->path() / "ref").at("meshing"));
+  EXPECT_EQ(Outputs(out).at("meshing"), Outputs(ResumeCli::dir_->path() / "ref").at("meshing"));
 }
 
-TEST_F(ResumeCli, AChangedSettingRedoesItsStageAndTheLaterOnes) {
-  CopyOfReference("changed");
-  const auto r = Run(std::string(kReconstruct) + "--no-texture --min-views 4 --resume -o changed");
+void AChangedSettingRedoesItsStageAndTheLaterOnes() {
+  ResumeCli::CopyOfReference("changed");
+  const auto r =
+      ResumeCli::Run(std::string(kReconstruct) + "--no-texture --min-views 4 --resume -o changed");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(KeptStages(r.out), "photos sparse stereo ");
-  const auto a = ReadJson(dir_->path() / "changed" / "summary.json");
-  const auto b = ReadJson(dir_->path() / "ref" / "summary.json");
+  const auto a = ReadJson(ResumeCli::dir_->path() / "changed" / "summary.json");
+  const auto b = ReadJson(ResumeCli::dir_->path() / "ref" / "summary.json");
   EXPECT_LT(a["fused_points"].get<long>(), b["fused_points"].get<long>());
 }
 
-TEST_F(ResumeCli, OtherPhotosOrUnknownStagesAreRefusedAndNothingChanges) {
-  const fs::path out = CopyOfReference("other");
-  fs::create_directories(dir_->path() / "fewer");
+void OtherPhotosOrUnknownStagesAreRefusedAndNothingChanges() {
+  const fs::path out = ResumeCli::CopyOfReference("other");
+  fs::create_directories(ResumeCli::dir_->path() / "fewer");
   int n = 0;
-  for (const auto& e : fs::directory_iterator(dir_->path() / "flight" / "images"))
-    if (n++ < 20) fs::copy(e.path(), dir_->path() / "fewer" / e.path().filename());
+  for (const auto& e : fs::directory_iterator(ResumeCli::dir_->path() / "flight" / "images"))
+    if (n++ < 20) fs::copy(e.path(), ResumeCli::dir_->path() / "fewer" / e.path().filename());
   const std::string before = testing::ReadAll(out / "summary.json");
   const auto records = Outputs(out);
-  auto r = Run("reconstruct --photos fewer --resume -o other");
+  auto r = ResumeCli::Run("reconstruct --photos fewer --resume -o other");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("other photos"), std::string::npos) << r.err;
   EXPECT_EQ(testing::ReadAll(out / "summary.json"), before);
   EXPECT_EQ(Outputs(out), records);
-  r = Run(std::string(kReconstruct) + "--from sift -o other");
+  r = ResumeCli::Run(std::string(kReconstruct) + "--from sift -o other");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("photos, sparse, stereo"), std::string::npos) << r.err;
-  r = Run(std::string(kReconstruct) + "--no-texture --from texture -o other");
+  r = ResumeCli::Run(std::string(kReconstruct) + "--no-texture --from texture -o other");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no such stage"), std::string::npos) << r.err;
   EXPECT_EQ(testing::ReadAll(out / "summary.json"), before);
+}
+
+// One test, so that the reference run is made once: CTest runs each test
+// in a process of its own.
+TEST_F(ResumeCli, KilledRunsResumeAndChangedInputsRedoOnlyWhatTheyTouch) {
+  {
+    SCOPED_TRACE("AFinishedRunIsKeptWhole");
+    AFinishedRunIsKeptWhole();
+  }
+  {
+    SCOPED_TRACE("KilledInStereoOrMeshingResumesToTheUninterruptedOutputs");
+    KilledInStereoOrMeshingResumesToTheUninterruptedOutputs();
+  }
+  {
+    SCOPED_TRACE("KilledInTheSparseStageResumesWithinColmapsSpread");
+    KilledInTheSparseStageResumesWithinColmapsSpread();
+  }
+  {
+    SCOPED_TRACE("KilledWhileTexturingKeepsTheMeshAndTexturesIt");
+    KilledWhileTexturingKeepsTheMeshAndTexturesIt();
+  }
+  {
+    SCOPED_TRACE("AChangedSettingRedoesItsStageAndTheLaterOnes");
+    AChangedSettingRedoesItsStageAndTheLaterOnes();
+  }
+  {
+    SCOPED_TRACE("OtherPhotosOrUnknownStagesAreRefusedAndNothingChanges");
+    OtherPhotosOrUnknownStagesAreRefusedAndNothingChanges();
+  }
 }
 
 }  // namespace
