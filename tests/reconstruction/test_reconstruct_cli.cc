@@ -34,6 +34,19 @@ testing::CommandResult RunOk(const testing::TempDir& dir, const std::string& arg
 
 using aeroscan::testing::Capture;
 
+// The integration tests' flight: the tower scene (tower.ply) and a two-ring
+// orbit of 24 photos (plan.json), simulated at 640 px into `flight` unless
+// that is empty.
+void TowerOrbit(const testing::TempDir& dir, const std::string& flight) {
+  RunOk(dir, "scene --preset tower -o tower.ply");
+  RunOk(dir,
+        "orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step "
+        "30 -o plan.json");
+  if (!flight.empty())
+    RunOk(dir,
+          "simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o " + flight);
+}
+
 // dsm.tif as GDAL's own tools read it: the CRS, a north-up pixel of the
 // stated cell, and at five surveyed points of the true scene (flat within
 // a cell each way, with a height in the DSM) the height within 2 x GSD.
@@ -124,10 +137,7 @@ TEST(ReconstructCli, SimulatedOrbitWithKnownPosesReconstructsTheTower) {
   if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
   testing::TempDir dir;
   auto run = [&](const std::string& args) { return RunOk(dir, args); };
-  run("scene --preset tower -o tower.ply");
-  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
-      "-o plan.json");
-  run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
+  TowerOrbit(dir, "flight");
   const auto r = run(
       "reconstruct --photos flight/images --known-poses flight/true/sparse --frame plan.json -o "
       "rec");
@@ -202,10 +212,7 @@ TEST(ReconstructCli, GroundControlGeoregistersPhotosWithoutGps) {
   if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
   testing::TempDir dir;
   auto run = [&](const std::string& args) { return RunOk(dir, args); };
-  run("scene --preset tower -o tower.ply");
-  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
-      "-o plan.json");
-  run("simulate --scene tower.ply --plan plan.json --image-width 640 --no-depth -o flight");
+  TowerOrbit(dir, "flight");
   std::filesystem::create_directories(dir.path() / "plain");
   const scenes::ColmapTextModel truth = scenes::ReadColmapTextModel(dir.File("flight/true/sparse"));
   for (const auto& image : truth.images) {
@@ -323,9 +330,7 @@ TEST(ReconstructCli, WrongGpsAltitudesGeoregisterHorizontallyWithTheModelsOwnVer
   if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
   testing::TempDir dir;
   auto run = [&](const std::string& args) { return RunOk(dir, args); };
-  run("scene --preset tower -o tower.ply");
-  run("orbit --scene tower --center 25,25 --ring 55,45 --ring 40,75 --target-height 30 --step 30 "
-      "-o plan.json");
+  TowerOrbit(dir, "");
   // Below sea level: the same flight with its frame 200 m under the geoid.
   scenes::FlightPlan low = scenes::ReadFlightPlan(dir.File("plan.json"));
   scenes::GeodeticPoint origin = low.georeference.origin();
