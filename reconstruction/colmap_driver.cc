@@ -55,8 +55,15 @@ std::string LastLines(const std::string& path, int count) {
 // held in the child), and building argv or opening the log there would.
 int RunProcess(const std::vector<std::string>& argv, const std::string& log_path,
                double timeout_s) {
+  // A COLMAP left running by an aeroscan killed with SIGKILL would go on
+  // writing the database a resumed run starts again with: util-linux's
+  // setpriv has it sent SIGKILL when the thread that started it dies.
+  static const bool have_setpriv = ::access("/usr/bin/setpriv", X_OK) == 0;
+  std::vector<std::string> command = argv;
+  if (have_setpriv)
+    command.insert(command.begin(), {"/usr/bin/setpriv", "--pdeathsig", "KILL", "--"});
   std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  for (const auto& a : command) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   // Opened here, so that a spawn failure can only mean the executable.
   const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);

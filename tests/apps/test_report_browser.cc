@@ -127,7 +127,14 @@ TEST_F(ReportBrowser, OpensOfflineWithoutErrorsAndTheViewerDraws) {
                            " --window-size=1280,900" + " --dump-dom '" + url + "' >'" +
                            dom.string() + "' 2>'" + log.string() + "'";
   ASSERT_EQ(std::system(dump.c_str()), 0) << ReadAll(log);
-  const std::string page = ReadAll(dom);
+  std::string page = ReadAll(dom);
+  if (page.find("data-models=") == std::string::npos) {
+    // The textured models parse after the first frame; on a loaded machine
+    // once seen to miss the virtual-time budget (the frame drawn, the models
+    // not yet in). One more look, which must then have them.
+    ASSERT_EQ(std::system(dump.c_str()), 0) << ReadAll(log);
+    page = ReadAll(dom);
+  }
   ASSERT_FALSE(page.empty()) << ReadAll(log);
 
   // The page's own record of script errors and failed loads (see index.html).
