@@ -205,7 +205,7 @@ reconstruction::ReconstructionSummary ReadCoarseSummary(const fs::path& coarse_d
 std::string FlightFingerprint(const std::string& scene_path, const scenes::FlightPlan& plan,
                               const drone_io::SimulatorOptions& sim) {
   Fingerprint f;
-  f.AddFile("/proc/self/exe");  // another build may render otherwise
+  f.Add(ProgramFingerprint());  // another build may render otherwise
   f.AddFile(scene_path).AddFile(scenes::SceneInfoPathFor(scene_path));
   f.Add(scenes::FlightPlanToJson(plan));
   const scenes::RenderOptions& r = sim.render;

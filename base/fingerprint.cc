@@ -117,4 +117,15 @@ std::string Fingerprint::Hex() const {
   return fmt::format("{:016x}{:016x}", hi, lo);
 }
 
+const std::string& ProgramFingerprint() {
+  static const std::string fingerprint = [] {
+    try {
+      return Fingerprint().AddFile("/proc/self/exe").Hex();
+    } catch (const IoError&) {
+      return std::string("unknown program");
+    }
+  }();
+  return fingerprint;
+}
+
 }  // namespace aeroscan

@@ -40,4 +40,9 @@ class Fingerprint {
   int pending_size_ = 0;
 };
 
+// The running program's own file (/proc/self/exe), computed once: what
+// another build of aeroscan made is made again, since its code may compute
+// otherwise. "unknown program" where the file cannot be read.
+const std::string& ProgramFingerprint();
+
 }  // namespace aeroscan

@@ -795,19 +795,30 @@ std::string TextureStage(const scenes::Mesh& mesh, const SparseModel& model, con
 
 }  // namespace
 
+namespace {
+
+// Throws BadInputError when `records` belong to photos other than those of
+// fingerprint `photo_set`.
+void RefuseOtherPhotos(const StageRecords& records, const std::string& photo_set,
+                       const std::string& photos_dir, const std::string& output_dir) {
+  const StageRecord* first = records.Find("photos");
+  if (first && first->summary.value("photo_set", "") != photo_set)
+    throw BadInputError(output_dir + " holds a reconstruction of other photos than " + photos_dir +
+                        ": give a new output folder, or leave out --resume and --from to start " +
+                        "this one over");
+}
+
+}  // namespace
+
 void CheckResume(const std::string& photos_dir, const std::string& output_dir,
                  const ReconstructOptions& options) {
   if (!options.from_stage.empty()) StageNamed(options.from_stage);
   if (!options.resume && options.from_stage.empty()) return;
   const StageRecords records(output_dir, {"photos"});
-  const StageRecord* first = records.Find("photos");
-  if (!first) return;
+  if (!records.Find("photos")) return;
   std::vector<fs::path> photos;
   for (const std::string& p : ListPhotos(photos_dir)) photos.emplace_back(p);
-  if (first->summary.value("photo_set", "") != PhotoSetFingerprint(photos).Hex())
-    throw BadInputError(output_dir + " holds a reconstruction of other photos than " + photos_dir +
-                        ": give a new output folder, or leave out --resume and --from to start " +
-                        "this one over");
+  RefuseOtherPhotos(records, PhotoSetFingerprint(photos).Hex(), photos_dir, output_dir);
 }
 
 ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::string& output_dir,
@@ -830,7 +841,6 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     crs.emplace(options.crs, options.georeference->origin(), scenes::ParseHeights(options.heights));
 
   // What an earlier run of this folder finished, and whether it may be kept.
-  CheckResume(photos_dir, output_dir, options);
   const std::string from = options.from_stage.empty() ? "" : StageNamed(options.from_stage);
   const bool reuse = options.resume || !from.empty();
   if (!from.empty()) {
@@ -843,6 +853,7 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
   }
   StageRecords records(out, ReconstructionStages());
   std::string upstream = PhotoSetFingerprint(photos).Hex();
+  if (reuse) RefuseOtherPhotos(records, upstream, photos_dir, output_dir);
 
   ReconstructionSummary summary;
   summary.photos = static_cast<int>(photos.size());

@@ -79,19 +79,6 @@ void AddOptionalFile(Fingerprint& f, const std::string& path) {
   if (!path.empty()) f.AddFile(path);
 }
 
-// The running program's own file: a stage made by another build of
-// aeroscan is made again, since its code may compute otherwise.
-const std::string& ProgramFingerprint() {
-  static const std::string fingerprint = [] {
-    try {
-      return Fingerprint().AddFile("/proc/self/exe").Hex();
-    } catch (const IoError&) {
-      return std::string("unknown program");
-    }
-  }();
-  return fingerprint;
-}
-
 }  // namespace
 
 const std::vector<std::string>& ReconstructionStages() {

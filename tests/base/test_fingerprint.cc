@@ -67,5 +67,10 @@ TEST(Fingerprint, TreesByNameAndContentAndMissingFilesAreErrors) {
   EXPECT_THROW(Fingerprint().AddFile((dir / "none.txt").string()), IoError);
 }
 
+TEST(Fingerprint, TheProgramsOwnIsItsFilesAndTheSameEachCall) {
+  EXPECT_EQ(&ProgramFingerprint(), &ProgramFingerprint());  // computed once
+  EXPECT_EQ(ProgramFingerprint(), Fingerprint().AddFile("/proc/self/exe").Hex());
+}
+
 }  // namespace
 }  // namespace aeroscan
