@@ -383,10 +383,23 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
       ->capture_default_str();
   cmd->add_option("--max-features", args.options.colmap.max_num_features, "SIFT features per photo")
       ->capture_default_str();
-  cmd->add_option("--sift-first-octave", args.options.colmap.sift_first_octave,
-                  "-1: SIFT on each photo doubled first (finest features); 0: at its own size, "
-                  "about half the extraction time")
-      ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--sift-first-octave",
+         [&args](const std::string& v) {
+           if (v == "auto")
+             args.options.colmap.sift_first_octave.reset();
+           else if (v == "-1" || v == "0")
+             args.options.colmap.sift_first_octave = std::stoi(v);
+           else
+             throw CLI::ValidationError("--sift-first-octave", "use auto, -1 or 0, not " + v);
+         },
+         "-1: SIFT on each photo doubled first (finest features); 0: at its own size, about a "
+         "quarter of the extraction time; auto: -1 below 1000 px on the longer side, else 0")
+      ->default_str("auto");
+  cmd->add_flag_function(
+      "--colmap-matching", [&args](std::int64_t) { args.options.colmap.match_descriptors = false; },
+      "COLMAP's own descriptor matcher for the chosen pairs (about 13 times slower on the "
+      "CPU) rather than aeroscan's exact one");
   cmd->add_option("--known-pose-neighbors", args.options.colmap.known_pose_neighbors,
                   "with --known-poses: match each photo with this many of the nearest photos "
                   "that look the same way")

@@ -15,6 +15,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <thread>
 
@@ -146,11 +147,14 @@ void ColmapOptions::Check() const {
                 "use " + scenes::SupportedColmapModelList());
   if (max_image_size < 100) check.Fail("max_image_size", max_image_size, "must be >= 100 pixels");
   if (max_num_features < 100) check.Fail("max_num_features", max_num_features, "must be >= 100");
-  if (sift_first_octave != -1 && sift_first_octave != 0)
-    check.Fail("sift_first_octave", sift_first_octave, "must be -1 (photos doubled first) or 0");
+  if (sift_first_octave && *sift_first_octave != -1 && *sift_first_octave != 0)
+    check.Fail("sift_first_octave", *sift_first_octave, "must be -1 (photos doubled first) or 0");
+  if (sift_doubling_below_px < 0)
+    check.Fail("sift_doubling_below_px", sift_doubling_below_px, "must be >= 0");
   if (exhaustive_max_images < 2)
     check.Fail("exhaustive_max_images", exhaustive_max_images, "must be >= 2");
   if (sequential_overlap < 1) check.Fail("sequential_overlap", sequential_overlap, "must be >= 1");
+  if (!(global_ba_growth > 1)) check.Fail("global_ba_growth", global_ba_growth, "must be > 1");
   if (!(spatial_max_distance_m > 0))
     check.Fail("spatial_max_distance_m", spatial_max_distance_m, "must be > 0");
   if (spatial_max_neighbors < 1)
@@ -192,7 +196,20 @@ void ColmapDriver::Run(const std::string& stage, const std::vector<std::string>&
   }
 }
 
+int ColmapDriver::FirstOctave(const std::string& image_dir) const {
+  if (options_.sift_first_octave) return *options_.sift_first_octave;
+  for (const auto& entry : fs::directory_iterator(image_dir)) {
+    const cv::Mat photo = cv::imread(entry.path().string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
+    if (photo.empty()) continue;
+    // The reduced decode is an eighth of the size, rounded up.
+    const int longer = 8 * std::max(photo.cols, photo.rows);
+    return longer < options_.sift_doubling_below_px ? -1 : 0;
+  }
+  return -1;
+}
+
 void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::string& database) {
+  first_octave_ = FirstOctave(image_dir);
   std::vector<std::string> args = {"--database_path",
                                    database,
                                    "--image_path",
@@ -210,7 +227,7 @@ void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::stri
                                    "--SiftExtraction.max_num_features",
                                    std::to_string(options_.max_num_features),
                                    "--SiftExtraction.first_octave",
-                                   std::to_string(options_.sift_first_octave)};
+                                   std::to_string(first_octave_)};
   if (options_.known_camera) {
     args.insert(args.end(), {"--ImageReader.camera_params",
                              CameraParams(*options_.known_camera, options_.camera_model)});
@@ -273,10 +290,12 @@ std::string ColmapDriver::Map(const std::string& database, const std::string& im
                               const std::string& output_dir) {
   MakeDirectories(output_dir);
   const std::string refine = options_.refine_intrinsics ? "1" : "0";
-  Run("mapper", {"--database_path", database, "--image_path", image_dir, "--output_path",
-                 output_dir, "--Mapper.num_threads", ThreadsArg(options_.threads),
-                 "--Mapper.ba_refine_focal_length", refine, "--Mapper.ba_refine_principal_point",
-                 "0", "--Mapper.ba_refine_extra_params", refine});
+  Run("mapper",
+      {"--database_path", database, "--image_path", image_dir, "--output_path", output_dir,
+       "--Mapper.num_threads", ThreadsArg(options_.threads), "--Mapper.ba_refine_focal_length",
+       refine, "--Mapper.ba_refine_principal_point", "0", "--Mapper.ba_refine_extra_params", refine,
+       "--Mapper.ba_global_images_ratio", std::to_string(options_.global_ba_growth),
+       "--Mapper.ba_global_points_ratio", std::to_string(options_.global_ba_growth)});
   std::string best;
   size_t most = 0;
   for (const auto& entry : fs::directory_iterator(output_dir)) {

@@ -39,9 +39,14 @@ struct ColmapOptions {
   int max_num_features = 4096;
   // SiftExtraction.first_octave, -1 or 0. COLMAP's -1 doubles each photo
   // before the pyramid, which finds the finest features; 0 starts at the
-  // photo's own size: on the demo's 51 photos of 1000 px, extraction took
-  // 16 s (another job beside it) against 38 s.
-  int sift_first_octave = -1;
+  // photo's own size, at about a quarter of the extraction time (60 photos
+  // of 1280 px: 22 s against 73-90 s, the cameras 0.024 m RMS from the
+  // truth against 0.022 m and F at 3 × GSD 0.928 either way). Unset: -1 for
+  // photos under sift_doubling_below_px on their longer side, whose finest
+  // features the doubling finds, else 0 (with max_num_features found at the
+  // photo's own size anyway).
+  std::optional<int> sift_first_octave;
+  int sift_doubling_below_px = 1000;
   // kAuto: exhaustive up to exhaustive_max_images photos, else spatial when
   // the photos carry GPS, else sequential (flight order). The pipeline
   // matches listed pairs of overlapping views when poses are known, and
@@ -57,6 +62,18 @@ struct ColmapOptions {
   // With known poses and kAuto, each photo is matched with this many of the
   // nearest photos that look the same way (optical axes within 75 degrees).
   int known_pose_neighbors = 12;
+  // With kAuto, the putative matches of the chosen pairs come from
+  // aeroscan's exact descriptor matcher (descriptor_matching.h, about 13
+  // times faster than COLMAP's on the CPU) and COLMAP only verifies them;
+  // false: COLMAP's matcher.
+  bool match_descriptors = true;
+  // The mapper runs a global bundle adjustment each time the model has
+  // grown by this factor in images or points (COLMAP's ba_global_images_ratio
+  // and ba_global_points_ratio, 1.1 by default), > 1. On the 60-photo block
+  // set, 1.4 took the mapper from 134 s (27 global adjustments) to 76 s (12)
+  // with the cameras as close to the truth (0.022 m RMS either way): the
+  // last adjustment runs on the whole model regardless.
+  double global_ba_growth = 1.4;
   // The mapper refines focal length and principal point only when asked;
   // with known intrinsics they stay fixed.
   bool refine_intrinsics = false;
@@ -101,14 +118,18 @@ class ColmapDriver {
                              const std::string& known_model_dir, const std::string& output_dir);
 
   const std::vector<ColmapCall>& calls() const { return calls_; }
+  // SIFT's first octave in the last extraction (-1: photos doubled first).
+  int first_octave() const { return first_octave_; }
   const std::string& workspace() const { return workspace_; }
 
  private:
   void Run(const std::string& stage, const std::vector<std::string>& args);
+  int FirstOctave(const std::string& image_dir) const;
 
   ColmapOptions options_;
   std::string workspace_;
   std::vector<ColmapCall> calls_;
+  int first_octave_ = -1;
 };
 
 // image name → image_id as COLMAP stored them in a database.

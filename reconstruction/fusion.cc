@@ -37,6 +37,18 @@ Eigen::Vector3f NormalFromDepth(const DepthView& v, int x, int y) {
   return n.cast<float>();
 }
 
+// Rows of reference pixels checked against each other view at a time.
+constexpr int kBandRows = 16;
+
+// A reference pixel's point and what the views that agree with it add up to.
+struct Candidate {
+  int x = 0, y = 0;
+  Eigen::Vector3d point, sum;
+  Eigen::Vector3f normal, normal_sum, color_sum = Eigen::Vector3f::Zero();
+  int agree = 1;
+  bool owned = true;
+};
+
 }  // namespace
 
 void FusionOptions::Check() const {
@@ -97,53 +109,71 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
     }
     scenes::Mesh& out = parts[r];
     const int w = ref.camera.width, h = ref.camera.height;
-    for (int y = 0; y < h; y += options.pixel_step) {
-      for (int x = 0; x < w; x += options.pixel_step) {
-        const size_t i = static_cast<size_t>(y) * w + x;
-        const float z = ref.depth[i];
-        if (!ValidDepth(z)) continue;
-        ++candidates[r];
-        const Eigen::Vector3d p = BackProject(ref, x, y, z);
-        Eigen::Vector3f n = ref.normals.empty() ? NormalFromDepth(ref, x, y) : ref.normals[i];
-        Eigen::Vector3d sum = p;
-        Eigen::Vector3f normal_sum = n, color_sum = Eigen::Vector3f::Zero();
-        if (colored)
-          color_sum = Eigen::Vector3f(ref.rgb[3 * i], ref.rgb[3 * i + 1], ref.rgb[3 * i + 2]);
-        int agree = 1;
-        bool owned = true;
-        for (int o : others) {
-          const DepthView& v = views[o];
-          const Eigen::Vector3d c = v.pose.ToCamera(p);
-          if (c.z() <= 0) continue;
-          const Eigen::Vector2d px = v.camera.Project(c);
+    // A band of rows at a time, each other view in turn over all of the
+    // band's pixels: the other view's depths are then read where the band
+    // lands in it, not one view after another per pixel (which missed the
+    // cache on every read). The sums run in the same view order per pixel,
+    // so the points are the same as pixel by pixel.
+    const int band_rows = kBandRows * options.pixel_step;
+    std::vector<Candidate> band;
+    for (int y0 = 0; y0 < h; y0 += band_rows) {
+      band.clear();
+      for (int y = y0; y < std::min(h, y0 + band_rows); y += options.pixel_step) {
+        for (int x = 0; x < w; x += options.pixel_step) {
+          const size_t i = static_cast<size_t>(y) * w + x;
+          const float z = ref.depth[i];
+          if (!ValidDepth(z)) continue;
+          Candidate c;
+          c.x = x;
+          c.y = y;
+          c.point = BackProject(ref, x, y, z);
+          c.normal = ref.normals.empty() ? NormalFromDepth(ref, x, y) : ref.normals[i];
+          c.sum = c.point;
+          c.normal_sum = c.normal;
+          if (colored)
+            c.color_sum = Eigen::Vector3f(ref.rgb[3 * i], ref.rgb[3 * i + 1], ref.rgb[3 * i + 2]);
+          band.push_back(c);
+        }
+      }
+      candidates[r] += static_cast<long>(band.size());
+      for (int o : others) {
+        const DepthView& v = views[o];
+        for (Candidate& c : band) {
+          if (!c.owned) continue;
+          const Eigen::Vector3d cam = v.pose.ToCamera(c.point);
+          if (cam.z() <= 0) continue;
+          const Eigen::Vector2d px = v.camera.Project(cam);
           const int ox = static_cast<int>(std::floor(px.x())),
                     oy = static_cast<int>(std::floor(px.y()));
           if (ox < 0 || oy < 0 || ox >= v.camera.width || oy >= v.camera.height) continue;
           const size_t j = static_cast<size_t>(oy) * v.camera.width + ox;
           const float zo = v.depth[j];
           if (!ValidDepth(zo)) continue;
-          if (std::abs(zo - c.z()) > options.max_relative_depth_error * c.z()) continue;
+          if (std::abs(zo - cam.z()) > options.max_relative_depth_error * cam.z()) continue;
           const Eigen::Vector3d q = BackProject(v, ox, oy, zo);
           const Eigen::Vector2d back = ref.camera.Project(ref.pose.ToCamera(q));
-          if ((back - Eigen::Vector2d(x + 0.5, y + 0.5)).norm() > options.max_reprojection_error_px)
+          if ((back - Eigen::Vector2d(c.x + 0.5, c.y + 0.5)).norm() >
+              options.max_reprojection_error_px)
             continue;
           Eigen::Vector3f no = v.normals.empty() ? NormalFromDepth(v, ox, oy) : v.normals[j];
-          if (!n.isZero() && !no.isZero() && n.dot(no) < cos_limit) continue;
+          if (!c.normal.isZero() && !no.isZero() && c.normal.dot(no) < cos_limit) continue;
           if (o < r) {
-            owned = false;  // an earlier view emits this surface element
-            break;
+            c.owned = false;  // an earlier view emits this surface element
+            continue;
           }
-          ++agree;
-          sum += q;
-          normal_sum += no;
+          ++c.agree;
+          c.sum += q;
+          c.normal_sum += no;
           if (colored)
-            color_sum += Eigen::Vector3f(v.rgb[3 * j], v.rgb[3 * j + 1], v.rgb[3 * j + 2]);
+            c.color_sum += Eigen::Vector3f(v.rgb[3 * j], v.rgb[3 * j + 1], v.rgb[3 * j + 2]);
         }
-        if (!owned || agree < options.min_views) continue;
-        out.vertices.push_back(sum / agree);
-        out.vertex_normals.push_back(normal_sum.isZero() ? Eigen::Vector3f(0, 0, 1)
-                                                         : normal_sum.normalized());
-        if (colored) out.vertex_colors.push_back(color_sum / (255.0f * agree));
+      }
+      for (const Candidate& c : band) {
+        if (!c.owned || c.agree < options.min_views) continue;
+        out.vertices.push_back(c.sum / c.agree);
+        out.vertex_normals.push_back(c.normal_sum.isZero() ? Eigen::Vector3f(0, 0, 1)
+                                                           : c.normal_sum.normalized());
+        if (colored) out.vertex_colors.push_back(c.color_sum / (255.0f * c.agree));
       }
     }
   }

@@ -3,14 +3,17 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <list>
 #include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "base/atomic_file.h"
 #include "base/error.h"
@@ -27,6 +30,9 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 // deeper than the disparity search is matched; deeper still, its nearest
 // part is cut off.
 constexpr double kMinRangeScale = 0.25;
+// Views matched at once at most: each worker holds its own SGM volume and
+// photo cache.
+constexpr int kMaxStereoWorkers = 4;
 
 struct Photo {
   int width = 0, height = 0;
@@ -162,7 +168,8 @@ class PairMatcher {
   PairMatcher(const MvsOptions& options, const scenes::RayCaster* prior_caster, MvsSummary* summary)
       : options_(options), prior_caster_(prior_caster), summary_(summary), matcher_(options.sgm) {}
 
-  // Disparities [d_lo, d_hi] of `pair` (in its own pixels).
+  // Disparities [d_lo, d_hi] of `pair` (from RectifyPairGeometry; its
+  // maps are built here, once, with the offset), in its own pixels.
   std::vector<float> Depth(RectifiedPair pair, double d_lo, double d_hi, const Photo& ref_photo,
                            const scenes::Camera& ref_camera, const scenes::Pose& ref_pose,
                            const Photo& src_photo, const scenes::Camera& src_camera,
@@ -171,8 +178,9 @@ class PairMatcher {
     sgm.threads = options_.threads;
     // The right view is shifted by the nearest-scene disparity, so the
     // search starts at 0 and every left column can find its match.
-    const int offset = std::max(0, static_cast<int>(std::floor(d_lo)));
-    if (offset > 0) SetDisparityOffset(&pair, offset, src_camera, src_pose);
+    pair.disparity_offset = std::max(0, static_cast<int>(std::floor(d_lo)));
+    const int offset = pair.disparity_offset;
+    BuildRectificationMaps(&pair, ref_camera, ref_pose, src_camera, src_pose);
     sgm.min_disparity = 0;
     sgm.num_disparities = std::clamp(static_cast<int>(std::ceil(d_hi)) - offset + 1, 16,
                                      std::min(options_.max_disparities, pair.camera.width - 1));
@@ -291,6 +299,81 @@ stereo::DisparityGradientPrior PriorFromMesh(const scenes::RayCaster& caster,
   return prior;
 }
 
+namespace {
+
+// One reference view's depth and normal maps from SGM against its sources,
+// written into depth_dir and normal_dir; false when it has too few sparse
+// points or matchable sources. Counts go to `summary`.
+bool DepthMapOfView(const ViewSelection& selection, const SparseModel& model,
+                    const fs::path& image_dir, const fs::path& depth_dir,
+                    const fs::path& normal_dir, const MvsOptions& options, PairMatcher& matcher,
+                    PhotoCache& photos, MvsSummary* summary, double* valid_fraction) {
+  const SparseImage& ref = model.images.at(selection.reference_id);
+  const scenes::Camera& ref_camera = model.cameras.at(ref.camera_id);
+  // A copy: reading the sources may evict it from the cache.
+  const Photo ref_photo = photos.Get(image_dir / ref.name, ref_camera);
+  // The reference image's sparse points fix the depth range.
+  std::vector<Eigen::Vector3d> sparse_points;
+  for (std::int64_t id : ref.point3d_ids) {
+    if (id < 0) continue;
+    const auto it = model.points.find(id);
+    if (it != model.points.end()) sparse_points.push_back(it->second.xyz);
+  }
+  if (sparse_points.size() < 10) return false;
+  std::vector<std::vector<float>> pair_depths;
+  for (const SourceView& source : selection.sources) {
+    const SparseImage& src = model.images.at(source.image_id);
+    const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
+    if (!CanRectify(ref.pose, src.pose)) continue;
+    const Photo& src_photo = photos.Get(image_dir / src.name, src_camera);
+    const RectifiedPair pair =
+        RectifyPairGeometry(ref_camera, ref.pose, src_camera, src.pose, options.scale);
+    std::vector<double> disparities;
+    for (const auto& p : sparse_points) {
+      const double z = pair.left_pose.ToCamera(p).z();
+      if (z > 0) disparities.push_back(pair.camera.fx * pair.baseline_m / z);
+    }
+    if (disparities.size() < 10) continue;
+    const double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
+    const double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
+    ++summary->pairs;
+    const double needed = std::ceil(d_hi) - std::floor(d_lo) + 1;
+    if (needed <= options.max_disparities) {
+      pair_depths.push_back(matcher.Depth(pair, d_lo, d_hi, ref_photo, ref_camera, ref.pose,
+                                          src_photo, src_camera, src.pose));
+      continue;
+    }
+    // A scene deeper than the search (a roof a few metres under the
+    // camera and the ground far beyond it) would lose its nearest part:
+    // match such a pair at the resolution where its whole range fits.
+    // (Matching it again at full resolution over the window that holds
+    // most sparse points, where the two agree, moved F by at most 0.003 at
+    // 3 x GSD on the default block run, at a second full SGM run for a
+    // third of its pairs: not kept.)
+    const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
+    const RectifiedPair coarse_pair =
+        RectifyPairGeometry(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
+    pair_depths.push_back(matcher.Depth(coarse_pair, d_lo * shrink, d_hi * shrink, ref_photo,
+                                        ref_camera, ref.pose, src_photo, src_camera, src.pose));
+    ++summary->reduced_pairs;
+  }
+  if (pair_depths.empty()) return false;
+  long valid = 0;
+  std::vector<float> depth = AgreedDepth(pair_depths, options, &valid);
+  const std::vector<float> normals = NormalsFromDepth(ref_camera, depth);
+  for (float& z : depth) {
+    if (!std::isfinite(z)) z = 0;  // COLMAP's mark for "no depth"
+  }
+  scenes::WriteColmapDenseMap((depth_dir / (ref.name + ".geometric.bin")).string(),
+                              ref_camera.width, ref_camera.height, 1, depth);
+  scenes::WriteColmapDenseMap((normal_dir / (ref.name + ".geometric.bin")).string(),
+                              ref_camera.width, ref_camera.height, 3, normals);
+  *valid_fraction = static_cast<double>(valid) / depth.size();
+  return true;
+}
+
+}  // namespace
+
 MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_dir,
                             const std::string& dense_dir, const MvsOptions& options,
                             const ProgressCallback& progress, const scenes::Mesh* prior_mesh) {
@@ -305,83 +388,62 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
   const std::vector<ViewSelection> selections = SelectViews(model, options.view_selection);
   MvsSummary summary;
   summary.skipped_images = static_cast<int>(model.images.size() - selections.size());
-  double valid_sum = 0;
+  // Views go to `workers` threads, each with its own SGM matcher (and
+  // volume) and photo cache, the cores split among them: the parts of a
+  // view that run on one core (remapping, the pairs' agreement, normals,
+  // writing the maps) then overlap another view's SGM. Each map depends on
+  // its view alone, so the maps are the same for any number of workers.
+  const int cores = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int workers =
+      std::max(1, std::min({cores, kMaxStereoWorkers, static_cast<int>(selections.size())}));
+  MvsOptions worker_options = options;
+  worker_options.threads = std::max(1, cores / workers);
+  std::atomic<size_t> next{0};
+  std::mutex mutex;  // guards summary, valid_sum, done, progress and failure
+  double valid_sum = 0, prior_coverage_sum = 0;
   int done = 0;
-  PairMatcher matcher(options, prior_caster.get(), &summary);
-  PhotoCache photos(16);
-  for (const ViewSelection& selection : selections) {
-    const SparseImage& ref = model.images.at(selection.reference_id);
-    const scenes::Camera& ref_camera = model.cameras.at(ref.camera_id);
-    // A copy: reading the sources may evict it from the cache.
-    const Photo ref_photo = photos.Get(fs::path(image_dir) / ref.name, ref_camera);
-    // The reference image's sparse points fix the depth range.
-    std::vector<Eigen::Vector3d> sparse_points;
-    for (std::int64_t id : ref.point3d_ids) {
-      if (id < 0) continue;
-      const auto it = model.points.find(id);
-      if (it != model.points.end()) sparse_points.push_back(it->second.xyz);
-    }
-    if (sparse_points.size() < 10) {
-      ++summary.skipped_images;
-      continue;
-    }
-    std::vector<std::vector<float>> pair_depths;
-    for (const SourceView& source : selection.sources) {
-      const SparseImage& src = model.images.at(source.image_id);
-      const scenes::Camera& src_camera = model.cameras.at(src.camera_id);
-      if (!CanRectify(ref.pose, src.pose)) continue;
-      const Photo& src_photo = photos.Get(fs::path(image_dir) / src.name, src_camera);
-      const RectifiedPair pair =
-          RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale);
-      std::vector<double> disparities;
-      for (const auto& p : sparse_points) {
-        const double z = pair.left_pose.ToCamera(p).z();
-        if (z > 0) disparities.push_back(pair.camera.fx * pair.baseline_m / z);
+  std::exception_ptr failure;
+  auto work = [&] {
+    omp_set_num_threads(worker_options.threads);
+    MvsSummary part;
+    PairMatcher matcher(worker_options, prior_caster.get(), &part);
+    PhotoCache photos(16);
+    try {
+      for (size_t k = next++; k < selections.size(); k = next++) {
+        {
+          const std::lock_guard<std::mutex> lock(mutex);
+          if (failure) return;
+        }
+        double valid = 0;
+        const bool made = DepthMapOfView(selections[k], model, image_dir, depth_dir, normal_dir,
+                                         worker_options, matcher, photos, &part, &valid);
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (!made) {
+          ++summary.skipped_images;
+          continue;
+        }
+        valid_sum += valid;
+        ++summary.images;
+        if (progress) progress("stereo", ++done, static_cast<long>(selections.size()));
       }
-      if (disparities.size() < 10) continue;
-      const double d_lo = Percentile(disparities, 0.02) * (1 - options.depth_margin);
-      const double d_hi = Percentile(disparities, 0.98) * (1 + options.depth_margin);
-      ++summary.pairs;
-      const double needed = std::ceil(d_hi) - std::floor(d_lo) + 1;
-      if (needed <= options.max_disparities) {
-        pair_depths.push_back(matcher.Depth(pair, d_lo, d_hi, ref_photo, ref_camera, ref.pose,
-                                            src_photo, src_camera, src.pose));
-        continue;
-      }
-      // A scene deeper than the search (a roof a few metres under the
-      // camera and the ground far beyond it) would lose its nearest part:
-      // match such a pair at the resolution where its whole range fits.
-      // (Matching it again at full resolution over the window that holds
-      // most sparse points, where the two agree, moved F by at most 0.003 at
-      // 3 x GSD on the default block run, at a second full SGM run for a
-      // third of its pairs: not kept.)
-      const double shrink = std::max(kMinRangeScale, (options.max_disparities - 2) / needed);
-      const RectifiedPair coarse_pair =
-          RectifyPair(ref_camera, ref.pose, src_camera, src.pose, options.scale * shrink);
-      pair_depths.push_back(matcher.Depth(coarse_pair, d_lo * shrink, d_hi * shrink, ref_photo,
-                                          ref_camera, ref.pose, src_photo, src_camera, src.pose));
-      ++summary.reduced_pairs;
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(mutex);
+      if (!failure) failure = std::current_exception();
     }
-    if (pair_depths.empty()) {
-      ++summary.skipped_images;
-      continue;
-    }
-    long valid = 0;
-    std::vector<float> depth = AgreedDepth(pair_depths, options, &valid);
-    const std::vector<float> normals = NormalsFromDepth(ref_camera, depth);
-    for (float& z : depth) {
-      if (!std::isfinite(z)) z = 0;  // COLMAP's mark for "no depth"
-    }
-    scenes::WriteColmapDenseMap((depth_dir / (ref.name + ".geometric.bin")).string(),
-                                ref_camera.width, ref_camera.height, 1, depth);
-    scenes::WriteColmapDenseMap((normal_dir / (ref.name + ".geometric.bin")).string(),
-                                ref_camera.width, ref_camera.height, 3, normals);
-    valid_sum += static_cast<double>(valid) / depth.size();
-    ++summary.images;
-    if (progress) progress("stereo", ++done, static_cast<long>(selections.size()));
-  }
+    const std::lock_guard<std::mutex> lock(mutex);
+    summary.pairs += part.pairs;
+    summary.reduced_pairs += part.reduced_pairs;
+    summary.sgm_seconds += part.sgm_seconds;
+    prior_coverage_sum += matcher.prior_coverage() * part.pairs;
+  };
+  std::vector<std::thread> threads;
+  for (int w = 1; w < workers; ++w) threads.emplace_back(work);
+  work();
+  for (std::thread& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  summary.workers = workers;
   summary.valid_fraction = summary.images ? valid_sum / summary.images : 0;
-  summary.prior_coverage = matcher.prior_coverage();
+  summary.prior_coverage = summary.pairs ? prior_coverage_sum / summary.pairs : 0;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }

@@ -47,7 +47,8 @@ struct MvsSummary {
   int reduced_pairs = 0;   // of those, matched below `scale` so their depth range fits the search
   double prior_coverage = 0;  // with a prior mesh: mean share of rectified pixels it covers
   double valid_fraction = 0;  // mean share of pixels with a depth
-  double sgm_seconds = 0;
+  double sgm_seconds = 0;     // summed over the workers
+  int workers = 1;            // views matched at once, each on its share of the cores
   double seconds = 0;
 };
 

@@ -19,6 +19,7 @@
 #include "base/error.h"
 #include "base/option_check.h"
 #include "reconstruction/dense_maps.h"
+#include "reconstruction/descriptor_matching.h"
 #include "reconstruction/internal/resume.h"
 #include "reconstruction/levelled_alignment.h"
 #include "reconstruction/sparse_model.h"
@@ -505,25 +506,63 @@ ColmapOptions ColmapOptionsFor(const ReconstructOptions& options, double downsca
   return colmap;
 }
 
+// The pairs kAuto matches: overlapping views when poses are known, the
+// nearest reference positions when there are more photos than neighbours,
+// else every pair up to exhaustive_max_images photos, else each photo with
+// the next sequential_overlap in name (flight) order. Empty when the
+// options name a COLMAP matcher.
+std::vector<std::pair<std::string, std::string>> PairsToMatch(const std::string& database,
+                                                              const ReconstructOptions& options,
+                                                              const ColmapOptions& colmap,
+                                                              int photos, MatcherKind* kind) {
+  *kind = colmap.matcher;
+  if (colmap.matcher != MatcherKind::kAuto) return {};
+  if (!options.known_poses_dir.empty()) {
+    *kind = MatcherKind::kListedPairs;
+    return NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
+                       colmap.known_pose_neighbors);
+  }
+  if (!options.reference_positions.empty() && photos > colmap.spatial_max_neighbors + 1) {
+    // From the reference positions rather than COLMAP's spatial_matcher,
+    // which needs the EXIF GPS that downscaling drops.
+    *kind = MatcherKind::kListedPairs;
+    return NearbyPairs(PositionsFromReferences(options.reference_positions),
+                       colmap.spatial_max_neighbors);
+  }
+  std::vector<std::string> names;
+  for (const auto& [name, id] : ReadDatabaseImageIds(database)) names.push_back(name);
+  std::vector<std::pair<std::string, std::string>> pairs;
+  const bool exhaustive = static_cast<int>(names.size()) <= colmap.exhaustive_max_images;
+  *kind = exhaustive ? MatcherKind::kExhaustive : MatcherKind::kSequential;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const size_t last =
+        exhaustive ? names.size() : std::min(names.size(), i + 1 + colmap.sequential_overlap);
+    for (size_t j = i + 1; j < last; ++j) pairs.emplace_back(names[i], names[j]);
+  }
+  return pairs;
+}
+
+// Feature matching into the database; returns the kind used and the words
+// for the stage's line.
 MatcherKind MatchPhotos(ColmapDriver& driver, const std::string& database,
-                        const ReconstructOptions& options, const ColmapOptions& colmap,
-                        int photos) {
-  if (!options.known_poses_dir.empty() && colmap.matcher == MatcherKind::kAuto) {
-    // Known poses say which photos can overlap: match only those pairs.
-    driver.MatchPairs(database,
-                      NearbyPairs(PositionsFromPoses(ReadSparseModel(options.known_poses_dir)),
-                                  colmap.known_pose_neighbors));
-    return MatcherKind::kListedPairs;
+                        const ReconstructOptions& options, const ColmapOptions& colmap, int photos,
+                        std::string* words) {
+  MatcherKind kind = MatcherKind::kAuto;
+  const auto pairs = PairsToMatch(database, options, colmap, photos, &kind);
+  if (pairs.empty()) return driver.Match(database, photos, !options.reference_positions.empty());
+  if (colmap.match_descriptors) {
+    // Our exact matcher for the putative matches; COLMAP then verifies
+    // each pair's geometry, as it would its own matches.
+    DescriptorMatchOptions match;
+    match.threads = colmap.threads;
+    const DescriptorMatchSummary matched = MatchDatabasePairs(database, pairs, match);
+    *words = fmt::format(" ({} pairs, {} putative matches in {:.1f} s on {})", matched.pairs,
+                         matched.matches, matched.seconds, matched.kernel);
+  } else {
+    *words = fmt::format(" ({} pairs, COLMAP's matcher)", pairs.size());
   }
-  if (!options.reference_positions.empty() && colmap.matcher == MatcherKind::kAuto &&
-      photos > colmap.spatial_max_neighbors + 1) {
-    // Spatial matching from the reference positions rather than COLMAP's
-    // spatial_matcher, which needs the EXIF GPS that downscaling drops.
-    driver.MatchPairs(database, NearbyPairs(PositionsFromReferences(options.reference_positions),
-                                            colmap.spatial_max_neighbors));
-    return MatcherKind::kListedPairs;
-  }
-  return driver.Match(database, photos, !options.reference_positions.empty());
+  driver.MatchPairs(database, pairs);
+  return kind;
 }
 
 // Poses into `posed`: the known ones triangulated (rewritten at the staged
@@ -632,7 +671,9 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
   const std::string database = (out / "colmap" / "database.db").string();
   fs::remove(database);
   driver.ExtractFeatures(images.string(), database);
-  const MatcherKind matcher = MatchPhotos(driver, database, options, colmap, summary->photos);
+  std::string matching;
+  const MatcherKind matcher =
+      MatchPhotos(driver, database, options, colmap, summary->photos, &matching);
   const fs::path sparse = out / "sparse";
   fs::remove_all(sparse);
   // With position priors the aligned model is kept apart, the adjusted one
@@ -685,9 +726,10 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
             : fmt::format("; {} seen in fewer than two registered photos", fit.unused.size()));
   }
   *details = std::to_string(summary->registered) + " of " + std::to_string(summary->photos) +
-             " registered, " + std::to_string(summary->sparse_points) + " points, " +
-             MatcherName(matcher) + " matching" + alignment + "; COLMAP's logs in " +
-             (out / "colmap" / "logs").string();
+             " registered, " + std::to_string(summary->sparse_points) + " points, SIFT " +
+             (driver.first_octave() < 0 ? "on the photos doubled" : "at the photos' own size") +
+             ", " + MatcherName(matcher) + " matching" + matching + alignment +
+             "; COLMAP's logs in " + (out / "colmap" / "logs").string();
   return model;
 }
 
@@ -708,6 +750,8 @@ std::string StereoStage(const SparseModel& model, const fs::path& images, const 
     throw Error("no depth map could be computed (too few source views or sparse points)");
   return std::to_string(mvs.images) + " depth maps from " + std::to_string(mvs.pairs) +
          " SGM pairs (" + std::to_string(static_cast<int>(mvs.sgm_seconds)) + " s in SGM" +
+         (mvs.workers > 1 ? " over " + std::to_string(mvs.workers) + " views at once"
+                          : std::string()) +
          (mvs.reduced_pairs ? "; " + std::to_string(mvs.reduced_pairs) +
                                   " at a lower resolution to fit their depth range"
                             : std::string()) +

@@ -55,6 +55,29 @@ bool CanRectify(const scenes::Pose& left_pose, const scenes::Pose& right_pose,
 RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
                           const scenes::Camera& right_camera, const scenes::Pose& right_pose,
                           double scale, int max_size) {
+  RectifiedPair pair =
+      RectifyPairGeometry(left_camera, left_pose, right_camera, right_pose, scale, max_size);
+  BuildRectificationMaps(&pair, left_camera, left_pose, right_camera, right_pose);
+  return pair;
+}
+
+void BuildRectificationMaps(RectifiedPair* pair, const scenes::Camera& left_camera,
+                            const scenes::Pose& left_pose, const scenes::Camera& right_camera,
+                            const scenes::Pose& right_pose) {
+  if (pair->disparity_offset < 0)
+    throw BadInputError("rectification: disparity offset " +
+                        std::to_string(pair->disparity_offset) + " < 0");
+  BuildMap(pair->camera, pair->left_pose.R, left_camera, left_pose, &pair->left_map_x,
+           &pair->left_map_y);
+  scenes::Camera shifted = pair->camera;
+  shifted.cx += pair->disparity_offset;  // may leave the image: the map only needs the ray
+  BuildMap(shifted, pair->right_pose.R, right_camera, right_pose, &pair->right_map_x,
+           &pair->right_map_y);
+}
+
+RectifiedPair RectifyPairGeometry(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
+                                  const scenes::Camera& right_camera,
+                                  const scenes::Pose& right_pose, double scale, int max_size) {
   left_camera.Check("left camera");
   right_camera.Check("right camera");
   if (!(scale > 0 && scale <= 4)) throw BadInputError("rectification scale must be in (0, 4]");
@@ -132,8 +155,6 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
   pair.left_pose.t = -rotation * c1;
   pair.right_pose.R = rotation;
   pair.right_pose.t = -rotation * c2;
-  BuildMap(rect, rotation, left_camera, left_pose, &pair.left_map_x, &pair.left_map_y);
-  BuildMap(rect, rotation, right_camera, right_pose, &pair.right_map_x, &pair.right_map_y);
   return pair;
 }
 

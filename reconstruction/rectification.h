@@ -41,6 +41,19 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
                           const scenes::Camera& right_camera, const scenes::Pose& right_pose,
                           double scale = 1.0, int max_size = 4096);
 
+// The same without the maps (the rectified camera, poses and baseline
+// only), for choosing the scale and offset before building them once.
+RectifiedPair RectifyPairGeometry(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
+                                  const scenes::Camera& right_camera,
+                                  const scenes::Pose& right_pose, double scale = 1.0,
+                                  int max_size = 4096);
+
+// Both maps of a pair from RectifyPairGeometry, the right one shifted by
+// the pair's disparity_offset (>= 0).
+void BuildRectificationMaps(RectifiedPair* pair, const scenes::Camera& left_camera,
+                            const scenes::Pose& left_pose, const scenes::Camera& right_camera,
+                            const scenes::Pose& right_pose);
+
 // Re-renders the right view's map with `offset` as the pair's disparity
 // offset (>= 0; pass the smallest disparity the scene can have).
 void SetDisparityOffset(RectifiedPair* pair, int offset, const scenes::Camera& right_camera,

@@ -26,10 +26,11 @@ void AddCamera(Fingerprint& f, const scenes::Camera& c) {
 void AddColmap(Fingerprint& f, const ColmapOptions& o) {
   f.Add(o.camera_model).Add(o.known_camera.has_value());
   if (o.known_camera) AddCamera(f, *o.known_camera);
-  f.Add(o.max_image_size).Add(o.max_num_features).Add(o.sift_first_octave);
+  f.Add(o.max_image_size).Add(o.max_num_features).Add(o.sift_first_octave.value_or(-2));
+  f.Add(o.sift_doubling_below_px);
   f.Add(static_cast<int>(o.matcher)).Add(o.exhaustive_max_images).Add(o.sequential_overlap);
   f.Add(o.spatial_max_distance_m).Add(o.spatial_max_neighbors).Add(o.known_pose_neighbors);
-  f.Add(o.refine_intrinsics);
+  f.Add(o.refine_intrinsics).Add(o.match_descriptors).Add(o.global_ba_growth);
 }
 
 void AddSgm(Fingerprint& f, const stereo::SgmOptions& o) {

@@ -35,3 +35,7 @@ add_dependencies(test_reconstruction_texture_cli aeroscan)
 aeroscan_add_test(reconstruction resume_cli SOURCES test_resume_cli.cc
   LIBS aeroscan_scenes nlohmann_json::nlohmann_json TIMEOUT 1500 LABELS integration)
 add_dependencies(test_reconstruction_resume_cli aeroscan)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TEST_SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+aeroscan_add_test(reconstruction descriptor_matching SOURCES test_descriptor_matching.cc
+  LIBS aeroscan_reconstruction PkgConfig::TEST_SQLITE3)

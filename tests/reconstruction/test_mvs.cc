@@ -142,6 +142,25 @@ TEST_F(MvsOnRenderedRing, DepthMapsMatchTheTrueDepth) {
   EXPECT_GT(r.scores[1].precision, 0.9);
 }
 
+// Views matched two at a time write the same maps as one at a time: each
+// map depends on its own view only.
+TEST_F(MvsOnRenderedRing, ViewsMatchedAtOnceGiveTheSameMaps) {
+  MvsOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const std::string dense_one = dir_->File("dense_one"), dense_two = dir_->File("dense_two");
+  const MvsSummary a = ComputeDepthMaps(*model_, dir_->path().string(), dense_one, one);
+  const MvsSummary b = ComputeDepthMaps(*model_, dir_->path().string(), dense_two, two);
+  EXPECT_EQ(a.workers, 1);
+  EXPECT_EQ(b.workers, 2);
+  EXPECT_EQ(a.images, b.images);
+  EXPECT_EQ(a.pairs, b.pairs);
+  EXPECT_EQ(a.reduced_pairs, b.reduced_pairs);
+  EXPECT_NEAR(a.valid_fraction, b.valid_fraction, 1e-12);
+  for (const auto& [id, image] : model_->images)
+    EXPECT_EQ(WrittenDepth(dense_one, image), WrittenDepth(dense_two, image)) << image.name;
+}
+
 // A scene deeper than the disparity search keeps its nearest part: the pair
 // is matched at the lower resolution where its whole range fits, not cut
 // off at the search's end.
