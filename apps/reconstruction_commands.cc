@@ -25,6 +25,7 @@
 #include "reconstruction/pipeline.h"
 #include "reconstruction/sparse_model.h"
 #include "reconstruction/texturing.h"
+#include "reconstruction/view_selection.h"
 #include "scenes/flight_plan.h"
 #include "scenes/mesh_io.h"
 #include "scenes/projected_crs.h"
@@ -112,13 +113,19 @@ void RunFuse(const FuseArgs& args) {
   args.options.Check();
   const reconstruction::SparseModel model = reconstruction::ReadSparseModel(args.sparse);
   std::vector<std::string> missing;
-  const auto views = reconstruction::LoadDepthViews(model, args.paths, nullptr, &missing);
+  std::vector<std::string> names;
+  const auto views = reconstruction::LoadDepthViews(model, args.paths, &names, &missing);
   if (views.empty()) {
     throw BadInputError("no depth maps for the images of " + args.sparse + " in " +
                         args.paths.depth_dir + " (looked for NAME" + args.paths.depth_suffix + ")");
   }
+  std::vector<std::vector<int>> neighbours;
+  if (args.options.max_neighbours > 0)
+    neighbours = reconstruction::CovisibleViews(
+        model, names, args.options.neighbour_min_shared_points, args.options.max_neighbours);
   reconstruction::FusionSummary summary;
-  const scenes::Mesh cloud = reconstruction::FuseDepthMaps(views, {}, args.options, &summary);
+  const scenes::Mesh cloud =
+      reconstruction::FuseDepthMaps(views, neighbours, args.options, &summary);
   scenes::WriteMesh(cloud, args.output);
   std::printf(
       "fused %zu depth maps (%zu images without one): %ld of %ld pixels became points in %.1f s\n  "
@@ -396,9 +403,13 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
          "-1: SIFT on each photo doubled first (finest features); 0: at its own size, about a "
          "quarter of the extraction time; auto: -1 below 1000 px on the longer side, else 0")
       ->default_str("auto");
+  cmd->add_option("--global-ba-growth", args.options.colmap.global_ba_growth,
+                  "the mapper adjusts the whole model each time it grows by this factor (COLMAP's "
+                  "own default: 1.1)")
+      ->capture_default_str();
   cmd->add_flag_function(
       "--colmap-matching", [&args](std::int64_t) { args.options.colmap.match_descriptors = false; },
-      "COLMAP's own descriptor matcher for the chosen pairs (about 13 times slower on the "
+      "COLMAP's own descriptor matcher for the chosen pairs (about 10 times slower on the "
       "CPU) rather than aeroscan's exact one");
   cmd->add_option("--known-pose-neighbors", args.options.colmap.known_pose_neighbors,
                   "with --known-poses: match each photo with this many of the nearest photos "
@@ -790,6 +801,11 @@ void AddFuseCommand(CLI::App& app) {
   fuse_cmd->add_option("--max-normal-error", fuse->options.max_normal_error_deg, "degrees")
       ->capture_default_str();
   fuse_cmd->add_option("--step", fuse->options.pixel_step, "use every n-th pixel")
+      ->capture_default_str();
+  fuse_cmd
+      ->add_option("--max-neighbours", fuse->options.max_neighbours,
+                   "check each view against at most this many views that share sparse points "
+                   "with it, most shared first (0: against every view)")
       ->capture_default_str();
   fuse_cmd->add_option("-o,--output", fuse->output, "fused.ply to write")->required();
   fuse_cmd->callback([fuse] { RunFuse(*fuse); });

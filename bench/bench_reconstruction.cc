@@ -251,6 +251,29 @@ void PrintFusionTable(const fs::path& dir, double tau, double t_stereo_fusion) {
                 t_ours / t_stereo_fusion);
 }
 
+// Ours against COLMAP's defaults for the sparse stage: each stage's
+// seconds, F, and the ratios.
+void PrintSparseBaseline(const fs::path& dir, double tau, double t_ours, double t_baseline) {
+  const nlohmann::json ours = ReadJson(dir / "colmap_poses" / "summary.json");
+  const nlohmann::json base = ReadJson(dir / "colmap_defaults" / "summary.json");
+  if (!ours.contains("stages") || !base.contains("stages")) return;
+  std::printf(
+      "\n  sparse stage: ours (own matcher, SIFT octave from the photo size, global adjustment "
+      "at 1.4x growth) against COLMAP's defaults (its matcher, photos doubled, 1.1x):\n");
+  std::printf("  | stage | ours | COLMAP defaults | ratio |\n  |---|---|---|---|\n");
+  for (size_t i = 0; i < ours["stages"].size() && i < base["stages"].size(); ++i) {
+    const double a = ours["stages"][i]["seconds"].get<double>();
+    const double b = base["stages"][i]["seconds"].get<double>();
+    std::printf("  | %s | %.1f s | %.1f s | %.2f |\n",
+                ours["stages"][i]["name"].get<std::string>().c_str(), a, b, b > 0 ? a / b : 0);
+  }
+  const Score f_ours = ScoreAt(ReadJson(dir / "colmap_poses" / "eval.json"), 0);
+  const Score f_base = ScoreAt(ReadJson(dir / "colmap_defaults" / "eval.json"), 0);
+  std::printf("  | reconstruct | %.0f s | %.0f s | %.2f |\n  | F at %.3f m | %.4f | %.4f | |\n",
+              t_ours, t_baseline, t_baseline > 0 ? t_ours / t_baseline : 0, tau, f_ours.f,
+              f_base.f);
+}
+
 void BenchBlock(const Settings& settings) {
   const fs::path dir = fs::absolute(fs::path(settings.work) / "block");
   fs::create_directories(dir);
@@ -273,6 +296,12 @@ void BenchBlock(const Settings& settings) {
   const double t_colmap =
       Run(settings, dir, "reconstruct_colmap",
           "reconstruct --photos photos --frame orbit.json -o colmap_poses" + ThreadsArg(settings));
+  // The baseline: COLMAP's own matcher, SIFT on doubled photos and its
+  // mapper's global-adjustment schedule, the same photos otherwise.
+  const double t_baseline = Run(settings, dir, "reconstruct_colmap_defaults",
+                                "reconstruct --photos photos --frame orbit.json --colmap-matching "
+                                "--sift-first-octave -1 --global-ba-growth 1.1 -o colmap_defaults" +
+                                    ThreadsArg(settings));
   // Known poses: the simulator's.
   const double t_known =
       Run(settings, dir, "reconstruct_known",
@@ -280,7 +309,7 @@ void BenchBlock(const Settings& settings) {
               ThreadsArg(settings));
   const std::string eval_args =
       " --gt block.ply --views true_sparse --tau " + std::string(taus) + ThreadsArg(settings);
-  for (const std::string run : {"colmap_poses", "known_poses"}) {
+  for (const std::string run : {"colmap_poses", "colmap_defaults", "known_poses"}) {
     if (fs::exists(dir / run / "fused.ply"))
       Run(settings, dir, "evaluate_" + run,
           "evaluate --model " + run + "/fused.ply" + eval_args + " -o " + run + "/eval.json");
@@ -288,6 +317,7 @@ void BenchBlock(const Settings& settings) {
   const double t_stereo_fusion = RunColmapFusion(settings, dir, eval_args);
   PrintPoseTable(dir, tau, true_images.size(), true_centres, t_colmap, t_known);
   PrintFusionTable(dir, tau, t_stereo_fusion);
+  PrintSparseBaseline(dir, tau, t_colmap, t_baseline);
 }
 
 // ----------------------------------------------------------------- temple --

@@ -63,9 +63,10 @@ struct ColmapOptions {
   // nearest photos that look the same way (optical axes within 75 degrees).
   int known_pose_neighbors = 12;
   // With kAuto, the putative matches of the chosen pairs come from
-  // aeroscan's exact descriptor matcher (descriptor_matching.h, about 13
-  // times faster than COLMAP's on the CPU) and COLMAP only verifies them;
-  // false: COLMAP's matcher.
+  // aeroscan's exact descriptor matcher (descriptor_matching.h) and COLMAP
+  // only verifies them: on the 60-photo block set's 484 pairs at 4096
+  // features, 15 s and 2.6 s of verification against 165 s for COLMAP's CPU
+  // matcher. false: COLMAP's matcher.
   bool match_descriptors = true;
   // The mapper runs a global bundle adjustment each time the model has
   // grown by this factor in images or points (COLMAP's ba_global_images_ratio

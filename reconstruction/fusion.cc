@@ -40,6 +40,63 @@ Eigen::Vector3f NormalFromDepth(const DepthView& v, int x, int y) {
 // Rows of reference pixels checked against each other view at a time.
 constexpr int kBandRows = 16;
 
+// The normalised image coordinates (x/z, y/z) a view's pixels see: the
+// bounds of its border pixels unprojected, widened by a tenth for a lens
+// whose distortion bends the border outwards between the samples.
+struct Footprint {
+  double min_x, max_x, min_y, max_y;
+};
+
+Footprint FootprintOf(const scenes::Camera& camera) {
+  Footprint f{1e300, -1e300, 1e300, -1e300};
+  const int steps = 32;
+  for (int k = 0; k <= steps; ++k) {
+    const double t = static_cast<double>(k) / steps;
+    const Eigen::Vector2d border[4] = {{t * camera.width, 0},
+                                       {t * camera.width, camera.height},
+                                       {0, t * camera.height},
+                                       {camera.width, t * camera.height}};
+    for (const Eigen::Vector2d& b : border) {
+      const Eigen::Vector3d ray = camera.Unproject(b);
+      f.min_x = std::min(f.min_x, ray.x() / ray.z());
+      f.max_x = std::max(f.max_x, ray.x() / ray.z());
+      f.min_y = std::min(f.min_y, ray.y() / ray.z());
+      f.max_y = std::max(f.max_y, ray.y() / ray.z());
+    }
+  }
+  const double wx = 0.1 * (f.max_x - f.min_x), wy = 0.1 * (f.max_y - f.min_y);
+  return {f.min_x - wx, f.max_x + wx, f.min_y - wy, f.max_y + wy};
+}
+
+// Whether any point of the box [lo, hi] can land in view v's footprint:
+// false when all of it lies behind the camera, or when it lies in front and
+// its projection (the hull of its corners' projections, as a perspective
+// projection keeps a convex set in front of the camera convex) misses the
+// footprint.
+bool BoxMaySeeView(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const DepthView& v,
+                   const Footprint& footprint) {
+  bool all_behind = true, all_in_front = true;
+  double min_x = 1e300, max_x = -1e300, min_y = 1e300, max_y = -1e300;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                            (corner & 4) ? hi.z() : lo.z());
+    const Eigen::Vector3d c = v.pose.ToCamera(p);
+    if (c.z() > 0) {
+      all_behind = false;
+      min_x = std::min(min_x, c.x() / c.z());
+      max_x = std::max(max_x, c.x() / c.z());
+      min_y = std::min(min_y, c.y() / c.z());
+      max_y = std::max(max_y, c.y() / c.z());
+    } else {
+      all_in_front = false;
+    }
+  }
+  if (all_behind) return false;
+  if (!all_in_front) return true;  // straddles the camera's plane: no bound
+  return max_x >= footprint.min_x && min_x <= footprint.max_x && max_y >= footprint.min_y &&
+         min_y <= footprint.max_y;
+}
+
 // A reference pixel's point and what the views that agree with it add up to.
 struct Candidate {
   int x = 0, y = 0;
@@ -61,6 +118,9 @@ void FusionOptions::Check() const {
   if (!(max_normal_error_deg > 0 && max_normal_error_deg <= 180))
     check.Fail("max_normal_error_deg", max_normal_error_deg, "must be in (0, 180]");
   if (pixel_step < 1) check.Fail("pixel_step", pixel_step, "must be >= 1");
+  if (max_neighbours < 0) check.Fail("max_neighbours", max_neighbours, "must be >= 0");
+  if (neighbour_min_shared_points < 1)
+    check.Fail("neighbour_min_shared_points", neighbour_min_shared_points, "must be >= 1");
 }
 
 scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
@@ -94,6 +154,8 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
   const double cos_limit = std::cos(options.max_normal_error_deg * 3.14159265358979323846 / 180);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
 
+  std::vector<Footprint> footprints;
+  for (const DepthView& v : views) footprints.push_back(FootprintOf(v.camera));
   std::vector<scenes::Mesh> parts(views.size());
   std::vector<long> candidates(views.size(), 0);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
@@ -136,8 +198,15 @@ scenes::Mesh FuseDepthMaps(const std::vector<DepthView>& views,
         }
       }
       candidates[r] += static_cast<long>(band.size());
+      if (band.empty()) continue;
+      Eigen::Vector3d lo = band.front().point, hi = lo;
+      for (const Candidate& c : band) {
+        lo = lo.cwiseMin(c.point);
+        hi = hi.cwiseMax(c.point);
+      }
       for (int o : others) {
         const DepthView& v = views[o];
+        if (!BoxMaySeeView(lo, hi, v, footprints[o])) continue;
         for (Candidate& c : band) {
           if (!c.owned) continue;
           const Eigen::Vector3d cam = v.pose.ToCamera(c.point);

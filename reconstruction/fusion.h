@@ -31,6 +31,16 @@ struct FusionOptions {
   double max_reprojection_error_px = 2.0;  // > 0
   double max_normal_error_deg = 10.0;      // (0, 180]; ignored without normals
   int pixel_step = 1;                      // take every n-th pixel in x and y, >= 1
+  // Where the caller knows the sparse model (the pipeline, `fuse`), a
+  // view's pixels are checked only against the views sharing at least
+  // neighbour_min_shared_points sparse points with it (CovisibleViews), at
+  // most max_neighbours of them, most shared first; 0: against every view.
+  // Every view against every other costs the square of their number, but
+  // the limit loses agreement: on the 60-photo block set, 20 neighbours took
+  // fusion from 45 s to 23 s and recall at 3 × GSD from 0.867 to 0.860
+  // (30: 31 s), so by default every view is checked.
+  int max_neighbours = 0;
+  int neighbour_min_shared_points = 10;  // >= 1
   int threads = 0;
   void Check() const;
 };

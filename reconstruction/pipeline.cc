@@ -23,6 +23,7 @@
 #include "reconstruction/internal/resume.h"
 #include "reconstruction/levelled_alignment.h"
 #include "reconstruction/sparse_model.h"
+#include "reconstruction/view_selection.h"
 #include "scenes/colmap_model.h"
 #include "scenes/mesh_io.h"
 
@@ -919,8 +920,9 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     if (!model) model = ReadSparseModel(summary.sparse_dir);
     return *model;
   };
+  std::vector<std::string> view_names;
   const auto views = [&]() -> const std::vector<DepthView>& {
-    if (!depth_views) depth_views = LoadDepthViews(sparse_model(), paths);
+    if (!depth_views) depth_views = LoadDepthViews(sparse_model(), paths, &view_names);
     return *depth_views;
   };
   const auto fused = [&]() -> const scenes::Mesh& {
@@ -996,7 +998,14 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
 
     run("fusion", {"fused.ply"}, [&] {
       FusionSummary fusion;
-      const scenes::Mesh points = FuseDepthMaps(views(), {}, options.fusion, &fusion);
+      std::vector<std::vector<int>> neighbours;
+      if (options.fusion.max_neighbours > 0) {
+        views();
+        neighbours =
+            CovisibleViews(sparse_model(), view_names, options.fusion.neighbour_min_shared_points,
+                           options.fusion.max_neighbours);
+      }
+      const scenes::Mesh points = FuseDepthMaps(views(), neighbours, options.fusion, &fusion);
       if (points.vertices.size() < 3)
         throw Error("fusion kept " + std::to_string(points.vertices.size()) + " points");
       scenes::WriteMesh(points, summary.fused_path);

@@ -75,4 +75,46 @@ std::vector<ViewSelection> SelectViews(const SparseModel& model,
   return selections;
 }
 
+std::vector<std::vector<int>> CovisibleViews(const SparseModel& model,
+                                             const std::vector<std::string>& names,
+                                             int min_shared_points, int max_neighbours) {
+  if (max_neighbours < 1) throw BadInputError("CovisibleViews: max_neighbours must be >= 1");
+  std::map<int, int> index;  // image id → index into names
+  {
+    std::map<std::string, int> by_name;
+    for (size_t i = 0; i < names.size(); ++i) by_name[names[i]] = static_cast<int>(i);
+    for (const auto& [id, image] : model.images) {
+      const auto it = by_name.find(image.name);
+      if (it != by_name.end()) index[id] = it->second;
+    }
+  }
+  std::map<std::pair<int, int>, int> shared;
+  for (const auto& [pid, point] : model.points) {
+    std::vector<int> seen;
+    for (const auto& [image_id, feature] : point.track) {
+      const auto it = index.find(image_id);
+      if (it != index.end()) seen.push_back(it->second);
+    }
+    std::sort(seen.begin(), seen.end());
+    seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+    for (size_t a = 0; a < seen.size(); ++a)
+      for (size_t b = a + 1; b < seen.size(); ++b) ++shared[{seen[a], seen[b]}];
+  }
+  std::vector<std::vector<std::pair<int, int>>> ranked(names.size());  // (−shared, index)
+  for (const auto& [pair, count] : shared) {
+    if (count < min_shared_points) continue;
+    ranked[pair.first].emplace_back(-count, pair.second);
+    ranked[pair.second].emplace_back(-count, pair.first);
+  }
+  std::vector<std::vector<int>> neighbours(names.size());
+  for (size_t i = 0; i < names.size(); ++i) {
+    std::sort(ranked[i].begin(), ranked[i].end());
+    for (size_t k = 0; k < ranked[i].size() && static_cast<int>(k) < max_neighbours; ++k)
+      neighbours[i].push_back(ranked[i][k].second);
+    // Fusion sums in view order; ascending keeps it independent of the ranking.
+    std::sort(neighbours[i].begin(), neighbours[i].end());
+  }
+  return neighbours;
+}
+
 }  // namespace aeroscan::reconstruction

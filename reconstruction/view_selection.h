@@ -4,6 +4,7 @@
 // matching), as COLMAP's and openMVS's view selection do.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "reconstruction/sparse_model.h"
@@ -35,5 +36,15 @@ struct ViewSelection {
 // One entry per registered image that has at least min_sources candidates.
 std::vector<ViewSelection> SelectViews(const SparseModel& model,
                                        const ViewSelectionOptions& options);
+
+// For each image named in `names` (registered in `model`), the indices into
+// `names` of the other images that observe at least min_shared_points of
+// its sparse points, most shared first, at most max_neighbours (>= 1): the
+// views fusion checks its pixels against, as COLMAP's fusion checks only a
+// view's overlapping images. An image that shares too little with any
+// other gets an empty list.
+std::vector<std::vector<int>> CovisibleViews(const SparseModel& model,
+                                             const std::vector<std::string>& names,
+                                             int min_shared_points, int max_neighbours);
 
 }  // namespace aeroscan::reconstruction

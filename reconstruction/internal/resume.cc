@@ -137,7 +137,8 @@ Fingerprint StageSettings(const std::string& stage, const ReconstructOptions& o)
   } else if (stage == "fusion") {
     const FusionOptions& u = o.fusion;
     f.Add(u.min_views).Add(u.max_relative_depth_error).Add(u.max_reprojection_error_px);
-    f.Add(u.max_normal_error_deg).Add(u.pixel_step);
+    f.Add(u.max_normal_error_deg).Add(u.pixel_step).Add(u.max_neighbours);
+    f.Add(u.neighbour_min_shared_points);
   } else if (stage == "georeference") {
     AddGeoreference(f, o);
   } else if (stage == "free space") {
