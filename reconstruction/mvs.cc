@@ -436,9 +436,10 @@ MvsSummary ComputeDepthMaps(const SparseModel& model, const std::string& image_d
     summary.sgm_seconds += part.sgm_seconds;
     prior_coverage_sum += matcher.prior_coverage() * part.pairs;
   };
+  // Every worker on a thread of its own: each sets its OpenMP thread count,
+  // which would otherwise stay set on the caller for the stages after.
   std::vector<std::thread> threads;
-  for (int w = 1; w < workers; ++w) threads.emplace_back(work);
-  work();
+  for (int w = 0; w < workers; ++w) threads.emplace_back(work);
   for (std::thread& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
   summary.workers = workers;

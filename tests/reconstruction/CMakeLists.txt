@@ -12,7 +12,7 @@ aeroscan_add_test(reconstruction dense_pipeline_cli SOURCES test_dense_pipeline_
 add_dependencies(test_reconstruction_dense_pipeline_cli aeroscan)
 aeroscan_add_test(reconstruction rectification SOURCES test_rectification.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction calibrated_cameras SOURCES test_calibrated_cameras.cc LIBS aeroscan_reconstruction)
-aeroscan_add_test(reconstruction mvs SOURCES test_mvs.cc LIBS aeroscan_reconstruction opencv_core opencv_imgproc opencv_imgcodecs)
+aeroscan_add_test(reconstruction mvs SOURCES test_mvs.cc LIBS aeroscan_reconstruction OpenMP::OpenMP_CXX opencv_core opencv_imgproc opencv_imgcodecs)
 aeroscan_add_test(reconstruction reconstruct_cli SOURCES test_reconstruct_cli.cc
   LIBS aeroscan_scenes nlohmann_json::nlohmann_json fmt::fmt opencv_core opencv_imgcodecs
   TIMEOUT 1500 LABELS integration)

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
@@ -149,8 +150,11 @@ TEST_F(MvsOnRenderedRing, ViewsMatchedAtOnceGiveTheSameMaps) {
   one.threads = 1;
   two.threads = 2;
   const std::string dense_one = dir_->File("dense_one"), dense_two = dir_->File("dense_two");
+  const int caller_threads = omp_get_max_threads();
   const MvsSummary a = ComputeDepthMaps(*model_, dir_->path().string(), dense_one, one);
   const MvsSummary b = ComputeDepthMaps(*model_, dir_->path().string(), dense_two, two);
+  // The workers' thread counts stay theirs: later stages keep all cores.
+  EXPECT_EQ(omp_get_max_threads(), caller_threads);
   EXPECT_EQ(a.workers, 1);
   EXPECT_EQ(b.workers, 2);
   EXPECT_EQ(a.images, b.images);
