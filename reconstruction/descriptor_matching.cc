@@ -9,6 +9,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "base/error.h"
 #include "base/option_check.h"
@@ -368,7 +369,7 @@ DescriptorMatchSummary MatchDatabasePairs(
   std::vector<std::pair<std::int64_t, std::int64_t>> id_pairs;
   std::map<std::int64_t, int> slot;  // image id → index into descriptors
   {
-    std::vector<std::int64_t> seen;
+    std::set<std::int64_t> seen;
     for (const auto& [n1, n2] : pairs) {
       const auto i1 = ids.find(n1), i2 = ids.find(n2);
       if (i1 == ids.end() || i2 == ids.end())
@@ -376,8 +377,7 @@ DescriptorMatchSummary MatchDatabasePairs(
                             (i1 == ids.end() ? n1 : n2));
       if (i1->second == i2->second) continue;
       const std::int64_t pair_id = PairId(i1->second, i2->second);
-      if (std::find(seen.begin(), seen.end(), pair_id) != seen.end()) continue;
-      seen.push_back(pair_id);
+      if (!seen.insert(pair_id).second) continue;
       id_pairs.emplace_back(i1->second, i2->second);
       slot.emplace(i1->second, 0);
       slot.emplace(i2->second, 0);

@@ -510,8 +510,10 @@ ColmapOptions ColmapOptionsFor(const ReconstructOptions& options, double downsca
 // The pairs kAuto matches: overlapping views when poses are known, the
 // nearest reference positions when there are more photos than neighbours,
 // else every pair up to exhaustive_max_images photos, else each photo with
-// the next sequential_overlap in name (flight) order. Empty when the
-// options name a COLMAP matcher.
+// the next sequential_overlap in name (flight) order and, as COLMAP's
+// sequential matcher's quadratic overlap does, with the photos 2^k after
+// it for k < sequential_overlap. Empty when the options name a COLMAP
+// matcher.
 std::vector<std::pair<std::string, std::string>> PairsToMatch(const std::string& database,
                                                               const ReconstructOptions& options,
                                                               const ColmapOptions& colmap,
@@ -539,6 +541,12 @@ std::vector<std::pair<std::string, std::string>> PairsToMatch(const std::string&
     const size_t last =
         exhaustive ? names.size() : std::min(names.size(), i + 1 + colmap.sequential_overlap);
     for (size_t j = i + 1; j < last; ++j) pairs.emplace_back(names[i], names[j]);
+    if (exhaustive) continue;
+    for (int k = 0; k < colmap.sequential_overlap && k < 30; ++k) {
+      const size_t j = i + (size_t{1} << k);
+      if (j >= names.size()) break;
+      if (j >= last) pairs.emplace_back(names[i], names[j]);
+    }
   }
   return pairs;
 }
