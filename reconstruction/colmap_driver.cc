@@ -198,7 +198,9 @@ void ColmapDriver::Run(const std::string& stage, const std::vector<std::string>&
 
 int ColmapDriver::FirstOctave(const std::string& image_dir) const {
   if (options_.sift_first_octave) return *options_.sift_first_octave;
-  for (const auto& entry : fs::directory_iterator(image_dir)) {
+  // A folder that cannot be read is COLMAP's to report, with its log.
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(image_dir, error)) {
     const cv::Mat photo = cv::imread(entry.path().string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
     if (photo.empty()) continue;
     // The reduced decode is an eighth of the size, rounded up.
