@@ -64,15 +64,9 @@ RectifiedPair RectifyPair(const scenes::Camera& left_camera, const scenes::Pose&
 void BuildRectificationMaps(RectifiedPair* pair, const scenes::Camera& left_camera,
                             const scenes::Pose& left_pose, const scenes::Camera& right_camera,
                             const scenes::Pose& right_pose) {
-  if (pair->disparity_offset < 0)
-    throw BadInputError("rectification: disparity offset " +
-                        std::to_string(pair->disparity_offset) + " < 0");
   BuildMap(pair->camera, pair->left_pose.R, left_camera, left_pose, &pair->left_map_x,
            &pair->left_map_y);
-  scenes::Camera shifted = pair->camera;
-  shifted.cx += pair->disparity_offset;  // may leave the image: the map only needs the ray
-  BuildMap(shifted, pair->right_pose.R, right_camera, right_pose, &pair->right_map_x,
-           &pair->right_map_y);
+  SetDisparityOffset(pair, pair->disparity_offset, right_camera, right_pose);
 }
 
 RectifiedPair RectifyPairGeometry(const scenes::Camera& left_camera, const scenes::Pose& left_pose,
