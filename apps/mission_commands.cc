@@ -104,6 +104,11 @@ void RunImportPhotos(const ImportPhotosArgs& args) {
   std::printf("camera %s %s %dx%d fx %.2f cx %.2f cy %.2f (%s)\n", set.camera.make.c_str(),
               set.camera.model.c_str(), set.camera.width, set.camera.height, set.camera.fx,
               set.camera.cx, set.camera.cy, set.camera_source.c_str());
+  if (set.cameras.size() > 1) {
+    for (const drone_io::PhotoCamera& c : set.cameras)
+      std::printf("  camera %s: %zu photos, fx %.2f (%s)\n", c.label.c_str(), c.photos.size(),
+                  c.camera.fx, c.source.c_str());
+  }
   std::printf(
       "%s\n%s (model_aligner --ref_images_path, --ref_is_gps 0 --alignment_type custom)\n"
       "%s (COLMAP cameras.txt)\n%s (feature_extractor options)\n",

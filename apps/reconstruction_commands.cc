@@ -1,6 +1,8 @@
 // aeroscan reconstruct | coarse | fuse | mesh | evaluate: photos to a
 // model, dense maps to a point cloud, a cloud to a mesh, and either against
 // the ground-truth surface.
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -566,6 +568,16 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
     std::snprintf(line, sizeof line, "intrinsics from EXIF: fx %.1f px at %dx%d (%s)",
                   set.camera.fx, set.camera.width, set.camera.height, set.camera_source.c_str());
     note = line;
+    // The folder's other cameras keep their own intrinsics, one COLMAP
+    // camera each.
+    for (size_t i = 1; i < set.cameras.size(); ++i) {
+      const drone_io::PhotoCamera& other = set.cameras[i];
+      if (other.camera.width <= 0) continue;
+      for (const std::string& name : other.photos)
+        options->colmap.photo_cameras[name] = other.camera;
+      note += fmt::format("\nintrinsics from EXIF for {} ({} photos): fx {:.1f} px ({})",
+                          other.label, other.photos.size(), other.camera.fx, other.source);
+    }
   }
   if (options->reference_positions.empty() && set.UsableCount() >= 3) {
     MakeDirectories(output_dir);

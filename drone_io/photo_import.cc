@@ -1,5 +1,7 @@
 #include "drone_io/photo_import.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -45,9 +47,10 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Intrinsics from one photo's metadata: DJI's lens calibration when the
-// photo carries one, else a pinhole guess. Returns the source, "" if none.
-std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
+// Intrinsics of one photo's stored pixels from its metadata: DJI's lens
+// calibration when the photo carries one, else a pinhole guess. Returns the
+// source, "" if none.
+std::string GuessStoredCamera(const PhotoMetadata& m, scenes::Camera& camera) {
   if (m.width <= 0 || m.height <= 0) return "";
   camera = scenes::Camera();
   camera.width = m.width;
@@ -96,6 +99,14 @@ std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
     }
   }
   return source;
+}
+
+// The same, turned as the photo is shown (its EXIF orientation).
+std::string GuessCamera(const PhotoMetadata& m, scenes::Camera& camera) {
+  const std::string source = GuessStoredCamera(m, camera);
+  if (source.empty() || m.orientation == 1) return source;
+  camera = camera.Oriented(m.orientation);
+  return source + ", turned by EXIF Orientation " + std::to_string(m.orientation);
 }
 
 }  // namespace
@@ -361,29 +372,41 @@ std::optional<Eigen::Vector3d> RtkSigma(const PhotoSet& set) {
   return sigma;
 }
 
-// Intrinsics: guessed from the most common (make, model, size) among the
-// photos.
-void ChooseCamera(PhotoSet& set) {
-  std::map<std::string, int> votes;
-  std::map<std::string, const ImportedPhoto*> example;
+// The cameras: photos grouped by make, model, focal length, size as shown
+// and orientation, each group's intrinsics guessed from its first photo;
+// the most common one is the set's camera.
+void ChooseCameras(PhotoSet& set) {
+  std::map<std::string, PhotoCamera> groups;
   for (const ImportedPhoto& p : set.photos) {
-    const std::string key = p.metadata.make + "|" + p.metadata.model + "|" +
-                            std::to_string(p.metadata.width) + "x" +
-                            std::to_string(p.metadata.height);
-    ++votes[key];
-    example.emplace(key, &p);
+    const PhotoMetadata& m = p.metadata;
+    const bool transposed = m.orientation >= 5;
+    const std::string size = std::to_string(transposed ? m.height : m.width) + "x" +
+                             std::to_string(transposed ? m.width : m.height);
+    // Turned photos apart: their intrinsics turn with them (the pipeline
+    // shares a camera again where they come out the same).
+    const std::string key =
+        fmt::format("{}|{}|{}|{}|{}|{}|{}", m.make, m.model, m.focal_length_mm, m.focal_length_35mm,
+                    m.calibrated_focal_length_px.value_or(0), size, m.orientation);
+    PhotoCamera& group = groups[key];
+    if (group.photos.empty()) {
+      const std::string name = m.make + (m.make.empty() || m.model.empty() ? "" : " ") + m.model;
+      group.label = name.empty() ? size : name + " " + size;
+      group.source = GuessCamera(m, group.camera);
+      if (group.source.empty()) group.source = "no EXIF image size: no intrinsics guess";
+    }
+    group.photos.push_back(p.name);
   }
-  std::string best;
-  for (const auto& [key, n] : votes) {
-    if (best.empty() || n > votes[best]) best = key;
-  }
-  set.camera_source = GuessCamera(example[best]->metadata, set.camera);
-  if (set.camera_source.empty()) {
-    set.camera_source = "no EXIF image size: no intrinsics guess";
-  } else if (votes.size() > 1) {
+  set.cameras.clear();
+  for (auto& [key, group] : groups) set.cameras.push_back(std::move(group));
+  std::stable_sort(
+      set.cameras.begin(), set.cameras.end(),
+      [](const PhotoCamera& a, const PhotoCamera& b) { return a.photos.size() > b.photos.size(); });
+  if (set.cameras.empty()) return;
+  set.camera = set.cameras.front().camera;
+  set.camera_source = set.cameras.front().source;
+  if (set.cameras.size() > 1)
     set.camera_source +=
-        " (" + std::to_string(votes.size()) + " cameras in the folder; the most common one)";
-  }
+        " (" + std::to_string(set.cameras.size()) + " cameras in the folder; the most common one)";
 }
 
 }  // namespace
@@ -412,7 +435,7 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
     if (p.usable) p.position = set.georeference.ToEnu(p.geodetic);
   }
   if (const auto sigma = RtkSigma(set)) set.rtk_sigma_m = *sigma;
-  ChooseCamera(set);
+  ChooseCameras(set);
   return set;
 }
 
@@ -430,6 +453,20 @@ std::string PhotoSetToJson(const PhotoSet& set) {
   root["camera"] = {{"width", c.width}, {"height", c.height}, {"fx", c.fx},     {"fy", c.fy},
                     {"cx", c.cx},       {"cy", c.cy},         {"make", c.make}, {"model", c.model}};
   root["camera_source"] = set.camera_source;
+  Json cameras = Json::array();
+  for (const PhotoCamera& g : set.cameras) {
+    const scenes::Camera& k = g.camera;
+    cameras.push_back({{"label", g.label},
+                       {"photos", g.photos.size()},
+                       {"width", k.width},
+                       {"height", k.height},
+                       {"fx", k.fx},
+                       {"fy", k.fy},
+                       {"cx", k.cx},
+                       {"cy", k.cy},
+                       {"source", g.source}});
+  }
+  root["cameras"] = std::move(cameras);
   if (set.rtk_sigma_m) {
     root["rtk_sigma_m"] = {set.rtk_sigma_m->x(), set.rtk_sigma_m->y(), set.rtk_sigma_m->z()};
   }
@@ -465,6 +502,7 @@ std::string PhotoSetToJson(const PhotoSet& set) {
     j["focal_length_35mm"] = m.focal_length_35mm;
     j["width"] = m.width;
     j["height"] = m.height;
+    if (m.orientation != 1) j["orientation"] = m.orientation;
     if (!m.datetime.empty()) j["datetime"] = m.datetime;
     photos.push_back(std::move(j));
   }

@@ -65,6 +65,13 @@ struct ImportedPhoto {
   double pitch_deg = 0;    // gimbal pitch, 0 horizontal, -90 down
 };
 
+struct PhotoCamera {
+  std::string label;  // "DJI FC6310 5472x3648", or the size alone
+  scenes::Camera camera;
+  std::string source;  // where the intrinsics came from
+  std::vector<std::string> photos;
+};
+
 struct SkippedFile {
   std::string name;
   std::string reason;
@@ -76,9 +83,14 @@ struct PhotoSet {
   std::vector<ImportedPhoto> photos;  // sorted by name
   std::vector<SkippedFile> skipped;
   // Intrinsics of the most common camera (DJI DewarpData, else a pinhole
-  // guess), and their source.
+  // guess), and their source: cameras[0]'s.
   scenes::Camera camera;
   std::string camera_source;
+  // Every camera in the folder, most photos first: one per make, model,
+  // focal length, size as shown and EXIF orientation (the intrinsics turn
+  // with the photo), each with its photos' names. A camera without an EXIF
+  // image size has width 0.
+  std::vector<PhotoCamera> cameras;
   // Position accuracy (E, N, U standard deviations, metres) when every
   // usable photo has a fixed RTK solution (DJI RtkFlag 50 with RtkStd*):
   // the largest of each axis. Nullopt otherwise.

@@ -167,6 +167,7 @@ void WritePhotoMetadata(const std::string& image_path, const PhotoMetadata& m) {
     }
     if (m.width > 0) exif["Exif.Photo.PixelXDimension"] = static_cast<uint32_t>(m.width);
     if (m.height > 0) exif["Exif.Photo.PixelYDimension"] = static_cast<uint32_t>(m.height);
+    if (m.orientation != 1) exif["Exif.Image.Orientation"] = static_cast<uint16_t>(m.orientation);
     if (!m.datetime.empty()) {
       exif["Exif.Image.DateTime"] = m.datetime;
       exif["Exif.Photo.DateTimeOriginal"] = m.datetime;
@@ -252,6 +253,10 @@ PhotoMetadata ReadPhotoMetadata(const std::string& image_path) {
     const auto h = exif.findKey(Exiv2::ExifKey("Exif.Photo.PixelYDimension"));
     m.width = w != exif.end() ? static_cast<int>(w->toLong(0)) : image->pixelWidth();
     m.height = h != exif.end() ? static_cast<int>(h->toLong(0)) : image->pixelHeight();
+    if (auto it = exif.findKey(Exiv2::ExifKey("Exif.Image.Orientation")); it != exif.end()) {
+      const long orientation = it->toLong(0);
+      if (orientation >= 1 && orientation <= 8) m.orientation = static_cast<int>(orientation);
+    }
     m.datetime = ExifString(exif, "Exif.Photo.DateTimeOriginal");
     if (m.datetime.empty()) m.datetime = ExifString(exif, "Exif.Image.DateTime");
 

@@ -36,8 +36,11 @@ struct PhotoMetadata {
   std::string model;           // EXIF Model, e.g. "FC6360"
   double focal_length_mm = 0;  // EXIF FocalLength
   int focal_length_35mm = 0;   // EXIF FocalLengthIn35mmFilm
-  int width = 0, height = 0;   // EXIF PixelX/YDimension
-  std::string datetime;        // "YYYY:MM:DD HH:MM:SS"
+  int width = 0, height = 0;   // EXIF PixelX/YDimension: the stored pixels
+  // EXIF Orientation, 1-8: how the stored pixels are turned or mirrored to
+  // be shown (scenes::Camera::Oriented); 1 when absent or out of range.
+  int orientation = 1;
+  std::string datetime;  // "YYYY:MM:DD HH:MM:SS"
 
   // EXIF GPS. gps_altitude_m is AMSL (GPSAltitudeRef 0) or, when negative,
   // below sea level (ref 1); reading returns the signed value.

@@ -160,6 +160,8 @@ void ColmapOptions::Check() const {
   if (spatial_max_neighbors < 1)
     check.Fail("spatial_max_neighbors", spatial_max_neighbors, "must be >= 1");
   if (known_camera) known_camera->Check("ColmapOptions::known_camera");
+  for (const auto& [name, camera] : photo_cameras)
+    camera.Check("ColmapOptions::photo_cameras[" + name + "]");
 }
 
 ColmapDriver::ColmapDriver(const ColmapOptions& options, const std::string& workspace)
@@ -212,6 +214,26 @@ int ColmapDriver::FirstOctave(const std::string& image_dir) const {
 
 void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::string& database) {
   first_octave_ = FirstOctave(image_dir);
+  RunFeatureExtractor(image_dir, database, "", options_.known_camera);
+}
+
+void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::string& database,
+                                   const std::vector<std::string>& names,
+                                   const std::optional<scenes::Camera>& camera,
+                                   int longer_side_px) {
+  first_octave_ = options_.sift_first_octave.value_or(
+      longer_side_px < options_.sift_doubling_below_px ? -1 : 0);
+  const std::string list =
+      (fs::path(workspace_) / ("images_" + std::to_string(calls_.size()) + ".txt")).string();
+  WriteFileAtomically(list, [&](std::ostream& out) {
+    for (const std::string& name : names) out << name << "\n";
+  });
+  RunFeatureExtractor(image_dir, database, list, camera);
+}
+
+void ColmapDriver::RunFeatureExtractor(const std::string& image_dir, const std::string& database,
+                                       const std::string& image_list,
+                                       const std::optional<scenes::Camera>& camera) {
   std::vector<std::string> args = {"--database_path",
                                    database,
                                    "--image_path",
@@ -230,10 +252,10 @@ void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::stri
                                    std::to_string(options_.max_num_features),
                                    "--SiftExtraction.first_octave",
                                    std::to_string(first_octave_)};
-  if (options_.known_camera) {
-    args.insert(args.end(), {"--ImageReader.camera_params",
-                             CameraParams(*options_.known_camera, options_.camera_model)});
-  }
+  if (!image_list.empty()) args.insert(args.end(), {"--image_list_path", image_list});
+  if (camera)
+    args.insert(args.end(),
+                {"--ImageReader.camera_params", CameraParams(*camera, options_.camera_model)});
   Run("feature_extractor", args);
 }
 

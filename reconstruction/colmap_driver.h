@@ -29,9 +29,13 @@ struct ColmapOptions {
   // Camera model COLMAP estimates (SIMPLE_RADIAL, RADIAL, PINHOLE, OPENCV).
   std::string camera_model = "PINHOLE";
   // Known intrinsics at the photos' resolution (from photo import or a
-  // simulated flight): passed as ImageReader.camera_params; else COLMAP
-  // guesses from EXIF.
+  // simulated flight): passed as ImageReader.camera_params to the photos of
+  // its size; else COLMAP guesses from EXIF.
   std::optional<scenes::Camera> known_camera;
+  // Intrinsics of single photos by file name, over known_camera: the other
+  // cameras of a folder with several (photo import), at each photo's own
+  // size as shown. Photos of one size and intrinsics share a COLMAP camera.
+  std::map<std::string, scenes::Camera> photo_cameras;
   int max_image_size = 3200;  // SiftExtraction.max_image_size, pixels, >= 100
   // SiftExtraction.max_num_features, >= 100. CPU matching grows with its
   // square: on 60 photos of 1280 px, 4096 against 8192 took the sparse stage
@@ -97,8 +101,15 @@ class ColmapDriver {
   ColmapDriver(const ColmapOptions& options, const std::string& workspace);
 
   // database.db from the photos in image_dir (every file there is read, so
-  // the folder must hold only photos).
+  // the folder must hold only photos), as one camera with known_camera's
+  // intrinsics when set.
   void ExtractFeatures(const std::string& image_dir, const std::string& database);
+  // Adds the photos `names` of image_dir to database.db as one more camera,
+  // with `camera`'s intrinsics when known; `longer_side_px` (their size)
+  // decides SIFT's first octave when the options leave it open.
+  void ExtractFeatures(const std::string& image_dir, const std::string& database,
+                       const std::vector<std::string>& names,
+                       const std::optional<scenes::Camera>& camera, int longer_side_px);
   // Matching chosen by set size and GPS (see MatcherKind); returns the kind used.
   MatcherKind Match(const std::string& database, int image_count, bool have_gps);
   // Matches only the listed pairs of image names.
@@ -126,6 +137,9 @@ class ColmapDriver {
  private:
   void Run(const std::string& stage, const std::vector<std::string>& args);
   int FirstOctave(const std::string& image_dir) const;
+  void RunFeatureExtractor(const std::string& image_dir, const std::string& database,
+                           const std::string& image_list,
+                           const std::optional<scenes::Camera>& camera);
 
   ColmapOptions options_;
   std::string workspace_;

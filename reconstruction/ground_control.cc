@@ -95,7 +95,8 @@ GroundControl ReadGroundControl(const std::string& path) {
 }
 
 GroundControlFit AlignToGroundControl(SparseModel& model, const std::vector<GroundMark>& marks,
-                                      double pixel_scale, double max_error_m) {
+                                      const std::map<std::string, double>& photo_scale,
+                                      double max_error_m) {
   GroundControlFit fit;
   std::vector<Eigen::Vector3d> from, to;
   std::vector<std::string> names;
@@ -105,7 +106,9 @@ GroundControlFit AlignToGroundControl(SparseModel& model, const std::vector<Grou
       const SparseImage* image = model.FindImage(photo);
       if (!image) continue;
       const scenes::Camera& camera = model.cameras.at(image->camera_id);
-      const Eigen::Vector3d ray = camera.Unproject(pixel * pixel_scale);
+      const auto scale = photo_scale.find(photo);
+      const Eigen::Vector3d ray =
+          camera.Unproject(pixel * (scale == photo_scale.end() ? 1.0 : scale->second));
       rays.emplace_back(image->pose.Center(), (image->pose.R.transpose() * ray).normalized());
     }
     Eigen::Vector3d point;

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -46,12 +47,14 @@ struct GroundControlFit {
 };
 
 // Moves `model` by the similarity that takes each mark, triangulated from
-// its observations (pixels scaled by `pixel_scale` to the model's photos),
+// its observations (a photo's pixels scaled by its `photo_scale`, 1 when
+// it has none, to the model's photos),
 // to its position in the model's ENU frame. Throws Error when fewer than 3
 // marks triangulate, and BadInputError when the fit leaves a mark farther
 // than `max_error_m` from its position (a mark picked in the wrong place or
 // the wrong photo), naming it.
 GroundControlFit AlignToGroundControl(SparseModel& model, const std::vector<GroundMark>& marks,
-                                      double pixel_scale, double max_error_m);
+                                      const std::map<std::string, double>& photo_scale,
+                                      double max_error_m);
 
 }  // namespace aeroscan::reconstruction

@@ -47,6 +47,13 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
   nlohmann::json skipped = nlohmann::json::array();
   for (const SkippedPhoto& p : s.skipped_photos)
     skipped.push_back({{"name", p.name}, {"reason", p.reason}});
+  nlohmann::json cameras = nlohmann::json::array();
+  for (const CameraGroup& c : s.cameras)
+    cameras.push_back({{"label", c.label},
+                       {"width", c.width},
+                       {"height", c.height},
+                       {"scale", c.scale},
+                       {"photos", c.photos}});
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& stage : s.stages) {
     stages.push_back({{"name", stage.name},
@@ -60,6 +67,8 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
       {"photos", s.photos},
       {"skipped_photos", skipped},
       {"downscale", s.downscale},
+      {"cameras", cameras},
+      {"turned_photos", s.turned_photos},
       {"registered", s.registered},
       {"sparse_points", s.sparse_points},
       {"reference_rms_m", s.reference_rms_m},
@@ -144,7 +153,7 @@ nlohmann::json SummaryJson(const ReconstructionSummary& s) {
 // what a resumed run takes from it.
 const std::map<std::string, std::vector<std::string>>& StageSummaryKeys() {
   static const std::map<std::string, std::vector<std::string>> keys = {
-      {"photos", {"photos", "skipped_photos", "downscale"}},
+      {"photos", {"photos", "skipped_photos", "downscale", "cameras", "turned_photos"}},
       {"sparse",
        {"registered", "sparse_points", "reference_rms_m", "aligned_rms_m", "position_sigma_m",
         "ground_control_rms_m", "ground_control_marks", "gps_altitudes_not_used"}},
@@ -176,6 +185,12 @@ void RestoreStageSummary(const std::string& stage, const nlohmann::json& j, cons
   if (stage == "photos") {
     get("photos", &s->photos);
     get("downscale", &s->downscale);
+    get("turned_photos", &s->turned_photos);
+    s->cameras.clear();
+    for (const auto& c : j.value("cameras", nlohmann::json::array()))
+      s->cameras.push_back({c.at("label").get<std::string>(), c.at("width").get<int>(),
+                            c.at("height").get<int>(), c.at("scale").get<double>(),
+                            c.at("photos").get<std::vector<std::string>>()});
     s->skipped_photos.clear();
     for (const auto& p : j.value("skipped_photos", nlohmann::json::array()))
       s->skipped_photos.push_back(
@@ -427,84 +442,173 @@ std::vector<std::string> ListPhotos(const std::string& photos_dir) {
 
 namespace {
 
-// The photos that decode, at one size (one camera per set); the others
-// are skipped with the reason. JPEGs decode at 1/8 scale here, which is
-// cheap and enough to compare sizes.
-std::vector<fs::path> DecodablePhotos(const std::vector<fs::path>& photos,
-                                      std::vector<SkippedPhoto>* skipped) {
-  std::vector<fs::path> usable;
-  cv::Size first_size;
+// A photo that decodes, at 1/8 of its size (cheap for JPEGs, and enough to
+// tell sizes apart), and whether OpenCV turned it by its EXIF orientation
+// (COLMAP reads the stored pixels, so it gets an upright copy).
+struct ProbedPhoto {
+  fs::path path;
+  cv::Size probe;
+  bool turned = false;
+};
+
+// The known intrinsics of a photo at its size as shown: its own, else the
+// set's when they are of its size.
+std::optional<scenes::Camera> CameraOfPhoto(const ColmapOptions& colmap, const ProbedPhoto& photo) {
+  const auto own = colmap.photo_cameras.find(photo.path.filename().string());
+  if (own != colmap.photo_cameras.end()) return own->second;
+  const auto& k = colmap.known_camera;
+  if (k && (k->width + 7) / 8 == photo.probe.width && (k->height + 7) / 8 == photo.probe.height)
+    return k;
+  return std::nullopt;
+}
+
+// Photos of one camera as found in the folder, before staging.
+struct FoundCamera {
+  std::optional<scenes::Camera> camera;  // at the photos' size
+  std::vector<ProbedPhoto> photos;
+};
+
+std::string CameraKey(const ProbedPhoto& photo, const std::optional<scenes::Camera>& c) {
+  std::string key = fmt::format("{}x{}", photo.probe.width, photo.probe.height);
+  if (c)
+    key += fmt::format("|{}|{}|{}x{}|{}|{}|{}|{}|{}|{}|{}|{}|{}", c->make, c->model, c->width,
+                       c->height, c->fx, c->fy, c->cx, c->cy, c->k1, c->k2, c->p1, c->p2, c->k3);
+  return key;
+}
+
+std::string SizeOf(const fs::path& photo) {
+  const cv::Mat image = cv::imread(photo.string(), cv::IMREAD_GRAYSCALE);
+  return std::to_string(image.cols) + "x" + std::to_string(image.rows);
+}
+
+// The photos that decode, grouped by camera (most photos first); the
+// others are skipped with the reason. A camera with fewer than three
+// photos cannot be calibrated, so a mix with one is refused.
+std::vector<FoundCamera> FindCameras(const std::vector<fs::path>& photos,
+                                     const ColmapOptions& colmap,
+                                     std::vector<SkippedPhoto>* skipped) {
+  std::vector<FoundCamera> cameras;
+  std::map<std::string, size_t> index;
+  size_t usable = 0;
   for (const fs::path& p : photos) {
-    const cv::Mat probe = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
-    if (probe.empty()) {
+    ProbedPhoto photo{p, {}, false};
+    const cv::Mat shown = cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
+    if (shown.empty()) {
       skipped->push_back({p.filename().string(), "does not decode (corrupt, or not an image)"});
       continue;
     }
-    if (usable.empty()) {
-      first_size = probe.size();
-    } else if (probe.size() != first_size) {
-      const cv::Mat a = cv::imread(usable.front().string(), cv::IMREAD_GRAYSCALE);
-      const cv::Mat b = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
-      throw BadInputError("photo " + p.string() + " is " + std::to_string(b.cols) + "x" +
-                          std::to_string(b.rows) + " but " + usable.front().filename().string() +
-                          " is " + std::to_string(a.cols) + "x" + std::to_string(a.rows) +
-                          "; one camera per set: put each size in its own folder");
-    }
-    usable.push_back(p);
+    const cv::Mat stored =
+        cv::imread(p.string(), cv::IMREAD_REDUCED_GRAYSCALE_8 | cv::IMREAD_IGNORE_ORIENTATION);
+    photo.probe = shown.size();
+    photo.turned = stored.size() != shown.size() || cv::norm(stored, shown, cv::NORM_INF) > 0;
+    const std::optional<scenes::Camera> camera = CameraOfPhoto(colmap, photo);
+    const auto [it, added] = index.emplace(CameraKey(photo, camera), cameras.size());
+    if (added) cameras.push_back({camera, {}});
+    cameras[it->second].photos.push_back(photo);
+    ++usable;
   }
-  if (usable.size() < 3) {
+  if (usable < 3) {
     throw BadInputError(
-        std::to_string(usable.size()) + " of " + std::to_string(photos.size()) + " photos decode" +
+        std::to_string(usable) + " of " + std::to_string(photos.size()) + " photos decode" +
         (skipped->empty() ? std::string()
                           : " (" + skipped->front().name + " " + skipped->front().reason + ")") +
         "; reconstruction needs at least 3");
   }
-  return usable;
+  std::stable_sort(cameras.begin(), cameras.end(), [](const FoundCamera& a, const FoundCamera& b) {
+    return a.photos.size() > b.photos.size();
+  });
+  for (const FoundCamera& c : cameras) {
+    if (c.photos.size() >= 3) continue;
+    const fs::path& odd = c.photos.front().path;
+    const fs::path& most = cameras.front().photos.front().path;
+    throw BadInputError(fmt::format(
+        "photo {} is {}{} and only {} of {} photos share its camera (size and intrinsics; {} "
+        "is {}): a camera needs at least 3 photos to calibrate; leave it out or add more of its "
+        "photos",
+        odd.string(), SizeOf(odd),
+        c.camera ? " (" + c.camera->make + " " + c.camera->model + ")" : "", c.photos.size(),
+        usable, most.filename().string(), SizeOf(most)));
+  }
+  return cameras;
 }
 
-// The photos that decode as links (or downscaled copies) in `images`;
-// returns the scale applied (1 when they are linked).
-double StagePhotos(const std::vector<fs::path>& photos, const fs::path& images, int max_image_size,
-                   std::vector<SkippedPhoto>* skipped) {
+// The photos that decode into `images`: links, or upright (and, above
+// max_image_size, downscaled) copies; one group per camera. Returns the
+// groups and the intrinsics each group's photos have there.
+std::vector<CameraGroup> StagePhotos(const std::vector<fs::path>& photos, const fs::path& images,
+                                     const ColmapOptions& colmap, int max_image_size,
+                                     std::vector<SkippedPhoto>* skipped, int* turned) {
+  // Everything is checked before the folder of an earlier run is touched.
+  const std::vector<FoundCamera> cameras = FindCameras(photos, colmap, skipped);
   fs::remove_all(images);
   MakeDirectories(images.string());
-  double downscale = 1.0;
-  for (const fs::path& p : DecodablePhotos(photos, skipped)) {
-    if (max_image_size > 0) {
-      cv::Mat image = cv::imread(p.string(), cv::IMREAD_COLOR);
-      if (image.empty()) throw BadInputError("cannot read photo " + p.string());
-      const int longer = std::max(image.cols, image.rows);
-      if (longer > max_image_size) {
-        downscale = static_cast<double>(max_image_size) / longer;
-        cv::resize(image, image, cv::Size(), downscale, downscale, cv::INTER_AREA);
+  std::vector<CameraGroup> groups;
+  *turned = 0;
+  for (const FoundCamera& found : cameras) {
+    CameraGroup group;
+    cv::Size original;
+    if (found.camera) original = cv::Size(found.camera->width, found.camera->height);
+    for (const ProbedPhoto& photo : found.photos) {
+      const fs::path staged = images / photo.path.filename();
+      if (!photo.turned && max_image_size <= 0) {
+        fs::create_symlink(fs::absolute(photo.path), staged);
+        if (original.width == 0)
+          original = cv::imread(photo.path.string(), cv::IMREAD_GRAYSCALE).size();
+      } else {
+        cv::Mat image = cv::imread(photo.path.string(), cv::IMREAD_COLOR);
+        if (image.empty()) throw BadInputError("cannot read photo " + photo.path.string());
+        if (original.width == 0) original = image.size();
+        const int longer = std::max(image.cols, image.rows);
+        if (max_image_size > 0 && longer > max_image_size) {
+          group.scale = static_cast<double>(max_image_size) / longer;
+          cv::resize(image, image, cv::Size(), group.scale, group.scale, cv::INTER_AREA);
+        }
+        if (!cv::imwrite(staged.string(), image)) throw IoError("cannot write " + staged.string());
+        if (photo.turned) ++*turned;
       }
-      if (!cv::imwrite((images / p.filename()).string(), image))
-        throw IoError("cannot write " + (images / p.filename()).string());
-    } else {
-      fs::create_symlink(fs::absolute(p), images / p.filename());
+      group.photos.push_back(photo.path.filename().string());
     }
+    group.width = static_cast<int>(std::lround(original.width * group.scale));
+    group.height = static_cast<int>(std::lround(original.height * group.scale));
+    const std::string size = std::to_string(original.width) + "x" + std::to_string(original.height);
+    const std::string name =
+        found.camera ? found.camera->make +
+                           (found.camera->make.empty() || found.camera->model.empty() ? "" : " ") +
+                           found.camera->model
+                     : "";
+    group.label = name.empty() ? size : name + " " + size;
+    groups.push_back(std::move(group));
   }
-  return downscale;
+  return groups;
 }
 
-// COLMAP's options with the known camera (from known poses, or given) at the
-// size of the staged photos.
-ColmapOptions ColmapOptionsFor(const ReconstructOptions& options, double downscale) {
+// COLMAP's options with the known poses' camera as the known camera, at
+// the photos' own size.
+ColmapOptions ColmapOptionsFor(const ReconstructOptions& options) {
   ColmapOptions colmap = options.colmap;
   if (!options.known_poses_dir.empty()) {
     const SparseModel known = ReadSparseModel(options.known_poses_dir);
     if (known.cameras.size() != 1)
       throw BadInputError(options.known_poses_dir + ": known poses must share one camera");
-    scenes::Camera camera = known.cameras.begin()->second;
-    if (downscale < 1)
-      camera = camera.Scaled(static_cast<int>(std::lround(camera.width * downscale)));
-    colmap.known_camera = camera;
-  } else if (colmap.known_camera && downscale < 1) {
-    // Intrinsics given at the photos' size follow them into OUT/images.
-    colmap.known_camera = colmap.known_camera->Scaled(
-        static_cast<int>(std::lround(colmap.known_camera->width * downscale)));
+    colmap.known_camera = known.cameras.begin()->second;
   }
   return colmap;
+}
+
+// The known intrinsics of a staged group's photos, at their staged size.
+std::optional<scenes::Camera> CameraOfGroup(const ColmapOptions& colmap, const CameraGroup& group) {
+  std::optional<scenes::Camera> camera;
+  const auto own = colmap.photo_cameras.find(group.photos.front());
+  if (own != colmap.photo_cameras.end()) {
+    camera = own->second;
+  } else if (const auto& k = colmap.known_camera;
+             k && std::lround(k->width * group.scale) == group.width &&
+             std::lround(k->height * group.scale) == group.height) {
+    camera = k;
+  }
+  // Intrinsics given at the photos' size follow them into OUT/images.
+  if (camera && group.scale < 1) camera = camera->Scaled(group.width);
+  return camera;
 }
 
 // The pairs kAuto matches: overlapping views when poses are known, the
@@ -579,15 +683,16 @@ MatcherKind MatchPhotos(ColmapDriver& driver, const std::string& database,
 // reference positions when there are any.
 std::string PosePhotos(ColmapDriver& driver, const std::string& database, const fs::path& images,
                        const fs::path& out, const ReconstructOptions& options,
-                       const ColmapOptions& colmap, double downscale, const fs::path& posed) {
+                       const CameraGroup& group, const std::optional<scenes::Camera>& camera,
+                       const fs::path& posed) {
   if (!options.known_poses_dir.empty()) {
     std::string known_dir = options.known_poses_dir;
-    if (downscale < 1) {
+    if (group.scale < 1) {
       const SparseModel known = ReadSparseModel(options.known_poses_dir);
       std::vector<scenes::ColmapImage> list;
       for (const auto& [id, image] : known.images) list.push_back({id, 1, image.name, image.pose});
       known_dir = (out / "colmap" / "known_scaled").string();
-      scenes::WriteColmapTextModel(known_dir, *colmap.known_camera, list);
+      scenes::WriteColmapTextModel(known_dir, *camera, list);
     }
     driver.TriangulateKnownPoses(database, images.string(), known_dir, posed.string());
     return "";
@@ -673,13 +778,21 @@ std::string CheckAndAdjustGeoregistration(SparseModel& model, const ReconstructO
 // georegistration's check). Fills the summary's sparse fields and returns
 // the model with the stage's one line.
 SparseModel SparseStage(const fs::path& images, const fs::path& out,
-                        const ReconstructOptions& options, double downscale,
-                        ReconstructionSummary* summary, std::string* details) {
-  const ColmapOptions colmap = ColmapOptionsFor(options, downscale);
+                        const ReconstructOptions& options, ReconstructionSummary* summary,
+                        std::string* details) {
+  const ColmapOptions colmap = ColmapOptionsFor(options);
   ColmapDriver driver(colmap, (out / "colmap").string());
   const std::string database = (out / "colmap" / "database.db").string();
   fs::remove(database);
-  driver.ExtractFeatures(images.string(), database);
+  // One COLMAP camera per group, each with its intrinsics and SIFT octave.
+  std::set<int> octaves;
+  std::map<std::string, double> photo_scale;
+  for (const CameraGroup& group : summary->cameras) {
+    driver.ExtractFeatures(images.string(), database, group.photos, CameraOfGroup(colmap, group),
+                           std::max(group.width, group.height));
+    octaves.insert(driver.first_octave());
+    for (const std::string& name : group.photos) photo_scale[name] = group.scale;
+  }
   std::string matching;
   const MatcherKind matcher =
       MatchPhotos(driver, database, options, colmap, summary->photos, &matching);
@@ -692,7 +805,8 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
   const fs::path aligned = adjust ? out / "colmap" / "aligned" : sparse;
   if (adjust) fs::remove_all(aligned);
   const std::string mapped =
-      PosePhotos(driver, database, images, out, options, colmap, downscale, aligned);
+      PosePhotos(driver, database, images, out, options, summary->cameras.front(),
+                 CameraOfGroup(colmap, summary->cameras.front()), aligned);
   SparseModel model = ReadSparseModel(aligned.string());
   summary->registered = static_cast<int>(model.images.size());
   summary->sparse_points = static_cast<long>(model.points.size());
@@ -722,7 +836,7 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
     }
   }
   if (options.known_poses_dir.empty() && !options.ground_control.empty()) {
-    const GroundControlFit fit = AlignToGroundControl(model, options.ground_control, downscale,
+    const GroundControlFit fit = AlignToGroundControl(model, options.ground_control, photo_scale,
                                                       options.alignment_max_error_m);
     WriteSparseModelText(model, sparse.string());
     summary->ground_control_rms_m = fit.rms_m;
@@ -734,10 +848,14 @@ SparseModel SparseStage(const fs::path& images, const fs::path& out,
             ? ""
             : fmt::format("; {} seen in fewer than two registered photos", fit.unused.size()));
   }
+  const std::string sift = octaves.size() > 1     ? "on the smaller cameras' photos doubled"
+                           : *octaves.begin() < 0 ? "on the photos doubled"
+                                                  : "at the photos' own size";
   *details = std::to_string(summary->registered) + " of " + std::to_string(summary->photos) +
-             " registered, " + std::to_string(summary->sparse_points) + " points, SIFT " +
-             (driver.first_octave() < 0 ? "on the photos doubled" : "at the photos' own size") +
-             ", " + MatcherName(matcher) + " matching" + matching + alignment +
+             " registered, " + std::to_string(summary->sparse_points) + " points, " +
+             (summary->cameras.size() > 1 ? std::to_string(summary->cameras.size()) + " cameras, "
+                                          : std::string()) +
+             "SIFT " + sift + ", " + MatcherName(matcher) + " matching" + matching + alignment +
              "; COLMAP's logs in " + (out / "colmap" / "logs").string();
   return model;
 }
@@ -979,21 +1097,35 @@ ReconstructionSummary Reconstruct(const std::string& photos_dir, const std::stri
     MakeDirectories(output_dir);
     run("photos", {"images"}, [&] {
       summary.skipped_photos.clear();
-      summary.downscale =
-          StagePhotos(photos, images, options.max_image_size, &summary.skipped_photos);
+      summary.cameras =
+          StagePhotos(photos, images, ColmapOptionsFor(options), options.max_image_size,
+                      &summary.skipped_photos, &summary.turned_photos);
+      if (!options.known_poses_dir.empty() && summary.cameras.size() > 1)
+        throw BadInputError(fmt::format(
+            "{} holds photos of {} cameras ({} and {}); known poses ({}) have one camera",
+            photos_dir, summary.cameras.size(), summary.cameras[0].label, summary.cameras[1].label,
+            options.known_poses_dir));
+      summary.downscale = summary.cameras.front().scale;
       summary.photos = static_cast<int>(photos.size() - summary.skipped_photos.size());
-      std::string skipped;
+      std::string words = std::to_string(summary.photos) + " photos";
+      if (summary.cameras.size() > 1) {
+        words += fmt::format(", {} cameras", summary.cameras.size());
+        for (size_t i = 0; i < summary.cameras.size(); ++i)
+          words += fmt::format("{} {} ({})", i ? "," : ":", summary.cameras[i].label,
+                               summary.cameras[i].photos.size());
+      }
+      if (summary.turned_photos > 0)
+        words +=
+            fmt::format(", {} turned upright by their EXIF orientation", summary.turned_photos);
+      if (summary.downscale < 1) words += ", downscaled by " + std::to_string(summary.downscale);
       for (const SkippedPhoto& p : summary.skipped_photos)
-        skipped += "; skipped " + p.name + ": " + p.reason;
-      return std::to_string(summary.photos) + " photos" +
-             (summary.downscale < 1 ? ", downscaled by " + std::to_string(summary.downscale)
-                                    : std::string()) +
-             skipped;
+        words += "; skipped " + p.name + ": " + p.reason;
+      return words;
     });
 
     run("sparse", {"sparse"}, [&] {
       std::string details;
-      SparseStage(images, out, options, summary.downscale, &summary, &details);
+      SparseStage(images, out, options, &summary, &details);
       model.reset();
       return details;
     });

@@ -2,7 +2,9 @@
 // triangulation with known poses), SGM multi-view stereo, fusion, meshing.
 // Each stage writes its files into the output folder before the next one
 // starts, so a failure keeps what finished and says which stage stopped:
-//   OUT/images/          links to the photos (COLMAP reads every file there)
+//   OUT/images/          links to the photos (COLMAP reads every file there);
+//                        upright copies of photos an EXIF orientation turns,
+//                        downscaled copies with max_image_size
 //   OUT/sparse/          COLMAP model in ENU metres (known poses or aligned)
 //   OUT/dense/stereo/{depth_maps,normal_maps}/NAME.geometric.bin
 //   OUT/fused.ply        point cloud with normals and colours
@@ -118,10 +120,21 @@ struct SkippedPhoto {
   std::string name, reason;
 };
 
+// Photos COLMAP gives one camera: one size and one set of intrinsics (the
+// photos of one make, model and lens, at one size as shown).
+struct CameraGroup {
+  std::string label;          // "DJI FC6310 5472x3648", or the size alone
+  int width = 0, height = 0;  // as staged into OUT/images, pixels
+  double scale = 1;           // staged / original size
+  std::vector<std::string> photos;
+};
+
 struct ReconstructionSummary {
   int photos = 0;                            // that decode, and are reconstructed
   std::vector<SkippedPhoto> skipped_photos;  // that do not decode
-  double downscale = 1;                      // of the photos staged into OUT/images
+  double downscale = 1;                      // of cameras[0]'s photos staged into OUT/images
+  std::vector<CameraGroup> cameras;          // most photos first
+  int turned_photos = 0;                     // staged upright by their EXIF orientation
   int registered = 0;
   long sparse_points = 0;
   // Camera centres against the reference positions after georegistration

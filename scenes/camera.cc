@@ -111,6 +111,32 @@ Camera Camera::Scaled(int new_width) const {
   return c;
 }
 
+Camera Camera::Oriented(int exif_orientation) const {
+  // The shown image's centred coordinates are m times the stored ones
+  // (y down). Radial distortion is symmetric; the tangential term
+  // r² q + 2 (q·x) x with q = (p2, p1) turns with the image, so q' = m q.
+  static const int kM[9][4] = {{1, 0, 0, 1},   {1, 0, 0, 1},   {-1, 0, 0, 1},
+                               {-1, 0, 0, -1}, {1, 0, 0, -1},  {0, 1, 1, 0},
+                               {0, -1, 1, 0},  {0, -1, -1, 0}, {0, 1, -1, 0}};
+  if (exif_orientation < 1 || exif_orientation > 8)
+    throw BadInputError("EXIF Orientation " + std::to_string(exif_orientation) +
+                        ": must be 1 to 8");
+  const int* m = kM[exif_orientation];
+  const bool transposed = m[0] == 0;
+  Camera c = *this;
+  if (transposed) {
+    std::swap(c.width, c.height);
+    std::swap(c.fx, c.fy);
+    std::swap(c.sensor_width_mm, c.sensor_height_mm);
+  }
+  const double x = cx - 0.5 * width, y = cy - 0.5 * height;
+  c.cx = 0.5 * c.width + m[0] * x + m[1] * y;
+  c.cy = 0.5 * c.height + m[2] * x + m[3] * y;
+  c.p2 = m[0] * p2 + m[1] * p1;
+  c.p1 = m[2] * p2 + m[3] * p1;
+  return c;
+}
+
 Camera Camera::FromFov(int width, int height, double horizontal_fov_rad) {
   Camera c;
   c.width = width;

@@ -64,6 +64,12 @@ struct Camera {
 
   // Same field of view at another resolution (sensor size kept).
   Camera Scaled(int new_width) const;
+  // The camera of the photo as shown under an EXIF Orientation tag (1-8:
+  // 6 turns the stored pixels 90° clockwise, 8 counter-clockwise, 3 half a
+  // turn, 2, 4, 5 and 7 mirror), this camera being the stored pixels': a
+  // ray leaves through the shown pixel that the stored one moves to.
+  // Throws BadInputError for a tag outside 1-8.
+  Camera Oriented(int exif_orientation) const;
 
   // Camera from horizontal field of view and resolution, square pixels,
   // principal point at the image centre.

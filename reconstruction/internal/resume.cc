@@ -26,6 +26,11 @@ void AddCamera(Fingerprint& f, const scenes::Camera& c) {
 void AddColmap(Fingerprint& f, const ColmapOptions& o) {
   f.Add(o.camera_model).Add(o.known_camera.has_value());
   if (o.known_camera) AddCamera(f, *o.known_camera);
+  f.Add(static_cast<int>(o.photo_cameras.size()));
+  for (const auto& [name, camera] : o.photo_cameras) {
+    f.Add(name);
+    AddCamera(f, camera);
+  }
   f.Add(o.max_image_size).Add(o.max_num_features).Add(o.sift_first_octave.value_or(-2));
   f.Add(o.sift_doubling_below_px);
   f.Add(static_cast<int>(o.matcher)).Add(o.exhaustive_max_images).Add(o.sequential_overlap);
@@ -113,7 +118,11 @@ Fingerprint StageSettings(const std::string& stage, const ReconstructOptions& o)
   Fingerprint f;
   f.Add(stage).Add(ProgramFingerprint());
   if (stage == "photos") {
+    // The intrinsics decide which photos share a camera.
     f.Add(o.max_image_size);
+    AddColmap(f, o.colmap);
+    f.Add(!o.known_poses_dir.empty());
+    if (!o.known_poses_dir.empty()) f.AddTree(o.known_poses_dir);
   } else if (stage == "sparse") {
     AddColmap(f, o.colmap);
     f.Add(!o.known_poses_dir.empty());

@@ -149,6 +149,77 @@ TEST(PhotoImport, SimulatedLensCalibrationComesBackAsTheCamera) {
   EXPECT_NEAR(undistorted.camera.cx, 100, 1e-4);
 }
 
+// Photos of two sizes and one stored turned (EXIF Orientation 6) give a
+// camera each, most photos first; the turned photo's intrinsics are those
+// of the photo as shown, its stored principal point turned with it.
+TEST(PhotoImport, EachCameraAndOrientationGetsItsOwnIntrinsics) {
+  TempDir dir;
+  const scenes::Scene scene = scenes::GenerateScene(scenes::SceneOptions());
+  scenes::FlightPlan plan;
+  plan.camera = scenes::CameraPreset("p4pro");
+  plan.camera.cx += 7;  // off-centre, so that turning moves it
+  plan.camera.cy -= 5;
+  plan.georeference = scene.georeference;
+  for (int i = 0; i < 3; ++i) {
+    scenes::Waypoint w;
+    w.position = {10.0 * i, 0, 40};
+    w.gimbal_pitch_rad = scenes::DegToRad(-90);
+    w.capture = true;
+    plan.waypoints.push_back(w);
+  }
+  plan.UpdateSummary();
+  SimulatorOptions sim;
+  sim.image_width = 120;
+  sim.write_depth = false;
+  sim.render.samples_per_pixel = 1;
+  SimulateFlight(scene, plan, sim, dir.File("small"));
+  sim.image_width = 200;
+  SimulateFlight(scene, plan, sim, dir.File("large"));
+  fs::create_directories(dir.path() / "mixed");
+  for (const char* name : {"IMG_0001.JPG", "IMG_0002.JPG", "IMG_0003.JPG"}) {
+    fs::copy_file(dir.path() / "small" / "images" / name, dir.path() / "mixed" / name);
+    fs::copy_file(dir.path() / "large" / "images" / name,
+                  dir.path() / "mixed" / ("L" + std::string(name)));
+  }
+  // LIMG_0003 as a camera held the other way would store it: its metadata
+  // of the stored pixels, shown turned 90° clockwise.
+  const scenes::Camera shown = ImportPhotos(dir.File("large/images")).camera;
+  const scenes::Camera stored = shown.Oriented(8);  // the inverse of 6
+  const std::string turned = dir.File("mixed/LIMG_0003.JPG");
+  PhotoMetadata m = ReadPhotoMetadata(turned);
+  m.orientation = 6;
+  m.width = stored.width;
+  m.height = stored.height;
+  m.calibrated_optical_center_x_px = stored.cx;
+  m.calibrated_optical_center_y_px = stored.cy;
+  WritePhotoMetadata(turned, m);
+  EXPECT_EQ(ReadPhotoMetadata(turned).orientation, 6);
+
+  const PhotoSet set = ImportPhotos(dir.File("mixed"));
+  ASSERT_EQ(set.cameras.size(), 3u);
+  EXPECT_EQ(set.cameras[0].photos.size(), 3u);  // the 120 px ones
+  EXPECT_EQ(set.cameras[0].camera.width, 120);
+  EXPECT_EQ(set.camera.width, 120);
+  EXPECT_NE(set.camera_source.find("3 cameras in the folder"), std::string::npos);
+  const PhotoCamera* upright = nullptr;
+  const PhotoCamera* turned_camera = nullptr;
+  for (const PhotoCamera& c : set.cameras) {
+    if (c.photos == std::vector<std::string>{"LIMG_0001.JPG", "LIMG_0002.JPG"}) upright = &c;
+    if (c.photos == std::vector<std::string>{"LIMG_0003.JPG"}) turned_camera = &c;
+  }
+  ASSERT_TRUE(upright && turned_camera);
+  EXPECT_EQ(upright->label, "DJI FC6310 200x133");
+  for (const scenes::Camera* c : {&upright->camera, &turned_camera->camera}) {
+    EXPECT_EQ(c->width, shown.width);
+    EXPECT_EQ(c->height, shown.height);
+    EXPECT_NEAR(c->fx, shown.fx, 1e-9);
+    EXPECT_NEAR(c->cx, shown.cx, 1e-9);
+    EXPECT_NEAR(c->cy, shown.cy, 1e-9);
+  }
+  EXPECT_NE(turned_camera->source.find("turned by EXIF Orientation 6"), std::string::npos)
+      << turned_camera->source;
+}
+
 TEST(PhotoImport, FlagsPhotosWithoutGpsOrWithImplausibleAltitudeAndListsOtherFiles) {
   TempDir dir;
   const cv::Mat image(16, 16, CV_8UC3, cv::Scalar(90, 120, 150));

@@ -14,7 +14,7 @@ aeroscan_add_test(reconstruction rectification SOURCES test_rectification.cc LIB
 aeroscan_add_test(reconstruction calibrated_cameras SOURCES test_calibrated_cameras.cc LIBS aeroscan_reconstruction)
 aeroscan_add_test(reconstruction mvs SOURCES test_mvs.cc LIBS aeroscan_reconstruction OpenMP::OpenMP_CXX opencv_core opencv_imgproc opencv_imgcodecs)
 aeroscan_add_test(reconstruction reconstruct_cli SOURCES test_reconstruct_cli.cc
-  LIBS aeroscan_scenes nlohmann_json::nlohmann_json fmt::fmt opencv_core opencv_imgcodecs
+  LIBS aeroscan_scenes aeroscan_drone_io aeroscan_reconstruction nlohmann_json::nlohmann_json fmt::fmt opencv_core opencv_imgcodecs
   TIMEOUT 1500 LABELS integration)
 add_dependencies(test_reconstruction_reconstruct_cli aeroscan)
 aeroscan_add_test(reconstruction position_prior_ba SOURCES test_position_prior_ba.cc LIBS aeroscan_reconstruction)

@@ -7,10 +7,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <sstream>
 
+#include "drone_io/photo_metadata.h"
+#include "reconstruction/sparse_model.h"
 #include "scenes/colmap_model.h"
 #include "scenes/flight_plan.h"
 #include "scenes/las_io.h"
@@ -413,6 +416,94 @@ TEST(ReconstructCli, PositionAccuracyHoldsTheMappedCamerasToTheirGps) {
   EXPECT_EQ(summary["georeferenced"]["points"].get<long>(), summary["fused_points"].get<long>());
 }
 
+// A folder of two cameras (one ring at 640 px, the other at 800 px: two
+// sizes, two focal lengths in pixels) with three photos stored turned or
+// upside down under an EXIF orientation that shows them upright: one COLMAP
+// camera per size, the turned photos staged upright, and every photo
+// registered where the simulator flew it.
+TEST(ReconstructCli, PhotosOfTwoCamerasAndTurnedPhotosRegisterAsOneSet) {
+  if (!ColmapInstalled()) GTEST_SKIP() << "colmap is not installed";
+  testing::TempDir dir;
+  TowerOrbit(dir, "small");
+  RunOk(dir, "simulate --scene tower.ply --plan plan.json --image-width 800 --no-depth -o large");
+  const auto mixed = dir.path() / "mixed";
+  std::filesystem::create_directories(mixed);
+  int from_large = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "small" / "images")) {
+    const std::string name = e.path().filename().string();
+    // The second ring (photos 13-24) from the 800 px flight.
+    const bool large = std::atoi(name.substr(4, 4).c_str()) > 12;
+    from_large += large;
+    std::filesystem::copy_file(large ? dir.path() / "large" / "images" / name : e.path(),
+                               mixed / name);
+  }
+  ASSERT_EQ(from_large, 12);
+  // Stored turned: the pixels rotated so that the tag shows them upright
+  // again (6: turn 90° clockwise to show, 8: counter-clockwise, 3: half).
+  const std::vector<std::pair<std::string, int>> turned = {
+      {"IMG_0003.JPG", 6}, {"IMG_0007.JPG", 8}, {"IMG_0016.JPG", 3}};
+  for (const auto& [name, tag] : turned) {
+    const std::string path = (mixed / name).string();
+    drone_io::PhotoMetadata metadata = drone_io::ReadPhotoMetadata(path);
+    const cv::Mat shown = cv::imread(path, cv::IMREAD_COLOR);
+    cv::Mat stored;
+    cv::rotate(shown, stored,
+               tag == 6   ? cv::ROTATE_90_COUNTERCLOCKWISE
+               : tag == 8 ? cv::ROTATE_90_CLOCKWISE
+                          : cv::ROTATE_180);
+    ASSERT_TRUE(cv::imwrite(path, stored, {cv::IMWRITE_JPEG_QUALITY, 100}));
+    metadata.orientation = tag;
+    metadata.width = stored.cols;
+    metadata.height = stored.rows;
+    metadata.calibrated_optical_center_x_px = 0.5 * stored.cols;
+    metadata.calibrated_optical_center_y_px = 0.5 * stored.rows;
+    drone_io::WritePhotoMetadata(path, metadata);
+    const cv::Mat raw = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+    ASSERT_EQ(raw.size(), stored.size());
+    ASSERT_EQ(cv::imread(path, cv::IMREAD_COLOR).size(), shown.size());
+  }
+  const auto r = RunOk(dir, "reconstruct --photos mixed --frame plan.json --no-texture -o rec");
+  std::printf("%s", r.out.c_str());
+  const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
+  ASSERT_EQ(summary["cameras"].size(), 2u) << r.out;
+  EXPECT_EQ(summary["cameras"][0]["photos"].size(), 12u);
+  EXPECT_EQ(summary["turned_photos"].get<int>(), 3);
+  const std::string photos_line = summary["stages"][0]["details"].get<std::string>();
+  EXPECT_NE(photos_line.find("2 cameras"), std::string::npos) << photos_line;
+  EXPECT_NE(photos_line.find("3 turned upright by their EXIF orientation"), std::string::npos)
+      << photos_line;
+  EXPECT_NE(summary["stages"][1]["details"].get<std::string>().find("2 cameras"),
+            std::string::npos);
+  // The staged copies are upright, without the tag.
+  for (const auto& [name, tag] : turned) {
+    const std::string staged = dir.File("rec/images/" + name);
+    EXPECT_FALSE(std::filesystem::is_symlink(staged)) << name;
+    EXPECT_EQ(cv::imread(staged, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION).size(),
+              cv::imread((mixed / name).string(), cv::IMREAD_COLOR).size())
+        << name;
+  }
+  const reconstruction::SparseModel model = reconstruction::ReadSparseModel(dir.File("rec/sparse"));
+  ASSERT_EQ(model.cameras.size(), 2u);
+  const scenes::ColmapTextModel truth = scenes::ReadColmapTextModel(dir.File("small/true/sparse"));
+  int matched = 0;
+  double squared = 0;
+  for (const scenes::ColmapImage& t : truth.images) {
+    const reconstruction::SparseImage* image = model.FindImage(t.name);
+    if (!image) continue;
+    ++matched;
+    squared += (image->pose.Center() - t.pose.Center()).squaredNorm();
+    // Each ring's photos on their own camera, of their size.
+    const bool large = std::atoi(t.name.substr(4, 4).c_str()) > 12;
+    EXPECT_EQ(model.cameras.at(image->camera_id).width, large ? 800 : 640) << t.name;
+  }
+  const double rms = matched ? std::sqrt(squared / matched) : 0;
+  std::printf("two cameras: %d of 24 registered, centres %.3f m RMS from the truth\n", matched,
+              rms);
+  EXPECT_EQ(matched, 24);
+  EXPECT_LT(rms, 0.2);
+  EXPECT_GT(summary["fused_points"].get<long>(), 10000);
+}
+
 TEST(ReconstructCli, TooFewPhotosIsBadInputNamingTheFolder) {
   testing::TempDir dir;
   std::filesystem::create_directories(dir.path() / "two");
@@ -469,7 +560,7 @@ TEST(ReconstructCli, BadSlantsAreBadInputNamingTheOptionAndWriteNothing) {
   }
 }
 
-TEST(ReconstructCli, MixedSizePhotosAreBadInputAndPhotosThatDoNotDecodeAreSkipped) {
+TEST(ReconstructCli, ACameraOfFewerThanThreePhotosIsBadInputAndPhotosThatDoNotDecodeAreSkipped) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunAeroscan("orbit --step 90 -o plan.json", dir.path()).exit_code, 0);
   ASSERT_EQ(testing::RunAeroscan("simulate --plan plan.json --image-width 96 --no-depth -o flight",
@@ -487,6 +578,7 @@ TEST(ReconstructCli, MixedSizePhotosAreBadInputAndPhotosThatDoNotDecodeAreSkippe
   auto r = testing::RunAeroscan("reconstruct --photos flight/images -o rec", dir.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("IMG_0009.JPG is 128x"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("only 1 of 5 photos share its camera"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("stage 'photos'"), std::string::npos) << r.err;
   const auto summary = nlohmann::json::parse(testing::ReadAll(dir.path() / "rec" / "summary.json"));
   EXPECT_EQ(summary["failed"]["stage"], "photos");

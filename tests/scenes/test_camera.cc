@@ -43,6 +43,53 @@ void ExpectCheckFails(const Camera& camera, const std::string& field) {
   }
 }
 
+// Under every EXIF orientation, a stored pixel's ray, turned or mirrored
+// with the image, leaves the oriented camera through the pixel the stored
+// one is shown at: principal point, focal lengths and the tangential
+// distortion all follow the pixels.
+TEST(Camera, OrientedFollowsThePixelsUnderEveryExifOrientation) {
+  Camera stored;
+  stored.width = 640;
+  stored.height = 480;
+  stored.fx = 500;
+  stored.fy = 520;
+  stored.cx = 300;
+  stored.cy = 260;
+  stored.k1 = -0.12;
+  stored.k2 = 0.03;
+  stored.p1 = 0.004;
+  stored.p2 = -0.007;
+  // Where a stored pixel (x, y) is shown, and the ray's turn (y down).
+  struct Turn {
+    int tag;
+    int m[4];
+  };
+  const Turn turns[] = {{1, {1, 0, 0, 1}},   {2, {-1, 0, 0, 1}}, {3, {-1, 0, 0, -1}},
+                        {4, {1, 0, 0, -1}},  {5, {0, 1, 1, 0}},  {6, {0, -1, 1, 0}},
+                        {7, {0, -1, -1, 0}}, {8, {0, 1, -1, 0}}};
+  for (const Turn& t : turns) {
+    SCOPED_TRACE(t.tag);
+    const Camera shown = stored.Oriented(t.tag);
+    const bool transposed = t.m[0] == 0;
+    EXPECT_EQ(shown.width, transposed ? 480 : 640);
+    EXPECT_EQ(shown.height, transposed ? 640 : 480);
+    EXPECT_NO_THROW(shown.Check());
+    for (const Eigen::Vector2d& pixel :
+         {Eigen::Vector2d(20, 30), Eigen::Vector2d(600, 70), Eigen::Vector2d(333, 444)}) {
+      const Eigen::Vector3d ray = stored.Unproject(pixel);
+      const Eigen::Vector3d turned(t.m[0] * ray.x() + t.m[1] * ray.y(),
+                                   t.m[2] * ray.x() + t.m[3] * ray.y(), 1);
+      const Eigen::Vector2d centred(pixel.x() - 320, pixel.y() - 240);
+      const Eigen::Vector2d expected(
+          0.5 * shown.width + t.m[0] * centred.x() + t.m[1] * centred.y(),
+          0.5 * shown.height + t.m[2] * centred.x() + t.m[3] * centred.y());
+      EXPECT_LT((shown.Project(turned) - expected).norm(), 1e-6);
+    }
+  }
+  EXPECT_THROW(stored.Oriented(0), BadInputError);
+  EXPECT_THROW(stored.Oriented(9), BadInputError);
+}
+
 TEST(Camera, CheckAcceptsAValidCamera) {
   EXPECT_NO_THROW(ValidCamera().Check());
   Camera distorted = ValidCamera();
