@@ -95,6 +95,7 @@ void RunImportPhotos(const ImportPhotosArgs& args) {
   }
   for (const drone_io::SkippedFile& f : set.skipped)
     std::printf("skipped %s: %s\n", f.name.c_str(), f.reason.c_str());
+  if (!set.altitude_note.empty()) std::printf("%s\n", set.altitude_note.c_str());
   if (!set.altitude_problem.empty())
     std::printf("GPS altitudes are wrong: %s; reconstruct georegisters east and north only\n",
                 set.altitude_problem.c_str());

@@ -409,6 +409,18 @@ void AddReconstructOptions(CLI::App* cmd, ReconstructArgs& args) {
                   "the mapper adjusts the whole model each time it grows by this factor (COLMAP's "
                   "own default: 1.1)")
       ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--ba-refinements",
+         [&args](const std::string& v) {
+           const std::vector<double> n = ParseNumberList(v, 2, "--ba-refinements");
+           if (n[0] < 1 || n[1] < 1 || n[0] != std::floor(n[0]) || n[1] != std::floor(n[1]))
+             throw BadInputError("--ba-refinements " + v + ": two whole numbers >= 1");
+           args.options.colmap.local_ba_refinements = static_cast<int>(n[0]);
+           args.options.colmap.global_ba_refinements = static_cast<int>(n[1]);
+         },
+         "LOCAL,GLOBAL: how often the mapper's local and global bundle adjustments run again "
+         "after dropping far-off observations (COLMAP's own default: 2,5)")
+      ->default_str("1,2");
   cmd->add_flag_function(
       "--colmap-matching", [&args](std::int64_t) { args.options.colmap.match_descriptors = false; },
       "COLMAP's own descriptor matcher for the chosen pairs (about 10 times slower on the "
@@ -593,6 +605,7 @@ std::string UsePhotoPriors(const std::string& photos_dir, const std::string& out
                   note.empty() ? "" : "\n", set.UsableCount(), o.latitude_deg, o.longitude_deg,
                   set.origin_source.c_str());
     note += line;
+    if (!set.altitude_note.empty()) note += "\n" + set.altitude_note;
     if (!set.altitude_problem.empty()) {
       options->horizontal_georegistration = true;
       options->altitude_problem = set.altitude_problem;

@@ -297,10 +297,12 @@ void BenchBlock(const Settings& settings) {
       Run(settings, dir, "reconstruct_colmap",
           "reconstruct --photos photos --frame orbit.json -o colmap_poses" + ThreadsArg(settings));
   // The baseline: COLMAP's own matcher, SIFT on doubled photos and its
-  // mapper's global-adjustment schedule, the same photos otherwise.
+  // mapper's global-adjustment schedule and refinements, the same photos
+  // otherwise.
   const double t_baseline = Run(settings, dir, "reconstruct_colmap_defaults",
                                 "reconstruct --photos photos --frame orbit.json --colmap-matching "
-                                "--sift-first-octave -1 --global-ba-growth 1.1 -o colmap_defaults" +
+                                "--sift-first-octave -1 --global-ba-growth 1.1 "
+                                "--ba-refinements 2,5 -o colmap_defaults" +
                                     ThreadsArg(settings));
   // Known poses: the simulator's.
   const double t_known =

@@ -200,13 +200,27 @@ void ReadAttitude(ImportedPhoto& p) {
 
 // The photo's altitude above mean sea level from the best source it has;
 // false (with the reason) when it has none.
+// EXIF GPSAltitude this close to XMP RelativeAltitude, and far from XMP
+// AbsoluteAltitude, is the height above take-off, metres.
+constexpr double kRelativeAsAltitudeM = 0.5;
+constexpr const char* kRelativeAsAltitudeSource =
+    "DJI XMP AbsoluteAltitude (AMSL; EXIF GPSAltitude holds the height above take-off)";
+
 bool ReadAltitudeAmsl(ImportedPhoto& p, const PhotoImportOptions& options) {
   const PhotoMetadata& m = p.metadata;
-  if (m.gps_altitude_m) {
+  const bool disagree = m.gps_altitude_m && m.absolute_altitude_m &&
+                        std::abs(*m.absolute_altitude_m - *m.gps_altitude_m) >
+                            options.max_altitude_source_disagreement_m;
+  if (disagree && m.relative_altitude_m &&
+      std::abs(*m.relative_altitude_m - *m.gps_altitude_m) <= kRelativeAsAltitudeM) {
+    // The height above take-off written as the altitude (seen in
+    // third-party capture apps): the XMP's AMSL altitude is the one.
+    p.altitude_amsl_m = *m.absolute_altitude_m;
+    p.altitude_source = std::string(kRelativeAsAltitudeSource);
+  } else if (m.gps_altitude_m) {
     p.altitude_amsl_m = *m.gps_altitude_m;  // signed: GPSAltitudeRef 1 is below sea level
     p.altitude_source = "EXIF GPSAltitude (AMSL)";
-    if (m.absolute_altitude_m && std::abs(*m.absolute_altitude_m - *m.gps_altitude_m) >
-                                     options.max_altitude_source_disagreement_m) {
+    if (disagree) {
       p.warnings.push_back("EXIF GPSAltitude " + Num(*m.gps_altitude_m, 2) +
                            " m and XMP AbsoluteAltitude " + Num(*m.absolute_altitude_m, 2) +
                            " m disagree; GPSAltitude used");
@@ -434,6 +448,14 @@ PhotoSet ImportPhotos(const std::string& folder, const PhotoImportOptions& optio
   for (ImportedPhoto& p : set.photos) {
     if (p.usable) p.position = set.georeference.ToEnu(p.geodetic);
   }
+  int relative = 0;
+  for (const ImportedPhoto& p : set.photos)
+    relative += p.altitude_source == kRelativeAsAltitudeSource;
+  if (relative > 0)
+    set.altitude_note = fmt::format(
+        "{} of {} photos have the height above take-off as EXIF GPSAltitude (it equals XMP "
+        "RelativeAltitude): their XMP AbsoluteAltitude is used",
+        relative, set.photos.size());
   if (const auto sigma = RtkSigma(set)) set.rtk_sigma_m = *sigma;
   ChooseCameras(set);
   return set;
@@ -471,6 +493,7 @@ std::string PhotoSetToJson(const PhotoSet& set) {
     root["rtk_sigma_m"] = {set.rtk_sigma_m->x(), set.rtk_sigma_m->y(), set.rtk_sigma_m->z()};
   }
   if (!set.altitude_problem.empty()) root["altitude_problem"] = set.altitude_problem;
+  if (!set.altitude_note.empty()) root["altitude_note"] = set.altitude_note;
   root["photo_count"] = set.photos.size();
   root["usable_count"] = set.UsableCount();
   Json photos = Json::array();

@@ -100,6 +100,9 @@ struct PhotoSet {
   // flew); empty when they look right. The positions still hold east and
   // north; the origin's height is then 0 m, ellipsoidal.
   std::string altitude_problem;
+  // How the altitudes were read when not as EXIF says (a height above
+  // take-off written as GPSAltitude, corrected from the XMP); empty else.
+  std::string altitude_note;
   int UsableCount() const;
 };
 

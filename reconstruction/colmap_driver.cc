@@ -155,6 +155,10 @@ void ColmapOptions::Check() const {
     check.Fail("exhaustive_max_images", exhaustive_max_images, "must be >= 2");
   if (sequential_overlap < 1) check.Fail("sequential_overlap", sequential_overlap, "must be >= 1");
   if (!(global_ba_growth > 1)) check.Fail("global_ba_growth", global_ba_growth, "must be > 1");
+  if (local_ba_refinements < 1)
+    check.Fail("local_ba_refinements", local_ba_refinements, "must be >= 1");
+  if (global_ba_refinements < 1)
+    check.Fail("global_ba_refinements", global_ba_refinements, "must be >= 1");
   if (!(spatial_max_distance_m > 0))
     check.Fail("spatial_max_distance_m", spatial_max_distance_m, "must be > 0");
   if (spatial_max_neighbors < 1)
@@ -314,12 +318,28 @@ std::string ColmapDriver::Map(const std::string& database, const std::string& im
                               const std::string& output_dir) {
   MakeDirectories(output_dir);
   const std::string refine = options_.refine_intrinsics ? "1" : "0";
-  Run("mapper",
-      {"--database_path", database, "--image_path", image_dir, "--output_path", output_dir,
-       "--Mapper.num_threads", ThreadsArg(options_.threads), "--Mapper.ba_refine_focal_length",
-       refine, "--Mapper.ba_refine_principal_point", "0", "--Mapper.ba_refine_extra_params", refine,
-       "--Mapper.ba_global_images_ratio", std::to_string(options_.global_ba_growth),
-       "--Mapper.ba_global_points_ratio", std::to_string(options_.global_ba_growth)});
+  Run("mapper", {"--database_path",
+                 database,
+                 "--image_path",
+                 image_dir,
+                 "--output_path",
+                 output_dir,
+                 "--Mapper.num_threads",
+                 ThreadsArg(options_.threads),
+                 "--Mapper.ba_refine_focal_length",
+                 refine,
+                 "--Mapper.ba_refine_principal_point",
+                 "0",
+                 "--Mapper.ba_refine_extra_params",
+                 refine,
+                 "--Mapper.ba_global_images_ratio",
+                 std::to_string(options_.global_ba_growth),
+                 "--Mapper.ba_global_points_ratio",
+                 std::to_string(options_.global_ba_growth),
+                 "--Mapper.ba_local_max_refinements",
+                 std::to_string(options_.local_ba_refinements),
+                 "--Mapper.ba_global_max_refinements",
+                 std::to_string(options_.global_ba_refinements)});
   std::string best;
   size_t most = 0;
   for (const auto& entry : fs::directory_iterator(output_dir)) {

@@ -77,8 +77,18 @@ struct ColmapOptions {
   // and ba_global_points_ratio, 1.1 by default), > 1. On the 60-photo block
   // set, 1.4 took the mapper from 134 s (27 global adjustments) to 76 s (12)
   // with the cameras as close to the truth (0.022 m RMS either way): the
-  // last adjustment runs on the whole model regardless.
-  double global_ba_growth = 1.4;
+  // last adjustment runs on the whole model regardless. 2.0 with the
+  // refinements below: see there.
+  double global_ba_growth = 2.0;
+  // How often a local and a global bundle adjustment run again after
+  // dropping the observations they left far off (COLMAP's
+  // ba_local_max_refinements and ba_global_max_refinements, 2 and 5 by
+  // default), >= 1. With 2.0 above, 1 and 2 took the mapper on 168 oblique
+  // photos of 800 px from 356 s to 186 s and on the 60-photo block set from
+  // 76 s to 67 s, the cameras as close to the truth (0.013 and 0.016 m RMS
+  // east-north, aligned to the GPS, before and after).
+  int local_ba_refinements = 1;
+  int global_ba_refinements = 2;
   // The mapper refines focal length and principal point only when asked;
   // with known intrinsics they stay fixed.
   bool refine_intrinsics = false;

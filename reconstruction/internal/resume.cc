@@ -36,6 +36,7 @@ void AddColmap(Fingerprint& f, const ColmapOptions& o) {
   f.Add(static_cast<int>(o.matcher)).Add(o.exhaustive_max_images).Add(o.sequential_overlap);
   f.Add(o.spatial_max_distance_m).Add(o.spatial_max_neighbors).Add(o.known_pose_neighbors);
   f.Add(o.refine_intrinsics).Add(o.match_descriptors).Add(o.global_ba_growth);
+  f.Add(o.local_ba_refinements).Add(o.global_ba_refinements);
 }
 
 void AddSgm(Fingerprint& f, const stereo::SgmOptions& o) {

@@ -220,6 +220,53 @@ TEST(PhotoImport, EachCameraAndOrientationGetsItsOwnIntrinsics) {
       << turned_camera->source;
 }
 
+// The height above take-off written as EXIF GPSAltitude (it equals the
+// XMP RelativeAltitude, and the XMP AbsoluteAltitude is far from it) is
+// told apart: the AbsoluteAltitude places the photos where they were, and
+// the set says so in one line.
+TEST(PhotoImport, ARelativeHeightWrittenAsTheAltitudeIsReadFromTheXmp) {
+  TempDir dir;
+  const scenes::Scene scene = scenes::GenerateScene(scenes::SceneOptions());
+  scenes::FlightPlan plan;
+  plan.camera = scenes::CameraPreset("p4pro");
+  plan.georeference = scene.georeference;
+  for (int i = 0; i < 4; ++i) {
+    scenes::Waypoint w;
+    w.position = {12.0 * i, 3.0 * i, 40 + 5.0 * i};
+    w.gimbal_pitch_rad = scenes::DegToRad(-90);
+    w.capture = true;
+    plan.waypoints.push_back(w);
+  }
+  plan.UpdateSummary();
+  SimulatorOptions sim;
+  sim.image_width = 48;
+  sim.write_depth = false;
+  sim.render.samples_per_pixel = 1;
+  SimulateFlight(scene, plan, sim, dir.path().string());
+  PhotoImportOptions options;
+  options.georeference = plan.georeference;
+  const PhotoSet right = ImportPhotos(dir.File("images"), options);
+  EXPECT_TRUE(right.altitude_note.empty());
+  for (const ImportedPhoto& p : right.photos) {
+    PhotoMetadata m = ReadPhotoMetadata(p.path);
+    ASSERT_TRUE(m.relative_altitude_m && m.absolute_altitude_m);
+    ASSERT_GT(*m.absolute_altitude_m - *m.relative_altitude_m, 100);  // the site is high
+    m.gps_altitude_m = m.relative_altitude_m;
+    WritePhotoMetadata(p.path, m);
+  }
+  const PhotoSet set = ImportPhotos(dir.File("images"), options);
+  EXPECT_NE(set.altitude_note.find("4 of 4 photos have the height above take-off"),
+            std::string::npos)
+      << set.altitude_note;
+  EXPECT_TRUE(set.altitude_problem.empty());
+  ASSERT_EQ(set.photos.size(), right.photos.size());
+  for (size_t i = 0; i < set.photos.size(); ++i) {
+    EXPECT_TRUE(set.photos[i].usable) << set.photos[i].reason;
+    EXPECT_NE(set.photos[i].altitude_source.find("AbsoluteAltitude"), std::string::npos);
+    EXPECT_LT((set.photos[i].position - right.photos[i].position).norm(), 0.02);
+  }
+}
+
 TEST(PhotoImport, FlagsPhotosWithoutGpsOrWithImplausibleAltitudeAndListsOtherFiles) {
   TempDir dir;
   const cv::Mat image(16, 16, CV_8UC3, cv::Scalar(90, 120, 150));
