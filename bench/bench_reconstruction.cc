@@ -259,7 +259,8 @@ void PrintSparseBaseline(const fs::path& dir, double tau, double t_ours, double 
   if (!ours.contains("stages") || !base.contains("stages")) return;
   std::printf(
       "\n  sparse stage: ours (own matcher, SIFT octave from the photo size, global adjustment "
-      "at 1.4x growth) against COLMAP's defaults (its matcher, photos doubled, 1.1x):\n");
+      "at 2x growth, refinements 1 and 2) against COLMAP's defaults (its matcher, photos "
+      "doubled, 1.1x, refinements 2 and 5):\n");
   std::printf("  | stage | ours | COLMAP defaults | ratio |\n  |---|---|---|---|\n");
   for (size_t i = 0; i < ours["stages"].size() && i < base["stages"].size(); ++i) {
     const double a = ours["stages"][i]["seconds"].get<double>();

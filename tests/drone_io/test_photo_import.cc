@@ -1,11 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <cmath>
 #include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "base/error.h"
 #include "drone_io/photo_import.h"
@@ -26,6 +29,36 @@ double AngleDiff(double a, double b) {
   const double d = std::fmod(std::abs(a - b), 360.0);
   return std::min(d, 360.0 - d);
 }
+
+// A plan of nadir photos at `positions` (ENU metres) in `frame`.
+scenes::FlightPlan NadirPhotos(const scenes::Camera& camera, const scenes::Georeference& frame,
+                               const std::vector<Eigen::Vector3d>& positions) {
+  scenes::FlightPlan plan;
+  plan.camera = camera;
+  plan.georeference = frame;
+  for (const Eigen::Vector3d& position : positions) {
+    scenes::Waypoint w;
+    w.position = position;
+    w.gimbal_pitch_rad = scenes::DegToRad(-90);
+    w.capture = true;
+    plan.waypoints.push_back(w);
+  }
+  plan.UpdateSummary();
+  return plan;
+}
+
+// The plan's photos at `width` pixels into `folder`/images, one sample a
+// pixel, no depth.
+void SimulatePhotos(const scenes::Scene& scene, const scenes::FlightPlan& plan, int width,
+                    const std::string& folder) {
+  SimulatorOptions sim;
+  sim.image_width = width;
+  sim.write_depth = false;
+  sim.render.samples_per_pixel = 1;
+  SimulateFlight(scene, plan, sim, folder);
+}
+
+const std::vector<Eigen::Vector3d> kThreeInALine = {{0, 0, 40}, {10, 0, 40}, {20, 0, 40}};
 
 TEST(PhotoImport, SimulatedPhotosImportToTheirTruePoses) {
   TempDir dir;
@@ -113,20 +146,9 @@ TEST(PhotoImport, SimulatedLensCalibrationComesBackAsTheCamera) {
   plan.camera.p1 = 0.002;
   plan.camera.p2 = 0.0005;
   plan.camera.k3 = -0.264306;
-  plan.georeference = scene.georeference;
-  for (int i = 0; i < 3; ++i) {
-    scenes::Waypoint w;
-    w.position = {10.0 * i, 0, 40};
-    w.gimbal_pitch_rad = scenes::DegToRad(-90);
-    w.capture = true;
-    plan.waypoints.push_back(w);
-  }
-  plan.UpdateSummary();
-  SimulatorOptions sim;
-  sim.image_width = 200;  // the distortion is on normalised coordinates: it scales
-  sim.write_depth = false;
-  sim.render.samples_per_pixel = 1;
-  SimulateFlight(scene, plan, sim, dir.path().string());
+  plan = NadirPhotos(plan.camera, scene.georeference, kThreeInALine);
+  // The distortion is on normalised coordinates: it scales.
+  SimulatePhotos(scene, plan, 200, dir.path().string());
   const scenes::Camera truth = plan.camera.Scaled(200);
   const PhotoSet set = ImportPhotos(dir.File("images"));
   EXPECT_NE(set.camera_source.find("DewarpData"), std::string::npos) << set.camera_source;
@@ -155,26 +177,12 @@ TEST(PhotoImport, SimulatedLensCalibrationComesBackAsTheCamera) {
 TEST(PhotoImport, EachCameraAndOrientationGetsItsOwnIntrinsics) {
   TempDir dir;
   const scenes::Scene scene = scenes::GenerateScene(scenes::SceneOptions());
-  scenes::FlightPlan plan;
-  plan.camera = scenes::CameraPreset("p4pro");
-  plan.camera.cx += 7;  // off-centre, so that turning moves it
-  plan.camera.cy -= 5;
-  plan.georeference = scene.georeference;
-  for (int i = 0; i < 3; ++i) {
-    scenes::Waypoint w;
-    w.position = {10.0 * i, 0, 40};
-    w.gimbal_pitch_rad = scenes::DegToRad(-90);
-    w.capture = true;
-    plan.waypoints.push_back(w);
-  }
-  plan.UpdateSummary();
-  SimulatorOptions sim;
-  sim.image_width = 120;
-  sim.write_depth = false;
-  sim.render.samples_per_pixel = 1;
-  SimulateFlight(scene, plan, sim, dir.File("small"));
-  sim.image_width = 200;
-  SimulateFlight(scene, plan, sim, dir.File("large"));
+  scenes::Camera camera = scenes::CameraPreset("p4pro");
+  camera.cx += 7;  // off-centre, so that turning moves it
+  camera.cy -= 5;
+  const scenes::FlightPlan plan = NadirPhotos(camera, scene.georeference, kThreeInALine);
+  SimulatePhotos(scene, plan, 120, dir.File("small"));
+  SimulatePhotos(scene, plan, 200, dir.File("large"));
   fs::create_directories(dir.path() / "mixed");
   for (const char* name : {"IMG_0001.JPG", "IMG_0002.JPG", "IMG_0003.JPG"}) {
     fs::copy_file(dir.path() / "small" / "images" / name, dir.path() / "mixed" / name);
@@ -227,22 +235,9 @@ TEST(PhotoImport, EachCameraAndOrientationGetsItsOwnIntrinsics) {
 TEST(PhotoImport, ARelativeHeightWrittenAsTheAltitudeIsReadFromTheXmp) {
   TempDir dir;
   const scenes::Scene scene = scenes::GenerateScene(scenes::SceneOptions());
-  scenes::FlightPlan plan;
-  plan.camera = scenes::CameraPreset("p4pro");
-  plan.georeference = scene.georeference;
-  for (int i = 0; i < 4; ++i) {
-    scenes::Waypoint w;
-    w.position = {12.0 * i, 3.0 * i, 40 + 5.0 * i};
-    w.gimbal_pitch_rad = scenes::DegToRad(-90);
-    w.capture = true;
-    plan.waypoints.push_back(w);
-  }
-  plan.UpdateSummary();
-  SimulatorOptions sim;
-  sim.image_width = 48;
-  sim.write_depth = false;
-  sim.render.samples_per_pixel = 1;
-  SimulateFlight(scene, plan, sim, dir.path().string());
+  const scenes::FlightPlan plan = NadirPhotos(scenes::CameraPreset("p4pro"), scene.georeference,
+                                              {{0, 0, 40}, {12, 3, 45}, {24, 6, 50}, {36, 9, 55}});
+  SimulatePhotos(scene, plan, 48, dir.path().string());
   PhotoImportOptions options;
   options.georeference = plan.georeference;
   const PhotoSet right = ImportPhotos(dir.File("images"), options);
