@@ -198,14 +198,14 @@ void ReadAttitude(ImportedPhoto& p) {
   }
 }
 
-// The photo's altitude above mean sea level from the best source it has;
-// false (with the reason) when it has none.
 // EXIF GPSAltitude this close to XMP RelativeAltitude, and far from XMP
 // AbsoluteAltitude, is the height above take-off, metres.
 constexpr double kRelativeAsAltitudeM = 0.5;
 constexpr const char* kRelativeAsAltitudeSource =
     "DJI XMP AbsoluteAltitude (AMSL; EXIF GPSAltitude holds the height above take-off)";
 
+// The photo's altitude above mean sea level from the best source it has;
+// false (with the reason) when it has none.
 bool ReadAltitudeAmsl(ImportedPhoto& p, const PhotoImportOptions& options) {
   const PhotoMetadata& m = p.metadata;
   const bool disagree = m.gps_altitude_m && m.absolute_altitude_m &&
@@ -213,8 +213,8 @@ bool ReadAltitudeAmsl(ImportedPhoto& p, const PhotoImportOptions& options) {
                             options.max_altitude_source_disagreement_m;
   if (disagree && m.relative_altitude_m &&
       std::abs(*m.relative_altitude_m - *m.gps_altitude_m) <= kRelativeAsAltitudeM) {
-    // The height above take-off written as the altitude (seen in
-    // third-party capture apps): the XMP's AMSL altitude is the one.
+    // The height above take-off written as the altitude: the XMP's AMSL
+    // altitude is the one.
     p.altitude_amsl_m = *m.absolute_altitude_m;
     p.altitude_source = std::string(kRelativeAsAltitudeSource);
   } else if (m.gps_altitude_m) {

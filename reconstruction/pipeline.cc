@@ -533,8 +533,8 @@ std::vector<FoundCamera> FindCameras(const std::vector<fs::path>& photos,
 }
 
 // The photos that decode into `images`: links, or upright (and, above
-// max_image_size, downscaled) copies; one group per camera. Returns the
-// groups and the intrinsics each group's photos have there.
+// max_image_size, downscaled) copies. Returns one group per camera, with
+// its photos' size and scale there; `turned` counts the upright copies.
 std::vector<CameraGroup> StagePhotos(const std::vector<fs::path>& photos, const fs::path& images,
                                      const ColmapOptions& colmap, int max_image_size,
                                      std::vector<SkippedPhoto>* skipped, int* turned) {
