@@ -202,22 +202,29 @@ void ColmapDriver::Run(const std::string& stage, const std::vector<std::string>&
   }
 }
 
-int ColmapDriver::FirstOctave(const std::string& image_dir) const {
-  if (options_.sift_first_octave) return *options_.sift_first_octave;
+int ColmapDriver::FirstOctave(int longer_side_px) const {
+  return options_.sift_first_octave.value_or(longer_side_px < options_.sift_doubling_below_px ? -1
+                                                                                              : 0);
+}
+
+namespace {
+
+// The longer side of the folder's first photo that decodes, 0 if none.
+int LongerSideInFolder(const std::string& image_dir) {
   // A folder that cannot be read is COLMAP's to report, with its log.
   std::error_code error;
   for (const auto& entry : fs::directory_iterator(image_dir, error)) {
     const cv::Mat photo = cv::imread(entry.path().string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
-    if (photo.empty()) continue;
     // The reduced decode is an eighth of the size, rounded up.
-    const int longer = 8 * std::max(photo.cols, photo.rows);
-    return longer < options_.sift_doubling_below_px ? -1 : 0;
+    if (!photo.empty()) return 8 * std::max(photo.cols, photo.rows);
   }
-  return -1;
+  return 0;
 }
 
+}  // namespace
+
 void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::string& database) {
-  first_octave_ = FirstOctave(image_dir);
+  first_octave_ = FirstOctave(LongerSideInFolder(image_dir));
   RunFeatureExtractor(image_dir, database, "", options_.known_camera);
 }
 
@@ -225,8 +232,7 @@ void ColmapDriver::ExtractFeatures(const std::string& image_dir, const std::stri
                                    const std::vector<std::string>& names,
                                    const std::optional<scenes::Camera>& camera,
                                    int longer_side_px) {
-  first_octave_ = options_.sift_first_octave.value_or(
-      longer_side_px < options_.sift_doubling_below_px ? -1 : 0);
+  first_octave_ = FirstOctave(longer_side_px);
   const std::string list =
       (fs::path(workspace_) / ("images_" + std::to_string(calls_.size()) + ".txt")).string();
   WriteFileAtomically(list, [&](std::ostream& out) {

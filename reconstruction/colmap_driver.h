@@ -146,7 +146,9 @@ class ColmapDriver {
 
  private:
   void Run(const std::string& stage, const std::vector<std::string>& args);
-  int FirstOctave(const std::string& image_dir) const;
+  // SIFT's first octave for photos of this longer side (the option, or -1
+  // below sift_doubling_below_px, else 0).
+  int FirstOctave(int longer_side_px) const;
   void RunFeatureExtractor(const std::string& image_dir, const std::string& database,
                            const std::string& image_list,
                            const std::optional<scenes::Camera>& camera);
